@@ -1,0 +1,60 @@
+"""Names of MJCF elements and files used from Python, kept in one place.
+
+Every element of the robot models that Python code looks up is named here, so a renamed element
+breaks in one obvious spot. Robot models live in ``models/<robot>.xml``; every robot uses the same
+element names so that the simulator, sensors and metrics work for any of them.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = [
+    "MODELS_DIR",
+    "ROBOT_NAMES",
+    "SCENE_FILE",
+    "BASE_BODY",
+    "BASE_FREEJOINT",
+    "BASE_SITE",
+    "GYRO_SENSOR",
+    "LEFT_WHEEL_JOINT",
+    "RIGHT_WHEEL_JOINT",
+    "LEFT_WHEEL_GEOM",
+    "RIGHT_WHEEL_GEOM",
+    "LEFT_ACTUATOR",
+    "RIGHT_ACTUATOR",
+    "FLOOR_GEOM",
+    "OBSTACLE_PREFIX",
+    "POINT_OBSTACLE_RADIUS_M",
+    "robot_model_path",
+]
+
+#: Folder holding the robot MJCF files and the scene.
+MODELS_DIR: Path = Path(__file__).resolve().parent.parent / "models"
+
+#: Robots that scenarios may name; each is ``models/<name>.xml``.
+ROBOT_NAMES: tuple[str, ...] = ("ddmr_xl430",)
+
+#: The scene (floor and light) that includes a robot, for ``python -m mujoco.viewer``.
+SCENE_FILE: str = "scene.xml"
+
+BASE_BODY = "base"
+BASE_FREEJOINT = "base_freejoint"
+BASE_SITE = "imu"
+GYRO_SENSOR = "gyro"
+LEFT_WHEEL_JOINT = "left_wheel"
+RIGHT_WHEEL_JOINT = "right_wheel"
+LEFT_WHEEL_GEOM = "left_wheel_tire"
+RIGHT_WHEEL_GEOM = "right_wheel_tire"
+LEFT_ACTUATOR = "left_servo"
+RIGHT_ACTUATOR = "right_servo"
+FLOOR_GEOM = "floor"
+#: Obstacle bodies and geoms are named ``obstacle_<index>``.
+OBSTACLE_PREFIX = "obstacle_"
+#: A point obstacle (``radius_m = 0``, as in paper B) is built as a thin post of this radius.
+POINT_OBSTACLE_RADIUS_M: float = 0.01
+
+
+def robot_model_path(robot: str) -> Path:
+    """Path of the MJCF file of ``robot`` (one of :data:`ROBOT_NAMES`)."""
+    return MODELS_DIR / f"{robot}.xml"
