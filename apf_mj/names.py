@@ -24,6 +24,7 @@ __all__ = [
     "LEFT_ACTUATOR",
     "RIGHT_ACTUATOR",
     "FLOOR_GEOM",
+    "GOAL_SITE",
     "OBSTACLE_PREFIX",
     "POINT_OBSTACLE_RADIUS_M",
     "robot_model_path",
@@ -49,6 +50,7 @@ RIGHT_WHEEL_GEOM = "right_wheel_tire"
 LEFT_ACTUATOR = "left_servo"
 RIGHT_ACTUATOR = "right_servo"
 FLOOR_GEOM = "floor"
+GOAL_SITE = "goal"
 #: Obstacle bodies and geoms are named ``obstacle_<index>``.
 OBSTACLE_PREFIX = "obstacle_"
 #: A point obstacle (``radius_m = 0``, as in paper B) is built as a thin post of this radius.

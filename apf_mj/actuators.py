@@ -1,0 +1,136 @@
+"""The Dynamixel XL430-W250-T velocity servo, as the simulator models it.
+
+The servo is split between the MJCF model and this module:
+
+* **Command path (here, at the control rate).** A wheel-speed command is quantised to the servo's
+  velocity unit of 0.229 rev/min and clamped to the Velocity Limit register (default 265 units,
+  about 60.7 rev/min), exactly as the Goal Velocity register would store it.
+* **Motor and loop (in MuJoCo, at the physics rate).** Each wheel has a ``general`` actuator whose
+  activation follows the command through a first-order filter (``dyntype="filterexact"``, time
+  constant :data:`SERVO_TIME_CONSTANT_S`): the finite response of the servo's internal loop. Its
+  force is ``(kv + c) * act - kv * qvel``, clamped to the stall torque: a proportional velocity
+  loop with back-EMF feed-forward. The joint carries damping ``c = stall torque / no-load speed``,
+  so the total torque obeys the motor's speed-torque line ``|tau| <= tau_stall - c * omega`` and
+  no-load speed is 57 rev/min even for a larger command. The rotor's inertia reflected through
+  the 258.5:1 gearbox is the joint's ``armature``. The ``implicitfast`` integrator treats both the
+  damping and the velocity gain implicitly, which keeps the stiff loop stable at any time step we
+  allow.
+
+Sources: ROBOTIS e-Manual for the XL430-W250-T (stall torque 1.4 N m and no-load speed 57 rev/min
+at 11.1 V, gear ratio 258.5:1, velocity unit 0.229 rev/min, Velocity Limit default 265). The rotor
+inertia is not published; :data:`ROTOR_INERTIA_KGM2` is an estimate for a motor of its size.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+
+__all__ = [
+    "VELOCITY_UNIT_RPM",
+    "VELOCITY_LIMIT_UNITS",
+    "STALL_TORQUE_NM",
+    "NO_LOAD_SPEED_RPM",
+    "GEAR_RATIO",
+    "ROTOR_INERTIA_KGM2",
+    "SERVO_TIME_CONSTANT_S",
+    "SERVO_VELOCITY_GAIN_NMS",
+    "BACK_EMF_DAMPING_NMS",
+    "REFLECTED_INERTIA_KGM2",
+    "RPM_TO_RADPS",
+    "ServoCommand",
+    "quantize_velocity",
+    "ServoParameters",
+    "servo_parameters",
+]
+
+#: Resolution of Goal Velocity / Present Velocity (rev/min per unit).
+VELOCITY_UNIT_RPM: float = 0.229
+#: Velocity Limit register default (units of :data:`VELOCITY_UNIT_RPM`), about 60.7 rev/min.
+VELOCITY_LIMIT_UNITS: int = 265
+#: Stall torque at 11.1 V (N m).
+STALL_TORQUE_NM: float = 1.4
+#: No-load speed at 11.1 V (rev/min).
+NO_LOAD_SPEED_RPM: float = 57.0
+#: Gearbox reduction.
+GEAR_RATIO: float = 258.5
+#: Estimated rotor inertia of the motor (kg m^2); see the module docstring.
+ROTOR_INERTIA_KGM2: float = 7.5e-8
+#: Time constant of the command filter standing in for the servo's internal loop (s).
+SERVO_TIME_CONSTANT_S: float = 0.015
+#: Proportional gain of the velocity loop (N m per rad/s of error).
+SERVO_VELOCITY_GAIN_NMS: float = 2.0
+
+#: rev/min -> rad/s.
+RPM_TO_RADPS: float = 2.0 * math.pi / 60.0
+#: Back-EMF as damping: stall torque over no-load speed (N m s/rad).
+BACK_EMF_DAMPING_NMS: float = STALL_TORQUE_NM / (NO_LOAD_SPEED_RPM * RPM_TO_RADPS)
+#: Rotor inertia seen at the wheel through the gearbox (kg m^2), the joint's armature.
+REFLECTED_INERTIA_KGM2: float = ROTOR_INERTIA_KGM2 * GEAR_RATIO**2
+
+_UNIT_RADPS = VELOCITY_UNIT_RPM * RPM_TO_RADPS
+
+
+@dataclass(frozen=True)
+class ServoCommand:
+    """A wheel-speed command as the servo stores it."""
+
+    units: int
+    """Goal Velocity register value (signed, units of 0.229 rev/min)."""
+    radps: float
+    """The same speed in rad/s, what the MuJoCo actuator receives as ``ctrl``."""
+
+    @property
+    def rpm(self) -> float:
+        """The same speed in rev/min."""
+        return self.units * VELOCITY_UNIT_RPM
+
+
+def quantize_velocity(radps: float, limit_units: int = VELOCITY_LIMIT_UNITS) -> ServoCommand:
+    """Quantise a wheel-speed command (rad/s) to the servo's unit and clamp it to the limit.
+
+    Rounds to the nearest unit (ties away from zero, as a register write of ``round(rpm/0.229)``
+    would) and clamps to ``±limit_units``. Non-finite input is treated as a stop command.
+    """
+    if not math.isfinite(radps):
+        return ServoCommand(0, 0.0)
+    scaled = radps / _UNIT_RADPS
+    units = int(math.floor(abs(scaled) + 0.5))
+    if units > limit_units:
+        units = limit_units
+    if scaled < 0.0:
+        units = -units
+    return ServoCommand(units, units * _UNIT_RADPS)
+
+
+@dataclass(frozen=True)
+class ServoParameters:
+    """The servo parameters as compiled into a model, read back for checks and documentation."""
+
+    stall_torque_nm: float
+    velocity_gain_nms: float
+    back_emf_damping_nms: float
+    armature_kgm2: float
+    time_constant_s: float
+    ctrl_limit_radps: float
+
+    @property
+    def no_load_speed_radps(self) -> float:
+        """Speed at which the torque envelope reaches zero (rad/s)."""
+        return self.stall_torque_nm / self.back_emf_damping_nms
+
+
+def servo_parameters(model: mujoco.MjModel, actuator_id: int) -> ServoParameters:
+    """Read the servo parameters of actuator ``actuator_id`` from a compiled model."""
+    joint_id = int(model.actuator_trnid[actuator_id, 0])
+    dof = int(model.jnt_dofadr[joint_id])
+    return ServoParameters(
+        stall_torque_nm=float(model.actuator_forcerange[actuator_id, 1]),
+        velocity_gain_nms=float(-model.actuator_biasprm[actuator_id, 2]),
+        back_emf_damping_nms=float(model.dof_damping[dof]),
+        armature_kgm2=float(model.dof_armature[dof]),
+        time_constant_s=float(model.actuator_dynprm[actuator_id, 0]),
+        ctrl_limit_radps=float(model.actuator_ctrlrange[actuator_id, 1]),
+    )

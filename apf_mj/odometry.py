@@ -1,0 +1,90 @@
+"""Dead reckoning by paper B's Eq. 9, counter-clockwise positive.
+
+Per control tick, from the wheel travel since the last tick (``dd_r``, ``dd_l``, from encoder
+count changes and the wheel circumference) and a heading change ``dtheta``::
+
+    x     += (dd_r + dd_l) / 2 * cos(theta + dtheta / 2)
+    y     += (dd_r + dd_l) / 2 * sin(theta + dtheta / 2)
+    theta += dtheta
+
+Paper B prints ``dtheta = (dd_l - dd_r) / 2L`` for a clockwise-positive heading; with theta
+counter-clockwise (as here and in MuJoCo) it is ``(dd_r - dd_l) / 2L``, 2L being the wheel
+separation. With ``heading_source="gyro"`` (the default, as paper B and the TurtleBot3 firmware
+do) ``dtheta`` is the gyro's yaw rate integrated over the tick by the trapezoid rule, which is
+not fooled by wheel slip; with ``"encoders"`` it is the encoder difference above.
+"""
+
+from __future__ import annotations
+
+import math
+
+from apf_mj.sensors import COUNTS_PER_REV, count_delta
+
+__all__ = ["HEADING_SOURCES", "Odometry"]
+
+HEADING_SOURCES: tuple[str, ...] = ("gyro", "encoders")
+
+
+class Odometry:
+    """Pose estimate ``(x_m, y_m, heading_rad)`` from encoder counts and gyro readings."""
+
+    __slots__ = (
+        "x_m", "y_m", "heading_rad", "heading_source", "_metres_per_count", "_separation_m",
+        "_bits", "_last_left", "_last_right", "_last_rate", "_use_gyro",
+    )
+
+    def __init__(
+        self,
+        wheel_radius_m: float,
+        wheel_separation_m: float,
+        heading_source: str = "gyro",
+        encoder_bits: int = 32,
+    ) -> None:
+        if heading_source not in HEADING_SOURCES:
+            raise ValueError(f"heading_source must be one of {HEADING_SOURCES}, got {heading_source!r}")
+        self.heading_source = heading_source
+        self._use_gyro = heading_source == "gyro"
+        self._metres_per_count = 2.0 * math.pi * wheel_radius_m / COUNTS_PER_REV
+        self._separation_m = wheel_separation_m
+        self._bits = encoder_bits
+        self.x_m = 0.0
+        self.y_m = 0.0
+        self.heading_rad = 0.0
+        self._last_left = 0
+        self._last_right = 0
+        self._last_rate = 0.0
+
+    def reset(
+        self, x_m: float, y_m: float, heading_rad: float,
+        left_counts: int, right_counts: int, gyro_rate_radps: float = 0.0,
+    ) -> None:
+        """Start from a known pose and the encoders' current register values."""
+        self.x_m, self.y_m, self.heading_rad = float(x_m), float(y_m), float(heading_rad)
+        self._last_left, self._last_right = int(left_counts), int(right_counts)
+        self._last_rate = float(gyro_rate_radps)
+
+    def update(
+        self, left_counts: int, right_counts: int, gyro_rate_radps: float, dt_s: float
+    ) -> tuple[float, float]:
+        """Advance by one tick; returns the wheel travel ``(dd_left_m, dd_right_m)``."""
+        bits = self._bits
+        dd_l = count_delta(left_counts, self._last_left, bits) * self._metres_per_count
+        dd_r = count_delta(right_counts, self._last_right, bits) * self._metres_per_count
+        self._last_left = left_counts
+        self._last_right = right_counts
+        if self._use_gyro:
+            dtheta = 0.5 * (gyro_rate_radps + self._last_rate) * dt_s
+        else:
+            dtheta = (dd_r - dd_l) / self._separation_m
+        self._last_rate = gyro_rate_radps
+        ds = 0.5 * (dd_r + dd_l)
+        mid = self.heading_rad + 0.5 * dtheta
+        self.x_m += ds * math.cos(mid)
+        self.y_m += ds * math.sin(mid)
+        self.heading_rad += dtheta
+        return dd_l, dd_r
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        """The estimate ``(x_m, y_m, heading_rad)``; the heading is not wrapped."""
+        return (self.x_m, self.y_m, self.heading_rad)

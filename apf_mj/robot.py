@@ -1,0 +1,162 @@
+"""Robot geometry, limits and MuJoCo handles, read from the compiled model.
+
+Nothing here is typed twice: the wheel radius, the track, the footprint and the servo limit come
+from the MJCF file, so a changed model changes the controller's kinematics and the metrics with it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from apf_mj import names
+from apf_mj.actuators import VELOCITY_LIMIT_UNITS, VELOCITY_UNIT_RPM, RPM_TO_RADPS
+
+__all__ = ["RobotHandles", "robot_handles", "footprint_radius_m"]
+
+_GEOM = mujoco.mjtObj.mjOBJ_GEOM
+_BODY = mujoco.mjtObj.mjOBJ_BODY
+_JOINT = mujoco.mjtObj.mjOBJ_JOINT
+_ACTUATOR = mujoco.mjtObj.mjOBJ_ACTUATOR
+_SENSOR = mujoco.mjtObj.mjOBJ_SENSOR
+
+
+def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
+    index = mujoco.mj_name2id(model, kind, name)
+    if index < 0:
+        raise KeyError(f"model has no {kind.name[6:].lower()} named {name!r}")
+    return int(index)
+
+
+@dataclass(frozen=True)
+class RobotHandles:
+    """Indices into MjModel/MjData arrays and the robot's geometry, in SI units."""
+
+    prefix: str
+    base_body: int
+    qpos_adr: int
+    """Start of the free joint's 7 qpos entries (x, y, z, qw, qx, qy, qz)."""
+    qvel_adr: int
+    left_qpos: int
+    right_qpos: int
+    left_dof: int
+    right_dof: int
+    left_actuator: int
+    right_actuator: int
+    gyro_adr: int
+    """Start of the 3 gyro readings in ``sensordata`` (site frame, rad/s)."""
+    robot_geoms: tuple[int, ...]
+    """Every collidable geom of the robot."""
+    wheel_radius_m: float
+    half_track_m: float
+    """Half the distance between the wheels' mid-planes (paper A's b; paper B's L)."""
+    footprint_radius_m: float
+    """Radius of the smallest circle about the base origin that holds the robot seen from above."""
+    max_wheel_radps: float
+    """The servo's velocity limit (rad/s)."""
+
+    @property
+    def wheel_separation_m(self) -> float:
+        """Distance between the wheels (paper B's 2L)."""
+        return 2.0 * self.half_track_m
+
+
+def _geom_horizontal_reach(model: mujoco.MjModel, data: mujoco.MjData, geom: int,
+                           origin: np.ndarray, rot: np.ndarray) -> float:
+    """Farthest horizontal distance of a geom's points from ``origin`` in the base frame."""
+    pos = rot.T @ (data.geom_xpos[geom] - origin)
+    mat = rot.T @ data.geom_xmat[geom].reshape(3, 3)
+    size = model.geom_size[geom]
+    gtype = int(model.geom_type[geom])
+    centre = math.hypot(pos[0], pos[1])
+    if gtype == int(mujoco.mjtGeom.mjGEOM_SPHERE):
+        return centre + size[0]
+    if gtype in (int(mujoco.mjtGeom.mjGEOM_CYLINDER), int(mujoco.mjtGeom.mjGEOM_CAPSULE)):
+        axis = mat[:, 2]
+        reach = 0.0
+        for sign in (-1.0, 1.0):
+            end = pos + sign * size[1] * axis
+            # the disc (or hemisphere) at each end reaches radius r in the horizontal plane
+            reach = max(reach, math.hypot(end[0], end[1]) + size[0])
+        if gtype == int(mujoco.mjtGeom.mjGEOM_CYLINDER):
+            # tighter bound for a disc whose axis is horizontal: r along the horizontal direction
+            # perpendicular to the axis only
+            ax = axis[:2]
+            if abs(axis[2]) < 1e-9 and np.linalg.norm(ax) > 0:
+                perp = np.array([-ax[1], ax[0]]) / np.linalg.norm(ax)
+                reach = 0.0
+                for s1 in (-1.0, 1.0):
+                    for s2 in (-1.0, 1.0):
+                        corner = pos[:2] + s1 * size[1] * ax + s2 * size[0] * perp
+                        reach = max(reach, float(np.hypot(*corner)))
+        return reach
+    if gtype == int(mujoco.mjtGeom.mjGEOM_BOX):
+        reach = 0.0
+        for sx in (-1, 1):
+            for sy in (-1, 1):
+                for sz in (-1, 1):
+                    corner = pos + mat @ (size * np.array([sx, sy, sz]))
+                    reach = max(reach, math.hypot(corner[0], corner[1]))
+        return reach
+    return centre + float(model.geom_rbound[geom])
+
+
+def footprint_radius_m(model: mujoco.MjModel, geoms: tuple[int, ...], base_body: int) -> float:
+    """Footprint radius of ``geoms`` about ``base_body``'s origin, at the model's rest pose."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    origin = data.xpos[base_body].copy()
+    rot = data.xmat[base_body].reshape(3, 3).copy()
+    return max(_geom_horizontal_reach(model, data, g, origin, rot) for g in geoms)
+
+
+def robot_handles(model: mujoco.MjModel, prefix: str = "") -> RobotHandles:
+    """Look up the robot's elements (named as in :mod:`apf_mj.names`, plus ``prefix``)."""
+    base = _id(model, _BODY, prefix + names.BASE_BODY)
+    free = _id(model, _JOINT, prefix + names.BASE_FREEJOINT)
+    left_j = _id(model, _JOINT, prefix + names.LEFT_WHEEL_JOINT)
+    right_j = _id(model, _JOINT, prefix + names.RIGHT_WHEEL_JOINT)
+    left_g = _id(model, _GEOM, prefix + names.LEFT_WHEEL_GEOM)
+    right_g = _id(model, _GEOM, prefix + names.RIGHT_WHEEL_GEOM)
+    gyro = _id(model, _SENSOR, prefix + names.GYRO_SENSOR)
+
+    # every collidable geom in the robot's subtree
+    robot_bodies = {base}
+    for body in range(model.nbody):
+        parent = body
+        while parent > 0:
+            if parent == base:
+                robot_bodies.add(body)
+                break
+            parent = int(model.body_parentid[parent])
+    geoms = tuple(
+        g for g in range(model.ngeom)
+        if int(model.geom_bodyid[g]) in robot_bodies
+        and (model.geom_contype[g] or model.geom_conaffinity[g])
+    )
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    rot = data.xmat[base].reshape(3, 3)
+    left_y = (rot.T @ (data.geom_xpos[left_g] - data.xpos[base]))[1]
+    right_y = (rot.T @ (data.geom_xpos[right_g] - data.xpos[base]))[1]
+    return RobotHandles(
+        prefix=prefix,
+        base_body=base,
+        qpos_adr=int(model.jnt_qposadr[free]),
+        qvel_adr=int(model.jnt_dofadr[free]),
+        left_qpos=int(model.jnt_qposadr[left_j]),
+        right_qpos=int(model.jnt_qposadr[right_j]),
+        left_dof=int(model.jnt_dofadr[left_j]),
+        right_dof=int(model.jnt_dofadr[right_j]),
+        left_actuator=_id(model, _ACTUATOR, prefix + names.LEFT_ACTUATOR),
+        right_actuator=_id(model, _ACTUATOR, prefix + names.RIGHT_ACTUATOR),
+        gyro_adr=int(model.sensor_adr[gyro]),
+        robot_geoms=geoms,
+        wheel_radius_m=float(model.geom_size[left_g, 0]),
+        half_track_m=float(abs(left_y - right_y) / 2.0),
+        footprint_radius_m=footprint_radius_m(model, geoms, base),
+        max_wheel_radps=VELOCITY_LIMIT_UNITS * VELOCITY_UNIT_RPM * RPM_TO_RADPS,
+    )

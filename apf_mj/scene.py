@@ -1,0 +1,225 @@
+"""The simulated world of a scenario, composed with dm_control's PyMJCF.
+
+The robot's MJCF file is the root; this module adds the arena (floor, lights, sky, cameras), a
+goal marker and one static body per obstacle through the ``dm_control.mjcf`` object model, never
+by formatting XML text. The compiled :class:`World` depends only on the robot and the obstacles'
+geometry: floor friction, the physics time step and the start pose are set on the compiled
+model and data per run (:func:`configure`), so a sweep over anything else reuses one compilation
+(:class:`WorldCache`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol
+
+import mujoco
+import numpy as np
+from dm_control import mjcf
+
+from apf_mj import names
+from apf_mj.robot import RobotHandles, robot_handles
+
+__all__ = [
+    "ObstacleLike",
+    "World",
+    "WorldCache",
+    "build_world",
+    "configure",
+    "set_start_pose",
+    "obstacle_effective_radius_m",
+]
+
+# Arena appearance (matches models/scene.xml, which is the same arena around the robot alone).
+_FLOOR_RGB1 = (0.55, 0.45, 0.4)
+_FLOOR_RGB2 = (0.5, 0.4, 0.35)
+
+
+class ObstacleLike(Protocol):
+    """What the world needs to know of an obstacle (see :class:`apf_mj.scenario.Obstacle`)."""
+
+    x_m: float
+    y_m: float
+    radius_m: float
+    height_m: float
+
+
+def obstacle_effective_radius_m(radius_m: float) -> float:
+    """Radius of the geom built for an obstacle: point obstacles become thin posts."""
+    return max(float(radius_m), names.POINT_OBSTACLE_RADIUS_M)
+
+
+@dataclass
+class World:
+    """A compiled world: its MJCF, MuJoCo model, robot handles and obstacle geometry."""
+
+    robot: str
+    mjcf_root: mjcf.RootElement
+    model: mujoco.MjModel
+    handles: RobotHandles
+    obstacle_geoms: tuple[int, ...]
+    obstacle_xy: np.ndarray
+    """Obstacle centres, shape (N, 2), m."""
+    obstacle_radius_m: np.ndarray
+    """Effective (geom) radii, shape (N,), m."""
+    floor_geom: int
+    goal_site: int
+    xml: str = field(repr=False, default="")
+
+    def to_xml(self) -> str:
+        """The compiled world as one self-contained MJCF text, with the model's current friction
+        and time step (as :func:`configure` set them), which opens in ``python -m mujoco.viewer``.
+        """
+        spec = mujoco.MjSpec.from_string(self.xml)
+        spec.option.timestep = float(self.model.opt.timestep)
+        for geom in spec.geoms:
+            gid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, geom.name)
+            if gid >= 0:
+                geom.friction = self.model.geom_friction[gid].copy()
+        return spec.to_xml()
+
+
+def build_world(
+    robot: str, obstacles: Sequence[ObstacleLike] = (), goal_xy: tuple[float, float] | None = None,
+    goal_tolerance_m: float = 0.1,
+) -> World:
+    """Compose and compile the world of ``robot`` with ``obstacles``.
+
+    ``goal_xy`` adds a visual (non-colliding) disc of radius ``goal_tolerance_m`` at the goal.
+    """
+    if robot not in names.ROBOT_NAMES:
+        raise KeyError(f"unknown robot {robot!r}; known: {', '.join(names.ROBOT_NAMES)}")
+    root = mjcf.from_path(str(names.robot_model_path(robot)))
+    root.model = f"{robot}_world"
+    _add_arena(root)
+    for index, obstacle in enumerate(obstacles):
+        radius = obstacle_effective_radius_m(obstacle.radius_m)
+        height = float(obstacle.height_m)
+        body = root.worldbody.add(
+            "body", name=f"{names.OBSTACLE_PREFIX}{index}",
+            pos=[float(obstacle.x_m), float(obstacle.y_m), height / 2.0],
+        )
+        body.add(
+            "geom", name=f"{names.OBSTACLE_PREFIX}{index}", type="cylinder",
+            size=[radius, height / 2.0], rgba=[0.8, 0.25, 0.2, 1.0], condim=3,
+            friction=[0.6, 0.005, 0.0001],
+        )
+    gx, gy = goal_xy if goal_xy is not None else (0.0, 0.0)
+    root.worldbody.add(
+        "site", name=names.GOAL_SITE, type="cylinder", pos=[gx, gy, 0.0005],
+        size=[float(goal_tolerance_m), 0.0005], rgba=[0.1, 0.8, 0.2, 0.35 if goal_xy else 0.0],
+    )
+    xml = root.to_xml_string()
+    assets = root.get_assets()
+    model = mujoco.MjModel.from_xml_string(xml, assets)
+    handles = robot_handles(model)
+    obstacle_geoms = tuple(
+        mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{names.OBSTACLE_PREFIX}{i}")
+        for i in range(len(obstacles))
+    )
+    return World(
+        robot=robot,
+        mjcf_root=root,
+        model=model,
+        handles=handles,
+        obstacle_geoms=obstacle_geoms,
+        obstacle_xy=np.array([[o.x_m, o.y_m] for o in obstacles], dtype=float).reshape(-1, 2),
+        obstacle_radius_m=np.array(
+            [obstacle_effective_radius_m(o.radius_m) for o in obstacles], dtype=float
+        ),
+        floor_geom=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, names.FLOOR_GEOM),
+        goal_site=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, names.GOAL_SITE),
+        xml=xml,
+    )
+
+
+def _add_arena(root: mjcf.RootElement) -> None:
+    """Floor, lights, sky and a headlight, as in models/scene.xml."""
+    root.visual.headlight.diffuse = [0.6, 0.6, 0.6]
+    root.visual.headlight.ambient = [0.3, 0.3, 0.3]
+    root.visual.headlight.specular = [0.0, 0.0, 0.0]
+    root.visual.get_children("global").offwidth = 1920
+    root.visual.get_children("global").offheight = 1080
+    root.asset.add(
+        "texture", name="skybox", type="skybox", builtin="gradient", rgb1=[0.3, 0.5, 0.7],
+        rgb2=[0.0, 0.0, 0.0], width=512, height=3072,
+    )
+    texture = root.asset.add(
+        "texture", name="floor_texture", type="2d", builtin="checker", mark="edge",
+        rgb1=list(_FLOOR_RGB1), rgb2=list(_FLOOR_RGB2), markrgb=[0.8, 0.8, 0.8],
+        width=300, height=300,
+    )
+    material = root.asset.add(
+        "material", name="floor_material", texture=texture, texuniform=True,
+        texrepeat=[4, 4], reflectance=0.05,
+    )
+    root.worldbody.add("light", name="sun", pos=[0, 0, 3], dir=[0, 0, -1], directional=True)
+    root.worldbody.add(
+        "geom", name=names.FLOOR_GEOM, type="plane", size=[0, 0, 0.05], material=material,
+        friction=[1.0, 0.005, 0.0001],
+    )
+
+
+def configure(world: World, friction: float, physics_dt_s: float) -> None:
+    """Set the per-run physical parameters on the compiled model (no recompilation).
+
+    ``friction`` is the sliding friction between the wheels and the floor: the wheel geoms have
+    contact priority, so their coefficient is the one MuJoCo uses; the floor gets the same value
+    for anything else that touches it.
+    """
+    model = world.model
+    h = world.handles
+    for name in (names.LEFT_WHEEL_GEOM, names.RIGHT_WHEEL_GEOM):
+        geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, h.prefix + name)
+        model.geom_friction[geom, 0] = friction
+    model.geom_friction[world.floor_geom, 0] = friction
+    model.opt.timestep = physics_dt_s
+
+
+def set_start_pose(world: World, data: mujoco.MjData, x_m: float, y_m: float,
+                   heading_rad: float) -> None:
+    """Reset ``data`` and place the robot at rest at the start pose, settled on the floor."""
+    model = world.model
+    mujoco.mj_resetData(model, data)
+    adr = world.handles.qpos_adr
+    data.qpos[adr] = x_m
+    data.qpos[adr + 1] = y_m
+    data.qpos[adr + 3] = math.cos(heading_rad / 2.0)
+    data.qpos[adr + 4] = 0.0
+    data.qpos[adr + 5] = 0.0
+    data.qpos[adr + 6] = math.sin(heading_rad / 2.0)
+    mujoco.mj_forward(model, data)
+
+
+class WorldCache:
+    """Compiled worlds keyed by what needs a recompilation (robot and obstacle geometry).
+
+    Owned by the caller (a sweep worker keeps one), so there is no module-level state.
+    """
+
+    def __init__(self, max_size: int = 8) -> None:
+        self._worlds: dict[tuple, World] = {}
+        self._max_size = max_size
+
+    def get(self, robot: str, obstacles: Sequence[ObstacleLike],
+            goal_xy: tuple[float, float], goal_tolerance_m: float) -> World:
+        """The world for these inputs, compiled once."""
+        key = (
+            robot,
+            tuple((o.x_m, o.y_m, o.radius_m, o.height_m) for o in obstacles),
+            tuple(goal_xy),
+            goal_tolerance_m,
+        )
+        world = self._worlds.get(key)
+        if world is None:
+            if len(self._worlds) >= self._max_size:
+                self._worlds.pop(next(iter(self._worlds)))
+            world = build_world(robot, obstacles, goal_xy, goal_tolerance_m)
+            self._worlds[key] = world
+        return world
+
+    def __len__(self) -> int:
+        return len(self._worlds)

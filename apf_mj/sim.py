@@ -1,0 +1,308 @@
+"""The closed loop: sensors -> odometry (Eq. 9) -> policy -> servos -> MuJoCo, per control tick.
+
+One control tick reads the encoders and the gyro, advances the odometry, asks the policy (a
+potential-field controller, or a fixed open-loop command for ``apf-mj drive``) for wheel speeds,
+quantises them as the servo does, and advances the physics by ``ctrl_dt_s`` in one ``mj_step``
+call. Ground truth is read only to record the trace and to measure the run. Near an obstacle the
+physics is stepped one step at a time so that no robot-obstacle contact is missed between ticks.
+
+The trace is a preallocated array with one row per tick (:data:`TRACE_COLUMNS`), so the loop does
+not allocate as it runs.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import NamedTuple, Protocol
+
+import mujoco
+import numpy as np
+
+from apf_mj.actuators import RPM_TO_RADPS, VELOCITY_UNIT_RPM, quantize_velocity
+from apf_mj.metrics import ContactMonitor, clearance_m, path_length_m, true_pose, wrap_angle
+from apf_mj.odometry import Odometry
+from apf_mj.scene import World, configure, set_start_pose
+from apf_mj.sensors import Gyro, encoder_counts
+
+__all__ = [
+    "TRACE_COLUMNS",
+    "MODE_CODES",
+    "LoopConfig",
+    "PolicyOutput",
+    "Policy",
+    "ConstantWheelPolicy",
+    "Trace",
+    "LoopResult",
+    "run_loop",
+]
+
+TRACE_COLUMNS: tuple[str, ...] = (
+    "t_s",
+    "x_m", "y_m", "heading_rad",
+    "est_x_m", "est_y_m", "est_heading_rad",
+    "v_cmd_mps", "omega_cmd_radps",
+    "left_cmd_rpm", "right_cmd_rpm",
+    "left_rpm", "right_rpm",
+    "left_counts", "right_counts",
+    "gyro_radps",
+    "force_x", "force_y",
+    "goal_distance_m", "clearance_m",
+    "mode",
+)
+"""Columns of :attr:`Trace.data`: true pose, estimate, commands (v, omega and per-wheel rpm as
+sent to the servo), measured wheel speed (Present Velocity, rpm), encoder registers, gyro reading,
+field force, true goal distance and clearance, and the controller mode code."""
+
+#: Controller modes as stored in the trace's ``mode`` column.
+MODE_CODES: dict[str, int] = {"open_loop": 0, "drive": 1, "escape": 2, "arrived": 3}
+
+_COL = {name: i for i, name in enumerate(TRACE_COLUMNS)}
+_PRESENT_VELOCITY_UNIT_RADPS = VELOCITY_UNIT_RPM * RPM_TO_RADPS
+_RADPS_TO_RPM = 1.0 / RPM_TO_RADPS
+
+
+@dataclass(frozen=True)
+class LoopConfig:
+    """Everything a run needs besides the world and the policy."""
+
+    duration_s: float
+    physics_dt_s: float = 0.002
+    ctrl_dt_s: float = 0.02
+    friction: float = 1.0
+    seed: int = 0
+    heading_source: str = "gyro"
+    gyro_noise_std_radps: float = 0.002
+    gyro_bias_radps: float = 0.0
+    encoder_bits: int = 32
+    encoder_offset_counts: tuple[int, int] = (0, 0)
+    """Register values of the (left, right) encoders at the start (tests use it near a wrap)."""
+    start: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    goal_xy: tuple[float, float] | None = None
+    settle_s: float = 1.0
+    """After the policy reports arrival, the loop runs until the wheels stop, at most this long."""
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control tick."""
+        return max(1, round(self.ctrl_dt_s / self.physics_dt_s))
+
+
+class PolicyOutput(NamedTuple):
+    """What a policy returns each tick."""
+
+    left_radps: float
+    right_radps: float
+    v_mps: float
+    omega_radps: float
+    force_x: float = math.nan
+    force_y: float = math.nan
+    mode: int = 0
+    events: tuple[str, ...] = ()
+    done: bool = False
+
+
+class Policy(Protocol):
+    """Turns the odometry estimate into wheel-speed commands; never sees ground truth."""
+
+    def reset(self) -> None:
+        """Forget all state; called before a run."""
+
+    def __call__(self, t_s: float, x_m: float, y_m: float, heading_rad: float) -> PolicyOutput:
+        """Commands for the estimate ``(x_m, y_m, heading_rad)`` at time ``t_s``."""
+
+
+@dataclass
+class ConstantWheelPolicy:
+    """Open loop: the same wheel speeds (rad/s) every tick, as ``apf-mj drive`` uses."""
+
+    left_radps: float
+    right_radps: float
+    wheel_radius_m: float
+    half_track_m: float
+
+    def reset(self) -> None:
+        """Nothing to reset."""
+
+    def __call__(self, t_s: float, x_m: float, y_m: float, heading_rad: float) -> PolicyOutput:
+        r, b = self.wheel_radius_m, self.half_track_m
+        v = 0.5 * r * (self.right_radps + self.left_radps)
+        omega = 0.5 * r * (self.right_radps - self.left_radps) / b
+        return PolicyOutput(self.left_radps, self.right_radps, v, omega)
+
+
+@dataclass
+class Trace:
+    """One row per control tick (columns :data:`TRACE_COLUMNS`) and the events seen."""
+
+    data: np.ndarray
+    events: list[tuple[float, str]] = field(default_factory=list)
+
+    def __getitem__(self, column: str) -> np.ndarray:
+        return self.data[:, _COL[column]]
+
+    def __len__(self) -> int:
+        return int(self.data.shape[0])
+
+
+@dataclass
+class LoopResult:
+    """The trace and the measured quantities of one run."""
+
+    trace: Trace
+    measures: dict
+    """Ground-truth measures (see :func:`run_loop`)."""
+
+
+def run_loop(
+    world: World,
+    config: LoopConfig,
+    policy: Policy,
+    data: mujoco.MjData | None = None,
+    on_tick: Callable[[int], None] | None = None,
+) -> LoopResult:
+    """Run one closed loop from ``config.start`` for at most ``config.duration_s``.
+
+    Returns the trace and a dict of measures: ``true_pose``, ``odometry_pose``,
+    ``odometry_error_m``, ``heading_error_rad``, ``path_length_m``, ``encoder_path_length_m``,
+    ``min_clearance_m``, ``collisions``, ``first_collision_time_s``, ``max_wheel_rpm``,
+    ``arrived``, ``arrival_time_s``, ``sim_time_s``, ``wall_time_s``, ``real_time_factor``,
+    ``failure`` (None, or ``{"code", "text"}``) and ``mujoco_warnings``.
+    """
+    wall_start = time.perf_counter()
+    model = world.model
+    h = world.handles
+    configure(world, config.friction, config.physics_dt_s)
+    if data is None:
+        data = mujoco.MjData(model)
+    set_start_pose(world, data, *config.start)
+    policy.reset()
+
+    rng = np.random.Generator(np.random.PCG64(config.seed))
+    gyro = Gyro(config.gyro_noise_std_radps, config.gyro_bias_radps, rng)
+    bits = config.encoder_bits
+    off_l, off_r = config.encoder_offset_counts
+    odom = Odometry(h.wheel_radius_m, h.wheel_separation_m, config.heading_source, bits)
+    qpos, qvel, sensordata, ctrl = data.qpos, data.qvel, data.sensordata, data.ctrl
+    lq, rq, ld, rd = h.left_qpos, h.right_qpos, h.left_dof, h.right_dof
+    la, ra = h.left_actuator, h.right_actuator
+    gyro_z = h.gyro_adr + 2
+    qa = h.qpos_adr
+    rate0 = gyro.read(float(sensordata[gyro_z]))
+    odom.reset(*config.start, encoder_counts(qpos[lq], bits, off_l),
+               encoder_counts(qpos[rq], bits, off_r), rate0)
+
+    nsub = config.substeps
+    ctrl_dt = nsub * config.physics_dt_s
+    n_ticks = int(math.floor(config.duration_s / ctrl_dt + 1e-9))
+    buffer = np.full((n_ticks + 1, len(TRACE_COLUMNS)), np.nan)
+    events: list[tuple[float, str]] = []
+
+    obstacle_xy, obstacle_r = world.obstacle_xy, world.obstacle_radius_m
+    footprint = h.footprint_radius_m
+    monitor = ContactMonitor(model, h.robot_geoms, world.obstacle_geoms)
+    # within this gap the physics is stepped one step at a time so no contact goes unseen
+    fine_margin = 0.3 * ctrl_dt + 0.02
+    gx, gy = config.goal_xy if config.goal_xy is not None else (math.nan, math.nan)
+    warning_number = data.warning.number
+    quantize = quantize_velocity
+    unit = _PRESENT_VELOCITY_UNIT_RADPS
+
+    min_clear = math.inf
+    failure: dict | None = None
+    arrived_at: float | None = None
+    rate_prev = rate0
+    row = 0
+    t = 0.0
+    for row in range(n_ticks + 1):
+        t = row * ctrl_dt
+        # --- sense (what the robot's own sensors report) ---
+        cl = encoder_counts(qpos[lq], bits, off_l)
+        cr = encoder_counts(qpos[rq], bits, off_r)
+        rate = gyro.read(float(sensordata[gyro_z])) if row else rate_prev
+        if row:
+            odom.update(cl, cr, rate, ctrl_dt)
+        ex, ey, eth = odom.x_m, odom.y_m, odom.heading_rad
+        # --- decide ---
+        out = policy(t, ex, ey, eth)
+        cmd_l = quantize(out.left_radps)
+        cmd_r = quantize(out.right_radps)
+        ctrl[la] = cmd_l.radps
+        ctrl[ra] = cmd_r.radps
+        for text in out.events:
+            events.append((t, text))
+        # --- measure (ground truth) ---
+        x, y = float(qpos[qa]), float(qpos[qa + 1])
+        yaw = math.atan2(
+            2.0 * (qpos[qa + 3] * qpos[qa + 6] + qpos[qa + 4] * qpos[qa + 5]),
+            1.0 - 2.0 * (qpos[qa + 5] ** 2 + qpos[qa + 6] ** 2),
+        )
+        clear = clearance_m(x, y, footprint, obstacle_xy, obstacle_r)
+        if clear < min_clear:
+            min_clear = clear
+        wl, wr = float(qvel[ld]), float(qvel[rd])
+        buffer[row] = (
+            t, x, y, yaw, ex, ey, eth, out.v_mps, out.omega_radps,
+            cmd_l.rpm, cmd_r.rpm,
+            round(wl / unit) * VELOCITY_UNIT_RPM, round(wr / unit) * VELOCITY_UNIT_RPM,
+            cl, cr, rate, out.force_x, out.force_y,
+            math.hypot(gx - x, gy - y), clear, out.mode,
+        )
+        if on_tick is not None:
+            on_tick(row)
+        if out.done and arrived_at is None:
+            arrived_at = t
+        if arrived_at is not None and (
+            (abs(wl) < 0.01 and abs(wr) < 0.01) or t - arrived_at >= config.settle_s
+        ):
+            break
+        if row == n_ticks:
+            break
+        # --- act ---
+        if clear < fine_margin:
+            for k in range(nsub):
+                mujoco.mj_step(model, data)
+                if monitor.check(data, t + (k + 1) * config.physics_dt_s):
+                    events.append((float(data.time), "collision"))
+        else:
+            mujoco.mj_step(model, data, nsub)
+        if warning_number.any():
+            failure = _warning_failure(data)
+            break
+        if not (abs(qpos[qa + 2]) < 1.0 and math.isfinite(x)):
+            failure = {"code": "left_floor", "text": "the robot left the floor"}
+            break
+    rows = row + 1
+    trace = Trace(buffer[:rows].copy(), events)
+    wall = time.perf_counter() - wall_start
+
+    tx, ty, tyaw = true_pose(data, h)
+    measures = {
+        "true_pose": [tx, ty, tyaw],
+        "odometry_pose": [odom.x_m, odom.y_m, wrap_angle(odom.heading_rad)],
+        "odometry_error_m": math.hypot(odom.x_m - tx, odom.y_m - ty),
+        "heading_error_rad": wrap_angle(odom.heading_rad - tyaw),
+        "path_length_m": path_length_m(trace.data[:, 1:3]),
+        "estimated_path_length_m": path_length_m(trace.data[:, 4:6]),
+        "min_clearance_m": None if math.isinf(min_clear) else float(min_clear),
+        "collisions": monitor.collisions,
+        "first_collision_time_s": monitor.first_collision_time_s,
+        "max_wheel_rpm": float(np.max(np.abs(trace.data[:, 11:13]))) if rows else 0.0,
+        "arrived": arrived_at is not None,
+        "arrival_time_s": arrived_at,
+        "sim_time_s": float(data.time),
+        "wall_time_s": wall,
+        "real_time_factor": float(data.time) / wall if wall > 0 else math.inf,
+        "failure": failure,
+        "mujoco_warnings": int(warning_number.sum()),
+    }
+    return LoopResult(trace, measures)
+
+
+def _warning_failure(data: mujoco.MjData) -> dict:
+    kinds = [
+        mujoco.mjtWarning(i).name for i, n in enumerate(data.warning.number) if n
+    ]
+    return {"code": "physics_warning", "text": "MuJoCo warned: " + ", ".join(kinds)}
