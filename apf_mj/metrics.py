@@ -55,7 +55,8 @@ def clearance_m(x_m: float, y_m: float, footprint_radius_m: float, obstacle_xy: 
     if n <= 8:
         best = math.inf
         for i in range(n):
-            gap = math.hypot(x_m - obstacle_xy[i, 0], y_m - obstacle_xy[i, 1]) - obstacle_radius_m[i]
+            gap = math.hypot(x_m - obstacle_xy[i, 0], y_m - obstacle_xy[i, 1])
+            gap -= obstacle_radius_m[i]
             if gap < best:
                 best = gap
         return float(best - footprint_radius_m)

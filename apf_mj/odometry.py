@@ -41,7 +41,9 @@ class Odometry:
         encoder_bits: int = 32,
     ) -> None:
         if heading_source not in HEADING_SOURCES:
-            raise ValueError(f"heading_source must be one of {HEADING_SOURCES}, got {heading_source!r}")
+            raise ValueError(
+                f"heading_source must be one of {HEADING_SOURCES}, got {heading_source!r}"
+            )
         self.heading_source = heading_source
         self._use_gyro = heading_source == "gyro"
         self._metres_per_count = 2.0 * math.pi * wheel_radius_m / COUNTS_PER_REV

@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from apf_mj import names
-from apf_mj.actuators import VELOCITY_LIMIT_UNITS, VELOCITY_UNIT_RPM, RPM_TO_RADPS
+from apf_mj.actuators import RPM_TO_RADPS, VELOCITY_LIMIT_UNITS, VELOCITY_UNIT_RPM
 
 __all__ = ["RobotHandles", "robot_handles", "footprint_radius_m"]
 

@@ -1,0 +1,174 @@
+"""The ``apf-mj`` command line: ``run``, ``drive`` and ``bench``.
+
+Exit status: 0 success (goal reached without collision, or a drive that completed), 1 a run
+that did not reach its goal or collided or diverged, 2 invalid input (one message on stderr
+naming the file or option, the key and what was expected; nothing is written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Sequence
+
+__all__ = ["main", "build_parser"]
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_USAGE = 2
+
+
+class UsageError(Exception):
+    """A user mistake on the command line."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line and exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
+
+
+def _finite_float(what: str, positive: bool = False, non_negative: bool = False):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+        if positive and value <= 0:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+        if non_negative and value < 0:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+        return value
+
+    parse.__name__ = what
+    return parse
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if not 0 <= value < 2**32:
+        raise argparse.ArgumentTypeError(f"expected an integer in [0, 2**32), got {text!r}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``apf-mj``."""
+    from apf_mj import names
+
+    parser = _Parser(prog="apf-mj", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    run = sub.add_parser("run", help="run a scenario's closed loop and write its summary")
+    run.add_argument("scenario", help="scenario file (TOML)")
+    run.add_argument("--out", required=True, help="output folder")
+    run.add_argument("--seed", type=_seed, default=None, help="noise seed (overrides the file)")
+    run.add_argument("--set", dest="overrides", action="append", default=[],
+                     metavar="KEY=VALUE", help="override a scenario key (dotted), repeatable")
+
+    drive = sub.add_parser("drive", help="open-loop drive test at fixed wheel speeds")
+    drive.add_argument("--robot", default=names.ROBOT_NAMES[0], choices=names.ROBOT_NAMES)
+    drive.add_argument("--rpm", nargs=2, required=True, metavar=("LEFT", "RIGHT"),
+                       type=_finite_float("a number (rev/min)"))
+    drive.add_argument("--duration-s", required=True, type=_finite_float("a number > 0",
+                                                                          positive=True))
+    drive.add_argument("--floor-friction", default=1.0,
+                       type=_finite_float("a number in (0, 5]", positive=True))
+    drive.add_argument("--seed", type=_seed, default=0)
+    drive.add_argument("--heading-source", choices=("gyro", "encoders"), default="gyro")
+    drive.add_argument("--physics-dt-s", default=0.002,
+                       type=_finite_float("a number in (0, 0.01]", positive=True))
+    drive.add_argument("--ctrl-dt-s", default=0.02,
+                       type=_finite_float("a number in (0, 1]", positive=True))
+    drive.add_argument("--gyro-noise-std-radps", default=0.002,
+                       type=_finite_float("a number >= 0", non_negative=True))
+    drive.add_argument("--gyro-bias-radps", default=0.0, type=_finite_float("a number"))
+    drive.add_argument("--out", required=True, help="output folder")
+
+    bench = sub.add_parser("bench", help="closed loop against raw mj_step, side by side")
+    bench.add_argument("--scenario", default=None, help="scenario file (default: paper B env 4)")
+    bench.add_argument("--repeats", type=int, default=5)
+    bench.add_argument("--json", default=None, help="also write the figures to this file")
+    return parser
+
+
+def _check_drive(args: argparse.Namespace) -> None:
+    if args.floor_friction > 5:
+        raise UsageError(f"apf-mj drive: --floor-friction: expected a number in (0, 5], "
+                         f"got {args.floor_friction!r}")
+    if args.duration_s > 3600:
+        raise UsageError(f"apf-mj drive: --duration-s: expected a number in (0, 3600], "
+                         f"got {args.duration_s!r}")
+    if args.physics_dt_s > 0.01:
+        raise UsageError(f"apf-mj drive: --physics-dt-s: expected a number in (0, 0.01], "
+                         f"got {args.physics_dt_s!r}")
+    ratio = args.ctrl_dt_s / args.physics_dt_s
+    if args.ctrl_dt_s > 1 or abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+        raise UsageError("apf-mj drive: --ctrl-dt-s: expected a multiple of --physics-dt-s "
+                         f"of at most 1 s, got {args.ctrl_dt_s!r}")
+
+
+def _cmd_drive(args: argparse.Namespace) -> int:
+    from apf_mj.drive import drive
+    from apf_mj.io import prepare_output_dir, write_json_atomic
+
+    _check_drive(args)
+    out = prepare_output_dir(args.out)
+    result = drive(
+        args.robot, args.rpm[0], args.rpm[1], args.duration_s, friction=args.floor_friction,
+        seed=args.seed, heading_source=args.heading_source, physics_dt_s=args.physics_dt_s,
+        ctrl_dt_s=args.ctrl_dt_s, gyro_noise_std_radps=args.gyro_noise_std_radps,
+        gyro_bias_radps=args.gyro_bias_radps,
+    )
+    s = result.summary
+    write_json_atomic(out / "summary.json", s)
+    tx, ty, tth = s["true_pose"]
+    ox, oy, oth = s["odometry_pose"]
+    slip = "n/a" if s["slip_ratio"] is None else f"{s['slip_ratio']:.3f}"
+    print(
+        f"drive {args.robot} {s['commanded_rpm'][0]:.2f}/{s['commanded_rpm'][1]:.2f} rpm "
+        f"{s['sim_time_s']:.2f} s on mu={args.floor_friction:g}: true ({tx:.3f}, {ty:.3f}, "
+        f"{tth:.3f}) odometry ({ox:.3f}, {oy:.3f}, {oth:.3f}) error {s['odometry_error_m']:.4f} m "
+        f"slip {slip} rtf {s['real_time_factor']:.0f}x -> {out / 'summary.json'}"
+    )
+    return EXIT_FAILED if s["failure"] else EXIT_OK
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from apf_mj.runner import run_command
+
+    return run_command(args.scenario, args.out, args.seed, args.overrides)
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from apf_mj.bench import bench_command
+
+    return bench_command(args.scenario, args.repeats, args.json)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``apf-mj`` console script; returns the exit status."""
+    from apf_mj.io import OutputError
+    from apf_mj.scenario import ScenarioError
+
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        handler = {"run": _cmd_run, "drive": _cmd_drive, "bench": _cmd_bench}[args.command]
+        return handler(args)
+    except (UsageError, ScenarioError, OutputError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,64 @@
+"""Writing run outputs safely: atomic files and output folders checked before any work."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+__all__ = ["OutputError", "prepare_output_dir", "write_json_atomic", "json_ready"]
+
+
+class OutputError(Exception):
+    """An output folder or file that cannot be written (a user error: exit status 2)."""
+
+
+def prepare_output_dir(path: str | os.PathLike[str], option: str = "--out") -> Path:
+    """Check that ``path`` can hold outputs, creating it; raise :class:`OutputError` if not.
+
+    Called before any simulation time is spent so a bad folder fails fast.
+    """
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{option}: expected a folder, got the file {str(out)!r}")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-", delete=True)
+        probe.close()
+    except OSError as error:
+        raise OutputError(
+            f"{option}: expected a writable folder, got {str(out)!r} ({error.strerror})"
+        ) from None
+    return out
+
+
+def json_ready(value: Any) -> Any:
+    """Convert numpy scalars and non-finite floats so the value is strict JSON."""
+    if isinstance(value, dict):
+        return {str(k): json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v) for v in value]
+    if hasattr(value, "item") and not isinstance(value, (str, bytes)):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def write_json_atomic(path: str | os.PathLike[str], payload: Any) -> None:
+    """Write ``payload`` as indented JSON to ``path`` via a temporary file and a rename."""
+    target = Path(path)
+    text = json.dumps(json_ready(payload), indent=2, sort_keys=False, allow_nan=False) + "\n"
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

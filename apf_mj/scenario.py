@@ -1,0 +1,951 @@
+"""Scenario files: the TOML schema, its validation with one-line messages, and dotted overrides.
+
+A scenario is a TOML file describing one run: which robot, where it starts, where the goal is,
+the floor, the obstacles known a priori, the controller and its gains, the simulation rates, the
+sensor noise and (for the pytest plugin) what the run is expected to achieve. Units are part of
+every key name. Example::
+
+    name = "paper-b-env4"
+    robot = "ddmr_xl430"        # one of apf_mj.names.ROBOT_NAMES
+    seed = 0
+    duration_s = 120.0          # the run ends, not reached, after this
+    [start]
+    x_m = 0.0
+    y_m = 0.0
+    heading_rad = 0.0
+    [goal]
+    x_m = 1.5
+    y_m = 0.0
+    tolerance_m = 0.1
+    [floor]
+    friction = 1.0
+    [controller]
+    kind = "apf_force"          # selects the parameter set; its keys sit flat in this table
+    k_att = 1.0
+    [[obstacles]]               # repeatable
+    x_m = 0.2
+    y_m = 0.0
+    radius_m = 0.0              # 0: a point obstacle, as in paper B
+    [sim]
+    physics_dt_s = 0.002
+    ctrl_dt_s = 0.02            # an integer multiple of physics_dt_s
+    [sensors]
+    heading_source = "gyro"     # or "encoders"
+    [expect]                    # only read by the pytest plugin
+    reached = true
+    seeds = [0, 1, 2]
+
+Only ``name``, ``robot``, ``duration_s``, ``goal.x_m`` and ``goal.y_m`` are required; every other
+key has a default. :func:`describe_keys` lists every key with its default, its description and
+its accepted range (durations in (0, 3600] s, positions within +-1000 m, at most 1000
+obstacles, ...).
+
+Validation is strict. Unknown keys (at any level), missing required keys, wrong types (a bool is
+not a number; an integer is accepted where a float is expected, but a float is never accepted
+where an integer is), NaN and infinities, and out-of-range values are all errors. A start or goal
+inside an obstacle and a control period that is not an integer multiple of the physics step are
+errors too. Every error is a :class:`ScenarioError` whose message is one line::
+
+    <source>: <dotted.key>: expected <what>, got <value>
+
+for instance ``env4.toml: controller.k_att: expected a finite number > 0, got -1.0``. Items of
+``[[obstacles]]`` are written ``obstacles[<i>].x_m`` (counted from 0).
+
+Overrides (``apf-mj run --set KEY=VALUE``) are strings ``dotted.key=value``. The value is read as
+a TOML value (``2``, ``1.5``, ``true``, ``"text"``, ``[0, 1]``, ``{x_m = 1, y_m = 0}``) and, when
+that fails, taken as a bare string, so ``robot=ddmr_xl430`` works (quote strings that look like
+TOML values: ``name='"true"'``). Array-of-table items are addressed by index:
+``obstacles.1.x_m=0.3``; the index one past the last item appends a new item. Overrides are
+applied in order to the raw data before validation, then the whole scenario is validated as if it
+had been written in the file; an error caused by an override names it in its source, e.g.
+``env4.toml (--set controller.k_att=abc): controller.k_att: expected ..., got 'abc'``.
+
+Adding a key is one field declaration with :func:`_key` (default, description, range). Adding a
+controller kind is one parameter dataclass plus one field of :class:`ControllerConfig` named after
+the kind; :data:`CONTROLLER_KINDS` is derived from those fields.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import difflib
+import json
+import math
+import os
+import re
+import sys
+import types
+from collections.abc import Mapping, Sequence
+from dataclasses import MISSING, dataclass, field
+from pathlib import Path
+from typing import Any, Union, get_args, get_origin, get_type_hints
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+from apf_mj.names import POINT_OBSTACLE_RADIUS_M, ROBOT_NAMES
+
+__all__ = [
+    "CONTROLLER_KINDS",
+    "HEADING_SOURCES",
+    "ApfForceParams",
+    "ControllerConfig",
+    "Expect",
+    "Floor",
+    "Goal",
+    "Obstacle",
+    "Pose2",
+    "Scenario",
+    "ScenarioError",
+    "SensorConfig",
+    "SimConfig",
+    "describe_keys",
+    "load_scenario",
+    "parse_scenario",
+    "scenario_from_dict",
+]
+
+#: Accepted values of ``sensors.heading_source``.
+HEADING_SOURCES: tuple[str, ...] = ("gyro", "encoders")
+
+_POSITION_LIMIT_M = 1000
+_MAX_OBSTACLES = 1000
+_SEED_MAX = 2**32 - 1
+#: Relative tolerance of the "ctrl_dt_s is an integer multiple of physics_dt_s" check.
+_MULTIPLE_RTOL = 1e-9
+#: Key of the :class:`_Spec` in a dataclass field's metadata.
+_SPEC = "apf_mj.scenario.spec"
+#: Longest ``repr`` of a value quoted in an error message.
+_MAX_REPR = 80
+_REQUIRED: Any = MISSING
+
+
+class ScenarioError(Exception):
+    """One clear user-facing message: '<file>: <dotted.key>: expected <what>, got <value>'.
+
+    The parts are kept as attributes: ``source`` (file path, possibly followed by the override
+    that caused the error), ``key`` (dotted key, ``""`` for file-level errors), ``expected``,
+    ``got`` and ``line`` (the line in the file, for TOML syntax and encoding errors, else None).
+    """
+
+    def __init__(
+        self, source: str, key: str, expected: str, got: str, line: int | None = None
+    ) -> None:
+        super().__init__(source, key, expected, got, line)
+        self.source = source
+        self.key = key
+        self.expected = expected
+        self.got = got
+        self.line = line
+        #: Further keys the error is about (cross-field checks); used to attribute overrides.
+        self.related: tuple[str, ...] = ()
+
+    @property
+    def message(self) -> str:
+        """The one-line message."""
+        where = self.source if self.line is None else f"{self.source}:{self.line}"
+        head = f"{where}: {self.key}" if self.key else where
+        return f"{head}: expected {self.expected}, got {self.got}"
+
+    def __str__(self) -> str:
+        return self.message
+
+
+# --------------------------------------------------------------------------------------------
+# Field specs: one declaration per key (default, description, range)
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Spec:
+    """Constraints and description of one scenario key (kept in the field's metadata)."""
+
+    doc: str
+    gt: float | None = None
+    ge: float | None = None
+    lt: float | None = None
+    le: float | None = None
+    choices: tuple[str, ...] = ()
+    nonempty: bool = False
+    max_items: int | None = None
+    unique: bool = False
+
+
+def _key(
+    default: Any,
+    doc: str,
+    *,
+    gt: float | None = None,
+    ge: float | None = None,
+    lt: float | None = None,
+    le: float | None = None,
+    choices: tuple[str, ...] = (),
+    nonempty: bool = False,
+    max_items: int | None = None,
+    unique: bool = False,
+) -> Any:
+    """Declare a scenario key: a dataclass field carrying its description and constraints.
+
+    The field's type annotation gives the key's type; ``gt``/``ge``/``lt``/``le`` bound numbers
+    (and the items of integer arrays), ``choices`` lists accepted strings, ``max_items`` bounds
+    arrays, ``unique`` forbids repeated array items.
+    """
+    spec = _Spec(
+        doc=doc,
+        gt=gt,
+        ge=ge,
+        lt=lt,
+        le=le,
+        choices=choices,
+        nonempty=nonempty,
+        max_items=max_items,
+        unique=unique,
+    )
+    return field(default=default, metadata={_SPEC: spec})
+
+
+# --------------------------------------------------------------------------------------------
+# The schema
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Pose2:
+    """``[start]``: a planar pose in the world frame."""
+
+    x_m: float = _key(
+        0.0, "Start x position in the world frame.", ge=-_POSITION_LIMIT_M, le=_POSITION_LIMIT_M
+    )
+    y_m: float = _key(
+        0.0, "Start y position in the world frame.", ge=-_POSITION_LIMIT_M, le=_POSITION_LIMIT_M
+    )
+    heading_rad: float = _key(0.0, "Start heading, counter-clockwise from the world x axis.")
+
+
+@dataclass(frozen=True)
+class Goal:
+    """``[goal]``: where the robot should go and how close counts as reached."""
+
+    x_m: float = _key(
+        _REQUIRED,
+        "Goal x position in the world frame.",
+        ge=-_POSITION_LIMIT_M,
+        le=_POSITION_LIMIT_M,
+    )
+    y_m: float = _key(
+        _REQUIRED,
+        "Goal y position in the world frame.",
+        ge=-_POSITION_LIMIT_M,
+        le=_POSITION_LIMIT_M,
+    )
+    tolerance_m: float = _key(
+        0.1,
+        "The goal counts as reached when the true position is within this distance of it.",
+        gt=0,
+        le=10,
+    )
+
+
+@dataclass(frozen=True)
+class Floor:
+    """``[floor]``: the ground the robot drives on."""
+
+    friction: float = _key(
+        1.0, "Sliding friction coefficient between the wheels and the floor.", gt=0, le=5
+    )
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """``[[obstacles]]``: a static cylindrical post known a priori to the controller."""
+
+    x_m: float = _key(
+        _REQUIRED,
+        "Obstacle centre x in the world frame.",
+        ge=-_POSITION_LIMIT_M,
+        le=_POSITION_LIMIT_M,
+    )
+    y_m: float = _key(
+        _REQUIRED,
+        "Obstacle centre y in the world frame.",
+        ge=-_POSITION_LIMIT_M,
+        le=_POSITION_LIMIT_M,
+    )
+    radius_m: float = _key(
+        0.0,
+        "Obstacle radius; 0 is a point obstacle (paper B), built as a thin post of "
+        f"radius {POINT_OBSTACLE_RADIUS_M} m.",
+        ge=0,
+        le=50,
+    )
+    height_m: float = _key(0.3, "Height of the post (visual and collision).", gt=0, le=10)
+
+
+@dataclass(frozen=True)
+class ApfForceParams:
+    """``[controller]`` keys when ``kind = "apf_force"``: paper B's force-based field."""
+
+    k_att: float = _key(1.0, "Attractive gain of the goal force.", gt=0)
+    k_rep: float = _key(0.02, "Repulsive gain of the obstacle forces.", gt=0)
+    safe_distance_m: float = _key(
+        0.2, "Obstacles farther than this from the robot exert no repulsive force.", gt=0
+    )
+    max_speed_mps: float = _key(0.1, "Upper limit of the commanded forward speed.", gt=0)
+    speed_gain_mps: float = _key(
+        0.1, "Forward speed per unit force: speed = min(max_speed_mps, speed_gain_mps * |F|).", gt=0
+    )
+    heading_gain_per_s: float = _key(
+        2.0, "Yaw rate per radian of heading error: omega = heading_gain_per_s * error.", gt=0
+    )
+    max_yaw_rate_radps: float = _key(1.5, "Upper limit of the commanded yaw rate.", gt=0)
+    stop_fraction: float = _key(
+        0.5,
+        "Stop once the estimated goal distance is below stop_fraction * goal.tolerance_m.",
+        gt=0,
+        le=1,
+    )
+    stall_window_s: float = _key(
+        4.0, "Window over which progress towards the goal is measured to detect a stall.", gt=0
+    )
+    stall_progress_m: float = _key(
+        0.03, "Less progress than this over stall_window_s counts as a local minimum.", gt=0
+    )
+    escape_progress_m: float = _key(
+        0.05, "Progress that ends a local-minimum escape manoeuvre.", gt=0
+    )
+    escape_timeout_s: float = _key(20.0, "Longest a local-minimum escape may last.", gt=0)
+
+
+#: The parameters of one controller kind (a union once there are several kinds).
+ControllerParams = ApfForceParams
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """``[controller]``: the control law.
+
+    ``kind`` selects the law; the table's other keys are that kind's parameters and populate the
+    field named after the kind. Every field besides ``kind`` is one kind (its type is the kind's
+    parameter dataclass): adding a kind is one parameter dataclass and one field here.
+    """
+
+    kind: str = _key("apf_force", "Control law: apf_force is paper B's force-based field.")
+    apf_force: ApfForceParams = _key(ApfForceParams(), "Parameters of the apf_force law (paper B).")
+
+    @property
+    def params(self) -> ControllerParams:
+        """The parameters of the selected kind."""
+        params: ControllerParams = getattr(self, self.kind)
+        return params
+
+
+#: Accepted values of ``controller.kind``: the fields of :class:`ControllerConfig` but ``kind``.
+CONTROLLER_KINDS: tuple[str, ...] = tuple(
+    f.name for f in dataclasses.fields(ControllerConfig) if f.name != "kind"
+)
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """``[sim]``: simulation rates."""
+
+    physics_dt_s: float = _key(0.002, "MuJoCo physics time step.", gt=0, le=0.01)
+    ctrl_dt_s: float = _key(
+        0.02,
+        "Control period (sensors read, controller run); an integer multiple of physics_dt_s.",
+        gt=0,
+        le=1,
+    )
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control tick."""
+        return round(self.ctrl_dt_s / self.physics_dt_s)
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """``[sensors]``: what the odometry sees."""
+
+    heading_source: str = _key(
+        "gyro",
+        "Heading of the odometry from the integrated gyro or from the wheel encoders.",
+        choices=HEADING_SOURCES,
+    )
+    gyro_noise_std_radps: float = _key(
+        0.002, "Standard deviation of the gyro's white noise.", ge=0, le=10
+    )
+    gyro_bias_radps: float = _key(0.0, "Constant bias of the gyro.", ge=-10, le=10)
+    encoder_bits: int = _key(
+        32, "Width of the encoder count registers; counts wrap at 2**encoder_bits.", ge=8, le=32
+    )
+
+
+@dataclass(frozen=True)
+class Expect:
+    """``[expect]``: assertions the pytest plugin checks; an absent key is not checked."""
+
+    reached: bool | None = _key(None, "Whether the run must reach the goal (or must not).")
+    max_goal_error_m: float | None = _key(
+        None, "Largest accepted final distance between the robot and the goal.", ge=0
+    )
+    min_clearance_m: float | None = _key(
+        None, "Smallest accepted clearance between the robot footprint and any obstacle."
+    )
+    max_collisions: int | None = _key(
+        None, "Largest accepted number of robot-obstacle contacts.", ge=0
+    )
+    max_time_to_goal_s: float | None = _key(
+        None, "Latest accepted time at which the goal is reached.", gt=0
+    )
+    seeds: tuple[int, ...] = _key(
+        (),
+        "Seeds the plugin runs the scenario with (distinct); empty: just the scenario's seed.",
+        ge=0,
+        le=_SEED_MAX,
+        unique=True,
+    )
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One validated scenario. Build it with :func:`load_scenario` or :func:`parse_scenario`.
+
+    ``source`` (where it came from) is not a TOML key and does not take part in ``==``.
+    """
+
+    name: str = _key(_REQUIRED, "Name of the scenario, used in reports.", nonempty=True)
+    robot: str = _key(_REQUIRED, "Robot model, models/<robot>.xml.", choices=ROBOT_NAMES)
+    duration_s: float = _key(
+        _REQUIRED, "Simulated time after which the run ends, not reached.", gt=0, le=3600
+    )
+    goal: Goal = _key(_REQUIRED, "The goal.")
+    seed: int = _key(0, "Seed of the sensor noise.", ge=0, le=_SEED_MAX)
+    start: Pose2 = _key(Pose2(), "Start pose of the robot.")
+    floor: Floor = _key(Floor(), "The floor.")
+    controller: ControllerConfig = _key(
+        ControllerConfig(), "The controller: kind and its parameters (flat)."
+    )
+    obstacles: tuple[Obstacle, ...] = _key(
+        (), "Obstacles known a priori, one [[obstacles]] table each.", max_items=_MAX_OBSTACLES
+    )
+    sim: SimConfig = _key(SimConfig(), "Simulation rates.")
+    sensors: SensorConfig = _key(SensorConfig(), "Sensor models.")
+    expect: Expect = _key(Expect(), "Expectations checked by the pytest plugin.")
+    source: str = field(default="<string>", compare=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved scenario (defaults filled in) as a TOML-shaped, JSON-able dict.
+
+        The controller table is flat (``kind`` plus the selected kind's parameters); unset
+        optional keys are left out; ``source`` is not included.
+        """
+        return _dump_table(self)
+
+    def replace(self, overrides: Sequence[str]) -> Scenario:
+        """A copy with ``dotted.key=value`` overrides applied, validated as a file is."""
+        return _build(self.to_dict(), self.source, overrides)
+
+
+# --------------------------------------------------------------------------------------------
+# Validation
+# --------------------------------------------------------------------------------------------
+
+_PathT = tuple[str | int, ...]
+
+
+def _fmt_path(path: _PathT) -> str:
+    """``("obstacles", 2, "x_m")`` -> ``"obstacles[2].x_m"``."""
+    out = ""
+    for part in path:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += f".{part}" if out else part
+    return out
+
+
+def _got(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= _MAX_REPR else text[: _MAX_REPR - 3] + "..."
+
+
+def _num(x: float) -> str:
+    if isinstance(x, float) and x.is_integer() and abs(x) < 1e15:
+        return str(int(x))
+    return repr(x)
+
+
+def _toml_fields(cls: type) -> list[tuple[dataclasses.Field[Any], _Spec]]:
+    """The fields of a schema dataclass that are scenario keys, with their specs."""
+    return [(f, f.metadata[_SPEC]) for f in dataclasses.fields(cls) if _SPEC in f.metadata]
+
+
+def _unwrap_optional(hint: Any) -> tuple[Any, bool]:
+    if get_origin(hint) in (Union, types.UnionType):
+        args = [a for a in get_args(hint) if a is not type(None)]
+        if len(args) == 1:
+            return args[0], True
+    return hint, False
+
+
+def _range_text(spec: _Spec) -> str:
+    parts = []
+    if spec.gt is not None:
+        parts.append(f"> {_num(spec.gt)}")
+    if spec.ge is not None:
+        parts.append(f">= {_num(spec.ge)}")
+    if spec.lt is not None:
+        parts.append(f"< {_num(spec.lt)}")
+    if spec.le is not None:
+        parts.append(f"<= {_num(spec.le)}")
+    return " and ".join(parts)
+
+
+def _what(hint: Any, spec: _Spec) -> str:
+    """What a key accepts, in words (the 'expected ...' of error messages)."""
+    hint, _ = _unwrap_optional(hint)
+    if get_origin(hint) is tuple:
+        item = get_args(hint)[0]
+        if dataclasses.is_dataclass(item):
+            text = "an array of tables"
+        else:
+            noun = {int: "integers", float: "finite numbers", str: "strings", bool: "booleans"}
+            text = "an array of " + ("distinct " if spec.unique else "") + noun[item]
+            bounds = _range_text(spec)
+            text += f" {bounds}" if bounds else ""
+        if spec.max_items is not None:
+            text += f" (at most {spec.max_items})"
+        return text
+    if dataclasses.is_dataclass(hint):
+        return "a table"
+    if spec.choices:
+        return "one of " + ", ".join(repr(c) for c in spec.choices)
+    if hint is bool:
+        return "true or false"
+    if hint is str:
+        return "a non-empty string" if spec.nonempty else "a string"
+    base = {float: "a finite number", int: "an integer"}[hint]
+    bounds = _range_text(spec)
+    return f"{base} {bounds}" if bounds else base
+
+
+def _in_range(value: float, spec: _Spec) -> bool:
+    return not (
+        (spec.gt is not None and not value > spec.gt)
+        or (spec.ge is not None and not value >= spec.ge)
+        or (spec.lt is not None and not value < spec.lt)
+        or (spec.le is not None and not value <= spec.le)
+    )
+
+
+def _parse_scalar(hint: Any, spec: _Spec, value: Any, path: _PathT, source: str) -> Any:
+    def fail() -> ScenarioError:
+        return ScenarioError(source, _fmt_path(path), _what(hint, spec), _got(value))
+
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise fail()
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise fail()
+        if spec.nonempty and not value.strip():
+            raise fail()
+        if spec.choices and value not in spec.choices:
+            raise fail()
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise fail()
+    if hint is int:
+        if not isinstance(value, int):
+            raise fail()
+        number: float = value
+    else:
+        try:
+            number = float(value)
+        except OverflowError:
+            raise fail() from None
+        if not math.isfinite(number):
+            raise fail()
+    if not _in_range(number, spec):
+        raise fail()
+    return number
+
+
+def _check_keys(raw: Mapping[Any, Any], accepted: Sequence[str], path: _PathT, source: str) -> None:
+    for k in raw:
+        if k in accepted:
+            continue
+        near = difflib.get_close_matches(k, accepted, n=1) if isinstance(k, str) else []
+        hint = f" (did you mean {near[0]!r}?)" if near else ""
+        raise ScenarioError(
+            source,
+            _fmt_path((*path, str(k))),
+            "one of the keys " + ", ".join(accepted),
+            f"unknown key {k!r}{hint}",
+        )
+
+
+def _parse_table(
+    cls: type, raw: Any, path: _PathT, source: str, extra_keys: Sequence[str] = ()
+) -> Any:
+    """Validate a TOML table against schema dataclass ``cls`` and build it."""
+    if not isinstance(raw, Mapping):
+        what = "a table of scenario keys" if not path else "a table"
+        raise ScenarioError(source, _fmt_path(path), what, _got(raw))
+    hints = get_type_hints(cls)
+    specs = _toml_fields(cls)
+    _check_keys(raw, [*extra_keys, *(f.name for f, _ in specs)], path, source)
+    values: dict[str, Any] = {}
+    for f, spec in specs:
+        sub = (*path, f.name)
+        if f.name in raw:
+            values[f.name] = _parse_value(hints[f.name], spec, raw[f.name], sub, source)
+        elif f.default is MISSING:
+            what = _what(hints[f.name], spec)
+            raise ScenarioError(source, _fmt_path(sub), f"{what} (required)", "nothing")
+    return cls(**values)
+
+
+def _parse_value(hint: Any, spec: _Spec, value: Any, path: _PathT, source: str) -> Any:
+    hint_base, optional = _unwrap_optional(hint)
+    if optional and value is None:
+        return None
+    if hint_base is ControllerConfig:
+        return _parse_controller(value, path, source)
+    if dataclasses.is_dataclass(hint_base):
+        return _parse_table(hint_base, value, path, source)  # type: ignore[arg-type]
+    if get_origin(hint_base) is tuple:
+        return _parse_array(hint_base, spec, value, path, source)
+    return _parse_scalar(hint_base, spec, value, path, source)
+
+
+def _parse_array(hint: Any, spec: _Spec, value: Any, path: _PathT, source: str) -> tuple[Any, ...]:
+    item = get_args(hint)[0]
+    if not isinstance(value, (list, tuple)) or (
+        spec.max_items is not None and len(value) > spec.max_items
+    ):
+        got = f"{len(value)} items" if isinstance(value, (list, tuple)) else _got(value)
+        raise ScenarioError(source, _fmt_path(path), _what(hint, spec), got)
+    if dataclasses.is_dataclass(item):
+        items = tuple(_parse_table(item, v, (*path, i), source) for i, v in enumerate(value))  # type: ignore[arg-type]
+    else:
+        items = tuple(_parse_scalar(item, spec, v, (*path, i), source) for i, v in enumerate(value))
+    if spec.unique:
+        seen: set[Any] = set()
+        for i, v in enumerate(items):
+            if v in seen:
+                raise ScenarioError(
+                    source,
+                    _fmt_path((*path, i)),
+                    f"a value not already in {_fmt_path(path)}",
+                    f"{_got(v)} again",
+                )
+            seen.add(v)
+    return items
+
+
+def _parse_controller(raw: Any, path: _PathT, source: str) -> ControllerConfig:
+    if not isinstance(raw, Mapping):
+        raise ScenarioError(source, _fmt_path(path), "a table", _got(raw))
+    kind_field = {f.name: f for f in dataclasses.fields(ControllerConfig)}["kind"]
+    kind = raw.get("kind", kind_field.default)
+    if not isinstance(kind, str) or kind not in CONTROLLER_KINDS:
+        raise ScenarioError(
+            source,
+            _fmt_path((*path, "kind")),
+            "one of " + ", ".join(repr(k) for k in CONTROLLER_KINDS),
+            _got(kind),
+        )
+    params_cls = get_type_hints(ControllerConfig)[kind]
+    rest = {k: v for k, v in raw.items() if k != "kind"}
+    params = _parse_table(params_cls, rest, path, source, extra_keys=("kind",))
+    return ControllerConfig(kind=kind, **{kind: params})
+
+
+def _cross_check(s: Scenario, source: str) -> None:
+    """Checks that involve more than one key."""
+    ratio = s.sim.ctrl_dt_s / s.sim.physics_dt_s
+    if round(ratio) < 1 or abs(ratio - round(ratio)) > _MULTIPLE_RTOL * ratio:
+        err = ScenarioError(
+            source,
+            "sim.ctrl_dt_s",
+            f"an integer multiple of sim.physics_dt_s = {_num(s.sim.physics_dt_s)}",
+            _got(s.sim.ctrl_dt_s),
+        )
+        err.related = ("sim.physics_dt_s",)
+        raise err
+    for i, ob in enumerate(s.obstacles):
+        radius = max(ob.radius_m, POINT_OBSTACLE_RADIUS_M)
+        for key, x, y in (("start", s.start.x_m, s.start.y_m), ("goal", s.goal.x_m, s.goal.y_m)):
+            distance = math.hypot(x - ob.x_m, y - ob.y_m)
+            if distance < radius:
+                err = ScenarioError(
+                    source,
+                    key,
+                    f"a point outside obstacles[{i}] (centre x_m = {_num(ob.x_m)}, "
+                    f"y_m = {_num(ob.y_m)}, radius {_num(radius)} m)",
+                    f"x_m = {_num(x)}, y_m = {_num(y)}, {distance:.3g} m from its centre",
+                )
+                err.related = (f"obstacles[{i}]",)
+                raise err
+
+
+# --------------------------------------------------------------------------------------------
+# Overrides
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Applied:
+    """One override as applied: its label (for messages), the key it set, what it created."""
+
+    label: str
+    key: str
+    created: str | None
+
+
+def _override_value(text: str) -> Any:
+    try:
+        doc = tomllib.loads("v = " + text)
+    except tomllib.TOMLDecodeError:
+        return text
+    return doc["v"] if set(doc) == {"v"} else text
+
+
+def _is_index(part: str) -> bool:
+    return re.fullmatch(r"[0-9]+", part) is not None
+
+
+def _apply_override(data: dict[str, Any], text: str, source: str) -> _Applied:
+    label = f"{source} (--set {text})"
+    key_text, sep, value_text = text.partition("=")
+    parts = [p.strip() for p in key_text.split(".")]
+    if not sep or not key_text.strip():
+        raise ScenarioError(label, "", "an override dotted.key=value", _got(text))
+    if not all(parts):
+        raise ScenarioError(label, key_text.strip(), "a dotted key without empty parts", _got(text))
+    value = _override_value(value_text.strip())
+    cur: Any = data
+    path: list[str | int] = []
+    created: str | None = None
+    for i, part in enumerate(parts):
+        last = i == len(parts) - 1
+        if isinstance(cur, list):
+            if not _is_index(part) or int(part) > len(cur):
+                raise ScenarioError(
+                    label,
+                    _fmt_path(tuple(path)),
+                    f"an item index from 0 to {len(cur)} ({len(cur)} appends an item)",
+                    _got(part),
+                )
+            index = int(part)
+            path.append(index)
+            if index == len(cur):
+                cur.append(value if last else {})
+                created = created or _fmt_path(tuple(path))
+            elif last:
+                cur[index] = value
+            cur = cur[index]
+        elif isinstance(cur, dict):
+            path.append(part)
+            if last:
+                cur[part] = value
+            else:
+                if part not in cur:
+                    cur[part] = [] if _is_index(parts[i + 1]) else {}
+                    created = created or _fmt_path(tuple(path))
+                cur = cur[part]
+        else:
+            raise ScenarioError(
+                label,
+                _fmt_path(tuple(path)),
+                f"a table or array to set {key_text.strip()} in",
+                _got(cur),
+            )
+    return _Applied(label=label, key=_fmt_path(tuple(path)), created=created)
+
+
+def _under(key: str, prefix: str) -> bool:
+    return bool(prefix) and (
+        key == prefix or key.startswith(prefix + ".") or key.startswith(prefix + "[")
+    )
+
+
+def _attribute(err: ScenarioError, applied: Sequence[_Applied]) -> str | None:
+    """The label of the (last) override that an error is about, if any."""
+    keys = [k for k in (err.key, *err.related) if k]
+    for a in reversed(applied):
+        for k in keys:
+            if _under(k, a.key) or _under(a.key, k) or (a.created and _under(k, a.created)):
+                return a.label
+    return None
+
+
+# --------------------------------------------------------------------------------------------
+# Entry points
+# --------------------------------------------------------------------------------------------
+
+
+def _build(data: Any, source: str, overrides: Sequence[str]) -> Scenario:
+    if isinstance(overrides, str):
+        raise TypeError("overrides must be a sequence of 'dotted.key=value' strings, not a str")
+    if not isinstance(data, Mapping):
+        raise ScenarioError(source, "", "a table of scenario keys", _got(data))
+    raw: dict[str, Any] = copy.deepcopy(dict(data))
+    applied = [_apply_override(raw, text, source) for text in overrides]
+    try:
+        scenario: Scenario = _parse_table(Scenario, raw, (), source)
+        _cross_check(scenario, source)
+    except ScenarioError as err:
+        label = _attribute(err, applied)
+        if label is None:
+            raise
+        raise ScenarioError(label, err.key, err.expected, err.got) from None
+    return dataclasses.replace(scenario, source=source)
+
+
+def _toml_error(err: tomllib.TOMLDecodeError, text: str, source: str) -> ScenarioError:
+    message = str(err)
+    match = re.search(r"\(at line (\d+), column \d+\)", message)
+    if match:
+        line: int | None = int(match.group(1))
+    elif "end of document" in message:
+        line = max(1, len(text.splitlines()))
+    else:
+        line = None
+    return ScenarioError(source, "", "valid TOML", message, line=line)
+
+
+def parse_scenario(text: str, source: str = "<string>", overrides: Sequence[str] = ()) -> Scenario:
+    """Parse and validate scenario TOML ``text``; ``source`` names it in error messages."""
+    text = text.removeprefix("\ufeff")  # tolerate a byte order mark
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise _toml_error(err, text, source) from None
+    return _build(data, source, overrides)
+
+
+def load_scenario(path: str | os.PathLike[str], overrides: Sequence[str] = ()) -> Scenario:
+    """Read, validate and return the scenario file at ``path``, with ``overrides`` applied."""
+    source = os.fspath(path)
+    file = Path(path)
+    if file.is_dir():
+        raise ScenarioError(source, "", "a scenario file", "a directory")
+    try:
+        data = file.read_bytes()
+    except FileNotFoundError:
+        raise ScenarioError(source, "", "an existing scenario file", "no such file") from None
+    except OSError as err:
+        raise ScenarioError(
+            source, "", "a readable scenario file", f"{type(err).__name__}: {err.strerror}"
+        ) from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        line = data[: err.start].count(b"\n") + 1
+        raise ScenarioError(
+            source, "", "UTF-8 text", f"byte 0x{data[err.start]:02x}", line=line
+        ) from None
+    return parse_scenario(text, source, overrides)
+
+
+def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario:
+    """Validate a TOML-shaped dict (as from :meth:`Scenario.to_dict` or ``tomllib``)."""
+    return _build(data, source, ())
+
+
+# --------------------------------------------------------------------------------------------
+# Serialisation and documentation
+# --------------------------------------------------------------------------------------------
+
+
+def _dump_value(value: Any) -> Any:
+    if isinstance(value, ControllerConfig):
+        return {"kind": value.kind, **_dump_table(value.params)}
+    if dataclasses.is_dataclass(value):
+        return _dump_table(value)
+    if isinstance(value, tuple):
+        return [_dump_value(v) for v in value]
+    return value
+
+
+def _dump_table(obj: Any) -> dict[str, Any]:
+    """A schema dataclass as a dict: plain values first, then tables (as TOML writes them)."""
+    plain: dict[str, Any] = {}
+    tables: dict[str, Any] = {}
+    for f, _ in _toml_fields(type(obj)):
+        value = getattr(obj, f.name)
+        if value is None:
+            continue
+        dumped = _dump_value(value)
+        is_table = isinstance(dumped, dict) or (
+            isinstance(dumped, list) and bool(dumped) and isinstance(dumped[0], dict)
+        )
+        (tables if is_table else plain)[f.name] = dumped
+    return {**plain, **tables}
+
+
+def _default_text(f: dataclasses.Field[Any]) -> str:
+    if f.default is MISSING:
+        return "(required)"
+    value = f.default
+    if value is None:
+        return "(unset)"
+    if dataclasses.is_dataclass(value):
+        return "(table)"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, tuple):
+        return json.dumps(list(value))
+    if isinstance(value, str):
+        return json.dumps(value)
+    return repr(value)
+
+
+def _describe(cls: type, prefix: str, note: str, rows: list[tuple[str, str, str]]) -> None:
+    hints = get_type_hints(cls)
+    for f, spec in _toml_fields(cls):
+        key = f"{prefix}.{f.name}" if prefix else f.name
+        hint, _ = _unwrap_optional(hints[f.name])
+        if hint is ControllerConfig:
+            rows.append((key, _default_text(f), note + spec.doc))
+            _describe_controller(key, rows)
+        elif dataclasses.is_dataclass(hint):
+            rows.append((key, _default_text(f), note + spec.doc))
+            _describe(hint, key, note, rows)  # type: ignore[arg-type]
+        elif get_origin(hint) is tuple and dataclasses.is_dataclass(get_args(hint)[0]):
+            rows.append((key, _default_text(f), f"{note}{spec.doc} Expected: {_what(hint, spec)}."))
+            _describe(get_args(hint)[0], key + "[]", note, rows)
+        else:
+            rows.append((key, _default_text(f), f"{note}{spec.doc} Expected: {_what(hint, spec)}."))
+
+
+def _describe_controller(prefix: str, rows: list[tuple[str, str, str]]) -> None:
+    hints = get_type_hints(ControllerConfig)
+    for f, spec in _toml_fields(ControllerConfig):
+        if f.name == "kind":
+            kinds = ", ".join(repr(k) for k in CONTROLLER_KINDS)
+            rows.append(
+                (f"{prefix}.kind", _default_text(f), f"{spec.doc} Expected: one of {kinds}.")
+            )
+        else:
+            _describe(hints[f.name], prefix, f'(kind = "{f.name}") ', rows)
+
+
+def describe_keys() -> list[tuple[str, str, str]]:
+    """Every scenario key as ``(dotted key, default, description)``, in schema order.
+
+    Defaults are written as in TOML (``0.1``, ``"gyro"``, ``true``, ``[]``), or ``(required)``,
+    ``(unset)`` (optional, not checked when absent) and ``(table)``. Keys of array-of-table
+    items are written ``obstacles[].x_m``. Controller parameters are listed once per kind, each
+    description starting with ``(kind = "<kind>")``. Descriptions end with the accepted values.
+    """
+    rows: list[tuple[str, str, str]] = []
+    _describe(Scenario, "", "", rows)
+    return rows

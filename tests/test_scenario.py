@@ -1,0 +1,645 @@
+"""Tests of apf_mj.scenario: schema defaults, round trips, error messages, overrides."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import pickle
+from pathlib import Path
+from typing import Any, get_args, get_origin, get_type_hints
+
+import pytest
+
+from apf_mj.names import POINT_OBSTACLE_RADIUS_M, ROBOT_NAMES
+from apf_mj.scenario import (
+    CONTROLLER_KINDS,
+    ApfForceParams,
+    ControllerConfig,
+    Expect,
+    Floor,
+    Goal,
+    Obstacle,
+    Pose2,
+    Scenario,
+    ScenarioError,
+    SensorConfig,
+    SimConfig,
+    describe_keys,
+    load_scenario,
+    parse_scenario,
+    scenario_from_dict,
+)
+
+ROBOT = ROBOT_NAMES[0]
+MINIMAL = f"""\
+name = "minimal"
+robot = "{ROBOT}"
+duration_s = 10.0
+[goal]
+x_m = 1.5
+y_m = 0.0
+"""
+
+FULL = f"""\
+name = "full"
+robot = "{ROBOT}"
+seed = 7
+duration_s = 120
+[start]
+x_m = -0.5
+y_m = 0.25
+heading_rad = 0.1
+[goal]
+x_m = 1.5
+y_m = -0.5
+tolerance_m = 0.05
+[floor]
+friction = 0.8
+[controller]
+kind = "apf_force"
+k_att = 2.0
+k_rep = 0.05
+safe_distance_m = 0.3
+max_speed_mps = 0.2
+speed_gain_mps = 0.15
+heading_gain_per_s = 3.0
+max_yaw_rate_radps = 2.0
+stop_fraction = 1.0
+stall_window_s = 5.0
+stall_progress_m = 0.02
+escape_progress_m = 0.06
+escape_timeout_s = 30.0
+[[obstacles]]
+x_m = 0.5
+y_m = 0.0
+[[obstacles]]
+x_m = 1.0
+y_m = 0.3
+radius_m = 0.1
+height_m = 0.5
+[sim]
+physics_dt_s = 0.001
+ctrl_dt_s = 0.003
+[sensors]
+heading_source = "encoders"
+gyro_noise_std_radps = 0.01
+gyro_bias_radps = -0.001
+encoder_bits = 12
+[expect]
+reached = true
+max_goal_error_m = 0.1
+min_clearance_m = 0.0
+max_collisions = 0
+max_time_to_goal_s = 100.0
+seeds = [0, 1, 2]
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "scenario.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def doc(
+    top: str = "",
+    tables: str = "",
+    *,
+    drop: tuple[str, ...] = (),
+    goal: str | None = "x_m = 1.5\ny_m = 0.0\n",
+) -> str:
+    """A scenario: the minimal one, some top-level keys dropped or added, tables appended."""
+    base = {"name": '"t"', "robot": f'"{ROBOT}"', "duration_s": "10.0"}
+    text = "".join(f"{k} = {v}\n" for k, v in base.items() if k not in drop) + top + "\n"
+    if goal is not None:
+        text += "[goal]\n" + goal + "\n"
+    return text + tables
+
+
+def obstacles(n: int, x: float = 5.0, y: float = 5.0) -> str:
+    return f"[[obstacles]]\nx_m = {x}\ny_m = {y}\n" * n
+
+
+# -------------------------------------------------------------------------------------------
+# Loading valid files
+# -------------------------------------------------------------------------------------------
+
+
+def test_minimal_file_gets_all_defaults(tmp_path: Path) -> None:
+    path = write(tmp_path, MINIMAL)
+    s = load_scenario(path)
+    assert s == Scenario(name="minimal", robot=ROBOT, duration_s=10.0, goal=Goal(x_m=1.5, y_m=0.0))
+    assert s.source == str(path)
+    assert s.seed == 0
+    assert s.start == Pose2()
+    assert s.floor == Floor()
+    assert s.controller == ControllerConfig()
+    assert s.controller.kind == "apf_force"
+    assert s.controller.params == ApfForceParams()
+    assert s.obstacles == ()
+    assert s.sim == SimConfig()
+    assert s.sim.substeps == 10
+    assert s.sensors == SensorConfig()
+    assert s.expect == Expect()
+    assert s.goal.tolerance_m == 0.1
+
+
+def test_full_file_loads_and_round_trips(tmp_path: Path) -> None:
+    s = load_scenario(write(tmp_path, FULL))
+    assert s.seed == 7
+    assert s.duration_s == 120.0 and isinstance(s.duration_s, float)
+    assert s.start == Pose2(x_m=-0.5, y_m=0.25, heading_rad=0.1)
+    assert s.goal == Goal(x_m=1.5, y_m=-0.5, tolerance_m=0.05)
+    assert s.floor.friction == 0.8
+    assert s.controller.apf_force.k_att == 2.0
+    assert s.controller.apf_force.stop_fraction == 1.0
+    assert s.controller.apf_force.escape_timeout_s == 30.0
+    assert s.obstacles == (
+        Obstacle(x_m=0.5, y_m=0.0),
+        Obstacle(x_m=1.0, y_m=0.3, radius_m=0.1, height_m=0.5),
+    )
+    assert s.sim.substeps == 3
+    assert s.sensors == SensorConfig("encoders", 0.01, -0.001, 12)
+    assert s.expect == Expect(True, 0.1, 0.0, 0, 100.0, (0, 1, 2))
+
+    d = s.to_dict()
+    assert json.loads(json.dumps(d)) == d
+    assert d["controller"]["kind"] == "apf_force"
+    assert d["controller"]["k_att"] == 2.0
+    assert "apf_force" not in d["controller"]
+    assert "source" not in d
+    assert d["obstacles"][1] == {"x_m": 1.0, "y_m": 0.3, "radius_m": 0.1, "height_m": 0.5}
+    again = scenario_from_dict(d)
+    assert again == s
+    assert again.source == "<dict>"
+    assert scenario_from_dict(json.loads(json.dumps(d))) == s
+    assert parse_scenario(FULL) == s
+
+
+def test_to_dict_of_minimal_is_resolved_and_round_trips() -> None:
+    s = parse_scenario(MINIMAL, "m.toml")
+    d = s.to_dict()
+    assert d["sim"] == {"physics_dt_s": 0.002, "ctrl_dt_s": 0.02}
+    assert d["expect"] == {"seeds": []}  # unset optional keys are left out
+    assert d["controller"]["k_rep"] == 0.02
+    assert scenario_from_dict(d) == s
+    assert hash(scenario_from_dict(d)) == hash(s)
+
+
+def test_scenario_from_dict_does_not_mutate_and_accepts_none_for_optional() -> None:
+    d = parse_scenario(MINIMAL).to_dict()
+    d["expect"]["reached"] = None
+    snapshot = json.dumps(d)
+    s = scenario_from_dict(d, source="mine")
+    assert s.expect.reached is None and s.source == "mine"
+    assert json.dumps(d) == snapshot
+
+
+def test_int_accepted_for_float_and_converted() -> None:
+    s = parse_scenario(doc(tables="[floor]\nfriction = 1\n"))
+    assert isinstance(s.floor.friction, float)
+    assert isinstance(s.goal.y_m, float)
+
+
+BOUNDARY_CASES = [
+    doc(top="duration_s = 3600", drop=("duration_s",)),
+    doc(tables="[floor]\nfriction = 5\n"),
+    doc(tables="[sensors]\nencoder_bits = 8\n"),
+    doc(tables="[sensors]\ngyro_noise_std_radps = 0\ngyro_bias_radps = 10\n"),
+    doc(tables="[sim]\nphysics_dt_s = 0.01\nctrl_dt_s = 1\n"),
+    doc(tables="[controller]\nstop_fraction = 1\n"),
+    doc(top=f"seed = {2**32 - 1}"),
+    doc(tables=obstacles(1000)),
+    doc(tables="[[obstacles]]\nx_m = 0.02\ny_m = 0.0\n"),  # point obstacle 2 cm from start
+    doc(tables="[[obstacles]]\nx_m = 0.5\ny_m = 0\nradius_m = 0.5\n"),  # start on the surface
+    doc(tables="[start]\nx_m = -1000\ny_m = 1000\n"),
+    "\ufeff" + MINIMAL,
+]
+
+
+@pytest.mark.parametrize(
+    "text", BOUNDARY_CASES, ids=[f"case{i}" for i in range(len(BOUNDARY_CASES))]
+)
+def test_boundary_values_accepted(text: str) -> None:
+    assert isinstance(parse_scenario(text), Scenario)
+
+
+def test_ctrl_dt_multiple_within_relative_tolerance() -> None:
+    s = parse_scenario(doc(tables="[sim]\nphysics_dt_s = 0.001\nctrl_dt_s = 0.007\n"))
+    assert s.sim.substeps == 7
+
+
+# -------------------------------------------------------------------------------------------
+# Errors: one line naming the source, the key and what was expected
+# -------------------------------------------------------------------------------------------
+
+ERROR_CASES: list[tuple[str, str, str]] = [
+    # (id, text, dotted key)
+    ("unknown-top", doc(top="colour = 1"), "colour"),
+    ("unknown-goal", doc(goal="x_m = 1\ny_m = 0\ntolerence_m = 0.1\n"), "goal.tolerence_m"),
+    ("unknown-start", doc(tables="[start]\nz_m = 1\n"), "start.z_m"),
+    ("unknown-controller", doc(tables="[controller]\nk_atr = 1\n"), "controller.k_atr"),
+    ("unknown-obstacle", doc(tables=obstacles(2) + "speed = 1\n"), "obstacles[1].speed"),
+    ("unknown-sim-table", doc(tables="[sim.extra]\na = 1\n"), "sim.extra"),
+    ("missing-name", doc(drop=("name",)), "name"),
+    ("missing-robot", doc(drop=("robot",)), "robot"),
+    ("missing-duration", doc(drop=("duration_s",)), "duration_s"),
+    ("missing-goal", doc(goal=None), "goal"),
+    ("missing-goal-y", doc(goal="x_m = 1\n"), "goal.y_m"),
+    ("missing-obstacle-x", doc(tables="[[obstacles]]\ny_m = 3\n"), "obstacles[0].x_m"),
+    ("type-name", doc(top="name = 3", drop=("name",)), "name"),
+    ("type-duration-str", doc(top='duration_s = "10"', drop=("duration_s",)), "duration_s"),
+    ("type-bool-for-float", doc(tables="[floor]\nfriction = true\n"), "floor.friction"),
+    ("type-bool-for-int", doc(top="seed = true"), "seed"),
+    ("type-float-for-int", doc(top="seed = 1.0"), "seed"),
+    ("type-float-for-bits", doc(tables="[sensors]\nencoder_bits = 12.5\n"), "sensors.encoder_bits"),
+    ("type-table-scalar", doc(top="start = 5"), "start"),
+    ("type-controller-scalar", doc(top='controller = "apf_force"'), "controller"),
+    ("type-reached", doc(tables='[expect]\nreached = "yes"\n'), "expect.reached"),
+    ("type-date", doc(top="duration_s = 1979-05-27", drop=("duration_s",)), "duration_s"),
+    ("nan", doc(top="duration_s = nan", drop=("duration_s",)), "duration_s"),
+    ("inf", doc(goal="x_m = inf\ny_m = 0\n"), "goal.x_m"),
+    ("neg-inf", doc(tables="[start]\nheading_rad = -inf\n"), "start.heading_rad"),
+    ("nan-gain", doc(tables="[controller]\nk_att = nan\n"), "controller.k_att"),
+    ("range-duration-0", doc(top="duration_s = 0", drop=("duration_s",)), "duration_s"),
+    ("range-duration-big", doc(top="duration_s = 3600.5", drop=("duration_s",)), "duration_s"),
+    ("range-tolerance", doc(goal="x_m = 1\ny_m = 0\ntolerance_m = 0\n"), "goal.tolerance_m"),
+    ("range-tolerance-big", doc(goal="x_m = 1\ny_m = 0\ntolerance_m = 11\n"), "goal.tolerance_m"),
+    ("range-friction", doc(tables="[floor]\nfriction = 5.5\n"), "floor.friction"),
+    ("range-friction-0", doc(tables="[floor]\nfriction = 0\n"), "floor.friction"),
+    (
+        "range-radius",
+        doc(tables="[[obstacles]]\nx_m = 5\ny_m = 5\nradius_m = -0.1\n"),
+        "obstacles[0].radius_m",
+    ),
+    (
+        "range-radius-big",
+        doc(tables="[[obstacles]]\nx_m = 500\ny_m = 500\nradius_m = 51\n"),
+        "obstacles[0].radius_m",
+    ),
+    (
+        "range-height",
+        doc(tables=obstacles(3) + "height_m = 0\n"),
+        "obstacles[2].height_m",
+    ),
+    ("range-position", doc(goal="x_m = 1000.5\ny_m = 0\n"), "goal.x_m"),
+    ("range-position-obstacle", doc(tables=obstacles(1, y=-1001)), "obstacles[0].y_m"),
+    ("range-start", doc(tables="[start]\ny_m = 2000\n"), "start.y_m"),
+    ("range-physics-dt", doc(tables="[sim]\nphysics_dt_s = 0.02\n"), "sim.physics_dt_s"),
+    ("range-ctrl-dt", doc(tables="[sim]\nctrl_dt_s = 2.0\n"), "sim.ctrl_dt_s"),
+    ("range-noise", doc(tables="[sensors]\ngyro_noise_std_radps = -1\n"), "sensors.gyro_noise"),
+    ("range-bias", doc(tables="[sensors]\ngyro_bias_radps = 10.5\n"), "sensors.gyro_bias_radps"),
+    ("range-bits-low", doc(tables="[sensors]\nencoder_bits = 7\n"), "sensors.encoder_bits"),
+    ("range-bits-high", doc(tables="[sensors]\nencoder_bits = 33\n"), "sensors.encoder_bits"),
+    ("range-gain", doc(tables="[controller]\nk_rep = 0\n"), "controller.k_rep"),
+    ("range-speed", doc(tables="[controller]\nmax_speed_mps = -0.1\n"), "controller.max_speed"),
+    ("range-stop", doc(tables="[controller]\nstop_fraction = 1.5\n"), "controller.stop_fraction"),
+    ("range-seed-neg", doc(top="seed = -1"), "seed"),
+    ("range-seed-big", doc(top=f"seed = {2**32}"), "seed"),
+    ("range-int-huge", doc(top=f"duration_s = {10**400}", drop=("duration_s",)), "duration_s"),
+    ("empty-name", doc(top='name = ""', drop=("name",)), "name"),
+    ("blank-name", doc(top='name = "   "', drop=("name",)), "name"),
+    ("unknown-robot", doc(top='robot = "turtlebot"', drop=("robot",)), "robot"),
+    ("unknown-kind", doc(tables='[controller]\nkind = "pid"\n'), "controller.kind"),
+    ("kind-not-str", doc(tables="[controller]\nkind = 1\n"), "controller.kind"),
+    (
+        "ctrl-not-multiple",
+        doc(tables="[sim]\nphysics_dt_s = 0.002\nctrl_dt_s = 0.005\n"),
+        "sim.ctrl_dt_s",
+    ),
+    (
+        "ctrl-below-physics",
+        doc(tables="[sim]\nphysics_dt_s = 0.004\nctrl_dt_s = 0.002\n"),
+        "sim.ctrl_dt_s",
+    ),
+    ("heading-source", doc(tables='[sensors]\nheading_source = "lidar"\n'), "sensors.heading"),
+    ("obstacles-not-list", doc(top="obstacles = 3"), "obstacles"),
+    ("obstacles-not-tables", doc(top="obstacles = [1, 2]"), "obstacles[0]"),
+    ("obstacles-too-many", doc(tables=obstacles(1001)), "obstacles"),
+    (
+        "start-in-obstacle",
+        doc(tables=obstacles(2) + "[[obstacles]]\nx_m = 0.1\ny_m = 0\nradius_m = 0.2\n"),
+        "start",
+    ),
+    (
+        "start-in-point-obstacle",
+        doc(tables=f"[[obstacles]]\nx_m = {POINT_OBSTACLE_RADIUS_M / 2}\ny_m = 0\n"),
+        "start",
+    ),
+    ("goal-in-obstacle", doc(tables=obstacles(1, x=1.5, y=0.05) + "radius_m = 0.1\n"), "goal"),
+    ("seeds-not-list", doc(tables="[expect]\nseeds = 3\n"), "expect.seeds"),
+    ("seeds-negative", doc(tables="[expect]\nseeds = [0, -1]\n"), "expect.seeds[1]"),
+    ("seeds-float", doc(tables="[expect]\nseeds = [0, 1.0]\n"), "expect.seeds[1]"),
+    ("seeds-bool", doc(tables="[expect]\nseeds = [true]\n"), "expect.seeds[0]"),
+    ("seeds-duplicate", doc(tables="[expect]\nseeds = [3, 1, 3]\n"), "expect.seeds[2]"),
+    ("expect-collisions", doc(tables="[expect]\nmax_collisions = -1\n"), "expect.max_collisions"),
+    ("expect-unknown", doc(tables="[expect]\nreach = true\n"), "expect.reach"),
+]
+
+
+@pytest.mark.parametrize(
+    ("text", "key"), [c[1:] for c in ERROR_CASES], ids=[c[0] for c in ERROR_CASES]
+)
+def test_error_names_source_key_and_expected(tmp_path: Path, text: str, key: str) -> None:
+    path = write(tmp_path, text)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}: ")
+    assert key in message
+    assert info.value.key.startswith(key)
+    assert ": expected " in message
+    assert ", got " in message
+    assert "\n" not in message
+
+
+def test_unknown_key_lists_accepted_keys_and_suggests() -> None:
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(doc(tables="[controller]\nk_atr = 1\n"), "f.toml")
+    message = str(info.value)
+    assert "k_att" in message and "kind" in message and "escape_timeout_s" in message
+    assert "did you mean 'k_att'" in message
+
+
+def test_unknown_robot_lists_robot_names() -> None:
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(doc(top='robot = "x"', drop=("robot",)), "f.toml")
+    assert all(repr(name) in str(info.value) for name in ROBOT_NAMES)
+
+
+def test_unknown_kind_lists_kinds() -> None:
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(doc(tables='[controller]\nkind = "x"\n'), "f.toml")
+    assert all(repr(kind) in str(info.value) for kind in CONTROLLER_KINDS)
+
+
+def test_obstacle_overlap_names_both() -> None:
+    text = doc(tables=obstacles(2) + "[[obstacles]]\nx_m = 0.0\ny_m = 0.05\nradius_m = 0.1\n")
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(text, "f.toml")
+    message = str(info.value)
+    assert message.startswith("f.toml: start: expected ")
+    assert "obstacles[2]" in message
+
+
+@pytest.mark.parametrize(
+    ("value", "got"),
+    [("nan", "nan"), ("inf", "inf"), ("-inf", "-inf"), ("true", "True"), ("false", "False")],
+)
+def test_non_finite_and_bool_rejected_for_every_float(value: str, got: str) -> None:
+    base = parse_scenario(MINIMAL, "m.toml")
+    float_keys = [
+        key
+        for key, _, description in describe_keys()
+        if "finite number" in description and "[]" not in key
+    ]
+    assert len(float_keys) > 25
+    for key in float_keys:
+        with pytest.raises(ScenarioError) as info:
+            base.replace([f"{key}={value}"])
+        assert str(info.value).endswith(f", got {got}"), key
+        assert info.value.key == key
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    path = tmp_path / "nope.toml"
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    message = str(info.value)
+    assert message.startswith(str(path)) and "expected" in message and "no such file" in message
+
+
+def test_directory(tmp_path: Path) -> None:
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(tmp_path)
+    message = str(info.value)
+    assert message.startswith(str(tmp_path)) and "expected" in message and "directory" in message
+
+
+def test_not_utf8(tmp_path: Path) -> None:
+    path = tmp_path / "latin1.toml"
+    path.write_bytes(MINIMAL.replace('"minimal"', '"caf\xe9"').encode("latin-1"))
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert str(info.value).startswith(f"{path}:1: expected UTF-8")
+    assert info.value.line == 1
+
+
+@pytest.mark.parametrize(
+    ("text", "line"),
+    [
+        (MINIMAL + "[goal]\nx_m = 2\n", 7),
+        ('name = "a"\nrobot = \nduration_s = 1\n', 2),
+        ('name = "a\n', 1),
+        (MINIMAL + "x_m = [1,\n", 7),
+    ],
+)
+def test_toml_syntax_error_names_file_and_line(tmp_path: Path, text: str, line: int) -> None:
+    path = write(tmp_path, text)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}:{line}: expected valid TOML, got ")
+    assert info.value.line == line
+    assert "\n" not in message
+
+
+def test_top_level_not_a_table() -> None:
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_dict([1, 2], "d")  # type: ignore[arg-type]
+    assert str(info.value).startswith("d: expected a table")
+
+
+def test_error_pickles() -> None:
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(doc(top="seed = -1"), "f.toml")
+    again = pickle.loads(pickle.dumps(info.value))
+    assert str(again) == str(info.value)
+    assert again.key == "seed"
+
+
+# -------------------------------------------------------------------------------------------
+# Overrides
+# -------------------------------------------------------------------------------------------
+
+
+def test_overrides_numbers_strings_bools_and_indexed_obstacles(tmp_path: Path) -> None:
+    path = write(tmp_path, FULL)
+    s = load_scenario(
+        path,
+        [
+            "controller.k_att=3",
+            "seed = 11",
+            "robot=" + ROBOT,
+            'name="a b"',
+            "sensors.heading_source=gyro",
+            "expect.reached=false",
+            "obstacles.1.x_m=0.9",
+            "obstacles.2={x_m = 4, y_m = 4}",
+            "obstacles.3.x_m=6",
+            "obstacles.3.y_m=6",
+            "expect.seeds=[5, 6]",
+            "start={x_m = 0.1}",
+            "duration_s=1e3",
+        ],
+    )
+    assert s.controller.apf_force.k_att == 3.0
+    assert s.seed == 11
+    assert s.robot == ROBOT
+    assert s.name == "a b"
+    assert s.sensors.heading_source == "gyro"
+    assert s.expect.reached is False
+    assert s.obstacles[1].x_m == 0.9 and s.obstacles[1].radius_m == 0.1
+    assert s.obstacles[2] == Obstacle(4.0, 4.0)
+    assert s.obstacles[3] == Obstacle(6.0, 6.0)
+    assert len(s.obstacles) == 4
+    assert s.expect.seeds == (5, 6)
+    assert s.start == Pose2(x_m=0.1)
+    assert s.duration_s == 1000.0
+    assert s.source == str(path)
+
+
+def test_overrides_create_missing_tables_and_arrays() -> None:
+    s = parse_scenario(
+        MINIMAL, overrides=["floor.friction=0.5", "obstacles.0.x_m=3", "obstacles.0.y_m=3"]
+    )
+    assert s.floor.friction == 0.5
+    assert s.obstacles == (Obstacle(3.0, 3.0),)
+
+
+def test_replace_revalidates_and_keeps_source() -> None:
+    s = parse_scenario(FULL, "full.toml")
+    t = s.replace(["controller.k_rep=0.1", "obstacles.0.radius_m=0.05"])
+    assert t.controller.apf_force.k_rep == 0.1
+    assert t.obstacles[0].radius_m == 0.05
+    assert t.source == "full.toml"
+    assert s.controller.apf_force.k_rep == 0.05  # the original is untouched
+    assert s.replace([]) == s
+    with pytest.raises(ScenarioError) as info:
+        s.replace(["controller.k_rep=-1"])
+    assert str(info.value).startswith("full.toml (--set controller.k_rep=-1): controller.k_rep: ")
+    with pytest.raises(TypeError):
+        s.replace("seed=1")
+
+
+BAD_OVERRIDES: list[tuple[str, str]] = [
+    # (override, dotted key that the message names)
+    ("controller.k_att=abc", "controller.k_att"),
+    ("controller.k_atr=1", "controller.k_atr"),
+    ("colour=red", "colour"),
+    ("goal.z_m=1", "goal.z_m"),
+    ("nothing.here=1", "nothing"),
+    ("robot=turtlebot", "robot"),
+    ("seed=1.5", "seed"),
+    ("seed=-3", "seed"),
+    ("duration_s=nan", "duration_s"),
+    ("floor.friction=true", "floor.friction"),
+    ("obstacles.5.x_m=1", "obstacles"),
+    ("obstacles.x.x_m=1", "obstacles"),
+    ("obstacles.0.speed=1", "obstacles[0].speed"),
+    ("obstacles.0={x_m = -0.5, y_m = 0.25}", "start"),
+    ("obstacles.1={x_m = 1.5, y_m = -0.45, radius_m = 0.1}", "goal"),
+    ("obstacles.1=3", "obstacles[1]"),
+    ("name.first=a", "name"),
+    ("name=", "name"),
+    ("sim.ctrl_dt_s=0.0025", "sim.ctrl_dt_s"),
+    ("sim.physics_dt_s=0.0007", "sim.ctrl_dt_s"),
+    ("expect.seeds=[1, 1]", "expect.seeds[1]"),
+    ("controller.kind=distance_vector", "controller.kind"),
+    ("sensors.encoder_bits=16.0", "sensors.encoder_bits"),
+    ("obstacles.2.x_m=9", "obstacles[2].y_m"),
+]
+
+
+@pytest.mark.parametrize(("override", "key"), BAD_OVERRIDES)
+def test_bad_override_names_override_and_key(tmp_path: Path, override: str, key: str) -> None:
+    path = write(tmp_path, FULL)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path, ["seed=1", override, "sensors.gyro_bias_radps=0"])
+    message = str(info.value)
+    assert message.startswith(f"{path} (--set {override}): {key}")
+    assert ": expected " in message
+    assert "\n" not in message
+
+
+@pytest.mark.parametrize("override", ["seed", "=3", "a..b=1", ".a=1"])
+def test_malformed_override(override: str) -> None:
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(MINIMAL, "m.toml", [override])
+    assert str(info.value).startswith(f"m.toml (--set {override}): ")
+    assert "expected" in str(info.value)
+
+
+def test_error_in_file_is_not_blamed_on_unrelated_override() -> None:
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(doc(top="seed = -1"), "f.toml", ["floor.friction=0.5"])
+    assert str(info.value).startswith("f.toml: seed: expected ")
+
+
+def test_override_unknown_key_message_equals_file_message(tmp_path: Path) -> None:
+    with pytest.raises(ScenarioError) as from_file:
+        parse_scenario(doc(tables="[controller]\nk_atr = 1\n"), "f.toml")
+    with pytest.raises(ScenarioError) as from_override:
+        parse_scenario(MINIMAL, "f.toml", ["controller.k_atr=1"])
+    prefix = "f.toml (--set controller.k_atr=1)"
+    assert str(from_override.value) == prefix + str(from_file.value).removeprefix("f.toml")
+
+
+# -------------------------------------------------------------------------------------------
+# describe_keys
+# -------------------------------------------------------------------------------------------
+
+
+def _schema_keys(cls: type, prefix: str) -> list[str]:
+    """Every dotted key of a schema dataclass, walked independently of the module."""
+    keys = []
+    hints = get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        if f.name == "source":
+            continue
+        key = f"{prefix}.{f.name}" if prefix else f.name
+        hint = hints[f.name]
+        if hint is ControllerConfig:
+            keys += [key, key + ".kind"]
+            for kind in CONTROLLER_KINDS:
+                keys += _schema_keys(get_type_hints(ControllerConfig)[kind], key)
+        elif dataclasses.is_dataclass(hint):
+            keys += [key, *_schema_keys(hint, key)]  # type: ignore[arg-type]
+        elif get_origin(hint) is tuple and dataclasses.is_dataclass(get_args(hint)[0]):
+            keys += [key, *_schema_keys(get_args(hint)[0], key + "[]")]
+        else:
+            keys.append(key)
+    return keys
+
+
+def test_describe_keys_covers_every_field() -> None:
+    rows = describe_keys()
+    keys = [key for key, _, _ in rows]
+    assert len(keys) == len(set(keys))
+    assert set(keys) == set(_schema_keys(Scenario, ""))
+    for key, default, description in rows:
+        assert default and description, key
+        assert description.strip()
+    table = {key: (default, description) for key, default, description in rows}
+    assert table["name"][0] == "(required)"
+    assert table["goal.tolerance_m"][0] == "0.1"
+    assert table["sensors.heading_source"][0] == '"gyro"'
+    assert table["expect.seeds"][0] == "[]"
+    assert table["expect.reached"][0] == "(unset)"
+    assert "<= 3600" in table["duration_s"][1]
+    assert "kind" in table["controller.k_att"][1]
+
+
+def test_describe_keys_defaults_match_dataclasses() -> None:
+    s = parse_scenario(MINIMAL)
+    d = s.to_dict()
+    for key, default, _ in describe_keys():
+        if default.startswith("(") or "[]" in key:
+            continue
+        value: Any = d
+        for part in key.split("."):
+            value = value[part]
+        assert json.loads(default) == value, key
+        if isinstance(value, float):
+            assert math.isfinite(value)
