@@ -10,8 +10,9 @@ count changes and the wheel circumference) and a heading change ``dtheta``::
 Paper B prints ``dtheta = (dd_l - dd_r) / 2L`` for a clockwise-positive heading; with theta
 counter-clockwise (as here and in MuJoCo) it is ``(dd_r - dd_l) / 2L``, 2L being the wheel
 separation. With ``heading_source="gyro"`` (the default, as paper B and the TurtleBot3 firmware
-do) ``dtheta`` is the gyro's yaw rate integrated over the tick by the trapezoid rule, which is
-not fooled by wheel slip; with ``"encoders"`` it is the encoder difference above.
+do) ``dtheta`` is the gyro's reading times the tick: the gyro reports the mean yaw rate over the
+tick (see :mod:`apf_mj.sensors`), which is not fooled by wheel slip; with ``"encoders"`` it is
+the encoder difference above.
 """
 
 from __future__ import annotations
@@ -75,7 +76,7 @@ class Odometry:
         self._last_left = left_counts
         self._last_right = right_counts
         if self._use_gyro:
-            dtheta = 0.5 * (gyro_rate_radps + self._last_rate) * dt_s
+            dtheta = gyro_rate_radps * dt_s
         else:
             dtheta = (dd_r - dd_l) / self._separation_m
         self._last_rate = gyro_rate_radps

@@ -1,1 +1,166 @@
-"""Placeholder replaced below."""
+"""A pytest plugin that turns scenario files with an ``[expect]`` table into test items.
+
+Registered through the ``pytest11`` entry point, so ``pytest scenarios/`` (or any folder of the
+user's own scenario files) checks them. Each file gives one item per seed in ``expect.seeds``
+(or one for the file's own ``seed``). An item runs the scenario and compares what ground truth
+measured with the expectations::
+
+    [expect]
+    reached = true
+    max_goal_error_m = 0.1
+    min_clearance_m = 0.02
+    max_collisions = 0
+    max_time_to_goal_s = 60.0
+    seeds = [0, 1, 2, 3, 4]
+
+A failure lists every expectation with the measured value beside it. A file that is not valid
+is reported as a collection error carrying the validator's one-line message. TOML files without
+an ``[expect]`` table (``pyproject.toml``, say) are ignored.
+
+``--apf-mj-out DIR`` keeps each item's summary.json under ``DIR/<scenario>/seed_<n>/``.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["ScenarioFile", "ScenarioItem", "ExpectationFailure", "check_expectations"]
+
+_CACHE_KEY = pytest.StashKey[Any]()
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    group = parser.getgroup("apf-mj")
+    group.addoption("--apf-mj-out", default=None, metavar="DIR",
+                    help="write each scenario item's summary.json under DIR")
+
+
+def pytest_collect_file(parent: pytest.Collector, file_path: Path):
+    if file_path.suffix != ".toml":
+        return None
+    try:
+        raw = tomllib.loads(file_path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        raw = None
+    if raw is not None and not (isinstance(raw.get("expect"), dict) and "robot" in raw):
+        return None
+    return ScenarioFile.from_parent(parent, path=file_path)
+
+
+class ExpectationFailure(Exception):
+    """Measured values that did not meet a scenario's expectations."""
+
+
+def check_expectations(expect: Any, summary: dict) -> list[tuple[str, str, str, bool]]:
+    """Rows ``(name, expected, measured, ok)`` for every expectation that is set."""
+    rows: list[tuple[str, str, str, bool]] = []
+
+    def fmt(value: Any) -> str:
+        if value is None:
+            return "none"
+        if isinstance(value, float):
+            return f"{value:.4f}"
+        return str(value)
+
+    if expect.reached is not None:
+        rows.append(("reached", fmt(expect.reached), fmt(summary["reached"]),
+                     summary["reached"] == expect.reached))
+    if expect.max_goal_error_m is not None:
+        got = summary["final_goal_error_m"]
+        rows.append(("goal error (m)", f"<= {expect.max_goal_error_m}", fmt(got),
+                     got <= expect.max_goal_error_m))
+    if expect.min_clearance_m is not None:
+        got = summary["min_clearance_m"]
+        ok = got is None or got >= expect.min_clearance_m
+        rows.append(("min clearance (m)", f">= {expect.min_clearance_m}", fmt(got), ok))
+    if expect.max_collisions is not None:
+        got = summary["collisions"]
+        rows.append(("collisions", f"<= {expect.max_collisions}", fmt(got),
+                     got <= expect.max_collisions))
+    if expect.max_time_to_goal_s is not None:
+        got = summary["time_to_goal_s"]
+        ok = got is not None and got <= expect.max_time_to_goal_s
+        rows.append(("time to goal (s)", f"<= {expect.max_time_to_goal_s}", fmt(got), ok))
+    return rows
+
+
+class ScenarioFile(pytest.File):
+    """A scenario TOML file; yields one :class:`ScenarioItem` per seed."""
+
+    def collect(self):
+        from apf_mj.scenario import ScenarioError, load_scenario
+
+        try:
+            scenario = load_scenario(self.path)
+        except ScenarioError as error:
+            raise self.CollectError(str(error)) from None
+        seeds = scenario.expect.seeds or (scenario.seed,)
+        for seed in seeds:
+            yield ScenarioItem.from_parent(self, name=f"seed_{seed}", scenario=scenario,
+                                           seed=seed)
+
+
+class ScenarioItem(pytest.Item):
+    """One run of a scenario with one seed, checked against its ``[expect]`` table."""
+
+    def __init__(self, *, scenario: Any, seed: int, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.scenario = scenario.replace([f"seed={seed}"])
+        self.seed = seed
+        self.summary: dict | None = None
+
+    def runtest(self) -> None:
+        from apf_mj.runner import run_scenario
+        from apf_mj.scene import WorldCache
+
+        cache = self.config.stash.get(_CACHE_KEY, None)
+        if cache is None:
+            cache = WorldCache()
+            self.config.stash[_CACHE_KEY] = cache
+        result = run_scenario(self.scenario, cache)
+        self.summary = result.summary
+        out = self.config.getoption("--apf-mj-out")
+        if out:
+            from apf_mj.io import write_json_atomic
+
+            folder = Path(out) / self.scenario.name / f"seed_{self.seed}"
+            folder.mkdir(parents=True, exist_ok=True)
+            write_json_atomic(folder / "summary.json", result.summary)
+        rows = check_expectations(self.scenario.expect, result.summary)
+        if result.summary["failure"] and result.summary["failure"]["code"] not in (
+            "collision", "timeout", "stopped_outside_tolerance"
+        ):
+            rows.append(("failure", "none", result.summary["failure"]["code"], False))
+        if not all(ok for *_, ok in rows):
+            raise ExpectationFailure(rows, result.summary)
+        for name, _, got, _ in rows:
+            self.user_properties.append((name, got))
+
+    def repr_failure(self, excinfo, style=None):
+        if isinstance(excinfo.value, ExpectationFailure):
+            rows, summary = excinfo.value.args
+            width = max(len(r[0]) for r in rows)
+            lines = [f"scenario {self.scenario.name!r} ({self.path.name}) seed {self.seed}:"]
+            lines.append(f"  {'check':<{width}}  {'expected':>12}  {'measured':>12}")
+            for name, expected, got, ok in rows:
+                mark = "ok" if ok else "FAILED"
+                lines.append(f"  {name:<{width}}  {expected:>12}  {got:>12}  {mark}")
+            failure = summary.get("failure")
+            if failure:
+                lines.append(f"  reason: {failure['code']}: {failure['text']}")
+            return "\n".join(lines)
+        return super().repr_failure(excinfo, style=style)
+
+    def reportinfo(self):
+        return self.path, None, f"scenario {self.scenario.name} seed {self.seed}"
+
+

@@ -289,7 +289,7 @@ class ApfForceParams:
     """``[controller]`` keys when ``kind = "apf_force"``: paper B's force-based field."""
 
     k_att: float = _key(1.0, "Attractive gain of the goal force.", gt=0)
-    k_rep: float = _key(0.02, "Repulsive gain of the obstacle forces.", gt=0)
+    k_rep: float = _key(0.05, "Repulsive gain of the obstacle forces.", gt=0)
     safe_distance_m: float = _key(
         0.2, "Obstacles farther than this from the robot exert no repulsive force.", gt=0
     )

@@ -5,10 +5,15 @@
   (32 bits like the servo's register by default; fewer bits make wrap-around frequent, for tests).
   :func:`count_delta` recovers the true change across a wrap, provided a wheel turns less than
   half the register range between two reads.
-* **Gyroscope** reports the base's yaw rate (rad/s, counter-clockwise positive) from MuJoCo's
-  ``gyro`` sensor plus a constant bias and white Gaussian noise drawn from a seeded
-  :class:`numpy.random.Generator`. MuJoCo's own sensor ``noise`` attribute is not used: it does
-  not add noise.
+* **Gyroscope** reports the base's yaw rate (rad/s, counter-clockwise positive) averaged over
+  the control tick, as a MEMS gyro behind its decimation filter does (the OpenCR's IMU samples far
+  faster than the 50 Hz control loop), plus a constant bias and white Gaussian noise drawn from a
+  seeded :class:`numpy.random.Generator`. The mean rate is the true yaw change over the tick
+  divided by the tick; sampling MuJoCo's instantaneous ``gyro`` sensor at the control rate
+  instead would add an integration error at every fast change of yaw rate that the real robot
+  does not have (and MuJoCo's sensors lag the integrated state by one physics step). The model
+  keeps its ``gyro`` sensor for viewers and for the initial reading. MuJoCo's own sensor
+  ``noise`` attribute is not used: it does not add noise.
 """
 
 from __future__ import annotations

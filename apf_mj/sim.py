@@ -185,12 +185,12 @@ def run_loop(
     bits = config.encoder_bits
     off_l, off_r = config.encoder_offset_counts
     odom = Odometry(h.wheel_radius_m, h.wheel_separation_m, config.heading_source, bits)
-    qpos, qvel, sensordata, ctrl = data.qpos, data.qvel, data.sensordata, data.ctrl
+    qpos, qvel, ctrl = data.qpos, data.qvel, data.ctrl
     lq, rq, ld, rd = h.left_qpos, h.right_qpos, h.left_dof, h.right_dof
     la, ra = h.left_actuator, h.right_actuator
-    gyro_z = h.gyro_adr + 2
     qa = h.qpos_adr
-    rate0 = gyro.read(float(sensordata[gyro_z]))
+    # at rest at the start: the first reading is the instantaneous MuJoCo gyro (zero) plus error
+    rate0 = gyro.read(float(data.sensordata[h.gyro_adr + 2]))
     odom.reset(*config.start, encoder_counts(qpos[lq], bits, off_l),
                encoder_counts(qpos[rq], bits, off_r), rate0)
 
@@ -213,17 +213,27 @@ def run_loop(
     min_clear = math.inf
     failure: dict | None = None
     arrived_at: float | None = None
-    rate_prev = rate0
+    yaw_prev = 0.0
     row = 0
     t = 0.0
     for row in range(n_ticks + 1):
         t = row * ctrl_dt
+        # --- ground truth of this instant ---
+        x, y = float(qpos[qa]), float(qpos[qa + 1])
+        yaw = math.atan2(
+            2.0 * (qpos[qa + 3] * qpos[qa + 6] + qpos[qa + 4] * qpos[qa + 5]),
+            1.0 - 2.0 * (qpos[qa + 5] ** 2 + qpos[qa + 6] ** 2),
+        )
         # --- sense (what the robot's own sensors report) ---
         cl = encoder_counts(qpos[lq], bits, off_l)
         cr = encoder_counts(qpos[rq], bits, off_r)
-        rate = gyro.read(float(sensordata[gyro_z])) if row else rate_prev
         if row:
+            # the gyro reports the mean yaw rate over the tick (a MEMS gyro's decimation filter)
+            rate = gyro.read(wrap_angle(yaw - yaw_prev) / ctrl_dt)
             odom.update(cl, cr, rate, ctrl_dt)
+        else:
+            rate = rate0
+        yaw_prev = yaw
         ex, ey, eth = odom.x_m, odom.y_m, odom.heading_rad
         # --- decide ---
         out = policy(t, ex, ey, eth)
@@ -234,11 +244,6 @@ def run_loop(
         for text in out.events:
             events.append((t, text))
         # --- measure (ground truth) ---
-        x, y = float(qpos[qa]), float(qpos[qa + 1])
-        yaw = math.atan2(
-            2.0 * (qpos[qa + 3] * qpos[qa + 6] + qpos[qa + 4] * qpos[qa + 5]),
-            1.0 - 2.0 * (qpos[qa + 5] ** 2 + qpos[qa + 6] ** 2),
-        )
         clear = clearance_m(x, y, footprint, obstacle_xy, obstacle_r)
         if clear < min_clear:
             min_clear = clear
