@@ -182,7 +182,7 @@ def test_to_dict_of_minimal_is_resolved_and_round_trips() -> None:
     d = s.to_dict()
     assert d["sim"] == {"physics_dt_s": 0.002, "ctrl_dt_s": 0.02}
     assert d["expect"] == {"seeds": []}  # unset optional keys are left out
-    assert d["controller"]["k_rep"] == 0.02
+    assert d["controller"]["k_rep"] == 0.05
     assert scenario_from_dict(d) == s
     assert hash(scenario_from_dict(d)) == hash(s)
 
