@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from apf_mj.actuators import RPM_TO_RADPS, quantize_velocity
-from apf_mj.scene import build_world
+from apf_mj.scene import World, build_world
 from apf_mj.sensors import COUNTS_PER_REV
 from apf_mj.sim import ConstantWheelPolicy, LoopConfig, LoopResult, run_loop
 
@@ -30,6 +30,7 @@ class DriveResult:
 
     loop: LoopResult
     summary: dict
+    world: World
 
 
 def encoder_path_length_m(left_counts: np.ndarray, right_counts: np.ndarray, bits: int,
@@ -100,4 +101,4 @@ def drive(
         "physics_dt_s": physics_dt_s,
         "ctrl_dt_s": ctrl_dt_s,
     }
-    return DriveResult(loop, summary)
+    return DriveResult(loop, summary, world)

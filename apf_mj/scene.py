@@ -66,6 +66,8 @@ class World:
     """Effective (geom) radii, shape (N,), m."""
     floor_geom: int
     goal_site: int
+    obstacle_mocap: tuple[int, ...] = ()
+    """Per obstacle, its mocap index in ``MjData.mocap_pos`` (moving obstacles), or -1 (static)."""
     xml: str = field(repr=False, default="")
 
     def to_xml(self) -> str:
@@ -129,6 +131,7 @@ def build_world(
         obstacle_radius_m=np.array(
             [obstacle_effective_radius_m(o.radius_m) for o in obstacles], dtype=float
         ),
+        obstacle_mocap=tuple(-1 for _ in obstacles),
         floor_geom=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, names.FLOOR_GEOM),
         goal_site=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, names.GOAL_SITE),
         xml=xml,

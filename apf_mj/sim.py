@@ -135,10 +135,16 @@ class ConstantWheelPolicy:
 
 @dataclass
 class Trace:
-    """One row per control tick (columns :data:`TRACE_COLUMNS`) and the events seen."""
+    """One row per control tick (columns :data:`TRACE_COLUMNS`) and the events seen.
+
+    ``qpos`` (one row of ``MjData.qpos`` per tick) and ``mocap_pos`` (``MjData.mocap_pos`` per
+    tick, shape (ticks, nmocap, 3)) let a renderer replay the run exactly.
+    """
 
     data: np.ndarray
     events: list[tuple[float, str]] = field(default_factory=list)
+    qpos: np.ndarray | None = None
+    mocap_pos: np.ndarray | None = None
 
     def __getitem__(self, column: str) -> np.ndarray:
         return self.data[:, _COL[column]]
@@ -198,6 +204,8 @@ def run_loop(
     ctrl_dt = nsub * config.physics_dt_s
     n_ticks = int(math.floor(config.duration_s / ctrl_dt + 1e-9))
     buffer = np.full((n_ticks + 1, len(TRACE_COLUMNS)), np.nan)
+    qpos_log = np.empty((n_ticks + 1, model.nq))
+    mocap_log = np.empty((n_ticks + 1, model.nmocap, 3))
     events: list[tuple[float, str]] = []
 
     obstacle_xy, obstacle_r = world.obstacle_xy, world.obstacle_radius_m
@@ -214,73 +222,80 @@ def run_loop(
     failure: dict | None = None
     arrived_at: float | None = None
     yaw_prev = 0.0
-    row = 0
-    t = 0.0
-    for row in range(n_ticks + 1):
-        t = row * ctrl_dt
-        # --- ground truth of this instant ---
-        x, y = float(qpos[qa]), float(qpos[qa + 1])
-        yaw = math.atan2(
-            2.0 * (qpos[qa + 3] * qpos[qa + 6] + qpos[qa + 4] * qpos[qa + 5]),
-            1.0 - 2.0 * (qpos[qa + 5] ** 2 + qpos[qa + 6] ** 2),
-        )
-        # --- sense (what the robot's own sensors report) ---
-        cl = encoder_counts(qpos[lq], bits, off_l)
-        cr = encoder_counts(qpos[rq], bits, off_r)
-        if row:
-            # the gyro reports the mean yaw rate over the tick (a MEMS gyro's decimation filter)
-            rate = gyro.read(wrap_angle(yaw - yaw_prev) / ctrl_dt)
-            odom.update(cl, cr, rate, ctrl_dt)
-        else:
-            rate = rate0
-        yaw_prev = yaw
-        ex, ey, eth = odom.x_m, odom.y_m, odom.heading_rad
-        # --- decide ---
-        out = policy(t, ex, ey, eth)
-        cmd_l = quantize(out.left_radps)
-        cmd_r = quantize(out.right_radps)
-        ctrl[la] = cmd_l.radps
-        ctrl[ra] = cmd_r.radps
-        for text in out.events:
-            events.append((t, text))
-        # --- measure (ground truth) ---
-        clear = clearance_m(x, y, footprint, obstacle_xy, obstacle_r)
-        if clear < min_clear:
-            min_clear = clear
-        wl, wr = float(qvel[ld]), float(qvel[rd])
-        buffer[row] = (
-            t, x, y, yaw, ex, ey, eth, out.v_mps, out.omega_radps,
-            cmd_l.rpm, cmd_r.rpm,
-            round(wl / unit) * VELOCITY_UNIT_RPM, round(wr / unit) * VELOCITY_UNIT_RPM,
-            cl, cr, rate, out.force_x, out.force_y,
-            math.hypot(gx - x, gy - y), clear, out.mode,
-        )
-        if on_tick is not None:
-            on_tick(row)
-        if out.done and arrived_at is None:
-            arrived_at = t
-        if arrived_at is not None and (
-            (abs(wl) < 0.01 and abs(wr) < 0.01) or t - arrived_at >= config.settle_s
-        ):
-            break
-        if row == n_ticks:
-            break
-        # --- act ---
-        if clear < fine_margin:
-            for k in range(nsub):
-                mujoco.mj_step(model, data)
-                if monitor.check(data, t + (k + 1) * config.physics_dt_s):
-                    events.append((float(data.time), "collision"))
-        else:
-            mujoco.mj_step(model, data, nsub)
-        if warning_number.any():
-            failure = _warning_failure(data)
-            break
-        if not (abs(qpos[qa + 2]) < 1.0 and math.isfinite(x)):
-            failure = {"code": "left_floor", "text": "the robot left the floor"}
-            break
-    rows = row + 1
-    trace = Trace(buffer[:rows].copy(), events)
+    done = 0  # rows of the trace that are complete
+    try:
+        for row in range(n_ticks + 1):
+            t = row * ctrl_dt
+            # --- ground truth of this instant ---
+            x, y = float(qpos[qa]), float(qpos[qa + 1])
+            yaw = math.atan2(
+                2.0 * (qpos[qa + 3] * qpos[qa + 6] + qpos[qa + 4] * qpos[qa + 5]),
+                1.0 - 2.0 * (qpos[qa + 5] ** 2 + qpos[qa + 6] ** 2),
+            )
+            # --- sense (what the robot's own sensors report) ---
+            cl = encoder_counts(qpos[lq], bits, off_l)
+            cr = encoder_counts(qpos[rq], bits, off_r)
+            if row:
+                # the gyro reports the mean yaw rate over the tick (see apf_mj.sensors)
+                rate = gyro.read(wrap_angle(yaw - yaw_prev) / ctrl_dt)
+                odom.update(cl, cr, rate, ctrl_dt)
+            else:
+                rate = rate0
+            yaw_prev = yaw
+            ex, ey, eth = odom.x_m, odom.y_m, odom.heading_rad
+            # --- decide ---
+            out = policy(t, ex, ey, eth)
+            cmd_l = quantize(out.left_radps)
+            cmd_r = quantize(out.right_radps)
+            ctrl[la] = cmd_l.radps
+            ctrl[ra] = cmd_r.radps
+            for text in out.events:
+                events.append((t, text))
+            # --- measure (ground truth) ---
+            clear = clearance_m(x, y, footprint, obstacle_xy, obstacle_r)
+            if clear < min_clear:
+                min_clear = clear
+            wl, wr = float(qvel[ld]), float(qvel[rd])
+            buffer[row] = (
+                t, x, y, yaw, ex, ey, eth, out.v_mps, out.omega_radps,
+                cmd_l.rpm, cmd_r.rpm,
+                round(wl / unit) * VELOCITY_UNIT_RPM, round(wr / unit) * VELOCITY_UNIT_RPM,
+                cl, cr, rate, out.force_x, out.force_y,
+                math.hypot(gx - x, gy - y), clear, out.mode,
+            )
+            qpos_log[row] = qpos
+            mocap_log[row] = data.mocap_pos
+            done = row + 1
+            if on_tick is not None:
+                on_tick(row)
+            if out.done and arrived_at is None:
+                arrived_at = t
+            if arrived_at is not None and (
+                (abs(wl) < 0.01 and abs(wr) < 0.01) or t - arrived_at >= config.settle_s
+            ):
+                break
+            if row == n_ticks:
+                break
+            # --- act ---
+            if clear < fine_margin:
+                for k in range(nsub):
+                    mujoco.mj_step(model, data)
+                    if monitor.check(data, t + (k + 1) * config.physics_dt_s):
+                        events.append((float(data.time), "collision"))
+            else:
+                mujoco.mj_step(model, data, nsub)
+            if warning_number.any():
+                failure = _warning_failure(data)
+                break
+            if not (abs(qpos[qa + 2]) < 1.0 and math.isfinite(x)):
+                failure = {"code": "left_floor", "text": "the robot left the floor"}
+                break
+    except KeyboardInterrupt:
+        failure = {"code": "interrupted", "text": "the run was interrupted (Ctrl-C or SIGTERM)"}
+    rows = done
+    trace = Trace(
+        buffer[:rows].copy(), events, qpos_log[:rows].copy(), mocap_log[:rows].copy()
+    )
     wall = time.perf_counter() - wall_start
 
     tx, ty, tyaw = true_pose(data, h)

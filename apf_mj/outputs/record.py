@@ -1,0 +1,76 @@
+"""What every output writer gets: one finished run, whatever produced it.
+
+A :class:`RunRecord` bundles the trace, the summary and the geometry that the MCAP log, the
+video and the plots draw (obstacles with their influence circles, the goal with its tolerance).
+``apf-mj run`` and ``apf-mj drive`` both build one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from apf_mj.scene import World
+from apf_mj.sim import Trace
+
+__all__ = ["RunRecord", "record_from_run", "record_from_drive"]
+
+
+@dataclass
+class RunRecord:
+    """A finished run, ready for the output writers."""
+
+    name: str
+    """Scenario name (or ``"drive"``)."""
+    world: World
+    trace: Trace
+    summary: dict
+    goal_xy: tuple[float, float] | None
+    goal_tolerance_m: float | None
+    influence_radius_m: np.ndarray
+    """Per obstacle, the distance from its centre within which it repels (radius + safe
+    distance), shape (N,); empty when there are no obstacles."""
+    waypoints_xy: np.ndarray | None = None
+    """Waypoints of a route, shape (K, 2), if any."""
+
+    @property
+    def obstacle_xy(self) -> np.ndarray:
+        """Obstacle centres per tick, shape (ticks, N, 2): moving obstacles move."""
+        n = len(self.world.obstacle_xy)
+        xy = np.broadcast_to(self.world.obstacle_xy, (len(self.trace), n, 2)).copy()
+        mocap = self.trace.mocap_pos
+        for i, m in enumerate(self.world.obstacle_mocap):
+            if m >= 0 and mocap is not None:
+                xy[:, i, :] = mocap[:, m, :2]
+        return xy
+
+
+def record_from_run(result) -> RunRecord:
+    """A record of an ``apf-mj run`` (:class:`apf_mj.runner.RunResult`)."""
+    s = result.scenario
+    params = s.controller.params
+    safe = float(getattr(params, "safe_distance_m", 0.0))
+    radii = np.array([o.radius_m for o in s.obstacles], dtype=float)
+    return RunRecord(
+        name=s.name,
+        world=result.world,
+        trace=result.trace,
+        summary=result.summary,
+        goal_xy=(s.goal.x_m, s.goal.y_m),
+        goal_tolerance_m=s.goal.tolerance_m,
+        influence_radius_m=radii + safe,
+    )
+
+
+def record_from_drive(result) -> RunRecord:
+    """A record of an ``apf-mj drive`` (:class:`apf_mj.drive.DriveResult`)."""
+    return RunRecord(
+        name="drive",
+        world=result.world,
+        trace=result.loop.trace,
+        summary=result.summary,
+        goal_xy=None,
+        goal_tolerance_m=None,
+        influence_radius_m=np.zeros(0),
+    )
