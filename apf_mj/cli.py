@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 
 __all__ = ["main", "build_parser"]
@@ -152,12 +154,19 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return bench_command(args.scenario, args.repeats, args.json)
 
 
+def _sigterm_as_interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``apf-mj`` console script; returns the exit status."""
     from apf_mj.io import OutputError
     from apf_mj.scenario import ScenarioError
 
     parser = build_parser()
+    if threading.current_thread() is threading.main_thread():
+        # SIGTERM ends a run like Ctrl-C: the loop stops and the outputs are still written
+        signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
     try:
         args = parser.parse_args(argv)
         handler = {"run": _cmd_run, "drive": _cmd_drive, "bench": _cmd_bench}[args.command]

@@ -9,7 +9,9 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["OutputError", "prepare_output_dir", "write_json_atomic", "json_ready"]
+__all__ = [
+    "OutputError", "prepare_output_dir", "write_json_atomic", "write_text_atomic", "json_ready"
+]
 
 
 class OutputError(Exception):
@@ -50,8 +52,13 @@ def json_ready(value: Any) -> Any:
 
 def write_json_atomic(path: str | os.PathLike[str], payload: Any) -> None:
     """Write ``payload`` as indented JSON to ``path`` via a temporary file and a rename."""
-    target = Path(path)
     text = json.dumps(json_ready(payload), indent=2, sort_keys=False, allow_nan=False) + "\n"
+    write_text_atomic(path, text)
+
+
+def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` to ``path`` via a temporary file in the same folder and a rename."""
+    target = Path(path)
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as handle:

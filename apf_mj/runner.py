@@ -182,7 +182,7 @@ def verdict_line(result: RunResult) -> str:
 
 def run_command(scenario_path: str, out: str, seed: int | None, overrides: list[str]) -> int:
     """``apf-mj run``: validate, run, write ``summary.json`` and ``model.xml``; exit status."""
-    from apf_mj.io import prepare_output_dir, write_json_atomic
+    from apf_mj.io import prepare_output_dir, write_json_atomic, write_text_atomic
 
     sets = list(overrides)
     if seed is not None:
@@ -194,9 +194,11 @@ def run_command(scenario_path: str, out: str, seed: int | None, overrides: list[
     check_start(scenario, world)
     out_dir = prepare_output_dir(out)
     result = run_scenario(scenario, cache)
-    (out_dir / "model.xml").write_text(result.world.to_xml(), encoding="utf-8")
+    write_text_atomic(out_dir / "model.xml", result.world.to_xml())
     write_json_atomic(out_dir / "summary.json", result.summary)
     print(verdict_line(result), file=sys.stdout)
+    if (result.summary["failure"] or {}).get("code") == "interrupted":
+        return 130
     return 0 if result.passed else 1
 
 

@@ -8,6 +8,8 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+pytest_plugins = ["pytester"]
+
 
 @pytest.fixture(scope="session")
 def empty_world():

@@ -1,0 +1,90 @@
+"""``apf-mj run``: outputs, verdict line, exit statuses and nothing written on bad input."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import mujoco
+import pytest
+
+from apf_mj.cli import main
+
+ENV1 = "scenarios/paper_b_env1.toml"
+
+
+def test_run_writes_summary_and_model_and_exits_0(tmp_path, capsys):
+    out = tmp_path / "env1"
+    assert main(["run", ENV1, "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["reached"] is True
+    model = mujoco.MjModel.from_xml_path(str(out / "model.xml"))
+    assert model.nu == 2
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("PASS paper-b-env1")
+
+
+def test_run_that_does_not_reach_exits_1(tmp_path, capsys):
+    out = tmp_path / "short"
+    assert main(["run", ENV1, "--out", str(out), "--set", "duration_s=3"]) == 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["reached"] is False and summary["failure"]["code"] == "timeout"
+    assert capsys.readouterr().out.startswith("FAIL")
+
+
+def test_seed_option_overrides_the_file(tmp_path):
+    out = tmp_path / "s"
+    main(["run", ENV1, "--out", str(out), "--seed", "7", "--set", "duration_s=1"])
+    assert json.loads((out / "summary.json").read_text())["scenario"]["seed"] == 7
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["scenarios/missing.toml"], "missing.toml"),
+        ([ENV1, "--set", "controller.k_att=-1"], "controller.k_att"),
+        ([ENV1, "--set", "controller.gain=1"], "controller.gain"),
+        ([ENV1, "--set", "obstacles.0.x_m=0.0"], "obstacles[0]"),
+        ([ENV1, "--set", "goal.tolerance_m=abc"], "goal.tolerance_m"),
+        ([ENV1, "--set", "robot=tank"], "robot"),
+        ([ENV1, "--set", "noequals"], "noequals"),
+        ([ENV1, "--seed", "x"], "--seed"),
+    ],
+)
+def test_invalid_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, args, needle):
+    out = tmp_path / "never"
+    assert main(["run", *args, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err
+    assert err.count("\n") == 0
+    assert "Traceback" not in err
+    assert not out.exists()
+
+
+def test_an_output_path_that_is_a_file_exits_2(tmp_path, capsys):
+    target = tmp_path / "file"
+    target.write_text("x")
+    assert main(["run", ENV1, "--out", str(target)]) == 2
+    assert "--out" in capsys.readouterr().err
+
+
+def test_sigint_leaves_a_summary_marked_interrupted(tmp_path):
+    out = tmp_path / "int"
+    exe = shutil.which("apf-mj") or str(Path(sys.executable).with_name("apf-mj"))
+    proc = subprocess.Popen(
+        [exe, "run", ENV1, "--out", str(out), "--set", "duration_s=3000",
+         "--set", "goal.x_m=50.0"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    time.sleep(3.0)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["failure"]["code"] == "interrupted"
+    assert 0 < summary["sim_time_s"] < 3000
