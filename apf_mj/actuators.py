@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 
@@ -73,8 +74,7 @@ REFLECTED_INERTIA_KGM2: float = ROTOR_INERTIA_KGM2 * GEAR_RATIO**2
 _UNIT_RADPS = VELOCITY_UNIT_RPM * RPM_TO_RADPS
 
 
-@dataclass(frozen=True)
-class ServoCommand:
+class ServoCommand(NamedTuple):
     """A wheel-speed command as the servo stores it."""
 
     units: int

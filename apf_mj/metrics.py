@@ -16,6 +16,7 @@ __all__ = [
     "true_pose",
     "yaw_from_quat",
     "clearance_m",
+    "ClearanceMeter",
     "ContactMonitor",
     "wrap_angle",
     "path_length_m",
@@ -62,6 +63,41 @@ def clearance_m(x_m: float, y_m: float, footprint_radius_m: float, obstacle_xy: 
         return float(best - footprint_radius_m)
     d = np.hypot(obstacle_xy[:, 0] - x_m, obstacle_xy[:, 1] - y_m) - obstacle_radius_m
     return float(d.min() - footprint_radius_m)
+
+
+class ClearanceMeter:
+    """:func:`clearance_m` for a fixed set of static obstacles, with the per-call work hoisted.
+
+    Few obstacles are measured in plain Python over float tuples (numpy's per-call cost would
+    dominate); many with one vectorised expression.
+    """
+
+    __slots__ = ("_xs", "_ys", "_rs", "_xy", "_r", "_footprint", "_vector")
+
+    _VECTOR_FROM = 24
+
+    def __init__(self, footprint_radius_m: float, obstacle_xy: np.ndarray,
+                 obstacle_radius_m: np.ndarray) -> None:
+        self._footprint = float(footprint_radius_m)
+        self._xy = np.asarray(obstacle_xy, dtype=float).reshape(-1, 2)
+        self._r = np.asarray(obstacle_radius_m, dtype=float)
+        self._xs = tuple(float(v) for v in self._xy[:, 0])
+        self._ys = tuple(float(v) for v in self._xy[:, 1])
+        self._rs = tuple(float(v) for v in self._r)
+        self._vector = len(self._rs) >= self._VECTOR_FROM
+
+    def __call__(self, x_m: float, y_m: float) -> float:
+        """Clearance of the footprint at ``(x_m, y_m)``; ``inf`` without obstacles."""
+        if self._vector:
+            d = np.hypot(self._xy[:, 0] - x_m, self._xy[:, 1] - y_m) - self._r
+            return float(d.min()) - self._footprint
+        best = math.inf
+        hypot = math.hypot
+        for ox, oy, r in zip(self._xs, self._ys, self._rs, strict=True):
+            gap = hypot(x_m - ox, y_m - oy) - r
+            if gap < best:
+                best = gap
+        return best - self._footprint
 
 
 class ContactMonitor:

@@ -22,7 +22,13 @@ import mujoco
 import numpy as np
 
 from apf_mj.actuators import RPM_TO_RADPS, VELOCITY_UNIT_RPM, quantize_velocity
-from apf_mj.metrics import ContactMonitor, clearance_m, path_length_m, true_pose, wrap_angle
+from apf_mj.metrics import (
+    ClearanceMeter,
+    ContactMonitor,
+    path_length_m,
+    true_pose,
+    wrap_angle,
+)
 from apf_mj.odometry import Odometry
 from apf_mj.scene import World, configure, set_start_pose
 from apf_mj.sensors import Gyro, encoder_counts
@@ -60,6 +66,8 @@ field force, true goal distance and clearance, and the controller mode code."""
 MODE_CODES: dict[str, int] = {"open_loop": 0, "drive": 1, "escape": 2, "arrived": 3}
 
 _COL = {name: i for i, name in enumerate(TRACE_COLUMNS)}
+#: MuJoCo's warning counters are checked every this many ticks (and at the end of the run).
+_WARNING_CHECK_TICKS = 10
 _PRESENT_VELOCITY_UNIT_RADPS = VELOCITY_UNIT_RPM * RPM_TO_RADPS
 _RADPS_TO_RPM = 1.0 / RPM_TO_RADPS
 
@@ -206,13 +214,14 @@ def run_loop(
     buffer = np.full((n_ticks + 1, len(TRACE_COLUMNS)), np.nan)
     qpos_log = np.empty((n_ticks + 1, model.nq))
     mocap_log = np.empty((n_ticks + 1, model.nmocap, 3))
+    has_mocap = model.nmocap > 0
     events: list[tuple[float, str]] = []
 
-    obstacle_xy, obstacle_r = world.obstacle_xy, world.obstacle_radius_m
-    footprint = h.footprint_radius_m
+    clearance = ClearanceMeter(h.footprint_radius_m, world.obstacle_xy, world.obstacle_radius_m)
     monitor = ContactMonitor(model, h.robot_geoms, world.obstacle_geoms)
-    # within this gap the physics is stepped one step at a time so no contact goes unseen
-    fine_margin = 0.3 * ctrl_dt + 0.02
+    # within this gap the physics is stepped one step at a time so no contact goes unseen: the
+    # footprint circle holds the robot, which moves less than 0.3 m/s * ctrl_dt in a tick
+    fine_margin = 0.3 * ctrl_dt + 0.005
     gx, gy = config.goal_xy if config.goal_xy is not None else (math.nan, math.nan)
     warning_number = data.warning.number
     quantize = quantize_velocity
@@ -227,14 +236,13 @@ def run_loop(
         for row in range(n_ticks + 1):
             t = row * ctrl_dt
             # --- ground truth of this instant ---
-            x, y = float(qpos[qa]), float(qpos[qa + 1])
-            yaw = math.atan2(
-                2.0 * (qpos[qa + 3] * qpos[qa + 6] + qpos[qa + 4] * qpos[qa + 5]),
-                1.0 - 2.0 * (qpos[qa + 5] ** 2 + qpos[qa + 6] ** 2),
-            )
+            q = qpos.tolist()  # one conversion; scalar reads from numpy cost more
+            x, y = q[qa], q[qa + 1]
+            qw, qx, qy, qz = q[qa + 3], q[qa + 4], q[qa + 5], q[qa + 6]
+            yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
             # --- sense (what the robot's own sensors report) ---
-            cl = encoder_counts(qpos[lq], bits, off_l)
-            cr = encoder_counts(qpos[rq], bits, off_r)
+            cl = encoder_counts(q[lq], bits, off_l)
+            cr = encoder_counts(q[rq], bits, off_r)
             if row:
                 # the gyro reports the mean yaw rate over the tick (see apf_mj.sensors)
                 rate = gyro.read(wrap_angle(yaw - yaw_prev) / ctrl_dt)
@@ -252,10 +260,10 @@ def run_loop(
             for text in out.events:
                 events.append((t, text))
             # --- measure (ground truth) ---
-            clear = clearance_m(x, y, footprint, obstacle_xy, obstacle_r)
+            clear = clearance(x, y)
             if clear < min_clear:
                 min_clear = clear
-            wl, wr = float(qvel[ld]), float(qvel[rd])
+            wl, wr = qvel[ld].item(), qvel[rd].item()
             buffer[row] = (
                 t, x, y, yaw, ex, ey, eth, out.v_mps, out.omega_radps,
                 cmd_l.rpm, cmd_r.rpm,
@@ -264,7 +272,8 @@ def run_loop(
                 math.hypot(gx - x, gy - y), clear, out.mode,
             )
             qpos_log[row] = qpos
-            mocap_log[row] = data.mocap_pos
+            if has_mocap:
+                mocap_log[row] = data.mocap_pos
             done = row + 1
             if on_tick is not None:
                 on_tick(row)
@@ -284,14 +293,17 @@ def run_loop(
                         events.append((float(data.time), "collision"))
             else:
                 mujoco.mj_step(model, data, nsub)
-            if warning_number.any():
+            if row % _WARNING_CHECK_TICKS == 0 and warning_number.any():
                 failure = _warning_failure(data)
                 break
-            if not (abs(qpos[qa + 2]) < 1.0 and math.isfinite(x)):
+            z = qpos[qa + 2].item()
+            if not (abs(z) < 1.0 and math.isfinite(z)):
                 failure = {"code": "left_floor", "text": "the robot left the floor"}
                 break
     except KeyboardInterrupt:
         failure = {"code": "interrupted", "text": "the run was interrupted (Ctrl-C or SIGTERM)"}
+    if failure is None and warning_number.any():
+        failure = _warning_failure(data)
     rows = done
     trace = Trace(
         buffer[:rows].copy(), events, qpos_log[:rows].copy(), mocap_log[:rows].copy()
