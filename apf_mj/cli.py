@@ -14,7 +14,7 @@ import sys
 import threading
 from collections.abc import Sequence
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "build_parser", "keys_markdown"]
 
 EXIT_OK = 0
 EXIT_FAILED = 1
@@ -93,6 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     drive.add_argument("--gyro-bias-radps", default=0.0, type=_finite_float("a number"))
     drive.add_argument("--out", required=True, help="output folder")
 
+    sub.add_parser("keys", help="print every scenario key with its default, as Markdown")
+
     bench = sub.add_parser("bench", help="closed loop against raw mj_step, side by side")
     bench.add_argument("--scenario", default=None, help="scenario file (default: paper B env 4)")
     bench.add_argument("--repeats", type=int, default=5)
@@ -148,6 +150,21 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return run_command(args.scenario, args.out, args.seed, args.overrides)
 
 
+def keys_markdown() -> str:
+    """Every scenario key, its default and its description, as a Markdown table."""
+    from apf_mj.scenario import describe_keys
+
+    lines = ["| key | default | meaning |", "|---|---|---|"]
+    for key, default, text in describe_keys():
+        lines.append(f"| `{key}` | `{default}` | {text.replace('|', '/')} |")
+    return "\n".join(lines) + "\n"
+
+
+def _cmd_keys(args: argparse.Namespace) -> int:
+    sys.stdout.write(keys_markdown())
+    return EXIT_OK
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from apf_mj.bench import bench_command
 
@@ -169,7 +186,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
     try:
         args = parser.parse_args(argv)
-        handler = {"run": _cmd_run, "drive": _cmd_drive, "bench": _cmd_bench}[args.command]
+        handler = {
+            "run": _cmd_run, "drive": _cmd_drive, "bench": _cmd_bench, "keys": _cmd_keys,
+        }[args.command]
         return handler(args)
     except (UsageError, ScenarioError, OutputError) as error:
         print(f"error: {error}", file=sys.stderr)

@@ -88,3 +88,10 @@ def test_sigint_leaves_a_summary_marked_interrupted(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["failure"]["code"] == "interrupted"
     assert 0 < summary["sim_time_s"] < 3000
+
+
+def test_scenario_keys_doc_is_current(capsys):
+    from apf_mj.cli import keys_markdown
+
+    doc = Path("docs/scenario-keys.md").read_text(encoding="utf-8")
+    assert doc.endswith(keys_markdown()), "regenerate with: apf-mj keys > docs/scenario-keys.md"
