@@ -43,6 +43,7 @@ __all__ = [
     "RPM_TO_RADPS",
     "ServoCommand",
     "quantize_velocity",
+    "VelocityServo",
     "ServoParameters",
     "servo_parameters",
 ]
@@ -71,38 +72,69 @@ BACK_EMF_DAMPING_NMS: float = STALL_TORQUE_NM / (NO_LOAD_SPEED_RPM * RPM_TO_RADP
 #: Rotor inertia seen at the wheel through the gearbox (kg m^2), the joint's armature.
 REFLECTED_INERTIA_KGM2: float = ROTOR_INERTIA_KGM2 * GEAR_RATIO**2
 
-_UNIT_RADPS = VELOCITY_UNIT_RPM * RPM_TO_RADPS
 
 
 class ServoCommand(NamedTuple):
     """A wheel-speed command as the servo stores it."""
 
     units: int
-    """Goal Velocity register value (signed, units of 0.229 rev/min)."""
+    """Goal Velocity register value (signed, in velocity units)."""
     radps: float
     """The same speed in rad/s, what the MuJoCo actuator receives as ``ctrl``."""
-
-    @property
-    def rpm(self) -> float:
-        """The same speed in rev/min."""
-        return self.units * VELOCITY_UNIT_RPM
+    rpm: float
+    """The same speed in rev/min."""
 
 
-def quantize_velocity(radps: float, limit_units: int = VELOCITY_LIMIT_UNITS) -> ServoCommand:
+def quantize_velocity(
+    radps: float,
+    limit_units: int = VELOCITY_LIMIT_UNITS,
+    unit_rpm: float = VELOCITY_UNIT_RPM,
+) -> ServoCommand:
     """Quantise a wheel-speed command (rad/s) to the servo's unit and clamp it to the limit.
 
     Rounds to the nearest unit (ties away from zero, as a register write of ``round(rpm/0.229)``
     would) and clamps to ``±limit_units``. Non-finite input is treated as a stop command.
     """
     if not math.isfinite(radps):
-        return ServoCommand(0, 0.0)
-    scaled = radps / _UNIT_RADPS
+        return ServoCommand(0, 0.0, 0.0)
+    unit_radps = unit_rpm * RPM_TO_RADPS
+    scaled = radps / unit_radps
     units = int(math.floor(abs(scaled) + 0.5))
     if units > limit_units:
         units = limit_units
     if scaled < 0.0:
         units = -units
-    return ServoCommand(units, units * _UNIT_RADPS)
+    return ServoCommand(units, units * unit_radps, units * unit_rpm)
+
+
+class VelocityServo:
+    """The command path of one robot's velocity servos: its unit and its Velocity Limit.
+
+    Robots carry their servo's register unit and limit in their MJCF file as ``<custom>``
+    numerics (``servo_velocity_unit_rpm``, ``servo_velocity_limit_units``); see
+    :func:`apf_mj.robot.robot_handles`.
+    """
+
+    __slots__ = ("unit_rpm", "limit_units", "_unit_radps")
+
+    def __init__(self, unit_rpm: float = VELOCITY_UNIT_RPM,
+                 limit_units: int = VELOCITY_LIMIT_UNITS) -> None:
+        self.unit_rpm = float(unit_rpm)
+        self.limit_units = int(limit_units)
+        self._unit_radps = self.unit_rpm * RPM_TO_RADPS
+
+    @property
+    def limit_radps(self) -> float:
+        """The largest commandable speed (rad/s)."""
+        return self.limit_units * self._unit_radps
+
+    def command(self, radps: float) -> ServoCommand:
+        """The register value for a wheel-speed command (see :func:`quantize_velocity`)."""
+        return quantize_velocity(radps, self.limit_units, self.unit_rpm)
+
+    def present_rpm(self, radps: float) -> float:
+        """A measured wheel speed as the Present Velocity register reports it (rev/min)."""
+        return round(radps / self._unit_radps) * self.unit_rpm
 
 
 @dataclass(frozen=True)

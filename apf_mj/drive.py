@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from apf_mj.actuators import RPM_TO_RADPS, quantize_velocity
+from apf_mj.actuators import RPM_TO_RADPS
 from apf_mj.scene import World, build_world
 from apf_mj.sensors import COUNTS_PER_REV
 from apf_mj.sim import ConstantWheelPolicy, LoopConfig, LoopResult, run_loop
@@ -75,7 +75,7 @@ def drive(
     s_enc = encoder_path_length_m(tr["left_counts"], tr["right_counts"], encoder_bits,
                                   h.wheel_radius_m)
     slip = (s_enc - m["path_length_m"]) / s_enc if s_enc >= 1e-3 else None
-    cmd_l, cmd_r = quantize_velocity(policy.left_radps), quantize_velocity(policy.right_radps)
+    cmd_l, cmd_r = h.servo.command(policy.left_radps), h.servo.command(policy.right_radps)
     summary = {
         "robot": robot,
         "command_rpm": [left_rpm, right_rpm],

@@ -23,6 +23,9 @@ __all__ = [
     "RIGHT_WHEEL_GEOM",
     "LEFT_ACTUATOR",
     "RIGHT_ACTUATOR",
+    "SERVO_UNIT_NUMERIC",
+    "SERVO_LIMIT_NUMERIC",
+    "CONTROL_POINT_SITE",
     "FLOOR_GEOM",
     "GOAL_SITE",
     "OBSTACLE_PREFIX",
@@ -49,6 +52,11 @@ LEFT_WHEEL_GEOM = "left_wheel_tire"
 RIGHT_WHEEL_GEOM = "right_wheel_tire"
 LEFT_ACTUATOR = "left_servo"
 RIGHT_ACTUATOR = "right_servo"
+#: Custom numerics of a robot model: its servo's velocity unit (rev/min) and Velocity Limit.
+SERVO_UNIT_NUMERIC = "servo_velocity_unit_rpm"
+SERVO_LIMIT_NUMERIC = "servo_velocity_limit_units"
+#: The point P that paper A's controller steers, a site on the base (absent: the axle centre).
+CONTROL_POINT_SITE = "control_point"
 FLOOR_GEOM = "floor"
 GOAL_SITE = "goal"
 #: Obstacle bodies and geoms are named ``obstacle_<index>``.

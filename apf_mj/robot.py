@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from apf_mj import names
-from apf_mj.actuators import RPM_TO_RADPS, VELOCITY_LIMIT_UNITS, VELOCITY_UNIT_RPM
+from apf_mj.actuators import VELOCITY_LIMIT_UNITS, VELOCITY_UNIT_RPM, VelocityServo
 
 __all__ = ["RobotHandles", "robot_handles", "footprint_radius_m"]
 
@@ -57,6 +57,8 @@ class RobotHandles:
     """Radius of the smallest circle about the base origin that holds the robot seen from above."""
     max_wheel_radps: float
     """The servo's velocity limit (rad/s)."""
+    servo: VelocityServo
+    """The servo's command path (unit and Velocity Limit from the model's custom numerics)."""
 
     @property
     def wheel_separation_m(self) -> float:
@@ -113,6 +115,13 @@ def footprint_radius_m(model: mujoco.MjModel, geoms: tuple[int, ...], base_body:
     return max(_geom_horizontal_reach(model, data, g, origin, rot) for g in geoms)
 
 
+def _numeric(model: mujoco.MjModel, name: str, default: float) -> float:
+    index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
+    if index < 0:
+        return float(default)
+    return float(model.numeric_data[model.numeric_adr[index]])
+
+
 def robot_handles(model: mujoco.MjModel, prefix: str = "") -> RobotHandles:
     """Look up the robot's elements (named as in :mod:`apf_mj.names`, plus ``prefix``)."""
     base = _id(model, _BODY, prefix + names.BASE_BODY)
@@ -137,6 +146,10 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "") -> RobotHandles:
         if int(model.geom_bodyid[g]) in robot_bodies
         and (model.geom_contype[g] or model.geom_conaffinity[g])
     )
+    servo = VelocityServo(
+        _numeric(model, prefix + names.SERVO_UNIT_NUMERIC, VELOCITY_UNIT_RPM),
+        int(round(_numeric(model, prefix + names.SERVO_LIMIT_NUMERIC, VELOCITY_LIMIT_UNITS))),
+    )
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     rot = data.xmat[base].reshape(3, 3)
@@ -158,5 +171,6 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "") -> RobotHandles:
         wheel_radius_m=float(model.geom_size[left_g, 0]),
         half_track_m=float(abs(left_y - right_y) / 2.0),
         footprint_radius_m=footprint_radius_m(model, geoms, base),
-        max_wheel_radps=VELOCITY_LIMIT_UNITS * VELOCITY_UNIT_RPM * RPM_TO_RADPS,
+        max_wheel_radps=servo.limit_radps,
+        servo=servo,
     )

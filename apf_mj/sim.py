@@ -21,7 +21,6 @@ from typing import NamedTuple, Protocol
 import mujoco
 import numpy as np
 
-from apf_mj.actuators import RPM_TO_RADPS, VELOCITY_UNIT_RPM, quantize_velocity
 from apf_mj.metrics import (
     ClearanceMeter,
     ContactMonitor,
@@ -68,8 +67,6 @@ MODE_CODES: dict[str, int] = {"open_loop": 0, "drive": 1, "escape": 2, "arrived"
 _COL = {name: i for i, name in enumerate(TRACE_COLUMNS)}
 #: MuJoCo's warning counters are checked every this many ticks (and at the end of the run).
 _WARNING_CHECK_TICKS = 10
-_PRESENT_VELOCITY_UNIT_RADPS = VELOCITY_UNIT_RPM * RPM_TO_RADPS
-_RADPS_TO_RPM = 1.0 / RPM_TO_RADPS
 
 
 @dataclass(frozen=True)
@@ -224,8 +221,8 @@ def run_loop(
     fine_margin = 0.3 * ctrl_dt + 0.005
     gx, gy = config.goal_xy if config.goal_xy is not None else (math.nan, math.nan)
     warning_number = data.warning.number
-    quantize = quantize_velocity
-    unit = _PRESENT_VELOCITY_UNIT_RADPS
+    quantize = h.servo.command
+    present = h.servo.present_rpm
 
     min_clear = math.inf
     failure: dict | None = None
@@ -267,7 +264,7 @@ def run_loop(
             buffer[row] = (
                 t, x, y, yaw, ex, ey, eth, out.v_mps, out.omega_radps,
                 cmd_l.rpm, cmd_r.rpm,
-                round(wl / unit) * VELOCITY_UNIT_RPM, round(wr / unit) * VELOCITY_UNIT_RPM,
+                present(wl), present(wr),
                 cl, cr, rate, out.force_x, out.force_y,
                 math.hypot(gx - x, gy - y), clear, out.mode,
             )

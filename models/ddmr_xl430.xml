@@ -47,6 +47,12 @@
     </default>
   </default>
 
+  <custom>
+    <!-- the XL430's Goal/Present Velocity unit and its Velocity Limit register default -->
+    <numeric name="servo_velocity_unit_rpm" data="0.229"/>
+    <numeric name="servo_velocity_limit_units" data="265"/>
+  </custom>
+
   <asset>
     <material name="chassis_material" rgba="0.25 0.25 0.28 1"/>
     <material name="deck_material" rgba="0.15 0.35 0.2 1"/>
