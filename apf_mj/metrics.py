@@ -66,7 +66,7 @@ def clearance_m(x_m: float, y_m: float, footprint_radius_m: float, obstacle_xy: 
 
 
 class ClearanceMeter:
-    """:func:`clearance_m` for a fixed set of static obstacles, with the per-call work hoisted.
+    """:func:`clearance_m` for a set of obstacles, with the per-call work hoisted.
 
     Few obstacles are measured in plain Python over float tuples (numpy's per-call cost would
     dominate); many with one vectorised expression.
@@ -79,12 +79,19 @@ class ClearanceMeter:
     def __init__(self, footprint_radius_m: float, obstacle_xy: np.ndarray,
                  obstacle_radius_m: np.ndarray) -> None:
         self._footprint = float(footprint_radius_m)
-        self._xy = np.asarray(obstacle_xy, dtype=float).reshape(-1, 2)
+        self._xy = np.array(obstacle_xy, dtype=float).reshape(-1, 2)
         self._r = np.asarray(obstacle_radius_m, dtype=float)
-        self._xs = tuple(float(v) for v in self._xy[:, 0])
-        self._ys = tuple(float(v) for v in self._xy[:, 1])
-        self._rs = tuple(float(v) for v in self._r)
+        self._xs = [float(v) for v in self._xy[:, 0]]
+        self._ys = [float(v) for v in self._xy[:, 1]]
+        self._rs = [float(v) for v in self._r]
         self._vector = len(self._rs) >= self._VECTOR_FROM
+
+    def move(self, index: int, x_m: float, y_m: float) -> None:
+        """Obstacle ``index`` is now centred at ``(x_m, y_m)`` (a moving obstacle)."""
+        self._xs[index] = x_m
+        self._ys[index] = y_m
+        self._xy[index, 0] = x_m
+        self._xy[index, 1] = y_m
 
     def __call__(self, x_m: float, y_m: float) -> float:
         """Clearance of the footprint at ``(x_m, y_m)``; ``inf`` without obstacles."""

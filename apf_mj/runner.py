@@ -41,6 +41,12 @@ class ControllerPolicy:
         """Reset the controller."""
         self.controller.reset()
 
+    def set_obstacles(self, obstacles_xy) -> None:
+        """Tell the controller where the obstacles are now (moving obstacles, each tick)."""
+        update = getattr(self.controller, "set_obstacles", None)
+        if update is not None:
+            update(obstacles_xy)
+
     def __call__(self, t_s: float, x_m: float, y_m: float, heading_rad: float) -> PolicyOutput:
         out = self.controller.step(t_s, x_m, y_m, heading_rad)
         left, right = wheel_speeds(out.v_mps, out.omega_radps, self._r, self._b, self._max)

@@ -46,6 +46,10 @@ class ObstacleLike(Protocol):
     height_m: float
 
 
+def _is_moving(obstacle: ObstacleLike) -> bool:
+    return bool(getattr(obstacle, "path", ()))
+
+
 def obstacle_effective_radius_m(radius_m: float) -> float:
     """Radius of the geom built for an obstacle: point obstacles become thin posts."""
     return max(float(radius_m), names.POINT_OBSTACLE_RADIUS_M)
@@ -89,7 +93,9 @@ def build_world(
 ) -> World:
     """Compose and compile the world of ``robot`` with ``obstacles``.
 
-    ``goal_xy`` adds a visual (non-colliding) disc of radius ``goal_tolerance_m`` at the goal.
+    Static obstacles are fixed bodies; moving ones (a non-empty ``path``) are mocap bodies, which
+    the loop moves and whose contacts with the robot are real. ``goal_xy`` adds a visual
+    (non-colliding) disc of radius ``goal_tolerance_m`` at the goal.
     """
     if robot not in names.ROBOT_NAMES:
         raise KeyError(f"unknown robot {robot!r}; known: {', '.join(names.ROBOT_NAMES)}")
@@ -99,13 +105,16 @@ def build_world(
     for index, obstacle in enumerate(obstacles):
         radius = obstacle_effective_radius_m(obstacle.radius_m)
         height = float(obstacle.height_m)
+        moving = _is_moving(obstacle)
         body = root.worldbody.add(
             "body", name=f"{names.OBSTACLE_PREFIX}{index}",
             pos=[float(obstacle.x_m), float(obstacle.y_m), height / 2.0],
+            mocap=moving or None,
         )
         body.add(
             "geom", name=f"{names.OBSTACLE_PREFIX}{index}", type="cylinder",
-            size=[radius, height / 2.0], rgba=[0.8, 0.25, 0.2, 1.0], condim=3,
+            size=[radius, height / 2.0],
+            rgba=[0.2, 0.35, 0.85, 1.0] if moving else [0.8, 0.25, 0.2, 1.0], condim=3,
             friction=[0.6, 0.005, 0.0001],
         )
     gx, gy = goal_xy if goal_xy is not None else (0.0, 0.0)
@@ -131,7 +140,11 @@ def build_world(
         obstacle_radius_m=np.array(
             [obstacle_effective_radius_m(o.radius_m) for o in obstacles], dtype=float
         ),
-        obstacle_mocap=tuple(-1 for _ in obstacles),
+        obstacle_mocap=tuple(
+            int(model.body_mocapid[mujoco.mj_name2id(
+                model, mujoco.mjtObj.mjOBJ_BODY, f"{names.OBSTACLE_PREFIX}{i}")])
+            for i in range(len(obstacles))
+        ),
         floor_geom=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, names.FLOOR_GEOM),
         goal_site=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, names.GOAL_SITE),
         xml=xml,
@@ -211,7 +224,7 @@ class WorldCache:
         """The world for these inputs, compiled once."""
         key = (
             robot,
-            tuple((o.x_m, o.y_m, o.radius_m, o.height_m) for o in obstacles),
+            tuple((o.x_m, o.y_m, o.radius_m, o.height_m, _is_moving(o)) for o in obstacles),
             tuple(goal_xy),
             goal_tolerance_m,
         )

@@ -28,6 +28,7 @@ from apf_mj.metrics import (
     true_pose,
     wrap_angle,
 )
+from apf_mj.motion import PathWalker
 from apf_mj.odometry import Odometry
 from apf_mj.scene import World, configure, set_start_pose
 from apf_mj.sensors import Gyro, encoder_counts
@@ -88,6 +89,8 @@ class LoopConfig:
     goal_xy: tuple[float, float] | None = None
     settle_s: float = 1.0
     """After the policy reports arrival, the loop runs until the wheels stop, at most this long."""
+    moving: tuple[tuple[int, PathWalker], ...] = ()
+    """Moving obstacles: (obstacle index, its walker). The world must hold them as mocap bodies."""
 
     @property
     def substeps(self) -> int:
@@ -216,9 +219,21 @@ def run_loop(
 
     clearance = ClearanceMeter(h.footprint_radius_m, world.obstacle_xy, world.obstacle_radius_m)
     monitor = ContactMonitor(model, h.robot_geoms, world.obstacle_geoms)
+    movers = []
+    for index, walker in config.moving:
+        mocap = world.obstacle_mocap[index]
+        if mocap < 0:
+            raise ValueError(f"obstacle {index} moves but is not a mocap body of the world")
+        movers.append((index, mocap, walker))
+    obstacles_now = world.obstacle_xy.copy()  # current centres, what the policy is told
+    set_obstacles = getattr(policy, "set_obstacles", None) if movers else None
+    mocap_pos = data.mocap_pos
     # within this gap the physics is stepped one step at a time so no contact goes unseen: the
-    # footprint circle holds the robot, which moves less than 0.3 m/s * ctrl_dt in a tick
-    fine_margin = 0.3 * ctrl_dt + 0.005
+    # footprint circle holds the robot; robot and obstacle close in by at most this in a tick
+    closing_mps = h.max_wheel_radps * h.wheel_radius_m + max(
+        (w.max_speed_mps for _, _, w in movers), default=0.0)
+    fine_margin = closing_mps * ctrl_dt + 0.005
+    dt_phys = config.physics_dt_s
     gx, gy = config.goal_xy if config.goal_xy is not None else (math.nan, math.nan)
     warning_number = data.warning.number
     quantize = h.servo.command
@@ -232,6 +247,14 @@ def run_loop(
     try:
         for row in range(n_ticks + 1):
             t = row * ctrl_dt
+            if movers:
+                for index, _mocap, walker in movers:
+                    ox, oy = walker.position(t)
+                    obstacles_now[index, 0] = ox
+                    obstacles_now[index, 1] = oy
+                    clearance.move(index, ox, oy)
+                if set_obstacles is not None:
+                    set_obstacles(obstacles_now)
             # --- ground truth of this instant ---
             q = qpos.tolist()  # one conversion; scalar reads from numpy cost more
             x, y = q[qa], q[qa + 1]
@@ -285,10 +308,19 @@ def run_loop(
             # --- act ---
             if clear < fine_margin:
                 for k in range(nsub):
+                    for _, mocap, walker in movers:
+                        ox, oy = walker.position(t + (k + 1) * dt_phys)
+                        mocap_pos[mocap, 0] = ox
+                        mocap_pos[mocap, 1] = oy
                     mujoco.mj_step(model, data)
-                    if monitor.check(data, t + (k + 1) * config.physics_dt_s):
+                    if monitor.check(data, t + (k + 1) * dt_phys):
                         events.append((float(data.time), "collision"))
             else:
+                for _, mocap, walker in movers:
+                    # obstacles far from the robot may move a whole tick at once
+                    ox, oy = walker.position(t + ctrl_dt)
+                    mocap_pos[mocap, 0] = ox
+                    mocap_pos[mocap, 1] = oy
                 mujoco.mj_step(model, data, nsub)
             if row % _WARNING_CHECK_TICKS == 0 and warning_number.any():
                 failure = _warning_failure(data)
