@@ -60,6 +60,45 @@ def _seed(text: str) -> int:
     return value
 
 
+def _add_artefact_options(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("artefacts")
+    group.add_argument("--no-mcap", action="store_true", help="do not write run.mcap")
+    group.add_argument("--no-plot", action="store_true", help="do not write plots.png")
+    group.add_argument("--video", action="store_true", help="render video.mp4 (EGL, H.264)")
+    group.add_argument("--video-camera", choices=("overview", "chase"), default="overview")
+    group.add_argument("--video-size", default="1280x720", metavar="WxH")
+    group.add_argument("--video-fps", default=30.0,
+                       type=_finite_float("a number in (0, 120]", positive=True))
+
+
+def artefact_options(args: argparse.Namespace):
+    """The :class:`~apf_mj.outputs.artefacts.ArtefactOptions` the flags ask for."""
+    from apf_mj.outputs.artefacts import ArtefactOptions
+    from apf_mj.outputs.video import parse_video_size
+
+    width, height = parse_video_size(args.video_size) if args.video else (1280, 720)
+    return ArtefactOptions(
+        mcap=not args.no_mcap, plots=not args.no_plot, video=args.video,
+        video_width=width, video_height=height, video_fps=args.video_fps,
+        video_camera=args.video_camera,
+    )
+
+
+def progress_bar(label: str, total: int):
+    """A tqdm bar on stderr for a long writer; returns its ``(done, total)`` callback."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=label, unit="frame", leave=False, file=sys.stderr,
+               mininterval=0.5, disable=not sys.stderr.isatty())
+
+    def update(done: int, total_: int) -> None:
+        bar.update(done - bar.n)
+        if done >= total_:
+            bar.close()
+
+    return update
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``apf-mj``."""
     from apf_mj import names
@@ -73,6 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=_seed, default=None, help="noise seed (overrides the file)")
     run.add_argument("--set", dest="overrides", action="append", default=[],
                      metavar="KEY=VALUE", help="override a scenario key (dotted), repeatable")
+    _add_artefact_options(run)
 
     drive = sub.add_parser("drive", help="open-loop drive test at fixed wheel speeds")
     drive.add_argument("--robot", default=names.ROBOT_NAMES[0], choices=names.ROBOT_NAMES)
@@ -92,6 +132,7 @@ def build_parser() -> argparse.ArgumentParser:
                        type=_finite_float("a number >= 0", non_negative=True))
     drive.add_argument("--gyro-bias-radps", default=0.0, type=_finite_float("a number"))
     drive.add_argument("--out", required=True, help="output folder")
+    _add_artefact_options(drive)
 
     sub.add_parser("keys", help="print every scenario key with its default, as Markdown")
 
@@ -121,8 +162,13 @@ def _check_drive(args: argparse.Namespace) -> None:
 def _cmd_drive(args: argparse.Namespace) -> int:
     from apf_mj.drive import drive
     from apf_mj.io import prepare_output_dir, write_json_atomic
+    from apf_mj.outputs.artefacts import check_artefacts, write_artefacts
+    from apf_mj.outputs.record import record_from_drive
+    from apf_mj.scene import build_world
 
     _check_drive(args)
+    options = artefact_options(args)
+    check_artefacts(build_world(args.robot).model, options)
     out = prepare_output_dir(args.out)
     result = drive(
         args.robot, args.rpm[0], args.rpm[1], args.duration_s, friction=args.floor_friction,
@@ -132,6 +178,7 @@ def _cmd_drive(args: argparse.Namespace) -> int:
     )
     s = result.summary
     write_json_atomic(out / "summary.json", s)
+    write_artefacts(out, record_from_drive(result), options, progress_bar)
     tx, ty, tth = s["true_pose"]
     ox, oy, oth = s["odometry_pose"]
     slip = "n/a" if s["slip_ratio"] is None else f"{s['slip_ratio']:.3f}"
@@ -147,7 +194,8 @@ def _cmd_drive(args: argparse.Namespace) -> int:
 def _cmd_run(args: argparse.Namespace) -> int:
     from apf_mj.runner import run_command
 
-    return run_command(args.scenario, args.out, args.seed, args.overrides)
+    return run_command(args.scenario, args.out, args.seed, args.overrides,
+                       artefact_options(args), progress_bar)
 
 
 def keys_markdown() -> str:

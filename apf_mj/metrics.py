@@ -110,24 +110,28 @@ class ClearanceMeter:
 class ContactMonitor:
     """Counts robot-obstacle contacts that MuJoCo reports, as distinct events.
 
-    A collision is the onset of contact between the robot and one obstacle; a contact that lasts
-    several steps counts once.
+    A collision is the onset of contact between the robot and one obstacle. A contact that lasts
+    several steps counts once, and so does one that flickers while the robot is pressed against
+    the obstacle: a new collision with the same obstacle needs ``separation_s`` without contact.
     """
 
     def __init__(self, model: mujoco.MjModel, robot_geoms: tuple[int, ...],
-                 obstacle_geoms: tuple[int, ...]) -> None:
+                 obstacle_geoms: tuple[int, ...], separation_s: float = 0.2) -> None:
         self._robot = np.zeros(model.ngeom, dtype=bool)
         self._robot[list(robot_geoms)] = True
         self._obstacle_index = np.full(model.ngeom, -1, dtype=np.int64)
         for i, g in enumerate(obstacle_geoms):
             self._obstacle_index[g] = i
         self._touching = np.zeros(len(obstacle_geoms), dtype=bool)
+        self._last_contact_s = np.full(len(obstacle_geoms), -np.inf)
+        self._separation_s = float(separation_s)
         self.collisions = 0
         self.first_collision_time_s: float | None = None
 
     def reset(self) -> None:
         """Forget all contacts."""
         self._touching[:] = False
+        self._last_contact_s[:] = -np.inf
         self.collisions = 0
         self.first_collision_time_s = None
 
@@ -144,6 +148,8 @@ class ContactMonitor:
                 touching[o1[hit1]] = True
                 touching[o2[hit2]] = True
         new = touching & ~self._touching
+        new &= (time_s - self._last_contact_s) > self._separation_s
+        self._last_contact_s[touching] = time_s
         self._touching = touching
         if new.any():
             self.collisions += int(new.sum())

@@ -37,7 +37,7 @@ __all__ = [
 MODELS_DIR: Path = Path(__file__).resolve().parent.parent / "models"
 
 #: Robots that scenarios may name; each is ``models/<name>.xml``.
-ROBOT_NAMES: tuple[str, ...] = ("ddmr_xl430",)
+ROBOT_NAMES: tuple[str, ...] = ("ddmr_xl430", "castor_wmr")
 
 #: The scene (floor and light) that includes a robot, for ``python -m mujoco.viewer``.
 SCENE_FILE: str = "scene.xml"

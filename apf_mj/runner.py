@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 from apf_mj.controllers import ApfForceController
 from apf_mj.kinematics import wheel_speeds
+from apf_mj.motion import PathWalker
+from apf_mj.outputs.artefacts import ArtefactOptions
 from apf_mj.scenario import Scenario, ScenarioError, load_scenario
 from apf_mj.scene import World, WorldCache
 from apf_mj.sim import MODE_CODES, LoopConfig, PolicyOutput, Trace, run_loop
@@ -103,6 +105,16 @@ def loop_config(scenario: Scenario) -> LoopConfig:
         encoder_bits=s.sensors.encoder_bits,
         start=(s.start.x_m, s.start.y_m, s.start.heading_rad),
         goal_xy=(s.goal.x_m, s.goal.y_m),
+        moving=moving_obstacles(s),
+    )
+
+
+def moving_obstacles(scenario: Scenario) -> tuple[tuple[int, PathWalker], ...]:
+    """The walkers of a scenario's moving obstacles, with their obstacle indices."""
+    return tuple(
+        (i, PathWalker((o.x_m, o.y_m), o.path, o.speed_mps, o.path_mode, o.start_time_s))
+        for i, o in enumerate(scenario.obstacles)
+        if getattr(o, "path", ())
     )
 
 
@@ -186,9 +198,21 @@ def verdict_line(result: RunResult) -> str:
     )
 
 
-def run_command(scenario_path: str, out: str, seed: int | None, overrides: list[str]) -> int:
-    """``apf-mj run``: validate, run, write ``summary.json`` and ``model.xml``; exit status."""
+def run_command(
+    scenario_path: str,
+    out: str,
+    seed: int | None,
+    overrides: list[str],
+    artefacts: ArtefactOptions | None = None,
+    progress=None,
+) -> int:
+    """``apf-mj run``: validate, run, write ``summary.json``, ``model.xml`` and the requested
+    artefacts (MCAP log, plots, video); returns the exit status."""
     from apf_mj.io import prepare_output_dir, write_json_atomic, write_text_atomic
+    from apf_mj.outputs.artefacts import check_artefacts, write_artefacts
+    from apf_mj.outputs.record import record_from_run
+
+    artefacts = artefacts if artefacts is not None else ArtefactOptions()
 
     sets = list(overrides)
     if seed is not None:
@@ -198,11 +222,17 @@ def run_command(scenario_path: str, out: str, seed: int | None, overrides: list[
     world = cache.get(scenario.robot, scenario.obstacles, (scenario.goal.x_m, scenario.goal.y_m),
                       scenario.goal.tolerance_m)
     check_start(scenario, world)
+    check_artefacts(world.model, artefacts)
     out_dir = prepare_output_dir(out)
     result = run_scenario(scenario, cache)
     write_text_atomic(out_dir / "model.xml", result.world.to_xml())
     write_json_atomic(out_dir / "summary.json", result.summary)
     print(verdict_line(result), file=sys.stdout)
+    try:
+        write_artefacts(out_dir, record_from_run(result), artefacts, progress)
+    except KeyboardInterrupt:
+        print("interrupted while writing artefacts", file=sys.stderr)
+        return 130
     if (result.summary["failure"] or {}).get("code") == "interrupted":
         return 130
     return 0 if result.passed else 1

@@ -1,0 +1,737 @@
+"""The MCAP log of a run: a file that opens in Foxglove as a 3D scene with plots and events.
+
+:func:`write_mcap` writes one :class:`~apf_mj.outputs.record.RunRecord` as a chunked, compressed
+MCAP file. Scene, transform and log topics use the Foxglove protobuf schemas of
+``foxglove-schemas-protobuf`` (registered with ``mcap-protobuf-support``); the per-tick numbers
+are small JSON messages with a JSON schema, which Foxglove plots directly. Every log and publish
+time is the simulated time in nanoseconds from 0 (no wall-clock epoch), so the file of a run is
+the same whenever it is written.
+
+Topics (see :data:`TOPIC_SCHEMAS`):
+
+``/tf`` (``foxglove.FrameTransforms``), every tick
+    ``world -> base_link`` (true pose from the free joint's qpos: the base frame sits on the wheel
+    axle) and ``world -> base_link_odom`` (the odometry estimate, at the axle height of the start).
+``/scene`` (``foxglove.SceneUpdate``)
+    Obstacles (cylinders as tall as their geoms) with their influence circles (a translucent disc
+    and an outline of radius ``influence_radius_m``), the goal with its tolerance circle and the
+    waypoints of a route, all in frame ``world`` with stable ids (``obstacle_<i>``, ``goal``,
+    ``waypoints``). Written once at t = 0 when every obstacle is static; when some move, every
+    tick, and then each message holds the whole scene (static entities too), so a viewer that
+    seeks and shows only the latest message on a topic still shows all of it.
+``/path/true`` and ``/path/odometry`` (``foxglove.SceneUpdate``), at ``path_rate_hz`` + the end
+    The path so far as a line strip (points at least ``path_step_m`` apart, plus every published
+    position) and the robot footprint circle with a heading tick, frame-locked to ``base_link``
+    (``base_link_odom`` for the estimate).
+``/cmd``, ``/wheels``, ``/encoders``, ``/gyro``, ``/field``, ``/goal``, ``/clearance``, ``/mode``
+    JSON, every tick (fields in :data:`PLOT_FIELDS`; non-finite numbers are ``null``). ``/goal``
+    is left out for a record without a goal (``apf-mj drive``).
+``/events`` (``foxglove.Log``)
+    One message per event of the trace at its time, then the verdict at the end.
+``/summary`` (JSON)
+    The summary dict, once, at the end.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
+from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
+from foxglove_schemas_protobuf.Log_pb2 import Log
+from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+from mcap.exceptions import UnsupportedCompressionError
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
+from mcap_protobuf.schema import register_schema
+
+from apf_mj.io import json_ready
+from apf_mj.outputs.record import RunRecord
+from apf_mj.sim import MODE_CODES, TRACE_COLUMNS
+
+__all__ = [
+    "PLOT_FIELDS",
+    "TOPIC_SCHEMAS",
+    "WORLD_FRAME",
+    "BASE_FRAME",
+    "ODOM_FRAME",
+    "write_mcap",
+]
+
+WORLD_FRAME = "world"
+BASE_FRAME = "base_link"
+ODOM_FRAME = "base_link_odom"
+
+#: Per JSON plot topic: its schema name and its fields as (JSON key, trace column, JSON type).
+PLOT_FIELDS: MappingProxyType[str, tuple[str, tuple[tuple[str, str, str], ...]]] = MappingProxyType(
+    {
+        "/cmd": (
+            "apf_mj.Cmd",
+            (
+                ("v_mps", "v_cmd_mps", "number"),
+                ("omega_radps", "omega_cmd_radps", "number"),
+            ),
+        ),
+        "/wheels": (
+            "apf_mj.Wheels",
+            (
+                ("left_cmd_rpm", "left_cmd_rpm", "number"),
+                ("right_cmd_rpm", "right_cmd_rpm", "number"),
+                ("left_rpm", "left_rpm", "number"),
+                ("right_rpm", "right_rpm", "number"),
+            ),
+        ),
+        "/encoders": (
+            "apf_mj.Encoders",
+            (
+                ("left_counts", "left_counts", "integer"),
+                ("right_counts", "right_counts", "integer"),
+            ),
+        ),
+        "/gyro": ("apf_mj.Gyro", (("yaw_rate_radps", "gyro_radps", "number"),)),
+        "/field": (
+            "apf_mj.Field",
+            (
+                ("force_x", "force_x", "number"),
+                ("force_y", "force_y", "number"),
+            ),
+        ),
+        "/goal": ("apf_mj.Goal", (("distance_m", "goal_distance_m", "number"),)),
+        "/clearance": ("apf_mj.Clearance", (("clearance_m", "clearance_m", "number"),)),
+    }
+)
+
+#: Every topic the log can hold and the name of its schema.
+TOPIC_SCHEMAS: MappingProxyType[str, str] = MappingProxyType(
+    {
+        "/tf": "foxglove.FrameTransforms",
+        "/scene": "foxglove.SceneUpdate",
+        "/path/true": "foxglove.SceneUpdate",
+        "/path/odometry": "foxglove.SceneUpdate",
+        **{topic: schema for topic, (schema, _) in PLOT_FIELDS.items()},
+        "/mode": "apf_mj.Mode",
+        "/events": "foxglove.Log",
+        "/summary": "apf_mj.Summary",
+    }
+)
+
+_NS = 1_000_000_000
+_COL = {name: i for i, name in enumerate(TRACE_COLUMNS)}
+_CIRCLE_POINTS = 48
+_FLOOR_Z_M = 0.002
+"""Height at which flat things (circles, paths) are drawn, just above the floor."""
+
+# colours (r, g, b, a)
+_INFLUENCE_RGBA = (1.0, 0.55, 0.1, 0.18)
+_INFLUENCE_LINE_RGBA = (1.0, 0.55, 0.1, 0.9)
+_GOAL_RGBA = (0.1, 0.8, 0.2, 1.0)
+_GOAL_DISC_RGBA = (0.1, 0.8, 0.2, 0.3)
+_WAYPOINT_RGBA = (0.6, 0.3, 0.9, 1.0)
+_TRUE_RGBA = (0.15, 0.45, 1.0, 1.0)
+_ODOM_RGBA = (1.0, 0.6, 0.0, 1.0)
+
+
+def write_mcap(
+    path: str | os.PathLike[str],
+    record: RunRecord,
+    *,
+    path_rate_hz: float = 2.0,
+    path_step_m: float = 0.01,
+) -> dict[str, int]:
+    """Write ``record`` as an MCAP file at ``path``; return the message count per topic.
+
+    The file is written to a temporary file in the same folder and renamed onto ``path`` when it
+    is complete, so ``path`` never holds a partial file. ``path_rate_hz`` is how often the path
+    topics are published (plus once at the last tick); ``path_step_m`` is the smallest distance
+    between two points of a drawn path (published positions are always points).
+    """
+    if not path_rate_hz > 0:
+        raise ValueError(f"path_rate_hz must be > 0, got {path_rate_hz!r}")
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as stream:
+            counts = _write(stream, record, path_rate_hz, path_step_m)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return counts
+
+
+# --------------------------------------------------------------------------------------------
+# the file
+
+
+class _Channels:
+    """Channel registration and counting on one MCAP writer."""
+
+    def __init__(self, writer: Writer) -> None:
+        self.writer = writer
+        self.counts: dict[str, int] = {}
+        self._schemas: dict[str, int] = {}
+
+    def protobuf(self, topic: str, message_class: Any) -> int:
+        """Register ``topic`` for messages of a protobuf class; return its channel id."""
+        name = message_class.DESCRIPTOR.full_name
+        schema_id = self._schemas.get(name)
+        if schema_id is None:
+            schema_id = register_schema(self.writer, message_class)
+            self._schemas[name] = schema_id
+        return self._channel(topic, MessageEncoding.Protobuf, schema_id)
+
+    def json(self, topic: str, name: str, schema: dict) -> int:
+        """Register ``topic`` for JSON messages with a JSON schema; return its channel id."""
+        data = json.dumps(schema, separators=(",", ":")).encode()
+        schema_id = self.writer.register_schema(name, SchemaEncoding.JSONSchema, data)
+        return self._channel(topic, MessageEncoding.JSON, schema_id)
+
+    def _channel(self, topic: str, encoding: str, schema_id: int) -> int:
+        self.counts[topic] = 0
+        return self.writer.register_channel(topic, encoding, schema_id)
+
+
+def _open_writer(stream: Any) -> Writer:
+    """A chunked writer with the best compression that ``mcap`` can use here."""
+    for compression in (CompressionType.ZSTD, CompressionType.LZ4):
+        try:
+            return Writer(stream, compression=compression)
+        except UnsupportedCompressionError:
+            continue
+    return Writer(stream, compression=CompressionType.NONE)
+
+
+def _write(
+    stream: Any, record: RunRecord, path_rate_hz: float, path_step_m: float
+) -> dict[str, int]:
+    trace = record.trace
+    n = len(trace)
+    data = trace.data
+    ns = np.rint(data[:, _COL["t_s"]] * _NS).astype(np.int64) if n else np.zeros(0, np.int64)
+    tick_ns: list[int] = ns.tolist()
+    end_ns = _end_ns(record, tick_ns)
+    moving = [i for i, m in enumerate(record.world.obstacle_mocap) if m >= 0]
+    # first, so that a summary that is not JSON fails before any work
+    summary_value = json_ready(record.summary)
+    summary = json.dumps(summary_value, separators=(",", ":"), allow_nan=False).encode()
+
+    writer = _open_writer(stream)
+    writer.start(library=f"{LIBRARY_IDENTIFIER} apf-mj")
+    writer.add_metadata(
+        "apf_mj",
+        {
+            "name": str(record.name),
+            "robot": str(record.world.robot),
+            "ticks": str(n),
+        },
+    )
+    ch = _Channels(writer)
+
+    # per-tick payloads, one list per topic, written interleaved in time order below
+    per_tick: list[tuple[str, int, list[bytes]]] = [
+        ("/tf", ch.protobuf("/tf", FrameTransforms), _tf_payloads(record, ns))
+    ]
+    for topic, (schema_name, fields) in PLOT_FIELDS.items():
+        if topic == "/goal" and record.goal_xy is None:
+            continue
+        channel = ch.json(topic, schema_name, _plot_schema(topic, fields))
+        per_tick.append((topic, channel, _plot_payloads(data, fields)))
+    per_tick.append(
+        (
+            "/mode",
+            ch.json("/mode", "apf_mj.Mode", _mode_schema()),
+            _mode_payloads(data[:, _COL["mode"]]),
+        )
+    )
+
+    scene_channel = ch.protobuf("/scene", SceneUpdate)
+    scene = _SceneWriter(record, moving)
+    true_channel = ch.protobuf("/path/true", SceneUpdate)
+    odom_channel = ch.protobuf("/path/odometry", SceneUpdate)
+    path_ticks = _path_ticks(data[:, _COL["t_s"]], path_rate_hz)
+    true_path = _PathWriter(
+        "true",
+        BASE_FRAME,
+        _TRUE_RGBA,
+        data[:, _COL["x_m"]],
+        data[:, _COL["y_m"]],
+        path_ticks,
+        path_step_m,
+        record,
+    )
+    odom_path = _PathWriter(
+        "odometry",
+        ODOM_FRAME,
+        _ODOM_RGBA,
+        data[:, _COL["est_x_m"]],
+        data[:, _COL["est_y_m"]],
+        path_ticks,
+        path_step_m,
+        record,
+    )
+    events_channel = ch.protobuf("/events", Log)
+    events = _event_payloads(record, end_ns)
+    summary_channel = ch.json("/summary", "apf_mj.Summary", _summary_schema(summary_value))
+    counts = ch.counts
+
+    add = writer.add_message
+    next_event = 0
+    n_events = len(events)
+    path_set = set(path_ticks)
+    if not moving:
+        add(scene_channel, 0, scene.payload(0, 0), 0)
+        counts["/scene"] += 1
+    for i, t in enumerate(tick_ns):
+        while next_event < n_events and events[next_event][0] <= t:
+            e_ns, e_data = events[next_event]
+            add(events_channel, e_ns, e_data, e_ns)
+            next_event += 1
+        if moving:
+            add(scene_channel, t, scene.payload(i, t), t)
+        for _, channel, payloads in per_tick:
+            add(channel, t, payloads[i], t)
+        if i in path_set:
+            add(true_channel, t, true_path.payload(i, t), t)
+            add(odom_channel, t, odom_path.payload(i, t), t)
+    if moving:
+        counts["/scene"] = n
+    for topic, _, payloads in per_tick:
+        counts[topic] = len(payloads)
+    counts["/path/true"] = counts["/path/odometry"] = len(path_ticks)
+    for e_ns, e_data in events[next_event:]:
+        add(events_channel, e_ns, e_data, e_ns)
+    counts["/events"] = n_events
+    add(summary_channel, end_ns, summary, end_ns)
+    counts["/summary"] = 1
+    writer.finish()
+    return dict(counts)
+
+
+def _end_ns(record: RunRecord, tick_ns: list[int]) -> int:
+    """Time of the verdict and the summary: the end of the simulation."""
+    end = tick_ns[-1] if tick_ns else 0
+    sim = record.summary.get("sim_time_s")
+    if isinstance(sim, (int, float)) and math.isfinite(sim):
+        end = max(end, round(sim * _NS))
+    if record.trace.events:
+        end = max(end, round(max(t for t, _ in record.trace.events) * _NS))
+    return int(end)
+
+
+# --------------------------------------------------------------------------------------------
+# per-tick topics
+
+
+def _tf_payloads(record: RunRecord, ns: np.ndarray) -> list[bytes]:
+    """One serialized ``FrameTransforms`` per tick (true and estimated base frames)."""
+    trace = record.trace
+    data = trace.data
+    n = len(trace)
+    if n == 0:
+        return []
+    qa = record.world.handles.qpos_adr
+    if trace.qpos is not None:
+        pose = trace.qpos[:, qa : qa + 7]
+    else:
+        z0 = float(record.world.model.body_pos[record.world.handles.base_body][2])
+        half = 0.5 * data[:, _COL["heading_rad"]]
+        pose = np.column_stack(
+            [
+                data[:, _COL["x_m"]],
+                data[:, _COL["y_m"]],
+                np.full(n, z0),
+                np.cos(half),
+                np.zeros(n),
+                np.zeros(n),
+                np.sin(half),
+            ]
+        )
+    half_est = 0.5 * data[:, _COL["est_heading_rad"]]
+    columns = [
+        (ns // _NS).tolist(),
+        (ns % _NS).tolist(),
+        *(pose[:, k].tolist() for k in range(7)),
+        data[:, _COL["est_x_m"]].tolist(),
+        data[:, _COL["est_y_m"]].tolist(),
+        np.cos(half_est).tolist(),
+        np.sin(half_est).tolist(),
+    ]
+    message = FrameTransforms()
+    true_tf = message.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id=BASE_FRAME)
+    odom_tf = message.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id=ODOM_FRAME)
+    odom_tf.translation.z = float(pose[0, 2])  # odometry is planar: the axle height at start
+    ts_a, ts_b = true_tf.timestamp, odom_tf.timestamp
+    pa, qa_, pb, qb = true_tf.translation, true_tf.rotation, odom_tf.translation, odom_tf.rotation
+    serialize = message.SerializeToString
+    out: list[bytes] = []
+    append = out.append
+    for sec, nsec, x, y, z, qw, qx, qy, qz, ex, ey, ow, oz in zip(*columns, strict=True):
+        ts_a.seconds = ts_b.seconds = sec
+        ts_a.nanos = ts_b.nanos = nsec
+        pa.x = x
+        pa.y = y
+        pa.z = z
+        qa_.w = qw
+        qa_.x = qx
+        qa_.y = qy
+        qa_.z = qz
+        pb.x = ex
+        pb.y = ey
+        qb.w = ow
+        qb.z = oz
+        append(serialize())
+    return out
+
+
+# JSON schemas. Foxglove derives the message fields from the schema and accepts only a plain
+# "type" string per property (no type lists such as ["number", "null"], no "null" type), objects
+# with "properties" and arrays with typed "items"; values may still be null.
+
+
+def _plot_schema(topic: str, fields: Sequence[tuple[str, str, str]]) -> dict:
+    """The JSON schema of a plot topic (a null value stands for a non-finite number)."""
+    return {
+        "title": topic.strip("/"),
+        "type": "object",
+        "properties": {key: {"type": kind} for key, _, kind in fields},
+    }
+
+
+def _value_schema(value: Any) -> dict | None:
+    """A JSON schema Foxglove accepts for a JSON-ready ``value``; None where none fits (null,
+    an empty or mixed list)."""
+    if isinstance(value, bool):
+        return {"type": "boolean"}
+    if isinstance(value, (int, float)):
+        return {"type": "number"}
+    if isinstance(value, str):
+        return {"type": "string"}
+    if isinstance(value, dict):
+        properties = {}
+        for key, item in value.items():
+            schema = _value_schema(item)
+            if schema is not None:
+                properties[key] = schema
+        return {"type": "object", "properties": properties}
+    if isinstance(value, list) and value:
+        items = [_value_schema(item) for item in value]
+        first = items[0]
+        if first is not None and all(item == first for item in items):
+            return {"type": "array", "items": first}
+    return None
+
+
+def _summary_schema(summary: dict) -> dict:
+    """The JSON schema of ``/summary``, inferred from the (JSON-ready) summary."""
+    schema = _value_schema(summary) or {"type": "object", "properties": {}}
+    return {"title": "apf_mj run summary", **schema}
+
+
+def _mode_schema() -> dict:
+    return {
+        "title": "mode",
+        "type": "object",
+        "properties": {
+            "mode": {"type": "integer", "description": "controller mode code"},
+            "name": {"type": "string", "enum": [*MODE_CODES, "unknown"]},
+        },
+    }
+
+
+def _json_numbers(values: np.ndarray, kind: str) -> list[str]:
+    """JSON text of each value; non-finite values are ``null``."""
+    finite = np.isfinite(values)
+    all_finite = bool(finite.all())
+    clean = values if all_finite else np.where(finite, values, 0.0)
+    if kind == "integer":
+        text = list(map(str, clean.astype(np.int64).tolist()))
+    else:
+        text = list(map(repr, clean.tolist()))
+    if not all_finite:
+        for i in np.flatnonzero(~finite).tolist():
+            text[i] = "null"
+    return text
+
+
+def _plot_payloads(data: np.ndarray, fields: Sequence[tuple[str, str, str]]) -> list[bytes]:
+    """One JSON object per tick with the given fields."""
+    template = "{" + ",".join(f'"{key}":%s' for key, _, _ in fields) + "}"
+    columns = [_json_numbers(data[:, _COL[column]], kind) for _, column, kind in fields]
+    return [(template % row).encode() for row in zip(*columns, strict=True)]
+
+
+def _mode_payloads(modes: np.ndarray) -> list[bytes]:
+    names = {code: name for name, code in MODE_CODES.items()}
+    cache: dict[int, bytes] = {}
+    out: list[bytes] = []
+    for value in modes.tolist():
+        code = int(value) if math.isfinite(value) else -1
+        payload = cache.get(code)
+        if payload is None:
+            payload = json.dumps({"mode": code, "name": names.get(code, "unknown")}).encode()
+            cache[code] = payload
+        out.append(payload)
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# scene
+
+
+def _set_color(color: Any, rgba: Sequence[float]) -> None:
+    color.r, color.g, color.b, color.a = (float(c) for c in rgba)
+
+
+def _set_pose(pose: Any, x: float, y: float, z: float) -> None:
+    pose.position.x, pose.position.y, pose.position.z = float(x), float(y), float(z)
+    pose.orientation.w = 1.0
+
+
+def _add_cylinder(
+    entity: SceneEntity,
+    x: float,
+    y: float,
+    z: float,
+    diameter: float,
+    height: float,
+    rgba: Sequence[float],
+) -> Any:
+    cylinder = entity.cylinders.add()
+    _set_pose(cylinder.pose, x, y, z)
+    cylinder.size.x = cylinder.size.y = float(diameter)
+    cylinder.size.z = float(height)
+    cylinder.bottom_scale = cylinder.top_scale = 1.0
+    _set_color(cylinder.color, rgba)
+    return cylinder
+
+
+def _add_circle(
+    entity: SceneEntity,
+    x: float,
+    y: float,
+    z: float,
+    radius: float,
+    rgba: Sequence[float],
+    thickness: float = 0.004,
+) -> Any:
+    """A circle outline (LINE_LOOP) of ``radius`` about the primitive's pose ``(x, y, z)``."""
+    line = entity.lines.add(type=LinePrimitive.LINE_LOOP, thickness=thickness)
+    _set_pose(line.pose, x, y, z)
+    _set_color(line.color, rgba)
+    angles = np.linspace(0.0, 2.0 * math.pi, _CIRCLE_POINTS, endpoint=False)
+    for px, py in zip(
+        (radius * np.cos(angles)).tolist(), (radius * np.sin(angles)).tolist(), strict=True
+    ):
+        line.points.add(x=px, y=py, z=0.0)
+    return line
+
+
+class _SceneWriter:
+    """The ``/scene`` message: obstacles, influence circles, goal and waypoints."""
+
+    def __init__(self, record: RunRecord, moving: Sequence[int]) -> None:
+        world = record.world
+        model = world.model
+        self._message = SceneUpdate()
+        self._moving: list[tuple[Any, list[Any], list[float], list[float]]] = []
+        obstacle_xy = record.obstacle_xy if moving else None
+        influence = np.asarray(record.influence_radius_m, dtype=float)
+        for i, (ox, oy) in enumerate(np.asarray(world.obstacle_xy, dtype=float).tolist()):
+            geom = world.obstacle_geoms[i]
+            radius = float(world.obstacle_radius_m[i])
+            height = 2.0 * float(model.geom_size[geom][1])
+            rgba = model.geom_rgba[geom].tolist()
+            entity = self._message.entities.add(frame_id=WORLD_FRAME, id=f"obstacle_{i}")
+            entity.metadata.add(key="radius_m", value=f"{radius:g}")
+            poses = [_add_cylinder(entity, ox, oy, height / 2.0, 2.0 * radius, height, rgba).pose]
+            if i < len(influence) and influence[i] > 0:
+                r_inf = float(influence[i])
+                entity.metadata.add(key="influence_radius_m", value=f"{r_inf:g}")
+                poses.append(
+                    _add_cylinder(
+                        entity, ox, oy, _FLOOR_Z_M / 2.0, 2.0 * r_inf, _FLOOR_Z_M, _INFLUENCE_RGBA
+                    ).pose
+                )
+                poses.append(
+                    _add_circle(entity, ox, oy, _FLOOR_Z_M, r_inf, _INFLUENCE_LINE_RGBA).pose
+                )
+            if obstacle_xy is not None and i in moving:
+                self._moving.append(
+                    (entity, poses, obstacle_xy[:, i, 0].tolist(), obstacle_xy[:, i, 1].tolist())
+                )
+        if record.goal_xy is not None:
+            gx, gy = (float(v) for v in record.goal_xy)
+            entity = self._message.entities.add(frame_id=WORLD_FRAME, id="goal")
+            _add_cylinder(entity, gx, gy, 0.1, 0.02, 0.2, _GOAL_RGBA)
+            tolerance = record.goal_tolerance_m
+            if tolerance is not None and tolerance > 0:
+                entity.metadata.add(key="tolerance_m", value=f"{tolerance:g}")
+                _add_cylinder(
+                    entity, gx, gy, _FLOOR_Z_M / 2.0, 2.0 * tolerance, _FLOOR_Z_M, _GOAL_DISC_RGBA
+                )
+                _add_circle(entity, gx, gy, _FLOOR_Z_M, tolerance, _GOAL_RGBA)
+            text = entity.texts.add(
+                billboard=True, font_size=14.0, scale_invariant=True, text="goal"
+            )
+            _set_pose(text.pose, gx, gy, 0.25)
+            _set_color(text.color, (1.0, 1.0, 1.0, 1.0))
+        if record.waypoints_xy is not None and len(record.waypoints_xy):
+            entity = self._message.entities.add(frame_id=WORLD_FRAME, id="waypoints")
+            line = entity.lines.add(type=LinePrimitive.LINE_STRIP, thickness=0.004)
+            _set_pose(line.pose, 0.0, 0.0, _FLOOR_Z_M)
+            _set_color(line.color, _WAYPOINT_RGBA)
+            for wx, wy in np.asarray(record.waypoints_xy, dtype=float).reshape(-1, 2).tolist():
+                line.points.add(x=wx, y=wy, z=0.0)
+                _add_cylinder(entity, wx, wy, 0.03, 0.03, 0.06, _WAYPOINT_RGBA)
+
+    def payload(self, tick: int, t_ns: int) -> bytes:
+        """The serialized scene at trace row ``tick`` (time ``t_ns``)."""
+        sec, nsec = divmod(t_ns, _NS)
+        for entity, poses, xs, ys in self._moving:
+            entity.timestamp.seconds = sec
+            entity.timestamp.nanos = nsec
+            x, y = xs[tick], ys[tick]
+            for pose in poses:
+                pose.position.x = x
+                pose.position.y = y
+        return self._message.SerializeToString()
+
+
+def _path_ticks(t_s: np.ndarray, rate_hz: float) -> list[int]:
+    """Trace rows at which the paths are published: the first row of each 1/rate period, and
+    the last row."""
+    if len(t_s) == 0:
+        return []
+    period = np.floor(t_s * rate_hz + 1e-9).astype(np.int64)
+    ticks = np.flatnonzero(np.diff(period, prepend=period[0] - 1))
+    return sorted({*ticks.tolist(), len(t_s) - 1})
+
+
+class _PathWriter:
+    """A ``/path/*`` message: the line strip of the path so far and the robot footprint."""
+
+    def __init__(
+        self,
+        name: str,
+        frame: str,
+        rgba: Sequence[float],
+        x: np.ndarray,
+        y: np.ndarray,
+        publish: Sequence[int],
+        step_m: float,
+        record: RunRecord,
+    ) -> None:
+        self._x, self._y = x.tolist(), y.tolist()
+        self._points = _path_points(x, y, publish, step_m)
+        self._next = 0  # index into self._points of the next point to append
+        self._message = SceneUpdate()
+        path = self._message.entities.add(frame_id=WORLD_FRAME, id=f"path_{name}")
+        self._entity = path
+        self._line = path.lines.add(type=LinePrimitive.LINE_STRIP, thickness=0.006)
+        _set_pose(self._line.pose, 0.0, 0.0, _FLOOR_Z_M)
+        _set_color(self._line.color, rgba)
+        footprint = self._message.entities.add(
+            frame_id=frame, id=f"footprint_{name}", frame_locked=True
+        )
+        radius = float(record.world.handles.footprint_radius_m)
+        # the base frame sits on the wheel axle: draw the footprint on the floor below it
+        z = _FLOOR_Z_M - float(record.world.model.body_pos[record.world.handles.base_body][2])
+        _add_circle(footprint, 0.0, 0.0, z, radius, rgba, thickness=0.005)
+        tick = footprint.lines.add(type=LinePrimitive.LINE_LIST, thickness=0.005)
+        _set_pose(tick.pose, 0.0, 0.0, z)
+        _set_color(tick.color, rgba)
+        tick.points.add(x=0.0, y=0.0, z=0.0)
+        tick.points.add(x=radius, y=0.0, z=0.0)
+        self._footprint = footprint
+
+    def payload(self, tick: int, t_ns: int) -> bytes:
+        """The serialized path up to trace row ``tick`` (a published row)."""
+        points, xs, ys = self._points, self._x, self._y
+        add = self._line.points.add
+        while self._next < len(points) and points[self._next] <= tick:
+            k = points[self._next]
+            add(x=xs[k], y=ys[k], z=0.0)
+            self._next += 1
+        sec, nsec = divmod(t_ns, _NS)
+        for entity in (self._entity, self._footprint):
+            entity.timestamp.seconds = sec
+            entity.timestamp.nanos = nsec
+        return self._message.SerializeToString()
+
+
+def _path_points(x: np.ndarray, y: np.ndarray, publish: Sequence[int], step_m: float) -> list[int]:
+    """Rows drawn on a path: one per ``step_m`` of travel, every published row, no non-finite
+    positions."""
+    if len(x) == 0:
+        return []
+    step = np.hypot(np.diff(x), np.diff(y))
+    travelled = np.concatenate([[0.0], np.cumsum(np.where(np.isfinite(step), step, 0.0))])
+    bins = np.floor(travelled / step_m) if step_m > 0 else np.arange(len(x), dtype=float)
+    rows = {0, *(np.flatnonzero(np.diff(bins) > 0) + 1).tolist(), *publish}
+    finite = np.isfinite(x) & np.isfinite(y)
+    return sorted(r for r in rows if finite[r])
+
+
+# --------------------------------------------------------------------------------------------
+# events
+
+
+def _event_level(text: str) -> int:
+    lowered = text.lower()
+    if "collision" in lowered or "fail" in lowered:
+        return Log.ERROR
+    if "stall" in lowered or "escape engaged" in lowered:
+        return Log.WARNING
+    return Log.INFO
+
+
+def _verdict(record: RunRecord) -> tuple[int, str]:
+    """The level and text of the final ``/events`` message."""
+    s = record.summary
+    failure = s.get("failure")
+    if s.get("reached"):
+        error = s.get("final_goal_error_m")
+        ttg = s.get("time_to_goal_s")
+        text = "reached"
+        if isinstance(error, (int, float)):
+            text += f": goal error {error:.3f} m"
+        if isinstance(ttg, (int, float)):
+            text += f" after {ttg:.2f} s"
+        if isinstance(failure, dict):
+            text += f" ({failure.get('code')}: {failure.get('text')})"
+        return (Log.INFO if failure is None else Log.WARNING), text
+    if isinstance(failure, dict):
+        return Log.ERROR, f"failure: {failure.get('code')}: {failure.get('text')}"
+    if "reached" in s:
+        return Log.ERROR, "failure: goal not reached"
+    sim = s.get("sim_time_s")
+    tail = f" after {sim:.2f} s" if isinstance(sim, (int, float)) else ""
+    return Log.INFO, f"finished{tail}"
+
+
+def _event_payloads(record: RunRecord, end_ns: int) -> list[tuple[int, bytes]]:
+    """``(time, serialized Log)`` for each event, in time order, then the verdict at ``end_ns``."""
+    message = Log(name=str(record.name))
+    stamped = [
+        (max(0, round(t * _NS)), _event_level(str(e)), str(e))
+        for t, e in sorted(record.trace.events, key=lambda event: event[0])
+    ]
+    stamped.append((end_ns, *_verdict(record)))
+    out: list[tuple[int, bytes]] = []
+    for t_ns, level, text in stamped:
+        message.timestamp.seconds, message.timestamp.nanos = divmod(t_ns, _NS)
+        message.level = level
+        message.message = text
+        out.append((t_ns, message.SerializeToString()))
+    return out

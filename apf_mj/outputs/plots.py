@@ -1,0 +1,723 @@
+"""The plot writer: one PNG that shows a finished run the way the two papers do, and more.
+
+:func:`write_plots` draws one figure on a grid (about 1800 x 1400 px at the default 110 dpi):
+
+- Paper B: (a) the trajectory in the plane (true path, odometry estimate, start, goal with its
+  tolerance circle, obstacles with their safe-distance circles, moving obstacles at a few times,
+  controller events on the path), (b) heading over time, (c) left and (d) right wheel speed in
+  rpm, commanded and measured.
+- Paper A: x(t), y(t), v(t) and omega(t) (commanded, and the truth from finite differences of
+  the traced pose), both wheel speeds in rad/s.
+- Odometry against truth: position and heading error over time, so drift is visible; and the
+  clearance and goal distance over time.
+
+Spans where the controller was in escape mode are shaded on every time axis. Lines are
+decimated to at most :data:`_MAX_POINTS` points so a long run still draws quickly. Only the
+object-oriented Agg API is used (no pyplot), so nothing global changes.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import PatchCollection
+from matplotlib.figure import Figure
+from matplotlib.gridspec import GridSpec
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, Patch
+from matplotlib.ticker import MaxNLocator, ScalarFormatter
+
+from apf_mj.outputs.record import RunRecord
+from apf_mj.sim import MODE_CODES
+
+__all__ = ["write_plots"]
+
+_RPM_TO_RADPS = 2.0 * math.pi / 60.0
+_MAX_POINTS = 2000
+"""Most points drawn per line."""
+_FIG_SIZE_IN = (1800 / 110, 1400 / 110)
+"""Figure size in inches: 1800 x 1400 px at the default dpi."""
+_MOVING_SNAPSHOTS = 5
+"""Times at which a moving obstacle is drawn."""
+_MAX_EVENT_LABELS = 12
+"""Most event times written next to the path (markers are drawn for all)."""
+_MAX_TITLE_CHARS = 200
+"""Longest failure line in the title."""
+
+_C_TRUE = "tab:blue"
+_C_EST = "tab:orange"
+_C_CMD = "black"
+_C_LEFT = "tab:green"
+_C_RIGHT = "tab:purple"
+_C_ESCAPE = "tab:red"
+_C_OBSTACLE = "dimgray"
+_C_SAFE = "tab:red"
+_C_GOAL = "goldenrod"
+_C_START = "tab:green"
+
+_TICK_FONT = 8
+_LABEL_FONT = 9
+_LEGEND_FONT = 7.5
+_TITLE_FONT = 10
+
+# (event text, marker, colour, size) for the events the controller and the loop report
+_EVENT_STYLES: tuple[tuple[str, str, str, float], ...] = (
+    ("stall detected", "o", "tab:red", 11.0),
+    ("escape engaged", "x", "tab:red", 7.0),
+    ("escape ended", "D", "tab:cyan", 6.0),
+    ("goal reached", "P", "black", 9.0),
+    ("collision", "X", "black", 9.0),
+)
+_EVENT_DEFAULT_STYLE = ("d", "gray", 7.0)
+
+
+def write_plots(path: str | os.PathLike[str], record: RunRecord, *, dpi: int = 110) -> Path:
+    """Draw ``record`` as one PNG at ``path`` (written atomically) and return the path.
+
+    The figure is 1800 x 1400 px at ``dpi=110``; another ``dpi`` scales the resolution, not the
+    layout. Works for scenario runs and for open-loop drives (no goal, no obstacles). The folder
+    of ``path`` must exist; a file already there is replaced only once the new one is complete.
+    """
+    target = Path(path)
+    fig = Figure(figsize=_FIG_SIZE_IN, dpi=dpi)
+    FigureCanvasAgg(fig)
+    _draw(fig, record)
+    _save_atomic(fig, target, dpi)
+    return target
+
+
+# --------------------------------------------------------------------------------------------
+# layout
+# --------------------------------------------------------------------------------------------
+
+
+def _draw(fig: Figure, record: RunRecord) -> None:
+    """Title, shared legend and the twelve panels of ``record`` on ``fig``."""
+    tr = record.trace
+    n = len(tr)
+    idx = _decimate(n, _MAX_POINTS)
+    t = tr["t_s"]
+    x, y = tr["x_m"], tr["y_m"]
+    heading = np.unwrap(tr["heading_rad"]) if n else tr["heading_rad"]
+    est_heading = np.unwrap(tr["est_heading_rad"]) if n else tr["est_heading_rad"]
+    v_true, omega_true = _true_speeds(t, x, y, heading)
+    spans = _escape_spans(t, tr["mode"])
+
+    fig.suptitle(_title(record), fontsize=11.5, y=0.994, va="top", linespacing=1.3)
+    # one legend for the line styles every time panel shares (true, estimate, commanded)
+    shared = [
+        Line2D([], [], color=_C_TRUE, lw=1.5, label="true / measured"),
+        Line2D([], [], color=_C_EST, lw=1.5, ls="--", label="odometry estimate"),
+        Line2D([], [], color=_C_CMD, lw=1.0, ls="--", label="commanded"),
+    ]
+    if spans:
+        shared.append(Patch(color=_C_ESCAPE, alpha=0.15, label="escape mode (shaded)"))
+    fig.legend(
+        handles=shared,
+        loc="upper center",
+        bbox_to_anchor=(0.74, 0.943),
+        ncol=4,
+        fontsize=_LABEL_FONT,
+        frameon=False,
+        handlelength=2.2,
+        columnspacing=1.6,
+    )
+    grid = GridSpec(
+        4,
+        4,
+        figure=fig,
+        left=0.045,
+        right=0.99,
+        bottom=0.04,
+        top=0.905,
+        wspace=0.28,
+        hspace=0.5,
+    )
+    ax_traj = fig.add_subplot(grid[0:2, 0:2])
+    ax_head = fig.add_subplot(grid[0, 2:4])
+    ax_lrpm = fig.add_subplot(grid[1, 2], sharex=ax_head)
+    ax_rrpm = fig.add_subplot(grid[1, 3], sharex=ax_head, sharey=ax_lrpm)
+    ax_x = fig.add_subplot(grid[2, 0], sharex=ax_head)
+    ax_y = fig.add_subplot(grid[2, 1], sharex=ax_head)
+    ax_v = fig.add_subplot(grid[2, 2], sharex=ax_head)
+    ax_w = fig.add_subplot(grid[2, 3], sharex=ax_head)
+    ax_wheels = fig.add_subplot(grid[3, 0], sharex=ax_head)
+    ax_perr = fig.add_subplot(grid[3, 1], sharex=ax_head)
+    ax_herr = fig.add_subplot(grid[3, 2], sharex=ax_head)
+    ax_clear = fig.add_subplot(grid[3, 3], sharex=ax_head)
+
+    _draw_trajectory(ax_traj, record, idx)
+    td = t[idx]
+
+    # Paper B (b): heading, true and estimated
+    ax_head.plot(td, heading[idx], color=_C_TRUE, lw=1.4)
+    ax_head.plot(td, est_heading[idx], color=_C_EST, lw=1.4, ls="--")
+    _finish(ax_head, "(b) heading: true and odometry estimate", "heading θ (rad)")
+
+    # Paper B (c), (d): wheel speeds in rpm, commanded and as the servo reports them
+    for ax, side, letter in ((ax_lrpm, "left", "c"), (ax_rrpm, "right", "d")):
+        ax.plot(td, tr[f"{side}_rpm"][idx], color=_C_TRUE, lw=1.4)
+        ax.plot(
+            td, tr[f"{side}_cmd_rpm"][idx], color=_C_CMD, lw=0.9, ls="--", drawstyle="steps-post"
+        )
+        _finish(ax, f"({letter}) {side} wheel: commanded and measured", "wheel speed (rpm)")
+
+    # Paper A: x(t), y(t), v(t), omega(t)
+    for ax, col, name in ((ax_x, "x_m", "x"), (ax_y, "y_m", "y")):
+        ax.plot(td, tr[col][idx], color=_C_TRUE, lw=1.4)
+        ax.plot(td, tr[f"est_{col}"][idx], color=_C_EST, lw=1.4, ls="--")
+        _finish(ax, f"{name}(t): true and estimate", f"{name} (m)")
+    ax_v.plot(td, v_true[idx], color=_C_TRUE, lw=1.4)
+    ax_v.plot(td, tr["v_cmd_mps"][idx], color=_C_CMD, lw=0.9, ls="--")
+    _finish(ax_v, "v(t): commanded and true (finite diff.)", "v (m/s)")
+    ax_w.plot(td, omega_true[idx], color=_C_TRUE, lw=1.4)
+    ax_w.plot(td, tr["omega_cmd_radps"][idx], color=_C_CMD, lw=0.9, ls="--")
+    _finish(ax_w, "ω(t): commanded and true (finite diff.)", "ω (rad/s)")
+
+    # Paper A: both wheel speeds in rad/s
+    for side, colour in (("left", _C_LEFT), ("right", _C_RIGHT)):
+        ax_wheels.plot(
+            td,
+            tr[f"{side}_rpm"][idx] * _RPM_TO_RADPS,
+            color=colour,
+            lw=1.2,
+            label=f"{side} measured",
+        )
+        ax_wheels.plot(
+            td,
+            tr[f"{side}_cmd_rpm"][idx] * _RPM_TO_RADPS,
+            color=colour,
+            lw=0.9,
+            ls="--",
+            drawstyle="steps-post",
+            alpha=0.8,
+            label=f"{side} commanded",
+        )
+    _finish(
+        ax_wheels,
+        r"wheel speeds $\dot\varphi_l$, $\dot\varphi_r$",
+        "wheel speed (rad/s)",
+        legend=True,
+        ncol=2,
+        loc="upper right",
+        headroom=0.3,
+    )
+
+    # odometry against truth: the drift
+    pos_err = np.hypot(tr["est_x_m"] - x, tr["est_y_m"] - y)
+    head_err = _wrap(tr["est_heading_rad"] - tr["heading_rad"])
+    # in mm and mrad: on a gripping floor the drift is millimetres
+    ax_perr.plot(td, 1e3 * pos_err[idx], color=_C_EST, lw=1.4)
+    _finish(ax_perr, "odometry position error |estimate − true|", "position error (mm)")
+    ax_herr.axhline(0.0, color="gray", lw=0.6)
+    ax_herr.plot(td, 1e3 * head_err[idx], color=_C_EST, lw=1.4)
+    _finish(ax_herr, "odometry heading error (estimate − true)", "heading error (mrad)")
+
+    _draw_clearance(ax_clear, record, idx)
+
+    for ax in (
+        ax_head,
+        ax_lrpm,
+        ax_rrpm,
+        ax_x,
+        ax_y,
+        ax_v,
+        ax_w,
+        ax_wheels,
+        ax_perr,
+        ax_herr,
+        ax_clear,
+    ):
+        _shade(ax, spans)
+        ax.set_xlabel("time (s)", fontsize=_LABEL_FONT, labelpad=1)
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=6, steps=[1, 2, 2.5, 5, 10]))
+        if n:
+            ax.set_xlim(float(t[0]), float(max(t[-1], t[0] + 1e-3)))
+
+
+def _finish(
+    ax: Axes,
+    title: str,
+    ylabel: str,
+    legend: bool = False,
+    ncol: int = 1,
+    loc: str = "best",
+    headroom: float = 0.0,
+) -> None:
+    """Title, label, ticks, grid and (if ``legend``) the legend of a time panel; ``headroom``
+    (a fraction of the data range) is added above the data to keep a wide legend off the lines.
+    """
+    if headroom > 0:
+        y0, y1 = ax.get_ylim()
+        ax.set_ylim(y0, y1 + headroom * (y1 - y0))
+    ax.set_title(title, fontsize=_TITLE_FONT, pad=3, y=1.0)
+    ax.set_ylabel(ylabel, fontsize=_LABEL_FONT, labelpad=2)
+    ax.yaxis.set_major_locator(MaxNLocator(nbins=5))
+    # plain tick labels: an offset or a power of ten above the axis would collide with the title
+    plain = ScalarFormatter(useOffset=False)
+    plain.set_scientific(False)
+    ax.yaxis.set_major_formatter(plain)
+    ax.tick_params(labelsize=_TICK_FONT)
+    ax.grid(True, lw=0.4, alpha=0.5)
+    if legend:
+        _legend(ax, ncol=ncol, loc=loc)
+
+
+def _legend(ax: Axes, ncol: int = 1, loc: str = "best") -> None:
+    """A compact legend of the labelled artists of ``ax``, if any."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(
+            handles,
+            labels,
+            fontsize=_LEGEND_FONT,
+            loc=loc,
+            ncol=ncol,
+            framealpha=0.8,
+            handlelength=1.8,
+            borderpad=0.3,
+            labelspacing=0.25,
+            columnspacing=0.8,
+        )
+
+
+# --------------------------------------------------------------------------------------------
+# panels
+# --------------------------------------------------------------------------------------------
+
+
+def _draw_trajectory(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
+    """Paper B (a): paths, obstacles with their influence circles, start, goal, events."""
+    tr = record.trace
+    n = len(tr)
+    world = record.world
+    x, y = tr["x_m"], tr["y_m"]
+    xs: list[np.ndarray] = [x, tr["est_x_m"]]
+    ys: list[np.ndarray] = [y, tr["est_y_m"]]
+
+    ax.plot(x[idx], y[idx], color=_C_TRUE, lw=1.6, label="true path", zorder=4)
+    ax.plot(
+        tr["est_x_m"][idx],
+        tr["est_y_m"][idx],
+        color=_C_EST,
+        lw=1.4,
+        ls="--",
+        label="odometry estimate",
+        zorder=4,
+    )
+    escape = tr["mode"][idx] == MODE_CODES["escape"]
+    if escape.any():
+        ax.plot(
+            np.where(escape, x[idx], np.nan),
+            np.where(escape, y[idx], np.nan),
+            color=_C_ESCAPE,
+            lw=5.0,
+            alpha=0.35,
+            solid_capstyle="butt",
+            label="escape mode",
+            zorder=3,
+        )
+
+    # obstacles: the post, and the circle within which it repels
+    radius = np.asarray(world.obstacle_radius_m, dtype=float)
+    influence = np.asarray(record.influence_radius_m, dtype=float)
+    mocap = tr.mocap_pos
+    moving = [i for i, m in enumerate(world.obstacle_mocap) if m >= 0 and mocap is not None and n]
+    static = [i for i in range(len(world.obstacle_xy)) if i not in moving]
+    # circles go into two collections (much cheaper than one patch each); limits are set below
+    discs: list[Circle] = []
+    rings: list[Circle] = []
+    for k, i in enumerate(static):
+        ox, oy = float(world.obstacle_xy[i, 0]), float(world.obstacle_xy[i, 1])
+        discs.append(Circle((ox, oy), float(radius[i]), color=_C_OBSTACLE))
+        ax.plot(
+            [ox], [oy], "o", color=_C_OBSTACLE, ms=5, zorder=5, label="obstacle" if k == 0 else None
+        )
+        if i < len(influence) and influence[i] > 0:
+            rings.append(
+                Circle(
+                    (ox, oy),
+                    float(influence[i]),
+                    fill=False,
+                    color=_C_SAFE,
+                    ls="--",
+                    lw=1.0,
+                    alpha=0.8,
+                )
+            )
+        xs.append(np.array([ox - influence[i], ox + influence[i]]))
+        ys.append(np.array([oy - influence[i], oy + influence[i]]))
+    if moving:
+        xy_all = record.obstacle_xy
+        snaps = np.unique(np.linspace(0, n - 1, _MOVING_SNAPSHOTS).round().astype(int))
+        for k, i in enumerate(moving):
+            track = xy_all[:, i, :]
+            ax.plot(
+                track[idx, 0],
+                track[idx, 1],
+                color=_C_OBSTACLE,
+                lw=0.8,
+                ls=":",
+                label="moving obstacle track" if k == 0 else None,
+                zorder=2,
+            )
+            infl = float(influence[i]) if i < len(influence) else 0.0
+            for j, s in enumerate(snaps):
+                alpha = 0.15 + 0.7 * (j + 1) / len(snaps)
+                cx, cy = float(track[s, 0]), float(track[s, 1])
+                discs.append(Circle((cx, cy), float(radius[i]), color=_C_OBSTACLE, alpha=alpha))
+                if infl > 0:
+                    rings.append(
+                        Circle(
+                            (cx, cy), infl, fill=False, color=_C_SAFE, ls="--", lw=0.9, alpha=alpha
+                        )
+                    )
+                ax.annotate(
+                    f"{tr['t_s'][s]:.0f} s",
+                    (cx, cy),
+                    xytext=(3, 3),
+                    textcoords="offset points",
+                    fontsize=6.5,
+                    alpha=min(1.0, alpha + 0.2),
+                    color=_C_OBSTACLE,
+                )
+                # the robot at the same instant, so the encounter reads at a glance
+                ax.plot(
+                    [x[s]],
+                    [y[s]],
+                    "o",
+                    color=_C_TRUE,
+                    mec="black",
+                    mew=0.5,
+                    ms=5,
+                    alpha=alpha,
+                    zorder=6,
+                    label="robot at those times" if k == 0 and j == len(snaps) - 1 else None,
+                )
+            xs.append(np.concatenate([track[:, 0] - infl, track[:, 0] + infl]))
+            ys.append(np.concatenate([track[:, 1] - infl, track[:, 1] + infl]))
+    if len(world.obstacle_xy):
+        ax.add_line(
+            Line2D([], [], color=_C_SAFE, ls="--", lw=1.0, label="safe distance (influence)")
+        )
+
+    # waypoints, goal with tolerance, start with heading
+    if record.waypoints_xy is not None and len(record.waypoints_xy):
+        wp = np.asarray(record.waypoints_xy, dtype=float)
+        ax.plot(wp[:, 0], wp[:, 1], "s:", color="gray", ms=4, lw=0.8, label="waypoints")
+        for k, (wx, wy) in enumerate(wp):
+            ax.annotate(
+                str(k + 1),
+                (wx, wy),
+                xytext=(3, -9),
+                textcoords="offset points",
+                fontsize=7,
+                color="gray",
+            )
+        xs.append(wp[:, 0])
+        ys.append(wp[:, 1])
+    if record.goal_xy is not None:
+        gx, gy = record.goal_xy
+        ax.plot(
+            [gx], [gy], "*", color=_C_GOAL, mec="black", mew=0.6, ms=15, label="goal", zorder=11
+        )
+        tol = record.goal_tolerance_m or 0.0
+        if tol > 0:
+            rings.append(Circle((gx, gy), tol, fill=False, color=_C_GOAL, lw=1.3))
+            ax.add_line(Line2D([], [], color=_C_GOAL, lw=1.3, label=f"goal tolerance ({tol:g} m)"))
+        xs.append(np.array([gx - tol, gx + tol]))
+        ys.append(np.array([gy - tol, gy + tol]))
+    if n:
+        ax.plot(
+            [x[0]], [y[0]], "o", color=_C_START, mec="black", mew=0.6, ms=9, label="start", zorder=7
+        )
+        ax.plot(
+            [x[-1]],
+            [y[-1]],
+            "s",
+            color=_C_TRUE,
+            mec="black",
+            mew=0.6,
+            ms=6,
+            label="end (true)",
+            zorder=7,
+        )
+        ax.plot(
+            [tr["est_x_m"][-1]],
+            [tr["est_y_m"][-1]],
+            "s",
+            color=_C_EST,
+            mec="black",
+            mew=0.6,
+            ms=6,
+            label="end (estimate)",
+            zorder=7,
+        )
+
+    if rings:
+        ax.add_collection(PatchCollection(rings, match_original=True, zorder=2), autolim=False)
+    if discs:
+        ax.add_collection(PatchCollection(discs, match_original=True, zorder=5), autolim=False)
+    _draw_events(ax, record)
+    _set_plane_limits(ax, xs, ys)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_title("(a) trajectory in the plane", fontsize=_TITLE_FONT + 1, pad=3, y=1.0)
+    ax.set_xlabel("x (m)", fontsize=_LABEL_FONT)
+    ax.set_ylabel("y (m)", fontsize=_LABEL_FONT)
+    ax.tick_params(labelsize=_TICK_FONT)
+    ax.grid(True, lw=0.4, alpha=0.5)
+    _legend(ax, loc="upper left", ncol=2)
+    if n:
+        # start heading as an arrow, scaled to the plot
+        span = max(float(np.ptp(x)), float(np.ptp(y)), 0.1)
+        th = float(tr["heading_rad"][0])
+        ax.annotate(
+            "",
+            xy=(x[0] + 0.06 * span * math.cos(th), y[0] + 0.06 * span * math.sin(th)),
+            xytext=(x[0], y[0]),
+            arrowprops={"arrowstyle": "->", "color": _C_START, "lw": 1.5},
+            zorder=8,
+        )
+
+
+def _draw_events(ax: Axes, record: RunRecord) -> None:
+    """Controller and loop events as markers on the true path, with their times."""
+    tr = record.trace
+    n = len(tr)
+    if not n or not tr.events:
+        return
+    t = tr["t_s"]
+    x, y = tr["x_m"], tr["y_m"]
+    styles = {name: (m, c, s) for name, m, c, s in _EVENT_STYLES}
+    seen: set[str] = set()
+    label_times: list[int] = []
+    for t_event, text in tr.events:
+        i = int(np.clip(np.searchsorted(t, t_event - 1e-9), 0, n - 1))
+        marker, colour, size = styles.get(text, _EVENT_DEFAULT_STYLE)
+        filled = marker not in ("o",)
+        ax.plot(
+            [x[i]],
+            [y[i]],
+            marker,
+            ms=size,
+            mec=colour,
+            mfc=colour if filled else "none",
+            mew=1.4,
+            ls="none",
+            zorder=9,
+            label=text if text not in seen else None,
+        )
+        seen.add(text)
+        if i not in label_times:
+            label_times.append(i)
+    gx, gy = record.goal_xy if record.goal_xy is not None else (math.nan, math.nan)
+    near = 2.0 * (record.goal_tolerance_m or 0.0)
+    for k, i in enumerate(label_times[:_MAX_EVENT_LABELS]):
+        if math.hypot(x[i] - gx, y[i] - gy) <= near:
+            # beside the goal: write the time on the far side of the path from the goal star
+            offset = (-30.0 if x[i] < gx else 8.0, -16.0 if y[i] < gy else 8.0)
+        else:
+            offset = (7.0, 7.0 if k % 2 == 0 else -14.0)
+        ax.annotate(
+            f"{t[i]:.1f} s",
+            (x[i], y[i]),
+            xytext=offset,
+            textcoords="offset points",
+            fontsize=7,
+            color="tab:red",
+            zorder=10,
+            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8},
+        )
+
+
+def _draw_clearance(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
+    """True clearance to the nearest obstacle and distance to the goal over time."""
+    tr = record.trace
+    td = tr["t_s"][idx]
+    clear = tr["clearance_m"][idx]
+    goal = tr["goal_distance_m"][idx]
+    drawn = False
+    if np.isfinite(clear).any():
+        ax.plot(
+            td,
+            np.where(np.isfinite(clear), clear, np.nan),
+            color=_C_SAFE,
+            lw=1.2,
+            label="clearance (footprint to obstacle)",
+        )
+        ax.axhline(0.0, color=_C_SAFE, lw=0.7, ls=":")
+        drawn = True
+    if np.isfinite(goal).any():
+        ax.plot(td, goal, color=_C_GOAL, lw=1.2, label="goal distance (true)")
+        if record.goal_tolerance_m:
+            ax.axhline(
+                record.goal_tolerance_m, color=_C_GOAL, lw=0.8, ls="--", label="goal tolerance"
+            )
+        drawn = True
+    if not drawn:
+        ax.text(
+            0.5,
+            0.5,
+            "no goal, no obstacles",
+            transform=ax.transAxes,
+            ha="center",
+            va="center",
+            fontsize=_LABEL_FONT,
+            color="gray",
+        )
+    _finish(ax, "clearance and goal distance (true)", "distance (m)", legend=drawn)
+
+
+# --------------------------------------------------------------------------------------------
+# helpers
+# --------------------------------------------------------------------------------------------
+
+
+def _decimate(n: int, max_points: int) -> np.ndarray:
+    """Indices of at most ``max_points`` evenly strided rows of ``n``, always with the last."""
+    if n <= max_points:
+        return np.arange(n)
+    stride = math.ceil((n - 1) / (max_points - 1))
+    idx = np.arange(0, n, stride)
+    if idx[-1] != n - 1:
+        idx = np.append(idx, n - 1)
+    return idx
+
+
+def _true_speeds(
+    t: np.ndarray, x: np.ndarray, y: np.ndarray, heading: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Forward speed (velocity projected on the heading) and yaw rate by central differences.
+
+    The projection on the heading is Paper A's ``v`` for any point on the symmetry axis.
+    """
+    if len(t) < 2:
+        return np.zeros_like(t), np.zeros_like(t)
+    vx, vy = np.gradient(x, t), np.gradient(y, t)
+    v = vx * np.cos(heading) + vy * np.sin(heading)
+    return v, np.gradient(heading, t)
+
+
+def _escape_spans(t: np.ndarray, mode: np.ndarray) -> list[tuple[float, float]]:
+    """Time intervals during which the controller was in escape mode."""
+    if not len(t):
+        return []
+    on = (mode == MODE_CODES["escape"]).astype(np.int8)
+    edges = np.diff(np.concatenate([[0], on, [0]]))
+    starts = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1)  # first row after the span
+    last = len(t) - 1
+    return [(float(t[s]), float(t[min(e, last)])) for s, e in zip(starts, ends, strict=True)]
+
+
+def _shade(ax: Axes, spans: Sequence[tuple[float, float]]) -> None:
+    """Shade the escape-mode time spans behind the lines of ``ax``."""
+    for t0, t1 in spans:
+        ax.axvspan(t0, t1, color=_C_ESCAPE, alpha=0.15, lw=0, zorder=0)
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    """Angles wrapped to [-pi, pi)."""
+    return np.remainder(angle + np.pi, 2.0 * np.pi) - np.pi
+
+
+def _set_plane_limits(ax: Axes, xs: Sequence[np.ndarray], ys: Sequence[np.ndarray]) -> None:
+    """Limits that hold every drawn thing with a margin and have the axes box's aspect ratio,
+    so an equal aspect fills the box (the shorter extent is centred and widened)."""
+    xv = np.concatenate([np.ravel(a) for a in xs]) if xs else np.zeros(1)
+    yv = np.concatenate([np.ravel(a) for a in ys]) if ys else np.zeros(1)
+    xv, yv = xv[np.isfinite(xv)], yv[np.isfinite(yv)]
+    if not len(xv) or not len(yv):
+        xv, yv = np.zeros(1), np.zeros(1)
+    x0, x1, y0, y1 = float(xv.min()), float(xv.max()), float(yv.min()), float(yv.max())
+    pad = 0.06 * max(x1 - x0, y1 - y0, 0.2)
+    x0, x1, y0, y1 = x0 - pad, x1 + pad, y0 - pad, y1 + pad
+    box = ax.get_position()
+    fig_w, fig_h = ax.get_figure().get_size_inches()  # type: ignore[union-attr]
+    ratio = (box.height * fig_h) / (box.width * fig_w)
+    if (y1 - y0) < ratio * (x1 - x0):
+        grow = 0.5 * (ratio * (x1 - x0) - (y1 - y0))
+        y0, y1 = y0 - grow, y1 + grow
+    else:
+        grow = 0.5 * ((y1 - y0) / ratio - (x1 - x0))
+        x0, x1 = x0 - grow, x1 + grow
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+
+
+def _fmt(value: object, unit: str, digits: int = 3) -> str:
+    """``value`` with ``digits`` decimals (or in scientific notation if that would show 0)."""
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return "n/a"
+    v = float(value)
+    if not math.isfinite(v):
+        return "n/a"
+    if v != 0.0 and abs(v) < 0.5 * 10.0**-digits:
+        return f"{v:.1e} {unit}"
+    return f"{v:.{digits}f} {unit}"
+
+
+def _title(record: RunRecord) -> str:
+    """Title lines: the verdict and goal measures, the run's other measures, any failure."""
+    s = record.summary
+    failure = s.get("failure")
+    if "reached" in s:
+        verdict = "REACHED" if s["reached"] else "NOT REACHED"
+        tol = record.goal_tolerance_m
+        goal = _fmt(s.get("final_goal_error_m"), "m")
+        if tol is not None:
+            goal += f" (tol {tol:g} m)"
+        parts = [
+            record.name,
+            verdict,
+            f"goal error {goal}",
+            f"min clearance {_fmt(s.get('min_clearance_m'), 'm')}",
+            f"time to goal {_fmt(s.get('time_to_goal_s'), 's', 1)}",
+            f"collisions {s.get('collisions', 'n/a')}",
+        ]
+    else:
+        cmd = s.get("commanded_rpm") or s.get("command_rpm")
+        drive = "open-loop drive"
+        if cmd is not None:
+            drive += f" at {float(cmd[0]):.1f} / {float(cmd[1]):.1f} rpm (left / right)"
+        parts = [record.name, drive, "no goal"]
+    line1 = "   |   ".join(parts)
+    scenario = s.get("scenario")
+    seed = scenario.get("seed") if isinstance(scenario, dict) else s.get("seed")
+    line2 = [
+        f"seed {seed}" if seed is not None else "",
+        f"final odometry error {_fmt(s.get('odometry_error_m'), 'm')}",
+        f"heading error {_fmt(s.get('heading_error_rad'), 'rad')}",
+        f"path length {_fmt(s.get('path_length_m'), 'm')}",
+        f"max wheel speed {_fmt(s.get('max_wheel_rpm'), 'rpm', 1)}",
+        f"sim time {_fmt(s.get('sim_time_s'), 's', 1)}",
+    ]
+    if not failure:
+        return line1 + "\n" + "   ".join([*(p for p in line2 if p), "no failure"])
+    line3 = f"failure {failure.get('code')}: {failure.get('text')}"
+    if len(line3) > _MAX_TITLE_CHARS:
+        line3 = line3[: _MAX_TITLE_CHARS - 1] + "…"
+    return "\n".join((line1, "   ".join(p for p in line2 if p), line3))
+
+
+def _save_atomic(fig: Figure, target: Path, dpi: int) -> None:
+    """Write ``fig`` as PNG to a temporary file beside ``target``, then rename it over it."""
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            # light compression: about half the encoding time of the default, a slightly
+            # larger file
+            fig.savefig(handle, format="png", dpi=dpi, pil_kwargs={"compress_level": 3})
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

@@ -1,0 +1,596 @@
+"""Video of a finished run: the trace replayed in MuJoCo and encoded as a browser-ready mp4.
+
+:func:`render_video` replays :class:`~apf_mj.outputs.record.RunRecord` ``trace.qpos`` (and
+``trace.mocap_pos``) at the video's frame times, renders each frame offscreen with one
+:class:`mujoco.Renderer` (headless through EGL, see :mod:`apf_mj`) and pipes it to ffmpeg
+(H.264, yuv420p, ``+faststart``), which plays in every browser.
+
+What a frame shows, besides the world itself:
+
+* the true path so far (cyan) and the odometry estimate of it (yellow, dashed);
+* each obstacle's influence circle (radius + safe distance, orange) and the goal tolerance
+  circle (green);
+* a small text box in the top-left corner: scenario, time, mode, commanded v and omega.
+
+The overlays are ``mjGEOM_LINE`` geoms appended to the MuJoCo scene after ``update_scene``:
+lines cost the software rasteriser (Mesa llvmpipe, on machines without a GPU) almost nothing,
+whereas every solid geom is drawn three times (shadow map, floor reflection, image). Trails are
+simplified (Ramer-Douglas-Peucker, about a pixel of tolerance) and capped at
+:data:`MAX_TRAIL_SEGMENTS` segments each; the estimate is dashed by arc length.
+
+:class:`FrameRenderer` is the frame source on its own, shared with the gallery
+(:mod:`apf_mj.outputs.gallery`). :func:`check_video_request` validates the CLI's video options
+before any simulation time is spent.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from types import TracebackType
+
+import imageio.v2 as imageio
+import mujoco
+import numpy as np
+from PIL import Image, ImageDraw, ImageFont
+
+from apf_mj.io import OutputError
+from apf_mj.outputs.record import RunRecord
+from apf_mj.sim import MODE_CODES, TRACE_COLUMNS
+
+__all__ = [
+    "CAMERAS",
+    "MAX_FPS",
+    "MAX_TRAIL_SEGMENTS",
+    "FrameRenderer",
+    "check_video_request",
+    "frame_rows",
+    "parse_video_size",
+    "render_video",
+    "simplify_path",
+]
+
+#: Camera names :func:`render_video` accepts (``--video-camera``).
+CAMERAS: tuple[str, ...] = ("overview", "chase")
+
+#: Highest frame rate :func:`check_video_request` accepts (``--video-fps``).
+MAX_FPS: float = 120.0
+
+#: At most this many line segments per trail (true path, estimated path) in a frame.
+MAX_TRAIL_SEGMENTS: int = 150
+
+# Overlay colours (RGBA) as they appear in the image, chosen to stand out on the checker floor.
+_TRUE_RGBA = (0.05, 0.45, 1.0, 1.0)
+_EST_RGBA = (0.9, 0.1, 0.8, 1.0)
+_INFLUENCE_RGBA = (1.0, 0.5, 0.0, 1.0)
+_GOAL_RGBA = (0.0, 0.75, 0.15, 1.0)
+
+_RING_SEGMENTS = 36
+_TRAIL_Z_M = 0.004  # above the floor and the goal disc
+_EST_Z_M = 0.005  # the estimate's dashes over the true path
+_RING_Z_M = 0.003
+_OVERVIEW_ELEVATION_DEG = -62.0
+_OVERVIEW_AZIMUTH_DEG = 90.0  # looking along +y: x to the right, y up the image
+_CHASE_ELEVATION_DEG = -28.0
+_CHASE_DISTANCE_M = 0.75
+_CHASE_LOOKAHEAD_M = 0.12
+_CHASE_HEADING_TAU_S = 0.6  # low-pass of the chase camera's azimuth, so spins do not whip it
+_ROBOT_TOP_M = 0.1
+_MIN_HALF_EXTENT_M = 0.3
+_CRF = 22  # x264 constant rate factor: visually clean, ~1-3 Mbit/s at 720p for these scenes
+
+_COL = {name: i for i, name in enumerate(TRACE_COLUMNS)}
+_MODE_NAMES = {code: name for name, code in MODE_CODES.items()}
+_SIZE_RE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
+
+
+def parse_video_size(text: str, option: str = "--video-size") -> tuple[int, int]:
+    """``"1280x720"`` as ``(1280, 720)``; raise :class:`OutputError` naming ``option`` if not."""
+    match = _SIZE_RE.match(text)
+    if match is None:
+        raise OutputError(f"{option}: expected WIDTHxHEIGHT such as 1280x720, got {text!r}")
+    return int(match.group(1)), int(match.group(2))
+
+
+def check_video_request(
+    model: mujoco.MjModel,
+    width: int,
+    height: int,
+    fps: float,
+    size_option: str = "--video-size",
+    fps_option: str = "--video-fps",
+) -> None:
+    """Raise :class:`OutputError` (one clear message) unless the video can be rendered.
+
+    The size must be positive and even (yuv420p halves the chroma planes) and fit the model's
+    offscreen buffer (``<visual><global offwidth offheight>``); ``fps`` must be in
+    (0, :data:`MAX_FPS`]. Called by the CLI before it simulates.
+    """
+    max_w, max_h = int(model.vis.global_.offwidth), int(model.vis.global_.offheight)
+    got = f"{width}x{height}"
+    if width <= 0 or height <= 0:
+        raise OutputError(f"{size_option}: expected a positive WIDTHxHEIGHT, got {got}")
+    if width > max_w or height > max_h:
+        raise OutputError(
+            f"{size_option}: expected at most {max_w}x{max_h} (the model's offscreen buffer), "
+            f"got {got}"
+        )
+    if width % 2 or height % 2:
+        raise OutputError(
+            f"{size_option}: expected an even width and height (H.264 yuv420p), got {got}"
+        )
+    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 0 < fps <= MAX_FPS):
+        raise OutputError(f"{fps_option}: expected a frame rate in (0, {MAX_FPS:g}], got {fps}")
+
+
+def frame_rows(t_s: np.ndarray, fps: float, speed: float = 1.0) -> np.ndarray:
+    """Trace row nearest each frame time of a video at ``fps`` playing ``speed`` times real time.
+
+    There are ``floor(duration * fps / speed) + 1`` frames, the first at the first row's time.
+    """
+    t = np.asarray(t_s, dtype=float)
+    if t.size == 0:
+        return np.zeros(0, dtype=np.intp)
+    duration = float(t[-1] - t[0])
+    n = int(math.floor(duration * fps / speed + 1e-9)) + 1
+    times = t[0] + np.arange(n) * (speed / fps)
+    right = np.clip(np.searchsorted(t, times), 1, max(t.size - 1, 1))
+    left = right - 1
+    nearest = np.where(np.abs(t[right] - times) < np.abs(times - t[left]), right, left)
+    return np.clip(nearest, 0, t.size - 1).astype(np.intp)
+
+
+def simplify_path(xy: np.ndarray, tolerance_m: float) -> np.ndarray:
+    """Indices of the points of polyline ``xy`` (K, 2) that Ramer-Douglas-Peucker keeps.
+
+    Every dropped point lies within ``tolerance_m`` of the chord between the kept points around
+    it; the first and last points are always kept. Returns sorted indices.
+    """
+    n = len(xy)
+    if n <= 2:
+        return np.arange(n, dtype=np.intp)
+    keep = np.zeros(n, dtype=bool)
+    keep[0] = keep[-1] = True
+    stack = [(0, n - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j - i < 2:
+            continue
+        a, b = xy[i], xy[j]
+        seg = b - a
+        pts = xy[i + 1 : j] - a
+        length = math.hypot(seg[0], seg[1])
+        if length > 1e-12:
+            dist = np.abs(seg[0] * pts[:, 1] - seg[1] * pts[:, 0]) / length
+        else:
+            dist = np.hypot(pts[:, 0], pts[:, 1])
+        k = int(np.argmax(dist))
+        if dist[k] > tolerance_m:
+            mid = i + 1 + k
+            keep[mid] = True
+            stack.append((i, mid))
+            stack.append((mid, j))
+    return np.flatnonzero(keep)
+
+
+def _trail_indices(xy: np.ndarray, tolerance_m: float) -> np.ndarray:
+    """The rows a trail is drawn through: simplified, then thinned to the segment budget."""
+    kept = simplify_path(xy, tolerance_m)
+    if len(kept) - 1 > MAX_TRAIL_SEGMENTS:
+        stride = math.ceil((len(kept) - 1) / MAX_TRAIL_SEGMENTS)
+        kept = np.unique(np.append(kept[::stride], kept[-1]))
+    return kept
+
+
+def _dashes(xy: np.ndarray, dash_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Dashes of ``dash_m`` (gaps as long) along polyline ``xy``, at most the segment budget.
+
+    Returns the dashes' start and end points (D, 2) each and the arc length at each dash's end.
+    """
+    steps = np.hypot(*np.diff(xy, axis=0).T) if len(xy) > 1 else np.zeros(0)
+    s = np.concatenate([[0.0], np.cumsum(steps)])
+    total = float(s[-1])
+    dash_m = max(dash_m, total / (2 * MAX_TRAIL_SEGMENTS))
+    if total < dash_m or dash_m <= 0:
+        empty = np.zeros((0, 2))
+        return empty, empty, np.zeros(0)
+    marks = np.arange(0.0, total, dash_m)
+    pts = np.column_stack([np.interp(marks, s, xy[:, 0]), np.interp(marks, s, xy[:, 1])])
+    n = (len(marks) - 1) // 2
+    return pts[0 : 2 * n : 2], pts[1 : 2 * n + 1 : 2], marks[1 : 2 * n + 1 : 2]
+
+
+def _format_text(name: str, t_s: float, mode: str, v_mps: float, omega_radps: float) -> str:
+    return f"{name}   t {t_s:.2f} s   {mode}\nv {v_mps:+.3f} m/s   omega {omega_radps:+.2f} rad/s"
+
+
+class FrameRenderer:
+    """Renders frames of a :class:`RunRecord`, one trace row at a time, with the overlays.
+
+    Holds one :class:`mujoco.Renderer` and one :class:`mujoco.MjData` for its lifetime; use it
+    as a context manager (or call :meth:`close`). The array :meth:`render` returns is reused by
+    the next call: copy it to keep it.
+    """
+
+    def __init__(
+        self,
+        record: RunRecord,
+        *,
+        width: int,
+        height: int,
+        camera: str = "overview",
+        trails: bool = True,
+        text: bool = True,
+    ) -> None:
+        if camera not in CAMERAS:
+            raise ValueError(f"camera: expected one of {', '.join(CAMERAS)}, got {camera!r}")
+        trace = record.trace
+        if trace.qpos is None or len(trace) == 0:
+            raise ValueError("the record's trace has no qpos rows to replay")
+        self.record = record
+        self.width, self.height = int(width), int(height)
+        self.camera_name = camera
+        self.trails = trails
+        self.text = text
+        model = record.world.model
+        self._model = model
+        self._data = mujoco.MjData(model)
+        self._data.qpos[:] = trace.qpos[0]
+        if model.nmocap and trace.mocap_pos is not None:
+            self._data.mocap_pos[:] = trace.mocap_pos[0]
+        mujoco.mj_forward(model, self._data)  # every derived quantity once, lights included
+        self._needs_com = bool(np.any(model.light_mode != 0) or np.any(model.cam_mode != 0))
+        self._row: int | None = None
+        self._renderer = mujoco.Renderer(model, self.height, self.width)
+        self._out = np.empty((self.height, self.width, 3), dtype=np.uint8)
+
+        d = trace.data
+        self._true_xyz = np.column_stack(
+            [d[:, _COL["x_m"]], d[:, _COL["y_m"]], np.full(len(d), _TRAIL_Z_M)]
+        )
+        self._est_xyz = np.column_stack(
+            [d[:, _COL["est_x_m"]], d[:, _COL["est_y_m"]], np.full(len(d), _TRAIL_Z_M)]
+        )
+        self._arc_m = np.concatenate(
+            [[0.0], np.cumsum(np.hypot(*np.diff(self._est_xyz[:, :2], axis=0).T))]
+        )
+        self._obstacle_xy = record.obstacle_xy  # (ticks, N, 2)
+        self._influence = np.asarray(record.influence_radius_m, dtype=float)
+        angles = np.linspace(0.0, 2.0 * math.pi, _RING_SEGMENTS + 1)
+        self._ring = np.column_stack([np.cos(angles), np.sin(angles)])
+        scale = self.height / 720.0
+        self._trail_px = max(2.0, 3.5 * scale)
+        self._ring_px = max(1.5, 2.5 * scale)
+        self._mat = np.eye(3).ravel()
+        # MuJoCo draws unlit lines once more in the additive pass of each shadow-casting light
+        shadow = self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW]
+        passes = 1 + (int(np.sum(model.light_castshadow & model.light_active)) if shadow else 0)
+        self._colours = {
+            name: np.array([*np.asarray(rgba[:3]) / passes, rgba[3]], dtype=np.float32)
+            for name, rgba in (
+                ("true", _TRUE_RGBA),
+                ("est", _EST_RGBA),
+                ("influence", _INFLUENCE_RGBA),
+                ("goal", _GOAL_RGBA),
+            )
+        }
+        self._zero = np.zeros(3)
+
+        self._camera = mujoco.MjvCamera()
+        self._camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+        points = self._scene_points()
+        if camera == "overview":
+            self._fit_overview(points)
+        else:
+            self._chase_azimuth = self._smoothed_heading_deg()
+        # trails: about a pixel of tolerance at the overview's scale, dashes of ~1/70 of the view
+        span = float(np.ptp(points[:, :2], axis=0).max())
+        self._true_rows = _trail_indices(self._true_xyz[:, :2], max(span / 1500.0, 5e-4))
+        starts, ends, self._dash_end_m = _dashes(self._est_xyz[:, :2], max(span / 70.0, 0.005))
+        z = np.full((len(starts), 1), _EST_Z_M)
+        self._dash_from = np.hstack([starts, z])
+        self._dash_to = np.hstack([ends, z])
+
+        self._font: ImageFont.ImageFont | ImageFont.FreeTypeFont | None = None
+        if text:
+            self._font = ImageFont.load_default(size=max(9, round(self.height * 0.032)))
+            probe = ImageDraw.Draw(Image.new("RGB", (1, 1)))
+            widest = _format_text(record.name, 9999.99, "open_loop", -8.888, -88.88)
+            box = probe.multiline_textbbox((0, 0), widest, font=self._font, spacing=2)
+            pad = max(3, round(self.height * 0.012))
+            self._text_pad = pad
+            self._text_w = min(self.width, box[2] + 2 * pad)
+            self._text_h = min(self.height, box[3] + 2 * pad)
+
+    # --- public ---------------------------------------------------------------------------
+
+    @property
+    def rows(self) -> int:
+        """Rows of the trace."""
+        return len(self.record.trace)
+
+    def frame_rows(self, fps: float, speed: float = 1.0) -> np.ndarray:
+        """Trace rows of the frames of a video at ``fps``, ``speed`` times real time."""
+        return frame_rows(self.record.trace.data[:, _COL["t_s"]], fps, speed)
+
+    def render(self, row: int) -> np.ndarray:
+        """The frame of trace row ``row`` (height, width, 3) uint8; reused by the next call."""
+        self._set_state(row)
+        renderer = self._renderer
+        if self.camera_name == "chase":
+            self._aim_chase(row)
+        renderer.update_scene(self._data, self._camera)
+        self._add_overlays(renderer.scene, row)
+        frame = renderer.render(out=self._out)
+        if self._font is not None:
+            self._draw_text(frame, row)
+        return frame
+
+    def close(self) -> None:
+        """Release the renderer's GL context."""
+        self._renderer.close()
+
+    def __enter__(self) -> FrameRenderer:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    # --- state ----------------------------------------------------------------------------
+
+    def _set_state(self, row: int) -> None:
+        if row == self._row:
+            return
+        model, data, trace = self._model, self._data, self.record.trace
+        data.qpos[:] = trace.qpos[row]
+        if model.nmocap and trace.mocap_pos is not None:
+            data.mocap_pos[:] = trace.mocap_pos[row]
+        mujoco.mj_kinematics(model, data)
+        if self._needs_com:
+            mujoco.mj_comPos(model, data)
+        mujoco.mj_camlight(model, data)
+        self._row = row
+
+    # --- cameras --------------------------------------------------------------------------
+
+    def _fit_overview(self, points: np.ndarray) -> None:
+        """A fixed camera that holds the whole scenario, centred, as close as it can be.
+
+        For a fixed orientation, a point lies in the view iff four linear inequalities in the
+        camera position hold; the left/right pair involves only the position along the image's
+        right and forward axes, the top/bottom pair only along up and forward, so the closest
+        position has a closed form (both pairs tight, the farther of the two forward offsets).
+        """
+        az = math.radians(_OVERVIEW_AZIMUTH_DEG)
+        el = math.radians(_OVERVIEW_ELEVATION_DEG)
+        fwd = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+        up = np.array([-math.sin(el) * math.cos(az), -math.sin(el) * math.sin(az), math.cos(el)])
+        right = np.cross(fwd, up)
+        fovy = math.radians(float(self._model.vis.global_.fovy))
+        ty = math.tan(fovy / 2.0) * 0.94  # 3% margin each side
+        tx = ty * self.width / self.height
+        pr, pu, pf = points @ right, points @ up, points @ fwd
+        a, b = np.max(pr - tx * pf), np.max(-pr - tx * pf)
+        c, d = np.max(pu - ty * pf), np.max(-pu - ty * pf)
+        r, f_h = (a - b) / 2.0, -(a + b) / (2.0 * tx)
+        u, f_v = (c - d) / 2.0, -(c + d) / (2.0 * ty)
+        position = r * right + u * up + min(f_h, f_v) * fwd
+        distance = -position[2] / fwd[2]  # to where the view axis meets the floor
+        cam = self._camera
+        cam.lookat[:] = position + distance * fwd
+        cam.distance = distance
+        cam.azimuth = _OVERVIEW_AZIMUTH_DEG
+        cam.elevation = _OVERVIEW_ELEVATION_DEG
+
+    def _scene_points(self) -> np.ndarray:
+        """Points the overview must hold: paths, circles, obstacle tops, with a margin."""
+        rec, h = self.record, self.record.world.handles
+        foot = h.footprint_radius_m + 0.01
+        xy = [self._true_xyz[:, :2], self._est_xyz[:, :2]]
+        ring = self._ring
+        if rec.goal_xy is not None:
+            xy.append(np.asarray(rec.goal_xy) + ring * ((rec.goal_tolerance_m or 0.0) + 0.03))
+        obstacle_xy = self._obstacle_xy.reshape(-1, 2)
+        for i, radius in enumerate(self._influence):
+            centres = np.unique(self._obstacle_xy[:, i, :], axis=0)
+            for centre in centres[:: max(1, len(centres) // 16)]:
+                xy.append(centre + ring * (radius + 0.03))
+        # the robot's footprint around its path
+        path = np.concatenate(xy[:2])
+        flat = np.concatenate([path - foot, path + foot, *xy[2:]])
+        lo, hi = flat.min(axis=0), flat.max(axis=0)
+        centre = (lo + hi) / 2.0
+        half = np.maximum((hi - lo) / 2.0, _MIN_HALF_EXTENT_M)
+        lo, hi = centre - half, centre + half
+        corners = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [lo[0], hi[1]], [hi[0], hi[1]]])
+        ground = np.column_stack([np.concatenate([flat, corners]), np.zeros(len(flat) + 4)])
+        tops = [np.column_stack([corners, np.full(4, _ROBOT_TOP_M)])]
+        heights = [float(2.0 * self._model.geom_size[g, 1]) for g in rec.world.obstacle_geoms]
+        if heights:
+            n = len(heights)
+            per_tick = np.column_stack(
+                [obstacle_xy, np.tile(np.asarray(heights), len(obstacle_xy) // n)]
+            )
+            tops.append(np.unique(per_tick, axis=0))
+        return np.concatenate([ground, *tops])
+
+    def _smoothed_heading_deg(self) -> np.ndarray:
+        """Per row, the robot's heading low-passed (degrees), for the chase camera's azimuth."""
+        d = self.record.trace.data
+        heading = np.unwrap(d[:, _COL["heading_rad"]])
+        t = d[:, _COL["t_s"]]
+        out = np.empty_like(heading)
+        value = heading[0]
+        for i in range(len(heading)):
+            dt = t[i] - t[i - 1] if i else 0.0
+            value += (heading[i] - value) * (dt / (_CHASE_HEADING_TAU_S + dt))
+            out[i] = value
+        return np.degrees(out)
+
+    def _aim_chase(self, row: int) -> None:
+        cam = self._camera
+        az = self._chase_azimuth[row]
+        x, y = self._true_xyz[row, 0], self._true_xyz[row, 1]
+        rad = math.radians(az)
+        cam.lookat[:] = (
+            x + _CHASE_LOOKAHEAD_M * math.cos(rad),
+            y + _CHASE_LOOKAHEAD_M * math.sin(rad),
+            0.05,
+        )
+        cam.distance = _CHASE_DISTANCE_M
+        cam.azimuth = az
+        cam.elevation = _CHASE_ELEVATION_DEG
+
+    # --- overlays -------------------------------------------------------------------------
+
+    def _add_overlays(self, scene: mujoco.MjvScene, row: int) -> None:
+        rec = self.record
+        if rec.goal_xy is not None and rec.goal_tolerance_m:
+            self._add_ring(scene, rec.goal_xy, rec.goal_tolerance_m, self._colours["goal"])
+        if len(self._influence):
+            for centre, radius in zip(self._obstacle_xy[row], self._influence, strict=True):
+                if radius > 0:
+                    self._add_ring(scene, centre, float(radius), self._colours["influence"])
+        if self.trails and row > 0:
+            rows = self._true_rows[: np.searchsorted(self._true_rows, row, side="right")]
+            if rows[-1] != row:
+                rows = np.append(rows, row)
+            pts = self._true_xyz[rows]
+            self._add_lines(scene, pts[:-1], pts[1:], self._colours["true"], self._trail_px)
+            n = int(np.searchsorted(self._dash_end_m, self._arc_m[row], side="right"))
+            self._add_lines(
+                scene,
+                self._dash_from[:n],
+                self._dash_to[:n],
+                self._colours["est"],
+                self._trail_px,
+            )
+
+    def _add_ring(self, scene: mujoco.MjvScene, centre, radius: float, rgba) -> None:
+        pts = np.column_stack(
+            [np.asarray(centre) + radius * self._ring, np.full(len(self._ring), _RING_Z_M)]
+        )
+        self._add_lines(scene, pts[:-1], pts[1:], rgba, self._ring_px)
+
+    def _add_lines(
+        self,
+        scene: mujoco.MjvScene,
+        starts: np.ndarray,
+        ends: np.ndarray,
+        rgba: np.ndarray,
+        width_px: float,
+    ) -> None:
+        """Line segments ``starts[i]``-``ends[i]``, as far as the scene has room."""
+        line = mujoco.mjtGeom.mjGEOM_LINE
+        decor = mujoco.mjtCatBit.mjCAT_DECOR
+        init, connect = mujoco.mjv_initGeom, mujoco.mjv_connector
+        zero, mat = self._zero, self._mat
+        count = min(len(starts), scene.maxgeom - scene.ngeom)
+        for a, b in zip(starts[:count], ends[:count], strict=True):
+            geom = scene.geoms[scene.ngeom]
+            init(geom, line, zero, zero, mat, rgba)
+            connect(geom, line, width_px, a, b)
+            geom.category = decor
+            scene.ngeom += 1
+
+    # --- text -----------------------------------------------------------------------------
+
+    def _text_lines(self, row: int) -> str:
+        d = self.record.trace.data[row]
+        code = d[_COL["mode"]]
+        mode = _MODE_NAMES.get(int(code), "?") if math.isfinite(code) else "?"
+        return _format_text(
+            self.record.name,
+            d[_COL["t_s"]],
+            mode,
+            d[_COL["v_cmd_mps"]],
+            d[_COL["omega_cmd_radps"]],
+        )
+
+    def _draw_text(self, frame: np.ndarray, row: int) -> None:
+        """The text box, drawn on a crop of the corner only (cheap at any frame size)."""
+        h, w, pad = self._text_h, self._text_w, self._text_pad
+        corner = frame[:h, :w]
+        corner //= 3  # darken what is behind the text
+        image = Image.fromarray(corner)
+        ImageDraw.Draw(image).multiline_text(
+            (pad, pad), self._text_lines(row), fill=(255, 255, 255), font=self._font, spacing=2
+        )
+        corner[:] = np.asarray(image)
+
+
+def render_video(
+    path: str | os.PathLike[str],
+    record: RunRecord,
+    *,
+    width: int = 1280,
+    height: int = 720,
+    fps: float = 30,
+    camera: str = "overview",
+    trails: bool = True,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict:
+    """Write the video of ``record`` to ``path`` (mp4, H.264 yuv420p) and describe it.
+
+    One frame per ``1/fps`` s of simulated time, each showing the trace row nearest its time
+    (``floor(duration * fps) + 1`` frames). ``camera`` is ``"overview"`` (fixed, framing the
+    whole scenario) or ``"chase"`` (behind and above the robot). ``progress(done, total)`` is
+    called after each frame. The file is written under a temporary name and renamed when
+    complete. Returns ``{"frames", "fps", "width", "height", "seconds", "camera",
+    "wall_time_s"}``, ``seconds`` being the video's length. Validate the request first with
+    :func:`check_video_request` (raises :class:`OutputError`).
+    """
+    check_video_request(record.world.model, width, height, fps)
+    target = Path(path)
+    start = time.perf_counter()
+    fd, tmp_name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.stem}.", suffix=".mp4")
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        with FrameRenderer(
+            record, width=width, height=height, camera=camera, trails=trails
+        ) as frames:
+            rows = frames.frame_rows(fps)
+            total = len(rows)
+            writer = imageio.get_writer(
+                tmp,
+                format="FFMPEG",
+                mode="I",
+                fps=fps,
+                codec="libx264",
+                pixelformat="yuv420p",
+                quality=None,
+                macro_block_size=2,  # any even size; yuv420p needs no more
+                ffmpeg_log_level="error",
+                output_params=["-preset", "veryfast", "-crf", str(_CRF), "-movflags", "+faststart"],
+            )
+            try:
+                for done, row in enumerate(rows, start=1):
+                    writer.append_data(frames.render(int(row)))
+                    if progress is not None:
+                        progress(done, total)
+            finally:
+                writer.close()
+        os.replace(tmp, target)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return {
+        "frames": total,
+        "fps": fps,
+        "width": width,
+        "height": height,
+        "seconds": total / fps,
+        "camera": camera,
+        "wall_time_s": time.perf_counter() - start,
+    }

@@ -1,0 +1,352 @@
+"""The MCAP log: read back with mcap's reader, protobuf channels decoded, JSON channels parsed."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from collections import defaultdict
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from mcap.decoder import DecoderFactory as McapDecoderFactory
+from mcap.reader import make_reader
+from mcap.records import Schema
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import Writer
+from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
+
+from apf_mj.io import json_ready
+from apf_mj.outputs.mcap_log import PLOT_FIELDS, TOPIC_SCHEMAS, write_mcap
+from apf_mj.outputs.record import RunRecord, record_from_drive, record_from_run
+from apf_mj.sim import MODE_CODES, Trace
+
+NS = 1_000_000_000
+
+
+def _check_foxglove_json_schema(schema: dict, where: str = "schema") -> None:
+    """The rules of Foxglove's JSON-schema reader (``parseJsonSchema`` in its mcap-support
+    package): an object with ``properties``, each with one plain type; arrays with typed items."""
+    assert schema.get("type") == "object", where
+    assert isinstance(schema.get("properties"), dict), where
+    for name, field in schema["properties"].items():
+        kind = field.get("type")
+        assert kind in {"boolean", "string", "number", "integer", "object", "array"}, (where, name)
+        if kind == "object":
+            _check_foxglove_json_schema(field, f"{where}.{name}")
+        elif kind == "array":
+            item = field["items"]
+            assert item.get("type") in {"boolean", "string", "number", "integer", "object"}
+            if item["type"] == "object":
+                _check_foxglove_json_schema(item, f"{where}.{name}[]")
+
+
+class _JsonDecoderFactory(McapDecoderFactory):
+    """Decodes JSON channels with a JSON schema."""
+
+    def decoder_for(
+        self, message_encoding: str, schema: Schema | None
+    ) -> Callable[[bytes], Any] | None:
+        if message_encoding != MessageEncoding.JSON:
+            return None
+        assert schema is not None and schema.encoding == SchemaEncoding.JSONSchema
+        _check_foxglove_json_schema(json.loads(schema.data), schema.name)
+        return json.loads
+
+
+@dataclasses.dataclass
+class _Log:
+    """A written file, read back."""
+
+    path: Path
+    counts: dict[str, int]
+    record: RunRecord
+    schemas: dict[str, tuple[str, str, str]]
+    """Per topic: schema name, schema encoding, message encoding."""
+    messages: dict[str, list[tuple[int, int, Any]]]
+    """Per topic: (log time, publish time, decoded message) in file order."""
+
+
+def _read(path: Path, counts: dict[str, int], record: RunRecord) -> _Log:
+    with path.open("rb") as stream:
+        reader = make_reader(
+            stream, decoder_factories=[ProtobufDecoderFactory(), _JsonDecoderFactory()]
+        )
+        summary = reader.get_summary()
+        assert summary is not None and summary.statistics is not None
+        schemas = {
+            channel.topic: (
+                summary.schemas[channel.schema_id].name,
+                summary.schemas[channel.schema_id].encoding,
+                channel.message_encoding,
+            )
+            for channel in summary.channels.values()
+        }
+        messages: dict[str, list[tuple[int, int, Any]]] = defaultdict(list)
+        for _, channel, message, decoded in reader.iter_decoded_messages(log_time_order=False):
+            messages[channel.topic].append((message.log_time, message.publish_time, decoded))
+        assert summary.statistics.message_count == sum(len(m) for m in messages.values())
+        assert {c.compression for c in summary.chunk_indexes} <= {"zstd", "lz4"}
+    return _Log(path, counts, record, schemas, dict(messages))
+
+
+@pytest.fixture(scope="session")
+def run_record() -> RunRecord:
+    """paper-b-env1 (one point obstacle on the line; reaches the goal), run once."""
+    from apf_mj.runner import run_scenario
+    from apf_mj.scenario import load_scenario
+
+    return record_from_run(run_scenario(load_scenario("scenarios/paper_b_env1.toml")))
+
+
+@pytest.fixture(scope="session")
+def run_log(run_record: RunRecord, tmp_path_factory: pytest.TempPathFactory) -> _Log:
+    path = tmp_path_factory.mktemp("mcap") / "run.mcap"
+    counts = write_mcap(path, run_record)
+    return _read(path, counts, run_record)
+
+
+@pytest.fixture(scope="session")
+def drive_log(tmp_path_factory: pytest.TempPathFactory) -> _Log:
+    """An open-loop drive: no goal, no obstacles."""
+    from apf_mj.drive import drive
+
+    record = record_from_drive(drive("ddmr_xl430", 20.0, 25.0, 2.0))
+    path = tmp_path_factory.mktemp("mcap") / "drive.mcap"
+    counts = write_mcap(path, record)
+    return _read(path, counts, record)
+
+
+def _yaw(q: Any) -> float:
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def _stamp_ns(stamp: Any) -> int:
+    return stamp.seconds * NS + stamp.nanos
+
+
+def test_topics_have_their_schemas(run_log: _Log) -> None:
+    assert set(run_log.schemas) == set(TOPIC_SCHEMAS)
+    for topic, (name, schema_encoding, message_encoding) in run_log.schemas.items():
+        assert name == TOPIC_SCHEMAS[topic], topic
+        if name.startswith("foxglove."):
+            assert (schema_encoding, message_encoding) == ("protobuf", "protobuf"), topic
+        else:
+            assert (schema_encoding, message_encoding) == ("jsonschema", "json"), topic
+
+
+def test_message_counts(run_log: _Log) -> None:
+    ticks = len(run_log.record.trace)
+    assert run_log.counts == {topic: len(m) for topic, m in run_log.messages.items()}
+    for topic in ("/tf", *PLOT_FIELDS, "/mode"):
+        assert run_log.counts[topic] == ticks, topic
+    assert run_log.counts["/scene"] == 1  # static obstacles only
+    assert run_log.counts["/events"] == len(run_log.record.trace.events) + 1
+    assert run_log.counts["/summary"] == 1
+    duration = run_log.record.trace["t_s"][-1]
+    assert run_log.counts["/path/true"] == run_log.counts["/path/odometry"]
+    assert 2 * duration <= run_log.counts["/path/true"] <= 2 * duration + 2
+
+
+def test_log_times_are_sim_time(run_log: _Log) -> None:
+    end = round(run_log.record.summary["sim_time_s"] * NS)
+    first, last = math.inf, -math.inf
+    for topic, messages in run_log.messages.items():
+        times = [log for log, _, _ in messages]
+        assert times == sorted(times), topic
+        assert all(log == publish for log, publish, _ in messages), topic
+        first, last = min(first, times[0]), max(last, times[-1])
+    assert first == 0 and last == end
+    tf_times = np.array([log for log, _, _ in run_log.messages["/tf"]])
+    np.testing.assert_array_equal(tf_times, np.rint(run_log.record.trace["t_s"] * NS))
+    assert run_log.messages["/summary"][0][0] == end
+    assert run_log.messages["/events"][-1][0] == end
+
+
+def test_tf_matches_the_trace(run_log: _Log) -> None:
+    trace = run_log.record.trace
+    qa = run_log.record.world.handles.qpos_adr
+    for row in (0, len(trace) // 2, len(trace) - 1):
+        log_time, _, message = run_log.messages["/tf"][row]
+        true_tf, odom_tf = message.transforms
+        assert (true_tf.parent_frame_id, true_tf.child_frame_id) == ("world", "base_link")
+        assert (odom_tf.parent_frame_id, odom_tf.child_frame_id) == ("world", "base_link_odom")
+        assert _stamp_ns(true_tf.timestamp) == _stamp_ns(odom_tf.timestamp) == log_time
+        t = true_tf.translation
+        assert (t.x, t.y, t.z) == (trace["x_m"][row], trace["y_m"][row], trace.qpos[row, qa + 2])
+        assert t.z == pytest.approx(0.034, abs=0.005)  # the wheel axle
+        assert _yaw(true_tf.rotation) == pytest.approx(trace["heading_rad"][row], abs=1e-9)
+        o = odom_tf.translation
+        assert (o.x, o.y) == (trace["est_x_m"][row], trace["est_y_m"][row])
+        assert math.cos(_yaw(odom_tf.rotation) - trace["est_heading_rad"][row]) == pytest.approx(1)
+
+
+def test_plot_topics_match_the_trace(run_log: _Log) -> None:
+    trace = run_log.record.trace
+    names = {code: name for name, code in MODE_CODES.items()}
+    for row in (0, len(trace) // 3, len(trace) - 1):
+        for topic, (_, fields) in PLOT_FIELDS.items():
+            message = run_log.messages[topic][row][2]
+            assert set(message) == {key for key, _, _ in fields}, topic
+            for key, column, kind in fields:
+                value = trace[column][row]
+                if not math.isfinite(value):
+                    assert message[key] is None
+                elif kind == "integer":
+                    assert message[key] == int(value) and isinstance(message[key], int)
+                else:
+                    assert message[key] == value, (topic, key)
+        mode = run_log.messages["/mode"][row][2]
+        assert mode == {"mode": int(trace["mode"][row]), "name": names[int(trace["mode"][row])]}
+    assert "drive" in {m["name"] for _, _, m in run_log.messages["/mode"]}
+
+
+def test_summary_message(run_log: _Log) -> None:
+    ((log_time, _, summary),) = run_log.messages["/summary"]
+    assert summary == json_ready(run_log.record.summary)
+    assert summary["reached"] is True
+    assert summary["final_goal_error_m"] == run_log.record.summary["final_goal_error_m"]
+
+
+def test_events_and_verdict(run_log: _Log) -> None:
+    logs = [(t, m) for t, _, m in run_log.messages["/events"]]
+    texts = [m.message for _, m in logs]
+    assert texts[:-1] == [text for _, text in run_log.record.trace.events]
+    assert "goal reached" in texts
+    for (t, message), (t_s, _) in zip(logs[:-1], run_log.record.trace.events, strict=True):
+        assert t == _stamp_ns(message.timestamp) == round(t_s * NS)
+    for _, message in logs:
+        if message.message == "stall detected":  # env1 stalls on the obstacle
+            assert message.level == message.WARNING
+    assert texts[-1].startswith("reached") and logs[-1][1].level == logs[-1][1].INFO
+
+
+def test_scene_has_obstacles_influence_and_goal(run_log: _Log) -> None:
+    record = run_log.record
+    ((log_time, _, scene),) = run_log.messages["/scene"]
+    assert log_time == 0
+    entities = {e.id: e for e in scene.entities}
+    assert set(entities) == {"obstacle_0", "goal"}
+    assert all(e.frame_id == "world" for e in scene.entities)
+    obstacle = entities["obstacle_0"]
+    body, disc = obstacle.cylinders
+    geom = record.world.obstacle_geoms[0]
+    assert body.size.z == pytest.approx(2 * record.world.model.geom_size[geom][1])
+    assert body.size.x == pytest.approx(2 * record.world.obstacle_radius_m[0])
+    assert (body.pose.position.x, body.pose.position.y) == tuple(record.world.obstacle_xy[0])
+    assert body.pose.position.z == pytest.approx(body.size.z / 2)
+    assert body.bottom_scale == body.top_scale == 1.0 and body.pose.orientation.w == 1.0
+    assert disc.size.x == pytest.approx(2 * record.influence_radius_m[0]) and disc.color.a < 1
+    (loop,) = obstacle.lines
+    assert loop.type == loop.LINE_LOOP
+    radii = [math.hypot(p.x, p.y) for p in loop.points]
+    assert radii == pytest.approx([record.influence_radius_m[0]] * len(radii))
+    goal = entities["goal"]
+    (circle,) = goal.lines
+    assert (circle.pose.position.x, circle.pose.position.y) == record.goal_xy
+    assert math.hypot(circle.points[0].x, circle.points[0].y) == pytest.approx(
+        record.goal_tolerance_m
+    )
+
+
+def test_paths_grow_and_end_at_the_final_pose(run_log: _Log) -> None:
+    trace = run_log.record.trace
+    for topic, child, (x, y) in (
+        ("/path/true", "base_link", ("x_m", "y_m")),
+        ("/path/odometry", "base_link_odom", ("est_x_m", "est_y_m")),
+    ):
+        sizes = []
+        for _, _, update in run_log.messages[topic]:
+            path, footprint = update.entities
+            assert path.frame_id == "world" and path.lines[0].type == path.lines[0].LINE_STRIP
+            assert footprint.frame_id == child and footprint.frame_locked
+            sizes.append(len(path.lines[0].points))
+        assert sizes == sorted(sizes) and sizes[0] == 1
+        last = run_log.messages[topic][-1][2].entities[0].lines[0].points
+        assert (last[0].x, last[0].y) == (trace[x][0], trace[y][0])
+        assert (last[-1].x, last[-1].y) == (trace[x][-1], trace[y][-1])
+        assert len(last) < len(trace)  # decimated
+        footprint = run_log.messages[topic][0][2].entities[1]
+        radius = run_log.record.world.handles.footprint_radius_m
+        assert math.hypot(
+            footprint.lines[0].points[0].x, footprint.lines[0].points[0].y
+        ) == pytest.approx(radius)
+
+
+def test_drive_record_writes_a_valid_file(drive_log: _Log) -> None:
+    ticks = len(drive_log.record.trace)
+    assert "/goal" not in drive_log.schemas
+    assert set(drive_log.schemas) == set(TOPIC_SCHEMAS) - {"/goal"}
+    assert drive_log.counts["/tf"] == drive_log.counts["/cmd"] == ticks
+    ((_, _, scene),) = drive_log.messages["/scene"]
+    assert len(scene.entities) == 0
+    field = drive_log.messages["/field"][ticks // 2][2]
+    assert field == {"force_x": None, "force_y": None}  # open loop: no field
+    assert drive_log.messages["/clearance"][0][2] == {"clearance_m": None}  # no obstacle
+    assert drive_log.messages["/events"][-1][2].message.startswith("finished")
+    assert drive_log.messages["/summary"][0][2] == json_ready(drive_log.record.summary)
+
+
+def _first_rows(record: RunRecord, rows: int, mocap: np.ndarray | None = None) -> RunRecord:
+    """The first ``rows`` ticks of ``record`` (small files for the tests that need their own)."""
+    trace = record.trace
+    t_end = trace["t_s"][rows - 1]
+    short = Trace(
+        trace.data[:rows].copy(),
+        [(t, e) for t, e in trace.events if t <= t_end],
+        trace.qpos[:rows].copy(),
+        trace.mocap_pos[:rows].copy() if mocap is None else mocap,
+    )
+    summary = {**record.summary, "sim_time_s": float(t_end)}
+    return dataclasses.replace(record, trace=short, summary=summary)
+
+
+def test_moving_obstacles_update_every_tick(run_record: RunRecord, tmp_path: Path) -> None:
+    n = 400
+    mocap = np.zeros((n, 1, 3))
+    mocap[:, 0, 0] = np.linspace(0.5, 1.0, n)
+    mocap[:, 0, 1] = 0.3
+    record = _first_rows(run_record, n, mocap)
+    record.world = dataclasses.replace(run_record.world, obstacle_mocap=(0,))
+    path = tmp_path / "moving.mcap"
+    counts = write_mcap(path, record)
+    log = _read(path, counts, record)
+    assert counts["/scene"] == n
+    times = [t for t, _, _ in log.messages["/scene"]]
+    assert times == [t for t, _, _ in log.messages["/tf"]]
+    for row in (0, n // 2, n - 1):
+        log_time, _, scene = log.messages["/scene"][row]
+        entities = {e.id: e for e in scene.entities}
+        assert set(entities) == {"obstacle_0", "goal"}  # the whole scene in every message
+        obstacle = entities["obstacle_0"]
+        assert _stamp_ns(obstacle.timestamp) == log_time
+        for pose in [c.pose for c in obstacle.cylinders] + [line.pose for line in obstacle.lines]:
+            assert (pose.position.x, pose.position.y) == tuple(mocap[row, 0, :2])
+
+
+def test_a_failed_write_leaves_the_old_file(
+    run_record: RunRecord, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    record = _first_rows(run_record, 200)
+    target = tmp_path / "run.mcap"
+    target.write_bytes(b"old")
+
+    def crash(self: Writer) -> None:
+        raise OSError("disk full")
+
+    monkeypatch.setattr(Writer, "finish", crash)  # chunks are written, the summary is not
+    with pytest.raises(OSError, match="disk full"):
+        write_mcap(target, record)
+    monkeypatch.undo()
+    bad = dataclasses.replace(record, summary={**record.summary, "bad": object()})
+    with pytest.raises(TypeError):
+        write_mcap(target, bad)
+    with pytest.raises(ValueError, match="path_rate_hz"):
+        write_mcap(target, record, path_rate_hz=0.0)
+    assert target.read_bytes() == b"old"
+    assert [p.name for p in tmp_path.iterdir()] == ["run.mcap"]
+    assert write_mcap(target, record)["/tf"] == 200
+    assert target.read_bytes()[:5] == b"\x89MCAP"

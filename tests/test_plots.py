@@ -1,0 +1,93 @@
+"""The plot writer: one valid, non-blank PNG of the expected size for runs and drives."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.image import imread
+
+from apf_mj.outputs.plots import write_plots
+from apf_mj.outputs.record import RunRecord
+
+ROOT = Path(__file__).resolve().parent.parent
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="session")
+def env1_record() -> RunRecord:
+    """A run of Paper B's environment 1 (obstacle on the start-goal line: stall and escape)."""
+    from apf_mj.outputs.record import record_from_run
+    from apf_mj.runner import run_scenario
+    from apf_mj.scenario import load_scenario
+
+    return record_from_run(run_scenario(load_scenario(ROOT / "scenarios" / "paper_b_env1.toml")))
+
+
+@pytest.fixture(scope="session")
+def drive_record() -> RunRecord:
+    """A short open-loop drive: no goal, no obstacles."""
+    from apf_mj.drive import drive
+    from apf_mj.outputs.record import record_from_drive
+
+    return record_from_drive(drive("ddmr_xl430", 30, 20, 2.0))
+
+
+def _check_png(path: Path, dpi: int = 110) -> np.ndarray:
+    assert path.is_file()
+    assert path.read_bytes()[:8] == PNG_MAGIC
+    image = imread(path)
+    height, width = image.shape[:2]
+    assert abs(width - 1800 * dpi / 110) <= 4
+    assert abs(height - 1400 * dpi / 110) <= 4
+    rgb = image[..., :3]
+    assert float(rgb.std()) > 0.05, "the figure looks blank"
+    assert float((rgb.mean(axis=2) < 0.5).mean()) > 0.005, "hardly anything dark is drawn"
+    assert not list(path.parent.glob(".*.tmp")), "a temporary file was left behind"
+    return image
+
+
+def test_run_record(env1_record: RunRecord, tmp_path: Path) -> None:
+    out = write_plots(tmp_path / "plots.png", env1_record)
+    assert out == tmp_path / "plots.png"
+    _check_png(out)
+
+
+def test_drive_record_replaces_file(drive_record: RunRecord, tmp_path: Path) -> None:
+    assert drive_record.goal_xy is None and not len(drive_record.influence_radius_m)
+    target = tmp_path / "drive.png"
+    target.write_bytes(b"old")
+    assert write_plots(str(target), drive_record) == target
+    _check_png(target)
+
+
+def test_moving_obstacle_and_route(env1_record: RunRecord, tmp_path: Path) -> None:
+    """A moving obstacle (mocap) and waypoints draw too; ``dpi`` scales the resolution."""
+    tr = env1_record.trace
+    n = len(tr)
+    mocap = np.zeros((n, 1, 3))
+    mocap[:, 0, 0] = np.linspace(1.0, 0.2, n)
+    mocap[:, 0, 1] = 0.4
+    world = dataclasses.replace(env1_record.world, obstacle_mocap=(0,))
+    trace = dataclasses.replace(tr, mocap_pos=mocap)
+    record = dataclasses.replace(
+        env1_record, world=world, trace=trace, waypoints_xy=np.array([[0.7, 0.3], [1.5, 0.0]])
+    )
+    _check_png(write_plots(tmp_path / "moving.png", record, dpi=55), dpi=55)
+
+
+def test_short_and_failed_run(env1_record: RunRecord, tmp_path: Path) -> None:
+    """A trace cut off after a few ticks, with a failure and no goal time, still draws."""
+    tr = env1_record.trace
+    trace = dataclasses.replace(tr, data=tr.data[:3].copy(), events=[], qpos=None, mocap_pos=None)
+    summary = dict(env1_record.summary)
+    summary.update(
+        reached=False,
+        time_to_goal_s=None,
+        min_clearance_m=None,
+        failure={"code": "interrupted", "text": "the run was interrupted"},
+    )
+    record = dataclasses.replace(env1_record, trace=trace, summary=summary)
+    _check_png(write_plots(tmp_path / "short.png", record, dpi=55), dpi=55)

@@ -1,0 +1,52 @@
+"""Robot geometry and limits come from the model, not from constants typed twice."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import pytest
+
+from apf_mj import names
+from apf_mj.actuators import RPM_TO_RADPS
+from apf_mj.robot import footprint_radius_m, robot_handles
+
+
+def test_handles_of_ddmr_xl430(empty_world):
+    h = empty_world.handles
+    assert h.wheel_radius_m == pytest.approx(0.034)
+    assert h.half_track_m == pytest.approx(0.0815)
+    assert h.max_wheel_radps == pytest.approx(265 * 0.229 * RPM_TO_RADPS)
+    assert h.servo.unit_rpm == pytest.approx(0.229) and h.servo.limit_units == 265
+    # the chassis box corner (0.08, 0.065) is the farthest point seen from above
+    assert h.footprint_radius_m == pytest.approx(math.hypot(0.08, 0.065), abs=1e-9)
+    model = empty_world.model
+    names_of = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in h.robot_geoms}
+    assert names_of == {"chassis", "front_caster", "rear_caster", "left_wheel_tire",
+                        "right_wheel_tire"}
+
+
+def test_footprint_follows_the_model():
+    spec = mujoco.MjSpec.from_file(str(names.robot_model_path("ddmr_xl430")))
+    chassis = next(g for g in spec.geoms if g.name == "chassis")
+    chassis.size = [0.2, 0.065, 0.025]
+    model = spec.compile()
+    h = robot_handles(model)
+    assert h.footprint_radius_m == pytest.approx(math.hypot(0.2, 0.065), abs=1e-9)
+    assert footprint_radius_m(model, h.robot_geoms, h.base_body) == h.footprint_radius_m
+
+
+def test_servo_numerics_are_read_from_the_model():
+    spec = mujoco.MjSpec.from_file(str(names.robot_model_path("ddmr_xl430")))
+    limit = next(n for n in spec.numerics if n.name == names.SERVO_LIMIT_NUMERIC)
+    limit.data = [100.0]
+    h = robot_handles(spec.compile())
+    assert h.servo.limit_units == 100
+    assert h.max_wheel_radps == pytest.approx(100 * 0.229 * RPM_TO_RADPS)
+
+
+def test_a_missing_element_is_named():
+    spec = mujoco.MjSpec.from_file(str(names.robot_model_path("ddmr_xl430")))
+    spec.delete(next(s for s in spec.sensors if s.name == names.GYRO_SENSOR))
+    with pytest.raises(KeyError, match="gyro"):
+        robot_handles(spec.compile())
