@@ -15,7 +15,7 @@ import numpy as np
 from apf_mj import names
 from apf_mj.actuators import VELOCITY_LIMIT_UNITS, VELOCITY_UNIT_RPM, VelocityServo
 
-__all__ = ["RobotHandles", "robot_handles", "footprint_radius_m"]
+__all__ = ["RobotHandles", "robot_handles", "footprint_radius_m", "footprint_offset_m"]
 
 _GEOM = mujoco.mjtObj.mjOBJ_GEOM
 _BODY = mujoco.mjtObj.mjOBJ_BODY
@@ -54,7 +54,11 @@ class RobotHandles:
     half_track_m: float
     """Half the distance between the wheels' mid-planes (paper A's b; paper B's L)."""
     footprint_radius_m: float
-    """Radius of the smallest circle about the base origin that holds the robot seen from above."""
+    """Radius of the footprint circle: centred on the symmetry axis, ``footprint_offset_m`` ahead
+    of the base origin, it holds the whole robot seen from above."""
+    footprint_offset_m: float
+    """How far ahead of the base origin (the axle midpoint) the footprint circle is centred: the
+    middle of the robot's extent along its symmetry axis (0 for a robot symmetric fore and aft)."""
     max_wheel_radps: float
     """The servo's velocity limit (rad/s)."""
     servo: VelocityServo
@@ -68,7 +72,7 @@ class RobotHandles:
 
 def _geom_horizontal_reach(model: mujoco.MjModel, data: mujoco.MjData, geom: int,
                            origin: np.ndarray, rot: np.ndarray) -> float:
-    """Farthest horizontal distance of a geom's points from ``origin`` in the base frame."""
+    """Farthest horizontal distance of a geom's points from ``origin`` (in the base frame)."""
     pos = rot.T @ (data.geom_xpos[geom] - origin)
     mat = rot.T @ data.geom_xmat[geom].reshape(3, 3)
     size = model.geom_size[geom]
@@ -106,13 +110,30 @@ def _geom_horizontal_reach(model: mujoco.MjModel, data: mujoco.MjData, geom: int
     return centre + float(model.geom_rbound[geom])
 
 
-def footprint_radius_m(model: mujoco.MjModel, geoms: tuple[int, ...], base_body: int) -> float:
-    """Footprint radius of ``geoms`` about ``base_body``'s origin, at the model's rest pose."""
+def footprint_radius_m(model: mujoco.MjModel, geoms: tuple[int, ...], base_body: int,
+                       offset_m: float = 0.0) -> float:
+    """Footprint radius of ``geoms`` about the point ``offset_m`` ahead of ``base_body``'s
+    origin, at the model's rest pose."""
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
-    origin = data.xpos[base_body].copy()
     rot = data.xmat[base_body].reshape(3, 3).copy()
-    return max(_geom_horizontal_reach(model, data, g, origin, rot) for g in geoms)
+    centre = data.xpos[base_body] + rot @ np.array([offset_m, 0.0, 0.0])
+    return max(_geom_horizontal_reach(model, data, g, centre, rot) for g in geoms)
+
+
+def footprint_offset_m(model: mujoco.MjModel, geoms: tuple[int, ...], base_body: int) -> float:
+    """Middle of the robot's extent along its x axis, relative to the base origin (m)."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    rot = data.xmat[base_body].reshape(3, 3)
+    lo, hi = math.inf, -math.inf
+    for g in geoms:
+        pos = rot.T @ (data.geom_xpos[g] - data.xpos[base_body])
+        reach = float(model.geom_rbound[g])
+        lo = min(lo, pos[0] - reach)
+        hi = max(hi, pos[0] + reach)
+    middle = 0.5 * (lo + hi)
+    return 0.0 if abs(middle) < 1e-9 else middle
 
 
 def _numeric(model: mujoco.MjModel, name: str, default: float) -> float:
@@ -146,6 +167,7 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "") -> RobotHandles:
         if int(model.geom_bodyid[g]) in robot_bodies
         and (model.geom_contype[g] or model.geom_conaffinity[g])
     )
+    offset = footprint_offset_m(model, geoms, base)
     servo = VelocityServo(
         _numeric(model, prefix + names.SERVO_UNIT_NUMERIC, VELOCITY_UNIT_RPM),
         int(round(_numeric(model, prefix + names.SERVO_LIMIT_NUMERIC, VELOCITY_LIMIT_UNITS))),
@@ -170,7 +192,8 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "") -> RobotHandles:
         robot_geoms=geoms,
         wheel_radius_m=float(model.geom_size[left_g, 0]),
         half_track_m=float(abs(left_y - right_y) / 2.0),
-        footprint_radius_m=footprint_radius_m(model, geoms, base),
+        footprint_radius_m=footprint_radius_m(model, geoms, base, offset),
+        footprint_offset_m=offset,
         max_wheel_radps=servo.limit_radps,
         servo=servo,
     )

@@ -121,9 +121,11 @@ def moving_obstacles(scenario: Scenario) -> tuple[tuple[int, PathWalker], ...]:
 def check_start(scenario: Scenario, world: World) -> None:
     """Reject a start pose whose footprint overlaps an obstacle (a user error)."""
     r = world.handles.footprint_radius_m
+    off = world.handles.footprint_offset_m
+    cx = scenario.start.x_m + off * math.cos(scenario.start.heading_rad)
+    cy = scenario.start.y_m + off * math.sin(scenario.start.heading_rad)
     for i, (ox, oy) in enumerate(world.obstacle_xy):
-        gap = math.hypot(scenario.start.x_m - ox, scenario.start.y_m - oy) \
-            - world.obstacle_radius_m[i] - r
+        gap = math.hypot(cx - ox, cy - oy) - world.obstacle_radius_m[i] - r
         if gap < 0:
             raise ScenarioError(
                 scenario.source, "start",
@@ -176,6 +178,7 @@ def run_scenario(scenario: Scenario, cache: WorldCache | None = None) -> RunResu
         "final_true_pose": m["true_pose"],
         "final_odometry_pose": m["odometry_pose"],
         "footprint_radius_m": world.handles.footprint_radius_m,
+        "footprint_offset_m": world.handles.footprint_offset_m,
         "mujoco_warnings": m["mujoco_warnings"],
         "events": [{"t_s": t, "event": text} for t, text in result.trace.events],
     }

@@ -218,6 +218,7 @@ def run_loop(
     events: list[tuple[float, str]] = []
 
     clearance = ClearanceMeter(h.footprint_radius_m, world.obstacle_xy, world.obstacle_radius_m)
+    foot_off = h.footprint_offset_m  # the footprint circle's centre, ahead of the base origin
     monitor = ContactMonitor(model, h.robot_geoms, world.obstacle_geoms)
     movers = []
     for index, walker in config.moving:
@@ -280,7 +281,10 @@ def run_loop(
             for text in out.events:
                 events.append((t, text))
             # --- measure (ground truth) ---
-            clear = clearance(x, y)
+            if foot_off:
+                clear = clearance(x + foot_off * math.cos(yaw), y + foot_off * math.sin(yaw))
+            else:
+                clear = clearance(x, y)
             if clear < min_clear:
                 min_clear = clear
             wl, wr = qvel[ld].item(), qvel[rd].item()

@@ -252,5 +252,8 @@ def test_scene_builder_composes_a_world_around_it():
     assert h.half_track_m == pytest.approx(B)
     castor = _id(world.model, mujoco.mjtObj.mjOBJ_GEOM, "castor_wheel_contact")
     assert castor in h.robot_geoms
-    # about the axle centre the circle must reach the castor (a = 1 m) and the fork tips
-    assert 1.05 < h.footprint_radius_m < 1.2
+    # the circle is centred mid-length, ahead of the axle, and reaches the castor (a = 1 m), the
+    # fork tips and the rear body
+    assert 0.2 < h.footprint_offset_m < 0.5
+    assert 1.0 - h.footprint_offset_m < h.footprint_radius_m < 0.9
+    assert h.footprint_radius_m > math.hypot(h.footprint_offset_m, 0.54)  # the tyres' outer edge
