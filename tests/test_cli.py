@@ -88,6 +88,14 @@ def test_sigint_leaves_a_summary_marked_interrupted(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["failure"]["code"] == "interrupted"
     assert 0 < summary["sim_time_s"] < 3000
+    # the MCAP log of the interrupted run is complete and readable
+    from mcap.reader import make_reader
+
+    with open(out / "run.mcap", "rb") as handle:
+        reader = make_reader(handle)
+        counts = reader.get_summary().statistics.channel_message_counts
+        assert sum(counts.values()) > 0
+    assert not list(out.glob(".*.tmp"))
 
 
 def test_scenario_keys_doc_is_current(capsys):
