@@ -66,8 +66,8 @@ def _add_artefact_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--no-plot", action="store_true", help="do not write plots.png")
     group.add_argument("--video", action="store_true", help="render video.mp4 (EGL, H.264)")
     group.add_argument("--video-camera", choices=("overview", "chase"), default="overview")
-    group.add_argument("--video-size", default="1280x720", metavar="WxH")
-    group.add_argument("--video-fps", default=30.0,
+    group.add_argument("--video-size", default="960x540", metavar="WxH")
+    group.add_argument("--video-fps", default=20.0,
                        type=_finite_float("a number in (0, 120]", positive=True))
 
 
@@ -76,7 +76,7 @@ def artefact_options(args: argparse.Namespace):
     from apf_mj.outputs.artefacts import ArtefactOptions
     from apf_mj.outputs.video import parse_video_size
 
-    width, height = parse_video_size(args.video_size) if args.video else (1280, 720)
+    width, height = parse_video_size(args.video_size) if args.video else (960, 540)
     return ArtefactOptions(
         mcap=not args.no_mcap, plots=not args.no_plot, video=args.video,
         video_width=width, video_height=height, video_fps=args.video_fps,

@@ -129,6 +129,7 @@ def test_frame_rows_pick_the_nearest_trace_row():
     times = np.arange(31) / 30
     assert np.all(np.abs(t[rows] - times) <= 0.01 + 1e-12)
     assert len(frame_rows(t, fps=10, speed=2.0)) == 6
+    assert frame_rows(np.zeros(1), fps=30).tolist() == [0]
 
 
 def test_simplify_path_keeps_corners_only():

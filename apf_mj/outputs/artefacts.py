@@ -31,9 +31,9 @@ class ArtefactOptions:
     mcap: bool = True
     plots: bool = True
     video: bool = False
-    video_width: int = 1280
-    video_height: int = 720
-    video_fps: float = 30.0
+    video_width: int = 960
+    video_height: int = 540
+    video_fps: float = 20.0
     video_camera: str = "overview"
 
 

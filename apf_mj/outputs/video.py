@@ -7,14 +7,15 @@
 
 What a frame shows, besides the world itself:
 
-* the true path so far (cyan) and the odometry estimate of it (yellow, dashed);
+* the true path so far (blue) and the odometry estimate of it (magenta, dashed);
 * each obstacle's influence circle (radius + safe distance, orange) and the goal tolerance
   circle (green);
 * a small text box in the top-left corner: scenario, time, mode, commanded v and omega.
 
 The overlays are ``mjGEOM_LINE`` geoms appended to the MuJoCo scene after ``update_scene``:
-lines cost the software rasteriser (Mesa llvmpipe, on machines without a GPU) almost nothing,
-whereas every solid geom is drawn three times (shadow map, floor reflection, image). Trails are
+on the software rasteriser (Mesa llvmpipe, on machines without a GPU) a line costs a few tens
+of microseconds a frame, a solid geom (drawn again for the shadow map, the floor's reflection
+and the shadowed light's pass) around a millisecond. Trails are
 simplified (Ramer-Douglas-Peucker, about a pixel of tolerance) and capped at
 :data:`MAX_TRAIL_SEGMENTS` segments each; the estimate is dashed by arc length.
 
@@ -28,7 +29,7 @@ from __future__ import annotations
 import math
 import os
 import re
-import tempfile
+import secrets
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -53,6 +54,7 @@ __all__ = [
     "parse_video_size",
     "render_video",
     "simplify_path",
+    "temporary_sibling",
 ]
 
 #: Camera names :func:`render_video` accepts (``--video-camera``).
@@ -70,7 +72,8 @@ _EST_RGBA = (0.9, 0.1, 0.8, 1.0)
 _INFLUENCE_RGBA = (1.0, 0.5, 0.0, 1.0)
 _GOAL_RGBA = (0.0, 0.75, 0.15, 1.0)
 
-_RING_SEGMENTS = 36
+_RING_SEGMENTS = 36  # of the circles the overview's framing samples
+_RING_SAGITTA_PX = 0.5  # drawn circles: segments enough to stay within half a pixel of round
 _TRAIL_Z_M = 0.004  # above the floor and the goal disc
 _EST_Z_M = 0.005  # the estimate's dashes over the true path
 _RING_Z_M = 0.003
@@ -128,6 +131,15 @@ def check_video_request(
         raise OutputError(f"{fps_option}: expected a frame rate in (0, {MAX_FPS:g}], got {fps}")
 
 
+def temporary_sibling(target: Path) -> Path:
+    """A hidden, unused name next to ``target`` with its suffix, for a write-then-rename.
+
+    The file is not created, so whoever writes it (ffmpeg, Pillow) creates it with the usual
+    permissions; the random part keeps concurrent writers apart.
+    """
+    return target.with_name(f".{target.stem}.{os.getpid()}-{secrets.token_hex(4)}{target.suffix}")
+
+
 def frame_rows(t_s: np.ndarray, fps: float, speed: float = 1.0) -> np.ndarray:
     """Trace row nearest each frame time of a video at ``fps`` playing ``speed`` times real time.
 
@@ -138,6 +150,8 @@ def frame_rows(t_s: np.ndarray, fps: float, speed: float = 1.0) -> np.ndarray:
         return np.zeros(0, dtype=np.intp)
     duration = float(t[-1] - t[0])
     n = int(math.floor(duration * fps / speed + 1e-9)) + 1
+    if t.size == 1:
+        return np.zeros(n, dtype=np.intp)
     times = t[0] + np.arange(n) * (speed / fps)
     right = np.clip(np.searchsorted(t, times), 1, max(t.size - 1, 1))
     left = right - 1
@@ -289,6 +303,11 @@ class FrameRenderer:
         else:
             self._chase_azimuth = self._smoothed_heading_deg()
         # trails: about a pixel of tolerance at the overview's scale, dashes of ~1/70 of the view
+        fovy = math.radians(float(model.vis.global_.fovy))
+        distance = self._camera.distance if camera == "overview" else _CHASE_DISTANCE_M
+        # pixels per metre at the look-at point, and a third more for the near side of the view
+        self._px_per_m = 1.3 * self.height / (2.0 * distance * math.tan(fovy / 2.0))
+        self._rings: dict[int, np.ndarray] = {}
         span = float(np.ptp(points[:, :2], axis=0).max())
         self._true_rows = _trail_indices(self._true_xyz[:, :2], max(span / 1500.0, 5e-4))
         starts, ends, self._dash_end_m = _dashes(self._est_xyz[:, :2], max(span / 70.0, 0.005))
@@ -476,11 +495,27 @@ class FrameRenderer:
                 self._trail_px,
             )
 
-    def _add_ring(self, scene: mujoco.MjvScene, centre, radius: float, rgba) -> None:
-        pts = np.column_stack(
-            [np.asarray(centre) + radius * self._ring, np.full(len(self._ring), _RING_Z_M)]
-        )
+    def _add_ring(
+        self,
+        scene: mujoco.MjvScene,
+        centre: np.ndarray | tuple[float, float],
+        radius: float,
+        rgba: np.ndarray,
+    ) -> None:
+        ring = self._unit_ring(radius)
+        pts = np.column_stack([np.asarray(centre) + radius * ring, np.full(len(ring), _RING_Z_M)])
         self._add_lines(scene, pts[:-1], pts[1:], rgba, self._ring_px)
+
+    def _unit_ring(self, radius_m: float) -> np.ndarray:
+        """A closed unit circle with as few segments as a circle of ``radius_m`` needs here."""
+        r_px = max(radius_m * self._px_per_m, 1.0)
+        n = math.ceil(math.pi / math.acos(max(1.0 - _RING_SAGITTA_PX / r_px, -1.0)))
+        n = min(max(n, 12), 72)
+        ring = self._rings.get(n)
+        if ring is None:
+            angles = np.linspace(0.0, 2.0 * math.pi, n + 1)
+            ring = self._rings[n] = np.column_stack([np.cos(angles), np.sin(angles)])
+        return ring
 
     def _add_lines(
         self,
@@ -553,9 +588,7 @@ def render_video(
     check_video_request(record.world.model, width, height, fps)
     target = Path(path)
     start = time.perf_counter()
-    fd, tmp_name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.stem}.", suffix=".mp4")
-    os.close(fd)
-    tmp = Path(tmp_name)
+    tmp = temporary_sibling(target)
     try:
         with FrameRenderer(
             record, width=width, height=height, camera=camera, trails=trails
