@@ -1,4 +1,4 @@
-"""Artificial potential fields of paper B (Eqs. 1-8) as pure functions.
+"""Artificial potential fields of paper B (Eqs. 1-8) and paper A's distance vectors (Eqs. 8-11).
 
 Everything here is plain geometry: positions in metres, gains in the units given below, forces
 in "field units" (the controller turns a force into a speed with its own gain). Functions take
@@ -44,6 +44,26 @@ pushes the robot further out to the side of the line it is already on, and in ge
 the robot circle the obstacle towards the goal, passing it on that side. A vortex field is not a
 gradient and has no potential.
 
+Distance vectors (paper A, Eqs. 8-11). Paper A does not steer along a force but along a sum of
+*distance vectors*, lengths in metres::
+
+    d_g   = (x_f - x, y_f - y)                      goal distance vector              [Eq. 8]
+    U_O   = 1/2 eta (1/rho - 1/rho_0)^2             while rho <= rho_0, else 0         [Eq. 10]
+    rho   = |c| - r_o                               c: centre -> point, r_o: radius    [Eq. 11]
+    d_rep = sum over obstacles of U_O c/|c|         from each obstacle to the point    [Eq. 11]
+
+Khatib's FIRAS function is used as the *length* of a vector pointing away from the obstacle,
+not differentiated into a force; ``eta`` is therefore in m^3. An obstacle acts while
+``|c| <= rho_0 + r_o`` (``rho <= rho_0``); ``U_O`` vanishes continuously at ``rho = rho_0`` and
+is exactly zero beyond. :func:`goal_distance_vector`, :func:`firas_potential` and
+:func:`repulsive_distance_vector` are the pure functions; :class:`FirasObstacleSet` holds the
+obstacles for a controller. Singularities as above: ``rho`` is clamped to ``MIN_DISTANCE_M``
+(the magnitude saturates there, also inside an obstacle) and the direction at a centre is the
+same deterministic fallback, so nothing is ever NaN or infinite.
+
+Moving obstacles. Both obstacle sets convert their obstacles once and move them in place with
+``set_centres(xy)`` (new ``(N, 2)`` centres, radii kept), which a controller calls every tick.
+
 Speed. These run at the control rate inside the simulation loop. For few obstacles a plain-Python
 loop over floats with :mod:`math` beats numpy (whose per-call overhead is several microseconds
 per operation on tiny arrays); from ``VECTORISE_MIN_OBSTACLES`` obstacles on, the sums are
@@ -58,6 +78,7 @@ arguments on every call.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -69,6 +90,7 @@ __all__ = [
     "VECTORISE_MIN_OBSTACLES",
     "FieldForce",
     "ObstacleSet",
+    "FirasObstacleSet",
     "attractive_potential",
     "attractive_force",
     "repulsive_potential",
@@ -76,6 +98,9 @@ __all__ = [
     "vortex_force",
     "total_potential",
     "total_force",
+    "goal_distance_vector",
+    "firas_potential",
+    "repulsive_distance_vector",
 ]
 
 #: Smallest obstacle-surface distance used in the repulsive terms, in metres. Closer (or inside
@@ -111,10 +136,10 @@ def _check_gain(name: str, value: float) -> None:
         )
 
 
-def _check_safe_distance(value: float) -> None:
+def _check_safe_distance(value: float, name: str = "safe_distance_m") -> None:
     if not value > MIN_DISTANCE_M or not math.isfinite(value):
         raise ValueError(
-            f"safe_distance_m: expected a finite distance > MIN_DISTANCE_M = {MIN_DISTANCE_M} m, "
+            f"{name}: expected a finite distance > MIN_DISTANCE_M = {MIN_DISTANCE_M} m, "
             f"got {value!r}"
         )
 
@@ -138,9 +163,9 @@ def _fallback_direction(
 def _rep_force_loop(
     x: float,
     y: float,
-    cxs: tuple[float, ...],
-    cys: tuple[float, ...],
-    ros: tuple[float, ...],
+    cxs: Sequence[float],
+    cys: Sequence[float],
+    ros: Sequence[float],
     k_rep: float,
     safe: float,
     gx: float,
@@ -175,9 +200,9 @@ def _rep_force_loop(
 def _vortex_force_loop(
     x: float,
     y: float,
-    cxs: tuple[float, ...],
-    cys: tuple[float, ...],
-    ros: tuple[float, ...],
+    cxs: Sequence[float],
+    cys: Sequence[float],
+    ros: Sequence[float],
     k_rep: float,
     safe: float,
     gx: float,
@@ -217,9 +242,9 @@ def _vortex_force_loop(
 def _rep_potential_loop(
     x: float,
     y: float,
-    cxs: tuple[float, ...],
-    cys: tuple[float, ...],
-    ros: tuple[float, ...],
+    cxs: Sequence[float],
+    cys: Sequence[float],
+    ros: Sequence[float],
     k_rep: float,
     safe: float,
 ) -> float:
@@ -356,38 +381,115 @@ def _rep_potential_np(
     return float(np.sum(0.5 * k_rep * b * b + linear))
 
 
+# --- paper A's FIRAS distance vectors: loop and numpy kernels --------------------------------
+
+
+def _firas_loop(
+    x: float,
+    y: float,
+    cxs: Sequence[float],
+    cys: Sequence[float],
+    ros: Sequence[float],
+    eta: float,
+    rho0: float,
+    gx: float,
+    gy: float,
+    has_goal: bool,
+) -> tuple[float, float]:
+    dx_sum = 0.0
+    dy_sum = 0.0
+    inv_rho0 = 1.0 / rho0
+    hypot = math.hypot
+    for cx, cy, ro in zip(cxs, cys, ros, strict=True):
+        dx = x - cx
+        dy = y - cy
+        c = hypot(dx, dy)
+        rho = c - ro
+        if rho > rho0:
+            continue
+        if rho < MIN_DISTANCE_M:
+            rho = MIN_DISTANCE_M
+        b = 1.0 / rho - inv_rho0
+        u = 0.5 * eta * b * b
+        if c > 0.0:
+            dx_sum += u * dx / c
+            dy_sum += u * dy / c
+        else:
+            ux, uy = _fallback_direction(cx, cy, gx, gy, has_goal)
+            dx_sum += u * ux
+            dy_sum += u * uy
+    return dx_sum, dy_sum
+
+
+def _firas_potential_loop(
+    x: float,
+    y: float,
+    cxs: Sequence[float],
+    cys: Sequence[float],
+    ros: Sequence[float],
+    eta: float,
+    rho0: float,
+) -> float:
+    total = 0.0
+    for cx, cy, ro in zip(cxs, cys, ros, strict=True):
+        total += firas_potential(math.hypot(x - cx, y - cy) - ro, eta, rho0)
+    return total
+
+
+def _firas_np(
+    x: float,
+    y: float,
+    cx: _Vec,
+    cy: _Vec,
+    ro: _Vec,
+    eta: float,
+    rho0: float,
+    gx: float,
+    gy: float,
+    has_goal: bool,
+) -> tuple[float, float]:
+    dx = x - cx
+    dy = y - cy
+    c = np.hypot(dx, dy)
+    rho = c - ro
+    if rho.min() > rho0:
+        return 0.0, 0.0
+    b = 1.0 / np.maximum(rho, MIN_DISTANCE_M) - 1.0 / rho0
+    u = 0.5 * eta * b * b
+    u *= rho <= rho0
+    if c.min() > 0.0:
+        ux = dx / c
+        uy = dy / c
+    else:
+        ux, uy = _directions_np(dx, dy, c, cx, cy, gx, gy, has_goal)
+    return float(u @ ux), float(u @ uy)
+
+
+def _firas_potential_np(
+    x: float, y: float, cx: _Vec, cy: _Vec, ro: _Vec, eta: float, rho0: float
+) -> float:
+    rho = np.hypot(x - cx, y - cy) - ro
+    rho = rho[rho <= rho0]
+    if rho.size == 0:
+        return 0.0
+    b = 1.0 / np.maximum(rho, MIN_DISTANCE_M) - 1.0 / rho0
+    return float(np.sum(0.5 * eta * b * b))
+
+
 # --- public API -------------------------------------------------------------------------------
 
 
-class ObstacleSet:
-    """Obstacles converted once, with the repulsive terms of one field (for use at 50 Hz).
+class _Obstacles:
+    """Circular obstacles converted once: centres and radii as numpy arrays and float lists.
 
-    Parameters
-    ----------
-    obstacles_xy:
-        Centres, array-like of shape ``(N, 2)`` in metres (``N`` may be 0).
-    radii_m:
-        Radii, array-like of shape ``(N,)`` in metres, ``>= 0`` (0: point obstacle); ``None``
-        means all points.
-    k_rep:
-        Repulsive gain (positive), field units times m^3 (the force scales as k_rep / D_o^3).
-    safe_distance_m:
-        Influence distance ``r`` from the obstacle surface, metres, ``> MIN_DISTANCE_M``.
+    The lists feed the plain-Python loops (few obstacles), the arrays the numpy kernels (many;
+    their lists are not kept up to date by :meth:`set_centres`, nothing reads them).
+    :meth:`set_centres` moves the obstacles in place (moving obstacles), without reallocating.
     """
 
-    __slots__ = ("n", "k_rep", "safe_distance_m", "_cxs", "_cys", "_ros", "_cx", "_cy", "_ro")
+    __slots__ = ("n", "_cxs", "_cys", "_ros", "_c", "_cx", "_cy", "_ro")
 
-    def __init__(
-        self,
-        obstacles_xy: ArrayLike,
-        radii_m: ArrayLike | None,
-        k_rep: float,
-        safe_distance_m: float,
-    ) -> None:
-        k_rep = float(k_rep)
-        safe_distance_m = float(safe_distance_m)
-        _check_gain("k_rep", k_rep)
-        _check_safe_distance(safe_distance_m)
+    def __init__(self, obstacles_xy: ArrayLike, radii_m: ArrayLike | None) -> None:
         centres = np.asarray(obstacles_xy, dtype=np.float64)
         if centres.size == 0:
             centres = np.zeros((0, 2))
@@ -409,19 +511,92 @@ class ObstacleSet:
         if np.any(radii < 0.0):
             raise ValueError(f"radii: expected values >= 0 m, got {radii.tolist()}")
         self.n: int = n
-        self.k_rep: float = k_rep
-        self.safe_distance_m: float = safe_distance_m
-        self._cx = np.ascontiguousarray(centres[:, 0])
-        self._cy = np.ascontiguousarray(centres[:, 1])
+        self._c = np.array(centres, dtype=np.float64)  # (N, 2), updated in place
+        self._cx = self._c[:, 0]  # views of it
+        self._cy = self._c[:, 1]
         self._ro = np.ascontiguousarray(radii)
-        self._cxs: tuple[float, ...] = tuple(self._cx.tolist())
-        self._cys: tuple[float, ...] = tuple(self._cy.tolist())
-        self._ros: tuple[float, ...] = tuple(self._ro.tolist())
+        self._cxs: list[float] = self._cx.tolist()
+        self._cys: list[float] = self._cy.tolist()
+        self._ros: list[float] = self._ro.tolist()
 
     @property
     def vectorised(self) -> bool:
         """True when the sums use numpy (``n >= VECTORISE_MIN_OBSTACLES``)."""
         return self.n >= VECTORISE_MIN_OBSTACLES
+
+    @property
+    def centres(self) -> _Vec:
+        """Current centres, a new ``(N, 2)`` array in metres."""
+        return self._c.copy()
+
+    def set_centres(self, obstacles_xy: ArrayLike) -> None:
+        """Move the obstacles: new centres, shape ``(N, 2)`` in metres, radii unchanged.
+
+        Meant to be called every control tick for moving obstacles; the arrays and lists are
+        updated in place. Raises ``ValueError`` on a wrong shape or non-finite values (and then
+        leaves the obstacles where they were).
+        """
+        centres = np.asarray(obstacles_xy, dtype=np.float64)
+        n = self.n
+        if centres.shape != (n, 2):
+            if n == 0 and centres.size == 0:
+                return
+            raise ValueError(
+                f"obstacles: expected an array of shape ({n}, 2), got shape {centres.shape}"
+            )
+        if n >= VECTORISE_MIN_OBSTACLES:
+            if not np.isfinite(centres).all():
+                raise ValueError("obstacles: centres must be finite")
+            self._c[:] = centres
+            return
+        # few obstacles: plain floats (a numpy reduction on a tiny array costs several us)
+        rows = centres.tolist()
+        isfinite = math.isfinite
+        for x, y in rows:
+            if not (isfinite(x) and isfinite(y)):
+                raise ValueError("obstacles: centres must be finite")
+        cxs = self._cxs
+        cys = self._cys
+        for i, (x, y) in enumerate(rows):
+            cxs[i] = x
+            cys[i] = y
+        self._c[:] = centres
+
+
+class ObstacleSet(_Obstacles):
+    """Obstacles converted once, with the repulsive terms of one field (for use at 50 Hz).
+
+    Parameters
+    ----------
+    obstacles_xy:
+        Centres, array-like of shape ``(N, 2)`` in metres (``N`` may be 0).
+    radii_m:
+        Radii, array-like of shape ``(N,)`` in metres, ``>= 0`` (0: point obstacle); ``None``
+        means all points.
+    k_rep:
+        Repulsive gain (positive), field units times m^3 (the force scales as k_rep / D_o^3).
+    safe_distance_m:
+        Influence distance ``r`` from the obstacle surface, metres, ``> MIN_DISTANCE_M``.
+
+    :meth:`set_centres` moves the obstacles (moving obstacles), keeping their radii.
+    """
+
+    __slots__ = ("k_rep", "safe_distance_m")
+
+    def __init__(
+        self,
+        obstacles_xy: ArrayLike,
+        radii_m: ArrayLike | None,
+        k_rep: float,
+        safe_distance_m: float,
+    ) -> None:
+        k_rep = float(k_rep)
+        safe_distance_m = float(safe_distance_m)
+        _check_gain("k_rep", k_rep)
+        _check_safe_distance(safe_distance_m)
+        super().__init__(obstacles_xy, radii_m)
+        self.k_rep: float = k_rep
+        self.safe_distance_m: float = safe_distance_m
 
     def force(
         self, x: float, y: float, goal_xy: tuple[float, float] | None = None
@@ -489,6 +664,78 @@ class ObstacleSet:
             )
         return _rep_potential_loop(
             x, y, self._cxs, self._cys, self._ros, self.k_rep, self.safe_distance_m
+        )
+
+
+class FirasObstacleSet(_Obstacles):
+    """Circular obstacles with paper A's FIRAS distance vector (Eqs. 10-11), for use at 50 Hz.
+
+    Parameters
+    ----------
+    obstacles_xy:
+        Centres, array-like of shape ``(N, 2)`` in metres (``N`` may be 0).
+    radii_m:
+        Radii ``r_o``, array-like of shape ``(N,)`` in metres, ``>= 0``; ``None``: all points.
+    eta:
+        FIRAS gain, m^3 (``U_O`` is a length: ``1/2 eta (1/rho - 1/rho_0)^2``), ``>= 0``.
+    influence_m:
+        ``rho_0``, the limit of an obstacle's influence measured from its surface, metres,
+        ``> MIN_DISTANCE_M``.
+
+    :meth:`set_centres` moves the obstacles (moving obstacles), keeping their radii.
+    """
+
+    __slots__ = ("eta", "influence_m")
+
+    def __init__(
+        self,
+        obstacles_xy: ArrayLike,
+        radii_m: ArrayLike | None,
+        eta: float,
+        influence_m: float,
+    ) -> None:
+        eta = float(eta)
+        influence_m = float(influence_m)
+        _check_gain("eta", eta)
+        _check_safe_distance(influence_m, "influence_m")
+        super().__init__(obstacles_xy, radii_m)
+        self.eta: float = eta
+        self.influence_m: float = influence_m
+
+    def distance_vector(
+        self, x: float, y: float, goal_xy: tuple[float, float] | None = None
+    ) -> tuple[float, float]:
+        """``d_rep`` at ``(x, y)`` m: the sum of ``U_O`` along obstacle -> point (Eq. 11).
+
+        ``goal_xy`` only fixes the direction used exactly at an obstacle centre.
+        """
+        if self.n == 0:
+            return 0.0, 0.0
+        if goal_xy is None:
+            gx = gy = 0.0
+            has_goal = False
+        else:
+            gx = float(goal_xy[0])
+            gy = float(goal_xy[1])
+            has_goal = True
+        if self.n >= VECTORISE_MIN_OBSTACLES:
+            return _firas_np(
+                x, y, self._cx, self._cy, self._ro, self.eta, self.influence_m, gx, gy, has_goal
+            )
+        return _firas_loop(
+            x, y, self._cxs, self._cys, self._ros, self.eta, self.influence_m, gx, gy, has_goal
+        )
+
+    def potential(self, x: float, y: float) -> float:
+        """Sum of the obstacles' FIRAS potentials ``U_O`` at ``(x, y)`` m (Eq. 10), metres."""
+        if self.n == 0:
+            return 0.0
+        if self.n >= VECTORISE_MIN_OBSTACLES:
+            return _firas_potential_np(
+                x, y, self._cx, self._cy, self._ro, self.eta, self.influence_m
+            )
+        return _firas_potential_loop(
+            x, y, self._cxs, self._cys, self._ros, self.eta, self.influence_m
         )
 
 
@@ -592,3 +839,47 @@ def total_force(
         float(x), float(y), (gx, gy)
     )
     return FieldForce(fxa + fxr, fya + fyr, fxa, fya, fxr, fyr)
+
+
+def goal_distance_vector(px: float, py: float, gx: float, gy: float) -> tuple[float, float]:
+    """Paper A's goal distance vector ``d_g = (x_f - x, y_f - y)`` from ``(px, py)`` (Eq. 8)."""
+    return gx - px, gy - py
+
+
+def firas_potential(rho: float, eta: float, rho0: float) -> float:
+    """Khatib's FIRAS function ``U_O = 1/2 eta (1/rho - 1/rho_0)^2`` for ``rho <= rho_0``, else 0.
+
+    Paper A, Eq. 10: ``rho`` is the shortest distance to the obstacle (metres), ``rho_0`` the
+    limit of its influence, ``eta`` the gain (m^3, so that ``U_O`` is a length). ``rho`` is
+    clamped to ``MIN_DISTANCE_M`` (also inside an obstacle, ``rho < 0``), so the value is always
+    finite; it is exactly 0 from ``rho_0`` on and continuous there.
+    """
+    rho = float(rho)
+    rho0 = float(rho0)
+    if not rho <= rho0:  # also NaN
+        return 0.0
+    if rho < MIN_DISTANCE_M:
+        rho = MIN_DISTANCE_M
+    b = 1.0 / rho - 1.0 / rho0
+    return 0.5 * float(eta) * b * b
+
+
+def repulsive_distance_vector(
+    px: float,
+    py: float,
+    obstacles: ArrayLike,
+    radii: ArrayLike | None,
+    eta: float,
+    influence_m: float,
+    goal: tuple[float, float] | None = None,
+) -> tuple[float, float]:
+    """Paper A's ``d_rep`` at ``(px, py)``: summed FIRAS distance vectors of circular obstacles.
+
+    Per obstacle (Eq. 11): ``c`` is the centre vector, ``rho = |c| - r_o``; while
+    ``|c| <= rho_0 + r_o`` the term points from the centre to the point with magnitude
+    ``U_O(rho)`` (:func:`firas_potential`), beyond it is exactly zero. ``obstacles`` is ``(N, 2)``
+    centres, ``radii`` ``(N,)`` (``None``: points), ``influence_m`` is ``rho_0``. ``goal`` only
+    fixes the direction used exactly at a centre (away from the goal; ``+x`` without a goal).
+    """
+    field = FirasObstacleSet(obstacles, radii, eta, influence_m)
+    return field.distance_vector(float(px), float(py), goal)

@@ -63,6 +63,8 @@ class RobotHandles:
     """The servo's velocity limit (rad/s)."""
     servo: VelocityServo
     """The servo's command path (unit and Velocity Limit from the model's custom numerics)."""
+    control_point_offset_m: float = 0.0
+    """Paper A's d: how far ahead of the axle the ``control_point`` site is (0 without one)."""
 
     @property
     def wheel_separation_m(self) -> float:
@@ -136,6 +138,14 @@ def footprint_offset_m(model: mujoco.MjModel, geoms: tuple[int, ...], base_body:
     return 0.0 if abs(middle) < 1e-9 else middle
 
 
+def _site_offset(model: mujoco.MjModel, data: mujoco.MjData, base: int, name: str) -> float:
+    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, name)
+    if site < 0:
+        return 0.0
+    rot = data.xmat[base].reshape(3, 3)
+    return float((rot.T @ (data.site_xpos[site] - data.xpos[base]))[0])
+
+
 def _numeric(model: mujoco.MjModel, name: str, default: float) -> float:
     index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
     if index < 0:
@@ -196,4 +206,5 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "") -> RobotHandles:
         footprint_offset_m=offset,
         max_wheel_radps=servo.limit_radps,
         servo=servo,
+        control_point_offset_m=_site_offset(model, data, base, prefix + names.CONTROL_POINT_SITE),
     )

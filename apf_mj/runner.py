@@ -10,7 +10,7 @@ import math
 import sys
 from dataclasses import dataclass
 
-from apf_mj.controllers import ApfForceController
+from apf_mj.controllers import Controller, make_controller
 from apf_mj.kinematics import wheel_speeds
 from apf_mj.motion import PathWalker
 from apf_mj.outputs.artefacts import ArtefactOptions
@@ -32,7 +32,7 @@ SUMMARY_KEYS: tuple[str, ...] = (
 class ControllerPolicy:
     """Adapts a field controller's (v, omega) to wheel speeds within the servo limit (Eq. 7)."""
 
-    def __init__(self, controller: ApfForceController, wheel_radius_m: float, half_track_m: float,
+    def __init__(self, controller: Controller, wheel_radius_m: float, half_track_m: float,
                  max_wheel_radps: float) -> None:
         self.controller = controller
         self._r = wheel_radius_m
@@ -45,9 +45,7 @@ class ControllerPolicy:
 
     def set_obstacles(self, obstacles_xy) -> None:
         """Tell the controller where the obstacles are now (moving obstacles, each tick)."""
-        update = getattr(self.controller, "set_obstacles", None)
-        if update is not None:
-            update(obstacles_xy)
+        self.controller.set_obstacles(obstacles_xy)
 
     def __call__(self, t_s: float, x_m: float, y_m: float, heading_rad: float) -> PolicyOutput:
         out = self.controller.step(t_s, x_m, y_m, heading_rad)
@@ -59,17 +57,21 @@ class ControllerPolicy:
 
 
 def make_policy(scenario: Scenario, world: World) -> ControllerPolicy:
-    """The controller a scenario names, wired to the robot of ``world``."""
+    """The controller a scenario names (on its route, if any), wired to the robot of ``world``."""
     h = world.handles
     params = scenario.controller.params
     obstacles = scenario.obstacles
-    controller = ApfForceController(
+    offset = getattr(params, "control_point_offset_m", None)
+    controller = make_controller(
+        scenario.controller.kind,
         params,
         goal_xy=(scenario.goal.x_m, scenario.goal.y_m),
         stop_radius_m=params.stop_fraction * scenario.goal.tolerance_m,
         obstacles_xy=[(o.x_m, o.y_m) for o in obstacles],
         obstacle_radii=[o.radius_m for o in obstacles],
         ctrl_dt_s=scenario.sim.ctrl_dt_s,
+        waypoints=scenario.route,
+        control_point_offset_m=h.control_point_offset_m if offset is None else offset,
     )
     return ControllerPolicy(controller, h.wheel_radius_m, h.half_track_m, h.max_wheel_radps)
 
@@ -111,11 +113,7 @@ def loop_config(scenario: Scenario) -> LoopConfig:
 
 def moving_obstacles(scenario: Scenario) -> tuple[tuple[int, PathWalker], ...]:
     """The walkers of a scenario's moving obstacles, with their obstacle indices."""
-    return tuple(
-        (i, PathWalker((o.x_m, o.y_m), o.path, o.speed_mps, o.path_mode, o.start_time_s))
-        for i, o in enumerate(scenario.obstacles)
-        if getattr(o, "path", ())
-    )
+    return tuple((i, o.walker()) for i, o in enumerate(scenario.obstacles) if o.moving)
 
 
 def check_start(scenario: Scenario, world: World) -> None:

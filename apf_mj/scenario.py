@@ -26,6 +26,18 @@ every key name. Example::
     x_m = 0.2
     y_m = 0.0
     radius_m = 0.0              # 0: a point obstacle, as in paper B
+    [[obstacles]]               # a moving one: walks from x_m, y_m through the path
+    x_m = 1.0
+    y_m = -1.0
+    radius_m = 0.1
+    path = [[1.0, 1.0], [0.5, 1.0]]
+    speed_mps = 0.2
+    path_mode = "reverse"       # at the end: "stop" (default), "loop" or "reverse"
+    start_time_s = 2.0          # stands still until then
+    [[waypoints]]               # repeatable: a route, each point reached in turn before [goal]
+    x_m = 0.8
+    y_m = 0.4
+    tolerance_m = 0.2           # unset: goal.tolerance_m
     [sim]
     physics_dt_s = 0.002
     ctrl_dt_s = 0.02            # an integer multiple of physics_dt_s
@@ -42,14 +54,25 @@ obstacles, ...).
 
 Validation is strict. Unknown keys (at any level), missing required keys, wrong types (a bool is
 not a number; an integer is accepted where a float is expected, but a float is never accepted
-where an integer is), NaN and infinities, and out-of-range values are all errors. A start or goal
-inside an obstacle and a control period that is not an integer multiple of the physics step are
-errors too. Every error is a :class:`ScenarioError` whose message is one line::
+where an integer is), NaN and infinities, and out-of-range values are all errors. A start, goal
+or waypoint inside an obstacle (at its initial position, for a moving one), a control period that
+is not an integer multiple of the physics step, a path with no speed, and motion keys
+(``speed_mps``, ``path_mode``, ``start_time_s``) on an obstacle without a path are errors too, as
+is a controller key of another kind than the selected one. Every error is a
+:class:`ScenarioError` whose message is one line::
 
     <source>: <dotted.key>: expected <what>, got <value>
 
 for instance ``env4.toml: controller.k_att: expected a finite number > 0, got -1.0``. Items of
-``[[obstacles]]`` are written ``obstacles[<i>].x_m`` (counted from 0).
+``[[obstacles]]`` are written ``obstacles[<i>].x_m`` (counted from 0), points of a path
+``obstacles[<i>].path[<j>]``.
+
+Moving obstacles: an obstacle with a non-empty ``path`` (an array of ``[x_m, y_m]`` points)
+walks at ``speed_mps`` from its ``x_m, y_m`` through the points in order, from ``start_time_s``
+on, and at the end stops, loops back to its start or reverses (``path_mode``);
+:meth:`Obstacle.position_at` is that motion. ``path = []`` is an error (leave the key out).
+Routes: ``[[waypoints]]`` are reached in turn before the goal; :attr:`Scenario.route` lists them
+with resolved tolerances.
 
 Overrides (``apf-mj run --set KEY=VALUE``) are strings ``dotted.key=value``. The value is read as
 a TOML value (``2``, ``1.5``, ``true``, ``"text"``, ``[0, 1]``, ``{x_m = 1, y_m = 0}``) and, when
@@ -62,7 +85,9 @@ had been written in the file; an error caused by an override names it in its sou
 
 Adding a key is one field declaration with :func:`_key` (default, description, range). Adding a
 controller kind is one parameter dataclass plus one field of :class:`ControllerConfig` named after
-the kind; :data:`CONTROLLER_KINDS` is derived from those fields.
+the kind; :data:`CONTROLLER_KINDS` is derived from those fields (``apf_force``: paper B,
+``distance_vector``: paper A). Parameters that several kinds share (``stop_fraction``) are
+listed once by :func:`describe_keys`.
 """
 
 from __future__ import annotations
@@ -86,6 +111,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
+from apf_mj.motion import PATH_MODES, PathWalker
 from apf_mj.names import POINT_OBSTACLE_RADIUS_M, ROBOT_NAMES
 
 __all__ = [
@@ -93,6 +119,8 @@ __all__ = [
     "HEADING_SOURCES",
     "ApfForceParams",
     "ControllerConfig",
+    "ControllerParams",
+    "DistanceVectorParams",
     "Expect",
     "Floor",
     "Goal",
@@ -102,6 +130,7 @@ __all__ = [
     "ScenarioError",
     "SensorConfig",
     "SimConfig",
+    "Waypoint",
     "describe_keys",
     "load_scenario",
     "parse_scenario",
@@ -113,6 +142,9 @@ HEADING_SOURCES: tuple[str, ...] = ("gyro", "encoders")
 
 _POSITION_LIMIT_M = 1000
 _MAX_OBSTACLES = 1000
+_MAX_WAYPOINTS = 1000
+_MAX_PATH_POINTS = 1000
+_MAX_OBSTACLE_SPEED_MPS = 20
 _SEED_MAX = 2**32 - 1
 #: Relative tolerance of the "ctrl_dt_s is an integer multiple of physics_dt_s" check.
 _MULTIPLE_RTOL = 1e-9
@@ -170,6 +202,7 @@ class _Spec:
     le: float | None = None
     choices: tuple[str, ...] = ()
     nonempty: bool = False
+    min_items: int | None = None
     max_items: int | None = None
     unique: bool = False
 
@@ -184,14 +217,17 @@ def _key(
     le: float | None = None,
     choices: tuple[str, ...] = (),
     nonempty: bool = False,
+    min_items: int | None = None,
     max_items: int | None = None,
     unique: bool = False,
 ) -> Any:
     """Declare a scenario key: a dataclass field carrying its description and constraints.
 
     The field's type annotation gives the key's type; ``gt``/``ge``/``lt``/``le`` bound numbers
-    (and the items of integer arrays), ``choices`` lists accepted strings, ``max_items`` bounds
-    arrays, ``unique`` forbids repeated array items.
+    (and the items of number arrays, the coordinates of point arrays), ``choices`` lists accepted
+    strings, ``min_items``/``max_items`` bound array lengths (an array with ``min_items`` is left
+    out of :meth:`Scenario.to_dict` while empty, since it cannot be written empty), ``unique``
+    forbids repeated array items.
     """
     spec = _Spec(
         doc=doc,
@@ -201,6 +237,7 @@ def _key(
         le=le,
         choices=choices,
         nonempty=nonempty,
+        min_items=min_items,
         max_items=max_items,
         unique=unique,
     )
@@ -260,17 +297,24 @@ class Floor:
 
 @dataclass(frozen=True)
 class Obstacle:
-    """``[[obstacles]]``: a static cylindrical post known a priori to the controller."""
+    """``[[obstacles]]``: a cylindrical post known to the controller, static or moving.
+
+    A moving obstacle (non-empty ``path``) stands at ``(x_m, y_m)`` until ``start_time_s``, then
+    walks at ``speed_mps`` along straight segments from ``(x_m, y_m)`` through the points of
+    ``path`` in order. At the end of the path it stops (``path_mode = "stop"``), walks back to
+    ``(x_m, y_m)`` and round again (``"loop"``), or walks the path backwards to ``(x_m, y_m)``
+    and forwards again (``"reverse"``). :meth:`position_at` gives its centre at any time.
+    """
 
     x_m: float = _key(
         _REQUIRED,
-        "Obstacle centre x in the world frame.",
+        "Obstacle centre x in the world frame (a moving obstacle's start point).",
         ge=-_POSITION_LIMIT_M,
         le=_POSITION_LIMIT_M,
     )
     y_m: float = _key(
         _REQUIRED,
-        "Obstacle centre y in the world frame.",
+        "Obstacle centre y in the world frame (a moving obstacle's start point).",
         ge=-_POSITION_LIMIT_M,
         le=_POSITION_LIMIT_M,
     )
@@ -282,6 +326,75 @@ class Obstacle:
         le=50,
     )
     height_m: float = _key(0.3, "Height of the post (visual and collision).", gt=0, le=10)
+    path: tuple[tuple[float, float], ...] = _key(
+        (),
+        "Points [x_m, y_m] a moving obstacle walks through in order, starting from its x_m, y_m; "
+        "absent: a static obstacle.",
+        ge=-_POSITION_LIMIT_M,
+        le=_POSITION_LIMIT_M,
+        min_items=1,
+        max_items=_MAX_PATH_POINTS,
+    )
+    speed_mps: float = _key(
+        0.0,
+        "Walking speed along the path; > 0 with a path, 0 (or absent) without one.",
+        ge=0,
+        le=_MAX_OBSTACLE_SPEED_MPS,
+    )
+    path_mode: str = _key(
+        "stop",
+        "At the end of the path: stop there, loop (walk back to x_m, y_m and round again) or "
+        "reverse (walk the path backwards and forwards); only with a path.",
+        choices=PATH_MODES,
+    )
+    start_time_s: float = _key(
+        0.0,
+        "The obstacle stands at x_m, y_m until this time, then walks; only with a path.",
+        ge=0,
+        le=3600,
+    )
+
+    @property
+    def moving(self) -> bool:
+        """True for a moving obstacle (one with a path)."""
+        return bool(self.path)
+
+    def position_at(self, t_s: float) -> tuple[float, float]:
+        """The obstacle's centre ``(x, y)`` in metres at simulated time ``t_s`` (seconds).
+
+        Constant for a static obstacle; a moving one walks as the class notes describe
+        (:class:`apf_mj.motion.PathWalker`, which the simulation loop uses too).
+        """
+        if not self.path:
+            return self.x_m, self.y_m
+        return self.walker().position(t_s)
+
+    def walker(self) -> PathWalker:
+        """The :class:`apf_mj.motion.PathWalker` of a moving obstacle (``ValueError`` if static)."""
+        if not self.path:
+            raise ValueError("a static obstacle (no path) does not walk")
+        return PathWalker(
+            (self.x_m, self.y_m), self.path, self.speed_mps, self.path_mode, self.start_time_s
+        )
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """``[[waypoints]]``: a point of the route, reached in turn before the goal."""
+
+    x_m: float = _key(
+        _REQUIRED, "Waypoint x in the world frame.", ge=-_POSITION_LIMIT_M, le=_POSITION_LIMIT_M
+    )
+    y_m: float = _key(
+        _REQUIRED, "Waypoint y in the world frame.", ge=-_POSITION_LIMIT_M, le=_POSITION_LIMIT_M
+    )
+    tolerance_m: float | None = _key(
+        None,
+        "The route moves on to the next waypoint once the estimated position is within this "
+        "distance (the robot does not stop); unset: goal.tolerance_m.",
+        gt=0,
+        le=10,
+    )
 
 
 @dataclass(frozen=True)
@@ -319,8 +432,67 @@ class ApfForceParams:
     escape_timeout_s: float = _key(20.0, "Longest a local-minimum escape may last.", gt=0)
 
 
-#: The parameters of one controller kind (a union once there are several kinds).
-ControllerParams = ApfForceParams
+@dataclass(frozen=True)
+class DistanceVectorParams:
+    """``[controller]`` keys when ``kind = "distance_vector"``: paper A's distance-vector field.
+
+    The law (Eqs. 7-13, :class:`apf_mj.controllers.DistanceVectorController`): ``d_res = d_g +
+    d_rep``, ``v = v_max`` outside the docking radius ``k_r`` of ``|d_res|`` and
+    ``v_max |d_res| / k_r`` inside, ``omega = omega_max sin(heading error of d_res)``.
+
+    Defaults are paper A's where it gives them (``v_max = 1 m/s``, ``rho_0 = 3 m``). Its
+    ``omega_max`` is garbled in the text ("5 1/s"); read as pi/5 = 0.628 rad/s, the only reading
+    with a 5 that suits a 1 m/s robot (turning circle radius 1.6 m). ``k_r`` is not given;
+    1 m (one second at v_max). ``eta`` is not given either; 250 m^3 makes a 0.5 m person's
+    distance vector as long as a 14 m goal vector (half of paper A's 28 m run) at 1.5 m from
+    its surface (``eta = 2 * 14 / (1/1.5 - 1/3)^2 = 252``): 1.5 m is about what a 1 m/s robot
+    turning at pi/5 rad/s travels while it moves 1.2 m (person radius 0.5 m plus a 0.7 m
+    footprint) sideways, so the turn is well under way by then.
+    """
+
+    v_max_mps: float = _key(1.0, "Forward speed outside the docking area (paper A: 1 m/s).", gt=0)
+    omega_max_radps: float = _key(
+        0.628,
+        "Largest yaw rate: omega = omega_max_radps * sin(heading error); paper A's value is "
+        "garbled ('5 1/s'), read as pi/5 rad/s.",
+        gt=0,
+    )
+    docking_radius_m: float = _key(
+        1.0,
+        "k_r: once the resultant distance vector is shorter than this, the speed falls in "
+        "proportion to its length (v = v_max_mps * |d_res| / k_r); not given in paper A.",
+        gt=0,
+    )
+    eta: float = _key(
+        250.0,
+        "FIRAS gain in m^3: an obstacle's distance vector has length 1/2 eta (1/rho - 1/rho_0)^2 "
+        "at surface distance rho; not given in paper A (chosen so that a 0.5 m person deflects "
+        "a 1 m/s robot in time).",
+        gt=0,
+    )
+    influence_m: float = _key(
+        3.0,
+        "rho_0: obstacles farther than this from P, measured from their surface, have no effect "
+        "(paper A: 3 m).",
+        gt=0.001,
+    )
+    stop_fraction: float = _key(
+        0.5,
+        "Stop once the estimated goal distance is below stop_fraction * goal.tolerance_m.",
+        gt=0,
+        le=1,
+    )
+    control_point_offset_m: float | None = _key(
+        None,
+        "d: how far ahead of the wheel axle the point P lies where obstacles are sensed; unset: "
+        "the robot model's control_point site (0 for a robot without one).",
+        ge=0,
+        le=10,
+    )
+
+
+#: The parameters of one controller kind.
+ControllerParams = ApfForceParams | DistanceVectorParams
 
 
 @dataclass(frozen=True)
@@ -332,8 +504,15 @@ class ControllerConfig:
     parameter dataclass): adding a kind is one parameter dataclass and one field here.
     """
 
-    kind: str = _key("apf_force", "Control law: apf_force is paper B's force-based field.")
+    kind: str = _key(
+        "apf_force",
+        "Control law: apf_force is paper B's force-based field, distance_vector paper A's "
+        "distance-vector field.",
+    )
     apf_force: ApfForceParams = _key(ApfForceParams(), "Parameters of the apf_force law (paper B).")
+    distance_vector: DistanceVectorParams = _key(
+        DistanceVectorParams(), "Parameters of the distance_vector law (paper A)."
+    )
 
     @property
     def params(self) -> ControllerParams:
@@ -432,10 +611,26 @@ class Scenario:
     obstacles: tuple[Obstacle, ...] = _key(
         (), "Obstacles known a priori, one [[obstacles]] table each.", max_items=_MAX_OBSTACLES
     )
+    waypoints: tuple[Waypoint, ...] = _key(
+        (),
+        "Route: points reached in turn before the goal, one [[waypoints]] table each.",
+        max_items=_MAX_WAYPOINTS,
+    )
     sim: SimConfig = _key(SimConfig(), "Simulation rates.")
     sensors: SensorConfig = _key(SensorConfig(), "Sensor models.")
     expect: Expect = _key(Expect(), "Expectations checked by the pytest plugin.")
     source: str = field(default="<string>", compare=False)
+
+    @property
+    def route(self) -> tuple[tuple[float, float, float], ...]:
+        """The waypoints as ``(x_m, y_m, tolerance_m)``, unset tolerances resolved to the goal's.
+
+        What :func:`apf_mj.controllers.make_controller` takes as ``waypoints``.
+        """
+        tol = self.goal.tolerance_m
+        return tuple(
+            (w.x_m, w.y_m, tol if w.tolerance_m is None else w.tolerance_m) for w in self.waypoints
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """The resolved scenario (defaults filled in) as a TOML-shaped, JSON-able dict.
@@ -446,8 +641,23 @@ class Scenario:
         return _dump_table(self)
 
     def replace(self, overrides: Sequence[str]) -> Scenario:
-        """A copy with ``dotted.key=value`` overrides applied, validated as a file is."""
-        return _build(self.to_dict(), self.source, overrides)
+        """A copy with ``dotted.key=value`` overrides applied, validated as a file is.
+
+        The copy starts from :meth:`to_dict`, where every parameter of the selected controller
+        kind is written out; an override ``controller.kind=<another kind>`` therefore first
+        drops them, so the new kind starts from its defaults (override its parameters after
+        the kind, e.g. ``["controller.kind=distance_vector", "controller.eta=100"]``).
+        """
+        data = self.to_dict()
+        if not isinstance(overrides, str):
+            for text in overrides:
+                key, sep, value = text.partition("=")
+                if sep and key.strip() == "controller.kind":
+                    kind = _override_value(value.strip())
+                    if kind != self.controller.kind and kind in CONTROLLER_KINDS:
+                        data["controller"] = {"kind": self.controller.kind}
+                    break
+        return _build(data, self.source, overrides)
 
 
 # --------------------------------------------------------------------------------------------
@@ -505,6 +715,16 @@ def _range_text(spec: _Spec) -> str:
     return " and ".join(parts)
 
 
+def _is_point(hint: Any) -> bool:
+    """``tuple[float, float]``: a fixed-length ``[x_m, y_m]`` pair (an item of a point array)."""
+    return get_origin(hint) is tuple and get_args(hint) == (float, float)
+
+
+def _point_what(spec: _Spec) -> str:
+    bounds = _range_text(spec)
+    return "an [x_m, y_m] pair of finite numbers" + (f" {bounds}" if bounds else "")
+
+
 def _what(hint: Any, spec: _Spec) -> str:
     """What a key accepts, in words (the 'expected ...' of error messages)."""
     hint, _ = _unwrap_optional(hint)
@@ -512,13 +732,23 @@ def _what(hint: Any, spec: _Spec) -> str:
         item = get_args(hint)[0]
         if dataclasses.is_dataclass(item):
             text = "an array of tables"
+        elif _is_point(item):
+            bounds = _range_text(spec)
+            text = "an array of [x_m, y_m] pairs of finite numbers" + (
+                f" {bounds}" if bounds else ""
+            )
         else:
             noun = {int: "integers", float: "finite numbers", str: "strings", bool: "booleans"}
             text = "an array of " + ("distinct " if spec.unique else "") + noun[item]
             bounds = _range_text(spec)
             text += f" {bounds}" if bounds else ""
+        counts = []
+        if spec.min_items is not None:
+            counts.append(f"at least {spec.min_items}")
         if spec.max_items is not None:
-            text += f" (at most {spec.max_items})"
+            counts.append(f"at most {spec.max_items}")
+        if counts:
+            text += f" ({', '.join(counts)})"
         return text
     if dataclasses.is_dataclass(hint):
         return "a table"
@@ -624,6 +854,27 @@ def _parse_value(hint: Any, spec: _Spec, value: Any, path: _PathT, source: str) 
     return _parse_scalar(hint_base, spec, value, path, source)
 
 
+def _parse_point(spec: _Spec, value: Any, path: _PathT, source: str) -> tuple[float, float]:
+    """An ``[x_m, y_m]`` pair of finite numbers within the spec's bounds."""
+    ok = isinstance(value, (list, tuple)) and len(value) == 2
+    if ok:
+        for v in value:
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                ok = False
+                break
+            try:
+                number = float(v)
+            except OverflowError:
+                ok = False
+                break
+            if not (math.isfinite(number) and _in_range(number, spec)):
+                ok = False
+                break
+    if not ok:
+        raise ScenarioError(source, _fmt_path(path), _point_what(spec), _got(value))
+    return float(value[0]), float(value[1])
+
+
 def _parse_array(hint: Any, spec: _Spec, value: Any, path: _PathT, source: str) -> tuple[Any, ...]:
     item = get_args(hint)[0]
     if not isinstance(value, (list, tuple)) or (
@@ -631,8 +882,20 @@ def _parse_array(hint: Any, spec: _Spec, value: Any, path: _PathT, source: str) 
     ):
         got = f"{len(value)} items" if isinstance(value, (list, tuple)) else _got(value)
         raise ScenarioError(source, _fmt_path(path), _what(hint, spec), got)
+    if spec.min_items is not None and len(value) < spec.min_items:
+        noun = "point" if _is_point(item) else "item"
+        count = "one" if spec.min_items == 1 else str(spec.min_items)
+        plural = "" if spec.min_items == 1 else "s"
+        raise ScenarioError(
+            source,
+            _fmt_path(path),
+            f"at least {count} {noun}{plural} (leave the key out for none)",
+            f"{len(value)} items" if value else "an empty array",
+        )
     if dataclasses.is_dataclass(item):
         items = tuple(_parse_table(item, v, (*path, i), source) for i, v in enumerate(value))  # type: ignore[arg-type]
+    elif _is_point(item):
+        items = tuple(_parse_point(spec, v, (*path, i), source) for i, v in enumerate(value))
     else:
         items = tuple(_parse_scalar(item, spec, v, (*path, i), source) for i, v in enumerate(value))
     if spec.unique:
@@ -661,10 +924,58 @@ def _parse_controller(raw: Any, path: _PathT, source: str) -> ControllerConfig:
             "one of " + ", ".join(repr(k) for k in CONTROLLER_KINDS),
             _got(kind),
         )
-    params_cls = get_type_hints(ControllerConfig)[kind]
+    hints = get_type_hints(ControllerConfig)
+    params_cls = hints[kind]
     rest = {k: v for k, v in raw.items() if k != "kind"}
+    own = {f.name for f, _ in _toml_fields(params_cls)}
+    for k in rest:
+        if k in own:
+            continue
+        others = [
+            other
+            for other in CONTROLLER_KINDS
+            if other != kind and k in {f.name for f, _ in _toml_fields(hints[other])}
+        ]
+        if others:
+            accepted = ", ".join(["kind", *(f.name for f, _ in _toml_fields(params_cls))])
+            err = ScenarioError(
+                source,
+                _fmt_path((*path, k)),
+                f"one of the keys of kind {kind!r}: {accepted}",
+                f"{k!r}, a key of kind " + " and ".join(repr(o) for o in others),
+            )
+            err.related = (_fmt_path((*path, "kind")),)
+            raise err
     params = _parse_table(params_cls, rest, path, source, extra_keys=("kind",))
     return ControllerConfig(kind=kind, **{kind: params})
+
+
+def _check_motion(ob: Obstacle, key: str, source: str) -> None:
+    """A moving obstacle needs a speed; a static one takes no motion keys."""
+    if ob.path:
+        if not ob.speed_mps > 0:
+            err = ScenarioError(
+                source,
+                f"{key}.speed_mps",
+                f"a speed > 0 and <= {_MAX_OBSTACLE_SPEED_MPS} for an obstacle with a path",
+                _got(ob.speed_mps),
+            )
+            err.related = (f"{key}.path",)
+            raise err
+        return
+    defaults = {f.name: f.default for f in dataclasses.fields(Obstacle)}
+    for name in ("speed_mps", "path_mode", "start_time_s"):
+        value = getattr(ob, name)
+        if value != defaults[name]:
+            err = ScenarioError(
+                source,
+                f"{key}.{name}",
+                f"{_got(defaults[name])} (the default) for an obstacle without a path; give "
+                f"{key}.path to make it move",
+                _got(value),
+            )
+            err.related = (f"{key}.path",)
+            raise err
 
 
 def _cross_check(s: Scenario, source: str) -> None:
@@ -680,8 +991,12 @@ def _cross_check(s: Scenario, source: str) -> None:
         err.related = ("sim.physics_dt_s",)
         raise err
     for i, ob in enumerate(s.obstacles):
+        _check_motion(ob, f"obstacles[{i}]", source)
+    points = [("start", s.start.x_m, s.start.y_m), ("goal", s.goal.x_m, s.goal.y_m)]
+    points += [(f"waypoints[{j}]", w.x_m, w.y_m) for j, w in enumerate(s.waypoints)]
+    for i, ob in enumerate(s.obstacles):
         radius = max(ob.radius_m, POINT_OBSTACLE_RADIUS_M)
-        for key, x, y in (("start", s.start.x_m, s.start.y_m), ("goal", s.goal.x_m, s.goal.y_m)):
+        for key, x, y in points:
             distance = math.hypot(x - ob.x_m, y - ob.y_m)
             if distance < radius:
                 err = ScenarioError(
@@ -879,9 +1194,9 @@ def _dump_table(obj: Any) -> dict[str, Any]:
     """A schema dataclass as a dict: plain values first, then tables (as TOML writes them)."""
     plain: dict[str, Any] = {}
     tables: dict[str, Any] = {}
-    for f, _ in _toml_fields(type(obj)):
+    for f, spec in _toml_fields(type(obj)):
         value = getattr(obj, f.name)
-        if value is None:
+        if value is None or (spec.min_items and value == ()):
             continue
         dumped = _dump_value(value)
         is_table = isinstance(dumped, dict) or (
@@ -928,14 +1243,32 @@ def _describe(cls: type, prefix: str, note: str, rows: list[tuple[str, str, str]
 
 def _describe_controller(prefix: str, rows: list[tuple[str, str, str]]) -> None:
     hints = get_type_hints(ControllerConfig)
-    for f, spec in _toml_fields(ControllerConfig):
+    kind_field = {f.name: (f, spec) for f, spec in _toml_fields(ControllerConfig)}["kind"]
+    kinds_text = ", ".join(repr(k) for k in CONTROLLER_KINDS)
+    rows.append(
+        (
+            f"{prefix}.kind",
+            _default_text(kind_field[0]),
+            f"{kind_field[1].doc} Expected: one of {kinds_text}.",
+        )
+    )
+    # a key shared by several kinds is listed once (dotted keys are unique)
+    entries: dict[str, list[tuple[str, str, str]]] = {}
+    for f, _ in _toml_fields(ControllerConfig):
         if f.name == "kind":
-            kinds = ", ".join(repr(k) for k in CONTROLLER_KINDS)
-            rows.append(
-                (f"{prefix}.kind", _default_text(f), f"{spec.doc} Expected: one of {kinds}.")
-            )
+            continue
+        kind_rows: list[tuple[str, str, str]] = []
+        _describe(hints[f.name], prefix, "", kind_rows)
+        for key, default, text in kind_rows:
+            entries.setdefault(key, []).append((f.name, default, text))
+    for key, per_kind in entries.items():
+        kinds = " or ".join(f'"{kind}"' for kind, _, _ in per_kind)
+        if len({(default, text) for _, default, text in per_kind}) == 1:
+            _, default, text = per_kind[0]
+            rows.append((key, default, f"(kind = {kinds}) {text}"))
         else:
-            _describe(hints[f.name], prefix, f'(kind = "{f.name}") ', rows)
+            text = " ".join(f'(kind = "{k}", default {d}) {t}' for k, d, t in per_kind)
+            rows.append((key, "(per kind)", text))
 
 
 def describe_keys() -> list[tuple[str, str, str]]:

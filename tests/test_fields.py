@@ -1,4 +1,4 @@
-"""Closed-form checks of the potential fields (paper B, Eqs. 1-8)."""
+"""Closed-form checks of the potential fields (paper B, Eqs. 1-8; paper A, Eqs. 8-11)."""
 
 from __future__ import annotations
 
@@ -12,9 +12,13 @@ from apf_mj.fields import (
     MIN_DISTANCE_M,
     VECTORISE_MIN_OBSTACLES,
     FieldForce,
+    FirasObstacleSet,
     ObstacleSet,
     attractive_force,
     attractive_potential,
+    firas_potential,
+    goal_distance_vector,
+    repulsive_distance_vector,
     repulsive_force,
     repulsive_potential,
     total_force,
@@ -26,6 +30,8 @@ K_ATT = 1.0
 K_REP = 0.05
 SAFE = 0.2
 GOAL = (1.5, 0.0)
+ETA = 250.0  # paper A's FIRAS gain (scenario default), m^3
+RHO0 = 3.0  # paper A's influence limit, m
 
 OBSTACLES = np.array([[0.5, 0.0], [0.9, 0.25], [0.3, -0.3]])
 RADII = np.array([0.0, 0.08, 0.15])
@@ -354,3 +360,181 @@ def test_no_obstacles_means_no_repulsion() -> None:
 def test_module_exports() -> None:
     for name in fields.__all__:
         assert hasattr(fields, name)
+
+
+# --- moving obstacles -------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("n", [3, VECTORISE_MIN_OBSTACLES + 5])
+def test_set_centres_moves_the_obstacles_in_place(n: int) -> None:
+    rng = np.random.default_rng(7)
+    before = rng.uniform(-1.0, 1.0, (n, 2))
+    after = before + rng.uniform(-0.3, 0.3, (n, 2))
+    radii = rng.uniform(0.0, 0.1, n)
+    pts = [tuple(p) for p in rng.uniform(-1.0, 1.0, (40, 2))]
+    for make in (
+        lambda c: ObstacleSet(c, radii, K_REP, SAFE),
+        lambda c: FirasObstacleSet(c, radii, ETA, RHO0),
+    ):
+        moved, fresh = make(before), make(after)
+        cx = moved._cx  # the arrays are updated, not replaced
+        moved.set_centres(after)
+        assert moved._cx is cx
+        assert np.array_equal(moved.centres, after)
+        for x, y in pts:
+            if isinstance(moved, ObstacleSet):
+                assert moved.force(x, y, GOAL) == fresh.force(x, y, GOAL)
+                assert moved.vortex(x, y, GOAL) == fresh.vortex(x, y, GOAL)
+            else:
+                assert moved.distance_vector(x, y, GOAL) == fresh.distance_vector(x, y, GOAL)
+            assert moved.potential(x, y) == fresh.potential(x, y)
+        # a wrong shape or a NaN is rejected and leaves the obstacles where they were
+        with pytest.raises(ValueError, match="shape"):
+            moved.set_centres(after[:-1])
+        bad = after.copy()
+        bad[0, 1] = math.nan
+        with pytest.raises(ValueError, match="finite"):
+            moved.set_centres(bad)
+        assert np.array_equal(moved.centres, after)
+
+
+def test_set_centres_of_an_empty_set() -> None:
+    empty = FirasObstacleSet(np.zeros((0, 2)), None, ETA, RHO0)
+    empty.set_centres(np.zeros((0, 2)))
+    empty.set_centres([])
+    assert empty.distance_vector(0.0, 0.0) == (0.0, 0.0)
+
+
+# --- paper A: distance vectors (Eqs. 8-11) ----------------------------------------------------
+
+
+def _firas(rho: float, eta: float = ETA, rho0: float = RHO0) -> float:
+    """Eq. 10 written out."""
+    return 0.5 * eta * (1.0 / rho - 1.0 / rho0) ** 2 if rho <= rho0 else 0.0
+
+
+def test_goal_distance_vector_points_to_the_goal() -> None:
+    assert goal_distance_vector(-10.0, -10.0, 10.0, 10.0) == (20.0, 20.0)
+    assert goal_distance_vector(1.5, 0.25, 1.5, 0.25) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize(
+    ("rho", "eta", "rho0", "expected"),
+    [
+        (1.0, 2.0, 3.0, 4.0 / 9.0),  # 1/2 * 2 * (1 - 1/3)^2
+        (0.5, 1.0, 3.0, 0.5 * (2.0 - 1.0 / 3.0) ** 2),
+        (2.0, 250.0, 3.0, 125.0 / 36.0),  # 1/2 * 250 * (1/6)^2
+        (0.1, 10.0, 0.2, 0.5 * 10.0 * 25.0),
+        (3.0, 250.0, 3.0, 0.0),  # the edge of the influence
+        (3.0 + 1e-12, 250.0, 3.0, 0.0),
+        (10.0, 250.0, 3.0, 0.0),
+    ],
+)
+def test_firas_potential_closed_form(rho: float, eta: float, rho0: float, expected: float) -> None:
+    assert firas_potential(rho, eta, rho0) == pytest.approx(expected, rel=1e-12, abs=0.0)
+
+
+def test_firas_potential_is_continuous_at_rho0_and_decreasing() -> None:
+    rhos = np.linspace(0.01, RHO0, 300)
+    u = [firas_potential(r, ETA, RHO0) for r in rhos]
+    assert np.all(np.diff(u) < 0.0)
+    assert firas_potential(RHO0 - 1e-6, ETA, RHO0) < 1e-9
+    assert firas_potential(RHO0 - 1e-6, ETA, RHO0) > 0.0
+
+
+@pytest.mark.parametrize("rho", [MIN_DISTANCE_M, 1e-6, 0.0, -0.3, -1e9, math.nan])
+def test_firas_potential_never_nan_or_inf(rho: float) -> None:
+    u = firas_potential(rho, ETA, RHO0)
+    assert math.isfinite(u)
+    if not math.isnan(rho):
+        assert u == pytest.approx(_firas(MIN_DISTANCE_M), rel=1e-12)
+
+
+def test_repulsive_distance_vector_points_away_with_magnitude_u_o() -> None:
+    centre, r_o = (1.0, -2.0), 0.5
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        a = rng.uniform(-math.pi, math.pi)
+        c = rng.uniform(r_o + 0.01, r_o + RHO0)  # |c|: centre distance, inside the influence
+        px, py = centre[0] + c * math.cos(a), centre[1] + c * math.sin(a)
+        dx, dy = repulsive_distance_vector(px, py, [centre], [r_o], ETA, RHO0)
+        assert math.hypot(dx, dy) == pytest.approx(_firas(c - r_o), rel=1e-12)
+        # along centre -> point
+        assert dx * math.sin(a) - dy * math.cos(a) == pytest.approx(0.0, abs=1e-9 * (1 + abs(dx)))
+        assert dx * math.cos(a) + dy * math.sin(a) > 0.0
+
+
+def test_repulsive_distance_vector_is_zero_beyond_rho0_plus_radius() -> None:
+    centre, r_o = (0.0, 0.0), 0.5
+    edge = RHO0 + r_o  # active while |c| <= rho_0 + r_o
+    assert repulsive_distance_vector(edge + 1e-9, 0.0, [centre], [r_o], ETA, RHO0) == (0.0, 0.0)
+    assert repulsive_distance_vector(0.0, -edge - 0.5, [centre], [r_o], ETA, RHO0) == (0.0, 0.0)
+    near = repulsive_distance_vector(edge - 1e-3, 0.0, [centre], [r_o], ETA, RHO0)
+    assert 0.0 < near[0] < 1e-3 and near[1] == 0.0
+    # a point obstacle: rho is the centre distance
+    dx, dy = repulsive_distance_vector(0.0, 2.0, [centre], [0.0], ETA, RHO0)
+    assert (dx, dy) == pytest.approx((0.0, _firas(2.0)), rel=1e-12)
+    assert repulsive_distance_vector(0.0, 3.01, [centre], None, ETA, RHO0) == (0.0, 0.0)
+
+
+def test_repulsive_distance_vector_sums_over_obstacles() -> None:
+    centres = np.array([[0.0, 0.0], [2.0, 0.5], [-1.0, 2.0], [20.0, 20.0]])
+    radii = np.array([0.5, 0.2, 0.0, 1.0])
+    for x, y in [(0.9, 1.0), (1.0, -0.5), (-0.5, 1.0), (3.0, 3.0)]:
+        total = np.zeros(2)
+        for c, r in zip(centres, radii, strict=True):
+            total += repulsive_distance_vector(x, y, [c], [r], ETA, RHO0)
+        got = repulsive_distance_vector(x, y, centres, radii, ETA, RHO0)
+        assert got == pytest.approx(tuple(total), rel=1e-12)
+        u = sum(
+            _firas(math.hypot(x - c[0], y - c[1]) - r) for c, r in zip(centres, radii, strict=True)
+        )
+        assert FirasObstacleSet(centres, radii, ETA, RHO0).potential(x, y) == pytest.approx(u)
+
+
+def test_no_nan_on_or_inside_an_obstacle() -> None:
+    centres = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.5]])
+    radii = np.array([0.5, 0.0, 0.25])
+    field = FirasObstacleSet(centres, radii, ETA, RHO0)
+    cap = _firas(MIN_DISTANCE_M)
+    xs = np.concatenate([np.linspace(-1.0, 2.0, 61), centres[:, 0], [0.5, -0.5, 0.0, 1.001]])
+    ys = np.concatenate([np.linspace(-1.0, 1.5, 51), centres[:, 1], [0.0, 0.0, 0.5, 0.0]])
+    for x in xs:
+        for y in ys:
+            dx, dy = field.distance_vector(float(x), float(y), GOAL)
+            assert math.isfinite(dx) and math.isfinite(dy)
+            assert math.hypot(dx, dy) <= 3 * cap * (1 + 1e-12)
+            assert math.isfinite(field.potential(float(x), float(y)))
+    # inside an obstacle the magnitude saturates at U_O(MIN_DISTANCE_M), still pointing outwards
+    dx, dy = repulsive_distance_vector(0.2, 0.0, [(0.0, 0.0)], [0.5], ETA, RHO0)
+    assert (dx, dy) == pytest.approx((cap, 0.0), rel=1e-12)
+    # exactly at a centre: away from the goal, else +x
+    dx, dy = repulsive_distance_vector(0.0, 0.0, [(0.0, 0.0)], [0.5], ETA, RHO0, goal=(0.0, 5.0))
+    assert (dx, dy) == pytest.approx((0.0, -cap), rel=1e-12)
+    dx, dy = repulsive_distance_vector(0.0, 0.0, [(0.0, 0.0)], [0.5], ETA, RHO0)
+    assert (dx, dy) == pytest.approx((cap, 0.0), rel=1e-12)
+
+
+def test_firas_vectorised_path_matches_the_loop() -> None:
+    rng = np.random.default_rng(12)
+    n = VECTORISE_MIN_OBSTACLES + 30
+    centres = rng.uniform(-10.0, 10.0, (n, 2))
+    radii = rng.uniform(0.0, 0.6, n)
+    big = FirasObstacleSet(centres, radii, ETA, RHO0)
+    assert big.vectorised
+    singles = [FirasObstacleSet([c], [r], ETA, RHO0) for c, r in zip(centres, radii, strict=True)]
+    pts = [tuple(p) for p in rng.uniform(-10.0, 10.0, (60, 2))] + [tuple(centres[0]), (50.0, 50.0)]
+    for x, y in pts:
+        ref = np.sum([s.distance_vector(x, y, GOAL) for s in singles], axis=0)
+        assert big.distance_vector(x, y, GOAL) == pytest.approx(tuple(ref), rel=1e-9, abs=1e-9)
+        ref_u = sum(s.potential(x, y) for s in singles)
+        assert big.potential(x, y) == pytest.approx(ref_u, rel=1e-9, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("eta", "influence"),
+    [(-1.0, RHO0), (math.nan, RHO0), (ETA, MIN_DISTANCE_M), (ETA, 0.0), (ETA, math.inf)],
+)
+def test_invalid_firas_parameters_are_rejected(eta: float, influence: float) -> None:
+    with pytest.raises(ValueError):
+        repulsive_distance_vector(0.0, 0.0, [(1.0, 0.0)], [0.0], eta, influence)

@@ -6,6 +6,7 @@ import dataclasses
 import json
 import math
 import pickle
+import re
 from pathlib import Path
 from typing import Any, get_args, get_origin, get_type_hints
 
@@ -16,6 +17,7 @@ from apf_mj.scenario import (
     CONTROLLER_KINDS,
     ApfForceParams,
     ControllerConfig,
+    DistanceVectorParams,
     Expect,
     Floor,
     Goal,
@@ -25,6 +27,7 @@ from apf_mj.scenario import (
     ScenarioError,
     SensorConfig,
     SimConfig,
+    Waypoint,
     describe_keys,
     load_scenario,
     parse_scenario,
@@ -121,6 +124,22 @@ def obstacles(n: int, x: float = 5.0, y: float = 5.0) -> str:
     return f"[[obstacles]]\nx_m = {x}\ny_m = {y}\n" * n
 
 
+def mover(path: str, speed: str | None = "1.5", x: float = 5.0, y: float = 5.0) -> str:
+    """A moving obstacle at (x, y) with ``path = <path>`` (TOML text) and a speed."""
+    text = f"[[obstacles]]\nx_m = {x}\ny_m = {y}\npath = {path}\n"
+    return text + ("" if speed is None else f"speed_mps = {speed}\n")
+
+
+def waypoints(*points: tuple[float, float]) -> str:
+    return "".join(f"[[waypoints]]\nx_m = {x}\ny_m = {y}\n" for x, y in points)
+
+
+#: A round obstacle of radius 0.2 m at (1, 0).
+ROUND = "[[obstacles]]\nx_m = 1\ny_m = 0\nradius_m = 0.2\n"
+#: A [controller] table selecting paper A's law.
+DV = '[controller]\nkind = "distance_vector"\n'
+
+
 # -------------------------------------------------------------------------------------------
 # Loading valid files
 # -------------------------------------------------------------------------------------------
@@ -169,7 +188,15 @@ def test_full_file_loads_and_round_trips(tmp_path: Path) -> None:
     assert d["controller"]["k_att"] == 2.0
     assert "apf_force" not in d["controller"]
     assert "source" not in d
-    assert d["obstacles"][1] == {"x_m": 1.0, "y_m": 0.3, "radius_m": 0.1, "height_m": 0.5}
+    assert d["obstacles"][1] == {
+        "x_m": 1.0,
+        "y_m": 0.3,
+        "radius_m": 0.1,
+        "height_m": 0.5,
+        "speed_mps": 0.0,  # a static obstacle: defaults resolved, the empty path left out
+        "path_mode": "stop",
+        "start_time_s": 0.0,
+    }
     again = scenario_from_dict(d)
     assert again == s
     assert again.source == "<dict>"
@@ -335,6 +362,75 @@ ERROR_CASES: list[tuple[str, str, str]] = [
     ("seeds-duplicate", doc(tables="[expect]\nseeds = [3, 1, 3]\n"), "expect.seeds[2]"),
     ("expect-collisions", doc(tables="[expect]\nmax_collisions = -1\n"), "expect.max_collisions"),
     ("expect-unknown", doc(tables="[expect]\nreach = true\n"), "expect.reach"),
+    # moving obstacles
+    ("path-empty", doc(tables=mover("[]")), "obstacles[0].path"),
+    ("path-not-array", doc(tables=mover("3")), "obstacles[0].path"),
+    ("path-table", doc(tables=mover("{x_m = 1, y_m = 2}")), "obstacles[0].path"),
+    ("path-flat", doc(tables=mover("[1, 2]")), "obstacles[0].path[0]"),
+    ("path-short-pair", doc(tables=mover("[[1, 2], [3]]")), "obstacles[0].path[1]"),
+    ("path-long-pair", doc(tables=mover("[[1, 2, 3]]")), "obstacles[0].path[0]"),
+    ("path-bool", doc(tables=mover("[[1, true]]")), "obstacles[0].path[0]"),
+    ("path-string", doc(tables=mover('[["1", 2]]')), "obstacles[0].path[0]"),
+    ("path-nan", doc(tables=mover("[[nan, 2]]")), "obstacles[0].path[0]"),
+    ("path-range", doc(tables=mover("[[5, 5], [0, 1000.5]]")), "obstacles[0].path[1]"),
+    ("path-too-many", doc(tables=mover("[" + "[1, 1], " * 1001 + "]")), "obstacles[0].path"),
+    ("speed-missing", doc(tables=mover("[[1, 1]]", speed=None)), "obstacles[0].speed_mps"),
+    ("speed-zero", doc(tables=mover("[[1, 1]]", speed="0")), "obstacles[0].speed_mps"),
+    ("speed-negative", doc(tables=mover("[[1, 1]]", speed="-1.5")), "obstacles[0].speed_mps"),
+    ("speed-too-fast", doc(tables=mover("[[1, 1]]", speed="20.5")), "obstacles[0].speed_mps"),
+    ("speed-no-path", doc(tables=obstacles(2) + "speed_mps = 1.5\n"), "obstacles[1].speed_mps"),
+    (
+        "path-mode-unknown",
+        doc(tables=mover("[[1, 1]]") + 'path_mode = "bounce"\n'),
+        "obstacles[0].path_mode",
+    ),
+    (
+        "path-mode-no-path",
+        doc(tables=obstacles(1) + 'path_mode = "loop"\n'),
+        "obstacles[0].path_mode",
+    ),
+    (
+        "start-time-negative",
+        doc(tables=mover("[[1, 1]]") + "start_time_s = -1\n"),
+        "obstacles[0].start_time_s",
+    ),
+    (
+        "start-time-no-path",
+        doc(tables=obstacles(1) + "start_time_s = 2\n"),
+        "obstacles[0].start_time_s",
+    ),
+    ("start-in-mover", doc(tables=mover("[[5, 5]]", x=0.0, y=0.05) + "radius_m = 0.1\n"), "start"),
+    # waypoints
+    ("waypoint-in-obstacle", doc(tables=waypoints((3, 3), (1, 0.1)) + ROUND), "waypoints[1]"),
+    (
+        "waypoint-in-point-obstacle",
+        doc(tables=waypoints((3, 3)) + "[[obstacles]]\nx_m = 3.005\ny_m = 3\n"),
+        "waypoints[0]",
+    ),
+    (
+        "waypoint-in-mover-start",
+        doc(tables=waypoints((1, 0.1)) + mover("[[5, 5]]", x=1.0, y=0.0) + "radius_m = 0.3\n"),
+        "waypoints[0]",
+    ),
+    ("waypoint-missing-y", doc(tables="[[waypoints]]\nx_m = 1\n"), "waypoints[0].y_m"),
+    (
+        "waypoint-tolerance-0",
+        doc(tables=waypoints((1, 1)) + "tolerance_m = 0\n"),
+        "waypoints[0].tol",
+    ),
+    ("waypoint-unknown", doc(tables=waypoints((1, 1)) + "speed = 1\n"), "waypoints[0].speed"),
+    ("waypoint-range", doc(tables=waypoints((1, -1000.5))), "waypoints[0].y_m"),
+    ("waypoints-not-tables", doc(top="waypoints = [[1, 2]]"), "waypoints[0]"),
+    ("waypoints-too-many", doc(tables=waypoints(*[(1, 1)] * 1001)), "waypoints"),
+    # the distance_vector kind
+    ("dv-key-under-apf", doc(tables="[controller]\neta = 100\n"), "controller.eta"),
+    ("apf-key-under-dv", doc(tables=DV + "k_att = 1\n"), "controller.k_att"),
+    ("dv-unknown", doc(tables=DV + "etta = 1\n"), "controller.etta"),
+    ("dv-eta", doc(tables=DV + "eta = 0\n"), "controller.eta"),
+    ("dv-omega", doc(tables=DV + "omega_max_radps = -0.6\n"), "controller.omega_max_radps"),
+    ("dv-influence", doc(tables=DV + "influence_m = 0.001\n"), "controller.influence_m"),
+    ("dv-offset", doc(tables=DV + "control_point_offset_m = -0.4\n"), "controller.control_poi"),
+    ("dv-stop", doc(tables=DV + "stop_fraction = 0\n"), "controller.stop_fraction"),
 ]
 
 
@@ -390,14 +486,16 @@ def test_obstacle_overlap_names_both() -> None:
 def test_non_finite_and_bool_rejected_for_every_float(value: str, got: str) -> None:
     base = parse_scenario(MINIMAL, "m.toml")
     float_keys = [
-        key
+        (key, description)
         for key, _, description in describe_keys()
         if "finite number" in description and "[]" not in key
     ]
-    assert len(float_keys) > 25
-    for key in float_keys:
+    assert len(float_keys) > 30
+    for key, description in float_keys:
+        kind = _kind_of(description)
+        sets = [f"controller.kind={kind}"] if kind else []
         with pytest.raises(ScenarioError) as info:
-            base.replace([f"{key}={value}"])
+            base.replace([*sets, f"{key}={value}"])
         assert str(info.value).endswith(f", got {got}"), key
         assert info.value.key == key
 
@@ -546,7 +644,7 @@ BAD_OVERRIDES: list[tuple[str, str]] = [
     ("sim.ctrl_dt_s=0.0025", "sim.ctrl_dt_s"),
     ("sim.physics_dt_s=0.0007", "sim.ctrl_dt_s"),
     ("expect.seeds=[1, 1]", "expect.seeds[1]"),
-    ("controller.kind=distance_vector", "controller.kind"),
+    ("controller.kind=distance_vector", "controller.k_att"),  # FULL's keys are apf_force's
     ("sensors.encoder_bits=16.0", "sensors.encoder_bits"),
     ("obstacles.2.x_m=9", "obstacles[2].y_m"),
 ]
@@ -631,15 +729,247 @@ def test_describe_keys_covers_every_field() -> None:
     assert "kind" in table["controller.k_att"][1]
 
 
+def _kind_of(description: str) -> str | None:
+    """The (first) controller kind a describe_keys description starts with, if any."""
+    match = re.match(r'\(kind = "(\w+)"', description)
+    return match.group(1) if match else None
+
+
 def test_describe_keys_defaults_match_dataclasses() -> None:
     s = parse_scenario(MINIMAL)
-    d = s.to_dict()
-    for key, default, _ in describe_keys():
+    dicts = {kind: s.replace([f"controller.kind={kind}"]).to_dict() for kind in CONTROLLER_KINDS}
+    for key, default, description in describe_keys():
         if default.startswith("(") or "[]" in key:
             continue
-        value: Any = d
+        value: Any = dicts[_kind_of(description) or "apf_force"]
         for part in key.split("."):
             value = value[part]
         assert json.loads(default) == value, key
         if isinstance(value, float):
             assert math.isfinite(value)
+
+
+# -------------------------------------------------------------------------------------------
+# Moving obstacles, waypoints and the distance_vector kind
+# -------------------------------------------------------------------------------------------
+
+MOVING = doc(
+    tables=ROUND
+    + """[[obstacles]]
+x_m = 3.0
+y_m = -1.0
+radius_m = 0.5
+path = [[3, 2], [0, 2]]
+speed_mps = 1.5
+path_mode = "reverse"
+start_time_s = 2
+[[waypoints]]
+x_m = 2.0
+y_m = 1.0
+tolerance_m = 0.3
+[[waypoints]]
+x_m = 2.5
+y_m = 0.0
+"""
+)
+
+
+def test_moving_obstacle_and_waypoints_parse_and_round_trip() -> None:
+    s = parse_scenario(MOVING, "m.toml")
+    static, person = s.obstacles
+    assert not static.moving and static.path == () and static.speed_mps == 0.0
+    assert person.moving
+    assert person == Obstacle(3.0, -1.0, 0.5, 0.3, ((3.0, 2.0), (0.0, 2.0)), 1.5, "reverse", 2.0)
+    assert all(isinstance(c, float) for point in person.path for c in point)
+    assert s.waypoints == (Waypoint(2.0, 1.0, 0.3), Waypoint(2.5, 0.0))
+    assert s.route == ((2.0, 1.0, 0.3), (2.5, 0.0, s.goal.tolerance_m))
+    d = s.to_dict()
+    assert json.loads(json.dumps(d)) == d
+    assert d["obstacles"][1]["path"] == [[3.0, 2.0], [0.0, 2.0]]
+    assert d["obstacles"][1]["path_mode"] == "reverse"
+    assert "path" not in d["obstacles"][0]  # cannot be written empty: left out
+    assert d["waypoints"] == [
+        {"x_m": 2.0, "y_m": 1.0, "tolerance_m": 0.3},
+        {"x_m": 2.5, "y_m": 0.0},
+    ]
+    assert scenario_from_dict(d) == s
+    assert scenario_from_dict(json.loads(json.dumps(d))) == s
+    assert hash(scenario_from_dict(d)) == hash(s)
+    assert parse_scenario(MINIMAL).to_dict()["waypoints"] == []
+
+
+def test_empty_path_says_at_least_one_point() -> None:
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(doc(tables=mover("[]")), "f.toml")
+    assert str(info.value).startswith("f.toml: obstacles[0].path: expected at least one point")
+    assert str(info.value).endswith("got an empty array")
+
+
+def test_path_speed_errors_name_the_speed_and_the_path() -> None:
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(doc(tables=mover("[[1, 1]]", speed=None)), "f.toml")
+    assert str(info.value) == (
+        "f.toml: obstacles[0].speed_mps: expected a speed > 0 and <= 20 for an obstacle with a "
+        "path, got 0.0"
+    )
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(doc(tables=obstacles(1) + "speed_mps = 1.5\n"), "f.toml")
+    message = str(info.value)
+    assert message.startswith("f.toml: obstacles[0].speed_mps: expected 0.0 ")
+    assert "obstacles[0].path" in message and message.endswith("got 1.5")
+
+
+def test_overrides_make_an_obstacle_move_and_blame_the_override() -> None:
+    base = parse_scenario(doc(tables=obstacles(1)), "f.toml")
+    s = base.replace(["obstacles.0.path=[[1, 1], [2, 2]]", "obstacles.0.speed_mps=0.5"])
+    assert s.obstacles[0].path == ((1.0, 1.0), (2.0, 2.0)) and s.obstacles[0].moving
+    with pytest.raises(ScenarioError) as info:
+        base.replace(["obstacles.0.path=[[1, 1]]"])
+    assert str(info.value).startswith("f.toml (--set obstacles.0.path=[[1, 1]]): obstacles[0].")
+    with pytest.raises(ScenarioError) as info:
+        base.replace(["waypoints.0={x_m = 5, y_m = 5}"])
+    assert str(info.value).startswith("f.toml (--set waypoints.0={x_m = 5, y_m = 5}): waypoints[0]")
+
+
+BOUNDARY_MOVING = [
+    doc(tables=mover("[[1, 1]]", speed="20")),
+    doc(tables=mover("[[1, 1]]", speed="0.001") + 'path_mode = "loop"\nstart_time_s = 0\n'),
+    doc(tables=mover("[[5, 5]]")),  # a path of zero length
+    doc(tables=mover("[" + "[1, 1], " * 1000 + "]")),
+    doc(tables=obstacles(1) + 'speed_mps = 0\npath_mode = "stop"\nstart_time_s = 0.0\n'),
+    # start and waypoints on the later path of a mover: only the initial position counts
+    doc(tables=mover("[[0, 0], [2, 2]]", x=0.0, y=2.0) + "radius_m = 0.5\n" + waypoints((2, 2))),
+    doc(tables=waypoints((1, 0.2)) + ROUND),  # on the surface
+    doc(tables=waypoints(*[(1, 1)] * 1000)),
+    doc(tables=DV + "control_point_offset_m = 0.4\neta = 1\n"),
+]
+
+
+@pytest.mark.parametrize(
+    "text", BOUNDARY_MOVING, ids=[f"case{i}" for i in range(len(BOUNDARY_MOVING))]
+)
+def test_moving_and_route_boundaries_accepted(text: str) -> None:
+    assert isinstance(parse_scenario(text), Scenario)
+
+
+def _person(mode: str, start_time_s: float = 0.0) -> Obstacle:
+    # a 3-4-5 route: (0, 0) -> (3, 0) -> (3, 4), 7 m long, walked at 2 m/s
+    return Obstacle(0.0, 0.0, 0.5, 0.3, ((3.0, 0.0), (3.0, 4.0)), 2.0, mode, start_time_s)
+
+
+@pytest.mark.parametrize(
+    ("mode", "t_s", "expected"),
+    [
+        ("stop", 0.0, (0.0, 0.0)),
+        ("stop", 1.0, (2.0, 0.0)),
+        ("stop", 1.5, (3.0, 0.0)),
+        ("stop", 2.5, (3.0, 2.0)),
+        ("stop", 3.5, (3.0, 4.0)),
+        ("stop", 100.0, (3.0, 4.0)),
+        # loop: back along the 5 m closing segment, then round again (12 m per lap)
+        ("loop", 3.5, (3.0, 4.0)),
+        ("loop", 4.75, (1.5, 2.0)),
+        ("loop", 6.0, (0.0, 0.0)),
+        ("loop", 7.0, (2.0, 0.0)),
+        ("loop", 6.0 * 10 + 2.5, (3.0, 2.0)),
+        # reverse: back along the path (14 m per round trip)
+        ("reverse", 4.5, (3.0, 2.0)),
+        ("reverse", 6.0, (2.0, 0.0)),
+        ("reverse", 7.0, (0.0, 0.0)),
+        ("reverse", 8.0, (2.0, 0.0)),
+        ("reverse", 7.0 * 10 + 2.5, (3.0, 2.0)),
+    ],
+)
+def test_position_at_walks_the_path(mode: str, t_s: float, expected: tuple[float, float]) -> None:
+    assert _person(mode).position_at(t_s) == pytest.approx(expected, abs=1e-9)
+    # with a start time the whole motion is delayed
+    delayed = _person(mode, start_time_s=5.0)
+    assert delayed.position_at(5.0 + t_s) == pytest.approx(expected, abs=1e-9)
+    assert delayed.position_at(min(t_s, 5.0)) == (0.0, 0.0)
+
+
+def test_position_at_of_static_and_degenerate_obstacles() -> None:
+    assert Obstacle(1.0, 2.0).position_at(50.0) == (1.0, 2.0)
+    stuck = Obstacle(1.0, 2.0, path=((1.0, 2.0),), speed_mps=1.0, path_mode="loop")
+    assert stuck.position_at(50.0) == (1.0, 2.0)
+    with pytest.raises(ValueError, match="static"):
+        Obstacle(1.0, 2.0).walker()
+    assert _person("loop").walker().position(4.75) == _person("loop").position_at(4.75)
+    # constant speed along the path: equal steps in time are equal steps in arc length
+    person = _person("stop")
+    points = [person.position_at(0.05 * i) for i in range(70)]
+    steps = [math.dist(a, b) for a, b in zip(points[:-1], points[1:], strict=True)]
+    corner = 30  # the step across the corner at t = 1.5 s is a chord
+    assert all(step == pytest.approx(0.1, abs=1e-9) for i, step in enumerate(steps) if i != corner)
+
+
+def test_distance_vector_kind_parses_with_its_defaults() -> None:
+    assert CONTROLLER_KINDS == ("apf_force", "distance_vector")
+    s = parse_scenario(doc(tables=DV))
+    assert s.controller.kind == "distance_vector"
+    assert s.controller.params == DistanceVectorParams()
+    p = s.controller.distance_vector
+    assert (p.v_max_mps, p.omega_max_radps, p.docking_radius_m) == (1.0, 0.628, 1.0)
+    assert (p.influence_m, p.stop_fraction, p.control_point_offset_m) == (3.0, 0.5, None)
+    assert p.eta > 0
+    assert p.omega_max_radps == pytest.approx(math.pi / 5, abs=5e-4)
+    t = parse_scenario(doc(tables=DV + "eta = 100\ncontrol_point_offset_m = 0.4\n"))
+    assert t.controller.params == DistanceVectorParams(eta=100.0, control_point_offset_m=0.4)
+    d = t.to_dict()
+    assert d["controller"]["kind"] == "distance_vector" and "k_att" not in d["controller"]
+    assert scenario_from_dict(d) == t
+    # the unset offset is left out and comes back unset
+    assert "control_point_offset_m" not in s.to_dict()["controller"]
+    assert scenario_from_dict(s.to_dict()) == s
+
+
+def test_replace_switches_the_kind_to_its_defaults() -> None:
+    s = parse_scenario(FULL, "full.toml")
+    t = s.replace(["controller.kind=distance_vector", "controller.eta=100"])
+    assert t.controller.kind == "distance_vector"
+    assert t.controller.params == DistanceVectorParams(eta=100.0)
+    back = t.replace(["controller.kind=apf_force"])
+    assert back.controller.params == ApfForceParams()
+    assert s.replace(["controller.kind=apf_force"]) == s  # same kind: parameters kept
+    # but a file that gives the other kind's keys is an error naming key and kind
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(FULL, "full.toml", ["controller.kind=distance_vector"])
+    message = str(info.value)
+    assert message.startswith("full.toml (--set controller.kind=distance_vector): controller.k_att")
+    assert "of kind 'distance_vector'" in message and "a key of kind 'apf_force'" in message
+
+
+def test_describe_keys_covers_moving_obstacles_waypoints_and_both_kinds() -> None:
+    table = {key: (default, description) for key, default, description in describe_keys()}
+    for key in (
+        "obstacles[].path",
+        "obstacles[].speed_mps",
+        "obstacles[].path_mode",
+        "obstacles[].start_time_s",
+        "waypoints",
+        "waypoints[].x_m",
+        "waypoints[].y_m",
+        "waypoints[].tolerance_m",
+        "controller.v_max_mps",
+        "controller.omega_max_radps",
+        "controller.docking_radius_m",
+        "controller.eta",
+        "controller.influence_m",
+        "controller.control_point_offset_m",
+    ):
+        assert key in table, key
+    assert table["obstacles[].path"][0] == "[]"
+    assert "[x_m, y_m] pairs" in table["obstacles[].path"][1]
+    assert table["obstacles[].path_mode"][0] == '"stop"'
+    assert "'stop', 'loop', 'reverse'" in table["obstacles[].path_mode"][1]
+    assert "<= 20" in table["obstacles[].speed_mps"][1]
+    assert table["waypoints[].tolerance_m"][0] == "(unset)"
+    assert table["controller.omega_max_radps"][0] == "0.628"
+    assert table["controller.eta"][1].startswith('(kind = "distance_vector") ')
+    assert table["controller.k_att"][1].startswith('(kind = "apf_force") ')
+    # a key both kinds have is listed once, naming both
+    assert table["controller.stop_fraction"][0] == "0.5"
+    assert table["controller.stop_fraction"][1].startswith(
+        '(kind = "apf_force" or "distance_vector") '
+    )
+    assert "'apf_force', 'distance_vector'" in table["controller.kind"][1]

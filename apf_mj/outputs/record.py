@@ -50,7 +50,8 @@ def record_from_run(result) -> RunRecord:
     """A record of an ``apf-mj run`` (:class:`apf_mj.runner.RunResult`)."""
     s = result.scenario
     params = s.controller.params
-    safe = float(getattr(params, "safe_distance_m", 0.0))
+    # the distance within which obstacles act: paper B's safe distance, paper A's rho_0
+    safe = float(getattr(params, "safe_distance_m", getattr(params, "influence_m", 0.0)))
     radii = np.array([o.radius_m for o in s.obstacles], dtype=float)
     return RunRecord(
         name=s.name,
@@ -60,6 +61,8 @@ def record_from_run(result) -> RunRecord:
         goal_xy=(s.goal.x_m, s.goal.y_m),
         goal_tolerance_m=s.goal.tolerance_m,
         influence_radius_m=radii + safe,
+        waypoints_xy=np.array([(w.x_m, w.y_m) for w in s.waypoints], dtype=float).reshape(-1, 2)
+        if s.waypoints else None,
     )
 
 
