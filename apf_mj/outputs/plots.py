@@ -107,6 +107,9 @@ def _draw(fig: Figure, record: RunRecord) -> None:
     x, y = tr["x_m"], tr["y_m"]
     heading = np.unwrap(tr["heading_rad"]) if n else tr["heading_rad"]
     est_heading = np.unwrap(tr["est_heading_rad"]) if n else tr["est_heading_rad"]
+    if n:
+        # put the truth on the estimate's branch (a start heading of 3*pi/2 is -pi/2 as a yaw)
+        heading = heading + 2.0 * np.pi * np.round((est_heading[0] - heading[0]) / (2.0 * np.pi))
     v_true, omega_true = _true_speeds(t, x, y, heading)
     spans = _escape_spans(t, tr["mode"])
 
