@@ -103,3 +103,37 @@ def test_scenario_keys_doc_is_current(capsys):
 
     doc = Path("docs/scenario-keys.md").read_text(encoding="utf-8")
     assert doc.endswith(keys_markdown()), "regenerate with: apf-mj keys > docs/scenario-keys.md"
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--video", "--video-size", "4000x3000"], "--video-size"),
+        (["--video", "--video-size", "641x360"], "--video-size"),
+        (["--video", "--video-size", "big"], "--video-size"),
+        (["--video", "--video-fps", "0"], "--video-fps"),
+    ],
+)
+def test_bad_video_requests_exit_2_before_simulating(tmp_path, capsys, args, needle):
+    out = tmp_path / "never"
+    start = time.perf_counter()
+    assert main(["run", ENV1, "--out", str(out), *args]) == 2
+    assert time.perf_counter() - start < 5.0  # no 40 s simulation was run first
+    err = capsys.readouterr().err.strip()
+    assert needle in err and err.count("\n") == 0
+    assert not out.exists()
+
+
+def test_run_writes_the_mcap_log_and_the_plots_by_default(tmp_path):
+    out = tmp_path / "art"
+    assert main(["run", ENV1, "--out", str(out), "--set", "duration_s=4"]) == 1
+    assert (out / "run.mcap").stat().st_size > 1000
+    assert (out / "plots.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not (out / "video.mp4").exists()
+
+
+def test_drive_can_skip_the_artefacts(tmp_path):
+    out = tmp_path / "d"
+    assert main(["drive", "--rpm", "10", "10", "--duration-s", "1", "--out", str(out),
+                 "--no-mcap", "--no-plot"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
