@@ -124,7 +124,7 @@ def build_parser() -> argparse.ArgumentParser:
                        type=_finite_float("a number in (0, 5]", positive=True))
     drive.add_argument("--seed", type=_seed, default=0)
     drive.add_argument("--heading-source", choices=("gyro", "encoders"), default="gyro")
-    drive.add_argument("--physics-dt-s", default=0.002,
+    drive.add_argument("--physics-dt-s", default=0.005,
                        type=_finite_float("a number in (0, 0.01]", positive=True))
     drive.add_argument("--ctrl-dt-s", default=0.02,
                        type=_finite_float("a number in (0, 1]", positive=True))

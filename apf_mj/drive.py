@@ -51,7 +51,7 @@ def drive(
     friction: float = 1.0,
     seed: int = 0,
     heading_source: str = "gyro",
-    physics_dt_s: float = 0.002,
+    physics_dt_s: float = 0.005,
     ctrl_dt_s: float = 0.02,
     gyro_noise_std_radps: float = 0.002,
     gyro_bias_radps: float = 0.0,

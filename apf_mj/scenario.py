@@ -39,7 +39,7 @@ every key name. Example::
     y_m = 0.4
     tolerance_m = 0.2           # unset: goal.tolerance_m
     [sim]
-    physics_dt_s = 0.002
+    physics_dt_s = 0.005
     ctrl_dt_s = 0.02            # an integer multiple of physics_dt_s
     [sensors]
     heading_source = "gyro"     # or "encoders"
@@ -531,7 +531,13 @@ CONTROLLER_KINDS: tuple[str, ...] = tuple(
 class SimConfig:
     """``[sim]``: simulation rates."""
 
-    physics_dt_s: float = _key(0.002, "MuJoCo physics time step.", gt=0, le=0.01)
+    physics_dt_s: float = _key(
+        0.005,
+        "MuJoCo physics time step (0.005 s: the largest at which the physics tests hold; see the"
+        " README).",
+        gt=0,
+        le=0.01,
+    )
     ctrl_dt_s: float = _key(
         0.02,
         "Control period (sensors read, controller run); an integer multiple of physics_dt_s.",

@@ -75,7 +75,7 @@ class LoopConfig:
     """Everything a run needs besides the world and the policy."""
 
     duration_s: float
-    physics_dt_s: float = 0.002
+    physics_dt_s: float = 0.005
     ctrl_dt_s: float = 0.02
     friction: float = 1.0
     seed: int = 0

@@ -15,6 +15,9 @@
     reflected rotor inertia: armature = J_rotor * N^2
               = 7.5e-8 kg m^2 * 258.5^2 = 0.005 kg m^2 ................ estimate for the XL430's
               cored motor (J_rotor is not published); an order-of-magnitude figure
+    tyres collide as thin discs (4 mm wide) on the tyre's mid-plane, the 18 mm tread being
+      visual only: MuJoCo puts a cylinder's floor contacts on its two rim edges, whose scrub
+      biases turning (circles too large, spins too slow) and varies with the time step ... modelling
     servo loop: command filter time constant 0.015 s and a proportional velocity gain
               kv = 2.0 N m s/rad with back-EMF feed-forward ............ modelling choice that
               reproduces a fast, stiff velocity mode; see apf_mj/actuators.py
@@ -22,7 +25,7 @@
 <mujoco model="ddmr_xl430">
   <compiler angle="radian" autolimits="true"/>
 
-  <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="10"/>
+  <option timestep="0.005" integrator="implicitfast" cone="elliptic" impratio="10"/>
 
   <default>
     <default class="ddmr_xl430">
@@ -32,7 +35,9 @@
       </default>
       <default class="wheel">
         <joint type="hinge" axis="0 1 0" damping="0.2345" armature="0.005" frictionloss="0"/>
-        <geom type="cylinder" size="0.034 0.009" euler="1.5707963267948966 0 0" priority="1"
+        <!-- the tyre collides as a thin disc on its mid-plane (see the header); the full 18 mm
+             tread is the visual geom beside it -->
+        <geom type="cylinder" size="0.034 0.002" euler="1.5707963267948966 0 0" priority="1"
               friction="1.0 0.005 0.0001" condim="3" rgba="0.1 0.1 0.1 1" mass="0.05"/>
       </default>
       <default class="caster">
@@ -55,6 +60,7 @@
 
   <asset>
     <material name="chassis_material" rgba="0.25 0.25 0.28 1"/>
+    <material name="tyre_material" rgba="0.1 0.1 0.1 1"/>
     <material name="deck_material" rgba="0.15 0.35 0.2 1"/>
     <material name="hub_material" rgba="0.85 0.85 0.85 1"/>
     <material name="marker_material" rgba="0.95 0.6 0.1 1"/>
@@ -77,12 +83,16 @@
       <body name="left_wheel_link" pos="0 0.0815 0">
         <joint name="left_wheel" class="wheel"/>
         <geom name="left_wheel_tire" class="wheel"/>
+        <geom name="left_wheel_tread" class="visual" type="cylinder" size="0.034 0.009"
+              euler="1.5707963267948966 0 0" material="tyre_material"/>
         <geom name="left_wheel_hub" class="visual" type="box" size="0.025 0.0095 0.004"
               material="hub_material"/>
       </body>
       <body name="right_wheel_link" pos="0 -0.0815 0">
         <joint name="right_wheel" class="wheel"/>
         <geom name="right_wheel_tire" class="wheel"/>
+        <geom name="right_wheel_tread" class="visual" type="cylinder" size="0.034 0.009"
+              euler="1.5707963267948966 0 0" material="tyre_material"/>
         <geom name="right_wheel_hub" class="visual" type="box" size="0.025 0.0095 0.004"
               material="hub_material"/>
       </body>

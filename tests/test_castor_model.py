@@ -166,7 +166,7 @@ def test_servo_numerics_and_parameters():
 
 def test_integrator_time_step_and_contacts():
     model = mujoco.MjModel.from_xml_path(str(ROBOT_XML))
-    assert model.opt.timestep == pytest.approx(0.002)
+    assert model.opt.timestep == pytest.approx(0.005)
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     assert model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
     for name in (names.LEFT_WHEEL_GEOM, names.RIGHT_WHEEL_GEOM, "castor_wheel_contact"):

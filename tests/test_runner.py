@@ -137,6 +137,6 @@ def test_model_xml_is_the_compiled_world_and_loads(env1, tmp_path):
     text = env1.world.to_xml()
     model = mujoco.MjModel.from_xml_string(text)
     assert model.ngeom == env1.world.model.ngeom
-    assert model.opt.timestep == pytest.approx(0.002)
+    assert model.opt.timestep == pytest.approx(0.005)
     obstacle = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "obstacle_0")
     assert obstacle >= 0
