@@ -38,6 +38,8 @@ class ControllerPolicy:
         self._r = wheel_radius_m
         self._b = half_track_m
         self._max = max_wheel_radps
+        self._codes = dict(MODE_CODES)
+        wheel_speeds(0.0, 0.0, wheel_radius_m, half_track_m, max_wheel_radps)  # validates once
 
     def reset(self) -> None:
         """Reset the controller."""
@@ -49,10 +51,18 @@ class ControllerPolicy:
 
     def __call__(self, t_s: float, x_m: float, y_m: float, heading_rad: float) -> PolicyOutput:
         out = self.controller.step(t_s, x_m, y_m, heading_rad)
-        left, right = wheel_speeds(out.v_mps, out.omega_radps, self._r, self._b, self._max)
+        v, omega = out.v_mps, out.omega_radps
+        # Eq. 7 inline (the geometry was checked once); the scaling case goes through
+        # kinematics.wheel_speeds, which pins the faster wheel exactly at the limit
+        bw = self._b * omega
+        right = (v + bw) / self._r
+        left = (v - bw) / self._r
+        if abs(right) > self._max or abs(left) > self._max:
+            left, right = wheel_speeds(v, omega, self._r, self._b, self._max)
+        mode = out.mode
         return PolicyOutput(
-            left, right, out.v_mps, out.omega_radps, out.force_x, out.force_y,
-            MODE_CODES[out.mode], out.events, out.mode == "arrived",
+            left, right, v, omega, out.force_x, out.force_y,
+            self._codes[mode], out.events, mode == "arrived",
         )
 
 

@@ -258,7 +258,10 @@ def run_loop(
                     set_obstacles(obstacles_now)
             # --- ground truth of this instant ---
             q = qpos.tolist()  # one conversion; scalar reads from numpy cost more
-            x, y = q[qa], q[qa + 1]
+            x, y, z = q[qa], q[qa + 1], q[qa + 2]
+            if not (abs(z) < 1.0 and math.isfinite(x + y)):
+                failure = {"code": "left_floor", "text": "the robot left the floor (or diverged)"}
+                break
             qw, qx, qy, qz = q[qa + 3], q[qa + 4], q[qa + 5], q[qa + 6]
             yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
             # --- sense (what the robot's own sensors report) ---
@@ -287,7 +290,8 @@ def run_loop(
                 clear = clearance(x, y)
             if clear < min_clear:
                 min_clear = clear
-            wl, wr = qvel[ld].item(), qvel[rd].item()
+            qv = qvel.tolist()
+            wl, wr = qv[ld], qv[rd]
             buffer[row] = (
                 t, x, y, yaw, ex, ey, eth, out.v_mps, out.omega_radps,
                 cmd_l.rpm, cmd_r.rpm,
@@ -328,10 +332,6 @@ def run_loop(
                 mujoco.mj_step(model, data, nsub)
             if row % _WARNING_CHECK_TICKS == 0 and warning_number.any():
                 failure = _warning_failure(data)
-                break
-            z = qpos[qa + 2].item()
-            if not (abs(z) < 1.0 and math.isfinite(z)):
-                failure = {"code": "left_floor", "text": "the robot left the floor"}
                 break
     except KeyboardInterrupt:
         failure = {"code": "interrupted", "text": "the run was interrupted (Ctrl-C or SIGTERM)"}
