@@ -1,4 +1,4 @@
-"""The ``apf-mj`` command line: ``run``, ``drive`` and ``bench``.
+"""The ``apf-mj`` command line: ``run``, ``drive``, ``sweep``, ``view``, ``bench`` and ``keys``.
 
 Exit status: 0 success (goal reached without collision, or a drive that completed), 1 a run
 that did not reach its goal or collided or diverged, 2 invalid input (one message on stderr
@@ -136,6 +136,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     sub.add_parser("keys", help="print every scenario key with its default, as Markdown")
 
+    from apf_mj.sweep import add_sweep_parser
+    from apf_mj.viewer import add_view_parser
+
+    add_sweep_parser(sub)
+    add_view_parser(sub)
+
     bench = sub.add_parser("bench", help="closed loop against raw mj_step, side by side")
     bench.add_argument("--scenario", default=None, help="scenario file (default: paper B env 4)")
     bench.add_argument("--repeats", type=int, default=5)
@@ -213,6 +219,18 @@ def _cmd_keys(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from apf_mj.sweep import sweep_command
+
+    return sweep_command(args)
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from apf_mj.viewer import view_command
+
+    return view_command(args)
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from apf_mj.bench import bench_command
 
@@ -236,6 +254,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
         handler = {
             "run": _cmd_run, "drive": _cmd_drive, "bench": _cmd_bench, "keys": _cmd_keys,
+            "sweep": _cmd_sweep, "view": _cmd_view,
         }[args.command]
         return handler(args)
     except (UsageError, ScenarioError, OutputError) as error:

@@ -1,0 +1,729 @@
+"""The live viewer: ``apf-mj view SCENARIO`` runs the closed loop in real time in MuJoCo's viewer.
+
+The loop is :func:`apf_mj.sim.run_loop` itself, driven tick by tick through its ``on_tick`` hook:
+after each control tick the hook draws the trails, updates the text overlay, syncs the passive
+viewer (``mujoco.viewer.launch_passive``) and sleeps until the wall clock catches up with the
+simulated time. So what the viewer shows is exactly what ``apf-mj run`` computes, sensors,
+odometry, servos and moving obstacles included.
+
+Keys (GLFW key codes, as the viewer's ``key_callback`` receives them):
+
+* Up / Down (or ``=`` / ``-``): raise / lower the selected parameter by a factor of 1.25;
+* Left / Right: select the parameter: ``k_att``, ``k_rep`` and ``safe_distance_m`` for
+  ``apf_force``; ``v_max_mps``, ``eta`` and ``influence_m`` for ``distance_vector``;
+* Space: pause / resume;
+* Backspace or R: restart the run from the start pose (with the current parameters);
+* T: toggle the trails (true path in green, odometry estimate in orange).
+
+(The viewer's own shortcuts stay active: R and T also toggle its reflection and transparency
+flags; in a passive viewer Space, the arrows, ``=`` and ``-`` do nothing else.)
+
+A parameter change is applied with :meth:`Scenario.replace <apf_mj.scenario.Scenario.replace>`
+(validated; a rejected value leaves the parameter as it was and shows the message) and rebuilds
+the controller policy, which takes over at the next tick.
+
+The key handling and the state (parameters, pause, restart, trails, time) live in
+:class:`ViewerState`, a plain class that needs neither a display nor MuJoCo; :class:`LiveSession`
+runs the loop against any object with the viewer handle's methods, so both are tested headless.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import os
+import queue
+import sys
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from apf_mj.scenario import Scenario, ScenarioError
+
+__all__ = [
+    "KEY_BACKSPACE",
+    "KEY_DOWN",
+    "KEY_LEFT",
+    "KEY_MINUS",
+    "KEY_PLUS",
+    "KEY_R",
+    "KEY_RIGHT",
+    "KEY_SPACE",
+    "KEY_T",
+    "KEY_UP",
+    "LiveSession",
+    "Tunable",
+    "ViewerHandle",
+    "ViewerState",
+    "add_view_parser",
+    "display_problem",
+    "tunables_for",
+    "view_command",
+]
+
+# GLFW key codes (letters are their upper-case ASCII codes)
+KEY_SPACE = 32
+KEY_MINUS = 45
+KEY_PLUS = 61  # the '=' key, which carries '+'
+KEY_R = 82
+KEY_T = 84
+KEY_BACKSPACE = 259
+KEY_RIGHT = 262
+KEY_LEFT = 263
+KEY_DOWN = 264
+KEY_UP = 265
+
+#: A trail point is added once the robot has moved this far from the last one.
+_TRAIL_STEP_M = 0.01
+_TRAIL_WIDTH_M = 0.006
+_TRAIL_Z_M = 0.004
+_TRUE_RGBA = (0.1, 0.75, 0.2, 1.0)
+_ESTIMATE_RGBA = (1.0, 0.55, 0.0, 1.0)
+#: How often the viewer is refreshed while paused or finished, s.
+_IDLE_PERIOD_S = 1.0 / 60.0
+#: Shortest wall time between two syncs of the viewer, s: syncing more often than the screen
+#: refreshes only makes the loop wait for the viewer's lock.
+_SYNC_PERIOD_S = 1.0 / 60.0
+
+
+@dataclass(frozen=True)
+class Tunable:
+    """A controller parameter the viewer's keys change."""
+
+    key: str
+    """Dotted scenario key, e.g. ``controller.k_att``."""
+    label: str
+    factor: float = 1.25
+    """Up multiplies the value by this, Down divides it."""
+
+    @property
+    def name(self) -> str:
+        """The parameter's field name (the last part of the key)."""
+        return self.key.rsplit(".", 1)[-1]
+
+
+def tunables_for(scenario: Scenario) -> tuple[Tunable, ...]:
+    """The parameters the keys change for the scenario's controller kind.
+
+    ``apf_force``: ``k_att``, ``k_rep``, ``safe_distance_m``; ``distance_vector``:
+    ``v_max_mps``, ``eta``, ``influence_m`` (its counterpart of the safe distance). Another kind
+    gets its first three positive numeric parameters.
+    """
+    kind = scenario.controller.kind
+    known = {
+        "apf_force": (
+            ("k_att", "k_att"),
+            ("k_rep", "k_rep"),
+            ("safe_distance_m", "safe distance (m)"),
+        ),
+        "distance_vector": (
+            ("v_max_mps", "v_max (m/s)"),
+            ("eta", "eta (m^3)"),
+            ("influence_m", "influence rho_0 (m)"),
+        ),
+    }
+    params = scenario.controller.params
+    chosen = known.get(kind)
+    if chosen is None:
+        numeric = [
+            (name, name)
+            for name, value in vars(params).items()
+            if isinstance(value, float) and value > 0
+        ]
+        chosen = tuple(numeric[:3])
+    return tuple(
+        Tunable(f"controller.{name}", label) for name, label in chosen if hasattr(params, name)
+    )
+
+
+class ViewerState:
+    """What the viewer's keys change, without a display: parameters, pause, restart, trails.
+
+    ``scenario`` is the current scenario (the base one with the parameter changes so far);
+    ``policy_version`` counts the changes, so the loop knows when to rebuild the policy.
+    ``time_s`` is the simulated time of the current run, ``trails`` whether they are drawn,
+    ``true_trail`` / ``estimate_trail`` the points so far of this run.
+    """
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.base = scenario
+        self.scenario = scenario
+        self.tunables = tunables_for(scenario)
+        self.selected = 0
+        self.paused = False
+        self.trails = True
+        self.time_s = 0.0
+        self.runs = 0
+        self.policy_version = 0
+        self.restart_requested = False
+        self.finished = False
+        self.message = ""
+        self.true_trail: list[tuple[float, float]] = []
+        self.estimate_trail: list[tuple[float, float]] = []
+
+    # --- keys -----------------------------------------------------------------------------
+
+    def handle_key(self, keycode: int) -> bool:
+        """Apply one key press; False for a key the viewer does not use."""
+        if keycode in (KEY_UP, KEY_PLUS):
+            self.adjust(+1)
+        elif keycode in (KEY_DOWN, KEY_MINUS):
+            self.adjust(-1)
+        elif keycode == KEY_RIGHT:
+            self.select(+1)
+        elif keycode == KEY_LEFT:
+            self.select(-1)
+        elif keycode == KEY_SPACE:
+            self.paused = not self.paused
+        elif keycode in (KEY_BACKSPACE, KEY_R):
+            self.restart_requested = True
+        elif keycode == KEY_T:
+            self.trails = not self.trails
+        else:
+            return False
+        return True
+
+    def select(self, step: int) -> None:
+        """Select the next (``+1``) or previous (``-1``) parameter."""
+        if self.tunables:
+            self.selected = (self.selected + step) % len(self.tunables)
+
+    def value(self, tunable: Tunable) -> float:
+        """The current value of a parameter."""
+        return float(getattr(self.scenario.controller.params, tunable.name))
+
+    def adjust(self, direction: int) -> None:
+        """Raise (``+1``) or lower (``-1``) the selected parameter, validated by the scenario."""
+        if not self.tunables:
+            self.message = f"no parameters to tune for kind {self.scenario.controller.kind!r}"
+            return
+        tunable = self.tunables[self.selected]
+        new = self.value(tunable) * tunable.factor**direction
+        new = float(f"{new:.6g}")
+        try:
+            self.scenario = self.scenario.replace([f"{tunable.key}={new!r}"])
+        except ScenarioError as err:
+            self.message = str(err)
+            return
+        self.policy_version += 1
+        self.message = f"{tunable.label} = {new:g}"
+
+    # --- the run ----------------------------------------------------------------------------
+
+    def begin_run(self) -> None:
+        """A (re)start: time back to 0, trails cleared, the restart request consumed."""
+        self.time_s = 0.0
+        self.restart_requested = False
+        self.finished = False
+        self.true_trail.clear()
+        self.estimate_trail.clear()
+        self.runs += 1
+
+    def should_step(self) -> bool:
+        """Whether the loop may advance the simulation now."""
+        return not self.paused and not self.restart_requested
+
+    def record(
+        self, t_s: float, true_xy: tuple[float, float], estimate_xy: tuple[float, float] | None
+    ) -> bool:
+        """Note the time and the poses of a tick; True when a trail point was added."""
+        self.time_s = t_s
+        added = _append_point(self.true_trail, true_xy)
+        if estimate_xy is not None:
+            added = _append_point(self.estimate_trail, estimate_xy) or added
+        return added
+
+    def overlay(self) -> tuple[str, str]:
+        """The two text columns shown top left: labels and values."""
+        status = "paused" if self.paused else ("finished" if self.finished else "running")
+        left = ["apf-mj view", "time", "status", "controller"]
+        right = [self.scenario.name, f"{self.time_s:6.2f} s", status, self.scenario.controller.kind]
+        for i, tunable in enumerate(self.tunables):
+            left.append(("> " if i == self.selected else "  ") + tunable.label)
+            right.append(f"{self.value(tunable):.4g}")
+        left.append("trails")
+        right.append("on" if self.trails else "off")
+        if self.message:
+            left.append("last")
+            right.append(self.message)
+        return "\n".join(left), "\n".join(right)
+
+    @staticmethod
+    def help_text() -> tuple[str, str]:
+        """The two text columns shown bottom left: keys and what they do."""
+        keys = ["Up / Down", "Left / Right", "Space", "Backspace / R", "T"]
+        does = [
+            "raise / lower the selected parameter",
+            "select the parameter",
+            "pause",
+            "restart",
+            "trails",
+        ]
+        return "\n".join(keys), "\n".join(does)
+
+
+def _append_point(trail: list[tuple[float, float]], xy: tuple[float, float]) -> bool:
+    if trail and math.hypot(xy[0] - trail[-1][0], xy[1] - trail[-1][1]) < _TRAIL_STEP_M:
+        return False
+    trail.append((float(xy[0]), float(xy[1])))
+    return True
+
+
+# --------------------------------------------------------------------------------------------
+# The interactive loop
+# --------------------------------------------------------------------------------------------
+
+
+class ViewerHandle(Protocol):
+    """What :class:`LiveSession` uses of ``mujoco.viewer.Handle``."""
+
+    user_scn: Any
+
+    def is_running(self) -> bool:
+        """False once the window is closed."""
+
+    def sync(self) -> None:
+        """Copy the simulation state to the viewer."""
+
+    def lock(self) -> Any:
+        """A context manager holding the viewer's lock."""
+
+    def set_texts(self, texts: Any) -> None:
+        """Replace the text overlays."""
+
+
+class _Restart(Exception):
+    """Raised from the tick hook to end the current run and start again."""
+
+
+class _Closed(Exception):
+    """Raised from the tick hook when the viewer window was closed."""
+
+
+class _SwitchablePolicy:
+    """The policy run_loop holds; its controller is swapped when a parameter changes."""
+
+    def __init__(self, inner: Any) -> None:
+        self.inner = inner
+        self.estimate: tuple[float, float] | None = None
+
+    def reset(self) -> None:
+        self.inner.reset()
+
+    def set_obstacles(self, obstacles_xy: Any) -> None:
+        self.inner.set_obstacles(obstacles_xy)
+
+    def __call__(self, t_s: float, x_m: float, y_m: float, heading_rad: float) -> Any:
+        self.estimate = (x_m, y_m)
+        return self.inner(t_s, x_m, y_m, heading_rad)
+
+
+class _TextPoster:
+    """Hands the overlay texts to ``viewer.set_texts`` on a thread of its own.
+
+    ``set_texts`` waits for the viewer's render thread to take the texts (a frame, or a tenth of
+    a second with software OpenGL), which must not hold up the control loop: :meth:`post` only
+    stores the latest texts and the thread passes them on.
+    """
+
+    def __init__(self, viewer: ViewerHandle) -> None:
+        import threading
+
+        self._viewer = viewer
+        self._latest: Any = None
+        self._cond = threading.Condition()
+        self._stop = False
+        self._thread = threading.Thread(target=self._run, name="apf-mj-view-texts", daemon=True)
+        self._thread.start()
+
+    def post(self, texts: Any) -> None:
+        """Show ``texts`` as soon as the viewer takes them (replacing any not yet shown)."""
+        with self._cond:
+            self._latest = texts
+            self._cond.notify()
+
+    def close(self) -> None:
+        """Stop the thread."""
+        with self._cond:
+            self._stop = True
+            self._cond.notify()
+        self._thread.join(timeout=2.0)
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                while self._latest is None and not self._stop:
+                    self._cond.wait()
+                if self._stop:
+                    return
+                texts, self._latest = self._latest, None
+            self._viewer.set_texts(texts)
+
+
+class LiveSession:
+    """Runs the closed loop in real time in a viewer until its window is closed.
+
+    ``world`` and ``data`` are those the viewer shows (``launch_passive(world.model, data)``);
+    ``keys`` receives the key codes of the viewer's ``key_callback`` (it runs on the viewer's
+    thread, so keys are queued and applied between ticks). ``speed`` scales real time (2: twice
+    as fast). ``clock`` and ``sleep`` are injectable for tests.
+    """
+
+    def __init__(
+        self,
+        state: ViewerState,
+        world: Any,
+        data: Any,
+        viewer: ViewerHandle,
+        keys: queue.SimpleQueue[int],
+        speed: float = 1.0,
+        clock: Callable[[], float] = time.perf_counter,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
+        self.state = state
+        self.world = world
+        self.data = data
+        self.viewer = viewer
+        self.keys = keys
+        self.speed = speed
+        self._clock = clock
+        self._sleep = sleep
+        self._drawn = [0, 0]  # segments of the true and estimated trails in user_scn
+        self._trails_shown = state.trails
+        self._last_sync = -math.inf
+        self._texts: _TextPoster | None = None
+        self._posted: tuple[str, ...] = ()
+        self.ticks = 0
+        """Control ticks run so far, over all runs."""
+
+    def run(self) -> str:
+        """Run, restart on request, and idle when a run ends, until the window closes.
+
+        Returns ``"closed"`` (the window was closed) or ``"interrupted"`` (Ctrl-C).
+        """
+        self._texts = _TextPoster(self.viewer)
+        try:
+            while self.viewer.is_running():
+                outcome = self._run_once()
+                if outcome in ("closed", "interrupted"):
+                    return outcome
+                if outcome == "finished":
+                    self.state.finished = True
+                    self._idle_until_restart()
+        except _Closed:
+            pass
+        except KeyboardInterrupt:
+            return "interrupted"
+        finally:
+            self._texts.close()
+        return "closed"
+
+    # --- one run ----------------------------------------------------------------------------
+
+    def _run_once(self) -> str:
+        from apf_mj.runner import loop_config, make_policy
+        from apf_mj.sim import run_loop
+
+        state = self.state
+        state.begin_run()
+        self._clear_trails()
+        self.viewer.sync()  # consume the viewer's own reset (Backspace) before the start pose
+        scenario = state.scenario
+        config = loop_config(scenario)
+        ctrl_dt = config.substeps * config.physics_dt_s
+        policy = _SwitchablePolicy(make_policy(scenario, self.world))
+        version = state.policy_version
+        wall0 = self._clock()
+
+        def on_tick(row: int) -> None:
+            nonlocal version, wall0
+            self.ticks += 1
+            t = row * ctrl_dt
+            self._apply_keys()
+            if state.policy_version != version:
+                new = make_policy(state.scenario, self.world)
+                new.reset()
+                policy.inner = new
+                version = state.policy_version
+            self._show(t, policy.estimate)
+            # real time: sleep until the wall clock reaches the simulated time of the next tick
+            ahead = wall0 + (t + ctrl_dt) / self.speed - self._clock()
+            if ahead > 0:
+                self._sleep(ahead)
+            while not state.should_step():
+                if state.restart_requested:
+                    raise _Restart
+                paused_at = self._clock()
+                self._sleep(_IDLE_PERIOD_S)
+                self._apply_keys()
+                self._show(t, policy.estimate, record=False, force=True)
+                wall0 += self._clock() - paused_at
+
+        try:
+            result = run_loop(self.world, config, policy, data=self.data, on_tick=on_tick)
+        except _Restart:
+            return "restart"
+        if not self.viewer.is_running():
+            return "closed"
+        if (result.measures.get("failure") or {}).get("code") == "interrupted":
+            return "interrupted"
+        return "finished"
+
+    def _idle_until_restart(self) -> None:
+        while self.viewer.is_running():
+            self._apply_keys()
+            if self.state.restart_requested:
+                return
+            self._show(self.state.time_s, None, record=False, force=True)
+            self._sleep(_IDLE_PERIOD_S)
+        raise _Closed
+
+    # --- keys and drawing -------------------------------------------------------------------
+
+    def _apply_keys(self) -> None:
+        while True:
+            try:
+                key = self.keys.get_nowait()
+            except queue.Empty:
+                break
+            self.state.handle_key(key)
+        if not self.viewer.is_running():
+            raise _Closed
+
+    def _show(
+        self,
+        t_s: float,
+        estimate: tuple[float, float] | None,
+        record: bool = True,
+        force: bool = False,
+    ) -> None:
+        """Record the tick; at most every ``_SYNC_PERIOD_S`` of wall time (or when ``force``),
+        redraw the trails and the texts and sync the viewer."""
+        import mujoco
+
+        if record:
+            h = self.world.handles
+            adr = h.qpos_adr
+            self.state.record(
+                t_s, (float(self.data.qpos[adr]), float(self.data.qpos[adr + 1])), estimate
+            )
+        now = self._clock()
+        if not force and now - self._last_sync < _SYNC_PERIOD_S:
+            return
+        self._last_sync = now
+        with self.viewer.lock():
+            self._draw_trails(mujoco)
+        left, right = self.state.overlay()
+        keys, does = self.state.help_text()
+        texts = (left, right, keys, does)
+        if self._texts is not None and texts != self._posted:
+            self._posted = texts
+            self._texts.post(
+                [
+                    (
+                        mujoco.mjtFontScale.mjFONTSCALE_150,
+                        mujoco.mjtGridPos.mjGRID_TOPLEFT,
+                        left,
+                        right,
+                    ),
+                    (
+                        mujoco.mjtFontScale.mjFONTSCALE_100,
+                        mujoco.mjtGridPos.mjGRID_BOTTOMLEFT,
+                        keys,
+                        does,
+                    ),
+                ]
+            )
+        self.viewer.sync()
+
+    def _clear_trails(self) -> None:
+        scn = self.viewer.user_scn
+        if scn is not None:
+            with self.viewer.lock():
+                scn.ngeom = 0
+        self._drawn = [0, 0]
+
+    def _draw_trails(self, mujoco: Any) -> None:
+        """Append the trail segments not yet in ``user_scn`` (all of them after a toggle)."""
+        scn = self.viewer.user_scn
+        if scn is None:
+            return
+        trails = (
+            (self.state.true_trail, _TRUE_RGBA),
+            (self.state.estimate_trail, _ESTIMATE_RGBA),
+        )
+        stale = any(
+            drawn > max(0, len(trail) - 1)
+            for drawn, (trail, _) in zip(self._drawn, trails, strict=True)
+        )
+        if self.state.trails != self._trails_shown or stale:
+            scn.ngeom = 0
+            self._drawn = [0, 0]
+            self._trails_shown = self.state.trails
+        if not self.state.trails:
+            return
+        import numpy as np
+
+        eye = np.eye(3).reshape(-1)
+        zero = np.zeros(3)
+        for k, (trail, rgba) in enumerate(trails):
+            colour = np.array(rgba, dtype=np.float32)
+            for i in range(self._drawn[k], len(trail) - 1):
+                if scn.ngeom >= scn.maxgeom:
+                    return
+                geom = scn.geoms[scn.ngeom]
+                mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, zero, zero, eye, colour)
+                (ax, ay), (bx, by) = trail[i], trail[i + 1]
+                mujoco.mjv_connector(
+                    geom,
+                    mujoco.mjtGeom.mjGEOM_CAPSULE,
+                    _TRAIL_WIDTH_M,
+                    np.array([ax, ay, _TRAIL_Z_M]),
+                    np.array([bx, by, _TRAIL_Z_M]),
+                )
+                scn.ngeom += 1
+                self._drawn[k] = i + 1
+
+
+# --------------------------------------------------------------------------------------------
+# Command line
+# --------------------------------------------------------------------------------------------
+
+
+def display_problem(
+    environ: Mapping[str, str] | None = None, platform: str | None = None
+) -> str | None:
+    """Why no window can be opened here (e.g. ``"DISPLAY is not set"``), or None."""
+    env = os.environ if environ is None else environ
+    plat = sys.platform if platform is None else platform
+    if plat.startswith(("win", "darwin")) or plat == "cygwin":
+        return None
+    if not env.get("DISPLAY") and not env.get("WAYLAND_DISPLAY"):
+        return "DISPLAY is not set"
+    return None
+
+
+def _open_display() -> str | None:
+    """Initialise GLFW once here to learn whether the display answers; the reason if not."""
+    import warnings
+
+    try:
+        import glfw
+    except ImportError:
+        return "the glfw package is not installed"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            ok = glfw.init()
+        except Exception as err:  # noqa: BLE001 - glfw raises its own error classes
+            return f"GLFW could not start: {err}"
+    if not ok:
+        where = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") or "?"
+        return f"GLFW could not open the display {where!r}"
+    return None
+
+
+def add_view_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add ``apf-mj view`` to the ``apf-mj`` sub-parsers; returns its parser."""
+    p = subparsers.add_parser(
+        "view",
+        help="run a scenario live in the MuJoCo viewer, with keys to tune the gains",
+        description="Run a scenario's closed loop in real time in MuJoCo's viewer. Keys: "
+        "Up/Down raise/lower the selected gain, Left/Right select it, Space pauses, "
+        "Backspace or R restarts, T toggles the trails.",
+    )
+    p.add_argument("scenario", help="scenario file (TOML)")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario key (dotted), repeatable",
+    )
+    p.add_argument("--seed", type=_seed, default=None, help="noise seed (overrides the file)")
+    p.add_argument(
+        "--speed",
+        type=_speed,
+        default=1.0,
+        help="simulated seconds per wall-clock second (default 1: real time)",
+    )
+    return p
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if not 0 <= value < 2**32:
+        raise argparse.ArgumentTypeError(f"expected an integer in [0, 2**32), got {text!r}")
+    return value
+
+
+def _speed(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and 0 < value <= 100):
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 100], got {text!r}")
+    return value
+
+
+def view_command(args: argparse.Namespace) -> int:
+    """``apf-mj view``: validate, check for a display, open the viewer and run until closed."""
+    from apf_mj.cli import UsageError
+    from apf_mj.runner import check_start
+    from apf_mj.scenario import load_scenario
+    from apf_mj.scene import WorldCache
+
+    sets = list(args.overrides)
+    if args.seed is not None:
+        sets.append(f"seed={args.seed}")
+    scenario = load_scenario(args.scenario, sets)
+    problem = display_problem() or _open_display()
+    if problem is not None:
+        raise UsageError(
+            f"apf-mj view: needs a display ({problem}); use apf-mj run --video for headless runs"
+        )
+    import mujoco
+    import mujoco.viewer
+
+    world = WorldCache().get(
+        scenario.robot,
+        scenario.obstacles,
+        (scenario.goal.x_m, scenario.goal.y_m),
+        scenario.goal.tolerance_m,
+    )
+    check_start(scenario, world)
+    data = mujoco.MjData(world.model)
+    keys: queue.SimpleQueue[int] = queue.SimpleQueue()
+    state = ViewerState(scenario)
+    try:
+        viewer = mujoco.viewer.launch_passive(
+            world.model, data, key_callback=keys.put, show_left_ui=False, show_right_ui=False
+        )
+    except RuntimeError as err:  # macOS without mjpython
+        raise UsageError(f"apf-mj view: cannot open the viewer: {err}") from None
+    with contextlib.closing(viewer):
+        _frame_world(viewer, scenario)
+        outcome = LiveSession(state, world, data, viewer, keys, speed=args.speed).run()
+    return 130 if outcome == "interrupted" else 0
+
+
+def _frame_world(viewer: Any, scenario: Scenario) -> None:
+    """Point the free camera at the middle of start and goal, from above and behind."""
+    with viewer.lock():
+        cam = viewer.cam
+        cx = 0.5 * (scenario.start.x_m + scenario.goal.x_m)
+        cy = 0.5 * (scenario.start.y_m + scenario.goal.y_m)
+        span = math.hypot(
+            scenario.goal.x_m - scenario.start.x_m, scenario.goal.y_m - scenario.start.y_m
+        )
+        cam.lookat[:] = (cx, cy, 0.0)
+        cam.distance = max(1.0, 1.6 * span)
+        cam.elevation = -55.0
+        cam.azimuth = 90.0

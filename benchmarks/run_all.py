@@ -1,0 +1,129 @@
+"""The benchmark suite, side by side in one run: ``.venv/bin/python benchmarks/run_all.py``.
+
+(a) raw ``mj_step`` of each scenario's compiled world over the run's physics steps (replaying the
+closed loop's wheel commands, one call per control tick), (b) the closed loop without artefacts
+and with the MCAP log written, (c) a sweep's runs per second with 1 and with N workers (if
+``benchmarks/bench_sweep.py`` is present), (d) video frames per second against a bare
+``mujoco.Renderer`` loop at the same size. Prints medians and ratios; ``--json FILE`` keeps them.
+Timings on a shared machine are noisy: read the ratios.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from apf_mj.bench import bench_loop  # noqa: E402
+from apf_mj.io import json_ready  # noqa: E402
+from apf_mj.outputs.mcap_log import write_mcap  # noqa: E402
+from apf_mj.outputs.record import record_from_run  # noqa: E402
+from apf_mj.runner import run_scenario  # noqa: E402
+from apf_mj.scenario import load_scenario  # noqa: E402
+from apf_mj.scene import WorldCache  # noqa: E402
+
+
+def loop_and_mcap(path: Path, repeats: int) -> dict:
+    scenario = load_scenario(path)
+    figures = bench_loop(scenario, repeats)
+    cache = WorldCache()
+    with_mcap: list[float] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(repeats):
+            start = time.perf_counter()
+            result = run_scenario(scenario, cache)
+            write_mcap(Path(tmp) / "run.mcap", record_from_run(result))
+            with_mcap.append(time.perf_counter() - start)
+    figures["loop_with_mcap_wall_s_median"] = statistics.median(with_mcap)
+    figures["loop_with_mcap_over_raw"] = (
+        figures["loop_with_mcap_wall_s_median"] / figures["raw_wall_s_median"]
+    )
+    return figures
+
+
+def video_against_bare(width: int, height: int, frames: int) -> dict:
+    import mujoco
+
+    from apf_mj.outputs.video import render_video
+
+    fps = 20.0
+    scenario = load_scenario(ROOT / "scenarios" / "paper_b_env4.toml",
+                             [f"duration_s={frames / fps:.3f}"])
+    result = run_scenario(scenario)
+    record = record_from_run(result)
+    model = result.world.model
+    data = mujoco.MjData(model)
+    renderer = mujoco.Renderer(model, height, width)
+    qpos = result.trace.qpos
+    step = max(1, len(qpos) // frames)
+    start = time.perf_counter()
+    for i in range(0, len(qpos), step):
+        data.qpos[:] = qpos[i]
+        mujoco.mj_kinematics(model, data)
+        renderer.update_scene(data)
+        renderer.render()
+    bare_frames = len(range(0, len(qpos), step))
+    bare_s = time.perf_counter() - start
+    renderer.close()
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        info = render_video(Path(tmp) / "v.mp4", record, width=width, height=height, fps=fps)
+        video_s = time.perf_counter() - start
+    bare_fps = bare_frames / bare_s
+    video_fps = info["frames"] / video_s
+    return {"width": width, "height": height, "bare_fps": bare_fps, "video_fps": video_fps,
+            "video_over_bare": video_fps / bare_fps}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--json", default=None)
+    parser.add_argument("--skip-video", action="store_true")
+    parser.add_argument("--skip-sweep", action="store_true")
+    args = parser.parse_args()
+    report: dict = {"scenarios": []}
+    print("(a, b) closed loop against raw mj_step, medians of", args.repeats, "repeats")
+    print(f"{'scenario':28s} {'sim s':>6s} {'raw rtf':>8s} {'loop rtf':>9s} {'loop/raw':>9s} "
+          f"{'+mcap/raw':>10s}")
+    for path in sorted((ROOT / "scenarios").glob("*.toml")):
+        f = loop_and_mcap(path, args.repeats)
+        report["scenarios"].append(f)
+        print(f"{f['scenario']:28s} {f['sim_time_s']:6.1f} {f['raw_real_time_factor']:8.0f} "
+              f"{f['loop_real_time_factor']:9.0f} {f['loop_over_raw']:9.2f} "
+              f"{f['loop_with_mcap_over_raw']:10.2f}")
+    if not args.skip_sweep and (ROOT / "benchmarks" / "bench_sweep.py").is_file():
+        import os
+
+        import bench_sweep
+
+        print("\n(c) sweep throughput: 16 runs of paper B env 1 (duration_s = 20), local workers")
+        base = load_scenario(ROOT / "scenarios" / "paper_b_env1.toml", ["duration_s=20"])
+        grid = {"controller.k_att": [0.5, 1.0, 1.5, 2.0]}
+        n = os.cpu_count() or 1
+        one = bench_sweep.measure(base, grid, range(4), 1, "local")
+        many = bench_sweep.measure(base, grid, range(4), n, "local")
+        report["sweep"] = {"one_worker": one, "n_workers": many, "n": n,
+                           "speedup": many["runs_per_s"] / one["runs_per_s"]}
+        print(f"1 worker {one['runs_per_s']:.2f} runs/s, {n} workers {many['runs_per_s']:.2f} "
+              f"runs/s: x{report['sweep']['speedup']:.2f} (target >= {0.9 * n:.1f}); world "
+              f"compiled once per worker: {many['compiled_once_per_worker']}")
+    if not args.skip_video:
+        print("\n(d) video pipeline against a bare mujoco.Renderer loop")
+        report["video"] = [video_against_bare(640, 360, 200)]
+        for v in report["video"]:
+            print(f"{v['width']}x{v['height']}: bare {v['bare_fps']:.2f} fps, video "
+                  f"{v['video_fps']:.2f} fps, ratio {v['video_over_bare']:.2f}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(json_ready(report), indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
