@@ -118,6 +118,7 @@ def loop_config(scenario: Scenario) -> LoopConfig:
         start=(s.start.x_m, s.start.y_m, s.start.heading_rad),
         goal_xy=(s.goal.x_m, s.goal.y_m),
         moving=moving_obstacles(s),
+        stuck_timeout_s=s.sim.stuck_timeout_s,
     )
 
 

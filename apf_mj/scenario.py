@@ -116,6 +116,7 @@ from apf_mj.names import POINT_OBSTACLE_RADIUS_M, ROBOT_NAMES
 
 __all__ = [
     "CONTROLLER_KINDS",
+    "MAX_PHYSICS_STEPS",
     "HEADING_SOURCES",
     "ApfForceParams",
     "ControllerConfig",
@@ -146,6 +147,10 @@ _MAX_WAYPOINTS = 1000
 _MAX_PATH_POINTS = 1000
 _MAX_OBSTACLE_SPEED_MPS = 20
 _SEED_MAX = 2**32 - 1
+#: Longest run a scenario may ask for, in physics steps (3600 s at 5 ms is 720 000): beyond it a
+#: run would take hours and its trace gigabytes, so it is refused up front.
+MAX_PHYSICS_STEPS: int = 2_000_000
+
 #: Relative tolerance of the "ctrl_dt_s is an integer multiple of physics_dt_s" check.
 _MULTIPLE_RTOL = 1e-9
 #: Key of the :class:`_Spec` in a dataclass field's metadata.
@@ -535,14 +540,21 @@ class SimConfig:
         0.005,
         "MuJoCo physics time step (0.005 s: the largest at which the physics tests hold; see the"
         " README).",
-        gt=0,
+        ge=1e-4,
         le=0.01,
     )
     ctrl_dt_s: float = _key(
         0.02,
         "Control period (sensors read, controller run); an integer multiple of physics_dt_s.",
-        gt=0,
+        ge=1e-3,
         le=1,
+    )
+    stuck_timeout_s: float = _key(
+        30.0,
+        "A run ends as failed ('stuck') once the robot's true position has not moved 1 cm in "
+        "this long before it arrives.",
+        gt=0,
+        le=3600,
     )
 
     @property
@@ -993,6 +1005,16 @@ def _cross_check(s: Scenario, source: str) -> None:
             "sim.ctrl_dt_s",
             f"an integer multiple of sim.physics_dt_s = {_num(s.sim.physics_dt_s)}",
             _got(s.sim.ctrl_dt_s),
+        )
+        err.related = ("sim.physics_dt_s",)
+        raise err
+    steps = s.duration_s / s.sim.physics_dt_s
+    if steps > MAX_PHYSICS_STEPS:
+        err = ScenarioError(
+            source,
+            "duration_s",
+            f"at most {MAX_PHYSICS_STEPS:,} physics steps (duration_s / sim.physics_dt_s)",
+            f"{_num(s.duration_s)} s at {_num(s.sim.physics_dt_s)} s, {steps:,.0f} steps",
         )
         err.related = ("sim.physics_dt_s",)
         raise err

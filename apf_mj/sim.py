@@ -89,6 +89,8 @@ class LoopConfig:
     goal_xy: tuple[float, float] | None = None
     settle_s: float = 1.0
     """After the policy reports arrival, the loop runs until the wheels stop, at most this long."""
+    stuck_timeout_s: float = math.inf
+    """The run fails ('stuck') once the robot has not moved 1 cm for this long before arriving."""
     moving: tuple[tuple[int, PathWalker], ...] = ()
     """Moving obstacles: (obstacle index, its walker). The world must hold them as mocap bodies."""
 
@@ -244,6 +246,8 @@ def run_loop(
     failure: dict | None = None
     arrived_at: float | None = None
     yaw_prev = 0.0
+    still_x, still_y, still_t = config.start[0], config.start[1], 0.0  # last place it moved from
+    stuck_after = config.stuck_timeout_s
     done = 0  # rows of the trace that are complete
     try:
         for row in range(n_ticks + 1):
@@ -307,6 +311,12 @@ def run_loop(
                 on_tick(row)
             if out.done and arrived_at is None:
                 arrived_at = t
+            if (x - still_x) ** 2 + (y - still_y) ** 2 > 1e-4:
+                still_x, still_y, still_t = x, y, t
+            elif arrived_at is None and t - still_t >= stuck_after:
+                failure = {"code": "stuck", "text": f"the robot has not moved 1 cm in "
+                           f"{stuck_after:g} s (at {x:.3f}, {y:.3f}), short of its goal"}
+                break
             if arrived_at is not None and (
                 (abs(wl) < 0.01 and abs(wr) < 0.01) or t - arrived_at >= config.settle_s
             ):

@@ -140,3 +140,19 @@ def test_model_xml_is_the_compiled_world_and_loads(env1, tmp_path):
     assert model.opt.timestep == pytest.approx(0.005)
     obstacle = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "obstacle_0")
     assert obstacle >= 0
+
+
+def test_a_robot_that_stops_moving_ends_the_run_early_as_stuck():
+    # nearly no attraction: the robot creeps so slowly it never moves 1 cm in the window
+    s = parse_scenario(MINIMAL, "stuck.toml").replace(
+        ["duration_s=600", "controller.speed_gain_mps=1e-6", "sim.stuck_timeout_s=5"])
+    result = run_scenario(s)
+    assert result.summary["failure"]["code"] == "stuck"
+    assert result.summary["sim_time_s"] < 10.0
+    assert not result.passed
+
+
+def test_runs_beyond_the_step_limit_are_refused_up_front():
+    with pytest.raises(ScenarioError, match="physics steps"):
+        parse_scenario(MINIMAL.replace("duration_s = 40.0", "duration_s = 3600.0"), "long.toml",
+                       ["sim.physics_dt_s=0.0001", "sim.ctrl_dt_s=0.001"])
