@@ -24,7 +24,9 @@ checked (:class:`SweepError`).
 
 A run that raises becomes a row with the exception's text and where it was raised; a worker
 process that dies (``os._exit``, a segfault) becomes a row with the error ``"worker crashed
-(...)"`` and a fresh worker takes its place. Each worker keeps one
+(...)"`` and a fresh worker takes its place; resuming the sweep redoes the runs whose worker
+died (the cause may have been the machine's) and keeps the runs that raised (they would raise
+again). Each worker keeps one
 :class:`~apf_mj.scene.WorldCache`, so a sweep over controller, floor, sensor or seed keys
 compiles the world once per worker. Local workers are forked processes, each fed one run at a
 time over a pipe (so a crash is attributed to exactly the run that caused it, and the
@@ -978,6 +980,11 @@ def _sweep(
             out_dir = prepare_output_dir(out_dir)
             results = out_dir / RESULTS_FILE
             old_rows, dirty = _read_rows(results)
+            # a run whose worker died is redone on resume (the death may have been the machine's:
+            # a kill, memory); a run that raised is final, it would raise again
+            kept = [r for r in old_rows if not str(r.get("error") or "").startswith(CRASH_ERROR)]
+            if len(kept) != len(old_rows):
+                old_rows, dirty = kept, True
             for row in old_rows:
                 i = index_of.get(_row_key(row["cell"], row["seed"]))
                 if i is not None:

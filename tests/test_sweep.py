@@ -322,12 +322,17 @@ def test_a_failing_run_and_a_crashed_worker_are_rows_and_the_rest_completes(base
     others = [r for key, r in by_run.items() if key not in faults]
     assert all(r["error"] is None and r["summary"]["sim_time_s"] > 0 for r in others)
     assert len((out / sw.RESULTS_FILE).read_text().splitlines()) == 6
-    # failed rows are final: a resume runs nothing
-    stats: dict = {}
-    sw._sweep(base, grid, [0, 1, 2], out, workers=2, stats=stats)
-    assert stats["runs_done"] == 0
     table = sw.format_table(sw.cell_stats(rows))
     assert [line.split()[-1] for line in table.splitlines()[2:]] == ["1", "2"]  # errors
+    # a resume redoes the runs whose worker died (without the fault now) and keeps the run that
+    # raised: it would raise again
+    stats: dict = {}
+    again = sw._sweep(base, grid, [0, 1, 2], out, workers=2, stats=stats)
+    assert stats["runs_done"] == 2
+    by_run = {(r["cell_index"], r["seed"]): r for r in again}
+    assert by_run[(1, 0)]["error"] is None and by_run[(1, 2)]["error"] is None
+    assert by_run[(0, 1)]["error"].startswith("RuntimeError")
+    assert len((out / sw.RESULTS_FILE).read_text().splitlines()) == 6
 
 
 def test_ray_crashed_actor_is_a_row_and_the_rest_completes(base):
