@@ -237,6 +237,14 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return bench_command(args.scenario, args.repeats, args.json)
 
 
+def one_line(text: str) -> str:
+    """``text`` with its control characters escaped, so an error message stays one line even
+    when it quotes what the user typed (``--set $'a\\nb'``)."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def _sigterm_as_interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
@@ -258,7 +266,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         }[args.command]
         return handler(args)
     except (UsageError, ScenarioError, OutputError) as error:
-        print(f"error: {error}", file=sys.stderr)
+        print(f"error: {one_line(str(error))}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

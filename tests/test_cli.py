@@ -137,3 +137,12 @@ def test_drive_can_skip_the_artefacts(tmp_path):
     assert main(["drive", "--rpm", "10", "10", "--duration-s", "1", "--out", str(out),
                  "--no-mcap", "--no-plot"]) == 0
     assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
+
+
+def test_control_characters_in_what_the_user_typed_keep_the_message_one_line(tmp_path, capsys):
+    out = tmp_path / "never"
+    assert main(["run", ENV1, "--out", str(out), "--set", "\n"]) == 2
+    assert main(["run", ENV1, "--out", str(out), "--set", "controller.k_att=\x1b[31m"]) == 2
+    for line in capsys.readouterr().err.strip().split("\n"):
+        assert line.startswith("error: ")
+    assert not out.exists()
