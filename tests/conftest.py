@@ -10,6 +10,14 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 pytest_plugins = ["pytester"]
 
+# CI replays the same generated cases every run (a failure there is reproducible and cannot
+# come and go with the seed); developers' runs explore new cases each time.
+from hypothesis import settings as _hypothesis_settings  # noqa: E402
+
+_hypothesis_settings.register_profile("ci", derandomize=True, print_blob=True)
+if os.environ.get("CI"):
+    _hypothesis_settings.load_profile("ci")
+
 
 @pytest.fixture(scope="session")
 def empty_world():
