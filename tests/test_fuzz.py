@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 
 from apf_mj.cli import main
 from apf_mj.scenario import ScenarioError, load_scenario
+from apf_mj.sweep import _toml_text as toml_text
 
 BASE: dict = {
     "name": "fuzz",
@@ -67,23 +68,9 @@ obstacle = st.fixed_dictionaries(
 def _toml_value(value) -> str:
     if value is None:
         return '"none"'  # TOML has no null: a string where a number belongs
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    if isinstance(value, str):
-        return '"' + value.encode("unicode_escape").decode("ascii").replace('"', '\\"') + '"'
     if isinstance(value, list):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    if isinstance(value, dict):
-        return "{" + ", ".join(f'"{k}" = {_toml_value(v)}' for k, v in value.items()) + "}"
-    raise TypeError(value)
+    return toml_text(value)
 
 
 def _toml(doc: dict) -> str:
