@@ -156,3 +156,19 @@ def test_runs_beyond_the_step_limit_are_refused_up_front():
     with pytest.raises(ScenarioError, match="physics steps"):
         parse_scenario(MINIMAL.replace("duration_s = 40.0", "duration_s = 3600.0"), "long.toml",
                        ["sim.physics_dt_s=0.0001", "sim.ctrl_dt_s=0.001"])
+
+
+def test_the_largest_supported_world_runs():
+    """1000 obstacles (the limit) compile and run; the 1001st is refused (tests/test_scenario)."""
+    rng = np.random.default_rng(0)
+    angle = rng.uniform(0, 2 * np.pi, 1000)
+    radius = rng.uniform(3, 30, 1000)
+    extra = [f"obstacles.{i}={{x_m = {r * np.cos(a):.3f}, y_m = {r * np.sin(a):.3f}, "
+             f"radius_m = 0.05}}" for i, (a, r) in enumerate(zip(angle, radius, strict=True))]
+    s = parse_scenario(MINIMAL, "big.toml", ["duration_s=1"] + extra)
+    assert len(s.obstacles) == 1000
+    result = run_scenario(s)
+    assert result.summary["failure"]["code"] == "timeout"
+    assert result.summary["min_clearance_m"] > 2.0
+    assert result.summary["mujoco_warnings"] == 0
+    assert len(result.world.obstacle_geoms) == 1000
