@@ -114,11 +114,16 @@ def test_scenario_keys_doc_is_current(capsys):
         (["--video", "--video-fps", "0"], "--video-fps"),
     ],
 )
-def test_bad_video_requests_exit_2_before_simulating(tmp_path, capsys, args, needle):
+def test_bad_video_requests_exit_2_before_simulating(tmp_path, capsys, monkeypatch, args,
+                                                     needle):
+    import apf_mj.runner
+
+    def no_simulation(*a, **k):
+        raise AssertionError("the run started before the request was checked")
+
+    monkeypatch.setattr(apf_mj.runner, "run_scenario", no_simulation)
     out = tmp_path / "never"
-    start = time.perf_counter()
     assert main(["run", ENV1, "--out", str(out), *args]) == 2
-    assert time.perf_counter() - start < 5.0  # no 40 s simulation was run first
     err = capsys.readouterr().err.strip()
     assert needle in err and err.count("\n") == 0
     assert not out.exists()
