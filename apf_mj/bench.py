@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import statistics
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import mujoco
@@ -87,13 +88,16 @@ def bench_loop(scenario: Scenario, repeats: int = 5) -> dict:
     }
 
 
-def bench_command(scenario_path: str | None, repeats: int, json_path: str | None) -> int:
-    """``apf-mj bench``: print the figures (and write them as JSON); exit status."""
+def bench_command(
+    scenario_path: str | None, repeats: int, json_path: str | None,
+    echo: Callable[[str], None],
+) -> int:
+    """``apf-mj bench``: hand the figures to ``echo`` (and write them as JSON); exit status."""
     from apf_mj.io import write_json_atomic
 
     path = scenario_path or str(DEFAULT_SCENARIO)
     figures = bench_loop(load_scenario(path), repeats)
-    print(
+    echo(
         f"{figures['scenario']}: {figures['sim_time_s']:.1f} s simulated, "
         f"{figures['physics_steps']} steps of {figures['physics_dt_s'] * 1e3:g} ms, "
         f"{figures['repeats']} repeats (medians)\n"

@@ -201,7 +201,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from apf_mj.runner import run_command
 
     return run_command(args.scenario, args.out, args.seed, args.overrides,
-                       artefact_options(args), progress_bar)
+                       artefact_options(args), progress_bar, echo=print, warn=_warn)
 
 
 def keys_markdown() -> str:
@@ -222,7 +222,7 @@ def _cmd_keys(args: argparse.Namespace) -> int:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from apf_mj.sweep import sweep_command
 
-    return sweep_command(args)
+    return sweep_command(args, echo=print)
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
@@ -234,7 +234,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from apf_mj.bench import bench_command
 
-    return bench_command(args.scenario, args.repeats, args.json)
+    return bench_command(args.scenario, args.repeats, args.json, echo=print)
 
 
 def one_line(text: str) -> str:
@@ -243,6 +243,10 @@ def one_line(text: str) -> str:
     if text.isprintable():
         return text
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
+def _warn(line: str) -> None:
+    print(line, file=sys.stderr)
 
 
 def _sigterm_as_interrupt(signum: int, frame: object) -> None:

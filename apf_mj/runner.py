@@ -7,7 +7,7 @@ itself (validation first, then the run, then the outputs, each written atomicall
 from __future__ import annotations
 
 import math
-import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from apf_mj.controllers import Controller, make_controller
@@ -217,6 +217,8 @@ def run_command(
     overrides: list[str],
     artefacts: ArtefactOptions | None = None,
     progress=None,
+    echo: Callable[[str], None] = lambda line: None,
+    warn: Callable[[str], None] = lambda line: None,
 ) -> int:
     """``apf-mj run``: validate, run, write ``summary.json``, ``model.xml`` and the requested
     artefacts (MCAP log, plots, video); returns the exit status."""
@@ -239,11 +241,11 @@ def run_command(
     result = run_scenario(scenario, cache)
     write_text_atomic(out_dir / "model.xml", result.world.to_xml())
     write_json_atomic(out_dir / "summary.json", result.summary)
-    print(verdict_line(result), file=sys.stdout)
+    echo(verdict_line(result))
     try:
         write_artefacts(out_dir, record_from_run(result), artefacts, progress)
     except KeyboardInterrupt:
-        print("interrupted while writing artefacts", file=sys.stderr)
+        warn("interrupted while writing artefacts")
         return 130
     if (result.summary["failure"] or {}).get("code") == "interrupted":
         return 130

@@ -1455,8 +1455,8 @@ def _progress_bar() -> tuple[ProgressFn, Callable[[], None]]:
     return update, close
 
 
-def sweep_command(args: argparse.Namespace) -> int:
-    """``apf-mj sweep``: validate, run (resuming), write the files and print the table.
+def sweep_command(args: argparse.Namespace, echo: Callable[[str], None]) -> int:
+    """``apf-mj sweep``: validate, run (resuming), write the files, hand the table to ``echo``.
 
     Exit status: 0 when every run completed (whether or not it reached its goal), 1 when a run
     raised or its worker crashed; invalid input raises (exit status 2 through the CLI).
@@ -1486,11 +1486,11 @@ def sweep_command(args: argparse.Namespace) -> int:
         raise UsageError(f"apf-mj sweep: {err}") from None
     finally:
         close()
-    print(format_table(cell_stats(rows)))
+    echo(format_table(cell_stats(rows)))
     out = Path(args.out)
     errors = sum(1 for r in rows if r["error"] is not None)
     passed = sum(1 for r in rows if r["summary"] is not None and r["summary"].get("passed"))
-    print(
+    echo(
         f"{len(rows)} runs, {passed} passed, {errors} errors -> {out / RESULTS_FILE}, "
         f"{out / PLOT_FILE}"
     )

@@ -39,7 +39,7 @@ def _main(argv: list[str]) -> int:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     sw.add_sweep_parser(sub)
     try:
-        return sw.sweep_command(parser.parse_args(argv))
+        return sw.sweep_command(parser.parse_args(argv), echo=print)
     except (UsageError, ScenarioError, OutputError) as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_USAGE
