@@ -4,11 +4,11 @@ geometry, and drive as Eq. 7 says (straight, in place, on circles) with the free
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ET
 
 import mujoco
 import numpy as np
 import pytest
+from helpers import fit_circle, unnamed_elements
 
 from apf_mj import names
 from apf_mj.actuators import RPM_TO_RADPS, servo_parameters
@@ -27,33 +27,6 @@ A = 1.0  # axle to the castor's ground contact, m (paper A's a)
 V_MAX = 1.0  # m/s (paper A)
 OMEGA_MAX = 0.63  # rad/s (paper A, as read in the brief)
 RPM_1_MPS = V_MAX / R / RPM_TO_RADPS  # 127.3 rev/min
-
-NAMED_TAGS = (
-    "body",
-    "geom",
-    "joint",
-    "freejoint",
-    "site",
-    "general",
-    "gyro",
-    "material",
-    "exclude",
-    "light",
-    "texture",
-    "camera",
-    "numeric",
-)
-
-
-def _in_default(tree: ET.ElementTree, element: ET.Element) -> bool:
-    parents = {child: parent for parent in tree.iter() for child in parent}
-    node = element
-    while node in parents:
-        node = parents[node]
-        if node.tag == "default":
-            return True
-    return False
-
 
 def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
     index = mujoco.mj_name2id(model, kind, name)
@@ -81,13 +54,7 @@ def test_file_loads_alone_without_warnings(path):
 
 @pytest.mark.parametrize("path", [ROBOT_XML, SCENE_XML], ids=lambda p: p.name)
 def test_every_element_is_named(path):
-    tree = ET.parse(path)
-    unnamed = [
-        el.tag
-        for el in tree.iter()
-        if el.tag in NAMED_TAGS and "name" not in el.attrib and not _in_default(tree, el)
-    ]
-    assert unnamed == []
+    assert unnamed_elements(path) == []
 
 
 def test_robot_is_registered():
@@ -219,10 +186,7 @@ def test_unequal_speeds_trace_the_circle_of_eq_7(left, right):
     res = drive(ROBOT, left, right, 20.0)
     tr = res.loop.trace
     m = _after_spin_up(tr)
-    x, y = tr["x_m"][m], tr["y_m"][m]
-    a = np.c_[2 * x, 2 * y, np.ones_like(x)]
-    cx, cy, c = np.linalg.lstsq(a, x**2 + y**2, rcond=None)[0]
-    radius = math.sqrt(c + cx**2 + cy**2)
+    _, cy, radius = fit_circle(tr["x_m"][m], tr["y_m"][m])
     wl, wr = res.summary["commanded_rpm"]
     expected = B * (wr + wl) / abs(wr - wl)  # R = b (phi_r + phi_l) / (phi_r - phi_l)
     assert radius == pytest.approx(expected, rel=0.05)

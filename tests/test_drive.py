@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers import fit_circle
 
 from apf_mj.actuators import NO_LOAD_SPEED_RPM, RPM_TO_RADPS
 from apf_mj.cli import main
@@ -48,11 +49,7 @@ def test_unequal_speeds_trace_the_circle_of_eq_7(left, right):
     res = drive("ddmr_xl430", left, right, 20.0)
     tr = res.loop.trace
     m = _after_spin_up(tr)
-    x, y = tr["x_m"][m], tr["y_m"][m]
-    # least-squares circle fit
-    a = np.c_[2 * x, 2 * y, np.ones_like(x)]
-    cx, cy, c = np.linalg.lstsq(a, x**2 + y**2, rcond=None)[0]
-    radius = math.sqrt(c + cx**2 + cy**2)
+    _, cy, radius = fit_circle(tr["x_m"][m], tr["y_m"][m])
     wl, wr = res.summary["commanded_rpm"]
     expected = B * (wr + wl) / abs(wr - wl)  # R = b (phi_r + phi_l) / (phi_r - phi_l)
     assert radius == pytest.approx(expected, rel=0.03)

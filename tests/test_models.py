@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ET
 
 import mujoco
 import numpy as np
 import pytest
+from helpers import unnamed_elements
 
 from apf_mj import names
 from apf_mj.robot import robot_handles
@@ -15,8 +15,6 @@ from apf_mj.robot import robot_handles
 ROBOT_XML = names.robot_model_path("ddmr_xl430")
 SCENE_XML = names.MODELS_DIR / names.SCENE_FILE
 
-NAMED_TAGS = ("body", "geom", "joint", "freejoint", "site", "general", "gyro", "material",
-              "exclude", "light", "texture", "camera")
 
 
 @pytest.mark.parametrize("path", [ROBOT_XML, SCENE_XML], ids=lambda p: p.name)
@@ -29,23 +27,7 @@ def test_file_loads_alone_without_warnings(path):
 
 @pytest.mark.parametrize("path", [ROBOT_XML, SCENE_XML], ids=lambda p: p.name)
 def test_every_element_is_named(path):
-    tree = ET.parse(path)
-    unnamed = [
-        el.tag for el in tree.iter()
-        if el.tag in NAMED_TAGS and "name" not in el.attrib
-        and not _in_default(tree, el)
-    ]
-    assert unnamed == []
-
-
-def _in_default(tree: ET.ElementTree, element: ET.Element) -> bool:
-    parents = {child: parent for parent in tree.iter() for child in parent}
-    node = element
-    while node in parents:
-        node = parents[node]
-        if node.tag == "default":
-            return True
-    return False
+    assert unnamed_elements(path) == []
 
 
 def test_dimensions_match_paper_b():
