@@ -133,3 +133,13 @@ def test_bad_drive_input_exits_2_with_one_message_and_writes_nothing(tmp_path, c
     assert needle in err and "expected" in err or "invalid choice" in err
     assert err.count("\n") == 0
     assert not out.exists()
+
+
+def test_odometry_is_the_same_whether_the_encoder_registers_wrap_or_not():
+    kw = dict(left_rpm=55.0, right_rpm=40.0, duration_s=6.0, heading_source="encoders")
+    wide = drive("ddmr_xl430", encoder_bits=32, **kw)
+    narrow = drive("ddmr_xl430", encoder_bits=12, **kw)  # wraps every revolution
+    counts = narrow.loop.trace["left_counts"]
+    assert counts.min() >= -2048 and counts.max() < 2048
+    assert np.any(np.diff(counts) < -2000)  # it did wrap, several times
+    assert narrow.summary["odometry_pose"] == wide.summary["odometry_pose"]
