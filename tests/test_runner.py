@@ -172,3 +172,14 @@ def test_the_largest_supported_world_runs():
     assert result.summary["min_clearance_m"] > 2.0
     assert result.summary["mujoco_warnings"] == 0
     assert len(result.world.obstacle_geoms) == 1000
+
+
+@pytest.mark.parametrize("env", [1, 3])
+def test_the_symmetric_traps_are_escaped_without_any_noise(env):
+    s = load_scenario(f"scenarios/paper_b_env{env}.toml",
+                      ["sensors.gyro_noise_std_radps=0.0", "sensors.gyro_bias_radps=0.0"])
+    result = run_scenario(s)
+    events = [e["event"] for e in result.summary["events"]]
+    assert "escape engaged" in events
+    assert result.passed, result.summary["failure"]
+    assert result.summary["min_clearance_m"] >= 0.02
