@@ -14,7 +14,7 @@ import sys
 import threading
 from collections.abc import Sequence
 
-__all__ = ["main", "build_parser", "keys_markdown"]
+__all__ = ["main", "build_parser", "keys_markdown", "seed_arg", "one_line"]
 
 EXIT_OK = 0
 EXIT_FAILED = 1
@@ -50,7 +50,8 @@ def _finite_float(what: str, positive: bool = False, non_negative: bool = False)
     return parse
 
 
-def _seed(text: str) -> int:
+def seed_arg(text: str) -> int:
+    """An argparse type for ``--seed``: an integer in [0, 2**32)."""
     try:
         value = int(text)
     except ValueError:
@@ -109,7 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a scenario's closed loop and write its summary")
     run.add_argument("scenario", help="scenario file (TOML)")
     run.add_argument("--out", required=True, help="output folder")
-    run.add_argument("--seed", type=_seed, default=None, help="noise seed (overrides the file)")
+    run.add_argument("--seed", type=seed_arg, default=None, help="noise seed (overrides the file)")
     run.add_argument("--set", dest="overrides", action="append", default=[],
                      metavar="KEY=VALUE", help="override a scenario key (dotted), repeatable")
     _add_artefact_options(run)
@@ -122,7 +123,7 @@ def build_parser() -> argparse.ArgumentParser:
                                                                           positive=True))
     drive.add_argument("--floor-friction", default=1.0,
                        type=_finite_float("a number in (0, 5]", positive=True))
-    drive.add_argument("--seed", type=_seed, default=0)
+    drive.add_argument("--seed", type=seed_arg, default=0)
     drive.add_argument("--heading-source", choices=("gyro", "encoders"), default="gyro")
     drive.add_argument("--physics-dt-s", default=0.005,
                        type=_finite_float("a number in (0, 0.01]", positive=True))

@@ -643,7 +643,9 @@ def add_view_parser(subparsers: Any) -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="override a scenario key (dotted), repeatable",
     )
-    p.add_argument("--seed", type=_seed, default=None, help="noise seed (overrides the file)")
+    from apf_mj.cli import seed_arg
+
+    p.add_argument("--seed", type=seed_arg, default=None, help="noise seed (overrides the file)")
     p.add_argument(
         "--speed",
         type=_speed,
@@ -651,16 +653,6 @@ def add_view_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="simulated seconds per wall-clock second (default 1: real time)",
     )
     return p
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if not 0 <= value < 2**32:
-        raise argparse.ArgumentTypeError(f"expected an integer in [0, 2**32), got {text!r}")
-    return value
 
 
 def _speed(text: str) -> float:
