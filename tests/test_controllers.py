@@ -86,18 +86,30 @@ class Trace(NamedTuple):
 
 
 def simulate(
-    controller: ApfForceController,
+    controller,
     start: tuple[float, float, float] = (0.0, 0.0, 0.0),
     duration_s: float = 150.0,
     dt: float = DT,
     after_arrival_ticks: int = 50,
+    person=None,
+    people: list | None = None,
 ) -> Trace:
-    """Forward-Euler unicycle: x += v cos(th) dt, y += v sin(th) dt, th += omega dt."""
+    """Forward-Euler unicycle: x += v cos(th) dt, y += v sin(th) dt, th += omega dt.
+
+    ``person(t) -> (x, y)`` moves one obstacle, handed to the controller with
+    ``set_obstacles`` before every step; its positions are appended to ``people``.
+    """
     x, y, th = start
     ts, xs, ys, hs, outs, events = [], [], [], [], [], []
+    xy = np.zeros((1, 2))
     left = after_arrival_ticks
     for i in range(int(round(duration_s / dt))):
         t = i * dt
+        if person is not None:
+            xy[0] = person(t)
+            controller.set_obstacles(xy)
+            if people is not None:
+                people.append(xy[0].copy())
         out = controller.step(t, x, y, th)
         ts.append(t)
         xs.append(x)
@@ -432,36 +444,10 @@ def simulate_moving(
     person=None,
     after_arrival_ticks: int = 20,
 ) -> tuple[Trace, np.ndarray]:
-    """The unicycle of the axle centre (paper A's Eq. 7 seen from the axle), Euler steps.
-
-    ``person(t) -> (x, y)`` moves one obstacle, handed to the controller with
-    ``set_obstacles`` before every step; returns the trace and the person's positions.
-    """
-    x, y, th = start
-    ts, xs, ys, hs, outs, events, people = [], [], [], [], [], [], []
-    xy = np.zeros((1, 2))
-    left = after_arrival_ticks
-    for i in range(int(round(duration_s / DT))):
-        t = i * DT
-        if person is not None:
-            xy[0] = person(t)
-            controller.set_obstacles(xy)
-            people.append(xy[0].copy())
-        out = controller.step(t, x, y, th)
-        ts.append(t)
-        xs.append(x)
-        ys.append(y)
-        hs.append(th)
-        outs.append(out)
-        events += [(t, e, x, y) for e in out.events]
-        if out.mode == "arrived":
-            left -= 1
-            if left < 0:
-                break
-        x += out.v_mps * math.cos(th) * DT
-        y += out.v_mps * math.sin(th) * DT
-        th += out.omega_radps * DT
-    trace = Trace(np.array(ts), np.array(xs), np.array(ys), np.array(hs), outs, events)
+    """The unicycle of the axle centre (paper A's Eq. 7 seen from the axle), with a person;
+    returns the trace and the person's positions."""
+    people: list = []
+    trace = simulate(controller, start, duration_s, DT, after_arrival_ticks, person, people)
     return trace, np.array(people).reshape(-1, 2)
 
 
