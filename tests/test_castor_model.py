@@ -8,7 +8,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
-from helpers import fit_circle, unnamed_elements
+from helpers import fit_circle
 
 from apf_mj import names
 from apf_mj.actuators import RPM_TO_RADPS, servo_parameters
@@ -44,17 +44,7 @@ def _after_spin_up(trace, t0=2.0):
     return trace["t_s"] > t0
 
 
-@pytest.mark.parametrize("path", [ROBOT_XML, SCENE_XML], ids=lambda p: p.name)
-def test_file_loads_alone_without_warnings(path):
-    model = mujoco.MjModel.from_xml_path(str(path))
-    data = mujoco.MjData(model)
-    mujoco.mj_step(model, data, 100)
-    assert data.warning.number.sum() == 0
-
-
-@pytest.mark.parametrize("path", [ROBOT_XML, SCENE_XML], ids=lambda p: p.name)
-def test_every_element_is_named(path):
-    assert unnamed_elements(path) == []
+# loading alone and naming every element: tests/test_models.py checks every model file
 
 
 def test_robot_is_registered():

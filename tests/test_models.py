@@ -14,10 +14,17 @@ from apf_mj.robot import robot_handles
 
 ROBOT_XML = names.robot_model_path("ddmr_xl430")
 SCENE_XML = names.MODELS_DIR / names.SCENE_FILE
+#: Every robot file and every scene: each must open alone and name every element.
+MODEL_FILES = sorted(names.MODELS_DIR.glob("*.xml"))
 
 
 
-@pytest.mark.parametrize("path", [ROBOT_XML, SCENE_XML], ids=lambda p: p.name)
+def test_every_robot_has_its_file():
+    for robot in names.ROBOT_NAMES:
+        assert names.robot_model_path(robot) in MODEL_FILES
+
+
+@pytest.mark.parametrize("path", MODEL_FILES, ids=lambda p: p.name)
 def test_file_loads_alone_without_warnings(path):
     model = mujoco.MjModel.from_xml_path(str(path))
     data = mujoco.MjData(model)
@@ -25,7 +32,7 @@ def test_file_loads_alone_without_warnings(path):
     assert data.warning.number.sum() == 0
 
 
-@pytest.mark.parametrize("path", [ROBOT_XML, SCENE_XML], ids=lambda p: p.name)
+@pytest.mark.parametrize("path", MODEL_FILES, ids=lambda p: p.name)
 def test_every_element_is_named(path):
     assert unnamed_elements(path) == []
 
