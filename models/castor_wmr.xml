@@ -68,7 +68,7 @@
 <mujoco model="castor_wmr">
   <compiler angle="radian" autolimits="true"/>
 
-  <option timestep="0.005" integrator="implicitfast" cone="elliptic" impratio="10"/>
+  <option timestep="0.005" integrator="implicitfast" cone="pyramidal" impratio="10"/>
 
   <default>
     <default class="castor_wmr">

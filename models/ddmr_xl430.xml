@@ -25,7 +25,7 @@
 <mujoco model="ddmr_xl430">
   <compiler angle="radian" autolimits="true"/>
 
-  <option timestep="0.005" integrator="implicitfast" cone="elliptic" impratio="10"/>
+  <option timestep="0.005" integrator="implicitfast" cone="pyramidal" impratio="10"/>
 
   <default>
     <default class="ddmr_xl430">

@@ -76,8 +76,27 @@ def test_ten_seconds_of_any_commands_raise_no_warning():
     assert tilt < math.radians(10)
 
 
-def test_integrator_and_contacts_are_chosen_for_stiff_servos_and_little_creep():
+def test_integrator_is_implicitfast_for_the_stiff_servo_damping():
     model = mujoco.MjModel.from_xml_path(str(ROBOT_XML))
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    assert model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+
+
+@pytest.mark.parametrize("path", sorted(names.MODELS_DIR.glob("scene*.xml")), ids=lambda p: p.name)
+def test_pyramidal_cones_creep_little_under_a_sideways_push(path):
+    """Pyramidal cones (chosen because they cost half the solver time of elliptic ones): at rest
+    the robot does not drift, and a sideways push of a fifth of its friction limit moves it less
+    than half a millimetre in 2 s."""
+    model = mujoco.MjModel.from_xml_path(str(path))
+    assert model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
     assert model.opt.impratio >= 5
+    base = model.body(names.BASE_BODY).id
+    data = mujoco.MjData(model)
+    mujoco.mj_step(model, data, 400)  # settle on the floor
+    start = data.qpos[:2].copy()
+    mujoco.mj_step(model, data, 400)
+    assert np.linalg.norm(data.qpos[:2] - start) < 1e-6
+    weight_n = float(model.body_subtreemass[base]) * 9.81
+    data.xfrc_applied[base, 1] = 0.2 * weight_n  # friction coefficient 1: a fifth of the limit
+    start = data.qpos[:2].copy()
+    mujoco.mj_step(model, data, 400)
+    assert abs(data.qpos[1] - start[1]) < 5e-4
