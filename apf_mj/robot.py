@@ -101,6 +101,14 @@ def _geom_horizontal_reach(model: mujoco.MjModel, data: mujoco.MjData, geom: int
                         corner = pos[:2] + s1 * size[1] * ax + s2 * size[0] * perp
                         reach = max(reach, float(np.hypot(*corner)))
         return reach
+    if gtype == int(mujoco.mjtGeom.mjGEOM_ELLIPSOID):
+        # the farthest of a dense set of surface points (1e-4 of the size or better)
+        theta = np.linspace(0.0, np.pi, 91)[:, None]
+        phi = np.linspace(0.0, 2.0 * np.pi, 181)[None, :]
+        unit = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi),
+                         np.cos(theta) + 0.0 * phi], axis=-1).reshape(-1, 3)
+        points = pos + (unit * size) @ mat.T
+        return float(np.max(np.hypot(points[:, 0], points[:, 1])))
     if gtype == int(mujoco.mjtGeom.mjGEOM_BOX):
         reach = 0.0
         for sx in (-1, 1):

@@ -17,11 +17,11 @@
     v_max = 1 m/s, omega_max about 0.63 rad/s ............................. paper A / the brief;
       wheels must reach (v_max + b omega_max) / r = (1 + 0.5 * 0.63) / 0.075 = 17.5 rad/s
     drive tyre width 0.08 m, so the vehicle is 1.08 m wide over the tyres ....... estimate
-    drive tyres collide as thin discs (0.004 m wide) on the tyre's mid-plane, with the full
-      0.08 m tread as a visual: MuJoCo's cylinder-plane contact puts its points on the two rim
-      edges, and with 35 kg on each 0.08 m-wide tyre their scrub slowed every turn (Eq. 7
-      circle radius 9 % too large, spin in place 5 % too slow); a thin disc scrubs little
-      (1-2 % and 0.2 %) .......................................... modelling choice
+    drive tyres collide as thin ellipsoids (0.004 m wide) on the tyre's mid-plane, with the
+      full 0.08 m tread as a visual: MuJoCo's cylinder-plane contact puts its points on the two
+      rim edges, and with 35 kg on each 0.08 m-wide tyre their scrub slowed every turn (Eq. 7
+      circle radius 9 % too large, spin in place 5 % too slow); an ellipsoid touches the floor at
+      one point under the axle, so nothing scrubs ........................ modelling choice
     chassis 1.22 m long (x -0.12 .. 1.10) over the straddle nose and forks ...... estimate
     total mass 100 kg: base 94 kg, drive wheels 2 x 2.5 kg, castor 0.6 + 0.4 kg ... estimate
       (a small battery forklift / AGV of 1.2 x 1.1 m); the base's centre of mass is placed so
@@ -68,7 +68,7 @@
 <mujoco model="castor_wmr">
   <compiler angle="radian" autolimits="true"/>
 
-  <option timestep="0.005" integrator="implicitfast" cone="pyramidal" impratio="10"/>
+  <option timestep="0.005" integrator="implicitfast" cone="elliptic" impratio="10"/>
 
   <default>
     <default class="castor_wmr">
@@ -82,8 +82,8 @@
       </default>
       <default class="wheel">
         <joint type="hinge" axis="0 1 0" damping="0.75" armature="0.045" frictionloss="0"/>
-        <!-- a thin disc on the tyre's mid-plane: see "drive tyres" above -->
-        <geom type="cylinder" size="0.075 0.002" euler="1.5707963267948966 0 0" priority="1"
+        <!-- a thin ellipsoid on the tyre's mid-plane: see "drive tyres" above -->
+        <geom type="ellipsoid" size="0.075 0.075 0.002" euler="1.5707963267948966 0 0" priority="1"
               friction="1.0 0.005 0.0001" condim="3" rgba="0.1 0.1 0.1 1" mass="2.5"/>
       </default>
       <default class="castor_swivel">

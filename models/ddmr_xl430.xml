@@ -15,9 +15,10 @@
     reflected rotor inertia: armature = J_rotor * N^2
               = 7.5e-8 kg m^2 * 258.5^2 = 0.005 kg m^2 ................ estimate for the XL430's
               cored motor (J_rotor is not published); an order-of-magnitude figure
-    tyres collide as thin discs (4 mm wide) on the tyre's mid-plane, the 18 mm tread being
-      visual only: MuJoCo puts a cylinder's floor contacts on its two rim edges, whose scrub
-      biases turning (circles too large, spins too slow) and varies with the time step ... modelling
+    tyres collide as thin ellipsoids (radius 0.034 m, 4 mm wide) on the tyre's mid-plane, the
+      18 mm tread being visual only: an ellipsoid touches the floor at one point under the axle,
+      whereas MuJoCo puts a cylinder's floor contacts on its two rim edges, whose scrub biases
+      turning (circles too large, spins too slow); one contact also costs the solver less . modelling
     servo loop: command filter time constant 0.015 s and a proportional velocity gain
               kv = 2.0 N m s/rad with back-EMF feed-forward ............ modelling choice that
               reproduces a fast, stiff velocity mode; see apf_mj/actuators.py
@@ -25,7 +26,7 @@
 <mujoco model="ddmr_xl430">
   <compiler angle="radian" autolimits="true"/>
 
-  <option timestep="0.005" integrator="implicitfast" cone="pyramidal" impratio="10"/>
+  <option timestep="0.005" integrator="implicitfast" cone="elliptic" impratio="10"/>
 
   <default>
     <default class="ddmr_xl430">
@@ -35,9 +36,9 @@
       </default>
       <default class="wheel">
         <joint type="hinge" axis="0 1 0" damping="0.2345" armature="0.005" frictionloss="0"/>
-        <!-- the tyre collides as a thin disc on its mid-plane (see the header); the full 18 mm
-             tread is the visual geom beside it -->
-        <geom type="cylinder" size="0.034 0.002" euler="1.5707963267948966 0 0" priority="1"
+        <!-- the tyre collides as a thin ellipsoid on its mid-plane (see the header); the full
+             18 mm tread is the visual geom beside it -->
+        <geom type="ellipsoid" size="0.034 0.034 0.002" euler="1.5707963267948966 0 0" priority="1"
               friction="1.0 0.005 0.0001" condim="3" rgba="0.1 0.1 0.1 1" mass="0.05"/>
       </default>
       <default class="caster">

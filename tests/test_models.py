@@ -82,12 +82,12 @@ def test_integrator_is_implicitfast_for_the_stiff_servo_damping():
 
 
 @pytest.mark.parametrize("path", sorted(names.MODELS_DIR.glob("scene*.xml")), ids=lambda p: p.name)
-def test_pyramidal_cones_creep_little_under_a_sideways_push(path):
-    """Pyramidal cones (chosen because they cost half the solver time of elliptic ones): at rest
-    the robot does not drift, and a sideways push of a fifth of its friction limit moves it less
-    than half a millimetre in 2 s."""
+def test_contacts_creep_little_under_a_sideways_push(path):
+    """Elliptic cones with a high impratio: at rest the robot does not drift, and a sideways push
+    of a fifth of its friction limit moves it less than half a millimetre in 2 s (pyramidal
+    cones creep twice as far for the same cost)."""
     model = mujoco.MjModel.from_xml_path(str(path))
-    assert model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+    assert model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
     assert model.opt.impratio >= 5
     base = model.body(names.BASE_BODY).id
     data = mujoco.MjData(model)

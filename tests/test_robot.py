@@ -36,6 +36,26 @@ def test_footprint_follows_the_model():
     assert footprint_radius_m(model, h.robot_geoms, h.base_body) == h.footprint_radius_m
 
 
+def test_footprint_of_an_ellipsoid_tyre_is_its_outer_edge():
+    """The tyres are ellipsoids lying on their side: their reach is the wheel's centre plus the
+    half-width across, or the radius along, whichever corner is farther."""
+    spec = mujoco.MjSpec.from_file(str(names.robot_model_path("ddmr_xl430")))
+    chassis = next(g for g in spec.geoms if g.name == "chassis")
+    chassis.size = [0.01, 0.01, 0.01]
+    for caster in (g for g in spec.geoms if g.name.endswith("caster")):
+        caster.size = [0.001, 0, 0]
+    model = spec.compile()
+    h = robot_handles(model)
+    tyre = model.geom(names.LEFT_WHEEL_GEOM)
+    assert tyre.type[0] == mujoco.mjtGeom.mjGEOM_ELLIPSOID
+    # the ellipse x^2/a^2 + (y - c)^2/w^2 = 1 (a: radius, w: half-width, c: wheel centre)
+    a, w, c = 0.034, 0.002, 0.0815
+    reach = max(math.hypot(a * math.cos(t), c + w * math.sin(t))
+                for t in (i * math.pi / 20000 for i in range(20001)))
+    assert h.footprint_radius_m == pytest.approx(reach, abs=2e-5)
+    assert c + w < h.footprint_radius_m < math.hypot(a, c + w)
+
+
 def test_servo_numerics_are_read_from_the_model():
     spec = mujoco.MjSpec.from_file(str(names.robot_model_path("ddmr_xl430")))
     limit = next(n for n in spec.numerics if n.name == names.SERVO_LIMIT_NUMERIC)
