@@ -128,9 +128,24 @@ class VelocityServo:
         """The largest commandable speed (rad/s)."""
         return self.limit_units * self._unit_radps
 
+    @property
+    def unit_radps(self) -> float:
+        """One velocity unit in rad/s."""
+        return self._unit_radps
+
     def command(self, radps: float) -> ServoCommand:
         """The register value for a wheel-speed command (see :func:`quantize_velocity`)."""
         return quantize_velocity(radps, self.limit_units, self.unit_rpm)
+
+    def units(self, radps: float) -> int:
+        """Only the register value of :meth:`command` (its ``units``), for the control loop."""
+        if not math.isfinite(radps):
+            return 0
+        scaled = radps / self._unit_radps
+        units = int(math.floor(abs(scaled) + 0.5))
+        if units > self.limit_units:
+            units = self.limit_units
+        return -units if scaled < 0.0 else units
 
     def present_rpm(self, radps: float) -> float:
         """A measured wheel speed as the Present Velocity register reports it (rev/min)."""

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from apf_mj.sensors import COUNTS_PER_REV, count_delta
+from apf_mj.sensors import COUNTS_PER_REV
 
 __all__ = ["HEADING_SOURCES", "Odometry"]
 
@@ -70,9 +70,11 @@ class Odometry:
         self, left_counts: int, right_counts: int, gyro_rate_radps: float, dt_s: float
     ) -> tuple[float, float]:
         """Advance by one tick; returns the wheel travel ``(dd_left_m, dd_right_m)``."""
-        bits = self._bits
-        dd_l = count_delta(left_counts, self._last_left, bits) * self._metres_per_count
-        dd_r = count_delta(right_counts, self._last_right, bits) * self._metres_per_count
+        # sensors.count_delta, inlined (the same wrap arithmetic)
+        half = 1 << (self._bits - 1)
+        full = half << 1
+        dd_l = (((left_counts - self._last_left + half) % full) - half) * self._metres_per_count
+        dd_r = (((right_counts - self._last_right + half) % full) - half) * self._metres_per_count
         self._last_left = left_counts
         self._last_right = right_counts
         if self._use_gyro:

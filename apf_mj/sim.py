@@ -31,7 +31,7 @@ from apf_mj.metrics import (
 from apf_mj.motion import PathWalker
 from apf_mj.odometry import Odometry
 from apf_mj.scene import World, configure, set_start_pose
-from apf_mj.sensors import Gyro, encoder_counts
+from apf_mj.sensors import COUNTS_PER_REV, Gyro, encoder_counts
 
 __all__ = [
     "TRACE_COLUMNS",
@@ -213,9 +213,11 @@ def run_loop(
     nsub = config.substeps
     ctrl_dt = nsub * config.physics_dt_s
     n_ticks = int(math.floor(config.duration_s / ctrl_dt + 1e-9))
-    buffer = np.full((n_ticks + 1, len(TRACE_COLUMNS)), np.nan)
-    qpos_log = np.empty((n_ticks + 1, model.nq))
-    mocap_log = np.empty((n_ticks + 1, model.nmocap, 3))
+    # rows are kept as Python tuples and lists and become arrays once, at the end: a tuple
+    # append costs a tenth of a numpy row assignment
+    rows_log: list[tuple] = []
+    qpos_rows: list[list[float]] = []
+    mocap_rows: list[list[list[float]]] = []
     has_mocap = model.nmocap > 0
     events: list[tuple[float, str]] = []
 
@@ -239,8 +241,14 @@ def run_loop(
     dt_phys = config.physics_dt_s
     gx, gy = config.goal_xy if config.goal_xy is not None else (math.nan, math.nan)
     warning_number = data.warning.number
-    quantize = h.servo.command
-    present = h.servo.present_rpm
+    # the servo's quantisation (actuators.quantize_velocity) and the encoders' registers
+    # (sensors.encoder_counts), inlined: the same arithmetic without a call and a tuple per wheel
+    servo_units = h.servo.units
+    unit_radps, unit_rpm = h.servo.unit_radps, h.servo.unit_rpm
+    per_rad = COUNTS_PER_REV / (2.0 * math.pi)
+    half_reg = 1 << (bits - 1)
+    full_reg = 1 << bits
+    floor = math.floor
 
     min_clear = math.inf
     failure: dict | None = None
@@ -269,8 +277,8 @@ def run_loop(
             qw, qx, qy, qz = q[qa + 3], q[qa + 4], q[qa + 5], q[qa + 6]
             yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
             # --- sense (what the robot's own sensors report) ---
-            cl = encoder_counts(q[lq], bits, off_l)
-            cr = encoder_counts(q[rq], bits, off_r)
+            cl = ((floor(q[lq] * per_rad) + off_l + half_reg) % full_reg) - half_reg
+            cr = ((floor(q[rq] * per_rad) + off_r + half_reg) % full_reg) - half_reg
             if row:
                 # the gyro reports the mean yaw rate over the tick (see apf_mj.sensors)
                 rate = gyro.read(wrap_angle(yaw - yaw_prev) / ctrl_dt)
@@ -281,10 +289,10 @@ def run_loop(
             ex, ey, eth = odom.x_m, odom.y_m, odom.heading_rad
             # --- decide ---
             out = policy(t, ex, ey, eth)
-            cmd_l = quantize(out.left_radps)
-            cmd_r = quantize(out.right_radps)
-            ctrl[la] = cmd_l.radps
-            ctrl[ra] = cmd_r.radps
+            units_l = servo_units(out.left_radps)
+            units_r = servo_units(out.right_radps)
+            ctrl[la] = units_l * unit_radps
+            ctrl[ra] = units_r * unit_radps
             for text in out.events:
                 events.append((t, text))
             # --- measure (ground truth) ---
@@ -296,16 +304,16 @@ def run_loop(
                 min_clear = clear
             qv = qvel.tolist()
             wl, wr = qv[ld], qv[rd]
-            buffer[row] = (
+            rows_log.append((
                 t, x, y, yaw, ex, ey, eth, out.v_mps, out.omega_radps,
-                cmd_l.rpm, cmd_r.rpm,
-                present(wl), present(wr),
+                units_l * unit_rpm, units_r * unit_rpm,
+                round(wl / unit_radps) * unit_rpm, round(wr / unit_radps) * unit_rpm,
                 cl, cr, rate, out.force_x, out.force_y,
                 math.hypot(gx - x, gy - y), clear, out.mode,
-            )
-            qpos_log[row] = qpos
+            ))
+            qpos_rows.append(q)
             if has_mocap:
-                mocap_log[row] = data.mocap_pos
+                mocap_rows.append(mocap_pos.tolist())
             done = row + 1
             if on_tick is not None:
                 on_tick(row)
@@ -348,9 +356,13 @@ def run_loop(
     if failure is None and warning_number.any():
         failure = _warning_failure(data)
     rows = done
-    trace = Trace(
-        buffer[:rows].copy(), events, qpos_log[:rows].copy(), mocap_log[:rows].copy()
-    )
+    table = np.array(rows_log[:rows], dtype=float).reshape(rows, len(TRACE_COLUMNS))
+    qpos_table = np.array(qpos_rows[:rows], dtype=float).reshape(rows, model.nq)
+    if has_mocap:
+        mocap_table = np.array(mocap_rows[:rows], dtype=float).reshape(rows, model.nmocap, 3)
+    else:
+        mocap_table = np.empty((rows, 0, 3))
+    trace = Trace(table, events, qpos_table, mocap_table)
     wall = time.perf_counter() - wall_start
 
     tx, ty, tyaw = true_pose(data, h)

@@ -87,3 +87,17 @@ def test_tracks_a_command_below_no_load_speed_without_error_and_with_finite_resp
     assert act.SERVO_TIME_CONSTANT_S * 0.8 <= t63 <= 0.1
     assert np.all(speeds <= target * 1.02)  # no large overshoot
     assert math.isfinite(speeds.sum())
+
+
+def test_units_is_the_register_value_of_command():
+    """The control loop's inlined path: units() and the unit give exactly command()'s fields."""
+    servo = act.VelocityServo()
+    rng = np.random.default_rng(3)
+    unit = servo.unit_radps
+    values = np.r_[rng.uniform(-8.0, 8.0, 2000), np.arange(-300, 301) * unit,
+                   (np.arange(-300, 300) + 0.5) * unit, 0.0, -0.0, math.inf, -math.inf, math.nan]
+    for radps in values.tolist():
+        cmd = servo.command(radps)
+        units = servo.units(radps)
+        assert units == cmd.units
+        assert units * unit == cmd.radps and units * servo.unit_rpm == cmd.rpm
