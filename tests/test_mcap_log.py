@@ -16,11 +16,11 @@ from mcap.decoder import DecoderFactory as McapDecoderFactory
 from mcap.reader import make_reader
 from mcap.records import Schema
 from mcap.well_known import MessageEncoding, SchemaEncoding
-from mcap.writer import Writer
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 
 from apf_mj.io import json_ready
-from apf_mj.outputs.mcap_log import PLOT_FIELDS, TOPIC_SCHEMAS, write_mcap
+from apf_mj.outputs import mcap_log
+from apf_mj.outputs.mcap_log import PLOT_FIELDS, TELEMETRY_TOPIC, TOPIC_SCHEMAS, write_mcap
 from apf_mj.outputs.record import RunRecord, record_from_drive, record_from_run
 from apf_mj.sim import MODE_CODES, Trace
 
@@ -141,7 +141,7 @@ def test_topics_have_their_schemas(run_log: _Log) -> None:
 def test_message_counts(run_log: _Log) -> None:
     ticks = len(run_log.record.trace)
     assert run_log.counts == {topic: len(m) for topic, m in run_log.messages.items()}
-    for topic in ("/tf", *PLOT_FIELDS, "/mode"):
+    for topic in ("/tf", TELEMETRY_TOPIC):
         assert run_log.counts[topic] == ticks, topic
     assert run_log.counts["/scene"] == 1  # static obstacles only
     assert run_log.counts["/events"] == len(run_log.record.trace.events) + 1
@@ -188,9 +188,11 @@ def test_plot_topics_match_the_trace(run_log: _Log) -> None:
     trace = run_log.record.trace
     names = {code: name for name, code in MODE_CODES.items()}
     for row in (0, len(trace) // 3, len(trace) - 1):
-        for topic, (_, fields) in PLOT_FIELDS.items():
-            message = run_log.messages[topic][row][2]
-            assert set(message) == {key for key, _, _ in fields}, topic
+        telemetry = run_log.messages[TELEMETRY_TOPIC][row][2]
+        assert list(telemetry) == [*PLOT_FIELDS, "mode"]
+        for group, fields in PLOT_FIELDS.items():
+            message = telemetry[group]
+            assert set(message) == {key for key, _, _ in fields}, group
             for key, column, kind in fields:
                 value = trace[column][row]
                 if not math.isfinite(value):
@@ -198,10 +200,11 @@ def test_plot_topics_match_the_trace(run_log: _Log) -> None:
                 elif kind == "integer":
                     assert message[key] == int(value) and isinstance(message[key], int)
                 else:
-                    assert message[key] == value, (topic, key)
-        mode = run_log.messages["/mode"][row][2]
+                    assert message[key] == value, (group, key)
+        mode = telemetry["mode"]
         assert mode == {"mode": int(trace["mode"][row]), "name": names[int(trace["mode"][row])]}
-    assert "drive" in {m["name"] for _, _, m in run_log.messages["/mode"]}
+    modes = {m["mode"]["name"] for _, _, m in run_log.messages[TELEMETRY_TOPIC]}
+    assert "drive" in modes
 
 
 def test_summary_message(run_log: _Log) -> None:
@@ -278,14 +281,14 @@ def test_paths_grow_and_end_at_the_final_pose(run_log: _Log) -> None:
 
 def test_drive_record_writes_a_valid_file(drive_log: _Log) -> None:
     ticks = len(drive_log.record.trace)
-    assert "/goal" not in drive_log.schemas
-    assert set(drive_log.schemas) == set(TOPIC_SCHEMAS) - {"/goal"}
-    assert drive_log.counts["/tf"] == drive_log.counts["/cmd"] == ticks
+    assert set(drive_log.schemas) == set(TOPIC_SCHEMAS)
+    assert drive_log.counts["/tf"] == drive_log.counts[TELEMETRY_TOPIC] == ticks
+    telemetry = [m for _, _, m in drive_log.messages[TELEMETRY_TOPIC]]
+    assert "goal" not in telemetry[0]  # no goal: no goal distance
     ((_, _, scene),) = drive_log.messages["/scene"]
     assert len(scene.entities) == 0
-    field = drive_log.messages["/field"][ticks // 2][2]
-    assert field == {"force_x": None, "force_y": None}  # open loop: no field
-    assert drive_log.messages["/clearance"][0][2] == {"clearance_m": None}  # no obstacle
+    assert telemetry[ticks // 2]["field"] == {"force_x": None, "force_y": None}  # no field
+    assert telemetry[0]["clearance"] == {"clearance_m": None}  # no obstacle
     assert drive_log.messages["/events"][-1][2].message.startswith("finished")
     assert drive_log.messages["/summary"][0][2] == json_ready(drive_log.record.summary)
 
@@ -334,10 +337,22 @@ def test_a_failed_write_leaves_the_old_file(
     target = tmp_path / "run.mcap"
     target.write_bytes(b"old")
 
-    def crash(self: Writer) -> None:
-        raise OSError("disk full")
+    real_open = mcap_log._open_writer
 
-    monkeypatch.setattr(Writer, "finish", crash)  # chunks are written, the summary is not
+    class _FailingClose:
+        """The real writer, whose close fails once the chunks are written."""
+
+        def __init__(self, *args: Any) -> None:
+            self._writer = real_open(*args)
+
+        def __getattr__(self, name: str) -> Any:
+            return getattr(self._writer, name)
+
+        def close(self) -> None:
+            self._writer.close()
+            raise OSError("disk full")
+
+    monkeypatch.setattr(mcap_log, "_open_writer", _FailingClose)
     with pytest.raises(OSError, match="disk full"):
         write_mcap(target, record)
     monkeypatch.undo()
@@ -350,3 +365,13 @@ def test_a_failed_write_leaves_the_old_file(
     assert [p.name for p in tmp_path.iterdir()] == ["run.mcap"]
     assert write_mcap(target, record)["/tf"] == 200
     assert target.read_bytes()[:5] == b"\x89MCAP"
+
+
+def test_the_same_record_gives_the_same_bytes(run_record: RunRecord, tmp_path: Path) -> None:
+    """Log times are simulated time and compression runs on the calling thread."""
+    record = _first_rows(run_record, 300)
+    first, second = tmp_path / "a.mcap", tmp_path / "b.mcap"
+    write_mcap(first, record)
+    write_mcap(second, record)
+    assert first.read_bytes() == second.read_bytes()
+    assert first.stat().st_size > 1000

@@ -23,9 +23,12 @@ Topics (see :data:`TOPIC_SCHEMAS`):
     The path so far as a line strip (points at least ``path_step_m`` apart, plus every published
     position) and the robot footprint circle with a heading tick, frame-locked to ``base_link``
     (``base_link_odom`` for the estimate).
-``/cmd``, ``/wheels``, ``/encoders``, ``/gyro``, ``/field``, ``/goal``, ``/clearance``, ``/mode``
-    JSON, every tick (fields in :data:`PLOT_FIELDS`; non-finite numbers are ``null``). ``/goal``
-    is left out for a record without a goal (``apf-mj drive``).
+``/telemetry`` (JSON), every tick
+    One object per tick with a member per group of :data:`PLOT_FIELDS` (``cmd``, ``wheels``,
+    ``encoders``, ``gyro``, ``field``, ``goal``, ``clearance``) plus ``mode`` (code and name), so
+    Foxglove plots paths such as ``/telemetry.cmd.v_mps``; non-finite numbers are ``null``.
+    ``goal`` is left out for a record without a goal (``apf-mj drive``). One message per tick
+    rather than one per group: the writer's cost is per message.
 ``/events`` (``foxglove.Log``)
     One message per event of the trace at its time, then the verdict at the end.
 ``/summary`` (JSON)
@@ -43,16 +46,15 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+import foxglove
 import numpy as np
 from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
 from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
 from foxglove_schemas_protobuf.Log_pb2 import Log
 from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
-from mcap.exceptions import UnsupportedCompressionError
 from mcap.well_known import MessageEncoding, SchemaEncoding
-from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
-from mcap_protobuf.schema import register_schema
+from mcap_protobuf.schema import build_file_descriptor_set
 
 from apf_mj.io import json_ready
 from apf_mj.outputs.record import RunRecord
@@ -60,6 +62,7 @@ from apf_mj.sim import MODE_CODES, TRACE_COLUMNS
 
 __all__ = [
     "PLOT_FIELDS",
+    "TELEMETRY_TOPIC",
     "TOPIC_SCHEMAS",
     "WORLD_FRAME",
     "BASE_FRAME",
@@ -71,44 +74,35 @@ WORLD_FRAME = "world"
 BASE_FRAME = "base_link"
 ODOM_FRAME = "base_link_odom"
 
-#: Per JSON plot topic: its schema name and its fields as (JSON key, trace column, JSON type).
-PLOT_FIELDS: MappingProxyType[str, tuple[str, tuple[tuple[str, str, str], ...]]] = MappingProxyType(
+#: The ``/telemetry`` topic's groups and their fields as (JSON key, trace column, JSON type).
+PLOT_FIELDS: MappingProxyType[str, tuple[tuple[str, str, str], ...]] = MappingProxyType(
     {
-        "/cmd": (
-            "apf_mj.Cmd",
-            (
-                ("v_mps", "v_cmd_mps", "number"),
-                ("omega_radps", "omega_cmd_radps", "number"),
-            ),
+        "cmd": (
+            ("v_mps", "v_cmd_mps", "number"),
+            ("omega_radps", "omega_cmd_radps", "number"),
         ),
-        "/wheels": (
-            "apf_mj.Wheels",
-            (
-                ("left_cmd_rpm", "left_cmd_rpm", "number"),
-                ("right_cmd_rpm", "right_cmd_rpm", "number"),
-                ("left_rpm", "left_rpm", "number"),
-                ("right_rpm", "right_rpm", "number"),
-            ),
+        "wheels": (
+            ("left_cmd_rpm", "left_cmd_rpm", "number"),
+            ("right_cmd_rpm", "right_cmd_rpm", "number"),
+            ("left_rpm", "left_rpm", "number"),
+            ("right_rpm", "right_rpm", "number"),
         ),
-        "/encoders": (
-            "apf_mj.Encoders",
-            (
-                ("left_counts", "left_counts", "integer"),
-                ("right_counts", "right_counts", "integer"),
-            ),
+        "encoders": (
+            ("left_counts", "left_counts", "integer"),
+            ("right_counts", "right_counts", "integer"),
         ),
-        "/gyro": ("apf_mj.Gyro", (("yaw_rate_radps", "gyro_radps", "number"),)),
-        "/field": (
-            "apf_mj.Field",
-            (
-                ("force_x", "force_x", "number"),
-                ("force_y", "force_y", "number"),
-            ),
+        "gyro": (("yaw_rate_radps", "gyro_radps", "number"),),
+        "field": (
+            ("force_x", "force_x", "number"),
+            ("force_y", "force_y", "number"),
         ),
-        "/goal": ("apf_mj.Goal", (("distance_m", "goal_distance_m", "number"),)),
-        "/clearance": ("apf_mj.Clearance", (("clearance_m", "clearance_m", "number"),)),
+        "goal": (("distance_m", "goal_distance_m", "number"),),
+        "clearance": (("clearance_m", "clearance_m", "number"),),
     }
 )
+
+#: The topic of the per-tick numbers.
+TELEMETRY_TOPIC = "/telemetry"
 
 #: Every topic the log can hold and the name of its schema.
 TOPIC_SCHEMAS: MappingProxyType[str, str] = MappingProxyType(
@@ -117,8 +111,7 @@ TOPIC_SCHEMAS: MappingProxyType[str, str] = MappingProxyType(
         "/scene": "foxglove.SceneUpdate",
         "/path/true": "foxglove.SceneUpdate",
         "/path/odometry": "foxglove.SceneUpdate",
-        **{topic: schema for topic, (schema, _) in PLOT_FIELDS.items()},
-        "/mode": "apf_mj.Mode",
+        TELEMETRY_TOPIC: "apf_mj.Telemetry",
         "/events": "foxglove.Log",
         "/summary": "apf_mj.Summary",
     }
@@ -175,41 +168,45 @@ def write_mcap(
 
 
 class _Channels:
-    """Channel registration and counting on one MCAP writer."""
+    """Channel registration and counting in one logging context (one file)."""
 
-    def __init__(self, writer: Writer) -> None:
-        self.writer = writer
+    def __init__(self, context: foxglove.Context) -> None:
+        self.context = context
         self.counts: dict[str, int] = {}
-        self._schemas: dict[str, int] = {}
+        self._schemas: dict[str, foxglove.Schema] = {}
 
-    def protobuf(self, topic: str, message_class: Any) -> int:
-        """Register ``topic`` for messages of a protobuf class; return its channel id."""
+    def protobuf(self, topic: str, message_class: Any) -> foxglove.Channel:
+        """A channel on ``topic`` for serialised messages of a protobuf class."""
         name = message_class.DESCRIPTOR.full_name
-        schema_id = self._schemas.get(name)
-        if schema_id is None:
-            schema_id = register_schema(self.writer, message_class)
-            self._schemas[name] = schema_id
-        return self._channel(topic, MessageEncoding.Protobuf, schema_id)
+        schema = self._schemas.get(name)
+        if schema is None:
+            data = build_file_descriptor_set(message_class).SerializeToString()
+            schema = foxglove.Schema(name=name, encoding=SchemaEncoding.Protobuf, data=data)
+            self._schemas[name] = schema
+        return self._channel(topic, MessageEncoding.Protobuf, schema)
 
-    def json(self, topic: str, name: str, schema: dict) -> int:
-        """Register ``topic`` for JSON messages with a JSON schema; return its channel id."""
+    def json(self, topic: str, name: str, schema: dict) -> foxglove.Channel:
+        """A channel on ``topic`` for JSON messages with a JSON schema."""
         data = json.dumps(schema, separators=(",", ":")).encode()
-        schema_id = self.writer.register_schema(name, SchemaEncoding.JSONSchema, data)
-        return self._channel(topic, MessageEncoding.JSON, schema_id)
+        return self._channel(
+            topic, MessageEncoding.JSON,
+            foxglove.Schema(name=name, encoding=SchemaEncoding.JSONSchema, data=data),
+        )
 
-    def _channel(self, topic: str, encoding: str, schema_id: int) -> int:
+    def _channel(
+        self, topic: str, encoding: str, schema: foxglove.Schema
+    ) -> foxglove.Channel:
         self.counts[topic] = 0
-        return self.writer.register_channel(topic, encoding, schema_id)
+        return foxglove.Channel(
+            topic, schema=schema, message_encoding=encoding, context=self.context
+        )
 
 
-def _open_writer(stream: Any) -> Writer:
-    """A chunked writer with the best compression that ``mcap`` can use here."""
-    for compression in (CompressionType.ZSTD, CompressionType.LZ4):
-        try:
-            return Writer(stream, compression=compression)
-        except UnsupportedCompressionError:
-            continue
-    return Writer(stream, compression=CompressionType.NONE)
+def _open_writer(stream: Any, context: foxglove.Context) -> foxglove.mcap.MCAPWriter:
+    """A chunked, zstd-compressed writer (foxglove-sdk's, written in Rust: a few microseconds
+    a message) on ``stream``, compressing on this thread so a file is the same every time."""
+    options = foxglove.mcap.MCAPWriteOptions(compression_threads=0)
+    return foxglove.open_mcap(stream, context=context, writer_options=options)
 
 
 def _write(
@@ -226,9 +223,9 @@ def _write(
     summary_value = json_ready(record.summary)
     summary = json.dumps(summary_value, separators=(",", ":"), allow_nan=False).encode()
 
-    writer = _open_writer(stream)
-    writer.start(library=f"{LIBRARY_IDENTIFIER} apf-mj")
-    writer.add_metadata(
+    context = foxglove.Context()
+    writer = _open_writer(stream, context)
+    writer.write_metadata(
         "apf_mj",
         {
             "name": str(record.name),
@@ -236,22 +233,18 @@ def _write(
             "ticks": str(n),
         },
     )
-    ch = _Channels(writer)
+    ch = _Channels(context)
 
     # per-tick payloads, one list per topic, written interleaved in time order below
     per_tick: list[tuple[str, int, list[bytes]]] = [
         ("/tf", ch.protobuf("/tf", FrameTransforms), _tf_payloads(record, ns))
     ]
-    for topic, (schema_name, fields) in PLOT_FIELDS.items():
-        if topic == "/goal" and record.goal_xy is None:
-            continue
-        channel = ch.json(topic, schema_name, _plot_schema(topic, fields))
-        per_tick.append((topic, channel, _plot_payloads(data, fields)))
+    groups = [g for g in PLOT_FIELDS if g != "goal" or record.goal_xy is not None]
     per_tick.append(
         (
-            "/mode",
-            ch.json("/mode", "apf_mj.Mode", _mode_schema()),
-            _mode_payloads(data[:, _COL["mode"]]),
+            TELEMETRY_TOPIC,
+            ch.json(TELEMETRY_TOPIC, TOPIC_SCHEMAS[TELEMETRY_TOPIC], _telemetry_schema(groups)),
+            _telemetry_payloads(data, groups),
         )
     )
 
@@ -285,36 +278,35 @@ def _write(
     summary_channel = ch.json("/summary", "apf_mj.Summary", _summary_schema(summary_value))
     counts = ch.counts
 
-    add = writer.add_message
     next_event = 0
     n_events = len(events)
     path_set = set(path_ticks)
     if not moving:
-        add(scene_channel, 0, scene.payload(0, 0), 0)
+        scene_channel.log(scene.payload(0, 0), log_time=0)
         counts["/scene"] += 1
     for i, t in enumerate(tick_ns):
         while next_event < n_events and events[next_event][0] <= t:
             e_ns, e_data = events[next_event]
-            add(events_channel, e_ns, e_data, e_ns)
+            events_channel.log(e_data, log_time=e_ns)
             next_event += 1
         if moving:
-            add(scene_channel, t, scene.payload(i, t), t)
+            scene_channel.log(scene.payload(i, t), log_time=t)
         for _, channel, payloads in per_tick:
-            add(channel, t, payloads[i], t)
+            channel.log(payloads[i], log_time=t)
         if i in path_set:
-            add(true_channel, t, true_path.payload(i, t), t)
-            add(odom_channel, t, odom_path.payload(i, t), t)
+            true_channel.log(true_path.payload(i, t), log_time=t)
+            odom_channel.log(odom_path.payload(i, t), log_time=t)
     if moving:
         counts["/scene"] = n
     for topic, _, payloads in per_tick:
         counts[topic] = len(payloads)
     counts["/path/true"] = counts["/path/odometry"] = len(path_ticks)
     for e_ns, e_data in events[next_event:]:
-        add(events_channel, e_ns, e_data, e_ns)
+        events_channel.log(e_data, log_time=e_ns)
     counts["/events"] = n_events
-    add(summary_channel, end_ns, summary, end_ns)
+    summary_channel.log(summary, log_time=end_ns)
     counts["/summary"] = 1
-    writer.finish()
+    writer.close()
     return dict(counts)
 
 
@@ -399,13 +391,17 @@ def _tf_payloads(record: RunRecord, ns: np.ndarray) -> list[bytes]:
 # with "properties" and arrays with typed "items"; values may still be null.
 
 
-def _plot_schema(topic: str, fields: Sequence[tuple[str, str, str]]) -> dict:
-    """The JSON schema of a plot topic (a null value stands for a non-finite number)."""
-    return {
-        "title": topic.strip("/"),
-        "type": "object",
-        "properties": {key: {"type": kind} for key, _, kind in fields},
+def _telemetry_schema(groups: Sequence[str]) -> dict:
+    """The JSON schema of ``/telemetry`` (a null value stands for a non-finite number)."""
+    properties: dict[str, Any] = {
+        group: {
+            "type": "object",
+            "properties": {key: {"type": kind} for key, _, kind in PLOT_FIELDS[group]},
+        }
+        for group in groups
     }
+    properties["mode"] = _mode_schema()
+    return {"title": "telemetry", "type": "object", "properties": properties}
 
 
 def _value_schema(value: Any) -> dict | None:
@@ -464,24 +460,32 @@ def _json_numbers(values: np.ndarray, kind: str) -> list[str]:
     return text
 
 
-def _plot_payloads(data: np.ndarray, fields: Sequence[tuple[str, str, str]]) -> list[bytes]:
-    """One JSON object per tick with the given fields."""
-    template = "{" + ",".join(f'"{key}":%s' for key, _, _ in fields) + "}"
-    columns = [_json_numbers(data[:, _COL[column]], kind) for _, column, kind in fields]
+def _telemetry_payloads(data: np.ndarray, groups: Sequence[str]) -> list[bytes]:
+    """One JSON object per tick: a member per group, then the mode."""
+    template = "{" + "".join(
+        f'"{group}":{{' + ",".join(f'"{key}":%s' for key, _, _ in PLOT_FIELDS[group]) + "},"
+        for group in groups
+    ) + '"mode":%s}'
+    columns = [
+        _json_numbers(data[:, _COL[column]], kind)
+        for group in groups
+        for _, column, kind in PLOT_FIELDS[group]
+    ]
+    columns.append(_mode_texts(data[:, _COL["mode"]]))
     return [(template % row).encode() for row in zip(*columns, strict=True)]
 
 
-def _mode_payloads(modes: np.ndarray) -> list[bytes]:
+def _mode_texts(modes: np.ndarray) -> list[str]:
     names = {code: name for name, code in MODE_CODES.items()}
-    cache: dict[int, bytes] = {}
-    out: list[bytes] = []
+    cache: dict[int, str] = {}
+    out: list[str] = []
     for value in modes.tolist():
         code = int(value) if math.isfinite(value) else -1
-        payload = cache.get(code)
-        if payload is None:
-            payload = json.dumps({"mode": code, "name": names.get(code, "unknown")}).encode()
-            cache[code] = payload
-        out.append(payload)
+        text = cache.get(code)
+        if text is None:
+            text = json.dumps({"mode": code, "name": names.get(code, "unknown")})
+            cache[code] = text
+        out.append(text)
     return out
 
 
