@@ -48,10 +48,10 @@ def loop_and_mcap(path: Path, repeats: int) -> dict:
     return figures
 
 
-def video_against_bare(width: int, height: int, frames: int) -> dict:
+def video_against_bare(width: int, height: int, frames: int, repeats: int) -> dict:
     import mujoco
 
-    from apf_mj.outputs.video import render_video
+    from apf_mj.outputs.video import FrameRenderer, render_video
 
     fps = 20.0
     scenario = load_scenario(ROOT / "scenarios" / "paper_b_env4.toml",
@@ -60,26 +60,39 @@ def video_against_bare(width: int, height: int, frames: int) -> dict:
     record = record_from_run(result)
     model = result.world.model
     data = mujoco.MjData(model)
-    renderer = mujoco.Renderer(model, height, width)
     qpos = result.trace.qpos
-    step = max(1, len(qpos) // frames)
-    start = time.perf_counter()
-    for i in range(0, len(qpos), step):
-        data.qpos[:] = qpos[i]
-        mujoco.mj_kinematics(model, data)
-        renderer.update_scene(data)
-        renderer.render()
-    bare_frames = len(range(0, len(qpos), step))
-    bare_s = time.perf_counter() - start
-    renderer.close()
-    with tempfile.TemporaryDirectory() as tmp:
+    with FrameRenderer(record, width=width, height=height, trails=False, text=False) as probe:
+        rows = probe.frame_rows(fps)
+        camera = probe.camera(0)
+    renderer = mujoco.Renderer(model, height, width)
+
+    def bare() -> float:
+        # the same frames from the video's camera, without the pipeline (overlays, text,
+        # encoding): what the software rasteriser costs for this picture
         start = time.perf_counter()
-        info = render_video(Path(tmp) / "v.mp4", record, width=width, height=height, fps=fps)
-        video_s = time.perf_counter() - start
-    bare_fps = bare_frames / bare_s
-    video_fps = info["frames"] / video_s
-    return {"width": width, "height": height, "bare_fps": bare_fps, "video_fps": video_fps,
-            "video_over_bare": video_fps / bare_fps}
+        for i in rows.tolist():
+            data.qpos[:] = qpos[i]
+            mujoco.mj_kinematics(model, data)
+            mujoco.mj_camlight(model, data)
+            renderer.update_scene(data, camera)
+            renderer.render()
+        return len(rows) / (time.perf_counter() - start)
+
+    def video(tmp: Path) -> float:
+        start = time.perf_counter()
+        info = render_video(tmp / "v.mp4", record, width=width, height=height, fps=fps)
+        return info["frames"] / (time.perf_counter() - start)
+
+    bare_fps: list[float] = []
+    video_fps: list[float] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(max(1, repeats)):  # interleaved: the machine's load drifts
+            bare_fps.append(bare())
+            video_fps.append(video(Path(tmp)))
+    renderer.close()
+    bare_med, video_med = statistics.median(bare_fps), statistics.median(video_fps)
+    return {"width": width, "height": height, "frames": len(rows), "bare_fps": bare_med,
+            "video_fps": video_med, "video_over_bare": video_med / bare_med}
 
 
 def main() -> None:
@@ -117,7 +130,7 @@ def main() -> None:
               f"compiled once per worker: {many['compiled_once_per_worker']}")
     if not args.skip_video:
         print("\n(d) video pipeline against a bare mujoco.Renderer loop")
-        report["video"] = [video_against_bare(640, 360, 200)]
+        report["video"] = [video_against_bare(640, 360, 200, args.repeats)]
         for v in report["video"]:
             print(f"{v['width']}x{v['height']}: bare {v['bare_fps']:.2f} fps, video "
                   f"{v['video_fps']:.2f} fps, ratio {v['video_over_bare']:.2f}")

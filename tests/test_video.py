@@ -79,6 +79,26 @@ def test_chase_camera_follows_the_robot(record, tmp_path):
     assert np.abs(frames[0].astype(int) - top.astype(int)).mean() > 10  # another viewpoint
 
 
+@pytest.mark.parametrize("camera", ["overview", "chase"])
+def test_a_bare_renderer_with_the_frames_camera_draws_the_same_picture(record, camera):
+    """What benchmarks/run_all.py compares the pipeline with: the same view, lights placed."""
+    import mujoco
+
+    row = len(record.trace) // 2
+    with FrameRenderer(record, width=160, height=96, camera=camera, trails=False,
+                       text=False) as frames:
+        expected = frames.render(row).copy()
+        view = frames.camera(row)
+    model = record.world.model
+    data = mujoco.MjData(model)
+    data.qpos[:] = record.trace.qpos[row]
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_camlight(model, data)
+    with mujoco.Renderer(model, 96, 160) as bare:
+        bare.update_scene(data, view)
+        np.testing.assert_array_equal(bare.render(), expected)
+
+
 def test_unknown_camera_fails_before_writing(record, tmp_path):
     with pytest.raises(ValueError, match="camera"):
         render_video(tmp_path / "x.mp4", record, width=W, height=H, fps=2, camera="drone")

@@ -333,6 +333,15 @@ class FrameRenderer:
         """Rows of the trace."""
         return len(self.record.trace)
 
+    def camera(self, row: int) -> mujoco.MjvCamera:
+        """A copy of the camera the frame of trace row ``row`` is seen from."""
+        if self.camera_name == "chase":
+            self._aim_chase(row)
+        cam = mujoco.MjvCamera()
+        for name in ("type", "lookat", "distance", "azimuth", "elevation"):
+            setattr(cam, name, getattr(self._camera, name))
+        return cam
+
     def frame_rows(self, fps: float, speed: float = 1.0) -> np.ndarray:
         """Trace rows of the frames of a video at ``fps``, ``speed`` times real time."""
         return frame_rows(self.record.trace.data[:, _COL["t_s"]], fps, speed)
