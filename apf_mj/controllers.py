@@ -346,6 +346,10 @@ class ApfForceController:
         """
         self._obstacles.set_centres(obstacles_xy)
 
+    def move_obstacle(self, index: int, x_m: float, y_m: float) -> None:
+        """Obstacle ``index`` is now centred at ``(x_m, y_m)``: :meth:`set_obstacles` for one."""
+        self._obstacles.move(index, x_m, y_m)
+
     def step(self, t_s: float, x: float, y: float, heading_rad: float) -> ControlOutput:
         """One control tick at time ``t_s`` (s) from the estimated pose (m, m, rad).
 
@@ -541,6 +545,10 @@ class DistanceVectorController:
         """The obstacles' current centres, shape ``(N, 2)`` m (moving obstacles), every tick."""
         self._obstacles.set_centres(obstacles_xy)
 
+    def move_obstacle(self, index: int, x_m: float, y_m: float) -> None:
+        """Obstacle ``index`` is now centred at ``(x_m, y_m)``: :meth:`set_obstacles` for one."""
+        self._obstacles.move(index, x_m, y_m)
+
     def step(self, t_s: float, x: float, y: float, heading_rad: float) -> ControlOutput:
         """One control tick at time ``t_s`` (s) from the estimated base pose (m, m, rad).
 
@@ -593,6 +601,10 @@ class Controller(Protocol):
 
     def set_obstacles(self, obstacles_xy: ArrayLike) -> None:
         """The obstacles' current centres, shape ``(N, 2)``, metres."""
+        ...
+
+    def move_obstacle(self, index: int, x_m: float, y_m: float) -> None:
+        """One obstacle's new centre, metres (what :meth:`set_obstacles` does for one)."""
         ...
 
     def step(self, t_s: float, x: float, y: float, heading_rad: float) -> ControlOutput:
@@ -697,6 +709,10 @@ class RouteController:
     def set_obstacles(self, obstacles_xy: ArrayLike) -> None:
         """The obstacles' current centres, passed on to the inner controller."""
         self.inner.set_obstacles(obstacles_xy)
+
+    def move_obstacle(self, index: int, x_m: float, y_m: float) -> None:
+        """One obstacle's new centre, passed on to the inner controller."""
+        self.inner.move_obstacle(index, x_m, y_m)
 
     def step(self, t_s: float, x: float, y: float, heading_rad: float) -> ControlOutput:
         """One control tick: switch targets if a waypoint was reached, then the inner step."""

@@ -563,6 +563,18 @@ class _Obstacles:
         self._c[:] = centres
 
 
+    def move(self, index: int, x_m: float, y_m: float) -> None:
+        """Move obstacle ``index`` to ``(x_m, y_m)``: :meth:`set_centres` for one obstacle,
+        in about a microsecond. Raises ``ValueError`` on non-finite values (nothing moves)."""
+        if not (math.isfinite(x_m) and math.isfinite(y_m)):
+            raise ValueError("obstacles: centres must be finite")
+        self._cxs[index] = x_m
+        self._cys[index] = y_m
+        c = self._c
+        c[index, 0] = x_m
+        c[index, 1] = y_m
+
+
 class ObstacleSet(_Obstacles):
     """Obstacles converted once, with the repulsive terms of one field (for use at 50 Hz).
 

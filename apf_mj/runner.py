@@ -49,6 +49,10 @@ class ControllerPolicy:
         """Tell the controller where the obstacles are now (moving obstacles, each tick)."""
         self.controller.set_obstacles(obstacles_xy)
 
+    def move_obstacle(self, index: int, x_m: float, y_m: float) -> None:
+        """Tell the controller where one obstacle is now (cheaper than set_obstacles)."""
+        self.controller.move_obstacle(index, x_m, y_m)
+
     def __call__(self, t_s: float, x_m: float, y_m: float, heading_rad: float) -> PolicyOutput:
         out = self.controller.step(t_s, x_m, y_m, heading_rad)
         v, omega = out.v_mps, out.omega_radps

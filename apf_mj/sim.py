@@ -115,7 +115,12 @@ class PolicyOutput(NamedTuple):
 
 
 class Policy(Protocol):
-    """Turns the odometry estimate into wheel-speed commands; never sees ground truth."""
+    """Turns the odometry estimate into wheel-speed commands; never sees ground truth.
+
+    With moving obstacles, :func:`run_loop` tells the policy where they are every tick: through
+    ``move_obstacle(index, x_m, y_m)`` once per mover when the policy has that method, else
+    through ``set_obstacles(centres)`` with all of them (an ``(N, 2)`` array), if it has that.
+    """
 
     def reset(self) -> None:
         """Forget all state; called before a run."""
@@ -231,7 +236,10 @@ def run_loop(
             raise ValueError(f"obstacle {index} moves but is not a mocap body of the world")
         movers.append((index, mocap, walker))
     obstacles_now = world.obstacle_xy.copy()  # current centres, what the policy is told
-    set_obstacles = getattr(policy, "set_obstacles", None) if movers else None
+    # a policy that can move one obstacle is told of each mover; others get all the centres
+    move_obstacle = getattr(policy, "move_obstacle", None) if movers else None
+    set_obstacles = None if move_obstacle is not None or not movers else getattr(
+        policy, "set_obstacles", None)
     mocap_pos = data.mocap_pos
     # within this gap the physics is stepped one step at a time so no contact goes unseen: the
     # footprint circle holds the robot; robot and obstacle close in by at most this in a tick
@@ -266,6 +274,8 @@ def run_loop(
                     obstacles_now[index, 0] = ox
                     obstacles_now[index, 1] = oy
                     clearance.move(index, ox, oy)
+                    if move_obstacle is not None:
+                        move_obstacle(index, ox, oy)
                 if set_obstacles is not None:
                     set_obstacles(obstacles_now)
             # --- ground truth of this instant ---

@@ -641,6 +641,10 @@ def test_route_passes_moving_obstacles_on_and_rejects_bad_waypoints() -> None:
     route.set_obstacles(np.array([[2.0, 0.3]]))
     out = route.step(0.0, 0.0, 0.0, 0.0)
     assert out.force_y < 0.0  # the moved obstacle acts
+    one = RouteController(make_dv([(5.0, 5.0)], radii=[0.5], goal=(10.0, 0.0)),
+                          [(4.0, 0.0, 0.5)], (10.0, 0.0))
+    one.move_obstacle(0, 2.0, 0.3)
+    assert one.step(0.0, 0.0, 0.0, 0.0) == out  # the same as set_obstacles
     with pytest.raises(ValueError, match="waypoints"):
         RouteController(make_dv(), [(1.0, 2.0)], A_GOAL)  # type: ignore[list-item]
     with pytest.raises(ValueError, match="tolerance"):

@@ -398,6 +398,32 @@ def test_set_centres_moves_the_obstacles_in_place(n: int) -> None:
         assert np.array_equal(moved.centres, after)
 
 
+@pytest.mark.parametrize("n", [3, VECTORISE_MIN_OBSTACLES + 5])
+def test_move_is_set_centres_for_one_obstacle(n: int) -> None:
+    rng = np.random.default_rng(8)
+    before = rng.uniform(-1.0, 1.0, (n, 2))
+    after = before.copy()
+    after[1] = (0.25, -0.4)
+    radii = rng.uniform(0.0, 0.1, n)
+    pts = [tuple(p) for p in rng.uniform(-1.0, 1.0, (40, 2))]
+    for make in (
+        lambda c: ObstacleSet(c, radii, K_REP, SAFE),
+        lambda c: FirasObstacleSet(c, radii, ETA, RHO0),
+    ):
+        moved, fresh = make(before), make(after)
+        moved.move(1, 0.25, -0.4)
+        assert np.array_equal(moved.centres, after)
+        for x, y in pts:
+            if isinstance(moved, ObstacleSet):
+                assert moved.force(x, y, GOAL) == fresh.force(x, y, GOAL)
+                assert moved.vortex(x, y, GOAL) == fresh.vortex(x, y, GOAL)
+            else:
+                assert moved.distance_vector(x, y, GOAL) == fresh.distance_vector(x, y, GOAL)
+        with pytest.raises(ValueError, match="finite"):
+            moved.move(0, math.inf, 0.0)
+        assert np.array_equal(moved.centres, after)
+
+
 def test_set_centres_of_an_empty_set() -> None:
     empty = FirasObstacleSet(np.zeros((0, 2)), None, ETA, RHO0)
     empty.set_centres(np.zeros((0, 2)))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -77,3 +78,41 @@ def test_nan_commands_are_a_stop_not_a_crash(world):
     result = run_loop(world, LoopConfig(duration_s=1.0), Nan())
     assert result.measures["failure"] is None
     assert np.all(result.trace["left_cmd_rpm"] == 0.0)
+
+
+def test_moving_obstacles_reach_a_policy_by_move_obstacle_or_set_obstacles_alike():
+    """run_loop tells a policy of each mover with move_obstacle when it has the method, else all
+    centres with set_obstacles: both give the same run, bit for bit."""
+    from apf_mj.runner import loop_config, make_policy
+    from apf_mj.scenario import load_scenario
+    from apf_mj.scene import WorldCache
+
+    scenario = load_scenario(Path(__file__).resolve().parent.parent / "scenarios"
+                             / "paper_a_person.toml", ["duration_s=12"])
+    world = WorldCache().get(scenario.robot, scenario.obstacles,
+                             (scenario.goal.x_m, scenario.goal.y_m), scenario.goal.tolerance_m)
+
+    class AllCentres:
+        """The policy without move_obstacle."""
+
+        def __init__(self, inner):
+            self.inner = inner
+            self.calls = 0
+
+        def reset(self):
+            self.inner.reset()
+
+        def set_obstacles(self, xy):
+            self.calls += 1
+            self.inner.set_obstacles(xy)
+
+        def __call__(self, *args):
+            return self.inner(*args)
+
+    config = loop_config(scenario)
+    direct = run_loop(world, config, make_policy(scenario, world)).trace
+    wrapped = AllCentres(make_policy(scenario, world))
+    via_all = run_loop(world, config, wrapped).trace
+    assert wrapped.calls == len(via_all)
+    np.testing.assert_array_equal(direct.data, via_all.data)
+    assert np.ptp(direct.mocap_pos[:, 0, :2], axis=0).max() > 1.0  # the person did walk
