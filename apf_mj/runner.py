@@ -16,10 +16,10 @@ from apf_mj.motion import PathWalker
 from apf_mj.outputs.artefacts import ArtefactOptions
 from apf_mj.scenario import Scenario, ScenarioError, load_scenario
 from apf_mj.scene import World, WorldCache
-from apf_mj.sim import MODE_CODES, LoopConfig, PolicyOutput, Trace, run_loop
+from apf_mj.sim import MODE_CODES, LoopConfig, LoopResult, PolicyOutput, Trace, run_loop
 
-__all__ = ["RunResult", "ControllerPolicy", "make_policy", "run_scenario", "run_command",
-           "SUMMARY_KEYS"]
+__all__ = ["RunResult", "ControllerPolicy", "make_policy", "run_scenario", "summarise",
+           "run_command", "SUMMARY_KEYS"]
 
 #: Keys every summary.json has (the contract in docs/architecture.md), in order.
 SUMMARY_KEYS: tuple[str, ...] = (
@@ -154,7 +154,11 @@ def run_scenario(scenario: Scenario, cache: WorldCache | None = None) -> RunResu
                       scenario.goal.tolerance_m)
     check_start(scenario, world)
     policy = make_policy(scenario, world)
-    result = run_loop(world, loop_config(scenario), policy)
+    return summarise(scenario, world, run_loop(world, loop_config(scenario), policy))
+
+
+def summarise(scenario: Scenario, world: World, result: LoopResult) -> RunResult:
+    """The :class:`RunResult` of a finished loop of ``scenario`` (its verdict and summary)."""
     m = result.measures
     tx, ty, _ = m["true_pose"]
     goal_error = math.hypot(scenario.goal.x_m - tx, scenario.goal.y_m - ty)

@@ -43,6 +43,7 @@ __all__ = [
     "Trace",
     "LoopResult",
     "run_loop",
+    "loop_measures",
 ]
 
 TRACE_COLUMNS: tuple[str, ...] = (
@@ -374,13 +375,27 @@ def run_loop(
         mocap_table = np.empty((rows, 0, 3))
     trace = Trace(table, events, qpos_table, mocap_table)
     wall = time.perf_counter() - wall_start
+    measures = loop_measures(world, data, trace, odom.pose, min_clear, monitor, arrived_at,
+                             failure, wall)
+    return LoopResult(trace, measures)
 
-    tx, ty, tyaw = true_pose(data, h)
-    measures = {
+
+def loop_measures(
+    world: World, data: mujoco.MjData, trace: Trace, odometry_pose: tuple[float, float, float],
+    min_clear: float, monitor: ContactMonitor, arrived_at: float | None, failure: dict | None,
+    wall_time_s: float,
+) -> dict:
+    """The measures :func:`run_loop` returns, from a finished run's state (also used by
+    :mod:`apf_mj.batch`, so both report alike)."""
+    tx, ty, tyaw = true_pose(data, world.handles)
+    ox, oy, oheading = odometry_pose
+    rows = len(trace)
+    sim_time = float(data.time)
+    return {
         "true_pose": [tx, ty, tyaw],
-        "odometry_pose": [odom.x_m, odom.y_m, wrap_angle(odom.heading_rad)],
-        "odometry_error_m": math.hypot(odom.x_m - tx, odom.y_m - ty),
-        "heading_error_rad": wrap_angle(odom.heading_rad - tyaw),
+        "odometry_pose": [ox, oy, wrap_angle(oheading)],
+        "odometry_error_m": math.hypot(ox - tx, oy - ty),
+        "heading_error_rad": wrap_angle(oheading - tyaw),
         "path_length_m": path_length_m(trace.data[:, 1:3]),
         "estimated_path_length_m": path_length_m(trace.data[:, 4:6]),
         "min_clearance_m": None if math.isinf(min_clear) else float(min_clear),
@@ -389,13 +404,12 @@ def run_loop(
         "max_wheel_rpm": float(np.max(np.abs(trace.data[:, 11:13]))) if rows else 0.0,
         "arrived": arrived_at is not None,
         "arrival_time_s": arrived_at,
-        "sim_time_s": float(data.time),
-        "wall_time_s": wall,
-        "real_time_factor": float(data.time) / wall if wall > 0 else math.inf,
+        "sim_time_s": sim_time,
+        "wall_time_s": wall_time_s,
+        "real_time_factor": sim_time / wall_time_s if wall_time_s > 0 else math.inf,
         "failure": failure,
-        "mujoco_warnings": int(warning_number.sum()),
+        "mujoco_warnings": int(data.warning.number.sum()),
     }
-    return LoopResult(trace, measures)
 
 
 def _warning_failure(data: mujoco.MjData) -> dict:
