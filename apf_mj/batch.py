@@ -1,0 +1,663 @@
+"""Batched runs: many runs of one world in lock-step, their controllers evaluated as arrays.
+
+:func:`run_batch` runs ``B`` closed loops of the same compiled world together, one control tick
+at a time: the sensors, the odometry (Eq. 9), paper B's field controller with its stall
+detection and vortex escape, the wheel-speed mapping (Eq. 7), the servo quantisation, the
+clearance and the trace rows are numpy expressions over the batch, and each run's physics
+advances with ``mj_step`` on its own ``MjData``. Per run, the result is **bit for bit** what
+:func:`apf_mj.sim.run_loop` gives for the same scenario and seed (tests compare every trace
+array exactly), so a sweep may run either way:
+
+* numpy's elementwise ``+ - * /``, ``sqrt``, ``floor`` and ``rint`` round as Python's floats
+  do; ``sin``, ``cos`` and ``arctan2`` call the same libm as :mod:`math` here, which
+  :func:`numpy_matches_math` checks on the running machine (some numpy builds use their own SIMD
+  versions; the batch is then refused and runs go one by one);
+* ``math.hypot`` and ``math.remainder`` have no bit-equal numpy counterpart
+  (``numpy.hypot`` differs in the last bit for about 0.6 % of arguments), so those are mapped
+  over the batch with the :mod:`math` functions themselves;
+* sums over obstacles are accumulated obstacle by obstacle, in the scalar loop's order, and a
+  term that the scalar loop skips is not added (``numpy.where``, never ``+ 0.0``).
+
+Why this wins: the per-tick Python of one run costs about as much as its four physics steps
+(see the README's performance section); over a batch, each numpy expression costs about a
+microsecond whatever the batch size, so the Python part per run shrinks with ``B`` and the
+physics remains. ``mujoco.rollout`` is not used for the stepping: it starts every call from
+the full physics state without the solver's warm start, so a closed loop rolled out one
+control period per call drifts from ``mj_step``'s results (by 1e-10 m in 10 s here) and would
+break the bit-for-bit guarantee.
+
+What a batch holds (:func:`batch_key` and :func:`batchable`): runs of one world (robot,
+obstacles, goal) with the same physics and control steps, duration, floor friction, start,
+heading source and encoder registers, driven by the ``apf_force`` controller without a route
+or moving obstacles, with fewer than ``VECTORISE_MIN_OBSTACLES`` obstacles. Controller gains,
+sensor noise, bias and seeds may differ run to run. Anything else runs one by one.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+
+import mujoco
+import numpy as np
+
+from apf_mj.controllers import (
+    _ESCAPE_ENDED_EVENTS,
+    _GOAL_EVENTS,
+    _MIN_FORCE,
+    _STALL_EVENTS,
+    ApfForceController,
+)
+from apf_mj.fields import CROSS_EPS_M2, MIN_DISTANCE_M, VECTORISE_MIN_OBSTACLES
+from apf_mj.metrics import ContactMonitor
+from apf_mj.runner import (
+    ControllerPolicy,
+    RunResult,
+    check_start,
+    loop_config,
+    make_policy,
+    summarise,
+)
+from apf_mj.scenario import Scenario
+from apf_mj.scene import World, WorldCache, configure, set_start_pose
+from apf_mj.sensors import COUNTS_PER_REV
+from apf_mj.sim import (
+    _WARNING_CHECK_TICKS,
+    MODE_CODES,
+    TRACE_COLUMNS,
+    LoopConfig,
+    LoopResult,
+    Trace,
+    _warning_failure,
+    loop_measures,
+)
+
+__all__ = ["batch_key", "batchable", "numpy_matches_math", "run_batch", "run_scenarios"]
+
+_DRIVE = MODE_CODES["drive"]
+_ESCAPE = MODE_CODES["escape"]
+_ARRIVED = MODE_CODES["arrived"]
+_TAU = 2.0 * math.pi
+_NOISE_BLOCK = 4096  # as apf_mj.sensors.Gyro draws its noise
+_CLEARANCE_VECTOR_FROM = 24  # apf_mj.metrics.ClearanceMeter's switch to numpy
+
+
+@lru_cache(maxsize=1)
+def numpy_matches_math() -> bool:
+    """True when numpy's ``sin``, ``cos``, ``arctan2``, ``floor`` and ``rint`` give the bits of
+    :mod:`math` / ``round`` on this machine (checked once, on 20 000 arguments)."""
+    rng = np.random.default_rng(12345)
+    x = np.concatenate([rng.uniform(-10.0, 10.0, 10000), rng.normal(0.0, 1e-3, 5000),
+                        rng.uniform(-1e4, 1e4, 5000)])
+    y = np.roll(x, 7)
+    xs, ys = x.tolist(), y.tolist()
+    checks = (
+        (np.sin(x), [math.sin(v) for v in xs]),
+        (np.cos(x), [math.cos(v) for v in xs]),
+        (np.arctan2(y, x), [math.atan2(a, b) for a, b in zip(ys, xs, strict=True)]),
+        (np.floor(x * 651.0), [float(math.floor(v * 651.0)) for v in xs]),
+        (np.rint(x * 3.5), [float(round(v * 3.5)) for v in xs]),
+    )
+    return all(np.array_equal(a, np.array(b)) for a, b in checks)
+
+
+def _hypot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``math.hypot`` over arrays, bit for bit."""
+    return np.fromiter(map(math.hypot, a.tolist(), b.tolist()), float, len(a))
+
+
+def _remainder_tau(a: np.ndarray) -> np.ndarray:
+    """``math.remainder(a, 2 pi)`` over an array, bit for bit."""
+    return np.fromiter(map(math.remainder, a.tolist(), [_TAU] * len(a)), float, len(a))
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    """:func:`apf_mj.metrics.wrap_angle` over an array."""
+    w = _remainder_tau(a)
+    return np.where(w == -math.pi, math.pi, w)
+
+
+# --------------------------------------------------------------------------------------------
+# what may share a batch
+
+
+def batchable(scenario: Scenario, world: World) -> bool:
+    """True when ``scenario`` can run in a batch (module notes)."""
+    return (
+        scenario.controller.kind == "apf_force"
+        and not scenario.route
+        and not any(o.moving for o in scenario.obstacles)
+        and len(scenario.obstacles) < min(VECTORISE_MIN_OBSTACLES, _CLEARANCE_VECTOR_FROM)
+        and world.model.nmocap == 0
+        and numpy_matches_math()
+    )
+
+
+def batch_key(scenario: Scenario) -> tuple:
+    """Runs with equal keys may share a batch: world, steps, duration, floor, start, sensors'
+    registers and heading source (what the batch holds the same for every run)."""
+    s = scenario
+    return (
+        s.robot,
+        tuple((o.x_m, o.y_m, o.radius_m, o.height_m) for o in s.obstacles),
+        (s.goal.x_m, s.goal.y_m, s.goal.tolerance_m),
+        s.sim.physics_dt_s, s.sim.ctrl_dt_s, s.sim.stuck_timeout_s, s.duration_s,
+        s.floor.friction,
+        (s.start.x_m, s.start.y_m, s.start.heading_rad),
+        s.sensors.heading_source, s.sensors.encoder_bits,
+    )
+
+
+def _same_loop(configs: Sequence[LoopConfig]) -> None:
+    first = configs[0]
+    for c in configs[1:]:
+        for name in ("duration_s", "physics_dt_s", "ctrl_dt_s", "friction", "heading_source",
+                     "encoder_bits", "encoder_offset_counts", "start", "goal_xy", "settle_s",
+                     "stuck_timeout_s"):
+            if getattr(c, name) != getattr(first, name):
+                raise ValueError(f"a batch holds runs with the same {name}")
+        if c.moving:
+            raise ValueError("a batch holds no moving obstacles")
+
+
+# --------------------------------------------------------------------------------------------
+# the controllers as arrays
+
+
+@dataclass
+class _Controllers:
+    """Paper B's controllers of a batch (:class:`ApfForceController`), as arrays."""
+
+    k_att: np.ndarray
+    k_rep: np.ndarray
+    safe: np.ndarray
+    inv_safe: np.ndarray
+    max_speed: np.ndarray
+    speed_gain: np.ndarray
+    heading_gain: np.ndarray
+    max_yaw: np.ndarray
+    stall_progress: np.ndarray
+    escape_progress: np.ndarray
+    escape_timeout: np.ndarray
+    stall_to_progress: np.ndarray
+    history_len: np.ndarray
+    stop_radius: np.ndarray
+    gx: float
+    gy: float
+    cxs: list[float]
+    cys: list[float]
+    ros: list[float]
+    # state
+    mode: np.ndarray
+    history: np.ndarray
+    head: np.ndarray
+    count: np.ndarray
+    escape_t0: np.ndarray
+    escape_dg0: np.ndarray
+
+    @classmethod
+    def of(cls, controllers: Sequence[ApfForceController]) -> _Controllers:
+        first = controllers[0]
+        for c in controllers:
+            if (c._gx, c._gy) != (first._gx, first._gy) or (
+                c._obstacles._cxs, c._obstacles._cys, c._obstacles._ros
+            ) != (first._obstacles._cxs, first._obstacles._cys, first._obstacles._ros):
+                raise ValueError("a batch's controllers share the goal and the obstacles")
+
+        def arr(get) -> np.ndarray:
+            return np.array([float(get(c)) for c in controllers])
+
+        lengths = np.array([c._history_len for c in controllers], dtype=np.int64)
+        b = len(controllers)
+        return cls(
+            k_att=arr(lambda c: c._k_att),
+            k_rep=arr(lambda c: c._obstacles.k_rep),
+            safe=arr(lambda c: c._obstacles.safe_distance_m),
+            inv_safe=arr(lambda c: 1.0 / c._obstacles.safe_distance_m),
+            max_speed=arr(lambda c: c._max_speed),
+            speed_gain=arr(lambda c: c._speed_gain),
+            heading_gain=arr(lambda c: c._heading_gain),
+            max_yaw=arr(lambda c: c._max_yaw),
+            stall_progress=arr(lambda c: c._stall_progress),
+            escape_progress=arr(lambda c: c._escape_progress),
+            escape_timeout=arr(lambda c: c._escape_timeout),
+            stall_to_progress=arr(lambda c: c._stall_speed_to_progress),
+            history_len=lengths,
+            stop_radius=arr(lambda c: c._active_stop_radius),
+            gx=first._gx,
+            gy=first._gy,
+            cxs=list(first._obstacles._cxs),
+            cys=list(first._obstacles._cys),
+            ros=list(first._obstacles._ros),
+            mode=np.full(b, _DRIVE, dtype=np.int64),
+            history=np.zeros((b, int(lengths.max()))),
+            head=np.zeros(b, dtype=np.int64),
+            count=np.zeros(b, dtype=np.int64),
+            escape_t0=np.zeros(b),
+            escape_dg0=np.zeros(b),
+        )
+
+    def _fields(self, x: np.ndarray, y: np.ndarray, escape: np.ndarray):
+        """Repulsion, plus the vortex where ``escape`` (ApfForceController.step's sums)."""
+        b = len(x)
+        rx, ry = np.zeros(b), np.zeros(b)
+        vx, vy = np.zeros(b), np.zeros(b)
+        any_escape = bool(escape.any())
+        gx, gy = self.gx, self.gy
+        for cx, cy, ro in zip(self.cxs, self.cys, self.ros, strict=True):
+            dx = x - cx
+            dy = y - cy
+            d = _hypot(dx, dy)
+            dist = d - ro
+            inside = ~(dist > self.safe)
+            if not inside.any():
+                continue
+            dist = np.where(dist < MIN_DISTANCE_M, MIN_DISTANCE_M, dist)
+            inv = 1.0 / dist
+            mag = self.k_rep * (inv - self.inv_safe) * inv * inv
+            pos = d > 0.0
+            # the direction used exactly at a centre: away from the goal, else +x
+            ex, ey = cx - gx, cy - gy
+            e = math.hypot(ex, ey)
+            fux, fuy = (ex / e, ey / e) if e > 0.0 else (1.0, 0.0)
+            rx = np.where(inside, rx + np.where(pos, mag * dx / d, mag * fux), rx)
+            ry = np.where(inside, ry + np.where(pos, mag * dy / d, mag * fuy), ry)
+            if any_escape:
+                ux = np.where(pos, dx / d, fux)
+                uy = np.where(pos, dy / d, fuy)
+                right = (gx - cx) * dy - (gy - cy) * dx <= -CROSS_EPS_M2
+                on = inside & escape
+                vx = np.where(on, np.where(right, vx - mag * uy, vx + mag * uy), vx)
+                vy = np.where(on, np.where(right, vy + mag * ux, vy - mag * ux), vy)
+        return rx, ry, vx, vy
+
+    def step(self, t_s: float, x: np.ndarray, y: np.ndarray, heading: np.ndarray,
+             active: np.ndarray):
+        """:meth:`ApfForceController.step` over the batch; returns v, omega, mode, fx, fy and
+        the runs whose stall, escape end and arrival events fire (boolean masks)."""
+        b = len(x)
+        rows = np.arange(b)
+        dgx = self.gx - x
+        dgy = self.gy - y
+        dg = _hypot(dgx, dgy)
+        k_att = self.k_att
+        mode = self.mode
+        arrived = ((mode == _ARRIVED) | (dg < self.stop_radius)) & active
+        goal_event = arrived & (mode != _ARRIVED)
+        drive = (mode == _DRIVE) & ~arrived & active
+        escaping = (mode == _ESCAPE) & ~arrived & active
+
+        # stall detection (drive): the ring buffer of goal distances
+        stall = np.zeros(b, dtype=bool)
+        if drive.any():
+            n = self.history_len
+            head = self.head
+            self.history[rows[drive], head[drive]] = dg[drive]
+            head = np.where(drive, head + 1, head)
+            head = np.where(head == n, 0, head)
+            self.head = head
+            self.count = np.where(drive, self.count + 1, self.count)
+            full = drive & (self.count >= n)
+            if full.any():
+                progress = self.history[rows, head] - dg
+                v_att = self.speed_gain * k_att * dg
+                v_att = np.where(v_att > self.max_speed, self.max_speed, v_att)
+                expected = self.stall_to_progress * v_att
+                threshold = np.where(self.stall_progress < expected, self.stall_progress,
+                                     expected)
+                stall = full & (progress < threshold)
+                if stall.any():
+                    self.escape_t0 = np.where(stall, t_s, self.escape_t0)
+                    self.escape_dg0 = np.where(stall, dg, self.escape_dg0)
+        # the end of an escape (escape): progress made, or the timeout
+        ended = escaping & (
+            (dg <= self.escape_dg0 - self.escape_progress)
+            | (t_s - self.escape_t0 >= self.escape_timeout)
+        )
+        if ended.any():
+            self.history[ended, 0] = dg[ended]
+            self.head = np.where(ended, 1 % self.history_len, self.head)
+            self.count = np.where(ended, 1, self.count)
+        mode = np.where(stall, _ESCAPE, mode)
+        mode = np.where(ended, _DRIVE, mode)
+        mode = np.where(arrived, _ARRIVED, mode)
+        self.mode = np.where(active, mode, self.mode)
+        in_escape = (mode == _ESCAPE) & active
+
+        rx, ry, vx, vy = self._fields(x, y, in_escape)
+        rx = np.where(in_escape, rx + vx, rx)
+        ry = np.where(in_escape, ry + vy, ry)
+        fx = k_att * dgx + rx
+        fy = k_att * dgy + ry
+        f = _hypot(fx, fy)
+        steer = f > _MIN_FORCE
+        e = np.where(steer, _remainder_tau(np.arctan2(fy, fx) - heading), 0.0)
+        e = np.where(steer & (e <= -math.pi), e + _TAU, e)
+        speed = self.speed_gain * f
+        speed = np.where(speed > self.max_speed, self.max_speed, speed)
+        c = np.cos(e)
+        v = np.where(c > 0.0, speed * c, 0.0)
+        omega = self.heading_gain * e
+        omega = np.where(omega > self.max_yaw, self.max_yaw,
+                         np.where(omega < -self.max_yaw, -self.max_yaw, omega))
+        v = np.where(arrived, 0.0, v)
+        omega = np.where(arrived, 0.0, omega)
+        return v, omega, mode, fx, fy, stall, ended, goal_event
+
+
+def _wheels(v: np.ndarray, omega: np.ndarray, r: float, b: float, limit: float):
+    """:class:`ControllerPolicy`'s Eq. 7 with :func:`apf_mj.kinematics.wheel_speeds`'s
+    scaling, over the batch."""
+    bw = b * omega
+    right = (v + bw) / r
+    left = (v - bw) / r
+    over = (np.abs(right) > limit) | (np.abs(left) > limit)
+    if over.any():
+        fastest = np.maximum(np.abs(left), np.abs(right))
+        scale = limit / np.where(over, fastest, 1.0)
+        sl = left * scale
+        sr = right * scale
+        right_faster = np.abs(sr) >= np.abs(sl)
+        sr = np.where(right_faster, np.copysign(limit, sr), sr)
+        sl = np.where(right_faster, sl, np.copysign(limit, sl))
+        left = np.where(over, sl, left)
+        right = np.where(over, sr, right)
+    return left, right
+
+
+def _units(radps: np.ndarray, unit_radps: float, limit_units: int) -> np.ndarray:
+    """:meth:`apf_mj.actuators.VelocityServo.units` over the batch (int64)."""
+    finite = np.isfinite(radps)
+    scaled = np.where(finite, radps, 0.0) / unit_radps
+    units = np.floor(np.abs(scaled) + 0.5).astype(np.int64)
+    units = np.minimum(units, limit_units)
+    units = np.where(scaled < 0.0, -units, units)
+    return np.where(finite, units, 0)
+
+
+# --------------------------------------------------------------------------------------------
+# the loop
+
+
+def run_batch(
+    world: World, configs: Sequence[LoopConfig], policies: Sequence[ControllerPolicy]
+) -> list[LoopResult]:
+    """Run ``len(configs)`` closed loops of ``world`` together (module notes); one
+    :class:`~apf_mj.sim.LoopResult` per run, each as :func:`apf_mj.sim.run_loop` returns it.
+
+    ``policies`` are :class:`~apf_mj.runner.ControllerPolicy` objects around
+    :class:`~apf_mj.controllers.ApfForceController` controllers. A run's ``wall_time_s`` is its
+    share of the batch's wall time (in proportion to its ticks).
+    """
+    if not configs or len(configs) != len(policies):
+        raise ValueError("run_batch: one policy per config, at least one run")
+    _same_loop(configs)
+    for p in policies:
+        if not isinstance(p, ControllerPolicy) or type(p.controller) is not ApfForceController:
+            raise ValueError("run_batch runs ApfForceController policies only")
+    wall_start = time.perf_counter()
+    cfg = configs[0]
+    model = world.model
+    h = world.handles
+    configure(world, cfg.friction, cfg.physics_dt_s)
+    nb = len(configs)
+    datas = [mujoco.MjData(model) for _ in range(nb)]
+    for d in datas:
+        set_start_pose(world, d, *cfg.start)
+    for p in policies:
+        p.reset()
+    ctl = _Controllers.of([p.controller for p in policies])
+    r_m, b_m, limit = policies[0]._r, policies[0]._b, policies[0]._max
+    for p in policies:
+        if (p._r, p._b, p._max) != (r_m, b_m, limit):
+            raise ValueError("a batch's policies share the robot")
+
+    # sensors
+    bits = cfg.encoder_bits
+    off_l, off_r = cfg.encoder_offset_counts
+    half_reg = 1 << (bits - 1)
+    full_reg = 1 << bits
+    per_rad = COUNTS_PER_REV / (2.0 * math.pi)
+    metres_per_count = 2.0 * math.pi * h.wheel_radius_m / COUNTS_PER_REV
+    use_gyro = cfg.heading_source == "gyro"
+    separation = h.wheel_separation_m
+    std = np.array([float(c.gyro_noise_std_radps) for c in configs])
+    bias = np.array([float(c.gyro_bias_radps) for c in configs])
+    noiseless = std == 0.0
+    rngs = [np.random.Generator(np.random.PCG64(c.seed)) for c in configs]
+    noise = np.zeros((nb, _NOISE_BLOCK))
+    noise_index = _NOISE_BLOCK
+
+    def gyro(true_rate: np.ndarray) -> np.ndarray:
+        nonlocal noise, noise_index
+        if noise_index >= _NOISE_BLOCK and not noiseless.all():
+            for i in range(nb):
+                if not noiseless[i]:
+                    noise[i] = rngs[i].normal(0.0, std[i], _NOISE_BLOCK)
+            noise_index = 0
+        tb = true_rate + bias
+        if noiseless.all():
+            return tb
+        out = np.where(noiseless, tb, tb + noise[:, noise_index])
+        noise_index += 1
+        return out
+
+    lq, rq, ld, rd = h.left_qpos, h.right_qpos, h.left_dof, h.right_dof
+    la, ra = h.left_actuator, h.right_actuator
+    qa = h.qpos_adr
+    # MjData's arrays are views of fixed memory: taken once, read every tick
+    qpos_views = [d.qpos for d in datas]
+    qvel_views = [d.qvel for d in datas]
+    ctrl_views = [d.ctrl for d in datas]
+    warning_views = [d.warning.number for d in datas]
+    wheel_dofs = [ld, rd]
+    q0 = np.array(qpos_views)
+    rate0 = gyro(np.array([float(d.sensordata[h.gyro_adr + 2]) for d in datas]))
+
+    def counts(angle: np.ndarray, off: int) -> np.ndarray:
+        return ((np.floor(angle * per_rad).astype(np.int64) + off + half_reg) % full_reg) \
+            - half_reg
+
+    last_l = counts(q0[:, lq], off_l)
+    last_r = counts(q0[:, rq], off_r)
+    ox = np.full(nb, float(cfg.start[0]))
+    oy = np.full(nb, float(cfg.start[1]))
+    oth = np.full(nb, float(cfg.start[2]))
+
+    nsub = cfg.substeps
+    ctrl_dt = nsub * cfg.physics_dt_s
+    dt_phys = cfg.physics_dt_s
+    n_ticks = int(math.floor(cfg.duration_s / ctrl_dt + 1e-9))
+    foot_off = h.footprint_offset_m
+    footprint = float(h.footprint_radius_m)
+    obstacles = list(zip(world.obstacle_xy[:, 0].tolist(), world.obstacle_xy[:, 1].tolist(),
+                         np.asarray(world.obstacle_radius_m, float).tolist(), strict=True))
+    fine_margin = h.max_wheel_radps * h.wheel_radius_m * ctrl_dt + 0.005
+    gx, gy = cfg.goal_xy if cfg.goal_xy is not None else (math.nan, math.nan)
+    unit_radps, unit_rpm = h.servo.unit_radps, h.servo.unit_rpm
+    limit_units = h.servo.limit_units
+    monitors = [ContactMonitor(model, h.robot_geoms, world.obstacle_geoms) for _ in range(nb)]
+
+    active = np.ones(nb, dtype=bool)
+    done = np.zeros(nb, dtype=np.int64)
+    min_clear = np.full(nb, math.inf)
+    arrived_at = np.full(nb, math.nan)
+    still_x = np.full(nb, float(cfg.start[0]))
+    still_y = np.full(nb, float(cfg.start[1]))
+    still_t = np.zeros(nb)
+    yaw_prev = np.zeros(nb)
+    failures: list[dict | None] = [None] * nb
+    events: list[list[tuple[float, str]]] = [[] for _ in range(nb)]
+    tables: list[np.ndarray] = []
+    qpos_tables: list[np.ndarray] = []
+    stuck_after = cfg.stuck_timeout_s
+    stall_texts, ended_texts, goal_texts = _STALL_EVENTS, _ESCAPE_ENDED_EVENTS, _GOAL_EVENTS
+
+    step = mujoco.mj_step
+
+    def end(i: int, failure: dict | None = None) -> None:
+        active[i] = False
+        if failure is not None:
+            failures[i] = failure
+
+    try:
+        with np.errstate(all="ignore"):
+            for row in range(n_ticks + 1):
+                t = row * ctrl_dt
+                q = np.array(qpos_views)
+                x, y, z = q[:, qa], q[:, qa + 1], q[:, qa + 2]
+                off_floor = active & ~((np.abs(z) < 1.0) & np.isfinite(x + y))
+                for i in np.flatnonzero(off_floor).tolist():
+                    end(i, {"code": "left_floor",
+                            "text": "the robot left the floor (or diverged)"})
+                if not active.any():
+                    break
+                qw, qx, qy, qz = q[:, qa + 3], q[:, qa + 4], q[:, qa + 5], q[:, qa + 6]
+                yaw = np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+                cl = counts(q[:, lq], off_l)
+                cr = counts(q[:, rq], off_r)
+                if row:
+                    rate = gyro(_wrap(yaw - yaw_prev) / ctrl_dt)
+                    dd_l = (((cl - last_l + half_reg) % full_reg) - half_reg) * metres_per_count
+                    dd_r = (((cr - last_r + half_reg) % full_reg) - half_reg) * metres_per_count
+                    last_l, last_r = cl, cr
+                    dtheta = rate * ctrl_dt if use_gyro else (dd_r - dd_l) / separation
+                    ds = 0.5 * (dd_r + dd_l)
+                    mid = oth + 0.5 * dtheta
+                    ox = np.where(active, ox + ds * np.cos(mid), ox)
+                    oy = np.where(active, oy + ds * np.sin(mid), oy)
+                    oth = np.where(active, oth + dtheta, oth)
+                else:
+                    rate = rate0
+                yaw_prev = yaw
+                v, omega, mode, fx, fy, stall, ended, goal = ctl.step(t, ox, oy, oth, active)
+                left, right = _wheels(v, omega, r_m, b_m, limit)
+                units_l = _units(left, unit_radps, limit_units)
+                units_r = _units(right, unit_radps, limit_units)
+                ctrl_l = units_l * unit_radps
+                ctrl_r = units_r * unit_radps
+                for i in np.flatnonzero(active & (stall | ended | goal)).tolist():
+                    texts = stall_texts if stall[i] else ended_texts if ended[i] else ()
+                    if goal[i]:
+                        texts = goal_texts
+                    events[i].extend((t, text) for text in texts)
+                if foot_off:
+                    px = x + foot_off * np.cos(yaw)
+                    py = y + foot_off * np.sin(yaw)
+                else:
+                    px, py = x, y
+                clear = np.full(nb, math.inf)
+                for cx, cy, ro in obstacles:
+                    gap = _hypot(px - cx, py - cy) - ro
+                    clear = np.where(gap < clear, gap, clear)
+                clear = clear - footprint
+                min_clear = np.where(active & (clear < min_clear), clear, min_clear)
+                qv = np.array(qvel_views)[:, wheel_dofs]
+                wl, wr = qv[:, 0], qv[:, 1]
+                tables.append(np.array((
+                    np.full(nb, t), x, y, yaw, ox, oy, oth, v, omega,
+                    units_l * unit_rpm, units_r * unit_rpm,
+                    np.rint(wl / unit_radps) * unit_rpm, np.rint(wr / unit_radps) * unit_rpm,
+                    cl, cr, rate, fx, fy, _hypot(gx - x, gy - y), clear, mode,
+                ), dtype=float))
+                qpos_tables.append(q)
+                done = np.where(active, row + 1, done)
+                done_now = active & (mode == _ARRIVED) & np.isnan(arrived_at)
+                arrived_at = np.where(done_now, t, arrived_at)
+                moved = (x - still_x) ** 2 + (y - still_y) ** 2 > 1e-4
+                still_x = np.where(active & moved, x, still_x)
+                still_y = np.where(active & moved, y, still_y)
+                still_t = np.where(active & moved, t, still_t)
+                stuck = active & ~moved & np.isnan(arrived_at) & (t - still_t >= stuck_after)
+                for i in np.flatnonzero(stuck).tolist():
+                    end(i, {"code": "stuck", "text": f"the robot has not moved 1 cm in "
+                            f"{stuck_after:g} s (at {x[i]:.3f}, {y[i]:.3f}), short of its goal"})
+                settled = active & ~np.isnan(arrived_at) & (
+                    ((np.abs(wl) < 0.01) & (np.abs(wr) < 0.01)) | (t - arrived_at >= cfg.settle_s)
+                )
+                for i in np.flatnonzero(settled).tolist():
+                    end(i)
+                if row == n_ticks:
+                    break
+                ctrl_l_list, ctrl_r_list = ctrl_l.tolist(), ctrl_r.tolist()
+                fine = (clear < fine_margin).tolist()
+                check = row % _WARNING_CHECK_TICKS == 0
+                for i in np.flatnonzero(active).tolist():
+                    d = datas[i]
+                    c = ctrl_views[i]
+                    c[la] = ctrl_l_list[i]
+                    c[ra] = ctrl_r_list[i]
+                    if fine[i]:
+                        for k in range(nsub):
+                            step(model, d)
+                            if monitors[i].check(d, t + (k + 1) * dt_phys):
+                                events[i].append((float(d.time), "collision"))
+                    else:
+                        step(model, d, nsub)
+                    if check and warning_views[i].any():
+                        end(i, _warning_failure(d))
+                if not active.any():
+                    break
+    except KeyboardInterrupt:
+        for i in np.flatnonzero(active).tolist():
+            end(i, {"code": "interrupted",
+                    "text": "the run was interrupted (Ctrl-C or SIGTERM)"})
+
+    wall = time.perf_counter() - wall_start
+    # (ticks, columns, runs) -> (runs, ticks, columns)
+    table = (np.stack(tables).transpose(2, 0, 1) if tables
+             else np.zeros((nb, 0, len(TRACE_COLUMNS))))
+    qpos_all = np.stack(qpos_tables, axis=1) if qpos_tables else np.zeros((nb, 0, model.nq))
+    total_rows = max(1, int(done.sum()))
+    results = []
+    for i, d in enumerate(datas):
+        failure = failures[i]
+        if failure is None and d.warning.number.any():
+            failure = _warning_failure(d)
+        rows = int(done[i])
+        trace = Trace(table[i, :rows].copy(), events[i], qpos_all[i, :rows].copy(),
+                      np.empty((rows, 0, 3)))
+        arrival = None if math.isnan(arrived_at[i]) else float(arrived_at[i])
+        measures = loop_measures(world, d, trace, (float(ox[i]), float(oy[i]), float(oth[i])),
+                                 float(min_clear[i]), monitors[i], arrival, failure,
+                                 wall * rows / total_rows)
+        results.append(LoopResult(trace, measures))
+    return results
+
+
+# --------------------------------------------------------------------------------------------
+# scenarios
+
+
+def run_scenarios(
+    scenarios: Sequence[Scenario], cache: WorldCache | None = None, batch_size: int = 32
+) -> list[RunResult]:
+    """Run ``scenarios``, those that may share a batch in batches of at most ``batch_size``,
+    the others one by one; returns their results in order, each the same as
+    :func:`apf_mj.runner.run_scenario` gives."""
+    from apf_mj.runner import run_scenario
+
+    cache = cache if cache is not None else WorldCache()
+    results: list[RunResult | None] = [None] * len(scenarios)
+    groups: dict[tuple, list[int]] = {}
+    for i, s in enumerate(scenarios):
+        world = cache.get(s.robot, s.obstacles, (s.goal.x_m, s.goal.y_m), s.goal.tolerance_m)
+        check_start(s, world)
+        if batch_size > 1 and batchable(s, world):
+            groups.setdefault(batch_key(s), []).append(i)
+        else:
+            results[i] = run_scenario(s, cache)
+    for members in groups.values():
+        for start in range(0, len(members), batch_size):
+            chunk = members[start:start + batch_size]
+            first = scenarios[chunk[0]]
+            world = cache.get(first.robot, first.obstacles, (first.goal.x_m, first.goal.y_m),
+                              first.goal.tolerance_m)
+            configs = [loop_config(scenarios[i]) for i in chunk]
+            policies = [make_policy(scenarios[i], world) for i in chunk]
+            for i, loop in zip(chunk, run_batch(world, configs, policies), strict=True):
+                results[i] = summarise(scenarios[i], world, loop)
+    return [r for r in results if r is not None]

@@ -1,0 +1,106 @@
+"""Batched runs: every run of a batch is bit for bit the run apf_mj.runner.run_scenario gives."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from apf_mj.batch import batch_key, batchable, numpy_matches_math, run_batch, run_scenarios
+from apf_mj.runner import loop_config, make_policy, run_scenario
+from apf_mj.scenario import load_scenario
+from apf_mj.scene import WorldCache
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+ENV1 = SCENARIOS / "paper_b_env1.toml"
+#: Keys of a summary that are timings, not results.
+TIMINGS = ("wall_time_s", "real_time_factor")
+
+
+def _assert_same(single, batched) -> None:
+    assert len(single) == len(batched)
+    for a, b in zip(single, batched, strict=True):
+        assert a.scenario == b.scenario
+        np.testing.assert_array_equal(a.trace.data, b.trace.data)
+        np.testing.assert_array_equal(a.trace.qpos, b.trace.qpos)
+        assert a.trace.events == b.trace.events
+        assert {k: v for k, v in a.summary.items() if k not in TIMINGS} == {
+            k: v for k, v in b.summary.items() if k not in TIMINGS
+        }
+
+
+def _runs(overrides: list[list[str]], base: Path = ENV1) -> list:
+    return [load_scenario(base, o) for o in overrides]
+
+
+def test_numpy_matches_math_here() -> None:
+    assert numpy_matches_math()
+
+
+def test_a_batch_of_whole_paper_b_runs_is_bit_identical_to_single_runs() -> None:
+    """Full runs of environment 1: stalls, escapes, arrival and settling at different ticks,
+    gains, noise, bias and seeds differing run to run."""
+    runs = _runs([
+        ["seed=0"],
+        ["seed=1", "controller.k_att=2.0"],
+        ["seed=2", "controller.k_att=0.5", "controller.stall_window_s=3.0"],
+        ["seed=3", "sensors.gyro_noise_std_radps=0"],
+        ["seed=4", "sensors.gyro_bias_radps=0.01", "controller.max_speed_mps=0.15"],
+    ])
+    cache = WorldCache()
+    single = [run_scenario(s, cache) for s in runs]
+    batched = run_scenarios(runs, cache)
+    _assert_same(single, batched)
+    events = {text for r in batched for _, text in r.trace.events}
+    assert {"stall detected", "escape engaged", "escape ended", "goal reached"} <= events
+    assert len({len(r.trace) for r in batched}) > 1  # the runs ended at different ticks
+    assert sum(r.summary["reached"] for r in batched) >= 3
+
+
+def test_collisions_stuck_runs_and_encoder_heading_in_a_batch() -> None:
+    runs = _runs([
+        ["sensors.heading_source=encoders", "sim.stuck_timeout_s=5", "duration_s=25"],
+        ["sensors.heading_source=encoders", "sim.stuck_timeout_s=5", "duration_s=25",
+         "controller.k_rep=1e-9"],
+        ["sensors.heading_source=encoders", "sim.stuck_timeout_s=5", "duration_s=25",
+         "controller.speed_gain_mps=1e-6"],
+        ["sensors.heading_source=encoders", "sim.stuck_timeout_s=5", "duration_s=25",
+         "sensors.encoder_bits=12", "seed=9"],
+    ])
+    cache = WorldCache()
+    single = [run_scenario(s, cache) for s in runs]
+    batched = run_scenarios(runs, cache)
+    _assert_same(single, batched)
+    assert batched[1].summary["collisions"] >= 1
+    assert batched[2].summary["failure"]["code"] == "stuck"
+
+
+def test_other_runs_go_one_by_one_and_keep_their_order() -> None:
+    person = load_scenario(SCENARIOS / "paper_a_person.toml", ["duration_s=5"])
+    env1 = _runs([["duration_s=5", "seed=1"], ["duration_s=5", "seed=2"]])
+    cache = WorldCache()
+    world = cache.get(person.robot, person.obstacles, (person.goal.x_m, person.goal.y_m),
+                      person.goal.tolerance_m)
+    assert not batchable(person, world)  # a moving person
+    order = [env1[0], person, env1[1]]
+    single = [run_scenario(s, cache) for s in order]
+    _assert_same(single, run_scenarios(order, cache))
+    # batch size 1: everything one by one, the same results
+    _assert_same(single, run_scenarios(order, cache, batch_size=1))
+
+
+def test_batch_key_separates_what_a_batch_holds_equal() -> None:
+    a, b, c = _runs([["seed=1"], ["seed=2", "controller.k_att=3"], ["sim.ctrl_dt_s=0.04"]])
+    assert batch_key(a) == batch_key(b) != batch_key(c)
+
+
+def test_run_batch_refuses_mixed_loops() -> None:
+    a, c = _runs([["seed=1"], ["sim.ctrl_dt_s=0.04"]])
+    cache = WorldCache()
+    world = cache.get(a.robot, a.obstacles, (a.goal.x_m, a.goal.y_m), a.goal.tolerance_m)
+    with pytest.raises(ValueError, match="ctrl_dt_s"):
+        run_batch(world, [loop_config(a), loop_config(c)],
+                  [make_policy(a, world), make_policy(c, world)])
+    with pytest.raises(ValueError, match="one policy per config"):
+        run_batch(world, [loop_config(a)], [])
