@@ -124,14 +124,13 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 # what may share a batch
 
 
-def batchable(scenario: Scenario, world: World) -> bool:
+def batchable(scenario: Scenario) -> bool:
     """True when ``scenario`` can run in a batch (module notes)."""
     return (
         scenario.controller.kind == "apf_force"
         and not scenario.route
         and not any(o.moving for o in scenario.obstacles)
         and len(scenario.obstacles) < min(VECTORISE_MIN_OBSTACLES, _CLEARANCE_VECTOR_FROM)
-        and world.model.nmocap == 0
         and numpy_matches_math()
     )
 
@@ -646,7 +645,7 @@ def run_scenarios(
     for i, s in enumerate(scenarios):
         world = cache.get(s.robot, s.obstacles, (s.goal.x_m, s.goal.y_m), s.goal.tolerance_m)
         check_start(s, world)
-        if batch_size > 1 and batchable(s, world):
+        if batch_size > 1 and batchable(s):
             groups.setdefault(batch_key(s), []).append(i)
         else:
             results[i] = run_scenario(s, cache)

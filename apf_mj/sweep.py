@@ -118,6 +118,11 @@ _PARENT_CHECK_S = 1.0
 #: Error text of a run whose worker process died.
 CRASH_ERROR = "worker crashed"
 
+#: Automatic batching (see :func:`_batches`): at least this many runs per batch ...
+AUTO_BATCH_MIN = 32
+#: ... and at most this many.
+AUTO_BATCH_MAX = 128
+
 ProgressFn = Callable[[int, int, "float | None"], None]
 """``progress(done, total, eta_s)``: runs finished (resumed ones included), all runs, and the
 estimated seconds left (None until a run of this session has finished)."""
@@ -444,6 +449,46 @@ class _Task:
     ``os._exit``, ``"segfault"`` kills it with SIGSEGV."""
 
 
+@dataclass(frozen=True)
+class _Batch:
+    """Runs a worker executes together with :func:`apf_mj.batch.run_scenarios` (one world,
+    one :func:`~apf_mj.batch.batch_key`); each still gets a row of its own."""
+
+    tasks: tuple[_Task, ...]
+
+
+def _batches(tasks: Sequence[_Task], workers: int, batch: int | None) -> list[_Task | _Batch]:
+    """The work units: runs that may share a batch in batches, the others alone.
+
+    ``batch`` is the largest batch (``None``: automatic, 1: no batches). Automatic batching
+    forms batches only where each worker gets at least :data:`AUTO_BATCH_MIN` runs of one
+    batch key, since a small batch is slower than running one by one (see
+    ``benchmarks/bench_batch.py``), and makes them at most :data:`AUTO_BATCH_MAX` runs.
+    """
+    from apf_mj.batch import batch_key, batchable
+
+    if batch is not None and batch <= 1:
+        return list(tasks)
+    groups: dict[tuple, list[_Task]] = {}
+    units: list[_Task | _Batch] = []
+    for task in tasks:
+        if task.fault is None and batchable(task.scenario):
+            groups.setdefault(batch_key(task.scenario), []).append(task)
+        else:
+            units.append(task)
+    for members in groups.values():
+        share = math.ceil(len(members) / max(1, workers))
+        size = min(AUTO_BATCH_MAX, share) if batch is None else batch
+        if size < (AUTO_BATCH_MIN if batch is None else 2):
+            units.extend(members)
+            continue
+        size = min(size, share) if batch is None else size
+        for start in range(0, len(members), size):
+            chunk = tuple(members[start:start + size])
+            units.append(_Batch(chunk) if len(chunk) > 1 else chunk[0])
+    return units
+
+
 def _error_text(exc: BaseException) -> str:
     """The traceback's last line and where the exception was raised."""
     text = traceback.format_exception_only(type(exc), exc)[-1].strip()
@@ -454,7 +499,39 @@ def _error_text(exc: BaseException) -> str:
     return text
 
 
-def _execute(task: _Task, cache: WorldCache, worlds: set[int]) -> dict[str, Any]:
+def _execute(unit: _Task | _Batch, cache: WorldCache, worlds: set[int]) -> list[dict[str, Any]]:
+    """Run one task or batch with the worker's cache; one row per run. Never raises (errors
+    become the row's text; a batch that raises is run again one by one, so that the error is
+    the run's own)."""
+    if isinstance(unit, _Task):
+        return [_execute_one(unit, cache, worlds)]
+    from apf_mj.batch import run_scenarios
+
+    start = time.perf_counter()
+    try:
+        scenarios = [t.scenario for t in unit.tasks]
+        s = scenarios[0]
+        worlds.add(id(cache.get(s.robot, s.obstacles, (s.goal.x_m, s.goal.y_m),
+                                s.goal.tolerance_m)))
+        results = run_scenarios(scenarios, cache, batch_size=len(scenarios))
+    except Exception:  # noqa: BLE001 - attributed run by run below
+        return [_execute_one(t, cache, worlds) for t in unit.tasks]
+    total = time.perf_counter() - start
+    sim = sum(r.summary["sim_time_s"] for r in results) or 1.0
+    return [
+        {
+            "index": t.index,
+            "summary": json_ready(r.summary),
+            "error": None,
+            "wall_time_s": total * r.summary["sim_time_s"] / sim,
+            "worker": {"pid": os.getpid(), "worlds_compiled": len(worlds),
+                       "batch": len(unit.tasks)},
+        }
+        for t, r in zip(unit.tasks, results, strict=True)
+    ]
+
+
+def _execute_one(task: _Task, cache: WorldCache, worlds: set[int]) -> dict[str, Any]:
     """Run one task with the worker's cache; never raises (errors become the row's text)."""
     from apf_mj.runner import run_scenario
 
@@ -516,19 +593,24 @@ class _RayWorker:
         self._cache = WorldCache()
         self._worlds: set[int] = set()
 
-    def run(self, task: _Task) -> dict[str, Any]:
-        """Run one task."""
-        return _execute(task, self._cache, self._worlds)
+    def run(self, unit: _Task | _Batch) -> list[dict[str, Any]]:
+        """Run one task or batch."""
+        return _execute(unit, self._cache, self._worlds)
 
 
-def _crash_row(task: _Task, started: float, detail: str) -> dict[str, Any]:
-    return {
-        "index": task.index,
-        "summary": None,
-        "error": f"{CRASH_ERROR} ({detail})",
-        "wall_time_s": time.perf_counter() - started,
-        "worker": None,
-    }
+def _crash_rows(unit: _Task | _Batch, started: float, detail: str) -> list[dict[str, Any]]:
+    """A crash row for each run of ``unit`` (a batch's runs all died with its worker)."""
+    tasks = unit.tasks if isinstance(unit, _Batch) else (unit,)
+    return [
+        {
+            "index": task.index,
+            "summary": None,
+            "error": f"{CRASH_ERROR} ({detail})",
+            "wall_time_s": time.perf_counter() - started,
+            "worker": None,
+        }
+        for task in tasks
+    ]
 
 
 # --------------------------------------------------------------------------------------------
@@ -559,7 +641,7 @@ def _worker_context(method: str | None) -> multiprocessing.context.BaseContext:
 class _Lane:
     process: multiprocessing.process.BaseProcess
     conn: multiprocessing.connection.Connection
-    task: _Task | None = None
+    task: _Task | _Batch | None = None
     started: float = 0.0
 
 
@@ -594,7 +676,9 @@ class _LocalPool:
             lane.process.join()
         lane.conn.close()
 
-    def run(self, tasks: Iterable[_Task], on_row: Callable[[dict[str, Any]], None]) -> None:
+    def run(
+        self, tasks: Iterable[_Task | _Batch], on_row: Callable[[dict[str, Any]], None]
+    ) -> None:
         """Run ``tasks``, calling ``on_row`` with each finished row in completion order."""
         pending = deque(tasks)
         lanes: list[_Lane] = []
@@ -616,7 +700,9 @@ class _LocalPool:
                         if row is None:  # the worker died with this task
                             lane.process.join(timeout=5)
                             code = lane.process.exitcode
-                            on_row(_crash_row(lane.task, lane.started, f"exit code {code}"))
+                            for crash in _crash_rows(lane.task, lane.started,
+                                                     f"exit code {code}"):
+                                on_row(crash)
                             lane.task = None
                             self._close(lane, kill=True)
                             if not pending:
@@ -624,7 +710,8 @@ class _LocalPool:
                             lane = lanes[i] = self._spawn()
                         else:
                             lane.task = None
-                            on_row(row)
+                            for one in row:
+                                on_row(one)
                         self._assign(lane, pending)
         finally:
             for lane in lanes:
@@ -633,7 +720,7 @@ class _LocalPool:
                 self._close(lane, kill=lane.task is not None)
 
     @staticmethod
-    def _collect(lane: _Lane) -> dict[str, Any] | None:
+    def _collect(lane: _Lane) -> list[dict[str, Any]] | None:
         """The row a ready lane sent, or None if its worker died before sending it."""
         try:
             if lane.conn.poll() or lane.process.is_alive():
@@ -643,7 +730,7 @@ class _LocalPool:
         return None
 
     @staticmethod
-    def _assign(lane: _Lane, pending: deque[_Task]) -> None:
+    def _assign(lane: _Lane, pending: deque[_Task | _Batch]) -> None:
         if pending and lane.task is None:
             task = pending.popleft()
             lane.task = task
@@ -724,7 +811,9 @@ class _RayPool:
             self._ray.shutdown()
             self._owned = False
 
-    def run(self, tasks: Iterable[_Task], on_row: Callable[[dict[str, Any]], None]) -> None:
+    def run(
+        self, tasks: Iterable[_Task | _Batch], on_row: Callable[[dict[str, Any]], None]
+    ) -> None:
         """Run ``tasks``, calling ``on_row`` with each finished row in completion order."""
         ray = self._ray
         from ray.exceptions import RayActorError, RayError
@@ -732,7 +821,7 @@ class _RayPool:
         actor_cls = ray.remote(num_cpus=1, max_restarts=0)(_RayWorker)
         pending = deque(tasks)
         actors = [actor_cls.remote() for _ in range(min(self.workers, len(pending)))]
-        in_flight: dict[Any, tuple[int, _Task, float]] = {}
+        in_flight: dict[Any, tuple[int, _Task | _Batch, float]] = {}
 
         def assign(slot: int) -> None:
             if pending:
@@ -749,15 +838,17 @@ class _RayPool:
                     try:
                         row = ray.get(ref)
                     except RayActorError as err:  # the actor's process died with this run
-                        on_row(_crash_row(task, started, f"Ray {type(err).__name__}"))
+                        for crash in _crash_rows(task, started, f"Ray {type(err).__name__}"):
+                            on_row(crash)
                         ray.kill(actors[slot])
                         actors[slot] = actor_cls.remote()
                     except RayError as err:  # Ray could not run it (the actor lives on)
-                        row = _crash_row(task, started, "")
-                        row["error"] = f"{type(err).__name__}: {str(err).splitlines()[0]}"
-                        on_row(row)
+                        for crash in _crash_rows(task, started, ""):
+                            crash["error"] = f"{type(err).__name__}: {str(err).splitlines()[0]}"
+                            on_row(crash)
                     else:
-                        on_row(row)
+                        for one in row:
+                            on_row(one)
                     assign(slot)
         finally:
             for actor in actors:
@@ -895,6 +986,7 @@ def sweep(
     backend: str = "local",
     ray_address: str | None = None,
     progress: ProgressFn | None = None,
+    batch: int | None = None,
 ) -> Any:
     """Run ``scenario`` for every cell of ``grid`` and every seed; return the rows.
 
@@ -905,6 +997,10 @@ def sweep(
     is resumed. ``workers`` defaults to ``os.cpu_count()`` (on a Ray cluster, its CPUs).
     ``backend`` is ``"local"`` (worker processes) or ``"ray"`` (a local Ray instance, or the
     cluster at ``ray_address``). ``progress(done, total, eta_s)`` is called as runs finish.
+    ``batch`` is the largest number of runs a worker runs together in lock-step
+    (:mod:`apf_mj.batch`, bit-identical results): ``None`` decides (batches of
+    :data:`AUTO_BATCH_MIN` to :data:`AUTO_BATCH_MAX` runs where every worker gets that many
+    batchable runs of one world, else none), ``1`` turns batching off.
 
     Returns a pandas DataFrame when pandas is importable, else a list of dicts, sorted by
     (cell index, seed): one row per run with ``cell_index``, the cell's keys, ``seed``,
@@ -913,7 +1009,8 @@ def sweep(
     :class:`~apf_mj.scenario.ScenarioError` for a grid value the scenario rejects and
     :class:`SweepError` for other invalid input, before any run.
     """
-    rows = _sweep(scenario, grid, seeds, out, workers, backend, ray_address, progress)
+    rows = _sweep(scenario, grid, seeds, out, workers, backend, ray_address, progress,
+                  batch=batch)
     return _as_frame(rows)
 
 
@@ -931,6 +1028,7 @@ def _sweep(
     faults: Mapping[tuple[int, int], str] | None = None,
     start_method: str | None = None,
     stats: dict[str, Any] | None = None,
+    batch: int | None = None,
 ) -> list[dict[str, Any]]:
     """:func:`sweep` returning the list of row dicts (``cell_index``, ``cell``, ``seed``,
     ``summary``, ``error``, ``wall_time_s``, ``worker``).
@@ -951,6 +1049,8 @@ def _sweep(
         isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
     ):
         raise SweepError(f"--workers: expected an integer >= 1, got {workers!r}")
+    if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
+        raise SweepError(f"--batch: expected an integer >= 1, got {batch!r}")
     if backend not in BACKENDS:
         raise SweepError(f"--backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
     if ray_address is not None and backend != "ray":
@@ -1022,7 +1122,7 @@ def _sweep(
                 progress(skipped + done_now, total, elapsed / done_now * left)
 
         try:
-            pool.run(tasks, on_row)
+            pool.run(_batches(tasks, pool.workers, batch), on_row)
         finally:
             if writer is not None:
                 writer.close()
@@ -1360,7 +1460,7 @@ def _seeds_type(text: str) -> list[int]:
         raise argparse.ArgumentTypeError(str(err)) from None
 
 
-def _workers_type(text: str) -> int:
+def _positive_int_type(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
@@ -1405,7 +1505,17 @@ def add_sweep_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     p.add_argument("--out", required=True, help="output folder (resumed if it holds the sweep)")
     p.add_argument(
-        "--workers", type=_workers_type, default=None, help="parallel runs (default: the CPU count)"
+        "--workers", type=_positive_int_type, default=None,
+        help="parallel runs (default: the CPU count)",
+    )
+    p.add_argument(
+        "--batch",
+        type=_positive_int_type,
+        default=None,
+        metavar="N",
+        help="run up to N runs of one world together in each worker, bit-identical to one by "
+        f"one (default: batches of {AUTO_BATCH_MIN}-{AUTO_BATCH_MAX} where each worker gets "
+        "that many, else none; 1: off)",
     )
     p.add_argument(
         "--backend",
@@ -1481,6 +1591,7 @@ def sweep_command(args: argparse.Namespace, echo: Callable[[str], None]) -> int:
             args.ray_address,
             update,
             scenario_path=args.scenario,
+            batch=args.batch,
         )
     except SweepError as err:
         raise UsageError(f"apf-mj sweep: {err}") from None

@@ -80,9 +80,8 @@ def test_other_runs_go_one_by_one_and_keep_their_order() -> None:
     person = load_scenario(SCENARIOS / "paper_a_person.toml", ["duration_s=5"])
     env1 = _runs([["duration_s=5", "seed=1"], ["duration_s=5", "seed=2"]])
     cache = WorldCache()
-    world = cache.get(person.robot, person.obstacles, (person.goal.x_m, person.goal.y_m),
-                      person.goal.tolerance_m)
-    assert not batchable(person, world)  # a moving person
+    assert not batchable(person)  # a moving person
+    assert batchable(env1[0])
     order = [env1[0], person, env1[1]]
     single = [run_scenario(s, cache) for s in order]
     _assert_same(single, run_scenarios(order, cache))

@@ -137,6 +137,8 @@ def test_bad_seeds_are_one_clear_error(text):
         (["--grid", "controller.k_att=1", "--grid", "controller.k_att=2"], "once"),
         (["--seeds", "4-2"], "--seeds"),
         (["--workers", "0"], "--workers"),
+        (["--batch", "0"], "--batch"),
+        (["--batch", "two"], "--batch"),
         (["--backend", "slurm"], "--backend"),
         (["--ray-address", "127.0.0.1:1"], "--ray-address"),
         (["--backend", "ray", "--ray-address", "127.0.0.1:1"], "ray"),
@@ -166,6 +168,8 @@ def test_library_input_errors(base):
         sw.sweep(base, None, seeds=[])
     with pytest.raises(sw.SweepError, match="workers"):
         sw.sweep(base, None, seeds=[0], workers=0)
+    with pytest.raises(sw.SweepError, match="--batch"):
+        sw.sweep(base, None, seeds=[0], batch=0)
     with pytest.raises(sw.SweepError, match="TOML-like"):
         sw.sweep(base, {"controller.k_att": [object()]}, seeds=[0])
 
@@ -250,6 +254,60 @@ def test_one_worker_gives_the_same_rows(local_rows, base):
     rows, _, _ = local_rows
     one = sw._sweep(base, GRID, SEEDS, None, workers=1)
     assert [_physical(r["summary"]) for r in one] == [_physical(r["summary"]) for r in rows]
+
+
+def test_batched_workers_give_the_same_rows(local_rows, base):
+    rows, _, _ = local_rows
+    batched = sw._sweep(base, GRID, SEEDS, None, workers=2, batch=2)
+    assert [_physical(r["summary"]) for r in batched] == [_physical(r["summary"]) for r in rows]
+    assert {r["worker"]["batch"] for r in batched} == {2}
+    assert all(r["wall_time_s"] > 0 for r in batched)
+
+
+def test_ray_batched_actors_give_the_same_rows(local_rows, base):
+    pytest.importorskip("ray", reason="ray is not installed (pip install 'apf-mj[ray]')")
+    rows, _, _ = local_rows
+    batched = sw._sweep(base, GRID, SEEDS, None, workers=2, backend="ray", batch=4)
+    assert [_physical(r["summary"]) for r in batched] == [_physical(r["summary"]) for r in rows]
+    assert {r["worker"]["batch"] for r in batched} == {4}
+
+
+def _tasks(base, n, **changes):
+    import dataclasses
+
+    return [sw._Task(i, dataclasses.replace(base, seed=i, **changes)) for i in range(n)]
+
+
+def test_automatic_batches_only_where_each_worker_gets_enough_runs(base):
+    many = _tasks(base, 2 * sw.AUTO_BATCH_MIN + 6)
+    units = sw._batches(many, 2, None)
+    assert [len(u.tasks) for u in units] == [sw.AUTO_BATCH_MIN + 3] * 2  # one per worker
+    few = _tasks(base, 2 * sw.AUTO_BATCH_MIN - 2)
+    assert all(isinstance(u, sw._Task) for u in sw._batches(few, 2, None))
+    huge = _tasks(base, 3 * sw.AUTO_BATCH_MAX)
+    assert max(len(u.tasks) for u in sw._batches(huge, 1, None)) == sw.AUTO_BATCH_MAX
+    # explicit sizes; 1 is off
+    assert [len(u.tasks) for u in sw._batches(_tasks(base, 10), 2, 4)] == [4, 4, 2]
+    assert all(isinstance(u, sw._Task) for u in sw._batches(_tasks(base, 10), 2, 1))
+
+
+def test_batches_hold_one_world_and_leave_out_what_cannot_batch(base):
+    import dataclasses
+
+    person = load_scenario("scenarios/paper_a_person.toml", ["duration_s=5"])
+    tasks = _tasks(base, 4) + _tasks(base, 4, duration_s=9.0)
+    tasks += [sw._Task(8, person), sw._Task(9, base, "raise")]
+    tasks = [dataclasses.replace(t, index=i) for i, t in enumerate(tasks)]
+    units = sw._batches(tasks, 1, 8)
+    batches = [u for u in units if isinstance(u, sw._Batch)]
+    assert sorted(len(b.tasks) for b in batches) == [4, 4]
+    for b in batches:
+        assert len({t.scenario.duration_s for t in b.tasks}) == 1
+    singles = {u.index for u in units if isinstance(u, sw._Task)}
+    assert singles == {8, 9}  # the moving person and the run with a fault hook
+    crash = sw._crash_rows(batches[0], 0.0, "exit code 9")
+    assert [r["index"] for r in crash] == [t.index for t in batches[0].tasks]
+    assert all(r["error"].startswith(sw.CRASH_ERROR) for r in crash)
 
 
 # --- resume ----------------------------------------------------------------------------------
@@ -465,7 +523,8 @@ def test_sweep_parser_defaults():
     args = parser.parse_args(["sweep", ENV1, "--out", "x"])
     assert isinstance(args, argparse.Namespace)
     assert args.seeds == list(range(10)) and args.grid == [] and args.workers is None
-    assert args.backend == "local" and args.ray_address is None
+    assert args.backend == "local" and args.ray_address is None and args.batch is None
+    assert parser.parse_args(["sweep", ENV1, "--out", "x", "--batch", "16"]).batch == 16
 
 
 def test_cli_wiring_when_the_lead_has_added_it(tmp_path):
