@@ -128,6 +128,15 @@ def main() -> None:
         print(f"1 worker {one['runs_per_s']:.2f} runs/s, {n} workers {many['runs_per_s']:.2f} "
               f"runs/s: x{report['sweep']['speedup']:.2f} (target >= {0.9 * n:.1f}); world "
               f"compiled once per worker: {many['compiled_once_per_worker']}")
+        print(f"\n(c) batched sweeps: 256 runs of paper B env 1 (duration_s = 20), {n} workers")
+        seeds = range(64)
+        single = bench_sweep.measure(base, grid, seeds, n, "local", batch=1)
+        batched = bench_sweep.measure(base, grid, seeds, n, "local", batch=None)
+        report["sweep_batched"] = {"one_by_one": single, "batched": batched,
+                                   "speedup": batched["runs_per_s"] / single["runs_per_s"]}
+        print(f"one by one {single['runs_per_s']:.2f} runs/s, batched (automatic, batches of "
+              f"{batched['largest_batch']}) {batched['runs_per_s']:.2f} runs/s: "
+              f"x{report['sweep_batched']['speedup']:.2f}")
     if not args.skip_video:
         print("\n(d) video pipeline against a bare mujoco.Renderer loop")
         report["video"] = [video_against_bare(640, 360, 200, args.repeats)]
