@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--counts", default="0,16,64,256,1000")
+    parser.add_argument("--counts", default="0,16,64,256,996")  # env 4 has 4, at most 1000
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     base = load_scenario(ROOT / "scenarios" / "paper_b_env4.toml", ["duration_s=30"])
