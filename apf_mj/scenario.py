@@ -95,6 +95,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import difflib
+import functools
 import json
 import math
 import os
@@ -104,6 +105,7 @@ import types
 from collections.abc import Mapping, Sequence
 from dataclasses import MISSING, dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any, Union, get_args, get_origin, get_type_hints
 
 if sys.version_info >= (3, 11):
@@ -838,6 +840,12 @@ def _check_keys(raw: Mapping[Any, Any], accepted: Sequence[str], path: _PathT, s
         )
 
 
+@functools.cache
+def _hints(cls: type) -> Mapping[str, Any]:
+    """The resolved type hints of a schema dataclass (fixed classes: resolved once, read-only)."""
+    return MappingProxyType(get_type_hints(cls))
+
+
 def _parse_table(
     cls: type, raw: Any, path: _PathT, source: str, extra_keys: Sequence[str] = ()
 ) -> Any:
@@ -845,7 +853,7 @@ def _parse_table(
     if not isinstance(raw, Mapping):
         what = "a table of scenario keys" if not path else "a table"
         raise ScenarioError(source, _fmt_path(path), what, _got(raw))
-    hints = get_type_hints(cls)
+    hints = _hints(cls)
     specs = _toml_fields(cls)
     _check_keys(raw, [*extra_keys, *(f.name for f, _ in specs)], path, source)
     values: dict[str, Any] = {}
@@ -942,7 +950,7 @@ def _parse_controller(raw: Any, path: _PathT, source: str) -> ControllerConfig:
             "one of " + ", ".join(repr(k) for k in CONTROLLER_KINDS),
             _got(kind),
         )
-    hints = get_type_hints(ControllerConfig)
+    hints = _hints(ControllerConfig)
     params_cls = hints[kind]
     rest = {k: v for k, v in raw.items() if k != "kind"}
     own = {f.name for f, _ in _toml_fields(params_cls)}
@@ -1252,7 +1260,7 @@ def _default_text(f: dataclasses.Field[Any]) -> str:
 
 
 def _describe(cls: type, prefix: str, note: str, rows: list[tuple[str, str, str]]) -> None:
-    hints = get_type_hints(cls)
+    hints = _hints(cls)
     for f, spec in _toml_fields(cls):
         key = f"{prefix}.{f.name}" if prefix else f.name
         hint, _ = _unwrap_optional(hints[f.name])
@@ -1270,7 +1278,7 @@ def _describe(cls: type, prefix: str, note: str, rows: list[tuple[str, str, str]
 
 
 def _describe_controller(prefix: str, rows: list[tuple[str, str, str]]) -> None:
-    hints = get_type_hints(ControllerConfig)
+    hints = _hints(ControllerConfig)
     kind_field = {f.name: (f, spec) for f, spec in _toml_fields(ControllerConfig)}["kind"]
     kinds_text = ", ".join(repr(k) for k in CONTROLLER_KINDS)
     rows.append(
