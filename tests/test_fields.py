@@ -365,8 +365,19 @@ def test_module_exports() -> None:
 # --- moving obstacles -------------------------------------------------------------------------
 
 
+def _assert_same_fields(moved, fresh, pts) -> None:
+    """Moved obstacles act exactly as obstacles built where they now are."""
+    for x, y in pts:
+        if isinstance(moved, ObstacleSet):
+            assert moved.force(x, y, GOAL) == fresh.force(x, y, GOAL)
+            assert moved.vortex(x, y, GOAL) == fresh.vortex(x, y, GOAL)
+        else:
+            assert moved.distance_vector(x, y, GOAL) == fresh.distance_vector(x, y, GOAL)
+        assert moved.potential(x, y) == fresh.potential(x, y)
+
+
 @pytest.mark.parametrize("n", [3, VECTORISE_MIN_OBSTACLES + 5])
-def test_set_centres_moves_the_obstacles_in_place(n: int) -> None:
+def test_set_centres_and_move_move_the_obstacles_in_place(n: int) -> None:
     rng = np.random.default_rng(7)
     before = rng.uniform(-1.0, 1.0, (n, 2))
     after = before + rng.uniform(-0.3, 0.3, (n, 2))
@@ -381,13 +392,7 @@ def test_set_centres_moves_the_obstacles_in_place(n: int) -> None:
         moved.set_centres(after)
         assert moved._cx is cx
         assert np.array_equal(moved.centres, after)
-        for x, y in pts:
-            if isinstance(moved, ObstacleSet):
-                assert moved.force(x, y, GOAL) == fresh.force(x, y, GOAL)
-                assert moved.vortex(x, y, GOAL) == fresh.vortex(x, y, GOAL)
-            else:
-                assert moved.distance_vector(x, y, GOAL) == fresh.distance_vector(x, y, GOAL)
-            assert moved.potential(x, y) == fresh.potential(x, y)
+        _assert_same_fields(moved, fresh, pts)
         # a wrong shape or a NaN is rejected and leaves the obstacles where they were
         with pytest.raises(ValueError, match="shape"):
             moved.set_centres(after[:-1])
@@ -396,32 +401,15 @@ def test_set_centres_moves_the_obstacles_in_place(n: int) -> None:
         with pytest.raises(ValueError, match="finite"):
             moved.set_centres(bad)
         assert np.array_equal(moved.centres, after)
-
-
-@pytest.mark.parametrize("n", [3, VECTORISE_MIN_OBSTACLES + 5])
-def test_move_is_set_centres_for_one_obstacle(n: int) -> None:
-    rng = np.random.default_rng(8)
-    before = rng.uniform(-1.0, 1.0, (n, 2))
-    after = before.copy()
-    after[1] = (0.25, -0.4)
-    radii = rng.uniform(0.0, 0.1, n)
-    pts = [tuple(p) for p in rng.uniform(-1.0, 1.0, (40, 2))]
-    for make in (
-        lambda c: ObstacleSet(c, radii, K_REP, SAFE),
-        lambda c: FirasObstacleSet(c, radii, ETA, RHO0),
-    ):
-        moved, fresh = make(before), make(after)
-        moved.move(1, 0.25, -0.4)
-        assert np.array_equal(moved.centres, after)
-        for x, y in pts:
-            if isinstance(moved, ObstacleSet):
-                assert moved.force(x, y, GOAL) == fresh.force(x, y, GOAL)
-                assert moved.vortex(x, y, GOAL) == fresh.vortex(x, y, GOAL)
-            else:
-                assert moved.distance_vector(x, y, GOAL) == fresh.distance_vector(x, y, GOAL)
+        # move() one obstacle at a time ends where set_centres does
+        stepwise = make(before)
+        for i, (x, y) in enumerate(after.tolist()):
+            stepwise.move(i, x, y)
+        assert np.array_equal(stepwise.centres, after)
+        _assert_same_fields(stepwise, fresh, pts)
         with pytest.raises(ValueError, match="finite"):
-            moved.move(0, math.inf, 0.0)
-        assert np.array_equal(moved.centres, after)
+            stepwise.move(0, math.inf, 0.0)
+        assert np.array_equal(stepwise.centres, after)
 
 
 def test_set_centres_of_an_empty_set() -> None:
