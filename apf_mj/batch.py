@@ -43,6 +43,7 @@ from functools import lru_cache
 
 import mujoco
 import numpy as np
+from numpy.random import PCG64, Generator
 
 from apf_mj.controllers import (
     _ESCAPE_ENDED_EVENTS,
@@ -426,7 +427,7 @@ def run_batch(
     std = np.array([float(c.gyro_noise_std_radps) for c in configs])
     bias = np.array([float(c.gyro_bias_radps) for c in configs])
     noiseless = std == 0.0
-    rngs = [np.random.Generator(np.random.PCG64(c.seed)) for c in configs]
+    rngs = [Generator(PCG64(c.seed)) for c in configs]
     noise = np.zeros((nb, _NOISE_BLOCK))
     noise_index = _NOISE_BLOCK
 

@@ -20,6 +20,7 @@ from typing import NamedTuple, Protocol
 
 import mujoco
 import numpy as np
+from numpy.random import PCG64, Generator  # imported here, not during the first run
 
 from apf_mj.metrics import (
     ClearanceMeter,
@@ -202,7 +203,7 @@ def run_loop(
     set_start_pose(world, data, *config.start)
     policy.reset()
 
-    rng = np.random.Generator(np.random.PCG64(config.seed))
+    rng = Generator(PCG64(config.seed))
     gyro = Gyro(config.gyro_noise_std_radps, config.gyro_bias_radps, rng)
     bits = config.encoder_bits
     off_l, off_r = config.encoder_offset_counts
