@@ -7,6 +7,7 @@ The main entry points::
     result = run_scenario(load_scenario("scenarios/paper_b_env1.toml"))
 
     import apf_mj
+    results = apf_mj.run_scenarios([...])   # many at once: batched where they share a world
     rows = apf_mj.sweep("scenarios/paper_b_env1.toml", grid={"controller.k_att": [0.5, 1, 2]},
                         seeds=range(5))   # a pandas DataFrame when pandas is installed
 
@@ -24,11 +25,12 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__", "load_scenario", "run_scenario", "sweep", "drive"]
+__all__ = ["__version__", "load_scenario", "run_scenario", "run_scenarios", "sweep", "drive"]
 
 _LAZY = {
     "load_scenario": ("apf_mj.scenario", "load_scenario"),
     "run_scenario": ("apf_mj.runner", "run_scenario"),
+    "run_scenarios": ("apf_mj.batch", "run_scenarios"),
     "drive": ("apf_mj.drive", "drive"),
 }
 
