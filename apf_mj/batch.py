@@ -76,7 +76,10 @@ from apf_mj.sim import (
     loop_measures,
 )
 
-__all__ = ["batch_key", "batchable", "numpy_matches_math", "run_batch", "run_scenarios"]
+__all__ = [
+    "MAX_BATCH", "MIN_BATCH", "batch_key", "batchable", "numpy_matches_math", "run_batch",
+    "run_scenarios",
+]
 
 _DRIVE = MODE_CODES["drive"]
 _ESCAPE = MODE_CODES["escape"]
@@ -632,12 +635,23 @@ def run_batch(
 # scenarios
 
 
+#: Fewer runs than this in a batch are slower than one by one (``benchmarks/bench_batch.py``:
+#: x0.46 at 4, x1.01 at 16, x1.24 at 32, x1.41 at 64, x1.50 at 128 on two cores).
+MIN_BATCH = 32
+#: Batches larger than this gain little more and hold more trace memory.
+MAX_BATCH = 128
+
+
 def run_scenarios(
-    scenarios: Sequence[Scenario], cache: WorldCache | None = None, batch_size: int = 32
+    scenarios: Sequence[Scenario], cache: WorldCache | None = None,
+    batch_size: int = MAX_BATCH, min_batch: int = MIN_BATCH,
 ) -> list[RunResult]:
-    """Run ``scenarios``, those that may share a batch in batches of at most ``batch_size``,
-    the others one by one; returns their results in order, each the same as
-    :func:`apf_mj.runner.run_scenario` gives."""
+    """Run ``scenarios``; returns their results in order, each the same as
+    :func:`apf_mj.runner.run_scenario` gives.
+
+    Runs that may share a batch (:func:`batchable`, equal :func:`batch_key`) go in batches of
+    at most ``batch_size`` when there are at least ``min_batch`` of them (a smaller batch is
+    slower than one by one); the others run one by one."""
     from apf_mj.runner import run_scenario
 
     cache = cache if cache is not None else WorldCache()
@@ -651,6 +665,10 @@ def run_scenarios(
         else:
             results[i] = run_scenario(s, cache)
     for members in groups.values():
+        if len(members) < max(2, min_batch):
+            for i in members:
+                results[i] = run_scenario(scenarios[i], cache)
+            continue
         for start in range(0, len(members), batch_size):
             chunk = members[start:start + batch_size]
             first = scenarios[chunk[0]]

@@ -119,9 +119,9 @@ _PARENT_CHECK_S = 1.0
 CRASH_ERROR = "worker crashed"
 
 #: Automatic batching (see :func:`_batches`): at least this many runs per batch ...
-AUTO_BATCH_MIN = 32
+AUTO_BATCH_MIN = 32  # apf_mj.batch.MIN_BATCH (not imported here: apf_mj.batch is loaded lazily)
 #: ... and at most this many.
-AUTO_BATCH_MAX = 128
+AUTO_BATCH_MAX = 128  # apf_mj.batch.MAX_BATCH
 
 ProgressFn = Callable[[int, int, "float | None"], None]
 """``progress(done, total, eta_s)``: runs finished (resumed ones included), all runs, and the
@@ -513,7 +513,7 @@ def _execute(unit: _Task | _Batch, cache: WorldCache, worlds: set[int]) -> list[
         s = scenarios[0]
         worlds.add(id(cache.get(s.robot, s.obstacles, (s.goal.x_m, s.goal.y_m),
                                 s.goal.tolerance_m)))
-        results = run_scenarios(scenarios, cache, batch_size=len(scenarios))
+        results = run_scenarios(scenarios, cache, batch_size=len(scenarios), min_batch=2)
     except Exception:  # noqa: BLE001 - attributed run by run below
         return [_execute_one(t, cache, worlds) for t in unit.tasks]
     total = time.perf_counter() - start

@@ -48,7 +48,7 @@ def measure(batch: int, repeats: int, duration_s: float) -> dict:
         one = [run_scenario(s, cache) for s in runs]
         single_s.append(time.perf_counter() - start)
         start = time.perf_counter()
-        many = run_scenarios(runs, cache, batch_size=batch)
+        many = run_scenarios(runs, cache, batch_size=batch, min_batch=2)
         batch_s.append(time.perf_counter() - start)
         identical &= all(
             np.array_equal(a.trace.data, b.trace.data, equal_nan=True)

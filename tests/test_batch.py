@@ -50,7 +50,7 @@ def test_a_batch_of_whole_paper_b_runs_is_bit_identical_to_single_runs() -> None
     ])
     cache = WorldCache()
     single = [run_scenario(s, cache) for s in runs]
-    batched = run_scenarios(runs, cache)
+    batched = run_scenarios(runs, cache, min_batch=2)
     _assert_same(single, batched)
     events = {text for r in batched for _, text in r.trace.events}
     assert {"stall detected", "escape engaged", "escape ended", "goal reached"} <= events
@@ -70,7 +70,7 @@ def test_collisions_stuck_runs_and_encoder_heading_in_a_batch() -> None:
     ])
     cache = WorldCache()
     single = [run_scenario(s, cache) for s in runs]
-    batched = run_scenarios(runs, cache)
+    batched = run_scenarios(runs, cache, min_batch=2)
     _assert_same(single, batched)
     assert batched[1].summary["collisions"] >= 1
     assert batched[2].summary["failure"]["code"] == "stuck"
@@ -84,9 +84,15 @@ def test_other_runs_go_one_by_one_and_keep_their_order() -> None:
     assert batchable(env1[0])
     order = [env1[0], person, env1[1]]
     single = [run_scenario(s, cache) for s in order]
-    _assert_same(single, run_scenarios(order, cache))
+    _assert_same(single, run_scenarios(order, cache, min_batch=2))
     # batch size 1: everything one by one, the same results
     _assert_same(single, run_scenarios(order, cache, batch_size=1))
+
+
+def test_sweep_and_batch_agree_on_the_batch_sizes() -> None:
+    from apf_mj import batch, sweep
+
+    assert (sweep.AUTO_BATCH_MIN, sweep.AUTO_BATCH_MAX) == (batch.MIN_BATCH, batch.MAX_BATCH)
 
 
 def test_batch_key_separates_what_a_batch_holds_equal() -> None:
