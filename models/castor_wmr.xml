@@ -126,8 +126,8 @@
       <!-- rear body (battery, drives, controller): x -0.12 .. 0.50, h 0.04 .. 0.55 -->
       <geom name="chassis" class="structure" type="box" size="0.31 0.42 0.255"
             pos="0.19 0 0.22"/>
-      <geom name="counterweight" class="visual" type="box" size="0.06 0.421 0.2"
-            pos="-0.06 0 0.2" material="counterweight_material"/>
+      <geom name="counterweight" class="visual" type="box" size="0.061 0.421 0.2"
+            pos="-0.061 0 0.2" material="counterweight_material"/>
       <!-- straddle nose carrying the castor: x 0.50 .. 1.10, h 0.12 .. 0.17 -->
       <geom name="nose" class="structure" type="box" size="0.30 0.10 0.025"
             pos="0.80 0 0.07"/>
