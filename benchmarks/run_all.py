@@ -117,12 +117,14 @@ def main() -> None:
 
         import bench_sweep
 
-        print("\n(c) sweep throughput: 16 runs of paper B env 1 (duration_s = 20), local workers")
+        print("\n(c) sweep throughput: 16 whole runs of paper B env 1 (each ends at its goal, "
+              "about 47 s simulated), local workers, one run at a time")
+        full = load_scenario(ROOT / "scenarios" / "paper_b_env1.toml")
         base = load_scenario(ROOT / "scenarios" / "paper_b_env1.toml", ["duration_s=20"])
         grid = {"controller.k_att": [0.5, 1.0, 1.5, 2.0]}
         n = os.cpu_count() or 1
-        one = bench_sweep.measure(base, grid, range(4), 1, "local")
-        many = bench_sweep.measure(base, grid, range(4), n, "local")
+        one = bench_sweep.measure(full, grid, range(4), 1, "local")
+        many = bench_sweep.measure(full, grid, range(4), n, "local")
         report["sweep"] = {"one_worker": one, "n_workers": many, "n": n,
                            "speedup": many["runs_per_s"] / one["runs_per_s"]}
         print(f"1 worker {one['runs_per_s']:.2f} runs/s, {n} workers {many['runs_per_s']:.2f} "
