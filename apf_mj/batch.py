@@ -1,12 +1,13 @@
 """Batched runs: many runs of one world in lock-step, their controllers evaluated as arrays.
 
 :func:`run_batch` runs ``B`` closed loops of the same compiled world together, one control tick
-at a time: the sensors, the odometry (Eq. 9), paper B's field controller with its stall
-detection and vortex escape, the wheel-speed mapping (Eq. 7), the servo quantisation, the
-clearance and the trace rows are numpy expressions over the batch, and each run's physics
-advances with ``mj_step`` on its own ``MjData``. Per run, the result is **bit for bit** what
-:func:`apf_mj.sim.run_loop` gives for the same scenario and seed (tests compare every trace
-array exactly), so a sweep may run either way:
+at a time: the sensors, the odometry (Eq. 9), the controller (paper B's field controller with
+its stall detection and vortex escape, or paper A's distance-vector controller), the wheel-speed
+mapping (Eq. 7), the servo quantisation, the clearance and the trace rows are numpy expressions
+over the batch, and each run's physics advances with ``mj_step`` on its own ``MjData`` (moving
+obstacles placed in it as :func:`apf_mj.sim.run_loop` places them). Per run, the result is
+**bit for bit** what :func:`apf_mj.sim.run_loop` gives for the same scenario and seed (tests
+compare every trace array exactly), so a sweep may run either way:
 
 * numpy's elementwise ``+ - * /``, ``sqrt``, ``floor`` and ``rint`` round as Python's floats
   do; ``sin``, ``cos`` and ``arctan2`` call the same libm as :mod:`math` here, which
@@ -27,10 +28,11 @@ control period per call drifts from ``mj_step``'s results (by 1e-10 m in 10 s he
 break the bit-for-bit guarantee.
 
 What a batch holds (:func:`batch_key` and :func:`batchable`): runs of one world (robot,
-obstacles, goal) with the same physics and control steps, duration, floor friction, start,
-heading source and encoder registers, driven by the ``apf_force`` controller without a route
-or moving obstacles, with fewer than ``VECTORISE_MIN_OBSTACLES`` obstacles. Controller gains,
-sensor noise, bias and seeds may differ run to run. Anything else runs one by one.
+obstacles and how they move, goal) with the same physics and control steps, duration, floor
+friction, start, heading source and encoder registers, driven by one controller kind
+(``apf_force`` or ``distance_vector``) without a route, with fewer than 24 obstacles (where the
+scalar clearance switches to numpy). Controller gains, sensor noise, bias and seeds may differ
+run to run. Anything else runs one by one.
 """
 
 from __future__ import annotations
@@ -51,6 +53,7 @@ from apf_mj.controllers import (
     _MIN_FORCE,
     _STALL_EVENTS,
     ApfForceController,
+    DistanceVectorController,
 )
 from apf_mj.fields import CROSS_EPS_M2, MIN_DISTANCE_M, VECTORISE_MIN_OBSTACLES
 from apf_mj.metrics import ContactMonitor
@@ -131,9 +134,8 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 def batchable(scenario: Scenario) -> bool:
     """True when ``scenario`` can run in a batch (module notes)."""
     return (
-        scenario.controller.kind == "apf_force"
+        scenario.controller.kind in ("apf_force", "distance_vector")
         and not scenario.route
-        and not any(o.moving for o in scenario.obstacles)
         and len(scenario.obstacles) < min(VECTORISE_MIN_OBSTACLES, _CLEARANCE_VECTOR_FROM)
         and numpy_matches_math()
     )
@@ -145,13 +147,19 @@ def batch_key(scenario: Scenario) -> tuple:
     s = scenario
     return (
         s.robot,
-        tuple((o.x_m, o.y_m, o.radius_m, o.height_m) for o in s.obstacles),
+        tuple((o.x_m, o.y_m, o.radius_m, o.height_m, o.path, o.speed_mps, o.path_mode,
+               o.start_time_s) for o in s.obstacles),
         (s.goal.x_m, s.goal.y_m, s.goal.tolerance_m),
         s.sim.physics_dt_s, s.sim.ctrl_dt_s, s.sim.stuck_timeout_s, s.duration_s,
         s.floor.friction,
         (s.start.x_m, s.start.y_m, s.start.heading_rad),
         s.sensors.heading_source, s.sensors.encoder_bits,
     )
+
+
+def _walker_key(index: int, walker) -> tuple:
+    return (index, tuple(walker._xs), tuple(walker._ys), walker.speed_mps, walker.mode,
+            walker.start_time_s)
 
 
 def _same_loop(configs: Sequence[LoopConfig]) -> None:
@@ -162,8 +170,8 @@ def _same_loop(configs: Sequence[LoopConfig]) -> None:
                      "stuck_timeout_s"):
             if getattr(c, name) != getattr(first, name):
                 raise ValueError(f"a batch holds runs with the same {name}")
-        if c.moving:
-            raise ValueError("a batch holds no moving obstacles")
+        if [_walker_key(i, w) for i, w in c.moving] != [_walker_key(i, w) for i, w in first.moving]:
+            raise ValueError("a batch holds runs with the same moving obstacles")
 
 
 # --------------------------------------------------------------------------------------------
@@ -243,6 +251,11 @@ class _Controllers:
             escape_dg0=np.zeros(b),
         )
 
+    def move(self, index: int, x_m: float, y_m: float) -> None:
+        """A moving obstacle's new centre (every run sees the same obstacles)."""
+        self.cxs[index] = x_m
+        self.cys[index] = y_m
+
     def _fields(self, x: np.ndarray, y: np.ndarray, escape: np.ndarray):
         """Repulsion, plus the vortex where ``escape`` (ApfForceController.step's sums)."""
         b = len(x)
@@ -280,7 +293,7 @@ class _Controllers:
     def step(self, t_s: float, x: np.ndarray, y: np.ndarray, heading: np.ndarray,
              active: np.ndarray):
         """:meth:`ApfForceController.step` over the batch; returns v, omega, mode, fx, fy and
-        the runs whose stall, escape end and arrival events fire (boolean masks)."""
+        the events as (runs mask, texts) pairs."""
         b = len(x)
         rows = np.arange(b)
         dgx = self.gx - x
@@ -348,7 +361,109 @@ class _Controllers:
                          np.where(omega < -self.max_yaw, -self.max_yaw, omega))
         v = np.where(arrived, 0.0, v)
         omega = np.where(arrived, 0.0, omega)
-        return v, omega, mode, fx, fy, stall, ended, goal_event
+        events = ((stall, _STALL_EVENTS), (ended, _ESCAPE_ENDED_EVENTS), (goal_event, _GOAL_EVENTS))
+        return v, omega, mode, fx, fy, events
+
+
+@dataclass
+class _DistanceVectors:
+    """Paper A's controllers of a batch (:class:`DistanceVectorController`), as arrays."""
+
+    v_max: np.ndarray
+    omega_max: np.ndarray
+    k_r: np.ndarray
+    eta: np.ndarray
+    inv_rho0: np.ndarray
+    rho0: np.ndarray
+    d: np.ndarray
+    stop_radius: np.ndarray
+    gx: float
+    gy: float
+    cxs: list[float]
+    cys: list[float]
+    ros: list[float]
+    mode: np.ndarray
+
+    @classmethod
+    def of(cls, controllers: Sequence[DistanceVectorController]) -> _DistanceVectors:
+        first = controllers[0]
+        for c in controllers:
+            if (c._gx, c._gy) != (first._gx, first._gy) or (
+                c._obstacles._cxs, c._obstacles._cys, c._obstacles._ros
+            ) != (first._obstacles._cxs, first._obstacles._cys, first._obstacles._ros):
+                raise ValueError("a batch's controllers share the goal and the obstacles")
+
+        def arr(get) -> np.ndarray:
+            return np.array([float(get(c)) for c in controllers])
+
+        return cls(
+            v_max=arr(lambda c: c._v_max),
+            omega_max=arr(lambda c: c._omega_max),
+            k_r=arr(lambda c: c._k_r),
+            eta=arr(lambda c: c._obstacles.eta),
+            inv_rho0=arr(lambda c: 1.0 / c._obstacles.influence_m),
+            rho0=arr(lambda c: c._obstacles.influence_m),
+            d=arr(lambda c: c._d),
+            stop_radius=arr(lambda c: c._active_stop_radius),
+            gx=first._gx,
+            gy=first._gy,
+            cxs=list(first._obstacles._cxs),
+            cys=list(first._obstacles._cys),
+            ros=list(first._obstacles._ros),
+            mode=np.full(len(controllers), _DRIVE, dtype=np.int64),
+        )
+
+    def move(self, index: int, x_m: float, y_m: float) -> None:
+        """A moving obstacle's new centre (every run sees the same obstacles)."""
+        self.cxs[index] = x_m
+        self.cys[index] = y_m
+
+    def _distance_vector(self, px: np.ndarray, py: np.ndarray):
+        """:meth:`FirasObstacleSet.distance_vector`'s sums (Eqs. 10-11) over the batch."""
+        sx, sy = np.zeros(len(px)), np.zeros(len(px))
+        gx, gy = self.gx, self.gy
+        for cx, cy, ro in zip(self.cxs, self.cys, self.ros, strict=True):
+            dx = px - cx
+            dy = py - cy
+            c = _hypot(dx, dy)
+            rho = c - ro
+            inside = ~(rho > self.rho0)
+            if not inside.any():
+                continue
+            rho = np.where(rho < MIN_DISTANCE_M, MIN_DISTANCE_M, rho)
+            b = 1.0 / rho - self.inv_rho0
+            u = 0.5 * self.eta * b * b
+            ex, ey = cx - gx, cy - gy
+            e = math.hypot(ex, ey)
+            fux, fuy = (ex / e, ey / e) if e > 0.0 else (1.0, 0.0)
+            pos = c > 0.0
+            sx = np.where(inside, sx + np.where(pos, u * dx / c, u * fux), sx)
+            sy = np.where(inside, sy + np.where(pos, u * dy / c, u * fuy), sy)
+        return sx, sy
+
+    def step(self, t_s: float, x: np.ndarray, y: np.ndarray, heading: np.ndarray,
+             active: np.ndarray):
+        """:meth:`DistanceVectorController.step` over the batch (as :meth:`_Controllers.step`)."""
+        dgx = self.gx - x
+        dgy = self.gy - y
+        dg = _hypot(dgx, dgy)
+        d = self.d
+        px = x + d * np.cos(heading)
+        py = y + d * np.sin(heading)
+        rx, ry = self._distance_vector(px, py)
+        resx = dgx + rx
+        resy = dgy + ry
+        arrived = ((self.mode == _ARRIVED) | (dg < self.stop_radius)) & active
+        goal_event = arrived & (self.mode != _ARRIVED)
+        self.mode = np.where(arrived, _ARRIVED, self.mode)
+        res = _hypot(resx, resy)
+        v = np.where(res > self.k_r, self.v_max, self.v_max * res / self.k_r)
+        omega = np.where(res > _MIN_FORCE,
+                         self.omega_max * np.sin(np.arctan2(resy, resx) - heading), 0.0)
+        v = np.where(arrived, 0.0, v)
+        omega = np.where(arrived, 0.0, omega)
+        mode = np.where(arrived, _ARRIVED, _DRIVE)
+        return v, omega, mode, resx, resy, ((goal_event, _GOAL_EVENTS),)
 
 
 def _wheels(v: np.ndarray, omega: np.ndarray, r: float, b: float, limit: float):
@@ -391,16 +506,21 @@ def run_batch(
     """Run ``len(configs)`` closed loops of ``world`` together (module notes); one
     :class:`~apf_mj.sim.LoopResult` per run, each as :func:`apf_mj.sim.run_loop` returns it.
 
-    ``policies`` are :class:`~apf_mj.runner.ControllerPolicy` objects around
-    :class:`~apf_mj.controllers.ApfForceController` controllers. A run's ``wall_time_s`` is its
-    share of the batch's wall time (in proportion to its ticks).
+    ``policies`` are :class:`~apf_mj.runner.ControllerPolicy` objects around controllers of
+    one kind, :class:`~apf_mj.controllers.ApfForceController` or
+    :class:`~apf_mj.controllers.DistanceVectorController`. A run's ``wall_time_s`` is its share
+    of the batch's wall time (in proportion to its ticks).
     """
     if not configs or len(configs) != len(policies):
         raise ValueError("run_batch: one policy per config, at least one run")
     _same_loop(configs)
+    kind = type(getattr(policies[0], "controller", None))
     for p in policies:
-        if not isinstance(p, ControllerPolicy) or type(p.controller) is not ApfForceController:
-            raise ValueError("run_batch runs ApfForceController policies only")
+        if not isinstance(p, ControllerPolicy) or type(p.controller) is not kind or kind not in (
+            ApfForceController, DistanceVectorController
+        ):
+            raise ValueError("run_batch runs ControllerPolicy objects around ApfForceController "
+                             "or DistanceVectorController controllers, one kind per batch")
     wall_start = time.perf_counter()
     cfg = configs[0]
     model = world.model
@@ -412,7 +532,8 @@ def run_batch(
         set_start_pose(world, d, *cfg.start)
     for p in policies:
         p.reset()
-    ctl = _Controllers.of([p.controller for p in policies])
+    batch_of = _Controllers.of if kind is ApfForceController else _DistanceVectors.of
+    ctl = batch_of([p.controller for p in policies])
     r_m, b_m, limit = policies[0]._r, policies[0]._b, policies[0]._max
     for p in policies:
         if (p._r, p._b, p._max) != (r_m, b_m, limit):
@@ -476,9 +597,21 @@ def run_batch(
     n_ticks = int(math.floor(cfg.duration_s / ctrl_dt + 1e-9))
     foot_off = h.footprint_offset_m
     footprint = float(h.footprint_radius_m)
-    obstacles = list(zip(world.obstacle_xy[:, 0].tolist(), world.obstacle_xy[:, 1].tolist(),
-                         np.asarray(world.obstacle_radius_m, float).tolist(), strict=True))
-    fine_margin = h.max_wheel_radps * h.wheel_radius_m * ctrl_dt + 0.005
+    # the clearance's obstacle centres (moving ones moved every tick) and radii
+    clear_xs = world.obstacle_xy[:, 0].tolist()
+    clear_ys = world.obstacle_xy[:, 1].tolist()
+    clear_rs = np.asarray(world.obstacle_radius_m, float).tolist()
+    movers = []
+    for index, walker in cfg.moving:
+        mocap = world.obstacle_mocap[index]
+        if mocap < 0:
+            raise ValueError(f"obstacle {index} moves but is not a mocap body of the world")
+        movers.append((index, mocap, walker))
+    closing_mps = h.max_wheel_radps * h.wheel_radius_m + max(
+        (w.max_speed_mps for _, _, w in movers), default=0.0)
+    fine_margin = closing_mps * ctrl_dt + 0.005
+    mocap_views = [d.mocap_pos for d in datas]
+    mocap_tables: list[np.ndarray] = []
     gx, gy = cfg.goal_xy if cfg.goal_xy is not None else (math.nan, math.nan)
     unit_radps, unit_rpm = h.servo.unit_radps, h.servo.unit_rpm
     limit_units = h.servo.limit_units
@@ -497,7 +630,6 @@ def run_batch(
     tables: list[np.ndarray] = []
     qpos_tables: list[np.ndarray] = []
     stuck_after = cfg.stuck_timeout_s
-    stall_texts, ended_texts, goal_texts = _STALL_EVENTS, _ESCAPE_ENDED_EVENTS, _GOAL_EVENTS
 
     step = mujoco.mj_step
 
@@ -510,6 +642,11 @@ def run_batch(
         with np.errstate(all="ignore"):
             for row in range(n_ticks + 1):
                 t = row * ctrl_dt
+                for index, _mocap, walker in movers:  # where every run's map puts them now
+                    mx, my = walker.position(t)
+                    clear_xs[index] = mx
+                    clear_ys[index] = my
+                    ctl.move(index, mx, my)
                 q = np.array(qpos_views)
                 x, y, z = q[:, qa], q[:, qa + 1], q[:, qa + 2]
                 off_floor = active & ~((np.abs(z) < 1.0) & np.isfinite(x + y))
@@ -536,24 +673,22 @@ def run_batch(
                 else:
                     rate = rate0
                 yaw_prev = yaw
-                v, omega, mode, fx, fy, stall, ended, goal = ctl.step(t, ox, oy, oth, active)
+                v, omega, mode, fx, fy, fired = ctl.step(t, ox, oy, oth, active)
                 left, right = _wheels(v, omega, r_m, b_m, limit)
                 units_l = _units(left, unit_radps, limit_units)
                 units_r = _units(right, unit_radps, limit_units)
                 ctrl_l = units_l * unit_radps
                 ctrl_r = units_r * unit_radps
-                for i in np.flatnonzero(active & (stall | ended | goal)).tolist():
-                    texts = stall_texts if stall[i] else ended_texts if ended[i] else ()
-                    if goal[i]:
-                        texts = goal_texts
-                    events[i].extend((t, text) for text in texts)
+                for mask, texts in fired:  # at most one kind of event per run and tick
+                    for i in np.flatnonzero(active & mask).tolist():
+                        events[i].extend((t, text) for text in texts)
                 if foot_off:
                     px = x + foot_off * np.cos(yaw)
                     py = y + foot_off * np.sin(yaw)
                 else:
                     px, py = x, y
                 clear = np.full(nb, math.inf)
-                for cx, cy, ro in obstacles:
+                for cx, cy, ro in zip(clear_xs, clear_ys, clear_rs, strict=True):
                     gap = _hypot(px - cx, py - cy) - ro
                     clear = np.where(gap < clear, gap, clear)
                 clear = clear - footprint
@@ -567,6 +702,8 @@ def run_batch(
                     cl, cr, rate, fx, fy, _hypot(gx - x, gy - y), clear, mode,
                 ), dtype=float))
                 qpos_tables.append(q)
+                if movers:
+                    mocap_tables.append(np.array(mocap_views))
                 done = np.where(active, row + 1, done)
                 done_now = active & (mode == _ARRIVED) & np.isnan(arrived_at)
                 arrived_at = np.where(done_now, t, arrived_at)
@@ -587,6 +724,11 @@ def run_batch(
                     break
                 ctrl_l_list, ctrl_r_list = ctrl_l.tolist(), ctrl_r.tolist()
                 fine = (clear < fine_margin).tolist()
+                # the movers' positions: after the tick, or after each physics step near the
+                # robot (as run_loop places them)
+                coarse = [(m, w.position(t + ctrl_dt)) for _, m, w in movers]
+                substeps = ([[(m, w.position(t + (k + 1) * dt_phys)) for _, m, w in movers]
+                             for k in range(nsub)] if movers and any(fine) else [])
                 check = row % _WARNING_CHECK_TICKS == 0
                 for i in np.flatnonzero(active).tolist():
                     d = datas[i]
@@ -595,10 +737,18 @@ def run_batch(
                     c[ra] = ctrl_r_list[i]
                     if fine[i]:
                         for k in range(nsub):
+                            mocap_pos = mocap_views[i]
+                            for m, (mx, my) in substeps[k] if movers else ():
+                                mocap_pos[m, 0] = mx
+                                mocap_pos[m, 1] = my
                             step(model, d)
                             if monitors[i].check(d, t + (k + 1) * dt_phys):
                                 events[i].append((float(d.time), "collision"))
                     else:
+                        mocap_pos = mocap_views[i]
+                        for m, (mx, my) in coarse:
+                            mocap_pos[m, 0] = mx
+                            mocap_pos[m, 1] = my
                         step(model, d, nsub)
                     if check and warning_views[i].any():
                         end(i, _warning_failure(d))
@@ -614,6 +764,7 @@ def run_batch(
     table = (np.stack(tables).transpose(2, 0, 1) if tables
              else np.zeros((nb, 0, len(TRACE_COLUMNS))))
     qpos_all = np.stack(qpos_tables, axis=1) if qpos_tables else np.zeros((nb, 0, model.nq))
+    mocap_all = np.stack(mocap_tables, axis=1) if mocap_tables else None
     total_rows = max(1, int(done.sum()))
     results = []
     for i, d in enumerate(datas):
@@ -621,8 +772,11 @@ def run_batch(
         if failure is None and d.warning.number.any():
             failure = _warning_failure(d)
         rows = int(done[i])
-        trace = Trace(table[i, :rows].copy(), events[i], qpos_all[i, :rows].copy(),
-                      np.empty((rows, 0, 3)))
+        if mocap_all is not None:
+            mocap = mocap_all[i, :rows].copy()
+        else:
+            mocap = np.empty((rows, model.nmocap, 3))
+        trace = Trace(table[i, :rows].copy(), events[i], qpos_all[i, :rows].copy(), mocap)
         arrival = None if math.isnan(arrived_at[i]) else float(arrived_at[i])
         measures = loop_measures(world, d, trace, (float(ox[i]), float(oy[i]), float(oth[i])),
                                  float(min_clear[i]), monitors[i], arrival, failure,

@@ -76,13 +76,34 @@ def test_collisions_stuck_runs_and_encoder_heading_in_a_batch() -> None:
     assert batched[2].summary["failure"]["code"] == "stuck"
 
 
+def test_paper_a_runs_with_a_walking_person_are_bit_identical_in_a_batch() -> None:
+    """Paper A's controller, its control point, the mocap person placed every tick (and every
+    physics step near the robot), collisions with the field off."""
+    person = SCENARIOS / "paper_a_person.toml"
+    runs = _runs([
+        ["seed=0"],
+        ["seed=1", "controller.eta=1e-6"],
+        ["seed=2", "controller.influence_m=2.0", "controller.v_max_mps=0.8"],
+        ["seed=3", "controller.omega_max_radps=0.4", "sensors.gyro_noise_std_radps=0"],
+    ], person)
+    cache = WorldCache()
+    single = [run_scenario(s, cache) for s in runs]
+    batched = run_scenarios(runs, cache, min_batch=2)
+    _assert_same(single, batched)
+    for a, b in zip(single, batched, strict=True):
+        np.testing.assert_array_equal(a.trace.mocap_pos, b.trace.mocap_pos)
+    assert batched[0].summary["passed"]
+    assert batched[1].summary["collisions"] >= 1  # without the field the person walks into it
+    assert np.ptp(batched[0].trace.mocap_pos[:, 0, :2], axis=0).max() > 5.0
+
+
 def test_other_runs_go_one_by_one_and_keep_their_order() -> None:
-    person = load_scenario(SCENARIOS / "paper_a_person.toml", ["duration_s=5"])
+    route = load_scenario(SCENARIOS / "paper_a_warehouse_route.toml", ["duration_s=5"])
     env1 = _runs([["duration_s=5", "seed=1"], ["duration_s=5", "seed=2"]])
     cache = WorldCache()
-    assert not batchable(person)  # a moving person
+    assert not batchable(route)  # a route of waypoints
     assert batchable(env1[0])
-    order = [env1[0], person, env1[1]]
+    order = [env1[0], route, env1[1]]
     single = [run_scenario(s, cache) for s in order]
     _assert_same(single, run_scenarios(order, cache, min_batch=2))
     # batch size 1: everything one by one, the same results
