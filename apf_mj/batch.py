@@ -30,9 +30,9 @@ break the bit-for-bit guarantee.
 What a batch holds (:func:`batch_key` and :func:`batchable`): runs of one world (robot,
 obstacles and how they move, goal) with the same physics and control steps, duration, floor
 friction, start, heading source and encoder registers, driven by one controller kind
-(``apf_force`` or ``distance_vector``) without a route, with fewer than 24 obstacles (where the
-scalar clearance switches to numpy). Controller gains, sensor noise, bias and seeds may differ
-run to run. Anything else runs one by one.
+(``apf_force`` or ``distance_vector``, on a route of waypoints or not), with fewer than 24
+obstacles (where the scalar clearance switches to numpy). Controller gains, sensor noise, bias
+and seeds may differ run to run. Anything else runs one by one.
 """
 
 from __future__ import annotations
@@ -54,6 +54,7 @@ from apf_mj.controllers import (
     _STALL_EVENTS,
     ApfForceController,
     DistanceVectorController,
+    RouteController,
 )
 from apf_mj.fields import CROSS_EPS_M2, MIN_DISTANCE_M, VECTORISE_MIN_OBSTACLES
 from apf_mj.metrics import ContactMonitor
@@ -127,6 +128,18 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return np.where(w == -math.pi, math.pi, w)
 
 
+def _fallback(cx: float, cy: float, gx: np.ndarray, gy: np.ndarray, need: np.ndarray):
+    """:func:`apf_mj.fields._fallback_direction` per run (away from the run's goal, else +x),
+    the direction used exactly at an obstacle centre; computed only where ``need``."""
+    if not need.any():
+        return 0.0, 0.0
+    ex = cx - gx
+    ey = cy - gy
+    e = _hypot(ex, ey)
+    ok = e > 0.0
+    return np.where(ok, ex / e, 1.0), np.where(ok, ey / e, 0.0)
+
+
 # --------------------------------------------------------------------------------------------
 # what may share a batch
 
@@ -135,7 +148,6 @@ def batchable(scenario: Scenario) -> bool:
     """True when ``scenario`` can run in a batch (module notes)."""
     return (
         scenario.controller.kind in ("apf_force", "distance_vector")
-        and not scenario.route
         and len(scenario.obstacles) < min(VECTORISE_MIN_OBSTACLES, _CLEARANCE_VECTOR_FROM)
         and numpy_matches_math()
     )
@@ -149,7 +161,7 @@ def batch_key(scenario: Scenario) -> tuple:
         s.robot,
         tuple((o.x_m, o.y_m, o.radius_m, o.height_m, o.path, o.speed_mps, o.path_mode,
                o.start_time_s) for o in s.obstacles),
-        (s.goal.x_m, s.goal.y_m, s.goal.tolerance_m),
+        (s.goal.x_m, s.goal.y_m, s.goal.tolerance_m), s.route,
         s.sim.physics_dt_s, s.sim.ctrl_dt_s, s.sim.stuck_timeout_s, s.duration_s,
         s.floor.friction,
         (s.start.x_m, s.start.y_m, s.start.heading_rad),
@@ -196,12 +208,15 @@ class _Controllers:
     stall_to_progress: np.ndarray
     history_len: np.ndarray
     stop_radius: np.ndarray
-    gx: float
-    gy: float
+    """The configured stop radius (a goal's); ``active_stop`` is -1 while heading for a
+    waypoint."""
     cxs: list[float]
     cys: list[float]
     ros: list[float]
     # state
+    gx: np.ndarray
+    gy: np.ndarray
+    active_stop: np.ndarray
     mode: np.ndarray
     history: np.ndarray
     head: np.ndarray
@@ -213,10 +228,10 @@ class _Controllers:
     def of(cls, controllers: Sequence[ApfForceController]) -> _Controllers:
         first = controllers[0]
         for c in controllers:
-            if (c._gx, c._gy) != (first._gx, first._gy) or (
-                c._obstacles._cxs, c._obstacles._cys, c._obstacles._ros
-            ) != (first._obstacles._cxs, first._obstacles._cys, first._obstacles._ros):
-                raise ValueError("a batch's controllers share the goal and the obstacles")
+            if (c._obstacles._cxs, c._obstacles._cys, c._obstacles._ros) != (
+                first._obstacles._cxs, first._obstacles._cys, first._obstacles._ros
+            ):
+                raise ValueError("a batch's controllers share the obstacles")
 
         def arr(get) -> np.ndarray:
             return np.array([float(get(c)) for c in controllers])
@@ -237,9 +252,10 @@ class _Controllers:
             escape_timeout=arr(lambda c: c._escape_timeout),
             stall_to_progress=arr(lambda c: c._stall_speed_to_progress),
             history_len=lengths,
-            stop_radius=arr(lambda c: c._active_stop_radius),
-            gx=first._gx,
-            gy=first._gy,
+            stop_radius=arr(lambda c: c._stop_radius),
+            gx=arr(lambda c: c._gx),
+            gy=arr(lambda c: c._gy),
+            active_stop=arr(lambda c: c._active_stop_radius),
             cxs=list(first._obstacles._cxs),
             cys=list(first._obstacles._cys),
             ros=list(first._obstacles._ros),
@@ -255,6 +271,20 @@ class _Controllers:
         """A moving obstacle's new centre (every run sees the same obstacles)."""
         self.cxs[index] = x_m
         self.cys[index] = y_m
+
+    def retarget(self, runs: np.ndarray, gx: np.ndarray, gy: np.ndarray,
+                 stop: np.ndarray) -> None:
+        """:meth:`ApfForceController.set_goal` for ``runs``: new goals, stall history and
+        escape forgotten, back to drive."""
+        self.gx = np.where(runs, gx, self.gx)
+        self.gy = np.where(runs, gy, self.gy)
+        self.active_stop = np.where(runs, np.where(stop, self.stop_radius, -1.0),
+                                    self.active_stop)
+        self.head = np.where(runs, 0, self.head)
+        self.count = np.where(runs, 0, self.count)
+        self.mode = np.where(runs, _DRIVE, self.mode)
+        self.escape_t0 = np.where(runs, 0.0, self.escape_t0)
+        self.escape_dg0 = np.where(runs, 0.0, self.escape_dg0)
 
     def _fields(self, x: np.ndarray, y: np.ndarray, escape: np.ndarray):
         """Repulsion, plus the vortex where ``escape`` (ApfForceController.step's sums)."""
@@ -275,10 +305,7 @@ class _Controllers:
             inv = 1.0 / dist
             mag = self.k_rep * (inv - self.inv_safe) * inv * inv
             pos = d > 0.0
-            # the direction used exactly at a centre: away from the goal, else +x
-            ex, ey = cx - gx, cy - gy
-            e = math.hypot(ex, ey)
-            fux, fuy = (ex / e, ey / e) if e > 0.0 else (1.0, 0.0)
+            fux, fuy = _fallback(cx, cy, gx, gy, inside & ~pos)
             rx = np.where(inside, rx + np.where(pos, mag * dx / d, mag * fux), rx)
             ry = np.where(inside, ry + np.where(pos, mag * dy / d, mag * fuy), ry)
             if any_escape:
@@ -301,7 +328,7 @@ class _Controllers:
         dg = _hypot(dgx, dgy)
         k_att = self.k_att
         mode = self.mode
-        arrived = ((mode == _ARRIVED) | (dg < self.stop_radius)) & active
+        arrived = ((mode == _ARRIVED) | (dg < self.active_stop)) & active
         goal_event = arrived & (mode != _ARRIVED)
         drive = (mode == _DRIVE) & ~arrived & active
         escaping = (mode == _ESCAPE) & ~arrived & active
@@ -377,21 +404,23 @@ class _DistanceVectors:
     rho0: np.ndarray
     d: np.ndarray
     stop_radius: np.ndarray
-    gx: float
-    gy: float
     cxs: list[float]
     cys: list[float]
     ros: list[float]
+    # state
+    gx: np.ndarray
+    gy: np.ndarray
+    active_stop: np.ndarray
     mode: np.ndarray
 
     @classmethod
     def of(cls, controllers: Sequence[DistanceVectorController]) -> _DistanceVectors:
         first = controllers[0]
         for c in controllers:
-            if (c._gx, c._gy) != (first._gx, first._gy) or (
-                c._obstacles._cxs, c._obstacles._cys, c._obstacles._ros
-            ) != (first._obstacles._cxs, first._obstacles._cys, first._obstacles._ros):
-                raise ValueError("a batch's controllers share the goal and the obstacles")
+            if (c._obstacles._cxs, c._obstacles._cys, c._obstacles._ros) != (
+                first._obstacles._cxs, first._obstacles._cys, first._obstacles._ros
+            ):
+                raise ValueError("a batch's controllers share the obstacles")
 
         def arr(get) -> np.ndarray:
             return np.array([float(get(c)) for c in controllers])
@@ -404,9 +433,10 @@ class _DistanceVectors:
             inv_rho0=arr(lambda c: 1.0 / c._obstacles.influence_m),
             rho0=arr(lambda c: c._obstacles.influence_m),
             d=arr(lambda c: c._d),
-            stop_radius=arr(lambda c: c._active_stop_radius),
-            gx=first._gx,
-            gy=first._gy,
+            stop_radius=arr(lambda c: c._stop_radius),
+            gx=arr(lambda c: c._gx),
+            gy=arr(lambda c: c._gy),
+            active_stop=arr(lambda c: c._active_stop_radius),
             cxs=list(first._obstacles._cxs),
             cys=list(first._obstacles._cys),
             ros=list(first._obstacles._ros),
@@ -417,6 +447,15 @@ class _DistanceVectors:
         """A moving obstacle's new centre (every run sees the same obstacles)."""
         self.cxs[index] = x_m
         self.cys[index] = y_m
+
+    def retarget(self, runs: np.ndarray, gx: np.ndarray, gy: np.ndarray,
+                 stop: np.ndarray) -> None:
+        """:meth:`DistanceVectorController.set_goal` for ``runs``."""
+        self.gx = np.where(runs, gx, self.gx)
+        self.gy = np.where(runs, gy, self.gy)
+        self.active_stop = np.where(runs, np.where(stop, self.stop_radius, -1.0),
+                                    self.active_stop)
+        self.mode = np.where(runs, _DRIVE, self.mode)
 
     def _distance_vector(self, px: np.ndarray, py: np.ndarray):
         """:meth:`FirasObstacleSet.distance_vector`'s sums (Eqs. 10-11) over the batch."""
@@ -433,10 +472,8 @@ class _DistanceVectors:
             rho = np.where(rho < MIN_DISTANCE_M, MIN_DISTANCE_M, rho)
             b = 1.0 / rho - self.inv_rho0
             u = 0.5 * self.eta * b * b
-            ex, ey = cx - gx, cy - gy
-            e = math.hypot(ex, ey)
-            fux, fuy = (ex / e, ey / e) if e > 0.0 else (1.0, 0.0)
             pos = c > 0.0
+            fux, fuy = _fallback(cx, cy, gx, gy, inside & ~pos)
             sx = np.where(inside, sx + np.where(pos, u * dx / c, u * fux), sx)
             sy = np.where(inside, sy + np.where(pos, u * dy / c, u * fuy), sy)
         return sx, sy
@@ -453,7 +490,7 @@ class _DistanceVectors:
         rx, ry = self._distance_vector(px, py)
         resx = dgx + rx
         resy = dgy + ry
-        arrived = ((self.mode == _ARRIVED) | (dg < self.stop_radius)) & active
+        arrived = ((self.mode == _ARRIVED) | (dg < self.active_stop)) & active
         goal_event = arrived & (self.mode != _ARRIVED)
         self.mode = np.where(arrived, _ARRIVED, self.mode)
         res = _hypot(resx, resy)
@@ -464,6 +501,56 @@ class _DistanceVectors:
         omega = np.where(arrived, 0.0, omega)
         mode = np.where(arrived, _ARRIVED, _DRIVE)
         return v, omega, mode, resx, resy, ((goal_event, _GOAL_EVENTS),)
+
+
+class _Route:
+    """:class:`RouteController` over a batch: the waypoints (the same for every run), each run's
+    index, and the inner controllers as arrays (:class:`_Controllers` or
+    :class:`_DistanceVectors`)."""
+
+    def __init__(self, routes: Sequence[RouteController], inner) -> None:
+        first = routes[0]
+        for r in routes:
+            if (r._points, r._tolerances, r._goal) != (first._points, first._tolerances,
+                                                       first._goal):
+                raise ValueError("a batch's routes share their waypoints and goal")
+        self.inner = inner
+        self.n = first._n
+        self.wx = np.array([p[0] for p in first._points] + [first._goal[0]])
+        self.wy = np.array([p[1] for p in first._points] + [first._goal[1]])
+        self.tolerance = np.array(list(first._tolerances) + [math.inf])
+        self.texts = first._events
+        self.index = np.array([r._index for r in routes], dtype=np.int64)
+
+    def move(self, index: int, x_m: float, y_m: float) -> None:
+        """A moving obstacle's new centre, for the inner controllers."""
+        self.inner.move(index, x_m, y_m)
+
+    def step(self, t_s: float, x: np.ndarray, y: np.ndarray, heading: np.ndarray,
+             active: np.ndarray):
+        """:meth:`RouteController.step` over the batch: waypoints reached (several in one tick
+        if need be) re-target the inner controllers, then their step."""
+        n = self.n
+        index = self.index
+        passed = np.zeros(len(x), dtype=bool)
+        fired = []
+        for _ in range(n):
+            open_ = active & (index < n)
+            if not open_.any():
+                break
+            k = np.minimum(index, n)
+            hit = open_ & (_hypot(self.wx[k] - x, self.wy[k] - y) < self.tolerance[k])
+            if not hit.any():
+                break
+            for j in np.unique(index[hit]).tolist():
+                fired.append((hit & (index == j), self.texts[j]))
+            index = np.where(hit, index + 1, index)
+            passed |= hit
+        if passed.any():
+            self.index = index
+            self.inner.retarget(passed, self.wx[index], self.wy[index], index >= n)
+        v, omega, mode, fx, fy, inner_fired = self.inner.step(t_s, x, y, heading, active)
+        return v, omega, mode, fx, fy, (*fired, *inner_fired)
 
 
 def _wheels(v: np.ndarray, omega: np.ndarray, r: float, b: float, limit: float):
@@ -514,13 +601,20 @@ def run_batch(
     if not configs or len(configs) != len(policies):
         raise ValueError("run_batch: one policy per config, at least one run")
     _same_loop(configs)
-    kind = type(getattr(policies[0], "controller", None))
+    def kind_of(policy) -> tuple[bool, type]:
+        controller = getattr(policy, "controller", None)
+        if isinstance(controller, RouteController):
+            return True, type(controller.inner)
+        return False, type(controller)
+
+    kind = kind_of(policies[0])
     for p in policies:
-        if not isinstance(p, ControllerPolicy) or type(p.controller) is not kind or kind not in (
+        if not isinstance(p, ControllerPolicy) or kind_of(p) != kind or kind[1] not in (
             ApfForceController, DistanceVectorController
         ):
             raise ValueError("run_batch runs ControllerPolicy objects around ApfForceController "
-                             "or DistanceVectorController controllers, one kind per batch")
+                             "or DistanceVectorController controllers (on a route or not), one "
+                             "kind per batch")
     wall_start = time.perf_counter()
     cfg = configs[0]
     model = world.model
@@ -532,8 +626,13 @@ def run_batch(
         set_start_pose(world, d, *cfg.start)
     for p in policies:
         p.reset()
-    batch_of = _Controllers.of if kind is ApfForceController else _DistanceVectors.of
-    ctl = batch_of([p.controller for p in policies])
+    routed, inner_kind = kind
+    batch_of = _Controllers.of if inner_kind is ApfForceController else _DistanceVectors.of
+    if routed:
+        ctl = _Route([p.controller for p in policies],
+                     batch_of([p.controller.inner for p in policies]))
+    else:
+        ctl = batch_of([p.controller for p in policies])
     r_m, b_m, limit = policies[0]._r, policies[0]._b, policies[0]._max
     for p in policies:
         if (p._r, p._b, p._max) != (r_m, b_m, limit):

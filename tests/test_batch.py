@@ -97,13 +97,36 @@ def test_paper_a_runs_with_a_walking_person_are_bit_identical_in_a_batch() -> No
     assert np.ptp(batched[0].trace.mocap_pos[:, 0, :2], axis=0).max() > 5.0
 
 
+def test_a_route_of_waypoints_in_a_batch_is_bit_identical() -> None:
+    """Paper A's warehouse route: waypoints passed (re-targeting each run's controller), a
+    pallet truck crossing, the field off in one run."""
+    route = SCENARIOS / "paper_a_warehouse_route.toml"
+    runs = _runs([["seed=0"], ["seed=1", "controller.eta=1e-6"],
+                  ["seed=2", "controller.v_max_mps=0.6"]], route)
+    cache = WorldCache()
+    single = [run_scenario(s, cache) for s in runs]
+    batched = run_scenarios(runs, cache, min_batch=2)
+    _assert_same(single, batched)
+    for r in batched:
+        assert [text for _, text in r.trace.events if text.startswith("waypoint")] == [
+            "waypoint 0 reached", "waypoint 1 reached", "waypoint 2 reached"]
+
+
+def _crowded(seed: int) -> object:
+    """Environment 1 with 24 more posts far away: the clearance goes numpy, batches do not."""
+    posts = [f"obstacles.{1 + i}={{x_m = {5.0 + 0.3 * i}, y_m = 4.0, radius_m = 0.05}}"
+             for i in range(24)]
+    return load_scenario(ENV1, ["duration_s=5", f"seed={seed}", *posts])
+
+
 def test_other_runs_go_one_by_one_and_keep_their_order() -> None:
-    route = load_scenario(SCENARIOS / "paper_a_warehouse_route.toml", ["duration_s=5"])
+    crowded = _crowded(0)
     env1 = _runs([["duration_s=5", "seed=1"], ["duration_s=5", "seed=2"]])
     cache = WorldCache()
-    assert not batchable(route)  # a route of waypoints
+    assert not batchable(crowded)
     assert batchable(env1[0])
-    order = [env1[0], route, env1[1]]
+    assert batchable(load_scenario(SCENARIOS / "paper_a_warehouse_route.toml"))
+    order = [env1[0], crowded, env1[1]]
     single = [run_scenario(s, cache) for s in order]
     _assert_same(single, run_scenarios(order, cache, min_batch=2))
     # batch size 1: everything one by one, the same results

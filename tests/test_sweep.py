@@ -294,9 +294,11 @@ def test_automatic_batches_only_where_each_worker_gets_enough_runs(base):
 def test_batches_hold_one_world_and_leave_out_what_cannot_batch(base):
     import dataclasses
 
-    route = load_scenario("scenarios/paper_a_warehouse_route.toml", ["duration_s=5"])
+    posts = [f"obstacles.{1 + i}={{x_m = {5.0 + 0.3 * i}, y_m = 4.0, radius_m = 0.05}}"
+             for i in range(24)]
+    crowded = base.replace(posts)  # 25 obstacles: no batch
     tasks = _tasks(base, 4) + _tasks(base, 4, duration_s=9.0)
-    tasks += [sw._Task(8, route), sw._Task(8, route), sw._Task(9, base, "raise")]
+    tasks += [sw._Task(8, crowded), sw._Task(8, crowded), sw._Task(9, base, "raise")]
     tasks = [dataclasses.replace(t, index=i) for i, t in enumerate(tasks)]
     units = sw._batches(tasks, 1, 8)
     batches = [u for u in units if isinstance(u, sw._Batch)]
@@ -304,7 +306,7 @@ def test_batches_hold_one_world_and_leave_out_what_cannot_batch(base):
     for b in batches:
         assert len({t.scenario.duration_s for t in b.tasks}) == 1
     singles = [u.index for u in units if isinstance(u, sw._Task)]
-    assert singles == [8, 9, 10]  # the route (twice: routes never batch) and the fault hook
+    assert singles == [8, 9, 10]  # the crowded world (twice, never batched) and the hook
     crash = sw._crash_rows(batches[0], 0.0, "exit code 9")
     assert [r["index"] for r in crash] == [t.index for t in batches[0].tasks]
     assert all(r["error"].startswith(sw.CRASH_ERROR) for r in crash)
