@@ -10,7 +10,8 @@ from pathlib import Path
 from typing import Any
 
 __all__ = [
-    "OutputError", "prepare_output_dir", "write_json_atomic", "write_text_atomic", "json_ready"
+    "OutputError", "prepare_output_dir", "write_json_atomic", "write_text_atomic", "json_ready",
+    "temporary_file",
 ]
 
 
@@ -56,10 +57,21 @@ def write_json_atomic(path: str | os.PathLike[str], payload: Any) -> None:
     write_text_atomic(path, text)
 
 
+def temporary_file(target: Path) -> tuple[int, str]:
+    """A new temporary file beside ``target``, to be renamed onto it when complete: its open
+    descriptor and path. It gets the permissions of a plainly created file (0666 less the
+    umask), not ``mkstemp``'s owner-only 0600, so outputs are as readable as any other file."""
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    mask = os.umask(0o022)  # reading the umask means setting it; put it straight back
+    os.umask(mask)
+    os.fchmod(fd, 0o666 & ~mask)
+    return fd, tmp
+
+
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
     """Write ``text`` to ``path`` via a temporary file in the same folder and a rename."""
     target = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    fd, tmp = temporary_file(target)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as handle:
             handle.write(text)

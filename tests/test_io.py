@@ -5,11 +5,19 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
 
 import numpy as np
 import pytest
 
-from apf_mj.io import OutputError, json_ready, prepare_output_dir, write_json_atomic
+from apf_mj.io import (
+    OutputError,
+    json_ready,
+    prepare_output_dir,
+    temporary_file,
+    write_json_atomic,
+    write_text_atomic,
+)
 
 
 def test_prepare_creates_and_rejects(tmp_path):
@@ -35,3 +43,20 @@ def test_json_is_strict_and_atomic(tmp_path):
         write_json_atomic(target, {"x": object()})
     assert json.loads(target.read_text())["a"] == 1.5  # the old file survives a failed write
     assert json_ready((1, np.nan)) == [1, None]
+
+
+def test_outputs_get_the_permissions_of_a_plainly_created_file(tmp_path):
+    """Not mkstemp's owner-only 0600: 0666 less the umask, like any file the user creates."""
+    plain = tmp_path / "plain.txt"
+    plain.write_text("x")
+    atomic = tmp_path / "atomic.txt"
+    write_text_atomic(atomic, "x")
+    assert stat.S_IMODE(atomic.stat().st_mode) == stat.S_IMODE(plain.stat().st_mode)
+    old = os.umask(0o077)
+    try:
+        fd, tmp = temporary_file(tmp_path / "private.txt")
+        os.close(fd)
+        assert stat.S_IMODE(os.stat(tmp).st_mode) == 0o600
+    finally:
+        os.umask(old)
+    assert os.umask(old) == old  # the umask was put back

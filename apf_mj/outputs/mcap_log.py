@@ -40,7 +40,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from types import MappingProxyType
@@ -56,7 +55,7 @@ from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap_protobuf.schema import build_file_descriptor_set
 
-from apf_mj.io import json_ready
+from apf_mj.io import json_ready, temporary_file
 from apf_mj.outputs.record import RunRecord
 from apf_mj.sim import MODE_CODES, TRACE_COLUMNS
 
@@ -150,7 +149,7 @@ def write_mcap(
     if not path_rate_hz > 0:
         raise ValueError(f"path_rate_hz must be > 0, got {path_rate_hz!r}")
     target = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    fd, tmp = temporary_file(target)
     try:
         with os.fdopen(fd, "wb") as stream:
             counts = _write(stream, record, path_rate_hz, path_step_m)

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -34,6 +33,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch
 from matplotlib.ticker import MaxNLocator, ScalarFormatter
 
+from apf_mj.io import temporary_file
 from apf_mj.outputs.record import RunRecord
 from apf_mj.sim import MODE_CODES
 
@@ -712,7 +712,7 @@ def _title(record: RunRecord) -> str:
 
 def _save_atomic(fig: Figure, target: Path, dpi: int) -> None:
     """Write ``fig`` as PNG to a temporary file beside ``target``, then rename it over it."""
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    fd, tmp = temporary_file(target)
     try:
         with os.fdopen(fd, "wb") as handle:
             # light compression: about half the encoding time of the default, a slightly
