@@ -57,7 +57,7 @@ from apf_mj.controllers import (
     RouteController,
 )
 from apf_mj.fields import CROSS_EPS_M2, MIN_DISTANCE_M, VECTORISE_MIN_OBSTACLES
-from apf_mj.metrics import ContactMonitor
+from apf_mj.metrics import ClearanceMeter, ContactMonitor
 from apf_mj.runner import (
     ControllerPolicy,
     RunResult,
@@ -90,7 +90,7 @@ _ESCAPE = MODE_CODES["escape"]
 _ARRIVED = MODE_CODES["arrived"]
 _TAU = 2.0 * math.pi
 _NOISE_BLOCK = 4096  # as apf_mj.sensors.Gyro draws its noise
-_CLEARANCE_VECTOR_FROM = 24  # apf_mj.metrics.ClearanceMeter's switch to numpy
+_CLEARANCE_VECTOR_FROM = ClearanceMeter._VECTOR_FROM  # where its sums switch to numpy
 
 
 @lru_cache(maxsize=1)
