@@ -81,8 +81,8 @@ from apf_mj.sim import (
 )
 
 __all__ = [
-    "MAX_BATCH", "MIN_BATCH", "batch_key", "batchable", "numpy_matches_math", "run_batch",
-    "run_scenarios",
+    "MAX_BATCH", "MIN_BATCH", "TRACE_BYTES_PER_BATCH", "batch_key", "batch_limit", "batchable",
+    "numpy_matches_math", "run_batch", "run_scenarios",
 ]
 
 _DRIVE = MODE_CODES["drive"]
@@ -151,6 +151,21 @@ def batchable(scenario: Scenario) -> bool:
         and len(scenario.obstacles) < min(VECTORISE_MIN_OBSTACLES, _CLEARANCE_VECTOR_FROM)
         and numpy_matches_math()
     )
+
+
+#: A batch holds every run's trace at once (and briefly twice, when it is split by run): this
+#: many bytes of trace at most, which caps the runs per batch for long runs.
+TRACE_BYTES_PER_BATCH = 256 * 2**20
+
+
+def batch_limit(scenario: Scenario) -> int:
+    """The most runs of ``scenario`` a batch may hold within :data:`TRACE_BYTES_PER_BATCH`
+    (a run's trace: per control tick a row of the trace, the qpos and a moving obstacle's
+    mocap position each)."""
+    ticks = int(scenario.duration_s / scenario.sim.ctrl_dt_s) + 1
+    movers = sum(1 for o in scenario.obstacles if o.moving)
+    row = len(TRACE_COLUMNS) + 11 + 3 * movers  # the larger robot's qpos has 11 values
+    return max(1, TRACE_BYTES_PER_BATCH // (ticks * row * 8))
 
 
 def batch_key(scenario: Scenario) -> tuple:
@@ -903,8 +918,8 @@ def run_scenarios(
     :func:`apf_mj.runner.run_scenario` gives.
 
     Runs that may share a batch (:func:`batchable`, equal :func:`batch_key`) go in batches of
-    at most ``batch_size`` when there are at least ``min_batch`` of them (a smaller batch is
-    slower than one by one); the others run one by one."""
+    at most ``batch_size`` (and :func:`batch_limit`) when there are at least ``min_batch`` of
+    them (a smaller batch is slower than one by one); the others run one by one."""
     from apf_mj.runner import run_scenario
 
     cache = cache if cache is not None else WorldCache()
@@ -918,12 +933,13 @@ def run_scenarios(
         else:
             results[i] = run_scenario(s, cache)
     for members in groups.values():
-        if len(members) < max(2, min_batch):
+        size = min(batch_size, batch_limit(scenarios[members[0]]))
+        if len(members) < max(2, min_batch) or size < max(2, min_batch):
             for i in members:
                 results[i] = run_scenario(scenarios[i], cache)
             continue
-        for start in range(0, len(members), batch_size):
-            chunk = members[start:start + batch_size]
+        for start in range(0, len(members), size):
+            chunk = members[start:start + size]
             first = scenarios[chunk[0]]
             world = cache.get(first.robot, first.obstacles, (first.goal.x_m, first.goal.y_m),
                               first.goal.tolerance_m)

@@ -463,9 +463,10 @@ def _batches(tasks: Sequence[_Task], workers: int, batch: int | None) -> list[_T
     ``batch`` is the largest batch (``None``: automatic, 1: no batches). Automatic batching
     forms batches only where each worker gets at least :data:`AUTO_BATCH_MIN` runs of one
     batch key, since a small batch is slower than running one by one (see
-    ``benchmarks/bench_batch.py``), and makes them at most :data:`AUTO_BATCH_MAX` runs.
+    ``benchmarks/bench_batch.py``), and makes them at most :data:`AUTO_BATCH_MAX` runs. No batch
+    holds more runs than :func:`apf_mj.batch.batch_limit` allows for their traces' memory.
     """
-    from apf_mj.batch import batch_key, batchable
+    from apf_mj.batch import batch_key, batch_limit, batchable
 
     if batch is not None and batch <= 1:
         return list(tasks)
@@ -479,10 +480,10 @@ def _batches(tasks: Sequence[_Task], workers: int, batch: int | None) -> list[_T
     for members in groups.values():
         share = math.ceil(len(members) / max(1, workers))
         size = min(AUTO_BATCH_MAX, share) if batch is None else batch
+        size = min(size, batch_limit(members[0].scenario))  # the traces must fit in memory
         if size < (AUTO_BATCH_MIN if batch is None else 2):
             units.extend(members)
             continue
-        size = min(size, share) if batch is None else size
         for start in range(0, len(members), size):
             chunk = tuple(members[start:start + size])
             units.append(_Batch(chunk) if len(chunk) > 1 else chunk[0])

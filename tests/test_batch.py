@@ -7,7 +7,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from apf_mj.batch import batch_key, batchable, numpy_matches_math, run_batch, run_scenarios
+from apf_mj.batch import (
+    TRACE_BYTES_PER_BATCH,
+    batch_key,
+    batch_limit,
+    batchable,
+    numpy_matches_math,
+    run_batch,
+    run_scenarios,
+)
 from apf_mj.runner import loop_config, make_policy, run_scenario
 from apf_mj.scenario import load_scenario
 from apf_mj.scene import WorldCache
@@ -153,3 +161,11 @@ def test_run_batch_refuses_mixed_loops() -> None:
                   [make_policy(a, world), make_policy(c, world)])
     with pytest.raises(ValueError, match="one policy per config"):
         run_batch(world, [loop_config(a)], [])
+
+
+def test_batches_of_long_runs_are_capped_by_their_traces_memory() -> None:
+    short, long = _runs([["duration_s=120"], ["duration_s=3600"]])
+    assert batch_limit(short) >= 128
+    assert 1 <= batch_limit(long) < 32
+    ticks = 3600 / long.sim.ctrl_dt_s + 1
+    assert batch_limit(long) * ticks * (21 + 9) * 8 <= TRACE_BYTES_PER_BATCH

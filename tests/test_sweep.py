@@ -286,6 +286,9 @@ def test_automatic_batches_only_where_each_worker_gets_enough_runs(base):
     assert all(isinstance(u, sw._Task) for u in sw._batches(few, 2, None))
     huge = _tasks(base, 3 * sw.AUTO_BATCH_MAX)
     assert max(len(u.tasks) for u in sw._batches(huge, 1, None)) == sw.AUTO_BATCH_MAX
+    # long runs: their traces would not fit, no automatic batch
+    assert all(isinstance(u, sw._Task)
+               for u in sw._batches(_tasks(base, 200, duration_s=3600.0), 2, None))
     # explicit sizes; 1 is off
     assert [len(u.tasks) for u in sw._batches(_tasks(base, 10), 2, 4)] == [4, 4, 2]
     assert all(isinstance(u, sw._Task) for u in sw._batches(_tasks(base, 10), 2, 1))
