@@ -77,7 +77,9 @@ from apf_mj.sim import (
     LoopResult,
     Trace,
     _warning_failure,
+    fine_margin_m,
     loop_measures,
+    moving_bodies,
 )
 
 __all__ = [
@@ -715,15 +717,8 @@ def run_batch(
     clear_xs = world.obstacle_xy[:, 0].tolist()
     clear_ys = world.obstacle_xy[:, 1].tolist()
     clear_rs = np.asarray(world.obstacle_radius_m, float).tolist()
-    movers = []
-    for index, walker in cfg.moving:
-        mocap = world.obstacle_mocap[index]
-        if mocap < 0:
-            raise ValueError(f"obstacle {index} moves but is not a mocap body of the world")
-        movers.append((index, mocap, walker))
-    closing_mps = h.max_wheel_radps * h.wheel_radius_m + max(
-        (w.max_speed_mps for _, _, w in movers), default=0.0)
-    fine_margin = closing_mps * ctrl_dt + 0.005
+    movers = moving_bodies(world, cfg)
+    fine_margin = fine_margin_m(world, movers, ctrl_dt)
     mocap_views = [d.mocap_pos for d in datas]
     mocap_tables: list[np.ndarray] = []
     gx, gy = cfg.goal_xy if cfg.goal_xy is not None else (math.nan, math.nan)

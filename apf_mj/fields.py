@@ -562,7 +562,6 @@ class _Obstacles:
             cys[i] = y
         self._c[:] = centres
 
-
     def move(self, index: int, x_m: float, y_m: float) -> None:
         """Move obstacle ``index`` to ``(x_m, y_m)``: :meth:`set_centres` for one obstacle,
         in about a microsecond. Raises ``ValueError`` on non-finite values (nothing moves)."""

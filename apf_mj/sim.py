@@ -45,6 +45,8 @@ __all__ = [
     "LoopResult",
     "run_loop",
     "loop_measures",
+    "moving_bodies",
+    "fine_margin_m",
 ]
 
 TRACE_COLUMNS: tuple[str, ...] = (
@@ -231,23 +233,14 @@ def run_loop(
     clearance = ClearanceMeter(h.footprint_radius_m, world.obstacle_xy, world.obstacle_radius_m)
     foot_off = h.footprint_offset_m  # the footprint circle's centre, ahead of the base origin
     monitor = ContactMonitor(model, h.robot_geoms, world.obstacle_geoms)
-    movers = []
-    for index, walker in config.moving:
-        mocap = world.obstacle_mocap[index]
-        if mocap < 0:
-            raise ValueError(f"obstacle {index} moves but is not a mocap body of the world")
-        movers.append((index, mocap, walker))
+    movers = moving_bodies(world, config)
     obstacles_now = world.obstacle_xy.copy()  # current centres, what the policy is told
     # a policy that can move one obstacle is told of each mover; others get all the centres
     move_obstacle = getattr(policy, "move_obstacle", None) if movers else None
     set_obstacles = None if move_obstacle is not None or not movers else getattr(
         policy, "set_obstacles", None)
     mocap_pos = data.mocap_pos
-    # within this gap the physics is stepped one step at a time so no contact goes unseen: the
-    # footprint circle holds the robot; robot and obstacle close in by at most this in a tick
-    closing_mps = h.max_wheel_radps * h.wheel_radius_m + max(
-        (w.max_speed_mps for _, _, w in movers), default=0.0)
-    fine_margin = closing_mps * ctrl_dt + 0.005
+    fine_margin = fine_margin_m(world, movers, ctrl_dt)
     dt_phys = config.physics_dt_s
     gx, gy = config.goal_xy if config.goal_xy is not None else (math.nan, math.nan)
     warning_number = data.warning.number
@@ -273,11 +266,12 @@ def run_loop(
             if movers:
                 for index, _mocap, walker in movers:
                     ox, oy = walker.position(t)
-                    obstacles_now[index, 0] = ox
-                    obstacles_now[index, 1] = oy
                     clearance.move(index, ox, oy)
                     if move_obstacle is not None:
                         move_obstacle(index, ox, oy)
+                    elif set_obstacles is not None:
+                        obstacles_now[index, 0] = ox
+                        obstacles_now[index, 1] = oy
                 if set_obstacles is not None:
                     set_obstacles(obstacles_now)
             # --- ground truth of this instant ---
@@ -411,6 +405,28 @@ def loop_measures(
         "failure": failure,
         "mujoco_warnings": int(data.warning.number.sum()),
     }
+
+
+def moving_bodies(world: World, config: LoopConfig) -> list[tuple[int, int, PathWalker]]:
+    """The moving obstacles of ``config`` as (obstacle index, mocap index, walker)."""
+    movers = []
+    for index, walker in config.moving:
+        mocap = world.obstacle_mocap[index]
+        if mocap < 0:
+            raise ValueError(f"obstacle {index} moves but is not a mocap body of the world")
+        movers.append((index, mocap, walker))
+    return movers
+
+
+def fine_margin_m(world: World, movers: list[tuple[int, int, PathWalker]],
+                  ctrl_dt_s: float) -> float:
+    """The clearance below which the physics is stepped one step at a time, so that no contact
+    goes unseen: the footprint circle holds the robot, and robot and obstacle close in by at
+    most this in a tick (plus 5 mm)."""
+    h = world.handles
+    closing_mps = h.max_wheel_radps * h.wheel_radius_m + max(
+        (w.max_speed_mps for _, _, w in movers), default=0.0)
+    return closing_mps * ctrl_dt_s + 0.005
 
 
 def _warning_failure(data: mujoco.MjData) -> dict:
