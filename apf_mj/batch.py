@@ -207,8 +207,65 @@ def _same_loop(configs: Sequence[LoopConfig]) -> None:
 # the controllers as arrays
 
 
-@dataclass
-class _Controllers:
+def _per_run(controllers: Sequence, get) -> np.ndarray:
+    """``get(controller)`` of each of a batch's controllers, as a float array."""
+    return np.array([float(get(c)) for c in controllers])
+
+
+@dataclass(kw_only=True)
+class _Targets:
+    """What both controllers of a batch keep alike: the obstacles (the same for every run), each
+    run's goal and stop radius, and each run's mode."""
+
+    stop_radius: np.ndarray
+    """The configured stop radius (a goal's); ``active_stop`` is -1 while heading for a
+    waypoint."""
+    cxs: list[float]
+    cys: list[float]
+    ros: list[float]
+    # state
+    gx: np.ndarray
+    gy: np.ndarray
+    active_stop: np.ndarray
+    mode: np.ndarray
+
+    @staticmethod
+    def _targets(controllers: Sequence) -> dict:
+        """The fields above, read from ``controllers`` (which must hold the same obstacles)."""
+        first = controllers[0]
+        obstacles = (first._obstacles._cxs, first._obstacles._cys, first._obstacles._ros)
+        for c in controllers:
+            if (c._obstacles._cxs, c._obstacles._cys, c._obstacles._ros) != obstacles:
+                raise ValueError("a batch's controllers share the obstacles")
+        return {
+            "stop_radius": _per_run(controllers, lambda c: c._stop_radius),
+            "cxs": list(obstacles[0]),
+            "cys": list(obstacles[1]),
+            "ros": list(obstacles[2]),
+            "gx": _per_run(controllers, lambda c: c._gx),
+            "gy": _per_run(controllers, lambda c: c._gy),
+            "active_stop": _per_run(controllers, lambda c: c._active_stop_radius),
+            "mode": np.full(len(controllers), _DRIVE, dtype=np.int64),
+        }
+
+    def move(self, index: int, x_m: float, y_m: float) -> None:
+        """A moving obstacle's new centre (every run sees the same obstacles)."""
+        self.cxs[index] = x_m
+        self.cys[index] = y_m
+
+    def retarget(self, runs: np.ndarray, gx: np.ndarray, gy: np.ndarray,
+                 stop: np.ndarray) -> None:
+        """The controllers' ``set_goal`` for ``runs``: new goals (stopping there or passing
+        them), back to drive."""
+        self.gx = np.where(runs, gx, self.gx)
+        self.gy = np.where(runs, gy, self.gy)
+        self.active_stop = np.where(runs, np.where(stop, self.stop_radius, -1.0),
+                                    self.active_stop)
+        self.mode = np.where(runs, _DRIVE, self.mode)
+
+
+@dataclass(kw_only=True)
+class _Controllers(_Targets):
     """Paper B's controllers of a batch (:class:`ApfForceController`), as arrays."""
 
     k_att: np.ndarray
@@ -224,17 +281,7 @@ class _Controllers:
     escape_timeout: np.ndarray
     stall_to_progress: np.ndarray
     history_len: np.ndarray
-    stop_radius: np.ndarray
-    """The configured stop radius (a goal's); ``active_stop`` is -1 while heading for a
-    waypoint."""
-    cxs: list[float]
-    cys: list[float]
-    ros: list[float]
     # state
-    gx: np.ndarray
-    gy: np.ndarray
-    active_stop: np.ndarray
-    mode: np.ndarray
     history: np.ndarray
     head: np.ndarray
     count: np.ndarray
@@ -243,19 +290,13 @@ class _Controllers:
 
     @classmethod
     def of(cls, controllers: Sequence[ApfForceController]) -> _Controllers:
-        first = controllers[0]
-        for c in controllers:
-            if (c._obstacles._cxs, c._obstacles._cys, c._obstacles._ros) != (
-                first._obstacles._cxs, first._obstacles._cys, first._obstacles._ros
-            ):
-                raise ValueError("a batch's controllers share the obstacles")
-
         def arr(get) -> np.ndarray:
-            return np.array([float(get(c)) for c in controllers])
+            return _per_run(controllers, get)
 
         lengths = np.array([c._history_len for c in controllers], dtype=np.int64)
         b = len(controllers)
         return cls(
+            **cls._targets(controllers),
             k_att=arr(lambda c: c._k_att),
             k_rep=arr(lambda c: c._obstacles.k_rep),
             safe=arr(lambda c: c._obstacles.safe_distance_m),
@@ -269,14 +310,6 @@ class _Controllers:
             escape_timeout=arr(lambda c: c._escape_timeout),
             stall_to_progress=arr(lambda c: c._stall_speed_to_progress),
             history_len=lengths,
-            stop_radius=arr(lambda c: c._stop_radius),
-            gx=arr(lambda c: c._gx),
-            gy=arr(lambda c: c._gy),
-            active_stop=arr(lambda c: c._active_stop_radius),
-            cxs=list(first._obstacles._cxs),
-            cys=list(first._obstacles._cys),
-            ros=list(first._obstacles._ros),
-            mode=np.full(b, _DRIVE, dtype=np.int64),
             history=np.zeros((b, int(lengths.max()))),
             head=np.zeros(b, dtype=np.int64),
             count=np.zeros(b, dtype=np.int64),
@@ -284,22 +317,13 @@ class _Controllers:
             escape_dg0=np.zeros(b),
         )
 
-    def move(self, index: int, x_m: float, y_m: float) -> None:
-        """A moving obstacle's new centre (every run sees the same obstacles)."""
-        self.cxs[index] = x_m
-        self.cys[index] = y_m
-
     def retarget(self, runs: np.ndarray, gx: np.ndarray, gy: np.ndarray,
                  stop: np.ndarray) -> None:
         """:meth:`ApfForceController.set_goal` for ``runs``: new goals, stall history and
         escape forgotten, back to drive."""
-        self.gx = np.where(runs, gx, self.gx)
-        self.gy = np.where(runs, gy, self.gy)
-        self.active_stop = np.where(runs, np.where(stop, self.stop_radius, -1.0),
-                                    self.active_stop)
+        super().retarget(runs, gx, gy, stop)
         self.head = np.where(runs, 0, self.head)
         self.count = np.where(runs, 0, self.count)
-        self.mode = np.where(runs, _DRIVE, self.mode)
         self.escape_t0 = np.where(runs, 0.0, self.escape_t0)
         self.escape_dg0 = np.where(runs, 0.0, self.escape_dg0)
 
@@ -409,8 +433,8 @@ class _Controllers:
         return v, omega, mode, fx, fy, events
 
 
-@dataclass
-class _DistanceVectors:
+@dataclass(kw_only=True)
+class _DistanceVectors(_Targets):
     """Paper A's controllers of a batch (:class:`DistanceVectorController`), as arrays."""
 
     v_max: np.ndarray
@@ -420,29 +444,14 @@ class _DistanceVectors:
     inv_rho0: np.ndarray
     rho0: np.ndarray
     d: np.ndarray
-    stop_radius: np.ndarray
-    cxs: list[float]
-    cys: list[float]
-    ros: list[float]
-    # state
-    gx: np.ndarray
-    gy: np.ndarray
-    active_stop: np.ndarray
-    mode: np.ndarray
 
     @classmethod
     def of(cls, controllers: Sequence[DistanceVectorController]) -> _DistanceVectors:
-        first = controllers[0]
-        for c in controllers:
-            if (c._obstacles._cxs, c._obstacles._cys, c._obstacles._ros) != (
-                first._obstacles._cxs, first._obstacles._cys, first._obstacles._ros
-            ):
-                raise ValueError("a batch's controllers share the obstacles")
-
         def arr(get) -> np.ndarray:
-            return np.array([float(get(c)) for c in controllers])
+            return _per_run(controllers, get)
 
         return cls(
+            **cls._targets(controllers),
             v_max=arr(lambda c: c._v_max),
             omega_max=arr(lambda c: c._omega_max),
             k_r=arr(lambda c: c._k_r),
@@ -450,29 +459,7 @@ class _DistanceVectors:
             inv_rho0=arr(lambda c: 1.0 / c._obstacles.influence_m),
             rho0=arr(lambda c: c._obstacles.influence_m),
             d=arr(lambda c: c._d),
-            stop_radius=arr(lambda c: c._stop_radius),
-            gx=arr(lambda c: c._gx),
-            gy=arr(lambda c: c._gy),
-            active_stop=arr(lambda c: c._active_stop_radius),
-            cxs=list(first._obstacles._cxs),
-            cys=list(first._obstacles._cys),
-            ros=list(first._obstacles._ros),
-            mode=np.full(len(controllers), _DRIVE, dtype=np.int64),
         )
-
-    def move(self, index: int, x_m: float, y_m: float) -> None:
-        """A moving obstacle's new centre (every run sees the same obstacles)."""
-        self.cxs[index] = x_m
-        self.cys[index] = y_m
-
-    def retarget(self, runs: np.ndarray, gx: np.ndarray, gy: np.ndarray,
-                 stop: np.ndarray) -> None:
-        """:meth:`DistanceVectorController.set_goal` for ``runs``."""
-        self.gx = np.where(runs, gx, self.gx)
-        self.gy = np.where(runs, gy, self.gy)
-        self.active_stop = np.where(runs, np.where(stop, self.stop_radius, -1.0),
-                                    self.active_stop)
-        self.mode = np.where(runs, _DRIVE, self.mode)
 
     def _distance_vector(self, px: np.ndarray, py: np.ndarray):
         """:meth:`FirasObstacleSet.distance_vector`'s sums (Eqs. 10-11) over the batch."""
