@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 from numpy.random import PCG64, Generator  # imported here, not during the first run
 
+from apf_mj import compiled as compiled_loop
 from apf_mj.metrics import (
     ClearanceMeter,
     ContactMonitor,
@@ -187,8 +188,15 @@ def run_loop(
     policy: Policy,
     data: mujoco.MjData | None = None,
     on_tick: Callable[[int], None] | None = None,
+    compiled: bool | None = None,
 ) -> LoopResult:
     """Run one closed loop from ``config.start`` for at most ``config.duration_s``.
+
+    ``compiled``: ``None`` (the default) runs the compiled loop of :mod:`apf_mj.compiled`
+    whenever it can (the built-in policies, no ``on_tick`` hook, the extension usable here),
+    else this interpreted loop; ``False`` always runs this one; ``True`` insists on the compiled
+    one (``RuntimeError`` if it is not available, ``ValueError`` if the policy or a hook needs
+    the interpreter). Both give the same results, bit for bit.
 
     Returns the trace and a dict of measures: ``true_pose``, ``odometry_pose``,
     ``odometry_error_m``, ``heading_error_rad``, ``path_length_m``, ``encoder_path_length_m``,
@@ -196,6 +204,12 @@ def run_loop(
     ``arrived``, ``arrival_time_s``, ``sim_time_s``, ``wall_time_s``, ``real_time_factor``,
     ``failure`` (None, or ``{"code", "text"}``) and ``mujoco_warnings``.
     """
+    if compiled is not False:
+        if compiled and on_tick is not None:
+            raise ValueError("run_loop: a tick hook (on_tick) needs the interpreted loop")
+        if on_tick is None and (compiled or (
+                compiled_loop.available() and compiled_loop.supports(world, policy))):
+            return compiled_loop.run_compiled(world, config, policy, data)
     wall_start = time.perf_counter()
     model = world.model
     h = world.handles
