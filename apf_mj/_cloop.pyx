@@ -5,8 +5,9 @@
 Every line here is the C form of a Python line of the interpreted loop, in the same order and
 with the same operations, so that a run gives the same bits either way:
 
-* ``py_hypot``, ``py_remainder`` and ``py_atan2`` are CPython's ``math.hypot`` (its correctly
-  rounded vector norm), ``math.remainder`` and ``math.atan2`` (its special cases, then libm);
+* ``py_hypot``, ``py_remainder`` and ``py_atan2`` are CPython's ``math.hypot`` (its vector
+  norm, in the variant of the Python version built for), ``math.remainder`` and
+  ``math.atan2`` (its special cases, then libm);
   ``sin``, ``cos``, ``fmod``, ``pow`` and ``floor`` are libm's, as CPython's are;
 * Python's ``round`` is ``rint`` (ties to even), ``x ** 2`` is ``pow(x, 2.0)``, integer ``%``
   keeps Python's sign rule;
@@ -78,6 +79,7 @@ STATUS_LEFT_FLOOR = 1
 STATUS_STUCK = 2
 STATUS_WARNING = 3
 STATUS_NAN_ANGLE = 4
+STATUS_FULL = 5
 
 # policy kinds
 KIND_APF = 0
@@ -99,43 +101,79 @@ cdef enum:
 
 # --- CPython's math, bit for bit ------------------------------------------------------------
 
+cdef extern from "Python.h":
+    int PY_VERSION_HEX
+
+
 cdef inline double _vector_norm2(double a, double b, double mx) noexcept nogil:
-    # CPython's vector_norm for two coordinates (|a|, |b| <= mx, finite): scaled, squared and
-    # summed without loss, then a square root with one differential correction
-    cdef double x, h, scale, csum = 1.0, frac1 = 0.0, frac2 = 0.0, hi, lo, s
-    cdef int max_e
+    # CPython's vector_norm for two coordinates (0 <= a, b <= mx, finite): scaled by a power of
+    # two, squared and summed without loss, then a square root with one differential
+    # correction. Python 3.12 on splits the squares with fma and keeps two error sums; 3.10
+    # and 3.11 split the coordinates (Veltkamp-Dekker) and keep three. They round alike but
+    # for the last bit, now and then: this follows the interpreter it was built for.
+    cdef double x, h, scale, csum = 1.0, frac1 = 0.0, frac2 = 0.0, frac3 = 0.0, hi, lo, s, t
+    cdef double old, v
+    cdef int max_e, i
+    cdef double coords[2]
     if mx == 0.0:
         return mx
     frexp(mx, &max_e)
     if max_e < -1023:
         return DBL_MIN_ * _vector_norm2(a / DBL_MIN_, b / DBL_MIN_, mx / DBL_MIN_)
     scale = ldexp(1.0, -max_e)
-    # the first coordinate
-    x = a * scale
-    hi = x * x
-    lo = fma(x, x, -hi)
-    s = csum + hi
-    frac2 += (csum - s) + hi
-    csum = s
-    frac1 += lo
-    # the second
-    x = b * scale
-    hi = x * x
-    lo = fma(x, x, -hi)
-    s = csum + hi
-    frac2 += (csum - s) + hi
-    csum = s
-    frac1 += lo
-    h = sqrt(csum - 1.0 + (frac1 + frac2))
-    hi = -h * h
-    lo = fma(-h, h, -hi)
-    s = csum + hi
-    frac2 += (csum - s) + hi
-    csum = s
-    frac1 += lo
-    x = csum - 1.0 + (frac1 + frac2)
-    h += x / (2.0 * h)
-    return h / scale
+    coords[0] = a
+    coords[1] = b
+    if PY_VERSION_HEX >= 0x030C0000:
+        for i in range(2):
+            x = coords[i] * scale
+            hi = x * x
+            lo = fma(x, x, -hi)
+            s = csum + hi
+            frac2 += (csum - s) + hi
+            csum = s
+            frac1 += lo
+        h = sqrt(csum - 1.0 + (frac1 + frac2))
+        hi = -h * h
+        lo = fma(-h, h, -hi)
+        s = csum + hi
+        frac2 += (csum - s) + hi
+        csum = s
+        frac1 += lo
+        x = csum - 1.0 + (frac1 + frac2)
+        h += x / (2.0 * h)
+        return h / scale
+    for i in range(2):
+        x = coords[i] * scale
+        t = x * 134217729.0  # 2**27 + 1
+        hi = t - (t - x)
+        lo = x - hi
+        v = hi * hi
+        old = csum
+        csum += v
+        frac1 += (old - csum) + v
+        v = 2.0 * hi * lo
+        old = csum
+        csum += v
+        frac2 += (old - csum) + v
+        frac3 += lo * lo
+    h = sqrt(csum - 1.0 + (frac1 + frac2 + frac3))
+    t = h * 134217729.0
+    hi = t - (t - h)
+    lo = h - hi
+    v = -hi * hi
+    old = csum
+    csum += v
+    frac1 += (old - csum) + v
+    v = -2.0 * hi * lo
+    old = csum
+    csum += v
+    frac2 += (old - csum) + v
+    v = -lo * lo
+    old = csum
+    csum += v
+    frac3 += (old - csum) + v
+    x = csum - 1.0 + (frac1 + frac2 + frac3)
+    return (h + x / (2.0 * h)) / scale
 
 
 cdef inline double py_hypot(double a, double b) noexcept nogil:
@@ -302,6 +340,7 @@ cdef class ClosedLoop:
     cdef double[:, ::1] trace
     cdef double[:, ::1] qpos_out
     cdef double[:, ::1] mocap_out
+    cdef public int capacity
     cdef public list events
 
     def __init__(self, dict c):
@@ -383,10 +422,15 @@ cdef class ClosedLoop:
         self.still_x, self.still_y, self.still_t = c["start_x"], c["start_y"], 0.0
         self.arrived_at = NAN
         self.stuck_x = self.stuck_y = NAN
-        self.trace = c["trace"]
-        self.qpos_out = c["qpos_out"]
-        self.mocap_out = c["mocap_out"]
+        self.grow(c["trace"], c["qpos_out"], c["mocap_out"])
         self.events = []
+
+    def grow(self, trace, qpos_out, mocap_out) -> None:
+        """Write the rows into these arrays from now on (larger copies of the last ones)."""
+        self.trace = trace
+        self.qpos_out = qpos_out
+        self.mocap_out = mocap_out
+        self.capacity = self.trace.shape[0]
 
     # --- moving obstacles (motion.PathWalker.position) ---
 
@@ -769,7 +813,8 @@ cdef class ClosedLoop:
 
     def run(self) -> int:
         """Run from :attr:`row` to the end; returns a status (``STATUS_*``). The rows done are
-        :attr:`row`; a ``KeyboardInterrupt`` leaves them consistent."""
+        :attr:`row`; a ``KeyboardInterrupt`` leaves them consistent. ``STATUS_FULL``: the
+        output arrays are full, :meth:`grow` them and run again to go on."""
         cdef mjData* d = self.d
         cdef double* qpos = d.qpos
         cdef double* qvel = d.qvel
@@ -926,4 +971,22 @@ cdef class ClosedLoop:
             if row % 256 == 255:
                 # a pending KeyboardInterrupt (or SIGTERM's) is raised here, between two ticks
                 PyErr_CheckSignals()
+            if row + 1 >= self.capacity:
+                return STATUS_FULL
         return STATUS_DONE
+
+
+def replay(uintptr_t model_address, uintptr_t data_address, uintptr_t mj_step_address,
+           double[:, ::1] ctrl, int left, int right, int nsub) -> None:
+    """Raw stepping in C, for the benchmarks: per row of ``ctrl`` (rad/s), set the two wheel
+    actuators and call ``mj_step`` ``nsub`` times; nothing else."""
+    cdef const mjModel* m = <const mjModel*> model_address
+    cdef mjData* d = <mjData*> data_address
+    cdef mj_step_fn step = <mj_step_fn> mj_step_address
+    cdef Py_ssize_t i
+    cdef int k
+    for i in range(ctrl.shape[0]):
+        d.ctrl[left] = ctrl[i, 0]
+        d.ctrl[right] = ctrl[i, 1]
+        for k in range(nsub):
+            step(m, d)

@@ -51,11 +51,13 @@ from apf_mj.metrics import ClearanceMeter, ContactMonitor
 from apf_mj.scene import World, configure, set_start_pose
 from apf_mj.sensors import COUNTS_PER_REV, Gyro
 
-__all__ = ["status", "available", "supports", "run_compiled"]
+__all__ = ["status", "available", "supports", "run_compiled", "replay"]
 
 _MODE_CODE = {MODE_DRIVE: 1, MODE_ESCAPE: 2, MODE_ARRIVED: 3}
 _MODE_NAME = {code: name for name, code in _MODE_CODE.items()}
 _PATH_MODE = {"stop": 0, "loop": 1, "reverse": 2}
+#: Rows the trace arrays are made for at first; they double when full.
+_FIRST_ROWS = 4096
 
 
 @lru_cache(maxsize=1)
@@ -121,6 +123,17 @@ def available() -> bool:
     return _library()[2] is None
 
 
+def replay(model: mujoco.MjModel, data: mujoco.MjData, ctrl_radps: np.ndarray, left: int,
+           right: int, substeps: int) -> None:
+    """Raw stepping without the interpreter, for the benchmarks: for each row ``(left, right)``
+    of ``ctrl_radps`` set the two actuators and step ``substeps`` times, in C."""
+    module, step_address, why = _library()
+    if module is None:
+        raise RuntimeError(f"the compiled loop is not available: {why}")
+    module.replay(model._address, data._address, step_address,
+                  np.ascontiguousarray(ctrl_radps, dtype=np.float64), left, right, substeps)
+
+
 def _controller_of(policy):
     from apf_mj.runner import ControllerPolicy
     from apf_mj.sim import ConstantWheelPolicy
@@ -156,8 +169,15 @@ def supports(world: World, policy) -> bool:
 def run_compiled(world: World, config, policy, data: mujoco.MjData | None = None):
     """:func:`apf_mj.sim.run_loop` for a policy :func:`supports` accepts, compiled; the same
     :class:`~apf_mj.sim.LoopResult`, bit for bit."""
-    from apf_mj.sim import Trace, TRACE_COLUMNS, LoopResult, _warning_failure, fine_margin_m, \
-        loop_measures, moving_bodies
+    from apf_mj.sim import (
+        TRACE_COLUMNS,
+        LoopResult,
+        Trace,
+        _warning_failure,
+        fine_margin_m,
+        loop_measures,
+        moving_bodies,
+    )
 
     module, step_address, why = _library()
     if module is None:
@@ -178,6 +198,7 @@ def run_compiled(world: World, config, policy, data: mujoco.MjData | None = None
     ctrl_dt = nsub * config.physics_dt_s
     n_ticks = int(math.floor(config.duration_s / ctrl_dt + 1e-9))
     rows_max = n_ticks + 1
+    capacity = min(rows_max, _FIRST_ROWS)  # grown as the run goes on (long runs end early)
 
     # the gyro's noise, drawn as sensors.Gyro draws it: blocks from the run's generator
     rng = Generator(PCG64(config.seed))
@@ -276,9 +297,9 @@ def run_compiled(world: World, config, policy, data: mujoco.MjData | None = None
         "path_x": f64(path_x), "path_y": f64(path_y), "path_cum": f64(path_cum),
         "settle_s": float(config.settle_s), "stuck_after": float(config.stuck_timeout_s),
         "start_x": float(config.start[0]), "start_y": float(config.start[1]),
-        "trace": np.zeros((rows_max, len(TRACE_COLUMNS))),
-        "qpos_out": np.zeros((rows_max, model.nq)),
-        "mocap_out": np.zeros((rows_max, 3 * model.nmocap)),
+        "trace": np.zeros((capacity, len(TRACE_COLUMNS))),
+        "qpos_out": np.zeros((capacity, model.nq)),
+        "mocap_out": np.zeros((capacity, 3 * model.nmocap)),
     }
     if kind == "constant":
         c.update(kind=2, const_left=float(policy.left_radps),
@@ -318,6 +339,14 @@ def run_compiled(world: World, config, policy, data: mujoco.MjData | None = None
     failure: dict | None = None
     try:
         code = loop.run()
+        while code == module.STATUS_FULL:
+            capacity = min(rows_max, 2 * capacity)
+            for key in ("trace", "qpos_out", "mocap_out"):
+                grown = np.zeros((capacity, c[key].shape[1]))
+                grown[:loop.row] = c[key][:loop.row]
+                c[key] = grown
+            loop.grow(c["trace"], c["qpos_out"], c["mocap_out"])
+            code = loop.run()
     except KeyboardInterrupt:
         code = None
         failure = {"code": "interrupted", "text": "the run was interrupted (Ctrl-C or SIGTERM)"}
@@ -338,9 +367,10 @@ def run_compiled(world: World, config, policy, data: mujoco.MjData | None = None
 
     rows = loop.row
     events = [(t, _event_text(code_, arg)) for t, code_, arg in loop.events]
-    table = c["trace"][:rows]
-    qpos_table = c["qpos_out"][:rows]
-    mocap_table = c["mocap_out"][:rows].reshape(rows, model.nmocap, 3) if model.nmocap \
+    # copies: a run that ended early leaves most of the arrays unused
+    table = c["trace"][:rows].copy()
+    qpos_table = c["qpos_out"][:rows].copy()
+    mocap_table = c["mocap_out"][:rows].reshape(rows, model.nmocap, 3).copy() if model.nmocap \
         else np.empty((rows, 0, 3))
     trace = Trace(table, _split_events(events), qpos_table, mocap_table)
     monitor.collisions = loop.collisions

@@ -461,14 +461,17 @@ def _batches(tasks: Sequence[_Task], workers: int, batch: int | None) -> list[_T
     """The work units: runs that may share a batch in batches, the others alone.
 
     ``batch`` is the largest batch (``None``: automatic, 1: no batches). Automatic batching
-    forms batches only where each worker gets at least :data:`AUTO_BATCH_MIN` runs of one
-    batch key, since a small batch is slower than running one by one (see
-    ``benchmarks/bench_batch.py``), and makes them at most :data:`AUTO_BATCH_MAX` runs. No batch
-    holds more runs than :func:`apf_mj.batch.batch_limit` allows for their traces' memory.
+    forms no batch where the compiled loop (:mod:`apf_mj.compiled`) runs, since one compiled run
+    costs little more than its physics and a batch cannot beat that; without it, batches form
+    only where each worker gets at least :data:`AUTO_BATCH_MIN` runs of one batch key, since a
+    small batch is slower than running one by one (see ``benchmarks/bench_batch.py``), and are
+    at most :data:`AUTO_BATCH_MAX` runs. No batch holds more runs than
+    :func:`apf_mj.batch.batch_limit` allows for their traces' memory.
     """
+    from apf_mj import compiled
     from apf_mj.batch import batch_key, batch_limit, batchable
 
-    if batch is not None and batch <= 1:
+    if (batch is not None and batch <= 1) or (batch is None and compiled.available()):
         return list(tasks)
     groups: dict[tuple, list[_Task]] = {}
     units: list[_Task | _Batch] = []
@@ -999,9 +1002,10 @@ def sweep(
     ``backend`` is ``"local"`` (worker processes) or ``"ray"`` (a local Ray instance, or the
     cluster at ``ray_address``). ``progress(done, total, eta_s)`` is called as runs finish.
     ``batch`` is the largest number of runs a worker runs together in lock-step
-    (:mod:`apf_mj.batch`, bit-identical results): ``None`` decides (batches of
-    :data:`AUTO_BATCH_MIN` to :data:`AUTO_BATCH_MAX` runs where every worker gets that many
-    batchable runs of one world, else none), ``1`` turns batching off.
+    (:mod:`apf_mj.batch`, bit-identical results): ``None`` decides (none where the compiled
+    loop runs; without it, batches of :data:`AUTO_BATCH_MIN` to :data:`AUTO_BATCH_MAX` runs
+    where every worker gets that many batchable runs of one world, else none), ``1`` turns
+    batching off.
 
     Returns a pandas DataFrame when pandas is importable, else a list of dicts, sorted by
     (cell index, seed): one row per run with ``cell_index``, the cell's keys, ``seed``,
@@ -1515,8 +1519,8 @@ def add_sweep_parser(subparsers: Any) -> argparse.ArgumentParser:
         default=None,
         metavar="N",
         help="run up to N runs of one world together in each worker, bit-identical to one by "
-        f"one (default: batches of {AUTO_BATCH_MIN}-{AUTO_BATCH_MAX} where each worker gets "
-        "that many, else none; 1: off)",
+        "one (default: none where the compiled loop runs, else batches of "
+        f"{AUTO_BATCH_MIN}-{AUTO_BATCH_MAX} where each worker gets that many; 1: off)",
     )
     p.add_argument(
         "--backend",

@@ -77,8 +77,8 @@ def test_sigint_leaves_a_summary_marked_interrupted(tmp_path):
     out = tmp_path / "int"
     exe = shutil.which("apf-mj") or str(Path(sys.executable).with_name("apf-mj"))
     proc = subprocess.Popen(
-        [exe, "run", ENV1, "--out", str(out), "--set", "duration_s=3000",
-         "--set", "goal.x_m=50.0"],
+        [exe, "run", ENV1, "--out", str(out), "--set", "duration_s=3600",
+         "--set", "goal.x_m=50.0", "--set", "controller.max_speed_mps=0.01"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
     time.sleep(3.0)
@@ -87,7 +87,7 @@ def test_sigint_leaves_a_summary_marked_interrupted(tmp_path):
     assert proc.returncode == 130
     summary = json.loads((out / "summary.json").read_text())
     assert summary["failure"]["code"] == "interrupted"
-    assert 0 < summary["sim_time_s"] < 3000
+    assert 0 < summary["sim_time_s"] < 3600
     # the MCAP log of the interrupted run is complete and readable
     from mcap.reader import make_reader
 

@@ -278,7 +278,22 @@ def _tasks(base, n, **changes):
     return [sw._Task(i, dataclasses.replace(base, seed=i, **changes)) for i in range(n)]
 
 
-def test_automatic_batches_only_where_each_worker_gets_enough_runs(base):
+def test_automatic_batches_only_without_the_compiled_loop(base, monkeypatch):
+    """Where the compiled loop runs, one by one is fastest: no automatic batch (an explicit
+    size still batches)."""
+    from apf_mj import compiled
+
+    monkeypatch.setattr(compiled, "available", lambda: True)
+    many = _tasks(base, 3 * sw.AUTO_BATCH_MAX)
+    assert all(isinstance(u, sw._Task) for u in sw._batches(many, 2, None))
+    assert [len(u.tasks) for u in sw._batches(_tasks(base, 10), 2, 4)] == [4, 4, 2]
+
+
+def test_automatic_batches_only_where_each_worker_gets_enough_runs(base, monkeypatch):
+    """Without the compiled loop (the extension not built here, say)."""
+    from apf_mj import compiled
+
+    monkeypatch.setattr(compiled, "available", lambda: False)
     many = _tasks(base, 2 * sw.AUTO_BATCH_MIN + 6)
     units = sw._batches(many, 2, None)
     assert [len(u.tasks) for u in units] == [sw.AUTO_BATCH_MIN + 3] * 2  # one per worker
