@@ -148,7 +148,7 @@ def test_message_counts(run_log: _Log) -> None:
     assert run_log.counts["/summary"] == 1
     duration = run_log.record.trace["t_s"][-1]
     assert run_log.counts["/path/true"] == run_log.counts["/path/odometry"]
-    assert 2 * duration <= run_log.counts["/path/true"] <= 2 * duration + 2
+    assert duration <= run_log.counts["/path/true"] <= duration + 2  # 1 Hz, and the end
 
 
 def test_log_times_are_sim_time(run_log: _Log) -> None:
@@ -272,11 +272,36 @@ def test_paths_grow_and_end_at_the_final_pose(run_log: _Log) -> None:
         assert (last[0].x, last[0].y) == (trace[x][0], trace[y][0])
         assert (last[-1].x, last[-1].y) == (trace[x][-1], trace[y][-1])
         assert len(last) < len(trace)  # decimated
+        # every point of every message is a row of the trace, at z = 0, in the path's order
+        rows = {(a, b): k for k, (a, b) in enumerate(
+            zip(trace[x].tolist(), trace[y].tolist(), strict=True))}
+        for _, _, update in run_log.messages[topic]:
+            points = update.entities[0].lines[0].points
+            assert all(p.z == 0.0 for p in points)
+            order = [rows[(p.x, p.y)] for p in points]
+            assert order == sorted(order)
         footprint = run_log.messages[topic][0][2].entities[1]
         radius = run_log.record.world.handles.footprint_radius_m
         assert math.hypot(
             footprint.lines[0].points[0].x, footprint.lines[0].points[0].y
         ) == pytest.approx(radius)
+
+
+def test_encoded_points_parse_as_points_added_one_by_one() -> None:
+    """A line's points appended from their encodings equal points added one by one, zeros,
+    negative zeros and extremes too."""
+    from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
+
+    x = np.array([0.0, -0.0, 1.5, -2.25e-300, 1e300, 3.0, math.pi])
+    y = np.array([0.0, 2.0, -0.0, 7.0, -1e-310, 0.1, -math.e])
+    merged = LinePrimitive()
+    merged.MergeFromString(mcap_log._encoded_points(x[:3], y[:3]).tobytes())
+    merged.MergeFromString(mcap_log._encoded_points(x[3:], y[3:]).tobytes())
+    added = LinePrimitive()
+    for a, b in zip(x.tolist(), y.tolist(), strict=True):
+        added.points.add(x=a, y=b, z=0.0)
+    assert merged == added
+    assert merged.SerializeToString() == added.SerializeToString()
 
 
 def test_drive_record_writes_a_valid_file(drive_log: _Log) -> None:
@@ -307,7 +332,9 @@ def _first_rows(record: RunRecord, rows: int, mocap: np.ndarray | None = None) -
     return dataclasses.replace(record, trace=short, summary=summary)
 
 
-def test_moving_obstacles_update_every_tick(run_record: RunRecord, tmp_path: Path) -> None:
+def test_moving_obstacles_move_with_their_frames(run_record: RunRecord, tmp_path: Path) -> None:
+    """A moving obstacle is drawn about its own frame, frame-locked; /tf moves that frame to
+    the recorded centre every tick; /scene is written once."""
     n = 400
     mocap = np.zeros((n, 1, 3))
     mocap[:, 0, 0] = np.linspace(0.5, 1.0, n)
@@ -317,17 +344,29 @@ def test_moving_obstacles_update_every_tick(run_record: RunRecord, tmp_path: Pat
     path = tmp_path / "moving.mcap"
     counts = write_mcap(path, record)
     log = _read(path, counts, record)
-    assert counts["/scene"] == n
-    times = [t for t, _, _ in log.messages["/scene"]]
-    assert times == [t for t, _, _ in log.messages["/tf"]]
+    assert counts["/scene"] == 1
+    ((log_time, _, scene),) = log.messages["/scene"]
+    assert log_time == 0
+    entities = {e.id: e for e in scene.entities}
+    assert set(entities) == {"obstacle_0", "goal"}
+    obstacle = entities["obstacle_0"]
+    assert obstacle.frame_id == mcap_log.obstacle_frame(0) == "obstacle_0"
+    assert obstacle.frame_locked and not entities["goal"].frame_locked
+    for pose in [c.pose for c in obstacle.cylinders] + [line.pose for line in obstacle.lines]:
+        assert (pose.position.x, pose.position.y) == (0.0, 0.0)
     for row in (0, n // 2, n - 1):
-        log_time, _, scene = log.messages["/scene"][row]
-        entities = {e.id: e for e in scene.entities}
-        assert set(entities) == {"obstacle_0", "goal"}  # the whole scene in every message
-        obstacle = entities["obstacle_0"]
-        assert _stamp_ns(obstacle.timestamp) == log_time
-        for pose in [c.pose for c in obstacle.cylinders] + [line.pose for line in obstacle.lines]:
-            assert (pose.position.x, pose.position.y) == tuple(mocap[row, 0, :2])
+        log_time, _, tf = log.messages["/tf"][row]
+        frames = {t.child_frame_id: t for t in tf.transforms}
+        assert set(frames) == {"base_link", "base_link_odom", "obstacle_0"}
+        moved = frames["obstacle_0"]
+        assert moved.parent_frame_id == "world" and _stamp_ns(moved.timestamp) == log_time
+        assert (moved.translation.x, moved.translation.y, moved.translation.z) == (
+            *mocap[row, 0, :2], 0.0)
+        assert moved.rotation.w == 1.0
+        # the base frames are those of a run without movers
+        base = frames["base_link"]
+        qa = record.world.handles.qpos_adr
+        assert (base.translation.x, base.translation.y) == tuple(record.trace.qpos[row, qa:qa + 2])
 
 
 def test_a_failed_write_leaves_the_old_file(

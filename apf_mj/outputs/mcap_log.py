@@ -11,14 +11,15 @@ Topics (see :data:`TOPIC_SCHEMAS`):
 
 ``/tf`` (``foxglove.FrameTransforms``), every tick
     ``world -> base_link`` (true pose from the free joint's qpos: the base frame sits on the wheel
-    axle) and ``world -> base_link_odom`` (the odometry estimate, at the axle height of the start).
-``/scene`` (``foxglove.SceneUpdate``)
+    axle), ``world -> base_link_odom`` (the odometry estimate, at the axle height of the start)
+    and, for each moving obstacle ``i``, ``world -> obstacle_<i>`` (its centre on the floor).
+``/scene`` (``foxglove.SceneUpdate``), once at t = 0
     Obstacles (cylinders as tall as their geoms) with their influence circles (a translucent disc
     and an outline of radius ``influence_radius_m``), the goal with its tolerance circle and the
-    waypoints of a route, all in frame ``world`` with stable ids (``obstacle_<i>``, ``goal``,
-    ``waypoints``). Written once at t = 0 when every obstacle is static; when some move, every
-    tick, and then each message holds the whole scene (static entities too), so a viewer that
-    seeks and shows only the latest message on a topic still shows all of it.
+    waypoints of a route, with stable ids (``obstacle_<i>``, ``goal``, ``waypoints``). Static
+    ones are in frame ``world``; a moving obstacle is drawn about the origin of its own frame
+    ``obstacle_<i>`` and frame-locked to it, so it moves with its transform in ``/tf``: one
+    scene message serves the whole run, also for a viewer that seeks.
 ``/path/true`` and ``/path/odometry`` (``foxglove.SceneUpdate``), at ``path_rate_hz`` + the end
     The path so far as a line strip (points at least ``path_step_m`` apart, plus every published
     position) and the robot footprint circle with a heading tick, frame-locked to ``base_link``
@@ -37,6 +38,7 @@ Topics (see :data:`TOPIC_SCHEMAS`):
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 import os
@@ -47,6 +49,7 @@ from typing import Any
 
 import foxglove
 import numpy as np
+import orjson
 from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
 from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
 from foxglove_schemas_protobuf.Log_pb2 import Log
@@ -66,6 +69,7 @@ __all__ = [
     "WORLD_FRAME",
     "BASE_FRAME",
     "ODOM_FRAME",
+    "obstacle_frame",
     "write_mcap",
 ]
 
@@ -136,7 +140,7 @@ def write_mcap(
     path: str | os.PathLike[str],
     record: RunRecord,
     *,
-    path_rate_hz: float = 2.0,
+    path_rate_hz: float = 1.0,
     path_step_m: float = 0.01,
 ) -> dict[str, int]:
     """Write ``record`` as an MCAP file at ``path``; return the message count per topic.
@@ -236,7 +240,7 @@ def _write(
 
     # per-tick payloads, one list per topic, written interleaved in time order below
     per_tick: list[tuple[str, int, list[bytes]]] = [
-        ("/tf", ch.protobuf("/tf", FrameTransforms), _tf_payloads(record, ns))
+        ("/tf", ch.protobuf("/tf", FrameTransforms), _tf_payloads(record, ns, moving))
     ]
     groups = [g for g in PLOT_FIELDS if g != "goal" or record.goal_xy is not None]
     per_tick.append(
@@ -280,23 +284,21 @@ def _write(
     next_event = 0
     n_events = len(events)
     path_set = set(path_ticks)
-    if not moving:
-        scene_channel.log(scene.payload(0, 0), log_time=0)
-        counts["/scene"] += 1
+    scene_channel.log(scene.payload(), log_time=0)
+    counts["/scene"] += 1
+    # every payload is bytes already: straight to the channels' Rust side (``Channel.log`` only
+    # checks the type first, which costs more than the write)
+    tick_logs = [(channel.base.log, payloads) for _, channel, payloads in per_tick]
     for i, t in enumerate(tick_ns):
         while next_event < n_events and events[next_event][0] <= t:
             e_ns, e_data = events[next_event]
             events_channel.log(e_data, log_time=e_ns)
             next_event += 1
-        if moving:
-            scene_channel.log(scene.payload(i, t), log_time=t)
-        for _, channel, payloads in per_tick:
-            channel.log(payloads[i], log_time=t)
+        for log, payloads in tick_logs:
+            log(payloads[i], t, None)
         if i in path_set:
             true_channel.log(true_path.payload(i, t), log_time=t)
             odom_channel.log(odom_path.payload(i, t), log_time=t)
-    if moving:
-        counts["/scene"] = n
     for topic, _, payloads in per_tick:
         counts[topic] = len(payloads)
     counts["/path/true"] = counts["/path/odometry"] = len(path_ticks)
@@ -324,8 +326,14 @@ def _end_ns(record: RunRecord, tick_ns: list[int]) -> int:
 # per-tick topics
 
 
-def _tf_payloads(record: RunRecord, ns: np.ndarray) -> list[bytes]:
-    """One serialized ``FrameTransforms`` per tick (true and estimated base frames)."""
+def obstacle_frame(index: int) -> str:
+    """The frame of moving obstacle ``index`` in ``/tf``."""
+    return f"obstacle_{index}"
+
+
+def _tf_payloads(record: RunRecord, ns: np.ndarray, moving: Sequence[int] = ()) -> list[bytes]:
+    """One serialized ``FrameTransforms`` per tick (true and estimated base frames, and the
+    moving obstacles' frames)."""
     trace = record.trace
     data = trace.data
     n = len(trace)
@@ -367,6 +375,29 @@ def _tf_payloads(record: RunRecord, ns: np.ndarray) -> list[bytes]:
     serialize = message.SerializeToString
     out: list[bytes] = []
     append = out.append
+    if moving:
+        centres = record.obstacle_xy
+        movers = []
+        for i in moving:
+            tf = message.transforms.add(parent_frame_id=WORLD_FRAME,
+                                        child_frame_id=obstacle_frame(i))
+            tf.rotation.w = 1.0
+            movers.append((tf.timestamp, tf.translation))
+            columns += [centres[:, i, 0].tolist(), centres[:, i, 1].tolist()]
+        for sec, nsec, x, y, z, qw, qx, qy, qz, ex, ey, ow, oz, *xy in zip(*columns, strict=True):
+            ts_a.seconds = ts_b.seconds = sec
+            ts_a.nanos = ts_b.nanos = nsec
+            pa.x, pa.y, pa.z = x, y, z
+            qa_.w, qa_.x, qa_.y, qa_.z = qw, qx, qy, qz
+            pb.x, pb.y = ex, ey
+            qb.w, qb.z = ow, oz
+            for k, (stamp, translation) in enumerate(movers):
+                stamp.seconds = sec
+                stamp.nanos = nsec
+                translation.x = xy[2 * k]
+                translation.y = xy[2 * k + 1]
+            append(serialize())
+        return out
     for sec, nsec, x, y, z, qw, qx, qy, qz, ex, ey, ow, oz in zip(*columns, strict=True):
         ts_a.seconds = ts_b.seconds = sec
         ts_a.nanos = ts_b.nanos = nsec
@@ -444,34 +475,57 @@ def _mode_schema() -> dict:
     }
 
 
-def _json_numbers(values: np.ndarray, kind: str) -> list[str]:
-    """JSON text of each value; non-finite values are ``null``."""
-    finite = np.isfinite(values)
-    all_finite = bool(finite.all())
-    clean = values if all_finite else np.where(finite, values, 0.0)
-    if kind == "integer":
-        text = list(map(str, clean.astype(np.int64).tolist()))
-    else:
-        text = list(map(repr, clean.tolist()))
-    if not all_finite:
-        for i in np.flatnonzero(~finite).tolist():
-            text[i] = "null"
-    return text
-
-
 def _telemetry_payloads(data: np.ndarray, groups: Sequence[str]) -> list[bytes]:
-    """One JSON object per tick: a member per group, then the mode."""
-    template = "{" + "".join(
+    """One JSON object per tick: a member per group, then the mode.
+
+    The numbers of all ticks are turned into text in two ``orjson`` calls, the real numbers
+    (the shortest text that reads back as the same float, ``null`` for a non-finite one) and the
+    integers, then each tick's fields fill a template.
+    """
+    fields = [(key, column, kind) for group in groups for key, column, kind in PLOT_FIELDS[group]]
+    template = ("{" + "".join(
         f'"{group}":{{' + ",".join(f'"{key}":%s' for key, _, _ in PLOT_FIELDS[group]) + "},"
         for group in groups
-    ) + '"mode":%s}'
-    columns = [
-        _json_numbers(data[:, _COL[column]], kind)
-        for group in groups
-        for _, column, kind in PLOT_FIELDS[group]
-    ]
-    columns.append(_mode_texts(data[:, _COL["mode"]]))
-    return [(template % row).encode() for row in zip(*columns, strict=True)]
+    ) + '"mode":%s}').encode()
+    n = len(data)
+    if n == 0:
+        return []
+    reals = [_COL[column] for _, column, kind in fields if kind != "integer"]
+    integers = [k for k, (_, _, kind) in enumerate(fields) if kind == "integer"]
+    first = integers[0] if integers else len(fields)
+    if integers != list(range(first, first + len(integers))):
+        raise AssertionError("the integer fields of PLOT_FIELDS must be consecutive")
+    options = orjson.OPT_SERIALIZE_NUMPY
+    real_rows = orjson.dumps(np.ascontiguousarray(data[:, reals]), option=options)[2:-2].split(
+        b"],[")
+    modes = [text.encode() for text in _mode_texts(data[:, _COL["mode"]])]
+    if not integers:
+        return [template % (*row.split(b","), mode)
+                for row, mode in zip(real_rows, modes, strict=True)]
+    values = data[:, [_COL[fields[k][1]] for k in integers]]
+    finite = np.isfinite(values)
+    whole = np.ascontiguousarray(np.where(finite, values, 0.0).astype(np.int64))
+    integer_rows = orjson.dumps(whole, option=options)[2:-2].split(b"],[")
+    out: list[bytes] = []
+    append = out.append
+    for row, ints, mode in zip(real_rows, integer_rows, modes, strict=True):
+        parts = row.split(b",")
+        parts[first:first] = ints.split(b",")
+        parts.append(mode)
+        append(template % tuple(parts))
+    if not finite.all():
+        for r, k in np.argwhere(~finite).tolist():
+            out[r] = _null_integer(out[r], fields[integers[k]][0])
+    return out
+
+
+def _null_integer(payload: bytes, key: str) -> bytes:
+    """``payload`` with the integer member ``key`` set to null."""
+    value = json.loads(payload)
+    for group in value.values():
+        if isinstance(group, dict) and key in group:
+            group[key] = None
+    return json.dumps(value, separators=(",", ":")).encode()
 
 
 def _mode_texts(modes: np.ndarray) -> list[str]:
@@ -547,32 +601,28 @@ class _SceneWriter:
         world = record.world
         model = world.model
         self._message = SceneUpdate()
-        self._moving: list[tuple[Any, list[Any], list[float], list[float]]] = []
-        obstacle_xy = record.obstacle_xy if moving else None
         influence = np.asarray(record.influence_radius_m, dtype=float)
         for i, (ox, oy) in enumerate(np.asarray(world.obstacle_xy, dtype=float).tolist()):
             geom = world.obstacle_geoms[i]
             radius = float(world.obstacle_radius_m[i])
             height = 2.0 * float(model.geom_size[geom][1])
             rgba = model.geom_rgba[geom].tolist()
-            entity = self._message.entities.add(frame_id=WORLD_FRAME, id=f"obstacle_{i}")
+            if i in moving:
+                # drawn about its own frame, which /tf moves every tick
+                entity = self._message.entities.add(
+                    frame_id=obstacle_frame(i), id=f"obstacle_{i}", frame_locked=True)
+                ox = oy = 0.0
+            else:
+                entity = self._message.entities.add(frame_id=WORLD_FRAME, id=f"obstacle_{i}")
             entity.metadata.add(key="radius_m", value=f"{radius:g}")
-            poses = [_add_cylinder(entity, ox, oy, height / 2.0, 2.0 * radius, height, rgba).pose]
+            _add_cylinder(entity, ox, oy, height / 2.0, 2.0 * radius, height, rgba)
             if i < len(influence) and influence[i] > 0:
                 r_inf = float(influence[i])
                 entity.metadata.add(key="influence_radius_m", value=f"{r_inf:g}")
-                poses.append(
-                    _add_cylinder(
-                        entity, ox, oy, _FLOOR_Z_M / 2.0, 2.0 * r_inf, _FLOOR_Z_M, _INFLUENCE_RGBA
-                    ).pose
+                _add_cylinder(
+                    entity, ox, oy, _FLOOR_Z_M / 2.0, 2.0 * r_inf, _FLOOR_Z_M, _INFLUENCE_RGBA
                 )
-                poses.append(
-                    _add_circle(entity, ox, oy, _FLOOR_Z_M, r_inf, _INFLUENCE_LINE_RGBA).pose
-                )
-            if obstacle_xy is not None and i in moving:
-                self._moving.append(
-                    (entity, poses, obstacle_xy[:, i, 0].tolist(), obstacle_xy[:, i, 1].tolist())
-                )
+                _add_circle(entity, ox, oy, _FLOOR_Z_M, r_inf, _INFLUENCE_LINE_RGBA)
         if record.goal_xy is not None:
             gx, gy = (float(v) for v in record.goal_xy)
             entity = self._message.entities.add(frame_id=WORLD_FRAME, id="goal")
@@ -598,16 +648,8 @@ class _SceneWriter:
                 line.points.add(x=wx, y=wy, z=0.0)
                 _add_cylinder(entity, wx, wy, 0.03, 0.03, 0.06, _WAYPOINT_RGBA)
 
-    def payload(self, tick: int, t_ns: int) -> bytes:
-        """The serialized scene at trace row ``tick`` (time ``t_ns``)."""
-        sec, nsec = divmod(t_ns, _NS)
-        for entity, poses, xs, ys in self._moving:
-            entity.timestamp.seconds = sec
-            entity.timestamp.nanos = nsec
-            x, y = xs[tick], ys[tick]
-            for pose in poses:
-                pose.position.x = x
-                pose.position.y = y
+    def payload(self) -> bytes:
+        """The serialized scene."""
         return self._message.SerializeToString()
 
 
@@ -635,8 +677,8 @@ class _PathWriter:
         step_m: float,
         record: RunRecord,
     ) -> None:
-        self._x, self._y = x.tolist(), y.tolist()
         self._points = _path_points(x, y, publish, step_m)
+        self._encoded = _encoded_points(x[self._points], y[self._points])
         self._next = 0  # index into self._points of the next point to append
         self._message = SceneUpdate()
         path = self._message.entities.add(frame_id=WORLD_FRAME, id=f"path_{name}")
@@ -660,17 +702,44 @@ class _PathWriter:
 
     def payload(self, tick: int, t_ns: int) -> bytes:
         """The serialized path up to trace row ``tick`` (a published row)."""
-        points, xs, ys = self._points, self._x, self._y
-        add = self._line.points.add
-        while self._next < len(points) and points[self._next] <= tick:
-            k = points[self._next]
-            add(x=xs[k], y=ys[k], z=0.0)
-            self._next += 1
+        end = bisect.bisect_right(self._points, tick)
+        if end > self._next:
+            # the new points, appended in one parse of their encoding
+            self._line.MergeFromString(self._encoded[self._next:end].tobytes())
+            self._next = end
         sec, nsec = divmod(t_ns, _NS)
         for entity in (self._entity, self._footprint):
             entity.timestamp.seconds = sec
             entity.timestamp.nanos = nsec
         return self._message.SerializeToString()
+
+
+def _point_encoding() -> tuple[np.dtype, int, int, int]:
+    """The protobuf encoding of a ``LinePrimitive.points`` entry with ``z = 0`` as a numpy
+    record: the field's key, the entry's length, then ``x`` and ``y`` (fixed 64-bit, each after
+    its key); the field numbers are read from the schemas' descriptors."""
+    points = LinePrimitive.DESCRIPTOR.fields_by_name["points"]
+    point = points.message_type.fields_by_name
+    keys = ((points.number << 3) | 2, (point["x"].number << 3) | 1, (point["y"].number << 3) | 1)
+    if max(keys) > 127:
+        raise AssertionError("a LinePrimitive point's keys no longer fit one byte")
+    dtype = np.dtype([("key", "u1"), ("length", "u1"), ("x_key", "u1"), ("x", "<f8"),
+                      ("y_key", "u1"), ("y", "<f8")])
+    return dtype, *keys
+
+
+def _encoded_points(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The encodings of the points ``(x, y, 0)``, one record each (see :func:`_point_encoding`):
+    appending ``k`` of them to a line is one ``MergeFromString`` instead of ``k`` ``add`` calls."""
+    dtype, key, x_key, y_key = _point_encoding()
+    out = np.zeros(len(x), dtype=dtype)
+    out["key"] = key
+    out["length"] = dtype.itemsize - 2
+    out["x_key"] = x_key
+    out["x"] = x
+    out["y_key"] = y_key
+    out["y"] = y
+    return out
 
 
 def _path_points(x: np.ndarray, y: np.ndarray, publish: Sequence[int], step_m: float) -> list[int]:
