@@ -18,7 +18,8 @@ switches to numpy sums there). Anything else (another policy, a tick hook such a
 viewer's) runs interpreted. :func:`status` says whether the compiled loop is usable here, and if
 not, why: the extension is optional (it needs a C compiler when the package is built), it must
 have been built against the running MuJoCo's headers, and its arithmetic must match the
-interpreter's on this machine (checked once per process).
+interpreter's on this machine (checked once per process). ``APF_MJ_COMPILED=0`` in the
+environment turns it off (every run interpreted, for comparison or to rule it out).
 """
 
 from __future__ import annotations
@@ -51,7 +52,7 @@ from apf_mj.metrics import ClearanceMeter, ContactMonitor
 from apf_mj.scene import World, configure, set_start_pose
 from apf_mj.sensors import COUNTS_PER_REV, Gyro
 
-__all__ = ["status", "available", "supports", "run_compiled", "replay"]
+__all__ = ["ENV_SWITCH", "status", "available", "supports", "run_compiled", "replay"]
 
 _MODE_CODE = {MODE_DRIVE: 1, MODE_ESCAPE: 2, MODE_ARRIVED: 3}
 _MODE_NAME = {code: name for name, code in _MODE_CODE.items()}
@@ -60,9 +61,15 @@ _PATH_MODE = {"stop": 0, "loop": 1, "reverse": 2}
 _FIRST_ROWS = 4096
 
 
+#: Set to ``0`` in the environment (before the process starts) to run every loop interpreted.
+ENV_SWITCH = "APF_MJ_COMPILED"
+
+
 @lru_cache(maxsize=1)
 def _library():
     """The extension module and MuJoCo's ``mj_step`` address, or the reason there are none."""
+    if os.environ.get(ENV_SWITCH, "").strip() == "0":
+        return None, 0, f"turned off by {ENV_SWITCH}=0"
     try:
         from apf_mj import _cloop
     except ImportError as exc:

@@ -1,11 +1,12 @@
 """The benchmark suite, side by side in one run: ``.venv/bin/python benchmarks/run_all.py``.
 
 (a) raw ``mj_step`` of each scenario's compiled world over the run's physics steps (replaying the
-closed loop's wheel commands, one call per control tick), (b) the closed loop without artefacts
-and with the MCAP log written, (c) a sweep's runs per second with 1 and with N workers (if
-``benchmarks/bench_sweep.py`` is present), (d) video frames per second against a bare
-``mujoco.Renderer`` loop at the same size. Prints medians and ratios; ``--json FILE`` keeps them.
-Timings on a shared machine are noisy: read the ratios.
+closed loop's wheel commands: one call per control tick from Python, and all of them from C),
+(b) the closed loop without artefacts and with the MCAP log written (compiled where it can be,
+and the interpreted loop for comparison), (c) a sweep's runs per second with 1 and with N
+workers, and batched against one by one (in a fresh process), (d) video frames per second
+against a bare ``mujoco.Renderer`` loop at the same size. Prints medians and ratios;
+``--json FILE`` keeps them. Timings on a shared machine are noisy: read the ratios.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -45,6 +47,10 @@ def loop_and_mcap(path: Path, repeats: int) -> dict:
     figures["loop_with_mcap_over_raw"] = (
         figures["loop_with_mcap_wall_s_median"] / figures["raw_wall_s_median"]
     )
+    if figures["compiled"]:
+        figures["loop_with_mcap_over_raw_c"] = (
+            figures["loop_with_mcap_wall_s_median"] / figures["raw_c_wall_s_median"]
+        )
     return figures
 
 
@@ -95,50 +101,85 @@ def video_against_bare(width: int, height: int, frames: int, repeats: int) -> di
             "video_fps": video_med, "video_over_bare": video_med / bare_med}
 
 
+def measure_sweeps() -> dict:
+    """(c): sweep scaling with the workers, and batched against one by one (prints them)."""
+    import os
+
+    import bench_sweep
+
+    from apf_mj import compiled
+
+    report: dict = {}
+    print("\n(c) sweep throughput: 64 whole runs of paper B env 1 (each ends at its goal, "
+          "about 47 s simulated), local workers, one run at a time")
+    full = load_scenario(ROOT / "scenarios" / "paper_b_env1.toml")
+    base = load_scenario(ROOT / "scenarios" / "paper_b_env1.toml", ["duration_s=20"])
+    grid = {"controller.k_att": [0.5, 1.0, 1.5, 2.0]}
+    n = os.cpu_count() or 1
+    bench_sweep.measure(base, None, [0], 1, "local")  # warm-up: imports, first compilation
+    # runs take about 0.13 s each: 64 of them, so that a worker's start and its first, cold
+    # run weigh little
+    one = bench_sweep.measure(full, grid, range(16), 1, "local")
+    many = bench_sweep.measure(full, grid, range(16), n, "local")
+    report["sweep"] = {"one_worker": one, "n_workers": many, "n": n,
+                       "speedup": many["runs_per_s"] / one["runs_per_s"]}
+    print(f"1 worker {one['runs_per_s']:.2f} runs/s, {n} workers {many['runs_per_s']:.2f} "
+          f"runs/s: x{report['sweep']['speedup']:.2f} (target >= {0.9 * n:.1f}); world "
+          f"compiled once per worker: {many['compiled_once_per_worker']}")
+    print(f"\n(c) batched sweeps: 256 runs of paper B env 1 (duration_s = 20), {n} workers")
+    seeds = range(64)
+    single = bench_sweep.measure(base, grid, seeds, n, "local", batch=1)
+    batched = bench_sweep.measure(base, grid, seeds, n, "local", batch=64)
+    loop = "compiled" if compiled.available() else "interpreted"
+    report["sweep_batched"] = {"one_by_one": single, "batched": batched,
+                               "speedup": batched["runs_per_s"] / single["runs_per_s"],
+                               "loop": loop}
+    print(f"one by one ({loop}) {single['runs_per_s']:.2f} runs/s, batched (--batch 64) "
+          f"{batched['runs_per_s']:.2f} runs/s: x{report['sweep_batched']['speedup']:.2f} "
+          "(apf-mj sweep batches by itself only without the compiled loop)")
+    return report
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--json", default=None)
     parser.add_argument("--skip-video", action="store_true")
     parser.add_argument("--skip-sweep", action="store_true")
+    parser.add_argument("--sweep-only", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.sweep_only:  # (c) alone, in the fresh process main() starts for it
+        sweeps = measure_sweeps()
+        if args.json:
+            Path(args.json).write_text(json.dumps(json_ready(sweeps), indent=2) + "\n")
+        return
     report: dict = {"scenarios": []}
+    from apf_mj import compiled
+
     print("(a, b) closed loop against raw mj_step, medians of", args.repeats, "repeats")
-    print(f"{'scenario':28s} {'sim s':>6s} {'raw rtf':>8s} {'loop rtf':>9s} {'loop/raw':>9s} "
-          f"{'+mcap/raw':>10s}")
+    print(f"  the loop is {'compiled' if compiled.available() else 'interpreted'}"
+          f"{'' if compiled.available() else ': ' + str(compiled.status())}; raw is mj_step "
+          "from Python (one call per tick) and, where compiled, from C; 'interp.' is the "
+          "interpreted loop")
+    print(f"{'scenario':26s} {'sim s':>6s} {'raw rtf':>8s} {'loop rtf':>9s} {'loop/raw':>9s} "
+          f"{'+mcap/raw':>10s} {'loop/rawC':>10s} {'+mcap/rawC':>11s} {'interp. rtf':>12s}")
     for path in sorted((ROOT / "scenarios").glob("*.toml")):
         f = loop_and_mcap(path, args.repeats)
         report["scenarios"].append(f)
-        print(f"{f['scenario']:28s} {f['sim_time_s']:6.1f} {f['raw_real_time_factor']:8.0f} "
+        in_c = f["compiled"]
+        print(f"{f['scenario']:26s} {f['sim_time_s']:6.1f} {f['raw_real_time_factor']:8.0f} "
               f"{f['loop_real_time_factor']:9.0f} {f['loop_over_raw']:9.2f} "
-              f"{f['loop_with_mcap_over_raw']:10.2f}")
+              f"{f['loop_with_mcap_over_raw']:10.2f} "
+              + (f"{f['loop_over_raw_c']:10.2f} {f['loop_with_mcap_over_raw_c']:11.2f} "
+                 f"{f['interpreted_real_time_factor']:12.0f}" if in_c else ""))
     if not args.skip_sweep and (ROOT / "benchmarks" / "bench_sweep.py").is_file():
-        import os
-
-        import bench_sweep
-
-        print("\n(c) sweep throughput: 16 whole runs of paper B env 1 (each ends at its goal, "
-              "about 47 s simulated), local workers, one run at a time")
-        full = load_scenario(ROOT / "scenarios" / "paper_b_env1.toml")
-        base = load_scenario(ROOT / "scenarios" / "paper_b_env1.toml", ["duration_s=20"])
-        grid = {"controller.k_att": [0.5, 1.0, 1.5, 2.0]}
-        n = os.cpu_count() or 1
-        one = bench_sweep.measure(full, grid, range(4), 1, "local")
-        many = bench_sweep.measure(full, grid, range(4), n, "local")
-        report["sweep"] = {"one_worker": one, "n_workers": many, "n": n,
-                           "speedup": many["runs_per_s"] / one["runs_per_s"]}
-        print(f"1 worker {one['runs_per_s']:.2f} runs/s, {n} workers {many['runs_per_s']:.2f} "
-              f"runs/s: x{report['sweep']['speedup']:.2f} (target >= {0.9 * n:.1f}); world "
-              f"compiled once per worker: {many['compiled_once_per_worker']}")
-        print(f"\n(c) batched sweeps: 256 runs of paper B env 1 (duration_s = 20), {n} workers")
-        seeds = range(64)
-        single = bench_sweep.measure(base, grid, seeds, n, "local", batch=1)
-        batched = bench_sweep.measure(base, grid, seeds, n, "local", batch=None)
-        report["sweep_batched"] = {"one_by_one": single, "batched": batched,
-                                   "speedup": batched["runs_per_s"] / single["runs_per_s"]}
-        print(f"one by one {single['runs_per_s']:.2f} runs/s, batched (automatic, batches of "
-              f"{batched['largest_batch']}) {batched['runs_per_s']:.2f} runs/s: "
-              f"x{report['sweep_batched']['speedup']:.2f}")
+        # in a fresh process, as `apf-mj sweep` runs: workers forked from this one, which holds
+        # everything measured above, run measurably slower side by side
+        with tempfile.TemporaryDirectory() as tmp:
+            out = Path(tmp) / "sweeps.json"
+            subprocess.run([sys.executable, __file__, "--sweep-only", "--json", str(out)],
+                           check=True)
+            report.update(json.loads(out.read_text()))
     if not args.skip_video:
         print("\n(d) video pipeline against a bare mujoco.Renderer loop")
         report["video"] = [video_against_bare(640, 360, 200, args.repeats)]

@@ -309,3 +309,30 @@ def test_an_extension_built_for_another_mujoco_is_refused(monkeypatch) -> None:
     monkeypatch.setattr(mujoco, "mj_version", lambda: 1)
     module, address, why = compiled._library.__wrapped__()
     assert module is None and "built for MuJoCo" in why and "reinstall" in why
+
+
+def test_the_environment_switch_turns_it_off(monkeypatch) -> None:
+    monkeypatch.setenv(compiled.ENV_SWITCH, "0")
+    module, _, why = compiled._library.__wrapped__()
+    assert module is None and why == "turned off by APF_MJ_COMPILED=0"
+    monkeypatch.setenv(compiled.ENV_SWITCH, "1")
+    assert compiled._library.__wrapped__()[0] is not None
+
+
+def test_a_process_with_the_switch_off_runs_interpreted_and_alike(tmp_path) -> None:
+    """A whole CLI run with APF_MJ_COMPILED=0 gives the summary a compiled run gives."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    exe = Path(sys.executable).with_name("apf-mj")
+    results = {}
+    for switch in ("0", "1"):
+        out = tmp_path / switch
+        env = {**os.environ, compiled.ENV_SWITCH: switch}
+        subprocess.run([str(exe), "run", str(ENV1), "--out", str(out), "--no-mcap", "--no-plot"],
+                       env=env, check=True, capture_output=True)
+        summary = json.loads((out / "summary.json").read_text())
+        results[switch] = {k: v for k, v in summary.items() if k not in TIMINGS}
+    assert results["0"] == results["1"]

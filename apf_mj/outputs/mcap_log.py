@@ -288,14 +288,19 @@ def _write(
     counts["/scene"] += 1
     # every payload is bytes already: straight to the channels' Rust side (``Channel.log`` only
     # checks the type first, which costs more than the write)
-    tick_logs = [(channel.base.log, payloads) for _, channel, payloads in per_tick]
-    for i, t in enumerate(tick_ns):
-        while next_event < n_events and events[next_event][0] <= t:
-            e_ns, e_data = events[next_event]
-            events_channel.log(e_data, log_time=e_ns)
-            next_event += 1
-        for log, payloads in tick_logs:
-            log(payloads[i], t, None)
+    ((_, tf_channel, tf_payloads), (_, telemetry_channel, telemetry_payloads)) = per_tick
+    log_tf, log_telemetry = tf_channel.base.log, telemetry_channel.base.log
+    next_event_ns = events[0][0] if events else None
+    for i, (t, tf, telemetry) in enumerate(zip(tick_ns, tf_payloads, telemetry_payloads,
+                                               strict=True)):
+        if next_event_ns is not None and next_event_ns <= t:
+            while next_event < n_events and events[next_event][0] <= t:
+                e_ns, e_data = events[next_event]
+                events_channel.log(e_data, log_time=e_ns)
+                next_event += 1
+            next_event_ns = events[next_event][0] if next_event < n_events else None
+        log_tf(tf, t, None)
+        log_telemetry(telemetry, t, None)
         if i in path_set:
             true_channel.log(true_path.payload(i, t), log_time=t)
             odom_channel.log(odom_path.payload(i, t), log_time=t)
