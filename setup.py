@@ -1,7 +1,8 @@
 """Builds the compiled closed loop (``apf_mj._cloop``); everything else is in pyproject.toml.
 
-The extension is optional: without a C compiler or MuJoCo's headers the package installs
-without it and runs the interpreted loop, with the same results (see ``apf_mj.compiled``).
+The extension is optional: without a C compiler, Cython or MuJoCo's headers the package
+installs without it and runs the interpreted loop, with the same results (see
+``apf_mj.compiled``).
 """
 
 import importlib.util
@@ -23,7 +24,10 @@ def _extensions() -> list:
     include = _mujoco_include()
     if include is None:
         return []
-    from Cython.Build import cythonize
+    try:
+        from Cython.Build import cythonize
+    except ImportError:  # a build without isolation and without Cython: no extension
+        return []
 
     # the loop must round like the interpreter: no fused multiply-add contractions, no
     # fast-math (apf_mj/_cloop.pyx)
@@ -32,7 +36,10 @@ def _extensions() -> list:
         "apf_mj._cloop", ["apf_mj/_cloop.pyx"], include_dirs=[include],
         extra_compile_args=args, optional=True,
     )
-    return cythonize([ext], language_level=3, quiet=True)
+    built = cythonize([ext], language_level=3, quiet=True)
+    for extension in built:  # cythonize drops the flag
+        extension.optional = True
+    return built
 
 
 setup(ext_modules=_extensions())

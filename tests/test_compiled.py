@@ -187,6 +187,25 @@ def test_a_robot_leaving_the_floor_fails_alike() -> None:
     _assert_identical(a, b)
 
 
+def test_a_physics_warning_fails_alike() -> None:
+    """MuJoCo's warning (its handler runs from inside the compiled loop's mj_step) ends both
+    runs the same way."""
+    world = build_world("ddmr_xl430")
+    h = world.handles
+    policy = ConstantWheelPolicy(3.0, 3.0, h.wheel_radius_m, h.half_track_m)
+    world.model.opt.gravity[:] = (0.0, 0.0, -1e30)  # diverges at once
+    try:
+        a = run_loop(world, LoopConfig(duration_s=2.0), policy, compiled=False)
+        b = run_loop(world, LoopConfig(duration_s=2.0), policy, compiled=True)
+    finally:
+        world.model.opt.gravity[:] = (0.0, 0.0, -9.81)
+    assert b.measures["failure"]["code"] == "physics_warning"
+    assert "mjWARN_BADQACC" in b.measures["failure"]["text"]
+    np.testing.assert_array_equal(a.trace.data, b.trace.data)
+    assert a.measures["failure"] == b.measures["failure"]
+    assert a.measures["mujoco_warnings"] == b.measures["mujoco_warnings"] >= 1
+
+
 def test_an_interrupt_ends_a_compiled_run_with_the_trace_so_far() -> None:
     """SIGINT's KeyboardInterrupt reaches the compiled loop between two ticks."""
     world = build_world("ddmr_xl430")
