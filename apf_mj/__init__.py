@@ -7,7 +7,7 @@ The main entry points::
     result = run_scenario(load_scenario("scenarios/paper_b_env1.toml"))
 
     import apf_mj
-    results = apf_mj.run_scenarios([...])   # many at once: batched where they share a world
+    results = apf_mj.run_scenarios([...])   # many at once (batched only without the compiled loop)
     rows = apf_mj.sweep("scenarios/paper_b_env1.toml", grid={"controller.k_att": [0.5, 1, 2]},
                         seeds=range(5))   # a pandas DataFrame when pandas is installed
 

@@ -894,16 +894,21 @@ MAX_BATCH = 128
 
 def run_scenarios(
     scenarios: Sequence[Scenario], cache: WorldCache | None = None,
-    batch_size: int = MAX_BATCH, min_batch: int = MIN_BATCH,
+    batch_size: int | None = None, min_batch: int = MIN_BATCH,
 ) -> list[RunResult]:
     """Run ``scenarios``; returns their results in order, each the same as
     :func:`apf_mj.runner.run_scenario` gives.
 
     Runs that may share a batch (:func:`batchable`, equal :func:`batch_key`) go in batches of
     at most ``batch_size`` (and :func:`batch_limit`) when there are at least ``min_batch`` of
-    them (a smaller batch is slower than one by one); the others run one by one."""
+    them (a smaller batch is slower than one by one); the others run one by one. ``batch_size``
+    ``None`` is :data:`MAX_BATCH` where the compiled loop (:mod:`apf_mj.compiled`) is not
+    available, and 1 (one by one, which is then faster) where it is."""
+    from apf_mj import compiled
     from apf_mj.runner import run_scenario
 
+    if batch_size is None:
+        batch_size = 1 if compiled.available() else MAX_BATCH
     cache = cache if cache is not None else WorldCache()
     results: list[RunResult | None] = [None] * len(scenarios)
     groups: dict[tuple, list[int]] = {}

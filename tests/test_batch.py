@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from apf_mj.batch import (
+    MAX_BATCH,
     TRACE_BYTES_PER_BATCH,
     batch_key,
     batch_limit,
@@ -58,7 +59,7 @@ def test_a_batch_of_whole_paper_b_runs_is_bit_identical_to_single_runs() -> None
     ])
     cache = WorldCache()
     single = [run_scenario(s, cache) for s in runs]
-    batched = run_scenarios(runs, cache, min_batch=2)
+    batched = run_scenarios(runs, cache, batch_size=MAX_BATCH, min_batch=2)
     _assert_same(single, batched)
     events = {text for r in batched for _, text in r.trace.events}
     assert {"stall detected", "escape engaged", "escape ended", "goal reached"} <= events
@@ -78,7 +79,7 @@ def test_collisions_stuck_runs_and_encoder_heading_in_a_batch() -> None:
     ])
     cache = WorldCache()
     single = [run_scenario(s, cache) for s in runs]
-    batched = run_scenarios(runs, cache, min_batch=2)
+    batched = run_scenarios(runs, cache, batch_size=MAX_BATCH, min_batch=2)
     _assert_same(single, batched)
     assert batched[1].summary["collisions"] >= 1
     assert batched[2].summary["failure"]["code"] == "stuck"
@@ -96,7 +97,7 @@ def test_paper_a_runs_with_a_walking_person_are_bit_identical_in_a_batch() -> No
     ], person)
     cache = WorldCache()
     single = [run_scenario(s, cache) for s in runs]
-    batched = run_scenarios(runs, cache, min_batch=2)
+    batched = run_scenarios(runs, cache, batch_size=MAX_BATCH, min_batch=2)
     _assert_same(single, batched)
     for a, b in zip(single, batched, strict=True):
         np.testing.assert_array_equal(a.trace.mocap_pos, b.trace.mocap_pos)
@@ -113,7 +114,7 @@ def test_a_route_of_waypoints_in_a_batch_is_bit_identical() -> None:
                   ["seed=2", "controller.v_max_mps=0.6"]], route)
     cache = WorldCache()
     single = [run_scenario(s, cache) for s in runs]
-    batched = run_scenarios(runs, cache, min_batch=2)
+    batched = run_scenarios(runs, cache, batch_size=MAX_BATCH, min_batch=2)
     _assert_same(single, batched)
     for r in batched:
         assert [text for _, text in r.trace.events if text.startswith("waypoint")] == [
@@ -136,7 +137,7 @@ def test_other_runs_go_one_by_one_and_keep_their_order() -> None:
     assert batchable(load_scenario(SCENARIOS / "paper_a_warehouse_route.toml"))
     order = [env1[0], crowded, env1[1]]
     single = [run_scenario(s, cache) for s in order]
-    _assert_same(single, run_scenarios(order, cache, min_batch=2))
+    _assert_same(single, run_scenarios(order, cache, batch_size=MAX_BATCH, min_batch=2))
     # batch size 1: everything one by one, the same results
     _assert_same(single, run_scenarios(order, cache, batch_size=1))
 
@@ -169,3 +170,31 @@ def test_batches_of_long_runs_are_capped_by_their_traces_memory() -> None:
     assert 1 <= batch_limit(long) < 32
     ticks = 3600 / long.sim.ctrl_dt_s + 1
     assert batch_limit(long) * ticks * (21 + 9) * 8 <= TRACE_BYTES_PER_BATCH
+
+
+def test_run_scenarios_batches_by_default_only_without_the_compiled_loop(monkeypatch) -> None:
+    """Batches beat only the interpreted loop: by default they form only where the compiled
+    loop is not available; an explicit size still batches (and the tests above use one)."""
+    import apf_mj.batch as batch_module
+    from apf_mj import compiled
+
+    calls: list[int] = []
+    real = batch_module.run_batch
+
+    def counting(world, configs, policies):
+        calls.append(len(configs))
+        return real(world, configs, policies)
+
+    monkeypatch.setattr(batch_module, "run_batch", counting)
+    runs = _runs([["duration_s=2", f"seed={i}"] for i in range(4)])
+    cache = WorldCache()
+    monkeypatch.setattr(compiled, "available", lambda: True)
+    one_by_one = run_scenarios(runs, cache, min_batch=2)
+    assert calls == []
+    monkeypatch.setattr(compiled, "available", lambda: False)
+    batched = run_scenarios(runs, cache, min_batch=2)
+    assert calls == [4]
+    explicit = run_scenarios(runs, cache, batch_size=2, min_batch=2)
+    assert calls == [4, 2, 2]
+    _assert_same(one_by_one, batched)
+    _assert_same(one_by_one, explicit)
