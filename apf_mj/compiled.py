@@ -30,6 +30,7 @@ import math
 import os
 import time
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -51,6 +52,9 @@ from apf_mj.fields import VECTORISE_MIN_OBSTACLES
 from apf_mj.metrics import ClearanceMeter, ContactMonitor
 from apf_mj.scene import World, configure, set_start_pose
 from apf_mj.sensors import COUNTS_PER_REV, Gyro
+
+if TYPE_CHECKING:  # apf_mj.sim imports this module
+    from apf_mj.sim import LoopConfig, LoopResult, Policy
 
 __all__ = ["ENV_SWITCH", "status", "available", "supports", "run_compiled", "replay"]
 
@@ -141,7 +145,7 @@ def replay(model: mujoco.MjModel, data: mujoco.MjData, ctrl_radps: np.ndarray, l
                   np.ascontiguousarray(ctrl_radps, dtype=np.float64), left, right, substeps)
 
 
-def _controller_of(policy):
+def _controller_of(policy: Policy) -> tuple:
     from apf_mj.runner import ControllerPolicy
     from apf_mj.sim import ConstantWheelPolicy
 
@@ -161,7 +165,7 @@ def _controller_of(policy):
     return None, None, None
 
 
-def supports(world: World, policy) -> bool:
+def supports(world: World, policy: Policy) -> bool:
     """True when :func:`run_compiled` can run ``policy`` in ``world`` (module notes)."""
     kind, controller, _ = _controller_of(policy)
     if kind is None:
@@ -173,7 +177,8 @@ def supports(world: World, policy) -> bool:
     return True
 
 
-def run_compiled(world: World, config, policy, data: mujoco.MjData | None = None):
+def run_compiled(world: World, config: LoopConfig, policy: Policy,
+                 data: mujoco.MjData | None = None) -> LoopResult:
     """:func:`apf_mj.sim.run_loop` for a policy :func:`supports` accepts, compiled; the same
     :class:`~apf_mj.sim.LoopResult`, bit for bit."""
     from apf_mj.sim import (
