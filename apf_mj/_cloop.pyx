@@ -85,6 +85,7 @@ STATUS_FULL = 5
 KIND_APF = 0
 KIND_DISTANCE_VECTOR = 1
 KIND_CONSTANT = 2
+KIND_PYTHON = 3
 
 # event codes (the texts are the Python side's)
 EVENT_STALL = 0
@@ -92,6 +93,7 @@ EVENT_ESCAPE_ENDED = 1
 EVENT_GOAL = 2
 EVENT_WAYPOINT = 3
 EVENT_COLLISION = 4
+EVENT_TEXT = 5
 
 cdef enum:
     DRIVE = 1
@@ -239,6 +241,13 @@ cdef inline double wrap_angle(double a) noexcept nogil:
     return PI if w == -PI else w
 
 
+cdef inline double _number(object value) except? -1.0:
+    # a policy's output as the trace's float: None is NaN, as numpy makes it
+    if value is None:
+        return NAN
+    return <double> value
+
+
 cdef inline int64_t py_mod(int64_t a, int64_t m) noexcept nogil:
     # Python's a % m for m > 0
     cdef int64_t r = a % m
@@ -292,6 +301,7 @@ cdef class ClosedLoop:
 
     # policy
     cdef int kind
+    cdef object policy, move_obstacle, set_obstacles, obstacles_now  # KIND_PYTHON's
     cdef double const_left, const_right
     cdef public double gx, gy  # the controller's current target
     cdef double final_gx, final_gy, stop_radius
@@ -376,6 +386,10 @@ cdef class ClosedLoop:
         self.limit_units = c["limit_units"]
         self.wheel_r, self.half_b, self.max_wheel = c["wheel_r"], c["half_b"], c["max_wheel"]
         self.kind = c["kind"]
+        self.policy = c.get("policy")
+        self.move_obstacle = c.get("move_obstacle")
+        self.set_obstacles = c.get("set_obstacles")
+        self.obstacles_now = c.get("obstacles_now")
         self.const_left, self.const_right = c["const_left"], c["const_right"]
         self.gx, self.gy = c["goal"]
         self.final_gx, self.final_gy = c["final_goal"]
@@ -680,11 +694,30 @@ cdef class ClosedLoop:
         out[0] = v
         out[1] = omega
 
+    cdef void _call_policy(self, double t, double x, double y, double heading,
+                           double* out) except *:
+        # a policy in Python, called as sim.run_loop calls it
+        result = self.policy(t, x, y, heading)
+        out[0] = <double> result.left_radps  # the servo takes floats (TypeError on None)
+        out[1] = <double> result.right_radps
+        out[2] = _number(result.v_mps)
+        out[3] = _number(result.omega_radps)
+        out[4] = _number(result.force_x)
+        out[5] = _number(result.force_y)
+        out[6] = _number(result.mode)
+        for text in result.events:
+            self.events.append((t, EVENT_TEXT, text))
+        out[7] = 1.0 if result.done else 0.0
+
     cdef void _decide(self, double t, double x, double y, double heading, double* out) except *:
-        # out: left, right, v, omega, fx, fy, mode code (runner.ControllerPolicy.__call__)
+        # out: left, right, v, omega, fx, fy, mode code, done (runner.ControllerPolicy.__call__)
         cdef double inner[4]
         cdef double right, left, bw, fastest, scale, v, omega
         cdef int i
+        if self.kind == 3:
+            self._call_policy(t, x, y, heading, out)
+            return
+        out[7] = 0.0
         if self.kind == 2:
             out[0] = self.const_left
             out[1] = self.const_right
@@ -736,6 +769,7 @@ cdef class ClosedLoop:
         out[4] = inner[2]
         out[5] = inner[3]
         out[6] = self.mode
+        out[7] = 1.0 if self.mode == ARRIVED else 0.0
 
     # --- sensors, servo, metrics ---
 
@@ -820,7 +854,7 @@ cdef class ClosedLoop:
         cdef double* qvel = d.qvel
         cdef double* ctrl = d.ctrl
         cdef double* mocap = d.mocap_pos
-        cdef double out[7]
+        cdef double out[8]
         cdef double t, x, y, z, qw, qx, qy, qz, yaw, rate, ex, ey, eth, clear, wl, wr, ox, oy
         cdef double dd_l, dd_r, dtheta, ds, mid, ql, qr
         cdef int64_t cl, cr, units_l, units_r
@@ -834,9 +868,19 @@ cdef class ClosedLoop:
                 j = self.mv_index[mv]
                 self.kx[j] = ox
                 self.ky[j] = oy
-                if self.kind != 2:
+                if self.kind < 2:
                     self.ocx[j] = ox
                     self.ocy[j] = oy
+                elif self.kind == 3:
+                    # as sim.run_loop tells a policy: each mover, or all centres at once
+                    if self.move_obstacle is not None:
+                        self.move_obstacle(j, ox, oy)
+                    elif self.set_obstacles is not None:
+                        self.obstacles_now[j, 0] = ox
+                        self.obstacles_now[j, 1] = oy
+            if self.kind == 3 and self.n_movers and self.move_obstacle is None \
+                    and self.set_obstacles is not None:
+                self.set_obstacles(self.obstacles_now)
             # --- ground truth of this instant ---
             x = qpos[self.qa]
             y = qpos[self.qa + 1]
@@ -931,7 +975,7 @@ cdef class ClosedLoop:
                 self.mocap_out[row, j] = mocap[j]
             self.row = row + 1
             arrived = not isnan(self.arrived_at)
-            if out[6] == ARRIVED and not arrived:
+            if out[7] != 0.0 and not arrived:
                 self.arrived_at = t
                 arrived = True
             if pow(x - self.still_x, 2.0) + pow(y - self.still_y, 2.0) > 1e-4:

@@ -63,7 +63,7 @@ def bench_loop(scenario: Scenario, repeats: int = 5) -> dict:
     world = cache.get(scenario.robot, scenario.obstacles, (scenario.goal.x_m, scenario.goal.y_m),
                       scenario.goal.tolerance_m)
     config = loop_config(scenario)
-    in_c = compiled.available() and compiled.supports(world, make_policy(scenario, world))
+    in_c = compiled.available()
     loop_s: list[float] = []
     interpreted_s: list[float] = []
     raw_s: list[float] = []

@@ -56,7 +56,7 @@ from apf_mj.sensors import COUNTS_PER_REV, Gyro
 if TYPE_CHECKING:  # apf_mj.sim imports this module
     from apf_mj.sim import LoopConfig, LoopResult, Policy
 
-__all__ = ["ENV_SWITCH", "status", "available", "supports", "run_compiled", "replay"]
+__all__ = ["ENV_SWITCH", "status", "available", "policy_kind", "run_compiled", "replay"]
 
 _MODE_CODE = {MODE_DRIVE: 1, MODE_ESCAPE: 2, MODE_ARRIVED: 3}
 _MODE_NAME = {code: name for name, code in _MODE_CODE.items()}
@@ -145,42 +145,44 @@ def replay(model: mujoco.MjModel, data: mujoco.MjData, ctrl_radps: np.ndarray, l
                   np.ascontiguousarray(ctrl_radps, dtype=np.float64), left, right, substeps)
 
 
-def _controller_of(policy: Policy) -> tuple:
+def _controller_of(world: World, policy: Policy) -> tuple:
+    """``(kind, controller, route)``: ``"apf"``/``"dv"`` for a built-in controller whose field
+    the compiled loop sums itself, ``"constant"``, or ``"python"`` (the policy is called)."""
     from apf_mj.runner import ControllerPolicy
     from apf_mj.sim import ConstantWheelPolicy
 
     if type(policy) is ConstantWheelPolicy:
         return "constant", None, None
     if type(policy) is not ControllerPolicy:
-        return None, None, None
+        return "python", None, None
     controller = policy.controller
     route = None
     if type(controller) is RouteController:
         route = controller
         controller = controller.inner
-    if type(controller) is ApfForceController:
-        return "apf", controller, route
-    if type(controller) is DistanceVectorController:
-        return "dv", controller, route
-    return None, None, None
-
-
-def supports(world: World, policy: Policy) -> bool:
-    """True when :func:`run_compiled` can run ``policy`` in ``world`` (module notes)."""
-    kind, controller, _ = _controller_of(policy)
+    kind = {ApfForceController: "apf", DistanceVectorController: "dv"}.get(type(controller))
     if kind is None:
-        return False
-    if controller is not None:
-        n = controller._obstacles.n
-        if n >= VECTORISE_MIN_OBSTACLES or n != len(world.obstacle_geoms):
-            return False
-    return True
+        return "python", None, None
+    n = controller._obstacles.n
+    if n >= VECTORISE_MIN_OBSTACLES or n != len(world.obstacle_geoms):
+        return "python", None, None
+    return kind, controller, route
+
+
+def policy_kind(world: World, policy: Policy) -> str:
+    """How the compiled loop runs ``policy`` in ``world``: ``"apf_force"`` or
+    ``"distance_vector"`` (a built-in controller, its field summed in C), ``"constant"``
+    (:class:`~apf_mj.sim.ConstantWheelPolicy`), or ``"python"`` (any other policy, and a
+    built-in one whose field sums with numpy: the policy is called every tick)."""
+    names = {"apf": "apf_force", "dv": "distance_vector"}
+    kind = _controller_of(world, policy)[0]
+    return names.get(kind, kind)
 
 
 def run_compiled(world: World, config: LoopConfig, policy: Policy,
                  data: mujoco.MjData | None = None) -> LoopResult:
-    """:func:`apf_mj.sim.run_loop` for a policy :func:`supports` accepts, compiled; the same
-    :class:`~apf_mj.sim.LoopResult`, bit for bit."""
+    """:func:`apf_mj.sim.run_loop`, compiled: the same :class:`~apf_mj.sim.LoopResult`, bit for
+    bit (see :func:`policy_kind` for how ``policy`` is run)."""
     from apf_mj.sim import (
         TRACE_COLUMNS,
         LoopResult,
@@ -194,9 +196,7 @@ def run_compiled(world: World, config: LoopConfig, policy: Policy,
     module, step_address, why = _library()
     if module is None:
         raise RuntimeError(f"the compiled loop is not available: {why}")
-    kind, controller, route = _controller_of(policy)
-    if kind is None or not supports(world, policy):
-        raise ValueError("run_compiled: this policy runs in the interpreted loop only")
+    kind, controller, route = _controller_of(world, policy)
     wall_start = time.perf_counter()
     model = world.model
     h = world.handles
@@ -313,7 +313,14 @@ def run_compiled(world: World, config: LoopConfig, policy: Policy,
         "qpos_out": np.zeros((capacity, model.nq)),
         "mocap_out": np.zeros((capacity, 3 * model.nmocap)),
     }
-    if kind == "constant":
+    if kind == "python":
+        # the policy itself is called every tick, and told of the movers as run_loop tells it
+        move_obstacle = getattr(policy, "move_obstacle", None) if movers else None
+        set_obstacles = None if move_obstacle is not None or not movers else getattr(
+            policy, "set_obstacles", None)
+        c.update(kind=3, policy=policy, move_obstacle=move_obstacle,
+                 set_obstacles=set_obstacles, obstacles_now=world.obstacle_xy.copy())
+    elif kind == "constant":
         c.update(kind=2, const_left=float(policy.left_radps),
                  const_right=float(policy.right_radps), wheel_r=float(policy.wheel_radius_m),
                  half_b=float(policy.half_track_m))
@@ -374,7 +381,7 @@ def run_compiled(world: World, config: LoopConfig, policy: Policy,
         raise ValueError("cannot convert float NaN to integer")
     if failure is None and data.warning.number.any():
         failure = _warning_failure(data)
-    if kind != "constant":
+    if controller is not None:
         _write_back(loop, controller, route, c)
 
     rows = loop.row
@@ -406,6 +413,8 @@ def _event_text(code: int, arg: int) -> tuple[str, ...]:
         return _GOAL_EVENTS
     if code == _cloop.EVENT_WAYPOINT:
         return (waypoint_event(arg),)
+    if code == _cloop.EVENT_TEXT:
+        return (arg,)
     return ("collision",)
 
 

@@ -193,10 +193,11 @@ def run_loop(
     """Run one closed loop from ``config.start`` for at most ``config.duration_s``.
 
     ``compiled``: ``None`` (the default) runs the compiled loop of :mod:`apf_mj.compiled`
-    whenever it can (the built-in policies, no ``on_tick`` hook, the extension usable here),
-    else this interpreted loop; ``False`` always runs this one; ``True`` insists on the compiled
-    one (``RuntimeError`` if it is not available, ``ValueError`` if the policy or a hook needs
-    the interpreter). Both give the same results, bit for bit.
+    whenever it can (no ``on_tick`` hook, the extension usable here), else this interpreted
+    loop; ``False`` always runs this one; ``True`` insists on the compiled one
+    (``RuntimeError`` if it is not available, ``ValueError`` with a hook). Both give the same
+    results, bit for bit, for any policy: the compiled loop runs the built-in controllers in C
+    and calls any other policy as this loop does.
 
     Returns the trace and a dict of measures: ``true_pose``, ``odometry_pose``,
     ``odometry_error_m``, ``heading_error_rad``, ``path_length_m``, ``encoder_path_length_m``,
@@ -207,8 +208,7 @@ def run_loop(
     if compiled is not False:
         if compiled and on_tick is not None:
             raise ValueError("run_loop: a tick hook (on_tick) needs the interpreted loop")
-        if on_tick is None and (compiled or (
-                compiled_loop.available() and compiled_loop.supports(world, policy))):
+        if on_tick is None and (compiled or compiled_loop.available()):
             return compiled_loop.run_compiled(world, config, policy, data)
     wall_start = time.perf_counter()
     model = world.model
@@ -309,8 +309,8 @@ def run_loop(
             ex, ey, eth = odom.x_m, odom.y_m, odom.heading_rad
             # --- decide ---
             out = policy(t, ex, ey, eth)
-            units_l = servo_units(out.left_radps)
-            units_r = servo_units(out.right_radps)
+            units_l = servo_units(float(out.left_radps))  # as floats, whatever the policy gave
+            units_r = servo_units(float(out.right_radps))
             ctrl[la] = units_l * unit_radps
             ctrl[ra] = units_r * unit_radps
             for text in out.events:

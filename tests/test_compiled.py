@@ -38,7 +38,7 @@ def _both(scenario, cache: WorldCache):
     config = loop_config(scenario)
     p_interpreted = make_policy(scenario, world)
     p_compiled = make_policy(scenario, world)
-    assert compiled.supports(world, p_compiled)
+    assert compiled.policy_kind(world, p_compiled) == scenario.controller.kind  # summed in C
     a = run_loop(world, config, p_interpreted, compiled=False)
     b = run_loop(world, config, p_compiled, compiled=True)
     return a, b, p_interpreted, p_compiled
@@ -145,17 +145,99 @@ def test_many_obstacles_use_the_vectorised_clearance_bit_identically(cache) -> N
     _assert_identical(a, b)
 
 
-def test_fields_summed_with_numpy_run_interpreted(cache) -> None:
+def test_fields_summed_with_numpy_call_the_controller_bit_identically(cache) -> None:
+    """From 128 obstacles the field sums with numpy: the compiled loop calls the Python
+    controller every tick."""
     posts = [f"obstacles.{1 + i}={{x_m = {5.0 + 0.05 * i}, y_m = 6.0, radius_m = 0.01}}"
              for i in range(130)]
-    scenario = load_scenario(ENV1, ["duration_s=1", *posts])
+    scenario = load_scenario(ENV1, ["duration_s=3", *posts])
     world = cache.get(scenario.robot, scenario.obstacles, (scenario.goal.x_m, scenario.goal.y_m),
                       scenario.goal.tolerance_m)
-    policy = make_policy(scenario, world)
-    assert not compiled.supports(world, policy)
-    with pytest.raises(ValueError, match="interpreted"):
-        run_loop(world, loop_config(scenario), policy, compiled=True)
-    assert run_loop(world, loop_config(scenario), policy).measures["failure"] is None
+    assert compiled.policy_kind(world, make_policy(scenario, world)) == "python"
+    a = run_loop(world, loop_config(scenario), make_policy(scenario, world), compiled=False)
+    b = run_loop(world, loop_config(scenario), make_policy(scenario, world), compiled=True)
+    _assert_identical(a, b)
+
+
+class _Wrapped:
+    """A policy of one's own: the built-in one behind a plain Python object, told of moving
+    obstacles through set_obstacles only (all centres), with its own events."""
+
+    def __init__(self, inner) -> None:
+        self.inner = inner
+        self.calls = 0
+        self.told = 0
+
+    def reset(self) -> None:
+        self.calls = 0
+        self.inner.reset()
+
+    def set_obstacles(self, xy) -> None:
+        self.told += 1
+        self.inner.set_obstacles(xy)
+
+    def __call__(self, t, x, y, heading):
+        self.calls += 1
+        out = self.inner(t, x, y, heading)
+        if self.calls % 100 == 0:
+            out = out._replace(events=(*out.events, f"tick {self.calls}"))
+        return out
+
+
+@pytest.mark.parametrize("path", [ENV1, PERSON, ROUTE])
+def test_a_policy_of_ones_own_is_called_bit_identically(path, cache) -> None:
+    scenario = load_scenario(path, ["duration_s=20"])
+    world = cache.get(scenario.robot, scenario.obstacles, (scenario.goal.x_m, scenario.goal.y_m),
+                      scenario.goal.tolerance_m)
+    config = loop_config(scenario)
+    pa, pb = _Wrapped(make_policy(scenario, world)), _Wrapped(make_policy(scenario, world))
+    assert compiled.policy_kind(world, pb) == "python"
+    a = run_loop(world, config, pa, compiled=False)
+    b = run_loop(world, config, pb, compiled=True)
+    _assert_identical(a, b)
+    assert pa.calls == pb.calls == len(b.trace)
+    assert pa.told == pb.told == (len(b.trace) if any(o.moving for o in scenario.obstacles)
+                                  else 0)
+    assert ("tick 100" in {text for _, text in b.trace.events}) == (len(b.trace) >= 100)
+    # and the same run as the built-in policy summed in C (less the wrapper's own events)
+    c = run_loop(world, config, make_policy(scenario, world), compiled=True)
+    np.testing.assert_array_equal(b.trace.data, c.trace.data)
+    np.testing.assert_array_equal(b.trace.qpos, c.trace.qpos)
+    assert [e for e in b.trace.events if not e[1].startswith("tick")] == c.trace.events
+
+
+def test_odd_policy_outputs_are_read_alike() -> None:
+    """numpy and integer commands, a None force (NaN in the trace), done from the policy; an
+    exception in the policy propagates from both loops."""
+    from apf_mj.sim import PolicyOutput
+
+    world = build_world("ddmr_xl430")
+
+    class Odd:
+        def reset(self) -> None:
+            self.n = 0
+
+        def __call__(self, t, x, y, heading):
+            self.n += 1
+            return PolicyOutput(np.float32(2.123456), 3, np.float64(0.1), 0, None, 1.5,
+                                np.int64(1), ("odd",) if self.n == 3 else (), self.n > 40)
+
+    config = LoopConfig(duration_s=2.0, settle_s=0.2)
+    a = run_loop(world, config, Odd(), compiled=False)
+    b = run_loop(world, config, Odd(), compiled=True)
+    _assert_identical(a, b)
+    assert np.isnan(b.trace["force_x"]).all() and b.measures["arrived"]
+    assert b.trace.events == [(0.04, "odd")]
+
+    class Failing(Odd):
+        def __call__(self, t, x, y, heading):
+            if t > 0.5:
+                raise RuntimeError("policy failed")
+            return super().__call__(t, x, y, heading)
+
+    for flag in (False, True):
+        with pytest.raises(RuntimeError, match="policy failed"):
+            run_loop(world, config, Failing(), compiled=flag)
 
 
 def test_open_loop_drives_and_long_runs_bit_identical(monkeypatch) -> None:
@@ -245,20 +327,26 @@ def test_a_tick_hook_runs_interpreted(cache) -> None:
     _assert_identical(hooked, plain)
 
 
-def test_other_policies_run_interpreted() -> None:
+def test_an_interrupt_from_a_policy_keeps_the_trace_so_far() -> None:
+    """KeyboardInterrupt raised by the policy itself, as tests/test_sim.py does it."""
+    from apf_mj.sim import PolicyOutput
+
     world = build_world("ddmr_xl430")
 
-    class Custom:
+    class Interrupting:
         def reset(self) -> None:
-            pass
+            self.n = 0
 
         def __call__(self, t, x, y, heading):
-            from apf_mj.sim import PolicyOutput
-            return PolicyOutput(1.0, 1.0, 0.0, 0.0)
+            self.n += 1
+            if self.n > 50:
+                raise KeyboardInterrupt
+            return PolicyOutput(2.0, 2.0, 0.0, 0.0)
 
-    assert not compiled.supports(world, Custom())
-    result = run_loop(world, LoopConfig(duration_s=0.5), Custom())
-    assert len(result.trace) == 26
+    a = run_loop(world, LoopConfig(duration_s=100.0), Interrupting(), compiled=False)
+    b = run_loop(world, LoopConfig(duration_s=100.0), Interrupting(), compiled=True)
+    assert b.measures["failure"]["code"] == "interrupted" and len(b.trace) == 50
+    _assert_identical(a, b)
 
 
 def test_the_compiled_arithmetic_is_the_interpreters() -> None:
