@@ -84,7 +84,8 @@ def bench_loop(scenario: Scenario, repeats: int = 5) -> dict:
             interpreted_s.append(interpreted.measures["wall_time_s"])
     loop_med = statistics.median(loop_s)
     raw_med = statistics.median(raw_s)
-    extra: dict = {"compiled": in_c, "compiled_status": compiled.status()}
+    extra: dict = {"compiled": in_c, "compiled_status": compiled.status(),
+                   "policy_kind": compiled.policy_kind(world, make_policy(scenario, world))}
     if in_c:
         raw_c_med = statistics.median(raw_c_s)
         interpreted_med = statistics.median(interpreted_s)

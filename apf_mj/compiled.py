@@ -1,4 +1,4 @@
-"""The compiled closed loop: :func:`apf_mj.sim.run_loop` for the built-in policies, in C.
+"""The compiled closed loop: :func:`apf_mj.sim.run_loop`, in C.
 
 :func:`run_compiled` runs the same closed loop as the interpreted :func:`apf_mj.sim.run_loop`
 (sensors, Eq. 9 odometry, the controller, Eq. 7, the servo, ground-truth metrics, the trace,
@@ -8,18 +8,20 @@ physics steps, and its results are **bit for bit** those of the interpreted loop
 operation is the C form of the Python one, in the same order (the module's notes), and tests
 compare every trace array, event and measure exactly.
 
-It runs the policies :func:`apf_mj.runner.make_policy` builds (a
+The policies :func:`apf_mj.runner.make_policy` builds (a
 :class:`~apf_mj.runner.ControllerPolicy` around an
 :class:`~apf_mj.controllers.ApfForceController` or
-:class:`~apf_mj.controllers.DistanceVectorController`, on a route of waypoints or not) and
-:class:`~apf_mj.sim.ConstantWheelPolicy` (``apf-mj drive``), for fewer than
-:data:`~apf_mj.fields.VECTORISE_MIN_OBSTACLES` obstacles in the field (the interpreted field
-switches to numpy sums there). Anything else (another policy, a tick hook such as the live
-viewer's) runs interpreted. :func:`status` says whether the compiled loop is usable here, and if
-not, why: the extension is optional (it needs a C compiler when the package is built), it must
-have been built against the running MuJoCo's headers, and its arithmetic must match the
-interpreter's on this machine (checked once per process). ``APF_MJ_COMPILED=0`` in the
-environment turns it off (every run interpreted, for comparison or to rule it out).
+:class:`~apf_mj.controllers.DistanceVectorController`, on a route of waypoints or not) run
+wholly in C while their field has fewer than :data:`~apf_mj.fields.VECTORISE_MIN_OBSTACLES`
+obstacles, and so does :class:`~apf_mj.sim.ConstantWheelPolicy` (``apf-mj drive``). Any other
+policy, and a built-in one whose field sums with numpy, is called from the compiled loop every
+tick exactly as the interpreted loop calls it (and told of moving obstacles the same way), so
+only its own Python costs. :func:`policy_kind` says which. A tick hook (``on_tick``, the live
+viewer's) needs the interpreted loop. :func:`status` says whether the compiled loop is usable
+here, and if not, why: the extension is optional (it needs a C compiler when the package is
+built), it must have been built against the running MuJoCo's headers, and its arithmetic must
+match the interpreter's on this machine (checked once per process). ``APF_MJ_COMPILED=0`` in
+the environment turns it off (every run interpreted, for comparison or to rule it out).
 """
 
 from __future__ import annotations

@@ -5,7 +5,8 @@
 Paper B's environment 4 with N extra point obstacles scattered beyond the course (so the path and
 the physics barely change, and what grows is the field, the clearance and the collision
 geometry); prints the closed loop's and raw stepping's real-time factors for each N, and which
-loop ran (the compiled one below 128 obstacles in all, where the field's sums go to numpy).
+loop ran: compiled, with the field summed in C below 128 obstacles in all and by the Python
+controller (numpy) from there.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ def main() -> None:
     base = load_scenario(ROOT / "scenarios" / "paper_b_env4.toml", ["duration_s=30"])
     rng = np.random.default_rng(0)
     print(f"{'extra obstacles':>15s} {'raw rtf':>8s} {'loop rtf':>9s} {'loop/raw':>9s} "
-          f"{'us/tick over raw':>17s} {'loop':>12s}")
+          f"{'us/tick over raw':>17s}  loop")
     for n in (int(c) for c in args.counts.split(",")):
         # a ring of posts 3-6 m away: outside every safe distance, so they only cost
         angle = rng.uniform(0, 2 * np.pi, n)
@@ -41,7 +42,8 @@ def main() -> None:
         f = bench_loop(s, args.repeats)
         print(f"{n:15d} {f['raw_real_time_factor']:8.0f} {f['loop_real_time_factor']:9.0f} "
               f"{f['loop_over_raw']:9.2f} {f['overhead_us_per_tick']:17.1f} "
-              f"{'compiled' if f['compiled'] else 'interpreted':>12s}")
+              + (f" compiled, field {'in C' if f['policy_kind'] != 'python' else 'in Python'}"
+                 if f["compiled"] else " interpreted"))
 
 
 if __name__ == "__main__":
