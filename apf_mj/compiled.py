@@ -52,8 +52,8 @@ from apf_mj.controllers import (
 )
 from apf_mj.fields import VECTORISE_MIN_OBSTACLES
 from apf_mj.metrics import ClearanceMeter, ContactMonitor
-from apf_mj.scene import World, configure, set_start_pose
-from apf_mj.sensors import COUNTS_PER_REV, Gyro
+from apf_mj.scene import World
+from apf_mj.sensors import COUNTS_PER_REV, Gyro, encoder_counts
 
 if TYPE_CHECKING:  # apf_mj.sim imports this module
     from apf_mj.sim import LoopConfig, LoopResult, Policy
@@ -193,6 +193,8 @@ def run_compiled(world: World, config: LoopConfig, policy: Policy,
         fine_margin_m,
         loop_measures,
         moving_bodies,
+        obstacle_listeners,
+        start_run,
     )
 
     module, step_address, why = _library()
@@ -202,11 +204,7 @@ def run_compiled(world: World, config: LoopConfig, policy: Policy,
     wall_start = time.perf_counter()
     model = world.model
     h = world.handles
-    configure(world, config.friction, config.physics_dt_s)
-    if data is None:
-        data = mujoco.MjData(model)
-    set_start_pose(world, data, *config.start)
-    policy.reset()
+    data = start_run(world, config, policy, data)
 
     nsub = config.substeps
     ctrl_dt = nsub * config.physics_dt_s
@@ -214,30 +212,15 @@ def run_compiled(world: World, config: LoopConfig, policy: Policy,
     rows_max = n_ticks + 1
     capacity = min(rows_max, _FIRST_ROWS)  # grown as the run goes on (long runs end early)
 
-    # the gyro's noise, drawn as sensors.Gyro draws it: blocks from the run's generator
-    rng = Generator(PCG64(config.seed))
-    std = float(config.gyro_noise_std_radps)
-    bias = float(config.gyro_bias_radps)
-    noiseless = std == 0.0
-    if noiseless:
-        noise = np.zeros(1)
-    else:
-        block = Gyro._BLOCK
-        noise = np.concatenate([rng.normal(0.0, std, block)
-                                for _ in range(-(-rows_max // block))])
-    true0 = float(data.sensordata[h.gyro_adr + 2])
-    rate0 = true0 + bias if noiseless else true0 + bias + float(noise[0])
+    # the gyro as run_loop reads it: the first reading here, the noise of the others ahead
+    gyro = Gyro(config.gyro_noise_std_radps, config.gyro_bias_radps,
+                Generator(PCG64(config.seed)))
+    rate0 = gyro.read(float(data.sensordata[h.gyro_adr + 2]))
+    noise = gyro.noise_ahead(max(1, n_ticks))
 
     bits = config.encoder_bits
     off_l, off_r = config.encoder_offset_counts
-    per_rad = COUNTS_PER_REV / (2.0 * math.pi)
-    half_reg = 1 << (bits - 1)
-    full_reg = 1 << bits
     qpos = data.qpos
-
-    def counts(angle: float, off: int) -> int:
-        return ((math.floor(angle * per_rad) + off + half_reg) % full_reg) - half_reg
-
     movers = moving_bodies(world, config)
     path_x: list[float] = []
     path_y: list[float] = []
@@ -271,12 +254,14 @@ def run_compiled(world: World, config: LoopConfig, policy: Policy,
         "qa": h.qpos_adr, "lq": h.left_qpos, "rq": h.right_qpos, "ld": h.left_dof,
         "rd": h.right_dof, "la": h.left_actuator, "ra": h.right_actuator,
         "nsub": nsub, "n_ticks": n_ticks, "ctrl_dt": ctrl_dt, "dt_phys": config.physics_dt_s,
-        "off_l": off_l, "off_r": off_r, "half_reg": half_reg, "full_reg": full_reg,
-        "last_l": counts(qpos[h.left_qpos], off_l), "last_r": counts(qpos[h.right_qpos], off_r),
-        "per_rad": per_rad,
+        "off_l": off_l, "off_r": off_r, "half_reg": 1 << (bits - 1), "full_reg": 1 << bits,
+        "last_l": encoder_counts(qpos[h.left_qpos], bits, off_l),
+        "last_r": encoder_counts(qpos[h.right_qpos], bits, off_r),
+        "per_rad": COUNTS_PER_REV / (2.0 * math.pi),
         "metres_per_count": 2.0 * math.pi * h.wheel_radius_m / COUNTS_PER_REV,
         "separation": h.wheel_separation_m, "use_gyro": config.heading_source == "gyro",
-        "bias": bias, "noiseless": noiseless, "noise": f64(noise), "noise_index": 1,
+        "bias": gyro.bias_radps, "noiseless": gyro.noise_std_radps == 0.0,
+        "noise": f64(noise), "noise_index": 0,
         "odom": tuple(float(v) for v in config.start), "rate0": rate0,
         "unit_radps": h.servo.unit_radps, "unit_rpm": h.servo.unit_rpm,
         "limit_units": h.servo.limit_units,
@@ -317,9 +302,7 @@ def run_compiled(world: World, config: LoopConfig, policy: Policy,
     }
     if kind == "python":
         # the policy itself is called every tick, and told of the movers as run_loop tells it
-        move_obstacle = getattr(policy, "move_obstacle", None) if movers else None
-        set_obstacles = None if move_obstacle is not None or not movers else getattr(
-            policy, "set_obstacles", None)
+        move_obstacle, set_obstacles = obstacle_listeners(policy, movers)
         c.update(kind=3, policy=policy, move_obstacle=move_obstacle,
                  set_obstacles=set_obstacles, obstacles_now=world.obstacle_xy.copy())
     elif kind == "constant":

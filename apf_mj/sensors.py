@@ -74,3 +74,18 @@ class Gyro:
         noise = self._buffer[self._index]
         self._index += 1
         return true_rate_radps + self.bias_radps + noise
+
+    def noise_ahead(self, count: int) -> np.ndarray:
+        """The noise the next ``count`` readings would add, in order, drawn as :meth:`read`
+        draws it (block by block from the generator); they are used up. Zeros without noise."""
+        if self.noise_std_radps == 0.0:
+            return np.zeros(count)
+        out: list[float] = []
+        while len(out) < count:
+            if self._index >= len(self._buffer):
+                self._buffer = self._rng.normal(0.0, self.noise_std_radps, self._BLOCK).tolist()
+                self._index = 0
+            take = min(count - len(out), len(self._buffer) - self._index)
+            out += self._buffer[self._index:self._index + take]
+            self._index += take
+        return np.array(out)

@@ -47,6 +47,8 @@ __all__ = [
     "run_loop",
     "loop_measures",
     "moving_bodies",
+    "start_run",
+    "obstacle_listeners",
     "fine_margin_m",
 ]
 
@@ -213,11 +215,7 @@ def run_loop(
     wall_start = time.perf_counter()
     model = world.model
     h = world.handles
-    configure(world, config.friction, config.physics_dt_s)
-    if data is None:
-        data = mujoco.MjData(model)
-    set_start_pose(world, data, *config.start)
-    policy.reset()
+    data = start_run(world, config, policy, data)
 
     rng = Generator(PCG64(config.seed))
     gyro = Gyro(config.gyro_noise_std_radps, config.gyro_bias_radps, rng)
@@ -249,10 +247,7 @@ def run_loop(
     monitor = ContactMonitor(model, h.robot_geoms, world.obstacle_geoms)
     movers = moving_bodies(world, config)
     obstacles_now = world.obstacle_xy.copy()  # current centres, what the policy is told
-    # a policy that can move one obstacle is told of each mover; others get all the centres
-    move_obstacle = getattr(policy, "move_obstacle", None) if movers else None
-    set_obstacles = None if move_obstacle is not None or not movers else getattr(
-        policy, "set_obstacles", None)
+    move_obstacle, set_obstacles = obstacle_listeners(policy, movers)
     mocap_pos = data.mocap_pos
     fine_margin = fine_margin_m(world, movers, ctrl_dt)
     dt_phys = config.physics_dt_s
@@ -419,6 +414,28 @@ def loop_measures(
         "failure": failure,
         "mujoco_warnings": int(data.warning.number.sum()),
     }
+
+
+def start_run(world: World, config: LoopConfig, policy: Policy,
+              data: mujoco.MjData | None = None) -> mujoco.MjData:
+    """A run's start, for :func:`run_loop` and the compiled loop alike: the run's friction and
+    time step in the model, ``data`` (a new one if None) at the start pose, the policy reset."""
+    configure(world, config.friction, config.physics_dt_s)
+    if data is None:
+        data = mujoco.MjData(world.model)
+    set_start_pose(world, data, *config.start)
+    policy.reset()
+    return data
+
+
+def obstacle_listeners(policy: Policy, movers: list) -> tuple:
+    """``(move_obstacle, set_obstacles)``: how ``policy`` is told of the movers each tick. A
+    policy that can move one obstacle is told of each mover; another gets all the centres if it
+    takes them; both are None without movers."""
+    move_obstacle = getattr(policy, "move_obstacle", None) if movers else None
+    set_obstacles = None if move_obstacle is not None or not movers else getattr(
+        policy, "set_obstacles", None)
+    return move_obstacle, set_obstacles
 
 
 def moving_bodies(world: World, config: LoopConfig) -> list[tuple[int, int, PathWalker]]:

@@ -62,3 +62,20 @@ def test_gyro_without_noise_reports_truth_plus_bias_and_is_seed_deterministic():
     ra = [a.read(0.0) for _ in range(5000)]
     assert ra == [b.read(0.0) for _ in range(5000)]
     assert ra != [c.read(0.0) for _ in range(5000)]
+
+
+def test_noise_ahead_is_the_noise_reads_would_add() -> None:
+    """Gyro.noise_ahead draws as read does, across block boundaries and after reads."""
+    import numpy as np
+
+    from apf_mj.sensors import Gyro
+
+    n = Gyro._BLOCK + 10
+    reading = Gyro(0.01, 0.0, np.random.default_rng(4))
+    ahead = Gyro(0.01, 0.0, np.random.default_rng(4))
+    first = [reading.read(0.0) for _ in range(3)]
+    assert [ahead.read(0.0) for _ in range(3)] == first
+    expected = [reading.read(0.0) for _ in range(n)]
+    np.testing.assert_array_equal(ahead.noise_ahead(n), expected)
+    assert reading.read(0.0) == ahead.read(0.0)  # both go on alike
+    np.testing.assert_array_equal(Gyro(0.0, 0.1, np.random.default_rng(0)).noise_ahead(5), 0.0)

@@ -380,43 +380,24 @@ def _tf_payloads(record: RunRecord, ns: np.ndarray, moving: Sequence[int] = ()) 
     serialize = message.SerializeToString
     out: list[bytes] = []
     append = out.append
-    if moving:
-        centres = record.obstacle_xy
-        movers = []
-        for i in moving:
-            tf = message.transforms.add(parent_frame_id=WORLD_FRAME,
-                                        child_frame_id=obstacle_frame(i))
-            tf.rotation.w = 1.0
-            movers.append((tf.timestamp, tf.translation))
-            columns += [centres[:, i, 0].tolist(), centres[:, i, 1].tolist()]
-        for sec, nsec, x, y, z, qw, qx, qy, qz, ex, ey, ow, oz, *xy in zip(*columns, strict=True):
-            ts_a.seconds = ts_b.seconds = sec
-            ts_a.nanos = ts_b.nanos = nsec
-            pa.x, pa.y, pa.z = x, y, z
-            qa_.w, qa_.x, qa_.y, qa_.z = qw, qx, qy, qz
-            pb.x, pb.y = ex, ey
-            qb.w, qb.z = ow, oz
-            for k, (stamp, translation) in enumerate(movers):
-                stamp.seconds = sec
-                stamp.nanos = nsec
-                translation.x = xy[2 * k]
-                translation.y = xy[2 * k + 1]
-            append(serialize())
-        return out
-    for sec, nsec, x, y, z, qw, qx, qy, qz, ex, ey, ow, oz in zip(*columns, strict=True):
+    movers = []
+    for i in moving:
+        tf = message.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id=obstacle_frame(i))
+        tf.rotation.w = 1.0
+        movers.append((tf.timestamp, tf.translation))
+        columns += [record.obstacle_xy[:, i, 0].tolist(), record.obstacle_xy[:, i, 1].tolist()]
+    for sec, nsec, x, y, z, qw, qx, qy, qz, ex, ey, ow, oz, *xy in zip(*columns, strict=True):
         ts_a.seconds = ts_b.seconds = sec
         ts_a.nanos = ts_b.nanos = nsec
-        pa.x = x
-        pa.y = y
-        pa.z = z
-        qa_.w = qw
-        qa_.x = qx
-        qa_.y = qy
-        qa_.z = qz
-        pb.x = ex
-        pb.y = ey
-        qb.w = ow
-        qb.z = oz
+        pa.x, pa.y, pa.z = x, y, z
+        qa_.w, qa_.x, qa_.y, qa_.z = qw, qx, qy, qz
+        pb.x, pb.y = ex, ey
+        qb.w, qb.z = ow, oz
+        for k, (stamp, translation) in enumerate(movers):
+            stamp.seconds = sec
+            stamp.nanos = nsec
+            translation.x = xy[2 * k]
+            translation.y = xy[2 * k + 1]
         append(serialize())
     return out
 
