@@ -68,7 +68,7 @@ from apf_mj.runner import (
 )
 from apf_mj.scenario import Scenario
 from apf_mj.scene import World, WorldCache, configure, set_start_pose
-from apf_mj.sensors import COUNTS_PER_REV
+from apf_mj.sensors import COUNTS_PER_REV, Gyro
 from apf_mj.sim import (
     _WARNING_CHECK_TICKS,
     MODE_CODES,
@@ -91,7 +91,7 @@ _DRIVE = MODE_CODES["drive"]
 _ESCAPE = MODE_CODES["escape"]
 _ARRIVED = MODE_CODES["arrived"]
 _TAU = 2.0 * math.pi
-_NOISE_BLOCK = 4096  # as apf_mj.sensors.Gyro draws its noise
+_NOISE_BLOCK = 4096  # readings' noise fetched at once from each run's Gyro
 _CLEARANCE_VECTOR_FROM = ClearanceMeter._VECTOR_FROM  # where its sums switch to numpy
 
 
@@ -654,7 +654,8 @@ def run_batch(
     std = np.array([float(c.gyro_noise_std_radps) for c in configs])
     bias = np.array([float(c.gyro_bias_radps) for c in configs])
     noiseless = std == 0.0
-    rngs = [Generator(PCG64(c.seed)) for c in configs]
+    gyros = [Gyro(c.gyro_noise_std_radps, c.gyro_bias_radps, Generator(PCG64(c.seed)))
+             for c in configs]
     noise = np.zeros((nb, _NOISE_BLOCK))
     noise_index = _NOISE_BLOCK
 
@@ -663,7 +664,7 @@ def run_batch(
         if noise_index >= _NOISE_BLOCK and not noiseless.all():
             for i in range(nb):
                 if not noiseless[i]:
-                    noise[i] = rngs[i].normal(0.0, std[i], _NOISE_BLOCK)
+                    noise[i] = gyros[i].noise_ahead(_NOISE_BLOCK)
             noise_index = 0
         tb = true_rate + bias
         if noiseless.all():
