@@ -14,15 +14,13 @@ import sys
 import threading
 from collections.abc import Sequence
 
+from apf_mj.errors import UsageError
+
 __all__ = ["main", "build_parser", "keys_markdown", "seed_arg", "one_line"]
 
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_USAGE = 2
-
-
-class UsageError(Exception):
-    """A user mistake on the command line."""
 
 
 class _Parser(argparse.ArgumentParser):

@@ -9,14 +9,13 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from apf_mj.errors import OutputError
+
 __all__ = [
     "OutputError", "prepare_output_dir", "write_json_atomic", "write_text_atomic", "json_ready",
     "temporary_file",
 ]
 
-
-class OutputError(Exception):
-    """An output folder or file that cannot be written (a user error: exit status 2)."""
 
 
 def prepare_output_dir(path: str | os.PathLike[str], option: str = "--out") -> Path:

@@ -113,6 +113,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
+from apf_mj.errors import ScenarioError
 from apf_mj.motion import PATH_MODES, PathWalker
 from apf_mj.names import POINT_OBSTACLE_RADIUS_M, ROBOT_NAMES
 
@@ -160,37 +161,6 @@ _SPEC = "apf_mj.scenario.spec"
 #: Longest ``repr`` of a value quoted in an error message.
 _MAX_REPR = 80
 _REQUIRED: Any = MISSING
-
-
-class ScenarioError(Exception):
-    """One clear user-facing message: '<file>: <dotted.key>: expected <what>, got <value>'.
-
-    The parts are kept as attributes: ``source`` (file path, possibly followed by the override
-    that caused the error), ``key`` (dotted key, ``""`` for file-level errors), ``expected``,
-    ``got`` and ``line`` (the line in the file, for TOML syntax and encoding errors, else None).
-    """
-
-    def __init__(
-        self, source: str, key: str, expected: str, got: str, line: int | None = None
-    ) -> None:
-        super().__init__(source, key, expected, got, line)
-        self.source = source
-        self.key = key
-        self.expected = expected
-        self.got = got
-        self.line = line
-        #: Further keys the error is about (cross-field checks); used to attribute overrides.
-        self.related: tuple[str, ...] = ()
-
-    @property
-    def message(self) -> str:
-        """The one-line message."""
-        where = self.source if self.line is None else f"{self.source}:{self.line}"
-        head = f"{where}: {self.key}" if self.key else where
-        return f"{head}: expected {self.expected}, got {self.got}"
-
-    def __str__(self) -> str:
-        return self.message
 
 
 # --------------------------------------------------------------------------------------------

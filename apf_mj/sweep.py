@@ -1576,7 +1576,7 @@ def sweep_command(args: argparse.Namespace, echo: Callable[[str], None]) -> int:
     Exit status: 0 when every run completed (whether or not it reached its goal), 1 when a run
     raised or its worker crashed; invalid input raises (exit status 2 through the CLI).
     """
-    from apf_mj.cli import UsageError
+    from apf_mj.errors import UsageError
 
     grid: dict[str, list[Any]] = {}
     for key, values in args.grid:

@@ -667,7 +667,7 @@ def _speed(text: str) -> float:
 
 def view_command(args: argparse.Namespace) -> int:
     """``apf-mj view``: validate, check for a display, open the viewer and run until closed."""
-    from apf_mj.cli import UsageError
+    from apf_mj.errors import UsageError
     from apf_mj.runner import check_start
     from apf_mj.scenario import load_scenario
     from apf_mj.scene import WorldCache
