@@ -1,42 +1,40 @@
-"""Builds the compiled closed loop (``apf_mj._cloop``); everything else is in pyproject.toml.
+"""Compiles the hot modules with Cython (pure-Python mode); everything else is in pyproject.toml.
 
-The extension is optional: without a C compiler, Cython or MuJoCo's headers the package
-installs without it and runs the interpreted loop, with the same results (see
-``apf_mj.compiled``).
+The modules listed in :data:`COMPILED` are ordinary Python files that Cython also compiles to
+extension modules, which Python imports in their place. The compilation is optional: without a
+C compiler or Cython the package installs and runs the same files interpreted, only slower.
 """
 
-import importlib.util
-import os
 import sys
 
 from setuptools import Extension, setup
 
-
-def _mujoco_include() -> str | None:
-    spec = importlib.util.find_spec("mujoco")
-    if spec is None or spec.origin is None:
-        return None
-    path = os.path.join(os.path.dirname(spec.origin), "include")
-    return path if os.path.isfile(os.path.join(path, "mujoco", "mujoco.h")) else None
+#: The closed loop and everything it calls every tick: one text each, run compiled or not.
+COMPILED = (
+    "apf_mj/loop.py",
+    "apf_mj/fields.py",
+    "apf_mj/kinematics.py",
+    "apf_mj/odometry.py",
+    "apf_mj/actuators.py",
+    "apf_mj/metrics.py",
+    "apf_mj/motion.py",
+    "apf_mj/sensors/encoders.py",
+    "apf_mj/sensors/gyro.py",
+    "apf_mj/controllers/apf_force.py",
+    "apf_mj/controllers/distance_vector.py",
+)
 
 
 def _extensions() -> list:
-    include = _mujoco_include()
-    if include is None:
-        return []
     try:
         from Cython.Build import cythonize
-    except ImportError:  # a build without isolation and without Cython: no extension
+    except ImportError:  # a build without isolation and without Cython: interpreted
         return []
-
-    # the loop must round like the interpreter: no fused multiply-add contractions, no
-    # fast-math (apf_mj/_cloop.pyx)
-    args = [] if sys.platform == "win32" else ["-O2", "-ffp-contract=off", "-fno-fast-math"]
-    ext = Extension(
-        "apf_mj._cloop", ["apf_mj/_cloop.pyx"], include_dirs=[include],
-        extra_compile_args=args, optional=True,
-    )
-    built = cythonize([ext], language_level=3, quiet=True)
+    args = [] if sys.platform == "win32" else ["-O2"]
+    exts = [Extension(path[:-3].replace("/", "."), [path], extra_compile_args=args,
+                      optional=True) for path in COMPILED]
+    built = cythonize(exts, language_level=3, quiet=True,
+                      compiler_directives={"binding": False, "embedsignature": True})
     for extension in built:  # cythonize drops the flag
         extension.optional = True
     return built

@@ -2,12 +2,16 @@
 
 The main entry points::
 
-    from apf_mj.scenario import load_scenario
-    from apf_mj.runner import run_scenario
-    result = run_scenario(load_scenario("scenarios/paper_b_env1.toml"))
+    import apf_mj
+    result = apf_mj.run_scenario(apf_mj.load_scenario("scenarios/paper_b_env1.toml"))
+
+    class MyLaw(apf_mj.Controller):          # a controller of one's own
+        def step(self, obs: apf_mj.Observation) -> apf_mj.Command:
+            return apf_mj.Command(v_mps=0.1, omega_radps=0.0)
+    apf_mj.register_controller("my_law", MyLaw)   # controller.kind = "my_law" in a scenario
+    result = apf_mj.run_scenario(scenario, controller=MyLaw())
 
     import apf_mj
-    results = apf_mj.run_scenarios([...])   # many at once (batched only without the compiled loop)
     rows = apf_mj.sweep("scenarios/paper_b_env1.toml", grid={"controller.k_att": [0.5, 1, 2]},
                         seeds=range(5))   # a pandas DataFrame when pandas is installed
 
@@ -25,19 +29,33 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__", "load_scenario", "run_scenario", "run_scenarios", "sweep", "drive"]
+__all__ = [
+    "__version__", "load_scenario", "run_scenario", "run_scenarios", "sweep", "drive",
+    "Observation", "Command", "Controller", "Task", "Pose", "Target", "MapObstacle", "Scan",
+    "RobotInfo", "register_controller", "controller_kinds", "controller_spec", "Scenario",
+    "ScenarioError", "RunResult",
+]
 
 _LAZY = {
     "load_scenario": ("apf_mj.scenario", "load_scenario"),
+    "Scenario": ("apf_mj.scenario", "Scenario"),
+    "ScenarioError": ("apf_mj.errors", "ScenarioError"),
     "run_scenario": ("apf_mj.runner", "run_scenario"),
-    "run_scenarios": ("apf_mj.batch", "run_scenarios"),
+    "run_scenarios": ("apf_mj.runner", "run_scenarios"),
+    "RunResult": ("apf_mj.runner", "RunResult"),
     "drive": ("apf_mj.drive", "drive"),
+    "register_controller": ("apf_mj.registry", "register_controller"),
+    "controller_kinds": ("apf_mj.registry", "controller_kinds"),
+    "controller_spec": ("apf_mj.registry", "controller_spec"),
+    **{name: ("apf_mj.interface", name) for name in (
+        "Observation", "Command", "Controller", "Task", "Pose", "Target", "MapObstacle",
+        "Scan", "RobotInfo")},
 }
 
 
 def __getattr__(name: str) -> Any:
     if name == "sweep":
-        # the module itself: calling it runs apf_mj.sweep.sweep(...)
+        # the package itself: calling it runs apf_mj.sweep.sweep(...)
         return importlib.import_module("apf_mj.sweep")
     if name in _LAZY:
         module, attr = _LAZY[name]

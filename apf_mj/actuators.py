@@ -27,7 +27,9 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+import cython
 import mujoco
+from cython.cimports.libc.math import fabs, floor
 
 __all__ = [
     "VELOCITY_UNIT_RPM",
@@ -85,25 +87,38 @@ class ServoCommand(NamedTuple):
     """The same speed in rev/min."""
 
 
+@cython.ccall
+def quantize_units(radps: cython.double, unit_radps: cython.double,
+                   limit_units: cython.int) -> cython.int:
+    """The Goal Velocity register value for a wheel-speed command (rad/s): the nearest unit
+    (ties away from zero, as a register write of ``round(rpm/0.229)`` would), clamped to
+    ``+-limit_units``. Non-finite input is a stop command."""
+    if not (radps - radps == 0.0):  # NaN or infinite
+        return 0
+    scaled: cython.double = radps / unit_radps
+    units: cython.int = cython.cast(cython.int, floor(fabs(scaled) + 0.5)) \
+        if fabs(scaled) < 1e9 else limit_units
+    if units > limit_units:
+        units = limit_units
+    return -units if scaled < 0.0 else units
+
+
+@cython.ccall
+def present_rpm(radps: cython.double, unit_radps: cython.double,
+                unit_rpm: cython.double) -> cython.double:
+    """A measured wheel speed as the Present Velocity register reports it (rev/min)."""
+    return floor(radps / unit_radps + 0.5) * unit_rpm
+
+
 def quantize_velocity(
     radps: float,
     limit_units: int = VELOCITY_LIMIT_UNITS,
     unit_rpm: float = VELOCITY_UNIT_RPM,
 ) -> ServoCommand:
-    """Quantise a wheel-speed command (rad/s) to the servo's unit and clamp it to the limit.
-
-    Rounds to the nearest unit (ties away from zero, as a register write of ``round(rpm/0.229)``
-    would) and clamps to ``±limit_units``. Non-finite input is treated as a stop command.
-    """
-    if not math.isfinite(radps):
-        return ServoCommand(0, 0.0, 0.0)
+    """Quantise a wheel-speed command (rad/s) to the servo's unit and clamp it to the limit
+    (:func:`quantize_units`), as register value, rad/s and rev/min."""
     unit_radps = unit_rpm * RPM_TO_RADPS
-    scaled = radps / unit_radps
-    units = int(math.floor(abs(scaled) + 0.5))
-    if units > limit_units:
-        units = limit_units
-    if scaled < 0.0:
-        units = -units
+    units = quantize_units(float(radps), unit_radps, limit_units)
     return ServoCommand(units, units * unit_radps, units * unit_rpm)
 
 
@@ -114,8 +129,6 @@ class VelocityServo:
     numerics (``servo_velocity_unit_rpm``, ``servo_velocity_limit_units``); see
     :func:`apf_mj.robot.robot_handles`.
     """
-
-    __slots__ = ("unit_rpm", "limit_units", "_unit_radps")
 
     def __init__(self, unit_rpm: float = VELOCITY_UNIT_RPM,
                  limit_units: int = VELOCITY_LIMIT_UNITS) -> None:
@@ -138,18 +151,12 @@ class VelocityServo:
         return quantize_velocity(radps, self.limit_units, self.unit_rpm)
 
     def units(self, radps: float) -> int:
-        """Only the register value of :meth:`command` (its ``units``), for the control loop."""
-        if not math.isfinite(radps):
-            return 0
-        scaled = radps / self._unit_radps
-        units = int(math.floor(abs(scaled) + 0.5))
-        if units > self.limit_units:
-            units = self.limit_units
-        return -units if scaled < 0.0 else units
+        """Only the register value of :meth:`command` (its ``units``)."""
+        return quantize_units(float(radps), self._unit_radps, self.limit_units)
 
     def present_rpm(self, radps: float) -> float:
         """A measured wheel speed as the Present Velocity register reports it (rev/min)."""
-        return round(radps / self._unit_radps) * self.unit_rpm
+        return present_rpm(float(radps), self._unit_radps, self.unit_rpm)
 
 
 @dataclass(frozen=True)

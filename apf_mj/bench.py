@@ -1,43 +1,43 @@
 """Benchmarks of the closed loop against MuJoCo's own stepping, measured side by side.
 
-For a scenario, :func:`bench_loop` times, in one process and interleaved over ``repeats``:
+For a scenario and each controller, :func:`bench_loop` times, in one process and interleaved
+over ``repeats``:
 
 * **raw**: ``mj_step`` of the same compiled world over the same number of physics steps,
   replaying the wheel commands the closed loop sent (so the physics does the same work: the same
-  contacts and solver iterations): from Python, one ``mujoco.mj_step(model, data, nsub)`` call
-  per control tick, and, where the compiled loop is available, also from C
-  (:func:`apf_mj.compiled.replay`: no interpreter at all, the floor);
-* **loop**: the full closed loop of :func:`apf_mj.sim.run_loop` (sensors, odometry, controller,
-  servo quantisation, metrics, trace), without any output writer: compiled where it can be
-  (:mod:`apf_mj.compiled`), and interpreted (``compiled=False``) for comparison.
+  contacts and solver iterations), one ``mujoco.mj_step(model, data, nsub)`` call per tick;
+* **loop**: the full closed loop of :func:`apf_mj.loop.run_loop` (sensors, odometry, the
+  controller, Eq. 7, servo quantisation, metrics, trace), without any output writer.
 
-It reports medians, the ratios loop/raw (the testbed's overhead) and real-time factors. Timings
-on a shared machine are noisy: compare the ratios, not the absolute figures.
+It reports medians, the ratio loop/raw (the testbed's overhead plus the controller's own cost)
+and real-time factors. Timings on a shared machine are noisy: compare the ratios.
 """
 
 from __future__ import annotations
 
 import statistics
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from apf_mj import compiled
+from apf_mj import loop
 from apf_mj.actuators import RPM_TO_RADPS
-from apf_mj.runner import loop_config, make_policy
+from apf_mj.runner import loop_config, make_controller
 from apf_mj.scenario import Scenario, load_scenario
 from apf_mj.scene import WorldCache, configure, set_start_pose
-from apf_mj.sim import run_loop
 
-__all__ = ["bench_loop", "bench_command", "DEFAULT_SCENARIO"]
-
-DEFAULT_SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper_b_env4.toml"
+__all__ = ["bench_loop", "bench_command", "default_scenario"]
 
 
-def _raw_replay(world, config, ctrl_radps: np.ndarray, in_c: bool = False) -> float:
+def default_scenario() -> str:
+    """Paper B's environment 4 (the repository's ``scenarios/paper_b_env4.toml``)."""
+    return str(Path(__file__).resolve().parent.parent / "scenarios" / "paper_b_env4.toml")
+
+
+def _raw_replay(world, config, ctrl_radps: np.ndarray) -> float:
     model = world.model
     configure(world, config.friction, config.physics_dt_s)
     data = mujoco.MjData(model)
@@ -45,10 +45,6 @@ def _raw_replay(world, config, ctrl_radps: np.ndarray, in_c: bool = False) -> fl
     nsub = config.substeps
     ctrl = data.ctrl
     la, ra = world.handles.left_actuator, world.handles.right_actuator
-    if in_c:
-        start = time.perf_counter()
-        compiled.replay(model, data, ctrl_radps, la, ra, nsub)
-        return time.perf_counter() - start
     start = time.perf_counter()
     for left, right in ctrl_radps.tolist():
         ctrl[la] = left
@@ -57,98 +53,77 @@ def _raw_replay(world, config, ctrl_radps: np.ndarray, in_c: bool = False) -> fl
     return time.perf_counter() - start
 
 
-def bench_loop(scenario: Scenario, repeats: int = 5) -> dict:
-    """Closed loop against raw stepping for ``scenario``; returns medians and ratios."""
+def bench_loop(scenarios: Sequence[Scenario], repeats: int = 5) -> list[dict]:
+    """Closed loop against raw stepping for each scenario (one per controller); one dict of
+    medians and ratios each, measured interleaved."""
     cache = WorldCache()
-    world = cache.get(scenario.robot, scenario.obstacles, (scenario.goal.x_m, scenario.goal.y_m),
-                      scenario.goal.tolerance_m)
-    config = loop_config(scenario)
-    in_c = compiled.available()
-    loop_s: list[float] = []
-    interpreted_s: list[float] = []
-    raw_s: list[float] = []
-    raw_c_s: list[float] = []
-    sim_s = 0.0
-    ticks = 0
+    rows = []
+    for s in scenarios:
+        world = cache.get(s.robot, s.obstacles, (s.goal.x_m, s.goal.y_m), s.goal.tolerance_m)
+        rows.append({"scenario": s, "world": world, "config": loop_config(s), "loop": [],
+                     "raw": [], "sim": 0.0, "ticks": 0})
     for _ in range(max(1, repeats)):
-        result = run_loop(world, config, make_policy(scenario, world))
-        loop_s.append(result.measures["wall_time_s"])
-        sim_s = result.measures["sim_time_s"]
-        tr = result.trace
-        ticks = len(tr) - 1
-        ctrl = np.c_[tr["left_cmd_rpm"][:-1], tr["right_cmd_rpm"][:-1]] * RPM_TO_RADPS
-        raw_s.append(_raw_replay(world, config, ctrl))
-        if in_c:
-            raw_c_s.append(_raw_replay(world, config, ctrl, in_c=True))
-            interpreted = run_loop(world, config, make_policy(scenario, world), compiled=False)
-            interpreted_s.append(interpreted.measures["wall_time_s"])
-    loop_med = statistics.median(loop_s)
-    raw_med = statistics.median(raw_s)
-    extra: dict = {"compiled": in_c, "compiled_status": compiled.status(),
-                   "policy_kind": compiled.policy_kind(world, make_policy(scenario, world))}
-    if in_c:
-        raw_c_med = statistics.median(raw_c_s)
-        interpreted_med = statistics.median(interpreted_s)
-        extra.update({
-            "raw_c_wall_s_median": raw_c_med,
-            "loop_over_raw_c": loop_med / raw_c_med,
-            "raw_c_real_time_factor": sim_s / raw_c_med,
-            "interpreted_wall_s_median": interpreted_med,
-            "interpreted_over_raw": interpreted_med / raw_med,
-            "interpreted_real_time_factor": sim_s / interpreted_med,
-            "compiled_speedup": interpreted_med / loop_med,
+        for row in rows:
+            s, world, config = row["scenario"], row["world"], row["config"]
+            result = loop.run_loop(world, config, make_controller(s))
+            row["loop"].append(result.measures["wall_time_s"])
+            row["sim"] = result.measures["sim_time_s"]
+            tr = result.trace
+            row["ticks"] = len(tr) - 1
+            ctrl = np.c_[tr["left_cmd_rpm"][:-1], tr["right_cmd_rpm"][:-1]] * RPM_TO_RADPS
+            row["raw"].append(_raw_replay(world, config, ctrl))
+            row["failure"] = result.measures["failure"]
+    out = []
+    for row in rows:
+        s, config = row["scenario"], row["config"]
+        loop_med = statistics.median(row["loop"])
+        raw_med = statistics.median(row["raw"])
+        sim_s = row["sim"]
+        out.append({
+            "scenario": s.name,
+            "controller": s.controller.kind,
+            "compiled": loop.COMPILED,
+            "physics_dt_s": config.physics_dt_s,
+            "ctrl_dt_s": config.ctrl_dt_s,
+            "obstacles": len(s.obstacles),
+            "sim_time_s": sim_s,
+            "ticks": row["ticks"],
+            "physics_steps": row["ticks"] * config.substeps,
+            "repeats": len(row["loop"]),
+            "raw_wall_s_median": raw_med,
+            "loop_wall_s_median": loop_med,
+            "loop_over_raw": loop_med / raw_med,
+            "raw_real_time_factor": sim_s / raw_med,
+            "loop_real_time_factor": sim_s / loop_med,
+            "overhead_us_per_tick": (loop_med - raw_med) / max(row["ticks"], 1) * 1e6,
+            "failure": row["failure"],
         })
-    return {
-        "scenario": scenario.name,
-        "physics_dt_s": config.physics_dt_s,
-        "ctrl_dt_s": config.ctrl_dt_s,
-        "sim_time_s": sim_s,
-        "ticks": ticks,
-        "physics_steps": ticks * config.substeps,
-        "repeats": len(loop_s),
-        "raw_wall_s_median": raw_med,
-        "loop_wall_s_median": loop_med,
-        "loop_over_raw": loop_med / raw_med,
-        "raw_real_time_factor": sim_s / raw_med,
-        "loop_real_time_factor": sim_s / loop_med,
-        "loop_wall_s_per_sim_s": loop_med / sim_s,
-        "raw_wall_s_per_sim_s": raw_med / sim_s,
-        "overhead_us_per_tick": (loop_med - raw_med) / max(ticks, 1) * 1e6,
-        **extra,
-    }
+    return out
 
 
 def bench_command(
     scenario_path: str | None, repeats: int, json_path: str | None,
-    echo: Callable[[str], None],
+    echo: Callable[[str], None], controllers: Sequence[str] = (),
 ) -> int:
-    """``apf-mj bench``: hand the figures to ``echo`` (and write them as JSON); exit status."""
+    """``apf-mj bench``: the scenario's own controller and each of ``controllers`` (registered
+    names or ``module:Class``) on the same world; figures to ``echo`` (and JSON); exit status."""
     from apf_mj.io import write_json_atomic
 
-    path = scenario_path or str(DEFAULT_SCENARIO)
-    figures = bench_loop(load_scenario(path), repeats)
-    echo(
-        f"{figures['scenario']}: {figures['sim_time_s']:.1f} s simulated, "
-        f"{figures['physics_steps']} steps of {figures['physics_dt_s'] * 1e3:g} ms, "
-        f"{figures['repeats']} repeats (medians)\n"
-        f"  raw mj_step   {figures['raw_wall_s_median'] * 1e3:8.1f} ms  "
-        f"real-time x{figures['raw_real_time_factor']:.0f}\n"
-        f"  closed loop   {figures['loop_wall_s_median'] * 1e3:8.1f} ms  "
-        f"real-time x{figures['loop_real_time_factor']:.0f}\n"
-        f"  loop / raw    {figures['loop_over_raw']:.3f}  "
-        f"({figures['overhead_us_per_tick']:.1f} us per control tick)"
-    )
-    if figures["compiled"]:
-        echo(
-            f"  raw mj_step from C {figures['raw_c_wall_s_median'] * 1e3:8.1f} ms  "
-            f"real-time x{figures['raw_c_real_time_factor']:.0f}; "
-            f"loop / raw from C {figures['loop_over_raw_c']:.3f}\n"
-            f"  interpreted loop   {figures['interpreted_wall_s_median'] * 1e3:8.1f} ms  "
-            f"real-time x{figures['interpreted_real_time_factor']:.0f} "
-            f"(the compiled loop is x{figures['compiled_speedup']:.2f} faster)"
-        )
-    else:
-        echo(f"  (interpreted loop: {figures['compiled_status']})")
+    path = scenario_path or default_scenario()
+    scenarios = [load_scenario(path)]
+    scenarios += [load_scenario(path, controller=c) for c in controllers]
+    figures = bench_loop(scenarios, repeats)
+    first = figures[0]
+    echo(f"{first['scenario']}: {first['sim_time_s']:.1f} s simulated, {first['physics_steps']} "
+         f"steps of {first['physics_dt_s'] * 1e3:g} ms, {first['repeats']} repeats (medians), "
+         f"loop {'compiled' if first['compiled'] else 'interpreted (extension not built)'}")
+    echo(f"  {'controller':<40} {'raw ms':>8} {'loop ms':>8} {'loop/raw':>9} {'us/tick':>8} "
+         f"{'rtf':>6}")
+    for f in figures:
+        note = "" if f["failure"] is None else f"  ({f['failure']['code']})"
+        echo(f"  {f['controller']:<40} {f['raw_wall_s_median'] * 1e3:8.1f} "
+             f"{f['loop_wall_s_median'] * 1e3:8.1f} {f['loop_over_raw']:9.3f} "
+             f"{f['overhead_us_per_tick']:8.1f} {f['loop_real_time_factor']:6.0f}{note}")
     if json_path:
-        write_json_atomic(json_path, figures)
+        write_json_atomic(json_path, figures if len(figures) > 1 else first)
     return 0

@@ -111,6 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=seed_arg, default=None, help="noise seed (overrides the file)")
     run.add_argument("--set", dest="overrides", action="append", default=[],
                      metavar="KEY=VALUE", help="override a scenario key (dotted), repeatable")
+    _add_controller_option(run)
     _add_artefact_options(run)
 
     drive = sub.add_parser("drive", help="open-loop drive test at fixed wheel speeds")
@@ -135,17 +136,51 @@ def build_parser() -> argparse.ArgumentParser:
 
     sub.add_parser("keys", help="print every scenario key with its default, as Markdown")
 
-    from apf_mj.sweep import add_sweep_parser
-    from apf_mj.viewer import add_view_parser
-
     add_sweep_parser(sub)
-    add_view_parser(sub)
+    _add_view_parser(sub)
 
     bench = sub.add_parser("bench", help="closed loop against raw mj_step, side by side")
     bench.add_argument("--scenario", default=None, help="scenario file (default: paper B env 4)")
     bench.add_argument("--repeats", type=int, default=5)
     bench.add_argument("--json", default=None, help="also write the figures to this file")
+    bench.add_argument("--controller", dest="controllers", action="append", default=[],
+                       metavar="NAME|MODULE:CLASS",
+                       help="also bench this controller on the same world (repeatable)")
     return parser
+
+
+def _add_controller_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--controller", default=None, metavar="NAME|MODULE:CLASS",
+                   help="run this controller instead of the scenario's: a registered name, "
+                   "an import path module:Class or a file path/to/law.py:Class (the "
+                   "scenario's controller keys are dropped)")
+
+
+def _speed(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and 0 < value <= 100):
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 100], got {text!r}")
+    return value
+
+
+def _add_view_parser(sub) -> None:
+    p = sub.add_parser(
+        "view",
+        help="run a scenario live in the MuJoCo viewer, with keys to tune the gains",
+        description="Run a scenario's closed loop in real time in MuJoCo's viewer. Keys: "
+        "Up/Down raise/lower the selected gain, Left/Right select it, Space pauses, "
+        "Backspace or R restarts, T toggles the trails.",
+    )
+    p.add_argument("scenario", help="scenario file (TOML)")
+    p.add_argument("--set", dest="overrides", action="append", default=[],
+                   metavar="KEY=VALUE", help="override a scenario key (dotted), repeatable")
+    p.add_argument("--seed", type=seed_arg, default=None, help="noise seed (overrides the file)")
+    p.add_argument("--speed", type=_speed, default=1.0,
+                   help="simulated seconds per wall-clock second (default 1: real time)")
+    _add_controller_option(p)
 
 
 def _check_drive(args: argparse.Namespace) -> None:
@@ -200,7 +235,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from apf_mj.runner import run_command
 
     return run_command(args.scenario, args.out, args.seed, args.overrides,
-                       artefact_options(args), progress_bar, echo=print, warn=_warn)
+                       artefact_options(args), progress_bar, echo=print, warn=_warn,
+                       controller=args.controller)
 
 
 def keys_markdown() -> str:
@@ -218,22 +254,95 @@ def _cmd_keys(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _cmd_sweep(args: argparse.Namespace) -> int:
+def _grid_arg(text: str) -> tuple[str, list]:
+    """An argparse type for ``sweep --grid``: ``KEY=V1,V2,...`` or ``KEY=START:STOP:COUNT``."""
+    from apf_mj.sweep.grid import parse_grid_arg
+
+    try:
+        return parse_grid_arg(text)
+    except UsageError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def _seeds_arg(text: str) -> list[int]:
+    """An argparse type for ``sweep --seeds``: ``0-9``, ``3``, ``0,2,5`` or ``0-4,10``."""
+    from apf_mj.sweep.grid import parse_seeds
+
+    try:
+        return parse_seeds(text)
+    except UsageError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def _positive_int_arg(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return value
+
+
+def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
+    """Add ``apf-mj sweep`` to the ``apf-mj`` sub-parsers; returns its parser."""
+    from apf_mj.sweep.api import BACKENDS
+
+    p = subparsers.add_parser(
+        "sweep",
+        help="run a scenario over a grid of values and noise seeds, in parallel",
+        description="Run a scenario for every grid cell and seed; write results.jsonl (resumed "
+        "when run again), sweep.json and sweep.png, and print a table per cell.",
+    )
+    p.add_argument("scenario", help="scenario file (TOML)")
+    p.add_argument("--grid", action="append", default=[], type=_grid_arg,
+                   metavar="KEY=V1,V2,...|KEY=START:STOP:COUNT",
+                   help="a swept key with its values, or COUNT values from START to STOP; "
+                   "repeatable (cells are every combination)")
+    p.add_argument("--seeds", default="0-9", type=_seeds_arg, metavar="SEEDS",
+                   help="noise seeds, e.g. 0-9, 3, 0,2,5 or 0-4,10 (default 0-9)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario key for every run, repeatable")
+    p.add_argument("--controller", default=None, metavar="MODULE:CLASS_OR_NAME",
+                   help="the controller every run uses: a registered name or an import path "
+                   "module:Class (default: the scenario's)")
+    p.add_argument("--out", required=True, help="output folder (resumed if it holds the sweep)")
+    p.add_argument("--workers", type=_positive_int_arg, default=None,
+                   help="parallel runs (default: the CPU count)")
+    p.add_argument("--backend", choices=BACKENDS, default="local",
+                   help="local worker processes (default) or Ray")
+    p.add_argument("--ray-address", default=None, metavar="ADDR",
+                   help="Ray cluster to use with --backend ray (default: a local instance)")
+    return p
+
+
+def _cmd_sweep(args: argparse.Namespace, echo=print) -> int:
     from apf_mj.sweep import sweep_command
 
-    return sweep_command(args, echo=print)
+    grid: dict[str, list] = {}
+    for key, values in args.grid:
+        if key in grid:
+            raise UsageError(f"apf-mj sweep: --grid {key}: expected each key once, got it twice")
+        grid[key] = values
+    return sweep_command(
+        args.scenario, grid, args.seeds, args.out, overrides=args.overrides,
+        workers=args.workers, backend=args.backend, ray_address=args.ray_address,
+        controller=args.controller, echo=echo,
+    )
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
     from apf_mj.viewer import view_command
 
-    return view_command(args)
+    return view_command(args.scenario, args.overrides, args.seed, args.speed,
+                        args.controller, warn=_warn)
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     from apf_mj.bench import bench_command
 
-    return bench_command(args.scenario, args.repeats, args.json, echo=print)
+    return bench_command(args.scenario, args.repeats, args.json, echo=print,
+                         controllers=args.controllers)
 
 
 def one_line(text: str) -> str:

@@ -17,11 +17,25 @@ from dataclasses import dataclass
 import numpy as np
 
 from apf_mj.actuators import RPM_TO_RADPS
+from apf_mj.interface import Command, Observation
+from apf_mj.loop import LoopConfig, LoopResult, run_loop
 from apf_mj.scene import World, build_world
-from apf_mj.sensors import COUNTS_PER_REV
-from apf_mj.sim import ConstantWheelPolicy, LoopConfig, LoopResult, run_loop
+from apf_mj.sensors.encoders import COUNTS_PER_REV, count_delta
 
-__all__ = ["DriveResult", "drive", "encoder_path_length_m"]
+__all__ = ["DriveResult", "ConstantWheels", "drive", "encoder_path_length_m"]
+
+
+@dataclass(frozen=True)
+class ConstantWheels:
+    """Open loop: the same wheel speeds (rad/s) every tick (mode ``"open_loop"``)."""
+
+    left_radps: float
+    right_radps: float
+
+    def step(self, obs: Observation) -> Command:
+        """The fixed command."""
+        return Command(left_radps=self.left_radps, right_radps=self.right_radps,
+                       mode="open_loop")
 
 
 @dataclass
@@ -36,11 +50,12 @@ class DriveResult:
 def encoder_path_length_m(left_counts: np.ndarray, right_counts: np.ndarray, bits: int,
                           wheel_radius_m: float) -> float:
     """Base-centre path length implied by encoder registers sampled each tick (wrap-safe)."""
-    half, full = 1 << (bits - 1), 1 << bits
-    dl = ((np.diff(left_counts.astype(np.int64)) + half) % full) - half
-    dr = ((np.diff(right_counts.astype(np.int64)) + half) % full) - half
-    metres = 2.0 * math.pi * wheel_radius_m / COUNTS_PER_REV
-    return float(np.abs(0.5 * (dl + dr)).sum() * metres)
+    left = [int(c) for c in left_counts]
+    right = [int(c) for c in right_counts]
+    travel = sum(abs(0.5 * (count_delta(left[i], left[i - 1], bits)
+                            + count_delta(right[i], right[i - 1], bits)))
+                 for i in range(1, len(left)))
+    return travel * 2.0 * math.pi * wheel_radius_m / COUNTS_PER_REV
 
 
 def drive(
@@ -60,9 +75,7 @@ def drive(
     """Drive ``robot`` from the origin (heading 0) at fixed wheel speeds for ``duration_s``."""
     world = build_world(robot)
     h = world.handles
-    policy = ConstantWheelPolicy(
-        left_rpm * RPM_TO_RADPS, right_rpm * RPM_TO_RADPS, h.wheel_radius_m, h.half_track_m
-    )
+    policy = ConstantWheels(left_rpm * RPM_TO_RADPS, right_rpm * RPM_TO_RADPS)
     config = LoopConfig(
         duration_s=duration_s, physics_dt_s=physics_dt_s, ctrl_dt_s=ctrl_dt_s,
         friction=friction, seed=seed, heading_source=heading_source,

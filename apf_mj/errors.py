@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
-__all__ = ["ApfError", "ScenarioError", "UsageError", "OutputError", "ControllerSpecError"]
+__all__ = [
+    "ApfError",
+    "ScenarioError",
+    "UsageError",
+    "SweepError",
+    "OutputError",
+    "ControllerSpecError",
+]
 
 
 class ApfError(Exception):
@@ -11,6 +18,13 @@ class ApfError(Exception):
 
 class UsageError(ApfError):
     """A user mistake on the command line."""
+
+
+class SweepError(UsageError, ValueError):
+    """Invalid sweep input (grid, seeds, workers, backend, output folder): one-line message.
+
+    Also a :class:`ValueError`, as invalid arguments of :func:`apf_mj.sweep.sweep` always were.
+    """
 
 
 class OutputError(ApfError):

@@ -7,11 +7,15 @@ wheel speeds in rad/s (positive drives the robot forward), wheel radius ``r`` an
     phidot_r = (v + b omega) / r        phidot_l = (v - b omega) / r
 
 and its inverse ``v = r (phidot_r + phidot_l) / 2``, ``omega = r (phidot_r - phidot_l) / (2 b)``.
+Compiled by Cython where the extension is built.
 """
 
 from __future__ import annotations
 
 import math
+
+import cython
+from cython.cimports.libc.math import copysign, fabs, remainder
 
 __all__ = ["wheel_speeds", "twist_from_wheel_speeds", "wrap_angle"]
 
@@ -25,40 +29,44 @@ def _check_geometry(wheel_radius_m: float, half_track_m: float) -> None:
         raise ValueError(f"half_track_m: expected a finite value > 0 m, got {half_track_m!r}")
 
 
+@cython.ccall
 def wheel_speeds(
-    v_mps: float,
-    omega_radps: float,
-    wheel_radius_m: float,
-    half_track_m: float,
-    max_wheel_radps: float = math.inf,
-) -> tuple[float, float]:
+    v_mps: cython.double,
+    omega_radps: cython.double,
+    wheel_radius_m: cython.double,
+    half_track_m: cython.double,
+    max_wheel_radps: cython.double = math.inf,
+) -> tuple[cython.double, cython.double]:
     """Wheel speeds ``(left_radps, right_radps)`` for a twist (paper A, Eq. 7).
 
     If either wheel would exceed ``max_wheel_radps`` in magnitude, *both* are scaled by the same
     factor so that the faster one sits exactly at the limit: the ratio of the wheel speeds, hence
     the path curvature ``omega / v``, is kept and only the speed along the path drops.
     """
-    _check_geometry(wheel_radius_m, half_track_m)
-    if not max_wheel_radps > 0.0:
+    if not (wheel_radius_m > 0.0 and half_track_m > 0.0 and max_wheel_radps > 0.0):
+        _check_geometry(wheel_radius_m, half_track_m)
         raise ValueError(f"max_wheel_radps: expected a value > 0 rad/s, got {max_wheel_radps!r}")
-    right = (v_mps + half_track_m * omega_radps) / wheel_radius_m
-    left = (v_mps - half_track_m * omega_radps) / wheel_radius_m
-    fastest = max(abs(left), abs(right))
+    right: cython.double = (v_mps + half_track_m * omega_radps) / wheel_radius_m
+    left: cython.double = (v_mps - half_track_m * omega_radps) / wheel_radius_m
+    fastest: cython.double = max(fabs(left), fabs(right))
+    scale: cython.double
     if fastest > max_wheel_radps:
         scale = max_wheel_radps / fastest
         left *= scale
         right *= scale
         # make the faster wheel sit exactly at the limit despite rounding
-        if abs(right) >= abs(left):
-            right = math.copysign(max_wheel_radps, right)
+        if fabs(right) >= fabs(left):
+            right = copysign(max_wheel_radps, right)
         else:
-            left = math.copysign(max_wheel_radps, left)
+            left = copysign(max_wheel_radps, left)
     return left, right
 
 
+@cython.ccall
 def twist_from_wheel_speeds(
-    left_radps: float, right_radps: float, wheel_radius_m: float, half_track_m: float
-) -> tuple[float, float]:
+    left_radps: cython.double, right_radps: cython.double, wheel_radius_m: cython.double,
+    half_track_m: cython.double,
+) -> tuple[cython.double, cython.double]:
     """Twist ``(v_mps, omega_radps)`` from wheel speeds, the inverse of paper A's Eq. 7."""
     _check_geometry(wheel_radius_m, half_track_m)
     v = 0.5 * wheel_radius_m * (right_radps + left_radps)
@@ -66,9 +74,10 @@ def twist_from_wheel_speeds(
     return v, omega
 
 
-def wrap_angle(angle_rad: float) -> float:
+@cython.ccall
+def wrap_angle(angle_rad: cython.double) -> cython.double:
     """The angle equivalent to ``angle_rad`` in ``(-pi, pi]`` radians (exact, via remainder)."""
-    wrapped = math.remainder(angle_rad, _TAU)
+    wrapped: cython.double = remainder(angle_rad, _TAU)
     if wrapped <= -math.pi:
         wrapped += _TAU
     return wrapped

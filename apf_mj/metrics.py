@@ -1,32 +1,33 @@
 """Ground-truth measures of a run: pose, clearance, collisions, goal error, drift.
 
 Only this module (and logging) reads MuJoCo's true state; the controller never does.
+Compiled by Cython where the extension is built.
 """
 
 from __future__ import annotations
 
 import math
 
+import cython
 import mujoco
 import numpy as np
+from cython.cimports.libc.math import hypot
 
 from apf_mj.robot import RobotHandles
+
+if cython.compiled:
+    from cython.cimports.apf_mj.fields import ObstacleArrays
+else:
+    from apf_mj.fields import ObstacleArrays
 
 __all__ = [
     "true_pose",
     "yaw_from_quat",
     "clearance_m",
-    "ClearanceMeter",
     "ContactMonitor",
-    "wrap_angle",
+    "footprint_clearance",
     "path_length_m",
 ]
-
-
-def wrap_angle(angle_rad: float) -> float:
-    """Wrap an angle to (-pi, pi]."""
-    wrapped = math.remainder(angle_rad, 2.0 * math.pi)
-    return math.pi if wrapped == -math.pi else wrapped
 
 
 def yaw_from_quat(w: float, x: float, y: float, z: float) -> float:
@@ -44,67 +45,32 @@ def true_pose(data: mujoco.MjData, handles: RobotHandles) -> tuple[float, float,
     )
 
 
+@cython.ccall
+@cython.boundscheck(False)
+@cython.wraparound(False)
+def footprint_clearance(x_m: cython.double, y_m: cython.double, footprint_radius_m: cython.double,
+                        m: ObstacleArrays) -> cython.double:
+    """Smallest gap between the footprint circle at (x, y) and any circle of ``m`` (m):
+    negative when they overlap, ``inf`` without obstacles."""
+    xs: cython.double[:] = m._xs
+    ys: cython.double[:] = m._ys
+    rs: cython.double[:] = m._rs
+    best: cython.double = math.inf
+    gap: cython.double
+    i: cython.Py_ssize_t
+    for i in range(len(xs)):
+        gap = hypot(x_m - xs[i], y_m - ys[i]) - rs[i]
+        if gap < best:
+            best = gap
+    return best - footprint_radius_m
+
+
 def clearance_m(x_m: float, y_m: float, footprint_radius_m: float, obstacle_xy: np.ndarray,
                 obstacle_radius_m: np.ndarray) -> float:
-    """Smallest gap between the footprint circle at (x, y) and any obstacle's surface (m).
-
-    Negative when they overlap; ``inf`` when there are no obstacles.
-    """
-    n = len(obstacle_radius_m)
-    if n == 0:
-        return math.inf
-    if n <= 8:
-        best = math.inf
-        for i in range(n):
-            gap = math.hypot(x_m - obstacle_xy[i, 0], y_m - obstacle_xy[i, 1])
-            gap -= obstacle_radius_m[i]
-            if gap < best:
-                best = gap
-        return float(best - footprint_radius_m)
-    d = np.hypot(obstacle_xy[:, 0] - x_m, obstacle_xy[:, 1] - y_m) - obstacle_radius_m
-    return float(d.min() - footprint_radius_m)
-
-
-class ClearanceMeter:
-    """:func:`clearance_m` for a set of obstacles, with the per-call work hoisted.
-
-    Few obstacles are measured in plain Python over float tuples (numpy's per-call cost would
-    dominate); many with one vectorised expression.
-    """
-
-    __slots__ = ("_xs", "_ys", "_rs", "_xy", "_r", "_footprint", "_vector")
-
-    _VECTOR_FROM = 24
-
-    def __init__(self, footprint_radius_m: float, obstacle_xy: np.ndarray,
-                 obstacle_radius_m: np.ndarray) -> None:
-        self._footprint = float(footprint_radius_m)
-        self._xy = np.array(obstacle_xy, dtype=float).reshape(-1, 2)
-        self._r = np.asarray(obstacle_radius_m, dtype=float)
-        self._xs = [float(v) for v in self._xy[:, 0]]
-        self._ys = [float(v) for v in self._xy[:, 1]]
-        self._rs = [float(v) for v in self._r]
-        self._vector = len(self._rs) >= self._VECTOR_FROM
-
-    def move(self, index: int, x_m: float, y_m: float) -> None:
-        """Obstacle ``index`` is now centred at ``(x_m, y_m)`` (a moving obstacle)."""
-        self._xs[index] = x_m
-        self._ys[index] = y_m
-        self._xy[index, 0] = x_m
-        self._xy[index, 1] = y_m
-
-    def __call__(self, x_m: float, y_m: float) -> float:
-        """Clearance of the footprint at ``(x_m, y_m)``; ``inf`` without obstacles."""
-        if self._vector:
-            d = np.hypot(self._xy[:, 0] - x_m, self._xy[:, 1] - y_m) - self._r
-            return float(d.min()) - self._footprint
-        best = math.inf
-        hypot = math.hypot
-        for ox, oy, r in zip(self._xs, self._ys, self._rs, strict=True):
-            gap = hypot(x_m - ox, y_m - oy) - r
-            if gap < best:
-                best = gap
-        return best - self._footprint
+    """:func:`footprint_clearance` for centres ``(N, 2)`` and radii ``(N,)``."""
+    xy = np.asarray(obstacle_xy, dtype=float).reshape(-1, 2)
+    return footprint_clearance(x_m, y_m, footprint_radius_m,
+                               ObstacleArrays(xy.tolist(), np.asarray(obstacle_radius_m).tolist()))
 
 
 class ContactMonitor:

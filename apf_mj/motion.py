@@ -72,15 +72,33 @@ class PathWalker:
 
     def position(self, t_s: float) -> tuple[float, float]:
         """The obstacle's centre ``(x_m, y_m)`` at time ``t_s``."""
+        x, y, _, _ = self.state(t_s)
+        return x, y
+
+    def state(self, t_s: float) -> tuple[float, float, float, float]:
+        """Centre and velocity ``(x_m, y_m, vx_mps, vy_mps)`` at time ``t_s`` (the velocity
+        of the segment walked then; zero before the start and once stopped)."""
         s = self.distance_at(t_s)
         cum = self._cum
         i = bisect.bisect_right(cum, s) - 1
         if i >= len(cum) - 1:
-            return self._xs[-1], self._ys[-1]
+            i = len(cum) - 2
+        if i < 0:
+            return self._xs[0], self._ys[0], 0.0, 0.0
         seg = cum[i + 1] - cum[i]
         f = (s - cum[i]) / seg if seg > 0.0 else 0.0
-        return (self._xs[i] + f * (self._xs[i + 1] - self._xs[i]),
-                self._ys[i] + f * (self._ys[i + 1] - self._ys[i]))
+        dx = self._xs[i + 1] - self._xs[i]
+        dy = self._ys[i + 1] - self._ys[i]
+        x = self._xs[i] + f * dx
+        y = self._ys[i] + f * dy
+        walked = (t_s - self.start_time_s) * self.speed_mps
+        if seg <= 0.0 or walked <= 0.0 or (self.mode == "stop" and walked >= self._length):
+            return x, y, 0.0, 0.0
+        sign = 1.0
+        if self.mode == "reverse" and math.fmod(walked, 2.0 * self._length) > self._length:
+            sign = -1.0
+        k = sign * self.speed_mps / seg
+        return x, y, k * dx, k * dy
 
     @property
     def max_speed_mps(self) -> float:

@@ -12,27 +12,26 @@ counter-clockwise (as here and in MuJoCo) it is ``(dd_r - dd_l) / 2L``, 2L being
 separation. With ``heading_source="gyro"`` (the default, as paper B and the TurtleBot3 firmware
 do) ``dtheta`` is the gyro's reading times the tick: the gyro reports the mean yaw rate over the
 tick (see :mod:`apf_mj.sensors`), which is not fooled by wheel slip; with ``"encoders"`` it is
-the encoder difference above.
+the encoder difference above. Compiled by Cython where the extension is built.
 """
 
 from __future__ import annotations
 
 import math
 
-from apf_mj.sensors import COUNTS_PER_REV
+import cython
+from cython.cimports.libc.math import cos, sin
+
+from apf_mj.sensors.encoders import COUNTS_PER_REV, count_delta
 
 __all__ = ["HEADING_SOURCES", "Odometry"]
 
 HEADING_SOURCES: tuple[str, ...] = ("gyro", "encoders")
 
 
+@cython.cclass
 class Odometry:
     """Pose estimate ``(x_m, y_m, heading_rad)`` from encoder counts and gyro readings."""
-
-    __slots__ = (
-        "x_m", "y_m", "heading_rad", "heading_source", "_metres_per_count", "_separation_m",
-        "_bits", "_last_left", "_last_right", "_last_rate", "_use_gyro",
-    )
 
     def __init__(
         self,
@@ -66,15 +65,16 @@ class Odometry:
         self._last_left, self._last_right = int(left_counts), int(right_counts)
         self._last_rate = float(gyro_rate_radps)
 
+    @cython.locals(dd_l=cython.double, dd_r=cython.double, dtheta=cython.double,
+                   ds=cython.double, mid=cython.double)
     def update(
-        self, left_counts: int, right_counts: int, gyro_rate_radps: float, dt_s: float
-    ) -> tuple[float, float]:
+        self, left_counts: cython.longlong, right_counts: cython.longlong,
+        gyro_rate_radps: cython.double, dt_s: cython.double,
+    ) -> tuple[cython.double, cython.double]:
         """Advance by one tick; returns the wheel travel ``(dd_left_m, dd_right_m)``."""
-        # sensors.count_delta, inlined (the same wrap arithmetic)
-        half = 1 << (self._bits - 1)
-        full = half << 1
-        dd_l = (((left_counts - self._last_left + half) % full) - half) * self._metres_per_count
-        dd_r = (((right_counts - self._last_right + half) % full) - half) * self._metres_per_count
+        bits = self._bits
+        dd_l = count_delta(left_counts, self._last_left, bits) * self._metres_per_count
+        dd_r = count_delta(right_counts, self._last_right, bits) * self._metres_per_count
         self._last_left = left_counts
         self._last_right = right_counts
         if self._use_gyro:
@@ -84,8 +84,8 @@ class Odometry:
         self._last_rate = gyro_rate_radps
         ds = 0.5 * (dd_r + dd_l)
         mid = self.heading_rad + 0.5 * dtheta
-        self.x_m += ds * math.cos(mid)
-        self.y_m += ds * math.sin(mid)
+        self.x_m += ds * cos(mid)
+        self.y_m += ds * sin(mid)
         self.heading_rad += dtheta
         return dd_l, dd_r
 

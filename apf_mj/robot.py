@@ -13,7 +13,12 @@ import mujoco
 import numpy as np
 
 from apf_mj import names
-from apf_mj.actuators import VELOCITY_LIMIT_UNITS, VELOCITY_UNIT_RPM, VelocityServo
+from apf_mj.actuators import (
+    VELOCITY_LIMIT_UNITS,
+    VELOCITY_UNIT_RPM,
+    VelocityServo,
+    servo_parameters,
+)
 
 __all__ = ["RobotHandles", "robot_handles", "footprint_radius_m", "footprint_offset_m"]
 
@@ -60,7 +65,12 @@ class RobotHandles:
     """How far ahead of the base origin (the axle midpoint) the footprint circle is centred: the
     middle of the robot's extent along its symmetry axis (0 for a robot symmetric fore and aft)."""
     max_wheel_radps: float
-    """The servo's velocity limit (rad/s)."""
+    """The servo's velocity limit (rad/s): the largest speed a command can ask for."""
+    top_wheel_radps: float
+    """The fastest the servo really turns a wheel: its Velocity Limit or the motor's no-load
+    speed, whichever is lower (57 rev/min at 11.1 V for the XL430, under its 60.7 rev/min
+    limit). (v, omega) commands are scaled to this, so that a turn is never lost to
+    saturation."""
     servo: VelocityServo
     """The servo's command path (unit and Velocity Limit from the model's custom numerics)."""
     control_point_offset_m: float = 0.0
@@ -161,6 +171,17 @@ def _numeric(model: mujoco.MjModel, name: str, default: float) -> float:
     return float(model.numeric_data[model.numeric_adr[index]])
 
 
+def _no_load_radps(model: mujoco.MjModel, *actuators: int) -> float:
+    """The slower wheel's no-load speed: stall torque over the back-EMF damping (inf for an
+    actuator without a force limit or damping)."""
+    speeds = []
+    for a in actuators:
+        p = servo_parameters(model, a)
+        speeds.append(p.no_load_speed_radps if p.back_emf_damping_nms > 0
+                      and p.stall_torque_nm > 0 else math.inf)
+    return min(speeds)
+
+
 def robot_handles(model: mujoco.MjModel, prefix: str = "") -> RobotHandles:
     """Look up the robot's elements (named as in :mod:`apf_mj.names`, plus ``prefix``)."""
     base = _id(model, _BODY, prefix + names.BASE_BODY)
@@ -170,6 +191,8 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "") -> RobotHandles:
     left_g = _id(model, _GEOM, prefix + names.LEFT_WHEEL_GEOM)
     right_g = _id(model, _GEOM, prefix + names.RIGHT_WHEEL_GEOM)
     gyro = _id(model, _SENSOR, prefix + names.GYRO_SENSOR)
+    left_a = _id(model, _ACTUATOR, prefix + names.LEFT_ACTUATOR)
+    right_a = _id(model, _ACTUATOR, prefix + names.RIGHT_ACTUATOR)
 
     # every collidable geom in the robot's subtree
     robot_bodies = {base}
@@ -204,8 +227,8 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "") -> RobotHandles:
         right_qpos=int(model.jnt_qposadr[right_j]),
         left_dof=int(model.jnt_dofadr[left_j]),
         right_dof=int(model.jnt_dofadr[right_j]),
-        left_actuator=_id(model, _ACTUATOR, prefix + names.LEFT_ACTUATOR),
-        right_actuator=_id(model, _ACTUATOR, prefix + names.RIGHT_ACTUATOR),
+        left_actuator=left_a,
+        right_actuator=right_a,
         gyro_adr=int(model.sensor_adr[gyro]),
         robot_geoms=geoms,
         wheel_radius_m=float(model.geom_size[left_g, 0]),
@@ -213,6 +236,7 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "") -> RobotHandles:
         footprint_radius_m=footprint_radius_m(model, geoms, base, offset),
         footprint_offset_m=offset,
         max_wheel_radps=servo.limit_radps,
+        top_wheel_radps=min(servo.limit_radps, _no_load_radps(model, left_a, right_a)),
         servo=servo,
         control_point_offset_m=_site_offset(model, data, base, prefix + names.CONTROL_POINT_SITE),
     )

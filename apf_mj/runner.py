@@ -9,17 +9,20 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
-from apf_mj.controllers import Controller, make_controller
-from apf_mj.kinematics import wheel_speeds
+import numpy as np
+
+from apf_mj.loop import LoopConfig, LoopResult, run_loop
 from apf_mj.motion import PathWalker
 from apf_mj.outputs.artefacts import ArtefactOptions
+from apf_mj.registry import controller_spec
 from apf_mj.scenario import Scenario, ScenarioError, load_scenario
 from apf_mj.scene import World, WorldCache
-from apf_mj.sim import MODE_CODES, LoopConfig, LoopResult, PolicyOutput, Trace, run_loop
+from apf_mj.trace import Trace
 
-__all__ = ["RunResult", "ControllerPolicy", "make_policy", "run_scenario", "summarise",
-           "run_command", "SUMMARY_KEYS"]
+__all__ = ["RunResult", "make_controller", "run_scenarios", "controller_name", "loop_config", "check_start",
+           "run_scenario", "summarise", "verdict_line", "run_command", "SUMMARY_KEYS"]
 
 #: Keys every summary.json has (the contract in docs/architecture.md), in order.
 SUMMARY_KEYS: tuple[str, ...] = (
@@ -29,65 +32,39 @@ SUMMARY_KEYS: tuple[str, ...] = (
 )
 
 
-class ControllerPolicy:
-    """Adapts a field controller's (v, omega) to wheel speeds within the servo limit (Eq. 7)."""
-
-    def __init__(self, controller: Controller, wheel_radius_m: float, half_track_m: float,
-                 max_wheel_radps: float) -> None:
-        self.controller = controller
-        self._r = wheel_radius_m
-        self._b = half_track_m
-        self._max = max_wheel_radps
-        self._codes = dict(MODE_CODES)
-        wheel_speeds(0.0, 0.0, wheel_radius_m, half_track_m, max_wheel_radps)  # validates once
-
-    def reset(self) -> None:
-        """Reset the controller."""
-        self.controller.reset()
-
-    def set_obstacles(self, obstacles_xy) -> None:
-        """Tell the controller where the obstacles are now (moving obstacles, each tick)."""
-        self.controller.set_obstacles(obstacles_xy)
-
-    def move_obstacle(self, index: int, x_m: float, y_m: float) -> None:
-        """Tell the controller where one obstacle is now (cheaper than set_obstacles)."""
-        self.controller.move_obstacle(index, x_m, y_m)
-
-    def __call__(self, t_s: float, x_m: float, y_m: float, heading_rad: float) -> PolicyOutput:
-        out = self.controller.step(t_s, x_m, y_m, heading_rad)
-        v, omega = out.v_mps, out.omega_radps
-        # Eq. 7 inline (the geometry was checked once); the scaling case goes through
-        # kinematics.wheel_speeds, which pins the faster wheel exactly at the limit
-        bw = self._b * omega
-        right = (v + bw) / self._r
-        left = (v - bw) / self._r
-        if abs(right) > self._max or abs(left) > self._max:
-            left, right = wheel_speeds(v, omega, self._r, self._b, self._max)
-        mode = out.mode
-        return PolicyOutput(
-            left, right, v, omega, out.force_x, out.force_y,
-            self._codes[mode], out.events, mode == "arrived",
-        )
+def make_controller(scenario: Scenario) -> Any:
+    """A new controller of the scenario's ``controller.kind``, built from its parameters."""
+    return controller_spec(scenario.controller.kind).build(scenario.controller.params)
 
 
-def make_policy(scenario: Scenario, world: World) -> ControllerPolicy:
-    """The controller a scenario names (on its route, if any), wired to the robot of ``world``."""
-    h = world.handles
-    params = scenario.controller.params
-    obstacles = scenario.obstacles
-    offset = getattr(params, "control_point_offset_m", None)
-    controller = make_controller(
-        scenario.controller.kind,
-        params,
-        goal_xy=(scenario.goal.x_m, scenario.goal.y_m),
-        stop_radius_m=params.stop_fraction * scenario.goal.tolerance_m,
-        obstacles_xy=[(o.x_m, o.y_m) for o in obstacles],
-        obstacle_radii=[o.radius_m for o in obstacles],
-        ctrl_dt_s=scenario.sim.ctrl_dt_s,
-        waypoints=scenario.route,
-        control_point_offset_m=h.control_point_offset_m if offset is None else offset,
-    )
-    return ControllerPolicy(controller, h.wheel_radius_m, h.half_track_m, h.max_wheel_radps)
+class _Unbuilt:
+    """Stands for a controller whose construction raised: the run fails at its start."""
+
+    def __init__(self, error: Exception) -> None:
+        self.error = error
+
+    def reset(self, task: Any) -> None:
+        raise RuntimeError(f"could not be built: {type(self.error).__name__}: {self.error}")
+
+    def step(self, obs: Any) -> Any:  # pragma: no cover - reset fails first
+        raise self.error
+
+
+def _built(scenario: Scenario) -> Any:
+    try:
+        return make_controller(scenario)
+    except Exception as err:  # the user's constructor: the run's fault, not the testbed's
+        return _Unbuilt(err)
+
+
+def controller_name(scenario: Scenario, controller: Any = None) -> str:
+    """What ran: the scenario's kind, or the class of a controller given from Python."""
+    if controller is None:
+        return scenario.controller.kind
+    cls = controller if isinstance(controller, type) else type(controller)
+    if getattr(controller, "step", None) is None and callable(controller):
+        cls = controller
+    return f"{getattr(cls, '__module__', '?')}:{getattr(cls, '__qualname__', repr(cls))}"
 
 
 @dataclass
@@ -121,7 +98,10 @@ def loop_config(scenario: Scenario) -> LoopConfig:
         encoder_bits=s.sensors.encoder_bits,
         start=(s.start.x_m, s.start.y_m, s.start.heading_rad),
         goal_xy=(s.goal.x_m, s.goal.y_m),
+        goal_tolerance_m=s.goal.tolerance_m,
+        waypoints=tuple(s.route),
         moving=moving_obstacles(s),
+        map_radii_m=tuple(o.radius_m for o in s.obstacles),
         stuck_timeout_s=s.sim.stuck_timeout_s,
     )
 
@@ -147,17 +127,41 @@ def check_start(scenario: Scenario, world: World) -> None:
             )
 
 
-def run_scenario(scenario: Scenario, cache: WorldCache | None = None) -> RunResult:
-    """Run ``scenario`` once and measure it against ground truth."""
+def run_scenario(scenario: Scenario, cache: WorldCache | None = None,
+                 controller: Any = None) -> RunResult:
+    """Run ``scenario`` once and measure it against ground truth.
+
+    ``controller`` (an object with ``step(obs)``, or a callable) replaces the scenario's
+    ``controller.kind``; it is reset at the start of the run.
+    """
     cache = cache if cache is not None else WorldCache()
     world = cache.get(scenario.robot, scenario.obstacles, (scenario.goal.x_m, scenario.goal.y_m),
                       scenario.goal.tolerance_m)
     check_start(scenario, world)
-    policy = make_policy(scenario, world)
-    return summarise(scenario, world, run_loop(world, loop_config(scenario), policy))
+    law = _built(scenario) if controller is None else controller
+    result = run_loop(world, loop_config(scenario), law)
+    return summarise(scenario, world, result, controller_name(scenario, controller))
 
 
-def summarise(scenario: Scenario, world: World, result: LoopResult) -> RunResult:
+def run_scenarios(scenarios: list[Scenario], cache: WorldCache | None = None) -> list[RunResult]:
+    """Run each scenario in turn with one world cache (sweeps run them in parallel)."""
+    cache = cache if cache is not None else WorldCache()
+    return [run_scenario(s, cache) for s in scenarios]
+
+
+def _time_within(trace: Trace, gx: float, gy: float, tolerance_m: float) -> float | None:
+    """The time from which the true position stays within the tolerance to the end."""
+    if not len(trace):
+        return None
+    outside = np.hypot(trace["x_m"] - gx, trace["y_m"] - gy) > tolerance_m
+    if outside[-1]:
+        return None
+    last_out = np.flatnonzero(outside)
+    return float(trace["t_s"][last_out[-1] + 1]) if len(last_out) else float(trace["t_s"][0])
+
+
+def summarise(scenario: Scenario, world: World, result: LoopResult,
+              controller: str | None = None) -> RunResult:
     """The :class:`RunResult` of a finished loop of ``scenario`` (its verdict and summary)."""
     m = result.measures
     tx, ty, _ = m["true_pose"]
@@ -176,12 +180,16 @@ def summarise(scenario: Scenario, world: World, result: LoopResult) -> RunResult
         else:
             failure = {"code": "timeout",
                        "text": f"goal not reached within duration_s = {scenario.duration_s} s"}
+    time_to_goal = m["arrival_time_s"]
+    if time_to_goal is None:  # a controller that never says done: when it got there for good
+        time_to_goal = _time_within(result.trace, scenario.goal.x_m, scenario.goal.y_m,
+                                    scenario.goal.tolerance_m)
     summary = {
         "reached": reached,
         "final_goal_error_m": goal_error,
         "min_clearance_m": m["min_clearance_m"],
         "collisions": m["collisions"],
-        "time_to_goal_s": m["arrival_time_s"] if reached else None,
+        "time_to_goal_s": time_to_goal if reached else None,
         "path_length_m": m["path_length_m"],
         "odometry_error_m": m["odometry_error_m"],
         "heading_error_rad": m["heading_error_rad"],
@@ -198,6 +206,7 @@ def summarise(scenario: Scenario, world: World, result: LoopResult) -> RunResult
         "footprint_offset_m": world.handles.footprint_offset_m,
         "mujoco_warnings": m["mujoco_warnings"],
         "events": [{"t_s": t, "event": text} for t, text in result.trace.events],
+        "controller": controller or scenario.controller.kind,
     }
     return RunResult(scenario, world, result.trace, summary)
 
@@ -227,9 +236,11 @@ def run_command(
     progress=None,
     echo: Callable[[str], None] = lambda line: None,
     warn: Callable[[str], None] = lambda line: None,
+    controller: str | None = None,
 ) -> int:
     """``apf-mj run``: validate, run, write ``summary.json``, ``model.xml`` and the requested
-    artefacts (MCAP log, plots, video); returns the exit status."""
+    artefacts (MCAP log, plots, video); returns the exit status. ``controller`` (a registered
+    name or ``module:Class``) replaces the scenario's controller."""
     from apf_mj.io import prepare_output_dir, write_json_atomic, write_text_atomic
     from apf_mj.outputs.artefacts import check_artefacts, write_artefacts
     from apf_mj.outputs.record import record_from_run
@@ -239,7 +250,12 @@ def run_command(
     sets = list(overrides)
     if seed is not None:
         sets.append(f"seed={seed}")
-    scenario = load_scenario(scenario_path, sets)
+    if controller is None:
+        scenario = load_scenario(scenario_path, sets)
+    else:
+        scenario = load_scenario(scenario_path, sets, controller=controller)
+    for note in getattr(scenario, "notes", ()):
+        warn(note)
     cache = WorldCache()
     world = cache.get(scenario.robot, scenario.obstacles, (scenario.goal.x_m, scenario.goal.y_m),
                       scenario.goal.tolerance_m)

@@ -29,7 +29,6 @@ runs the loop against any object with the viewer handle's methods, so both are t
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import math
 import os
@@ -57,7 +56,6 @@ __all__ = [
     "Tunable",
     "ViewerHandle",
     "ViewerState",
-    "add_view_parser",
     "display_problem",
     "tunables_for",
     "view_command",
@@ -302,22 +300,30 @@ class _Closed(Exception):
     """Raised from the tick hook when the viewer window was closed."""
 
 
-class _SwitchablePolicy:
-    """The policy run_loop holds; its controller is swapped when a parameter changes."""
+class _SwitchableController:
+    """The controller run_loop holds; the law inside is swapped when a parameter changes."""
 
     def __init__(self, inner: Any) -> None:
         self.inner = inner
+        self.task: Any = None
         self.estimate: tuple[float, float] | None = None
 
-    def reset(self) -> None:
-        self.inner.reset()
+    def reset(self, task: Any) -> None:
+        self.task = task
+        reset = getattr(self.inner, "reset", None)
+        if reset is not None:
+            reset(task)
 
-    def set_obstacles(self, obstacles_xy: Any) -> None:
-        self.inner.set_obstacles(obstacles_xy)
+    def swap(self, inner: Any) -> None:
+        """Steer with ``inner`` from the next tick on (reset to the run's task)."""
+        self.inner = inner
+        if self.task is not None:
+            self.reset(self.task)
 
-    def __call__(self, t_s: float, x_m: float, y_m: float, heading_rad: float) -> Any:
-        self.estimate = (x_m, y_m)
-        return self.inner(t_s, x_m, y_m, heading_rad)
+    def step(self, obs: Any) -> Any:
+        self.estimate = (obs.pose_est.x_m, obs.pose_est.y_m)
+        step = getattr(self.inner, "step", None)
+        return step(obs) if step is not None else self.inner(obs)
 
 
 class _TextPoster:
@@ -423,8 +429,8 @@ class LiveSession:
     # --- one run ----------------------------------------------------------------------------
 
     def _run_once(self) -> str:
-        from apf_mj.runner import loop_config, make_policy
-        from apf_mj.sim import run_loop
+        from apf_mj.loop import run_loop
+        from apf_mj.runner import loop_config, make_controller
 
         state = self.state
         state.begin_run()
@@ -433,7 +439,7 @@ class LiveSession:
         scenario = state.scenario
         config = loop_config(scenario)
         ctrl_dt = config.substeps * config.physics_dt_s
-        policy = _SwitchablePolicy(make_policy(scenario, self.world))
+        policy = _SwitchableController(make_controller(scenario))
         version = state.policy_version
         wall0 = self._clock()
 
@@ -443,9 +449,7 @@ class LiveSession:
             t = row * ctrl_dt
             self._apply_keys()
             if state.policy_version != version:
-                new = make_policy(state.scenario, self.world)
-                new.reset()
-                policy.inner = new
+                policy.swap(make_controller(state.scenario))
                 version = state.policy_version
             self._show(t, policy.estimate)
             # real time: sleep until the wall clock reaches the simulated time of the next tick
@@ -625,57 +629,21 @@ def _open_display() -> str | None:
     return None
 
 
-def add_view_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add ``apf-mj view`` to the ``apf-mj`` sub-parsers; returns its parser."""
-    p = subparsers.add_parser(
-        "view",
-        help="run a scenario live in the MuJoCo viewer, with keys to tune the gains",
-        description="Run a scenario's closed loop in real time in MuJoCo's viewer. Keys: "
-        "Up/Down raise/lower the selected gain, Left/Right select it, Space pauses, "
-        "Backspace or R restarts, T toggles the trails.",
-    )
-    p.add_argument("scenario", help="scenario file (TOML)")
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario key (dotted), repeatable",
-    )
-    from apf_mj.cli import seed_arg
-
-    p.add_argument("--seed", type=seed_arg, default=None, help="noise seed (overrides the file)")
-    p.add_argument(
-        "--speed",
-        type=_speed,
-        default=1.0,
-        help="simulated seconds per wall-clock second (default 1: real time)",
-    )
-    return p
-
-
-def _speed(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and 0 < value <= 100):
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 100], got {text!r}")
-    return value
-
-
-def view_command(args: argparse.Namespace) -> int:
+def view_command(scenario_path: str, overrides: list[str], seed: int | None = None,
+                 speed: float = 1.0, controller: str | None = None,
+                 warn: Callable[[str], None] = lambda line: None) -> int:
     """``apf-mj view``: validate, check for a display, open the viewer and run until closed."""
     from apf_mj.errors import UsageError
     from apf_mj.runner import check_start
     from apf_mj.scenario import load_scenario
     from apf_mj.scene import WorldCache
 
-    sets = list(args.overrides)
-    if args.seed is not None:
-        sets.append(f"seed={args.seed}")
-    scenario = load_scenario(args.scenario, sets)
+    sets = list(overrides)
+    if seed is not None:
+        sets.append(f"seed={seed}")
+    scenario = load_scenario(scenario_path, sets, controller=controller)
+    for note in scenario.notes:
+        warn(note)
     problem = display_problem() or _open_display()
     if problem is not None:
         raise UsageError(
@@ -702,7 +670,7 @@ def view_command(args: argparse.Namespace) -> int:
         raise UsageError(f"apf-mj view: cannot open the viewer: {err}") from None
     with contextlib.closing(viewer):
         _frame_world(viewer, scenario)
-        outcome = LiveSession(state, world, data, viewer, keys, speed=args.speed).run()
+        outcome = LiveSession(state, world, data, viewer, keys, speed=speed).run()
     return 130 if outcome == "interrupted" else 0
 
 

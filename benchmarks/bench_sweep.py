@@ -22,18 +22,17 @@ from pathlib import Path
 
 from apf_mj.io import write_json_atomic
 from apf_mj.scenario import load_scenario
-from apf_mj.sweep import _sweep
+from apf_mj.sweep.api import _sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "paper_b_env1.toml"
 
 
-def measure(base, grid, seeds, workers: int, backend: str, batch: int | None = 1) -> dict:
-    """One sweep's figures (``batch`` as ``apf-mj sweep --batch``; 1: one run at a time)."""
+def measure(base, grid, seeds, workers: int, backend: str) -> dict:
+    """One sweep's figures."""
     stats: dict = {}
     start = time.perf_counter()
-    rows = _sweep(base, grid, seeds, None, workers=workers, backend=backend, stats=stats,
-                  batch=batch)
+    rows = _sweep(base, grid, seeds, None, workers=workers, backend=backend, stats=stats)
     wall = time.perf_counter() - start
     errors = [r["error"] for r in rows if r["error"]]
     if errors:
@@ -45,8 +44,6 @@ def measure(base, grid, seeds, workers: int, backend: str, batch: int | None = 1
     busy = sum(r["wall_time_s"] for r in rows)
     return {
         "workers": workers,
-        "batch": batch,
-        "largest_batch": max((r["worker"] or {}).get("batch", 1) for r in rows),
         "runs": len(rows),
         "wall_s": wall,
         "runs_per_s": len(rows) / wall,

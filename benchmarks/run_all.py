@@ -4,7 +4,7 @@
 closed loop's wheel commands: one call per control tick from Python, and all of them from C),
 (b) the closed loop without artefacts and with the MCAP log written (compiled where it can be,
 and the interpreted loop for comparison), (c) a sweep's runs per second with 1 and with N
-workers, and batched against one by one (in a fresh process), (d) video frames per second
+workers (in a fresh process), (d) video frames per second
 against a bare ``mujoco.Renderer`` loop at the same size. Prints medians and ratios;
 ``--json FILE`` keeps them. Timings on a shared machine are noisy: read the ratios.
 """
@@ -102,12 +102,10 @@ def video_against_bare(width: int, height: int, frames: int, repeats: int) -> di
 
 
 def measure_sweeps() -> dict:
-    """(c): sweep scaling with the workers, and batched against one by one (prints them)."""
+    """(c): sweep scaling with the workers (prints it)."""
     import os
 
     import bench_sweep
-
-    from apf_mj import compiled
 
     report: dict = {}
     print("\n(c) sweep throughput: 64 whole runs of paper B env 1 (each ends at its goal, "
@@ -126,17 +124,6 @@ def measure_sweeps() -> dict:
     print(f"1 worker {one['runs_per_s']:.2f} runs/s, {n} workers {many['runs_per_s']:.2f} "
           f"runs/s: x{report['sweep']['speedup']:.2f} (target >= {0.9 * n:.1f}); world "
           f"compiled once per worker: {many['compiled_once_per_worker']}")
-    print(f"\n(c) batched sweeps: 256 runs of paper B env 1 (duration_s = 20), {n} workers")
-    seeds = range(64)
-    single = bench_sweep.measure(base, grid, seeds, n, "local", batch=1)
-    batched = bench_sweep.measure(base, grid, seeds, n, "local", batch=64)
-    loop = "compiled" if compiled.available() else "interpreted"
-    report["sweep_batched"] = {"one_by_one": single, "batched": batched,
-                               "speedup": batched["runs_per_s"] / single["runs_per_s"],
-                               "loop": loop}
-    print(f"one by one ({loop}) {single['runs_per_s']:.2f} runs/s, batched (--batch 64) "
-          f"{batched['runs_per_s']:.2f} runs/s: x{report['sweep_batched']['speedup']:.2f} "
-          "(apf-mj sweep batches by itself only without the compiled loop)")
     return report
 
 

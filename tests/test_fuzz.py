@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from apf_mj.cli import main
 from apf_mj.scenario import ScenarioError, load_scenario
-from apf_mj.sweep import _toml_text as toml_text
+from apf_mj.sweep.grid import toml_text
 
 BASE: dict = {
     "name": "fuzz",

@@ -1,4 +1,8 @@
-"""Tests of apf_mj.scenario: schema defaults, round trips, error messages, overrides."""
+"""Tests of apf_mj.scenario: schema defaults, round trips, error messages, overrides.
+
+The controller registry's part (registered kinds, import paths, --controller) is in
+tests/test_scenario_controllers.py.
+"""
 
 from __future__ import annotations
 
@@ -12,12 +16,12 @@ from typing import Any, get_args, get_origin, get_type_hints
 
 import pytest
 
+from apf_mj import registry
+from apf_mj.controllers import ApfForceParams, DistanceVectorParams
 from apf_mj.names import POINT_OBSTACLE_RADIUS_M, ROBOT_NAMES
+from apf_mj.registry import controller_kinds, controller_spec
 from apf_mj.scenario import (
-    CONTROLLER_KINDS,
-    ApfForceParams,
     ControllerConfig,
-    DistanceVectorParams,
     Expect,
     Floor,
     Goal,
@@ -99,6 +103,12 @@ seeds = [0, 1, 2]
 """
 
 
+@pytest.fixture
+def builtin_kinds(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A registry of the built-in kinds only (whatever other tests registered)."""
+    monkeypatch.setattr(registry, "REGISTRY", registry.ControllerRegistry())
+
+
 def write(tmp_path: Path, text: str, name: str = "scenario.toml") -> Path:
     path = tmp_path / name
     path.write_text(text, encoding="utf-8")
@@ -171,9 +181,9 @@ def test_full_file_loads_and_round_trips(tmp_path: Path) -> None:
     assert s.start == Pose2(x_m=-0.5, y_m=0.25, heading_rad=0.1)
     assert s.goal == Goal(x_m=1.5, y_m=-0.5, tolerance_m=0.05)
     assert s.floor.friction == 0.8
-    assert s.controller.apf_force.k_att == 2.0
-    assert s.controller.apf_force.stop_fraction == 1.0
-    assert s.controller.apf_force.escape_timeout_s == 30.0
+    assert s.controller.params.k_att == 2.0
+    assert s.controller.params.stop_fraction == 1.0
+    assert s.controller.params.escape_timeout_s == 30.0
     assert s.obstacles == (
         Obstacle(x_m=0.5, y_m=0.0),
         Obstacle(x_m=1.0, y_m=0.3, radius_m=0.1, height_m=0.5),
@@ -467,7 +477,12 @@ def test_unknown_robot_lists_robot_names() -> None:
 def test_unknown_kind_lists_kinds() -> None:
     with pytest.raises(ScenarioError) as info:
         parse_scenario(doc(tables='[controller]\nkind = "x"\n'), "f.toml")
-    assert all(repr(kind) in str(info.value) for kind in CONTROLLER_KINDS)
+    assert all(repr(kind) in str(info.value) for kind in controller_kinds())
+    assert str(info.value) == (
+        "f.toml: controller.kind: expected one of "
+        + ", ".join(map(repr, controller_kinds()))
+        + ", got 'x'"
+    )
 
 
 def test_obstacle_overlap_names_both() -> None:
@@ -483,7 +498,9 @@ def test_obstacle_overlap_names_both() -> None:
     ("value", "got"),
     [("nan", "nan"), ("inf", "inf"), ("-inf", "-inf"), ("true", "True"), ("false", "False")],
 )
-def test_non_finite_and_bool_rejected_for_every_float(value: str, got: str) -> None:
+def test_non_finite_and_bool_rejected_for_every_float(
+    value: str, got: str, builtin_kinds: None
+) -> None:
     base = parse_scenario(MINIMAL, "m.toml")
     float_keys = [
         (key, description)
@@ -582,7 +599,7 @@ def test_overrides_numbers_strings_bools_and_indexed_obstacles(tmp_path: Path) -
             "duration_s=1e3",
         ],
     )
-    assert s.controller.apf_force.k_att == 3.0
+    assert s.controller.params.k_att == 3.0
     assert s.seed == 11
     assert s.robot == ROBOT
     assert s.name == "a b"
@@ -609,10 +626,10 @@ def test_overrides_create_missing_tables_and_arrays() -> None:
 def test_replace_revalidates_and_keeps_source() -> None:
     s = parse_scenario(FULL, "full.toml")
     t = s.replace(["controller.k_rep=0.1", "obstacles.0.radius_m=0.05"])
-    assert t.controller.apf_force.k_rep == 0.1
+    assert t.controller.params.k_rep == 0.1
     assert t.obstacles[0].radius_m == 0.05
     assert t.source == "full.toml"
-    assert s.controller.apf_force.k_rep == 0.05  # the original is untouched
+    assert s.controller.params.k_rep == 0.05  # the original is untouched
     assert s.replace([]) == s
     with pytest.raises(ScenarioError) as info:
         s.replace(["controller.k_rep=-1"])
@@ -694,14 +711,15 @@ def _schema_keys(cls: type, prefix: str) -> list[str]:
     keys = []
     hints = get_type_hints(cls)
     for f in dataclasses.fields(cls):
-        if f.name == "source":
+        if f.name in ("source", "notes", "allow_import"):
             continue
         key = f"{prefix}.{f.name}" if prefix else f.name
         hint = hints[f.name]
         if hint is ControllerConfig:
             keys += [key, key + ".kind"]
-            for kind in CONTROLLER_KINDS:
-                keys += _schema_keys(get_type_hints(ControllerConfig)[kind], key)
+            for kind in controller_kinds():
+                params = controller_spec(kind).params
+                keys += [] if params is None else _schema_keys(params, key)
         elif dataclasses.is_dataclass(hint):
             keys += [key, *_schema_keys(hint, key)]  # type: ignore[arg-type]
         elif get_origin(hint) is tuple and dataclasses.is_dataclass(get_args(hint)[0]):
@@ -711,7 +729,7 @@ def _schema_keys(cls: type, prefix: str) -> list[str]:
     return keys
 
 
-def test_describe_keys_covers_every_field() -> None:
+def test_describe_keys_covers_every_field(builtin_kinds: None) -> None:
     rows = describe_keys()
     keys = [key for key, _, _ in rows]
     assert len(keys) == len(set(keys))
@@ -735,9 +753,9 @@ def _kind_of(description: str) -> str | None:
     return match.group(1) if match else None
 
 
-def test_describe_keys_defaults_match_dataclasses() -> None:
+def test_describe_keys_defaults_match_dataclasses(builtin_kinds: None) -> None:
     s = parse_scenario(MINIMAL)
-    dicts = {kind: s.replace([f"controller.kind={kind}"]).to_dict() for kind in CONTROLLER_KINDS}
+    dicts = {kind: s.replace([f"controller.kind={kind}"]).to_dict() for kind in controller_kinds()}
     for key, default, description in describe_keys():
         if default.startswith("(") or "[]" in key:
             continue
@@ -904,11 +922,12 @@ def test_position_at_of_static_and_degenerate_obstacles() -> None:
 
 
 def test_distance_vector_kind_parses_with_its_defaults() -> None:
-    assert CONTROLLER_KINDS == ("apf_force", "distance_vector")
+    assert controller_kinds()[:2] == ("apf_force", "distance_vector")  # built-ins first
     s = parse_scenario(doc(tables=DV))
     assert s.controller.kind == "distance_vector"
     assert s.controller.params == DistanceVectorParams()
-    p = s.controller.distance_vector
+    assert s.controller == ControllerConfig("distance_vector")  # params None: the defaults
+    p = s.controller.params
     assert (p.v_max_mps, p.omega_max_radps, p.docking_radius_m) == (1.0, 0.628, 1.0)
     assert (p.influence_m, p.stop_fraction, p.control_point_offset_m) == (3.0, 0.5, None)
     assert p.eta > 0
@@ -939,7 +958,9 @@ def test_replace_switches_the_kind_to_its_defaults() -> None:
     assert "of kind 'distance_vector'" in message and "a key of kind 'apf_force'" in message
 
 
-def test_describe_keys_covers_moving_obstacles_waypoints_and_both_kinds() -> None:
+def test_describe_keys_covers_moving_obstacles_waypoints_and_both_kinds(
+    builtin_kinds: None,
+) -> None:
     table = {key: (default, description) for key, default, description in describe_keys()}
     for key in (
         "obstacles[].path",

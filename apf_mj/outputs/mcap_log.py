@@ -60,7 +60,7 @@ from mcap_protobuf.schema import build_file_descriptor_set
 
 from apf_mj.io import json_ready, temporary_file
 from apf_mj.outputs.record import RunRecord
-from apf_mj.sim import MODE_CODES, TRACE_COLUMNS
+from apf_mj.trace import MODE_CODES, TRACE_COLUMNS
 
 __all__ = [
     "PLOT_FIELDS",

@@ -35,7 +35,7 @@ from matplotlib.ticker import MaxNLocator, ScalarFormatter
 
 from apf_mj.io import temporary_file
 from apf_mj.outputs.record import RunRecord
-from apf_mj.sim import MODE_CODES
+from apf_mj.trace import MODE_CODES
 
 __all__ = ["write_plots"]
 

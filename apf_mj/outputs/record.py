@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from apf_mj.scene import World
-from apf_mj.sim import Trace
+from apf_mj.trace import Trace
 
 __all__ = ["RunRecord", "record_from_run", "record_from_drive"]
 

@@ -42,7 +42,7 @@ from PIL import Image, ImageDraw, ImageFont
 
 from apf_mj.io import OutputError
 from apf_mj.outputs.record import RunRecord
-from apf_mj.sim import MODE_CODES, TRACE_COLUMNS
+from apf_mj.trace import MODE_CODES, TRACE_COLUMNS
 
 __all__ = [
     "CAMERAS",

@@ -1,0 +1,178 @@
+"""Paper A's controller: steer a point ahead of the axle by the resultant distance vector.
+
+``d_res = d_g + d_rep`` (goal vector plus FIRAS vectors at P, ``d`` ahead of the axle);
+``v = v_max`` outside the docking radius ``k_r`` and ``v_max |d_res| / k_r`` inside;
+``omega = omega_max sin(atan2(d_res) - theta)`` (Eqs. 7-13). Derivation and the choice of where
+the law is evaluated are in ``docs/laws.md``. Compiled by Cython where the extension is built.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cython
+from cython.cimports.libc.math import atan2, cos, hypot, sin
+
+from apf_mj.controllers.apf_force import EVENT_GOAL_REACHED, MIN_FORCE
+from apf_mj.fields import FIRAS, check_distance, check_gain
+from apf_mj.interface import Command, Controller, Observation, Task
+from apf_mj.keys import key
+
+if cython.compiled:  # a C call into the compiled fields module
+    from cython.cimports.apf_mj.fields import ObstacleArrays, obstacle_sum
+else:
+    from apf_mj.fields import ObstacleArrays, obstacle_sum
+
+__all__ = ["DistanceVectorParams", "DistanceVectorController"]
+
+_GOAL_EVENTS = (EVENT_GOAL_REACHED,)
+
+
+@dataclass(frozen=True)
+class DistanceVectorParams:
+    """``[controller]`` keys when ``kind = "distance_vector"``: paper A's distance-vector field.
+
+    The law (Eqs. 7-13, :class:`DistanceVectorController`): ``d_res = d_g +
+    d_rep``, ``v = v_max`` outside the docking radius ``k_r`` of ``|d_res|`` and
+    ``v_max |d_res| / k_r`` inside, ``omega = omega_max sin(heading error of d_res)``.
+
+    Defaults are paper A's where it gives them (``v_max = 1 m/s``, ``rho_0 = 3 m``). Its
+    ``omega_max`` is garbled in the text ("5 1/s"); read as pi/5 = 0.628 rad/s, the only reading
+    with a 5 that suits a 1 m/s robot (turning circle radius 1.6 m). ``k_r`` is not given;
+    1 m (one second at v_max). ``eta`` is not given either; 250 m^3 makes a 0.5 m person's
+    distance vector as long as a 14 m goal vector (half of paper A's 28 m run) at 1.5 m from
+    its surface (``eta = 2 * 14 / (1/1.5 - 1/3)^2 = 252``): 1.5 m is about what a 1 m/s robot
+    turning at pi/5 rad/s travels while it moves 1.2 m (person radius 0.5 m plus a 0.7 m
+    footprint) sideways, so the turn is well under way by then.
+    """
+
+    v_max_mps: float = key(1.0, "Forward speed outside the docking area (paper A: 1 m/s).", gt=0)
+    omega_max_radps: float = key(
+        0.628,
+        "Largest yaw rate: omega = omega_max_radps * sin(heading error); paper A's value is "
+        "garbled ('5 1/s'), read as pi/5 rad/s.",
+        gt=0,
+    )
+    docking_radius_m: float = key(
+        1.0,
+        "k_r: once the resultant distance vector is shorter than this, the speed falls in "
+        "proportion to its length (v = v_max_mps * |d_res| / k_r); not given in paper A.",
+        gt=0,
+    )
+    eta: float = key(
+        250.0,
+        "FIRAS gain in m^3: an obstacle's distance vector has length 1/2 eta (1/rho - 1/rho_0)^2 "
+        "at surface distance rho; not given in paper A (chosen so that a 0.5 m person deflects "
+        "a 1 m/s robot in time).",
+        gt=0,
+    )
+    influence_m: float = key(
+        3.0,
+        "rho_0: obstacles farther than this from P, measured from their surface, have no effect "
+        "(paper A: 3 m).",
+        gt=0.001,
+    )
+    stop_fraction: float = key(
+        0.5,
+        "Stop once the estimated goal distance is below stop_fraction * goal.tolerance_m.",
+        gt=0,
+        le=1,
+    )
+    control_point_offset_m: float | None = key(
+        None,
+        "d: how far ahead of the wheel axle the point P lies where obstacles are sensed; unset: "
+        "the robot model's control_point site (0 for a robot without one).",
+        ge=0,
+        le=10,
+    )
+
+
+def _positive(name: str, value: float) -> float:
+    value = float(value)
+    if not (value > 0.0 and value < math.inf):
+        raise ValueError(f"{name}: expected a finite value > 0, got {value!r}")
+    return value
+
+
+class DistanceVectorController(Controller):
+    """Paper A's distance-vector controller (``distance_vector``)."""
+
+    Params = DistanceVectorParams
+
+    def __init__(self, params: DistanceVectorParams | None = None) -> None:
+        super().__init__(params)
+        p = self.params
+        self._v_max = _positive("v_max_mps", p.v_max_mps)
+        self._omega_max = _positive("omega_max_radps", p.omega_max_radps)
+        self._k_r = _positive("docking_radius_m", p.docking_radius_m)
+        self._eta = check_gain("eta", p.eta)
+        self._rho0 = check_distance("influence_m", p.influence_m)
+        self._stop_fraction = _positive("stop_fraction", p.stop_fraction)
+        self._d = 0.0 if p.control_point_offset_m is None else float(p.control_point_offset_m)
+        self._map = ObstacleArrays()
+        self._stop_radius = 0.0
+        self._mode = "drive"
+        self._target_index = -1
+        self._active_stop = 0.0
+
+    def reset(self, task: Task) -> None:
+        """Start a run: the map, the stop radius and P's offset (the robot's ``control_point``
+        site unless ``control_point_offset_m`` is set)."""
+        super().reset(task)
+        p = self.params
+        self._map = ObstacleArrays(task.obstacles)
+        self._stop_radius = self._stop_fraction * task.goal.tolerance_m
+        self._d = (task.robot.control_point_offset_m if p.control_point_offset_m is None
+                   else float(p.control_point_offset_m))
+        self._mode = "drive"
+        self._target_index = -1
+
+    @property
+    def mode(self) -> str:
+        """``"drive"`` or ``"arrived"``."""
+        return self._mode
+
+    @property
+    def control_point_offset_m(self) -> float:
+        """``d``, the offset of P ahead of the base origin, metres."""
+        return self._d
+
+    @cython.locals(x=cython.double, y=cython.double, heading=cython.double, dgx=cython.double,
+                   dgy=cython.double, dg=cython.double, px=cython.double, py=cython.double,
+                   resx=cython.double, resy=cython.double, res=cython.double, v=cython.double,
+                   omega=cython.double, d=cython.double)
+    def step(self, obs: Observation) -> Command:
+        """One control tick from the estimated pose; ``force_xy`` is ``d_res`` (metres)."""
+        target = obs.target
+        if target.index != self._target_index:
+            self._target_index = target.index
+            self._mode = "drive"
+            self._active_stop = self._stop_radius if target.is_goal else -1.0
+        self._map.follow(obs.obstacles)
+        pose = obs.pose_est
+        x = pose.x_m
+        y = pose.y_m
+        heading = pose.heading_rad
+        dgx = target.x_m - x
+        dgy = target.y_m - y
+        dg = hypot(dgx, dgy)
+        d = self._d
+        px = x + d * cos(heading)
+        py = y + d * sin(heading)
+        m: ObstacleArrays = self._map
+        resx, resy, _ = obstacle_sum(px, py, m, FIRAS, self._eta, self._rho0,
+                                     target.x_m, target.y_m, True, False)
+        resx += dgx
+        resy += dgy
+        if self._mode == "arrived" or dg < self._active_stop:
+            events = ()
+            if self._mode != "arrived":
+                self._mode = "arrived"
+                events = _GOAL_EVENTS
+            return Command(v_mps=0.0, omega_radps=0.0, mode="arrived", force_xy=(resx, resy),
+                           events=events, done=True)
+        res = hypot(resx, resy)
+        v = self._v_max if res > self._k_r else self._v_max * res / self._k_r
+        omega = self._omega_max * sin(atan2(resy, resx) - heading) if res > MIN_FORCE else 0.0
+        return Command(v_mps=v, omega_radps=omega, mode="drive", force_xy=(resx, resy))

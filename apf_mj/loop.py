@@ -1,0 +1,517 @@
+"""The closed loop: sensors -> odometry (Eq. 9) -> controller -> Eq. 7 -> servos -> MuJoCo.
+
+:func:`run_loop` is the only loop: every run (``apf-mj run``, sweeps, the viewer, drive tests)
+goes through it, with any controller (:class:`apf_mj.Controller` or a callable). Per tick it
+forms the sensor readings, advances the odometry, builds the :class:`~apf_mj.Observation`, asks
+the controller, turns the :class:`~apf_mj.Command` into servo registers, records a trace row and
+steps the physics (one step at a time near an obstacle, so that no contact is missed). Ground
+truth is read only for the trace and the measures. See docs/architecture.md. Compiled by Cython
+where the extension is built; the same text runs interpreted otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import cython
+import mujoco
+import numpy as np
+from cython.cimports.libc.math import atan2, cos, hypot, sin
+from numpy.random import PCG64, Generator
+
+from apf_mj.interface import Command, MapObstacle, Observation, Pose, RobotInfo, Target, Task
+from apf_mj.metrics import ContactMonitor, path_length_m, true_pose
+from apf_mj.motion import PathWalker
+from apf_mj.scene import World, configure, set_start_pose
+from apf_mj.trace import MODE_CODES, TRACE_COLUMNS, Trace
+
+if cython.compiled:  # C calls into the other compiled modules (their .pxd declarations)
+    from cython.cimports.apf_mj.actuators import present_rpm, quantize_units
+    from cython.cimports.apf_mj.fields import ObstacleArrays
+    from cython.cimports.apf_mj.kinematics import (
+        twist_from_wheel_speeds,
+        wheel_speeds,
+        wrap_angle,
+    )
+    from cython.cimports.apf_mj.metrics import footprint_clearance
+    from cython.cimports.apf_mj.odometry import Odometry
+    from cython.cimports.apf_mj.sensors.encoders import encoder_counts
+    from cython.cimports.apf_mj.sensors.gyro import Gyro
+else:
+    from apf_mj.actuators import present_rpm, quantize_units
+    from apf_mj.fields import ObstacleArrays
+    from apf_mj.kinematics import twist_from_wheel_speeds, wheel_speeds, wrap_angle
+    from apf_mj.metrics import footprint_clearance
+    from apf_mj.odometry import Odometry
+    from apf_mj.sensors.encoders import encoder_counts
+    from apf_mj.sensors.gyro import Gyro
+
+__all__ = ["COMPILED", "LoopConfig", "LoopResult", "run_loop", "robot_info", "fine_margin_m"]
+
+#: True where this module runs compiled (the extension is built), False where interpreted.
+COMPILED: bool = cython.compiled
+
+#: MuJoCo's warning counters are checked every this many ticks (and at the end of the run).
+_WARNING_CHECK_TICKS = 10
+#: Trace rows allocated at first; the arrays double when full.
+_FIRST_ROWS = 4096
+_NCOL = len(TRACE_COLUMNS)
+
+
+@dataclass(frozen=True)
+class LoopConfig:
+    """Everything a run needs besides the world and the controller."""
+
+    duration_s: float
+    physics_dt_s: float = 0.005
+    ctrl_dt_s: float = 0.02
+    friction: float = 1.0
+    seed: int = 0
+    heading_source: str = "gyro"
+    gyro_noise_std_radps: float = 0.002
+    gyro_bias_radps: float = 0.0
+    encoder_bits: int = 32
+    encoder_offset_counts: tuple[int, int] = (0, 0)
+    """Register values of the (left, right) encoders at the start (tests use it near a wrap)."""
+    start: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    goal_xy: tuple[float, float] | None = None
+    goal_tolerance_m: float = 0.1
+    waypoints: tuple[tuple[float, float, float], ...] = ()
+    """``(x_m, y_m, tolerance_m)`` of each waypoint before the goal, in order."""
+    settle_s: float = 1.0
+    """After the controller reports ``done``, the loop runs until the wheels stop, at most this."""
+    stuck_timeout_s: float = math.inf
+    """The run fails ('stuck') once the robot has not moved 1 cm for this long before arriving."""
+    moving: tuple[tuple[int, PathWalker], ...] = ()
+    """Moving obstacles: (obstacle index, its walker). The world must hold them as mocap bodies."""
+    known_map: bool = True
+    """True: the controller is told every obstacle (the papers' a priori map); False: none."""
+    map_radii_m: tuple[float, ...] | None = None
+    """The obstacle radii the controller is told (the scenario's: 0 for paper B's points, whose
+    posts are 5 mm thick); None: the world's geoms'."""
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control tick."""
+        return max(1, round(self.ctrl_dt_s / self.physics_dt_s))
+
+
+@dataclass
+class LoopResult:
+    """The trace and the ground-truth measures of one run (see :func:`run_loop`)."""
+
+    trace: Trace
+    measures: dict
+
+
+class _Fault(Exception):
+    """A controller's fault: ends the run with ``controller_error``."""
+
+
+def robot_info(world: World) -> RobotInfo:
+    """The robot's geometry and limits as a controller is told them."""
+    h = world.handles
+    return RobotInfo(h.wheel_radius_m, h.half_track_m, h.footprint_radius_m,
+                     h.footprint_offset_m, h.control_point_offset_m, h.top_wheel_radps)
+
+
+def _targets(config: LoopConfig) -> tuple[Target, ...]:
+    gx, gy = config.goal_xy if config.goal_xy is not None else (math.nan, math.nan)
+    n = len(config.waypoints)
+    route = [Target(float(x), float(y), float(tol), i, False)
+             for i, (x, y, tol) in enumerate(config.waypoints)]
+    route.append(Target(float(gx), float(gy), float(config.goal_tolerance_m), n, True))
+    return tuple(route)
+
+
+def _movers(world: World, config: LoopConfig) -> list[tuple[int, int, PathWalker]]:
+    movers = []
+    for index, walker in config.moving:
+        mocap = world.obstacle_mocap[index]
+        if mocap < 0:
+            raise ValueError(f"obstacle {index} moves but is not a mocap body of the world")
+        movers.append((index, mocap, walker))
+    return movers
+
+
+def fine_margin_m(world: World, walkers: list, ctrl_dt_s: float) -> float:
+    """The clearance below which the physics is stepped one step at a time: robot and obstacle
+    close in by at most this in a tick (plus 5 mm)."""
+    h = world.handles
+    closing_mps = h.max_wheel_radps * h.wheel_radius_m + max(
+        (w.max_speed_mps for w in walkers), default=0.0)
+    return closing_mps * ctrl_dt_s + 0.005
+
+
+def _command_fault(cmd: Any) -> str:
+    if not isinstance(cmd, Command):
+        return f"returned {type(cmd).__name__} {cmd!r:.60}, expected an apf_mj.Command"
+    return ("returned a Command without a wheel command: give v_mps and omega_radps, or "
+            "left_radps and right_radps")
+
+
+def _as_float(value: Any, name: str) -> float:
+    try:
+        f = float(value)
+    except (TypeError, ValueError):
+        raise _Fault(f"returned {name} = {value!r:.40}, expected a number") from None
+    if not math.isfinite(f):
+        raise _Fault(f"returned {name} = {f!r}, expected a finite number")
+    return f
+
+
+@cython.locals(row=cython.Py_ssize_t, n_ticks=cython.Py_ssize_t, nsub=cython.int,
+               k=cython.int, bits=cython.int, qa=cython.Py_ssize_t, lq=cython.Py_ssize_t,
+               rq=cython.Py_ssize_t, ld=cython.Py_ssize_t, rd=cython.Py_ssize_t,
+               la=cython.Py_ssize_t, ra=cython.Py_ssize_t, nq=cython.Py_ssize_t,
+               target_i=cython.Py_ssize_t, last_target=cython.Py_ssize_t,
+               t=cython.double, ctrl_dt=cython.double, dt_phys=cython.double,
+               x=cython.double, y=cython.double, z=cython.double, yaw=cython.double,
+               yaw_prev=cython.double, rate=cython.double, ex=cython.double,
+               ey=cython.double, eth=cython.double, left=cython.double, right=cython.double,
+               v=cython.double, omega=cython.double, fx=cython.double, fy=cython.double,
+               clear=cython.double, min_clear=cython.double, wl=cython.double,
+               wr=cython.double, unit_radps=cython.double, unit_rpm=cython.double,
+               top=cython.double, wheel_r=cython.double, half_b=cython.double,
+               foot_r=cython.double, foot_off=cython.double, fine_margin=cython.double,
+               gx=cython.double, gy=cython.double, still_x=cython.double,
+               still_y=cython.double, still_t=cython.double, stuck_after=cython.double,
+               settle=cython.double, units_l=cython.int, units_r=cython.int,
+               limit_units=cython.int, cl=cython.longlong, cr=cython.longlong,
+               off_l=cython.longlong, off_r=cython.longlong, mode_code=cython.int,
+               qw=cython.double, qx=cython.double, qy=cython.double, qz=cython.double,
+               arrived=cython.bint, arrived_at=cython.double, warned=cython.int,
+               i=cython.Py_ssize_t, odom=Odometry, gyro=Gyro, truth=ObstacleArrays)
+def run_loop(
+    world: World,
+    config: LoopConfig,
+    controller: Any,
+    data: mujoco.MjData | None = None,
+    on_tick: Callable[[int], None] | None = None,
+) -> LoopResult:
+    """Run one closed loop from ``config.start`` for at most ``config.duration_s``.
+
+    ``controller`` is anything with ``step(obs) -> Command`` (and optionally ``reset(task)``),
+    or a callable ``obs -> Command``. ``on_tick(row)`` is called after each tick's row is
+    recorded (the live viewer's hook). A controller that raises or returns something that is not
+    a finite command ends the run with the failure ``controller_error``, naming the tick.
+
+    Returns the trace and the measures: ``true_pose``, ``odometry_pose``, ``odometry_error_m``,
+    ``heading_error_rad``, ``path_length_m``, ``estimated_path_length_m``,
+    ``min_clearance_m``, ``collisions``, ``first_collision_time_s``, ``max_wheel_rpm``,
+    ``arrived``, ``arrival_time_s``, ``sim_time_s``, ``wall_time_s``, ``real_time_factor``,
+    ``failure`` (None, or ``{"code", "text"}``) and ``mujoco_warnings``.
+    """
+    wall_start = time.perf_counter()
+    model = world.model
+    h = world.handles
+    configure(world, config.friction, config.physics_dt_s)
+    if data is None:
+        data = mujoco.MjData(model)
+    set_start_pose(world, data, *config.start)
+
+    # --- the controller, its task and its map ---
+    step = getattr(controller, "step", None)
+    if step is None:
+        if not callable(controller):
+            raise TypeError(f"expected a controller with step(obs) or a callable, got "
+                            f"{controller!r}")
+        step = controller
+    info = robot_info(world)
+    targets = _targets(config)
+    movers = _movers(world, config)
+    mover_of = {index: (mocap, walker) for index, mocap, walker in movers}
+    base_map: list = []
+    for i in range(len(world.obstacle_radius_m)):
+        ox0 = float(world.obstacle_xy[i, 0])
+        oy0 = float(world.obstacle_xy[i, 1])
+        radius = float(world.obstacle_radius_m[i] if config.map_radii_m is None
+                       else config.map_radii_m[i])
+        if i in mover_of:
+            sx, sy, svx, svy = mover_of[i][1].state(0.0)
+            base_map.append(MapObstacle(sx, sy, radius, svx, svy, True, i))
+        else:
+            base_map.append(MapObstacle(ox0, oy0, radius, 0.0, 0.0, False, i))
+    known = config.known_map
+    obstacles_now: tuple = tuple(base_map) if known else ()
+    task = Task(targets[-1], targets, info, config.substeps * config.physics_dt_s,
+                float(config.duration_s), obstacles_now, int(config.seed))
+    reset = getattr(controller, "reset", None)
+
+    # --- sensors, odometry, measures ---
+    rng = Generator(PCG64(config.seed))
+    gyro = Gyro(config.gyro_noise_std_radps, config.gyro_bias_radps, rng)
+    bits = config.encoder_bits
+    off_l, off_r = config.encoder_offset_counts
+    odom = Odometry(h.wheel_radius_m, h.wheel_separation_m, config.heading_source, bits)
+    lq, rq, ld, rd = h.left_qpos, h.right_qpos, h.left_dof, h.right_dof
+    la, ra = h.left_actuator, h.right_actuator
+    qa = h.qpos_adr
+    nq = model.nq
+    qpos: cython.double[:] = data.qpos
+    qvel: cython.double[:] = data.qvel
+    ctrl: cython.double[:] = data.ctrl
+    mocap_pos = data.mocap_pos
+    nmocap = model.nmocap
+    warning_number = data.warning.number
+    rate = gyro.read(float(data.sensordata[h.gyro_adr + 2]))  # at rest: the gyro's error alone
+    cl = encoder_counts(qpos[lq], bits, off_l)
+    cr = encoder_counts(qpos[rq], bits, off_r)
+    odom.reset(*config.start, cl, cr, rate)
+
+    nsub = config.substeps
+    dt_phys = config.physics_dt_s
+    ctrl_dt = nsub * dt_phys
+    n_ticks = int(math.floor(config.duration_s / ctrl_dt + 1e-9))
+    cap = min(n_ticks + 1, _FIRST_ROWS)
+    table = np.zeros((cap, _NCOL))
+    rows: cython.double[:, :] = table
+    qpos_table = np.zeros((cap, nq))
+    qrows: cython.double[:, :] = qpos_table
+    mocap_table = np.zeros((cap, nmocap, 3))
+    events: list[tuple[float, str]] = []
+    modes: dict[str, int] = dict(MODE_CODES)
+
+    # the obstacles' true centres (moving ones updated every tick) and radii
+    truth = ObstacleArrays(world.obstacle_xy.tolist(), world.obstacle_radius_m.tolist())
+    foot_r = h.footprint_radius_m
+    foot_off = h.footprint_offset_m
+    monitor = ContactMonitor(model, h.robot_geoms, world.obstacle_geoms)
+    fine_margin = fine_margin_m(world, [w for _, _, w in movers], ctrl_dt)
+    wheel_r = h.wheel_radius_m
+    half_b = h.half_track_m
+    top = h.top_wheel_radps
+    unit_radps = h.servo.unit_radps
+    unit_rpm = h.servo.unit_rpm
+    limit_units = h.servo.limit_units
+    target_i = 0
+    last_target = len(targets) - 1
+    target = targets[0]
+    gx, gy = targets[-1].x_m, targets[-1].y_m
+    new_tuple = tuple.__new__
+
+    min_clear = math.inf
+    failure: dict | None = None
+    arrived = False
+    arrived_at = 0.0
+    yaw_prev = 0.0
+    still_x, still_y, still_t = config.start[0], config.start[1], 0.0
+    stuck_after = config.stuck_timeout_s
+    settle = config.settle_s
+    done_rows = 0
+    try:
+        if reset is not None:
+            try:
+                reset(task)
+            except Exception as err:
+                raise _Fault(f"reset(task) raised {type(err).__name__}: {err}") from None
+        for row in range(n_ticks + 1):
+            t = row * ctrl_dt
+            if movers:
+                current = list(base_map)
+                for index, _mocap, walker in movers:
+                    ox, oy, ovx, ovy = walker.state(t)
+                    truth.move(index, ox, oy)
+                    current[index] = base_map[index]._replace(x_m=ox, y_m=oy, vx_mps=ovx,
+                                                              vy_mps=ovy)
+                if known:
+                    obstacles_now = tuple(current)
+            # --- ground truth of this instant ---
+            x = qpos[qa]
+            y = qpos[qa + 1]
+            z = qpos[qa + 2]
+            if not (abs(z) < 1.0 and math.isfinite(x + y)):
+                failure = {"code": "left_floor", "text": "the robot left the floor (or diverged)"}
+                break
+            qw = qpos[qa + 3]
+            qx = qpos[qa + 4]
+            qy = qpos[qa + 5]
+            qz = qpos[qa + 6]
+            yaw = atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+            # --- sense: what the robot's own sensors report ---
+            cl = encoder_counts(qpos[lq], bits, off_l)
+            cr = encoder_counts(qpos[rq], bits, off_r)
+            if row:
+                rate = gyro.read(wrap_angle(yaw - yaw_prev) / ctrl_dt)  # mean rate over the tick
+                odom.update(cl, cr, rate, ctrl_dt)
+            yaw_prev = yaw
+            ex = odom.x_m
+            ey = odom.y_m
+            eth = odom.heading_rad
+            tick_events: tuple = ()
+            while target_i < last_target and hypot(target.x_m - ex, target.y_m - ey) \
+                    < target.tolerance_m:
+                tick_events += (f"waypoint {target_i} reached",)
+                target_i += 1
+                target = targets[target_i]
+            # --- decide ---
+            obs = new_tuple(Observation, (t, new_tuple(Pose, (ex, ey, eth)), (cl, cr), rate,
+                                          target, obstacles_now, None))
+            try:
+                cmd = step(obs)
+            except Exception as err:
+                raise _Fault(f"raised {type(err).__name__}: {err}") from None
+            if not isinstance(cmd, Command):
+                raise _Fault(_command_fault(cmd))
+            if cmd.v_mps is not None and cmd.omega_radps is not None \
+                    and cmd.left_radps is None and cmd.right_radps is None:
+                v = _as_float(cmd.v_mps, "v_mps")
+                omega = _as_float(cmd.omega_radps, "omega_radps")
+                left, right = wheel_speeds(v, omega, wheel_r, half_b, top)
+            elif cmd.left_radps is not None and cmd.right_radps is not None \
+                    and cmd.v_mps is None and cmd.omega_radps is None:
+                left = _as_float(cmd.left_radps, "left_radps")
+                right = _as_float(cmd.right_radps, "right_radps")
+                v, omega = twist_from_wheel_speeds(left, right, wheel_r, half_b)
+            else:
+                raise _Fault(_command_fault(cmd))
+            units_l = quantize_units(left, unit_radps, limit_units)
+            units_r = quantize_units(right, unit_radps, limit_units)
+            ctrl[la] = units_l * unit_radps
+            ctrl[ra] = units_r * unit_radps
+            force = cmd.force_xy
+            if force is None:
+                fx = math.nan
+                fy = math.nan
+            else:
+                fx = _as_float(force[0], "force_xy[0]")
+                fy = _as_float(force[1], "force_xy[1]")
+            mode_code = modes.get(cmd.mode, -1)
+            if mode_code < 0:
+                if not isinstance(cmd.mode, str):
+                    raise _Fault(f"returned mode = {cmd.mode!r:.40}, expected a string")
+                mode_code = modes[cmd.mode] = len(modes)
+            if cmd.events:
+                if isinstance(cmd.events, str):
+                    raise _Fault(f"returned events = {cmd.events!r:.40}, expected a tuple "
+                                 "of strings")
+                tick_events += tuple(str(text) for text in cmd.events)
+            for text in tick_events:
+                events.append((t, text))
+            # --- measure (ground truth) ---
+            if foot_off != 0.0:
+                clear = footprint_clearance(x + foot_off * cos(yaw), y + foot_off * sin(yaw),
+                                            foot_r, truth)
+            else:
+                clear = footprint_clearance(x, y, foot_r, truth)
+            if clear < min_clear:
+                min_clear = clear
+            wl = qvel[ld]
+            wr = qvel[rd]
+            if row >= rows.shape[0]:
+                table = np.concatenate([table, np.zeros_like(table)])
+                qpos_table = np.concatenate([qpos_table, np.zeros_like(qpos_table)])
+                mocap_table = np.concatenate([mocap_table, np.zeros_like(mocap_table)])
+                rows = table
+                qrows = qpos_table
+            rows[row, 0] = t
+            rows[row, 1] = x
+            rows[row, 2] = y
+            rows[row, 3] = yaw
+            rows[row, 4] = ex
+            rows[row, 5] = ey
+            rows[row, 6] = eth
+            rows[row, 7] = v
+            rows[row, 8] = omega
+            rows[row, 9] = units_l * unit_rpm
+            rows[row, 10] = units_r * unit_rpm
+            rows[row, 11] = present_rpm(wl, unit_radps, unit_rpm)
+            rows[row, 12] = present_rpm(wr, unit_radps, unit_rpm)
+            rows[row, 13] = cl
+            rows[row, 14] = cr
+            rows[row, 15] = rate
+            rows[row, 16] = fx
+            rows[row, 17] = fy
+            rows[row, 18] = hypot(gx - x, gy - y)
+            rows[row, 19] = clear
+            rows[row, 20] = mode_code
+            for i in range(nq):
+                qrows[row, i] = qpos[i]
+            if nmocap:
+                mocap_table[row] = mocap_pos
+            done_rows = row + 1
+            if on_tick is not None:
+                on_tick(row)
+            if cmd.done and not arrived:
+                arrived = True
+                arrived_at = t
+            if (x - still_x) ** 2 + (y - still_y) ** 2 > 1e-4:
+                still_x, still_y, still_t = x, y, t
+            elif not arrived and t - still_t >= stuck_after:
+                failure = {"code": "stuck", "text": f"the robot has not moved 1 cm in "
+                           f"{stuck_after:g} s (at {x:.3f}, {y:.3f}), short of its goal"}
+                break
+            if arrived and ((abs(wl) < 0.01 and abs(wr) < 0.01) or t - arrived_at >= settle):
+                break
+            if row == n_ticks:
+                break
+            # --- act ---
+            if clear < fine_margin:
+                for k in range(nsub):
+                    for _, mocap, walker in movers:
+                        ox, oy = walker.position(t + (k + 1) * dt_phys)
+                        mocap_pos[mocap, 0] = ox
+                        mocap_pos[mocap, 1] = oy
+                    mujoco.mj_step(model, data)
+                    if monitor.check(data, t + (k + 1) * dt_phys):
+                        events.append((float(data.time), "collision"))
+            else:
+                for _, mocap, walker in movers:
+                    ox, oy = walker.position(t + ctrl_dt)  # far from the robot: a whole tick
+                    mocap_pos[mocap, 0] = ox
+                    mocap_pos[mocap, 1] = oy
+                mujoco.mj_step(model, data, nsub)
+            if row % _WARNING_CHECK_TICKS == 0 and warning_number.any():
+                failure = _warning_failure(data)
+                break
+    except _Fault as fault:
+        tick = done_rows
+        failure = {"code": "controller_error",
+                   "text": f"the controller {fault} at tick {tick} (t = {tick * ctrl_dt:.2f} s)"}
+    except KeyboardInterrupt:
+        failure = {"code": "interrupted", "text": "the run was interrupted (Ctrl-C or SIGTERM)"}
+    if failure is None and warning_number.any():
+        failure = _warning_failure(data)
+    names = tuple(sorted(modes, key=modes.__getitem__))
+    trace = Trace(table[:done_rows].copy(), events, qpos_table[:done_rows].copy(),
+                  mocap_table[:done_rows].copy(), names)
+    wall = time.perf_counter() - wall_start
+    return LoopResult(trace, _measures(world, data, trace, odom.pose, min_clear, monitor,
+                                       arrived_at if arrived else None, failure, wall))
+
+
+def _measures(world: World, data: mujoco.MjData, trace: Trace,
+              odometry_pose: tuple[float, float, float], min_clear: float,
+              monitor: ContactMonitor, arrived_at: float | None, failure: dict | None,
+              wall_time_s: float) -> dict:
+    tx, ty, tyaw = true_pose(data, world.handles)
+    ox, oy, oheading = odometry_pose
+    sim_time = float(data.time)
+    return {
+        "true_pose": [tx, ty, tyaw],
+        "odometry_pose": [ox, oy, wrap_angle(oheading)],
+        "odometry_error_m": math.hypot(ox - tx, oy - ty),
+        "heading_error_rad": wrap_angle(oheading - tyaw),
+        "path_length_m": path_length_m(trace.data[:, 1:3]),
+        "estimated_path_length_m": path_length_m(trace.data[:, 4:6]),
+        "min_clearance_m": None if math.isinf(min_clear) else float(min_clear),
+        "collisions": monitor.collisions,
+        "first_collision_time_s": monitor.first_collision_time_s,
+        "max_wheel_rpm": float(np.max(np.abs(trace.data[:, 11:13]))) if len(trace) else 0.0,
+        "arrived": arrived_at is not None,
+        "arrival_time_s": arrived_at,
+        "sim_time_s": sim_time,
+        "wall_time_s": wall_time_s,
+        "real_time_factor": sim_time / wall_time_s if wall_time_s > 0 else math.inf,
+        "failure": failure,
+        "mujoco_warnings": int(data.warning.number.sum()),
+    }
+
+
+def _warning_failure(data: mujoco.MjData) -> dict:
+    kinds = [mujoco.mjtWarning(i).name for i, n in enumerate(data.warning.number) if n]
+    return {"code": "physics_warning", "text": "MuJoCo warned: " + ", ".join(kinds)}

@@ -1,0 +1,10 @@
+# Declarations for Cython (the code is odometry.py).
+cdef class Odometry:
+    cdef public double x_m, y_m, heading_rad
+    cdef public str heading_source
+    cdef double _metres_per_count, _separation_m, _last_rate
+    cdef int _bits
+    cdef long long _last_left, _last_right
+    cdef bint _use_gyro
+    cpdef (double, double) update(self, long long left_counts, long long right_counts,
+                                  double gyro_rate_radps, double dt_s)

@@ -1,0 +1,368 @@
+"""The scenario schema: one frozen dataclass per TOML table, one field declaration per key.
+
+The schema is explained in ``docs/scenario-keys.md``; a key is declared with
+:func:`apf_mj.keys.key` (default, description, accepted range).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import MISSING, dataclass, field
+from typing import Any
+
+from apf_mj.keys import SPEC_METADATA, KeySpec
+from apf_mj.keys import key as _key
+from apf_mj.motion import PATH_MODES, PathWalker
+from apf_mj.names import POINT_OBSTACLE_RADIUS_M, ROBOT_NAMES
+from apf_mj.registry import controller_spec
+from apf_mj.scenario.spec import NOT_A_KEY
+
+__all__ = [
+    "MAX_PHYSICS_STEPS",
+    "HEADING_SOURCES",
+    "DEFAULT_KIND",
+    "ControllerConfig",
+    "Expect",
+    "Floor",
+    "Goal",
+    "Obstacle",
+    "Pose2",
+    "Scenario",
+    "SensorConfig",
+    "SimConfig",
+    "Waypoint",
+]
+
+#: Accepted values of ``sensors.heading_source``.
+HEADING_SOURCES: tuple[str, ...] = ("gyro", "encoders")
+#: ``controller.kind`` when the file gives none.
+DEFAULT_KIND = "apf_force"
+
+POSITION_LIMIT_M = 1000
+MAX_OBSTACLES = 1000
+MAX_WAYPOINTS = 1000
+MAX_PATH_POINTS = 1000
+MAX_OBSTACLE_SPEED_MPS = 20
+SEED_MAX = 2**32 - 1
+#: Longest run a scenario may ask for, in physics steps (3600 s at 5 ms is 720 000): beyond it a
+#: run would take hours and its trace gigabytes, so it is refused up front.
+MAX_PHYSICS_STEPS: int = 2_000_000
+
+_REQUIRED: Any = MISSING
+
+
+@dataclass(frozen=True)
+class Pose2:
+    """``[start]``: a planar pose in the world frame."""
+
+    x_m: float = _key(
+        0.0, "Start x position in the world frame.", ge=-POSITION_LIMIT_M, le=POSITION_LIMIT_M
+    )
+    y_m: float = _key(
+        0.0, "Start y position in the world frame.", ge=-POSITION_LIMIT_M, le=POSITION_LIMIT_M
+    )
+    heading_rad: float = _key(0.0, "Start heading, counter-clockwise from the world x axis.")
+
+
+@dataclass(frozen=True)
+class Goal:
+    """``[goal]``: where the robot should go and how close counts as reached."""
+
+    x_m: float = _key(
+        _REQUIRED,
+        "Goal x position in the world frame.",
+        ge=-POSITION_LIMIT_M,
+        le=POSITION_LIMIT_M,
+    )
+    y_m: float = _key(
+        _REQUIRED,
+        "Goal y position in the world frame.",
+        ge=-POSITION_LIMIT_M,
+        le=POSITION_LIMIT_M,
+    )
+    tolerance_m: float = _key(
+        0.1,
+        "The goal counts as reached when the true position is within this distance of it.",
+        gt=0,
+        le=10,
+    )
+
+
+@dataclass(frozen=True)
+class Floor:
+    """``[floor]``: the ground the robot drives on."""
+
+    friction: float = _key(
+        1.0, "Sliding friction coefficient between the wheels and the floor.", gt=0, le=5
+    )
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """``[[obstacles]]``: a cylindrical post known to the controller, static or moving.
+
+    A moving obstacle (non-empty ``path``) stands at ``(x_m, y_m)`` until ``start_time_s``, then
+    walks at ``speed_mps`` along straight segments from ``(x_m, y_m)`` through the points of
+    ``path`` in order. At the end of the path it stops (``path_mode = "stop"``), walks back to
+    ``(x_m, y_m)`` and round again (``"loop"``), or walks the path backwards to ``(x_m, y_m)``
+    and forwards again (``"reverse"``). :meth:`position_at` gives its centre at any time.
+    """
+
+    x_m: float = _key(
+        _REQUIRED,
+        "Obstacle centre x in the world frame (a moving obstacle's start point).",
+        ge=-POSITION_LIMIT_M,
+        le=POSITION_LIMIT_M,
+    )
+    y_m: float = _key(
+        _REQUIRED,
+        "Obstacle centre y in the world frame (a moving obstacle's start point).",
+        ge=-POSITION_LIMIT_M,
+        le=POSITION_LIMIT_M,
+    )
+    radius_m: float = _key(
+        0.0,
+        "Obstacle radius; 0 is a point obstacle (paper B), built as a thin post of "
+        f"radius {POINT_OBSTACLE_RADIUS_M} m.",
+        ge=0,
+        le=50,
+    )
+    height_m: float = _key(0.3, "Height of the post (visual and collision).", gt=0, le=10)
+    path: tuple[tuple[float, float], ...] = _key(
+        (),
+        "Points [x_m, y_m] a moving obstacle walks through in order, starting from its x_m, y_m; "
+        "absent: a static obstacle.",
+        ge=-POSITION_LIMIT_M,
+        le=POSITION_LIMIT_M,
+        min_items=1,
+        max_items=MAX_PATH_POINTS,
+    )
+    speed_mps: float = _key(
+        0.0,
+        "Walking speed along the path; > 0 with a path, 0 (or absent) without one.",
+        ge=0,
+        le=MAX_OBSTACLE_SPEED_MPS,
+    )
+    path_mode: str = _key(
+        "stop",
+        "At the end of the path: stop there, loop (walk back to x_m, y_m and round again) or "
+        "reverse (walk the path backwards and forwards); only with a path.",
+        choices=PATH_MODES,
+    )
+    start_time_s: float = _key(
+        0.0,
+        "The obstacle stands at x_m, y_m until this time, then walks; only with a path.",
+        ge=0,
+        le=3600,
+    )
+
+    @property
+    def moving(self) -> bool:
+        """True for a moving obstacle (one with a path)."""
+        return bool(self.path)
+
+    def position_at(self, t_s: float) -> tuple[float, float]:
+        """The obstacle's centre ``(x, y)`` in metres at simulated time ``t_s`` (seconds).
+
+        Constant for a static obstacle; a moving one walks as the class notes describe
+        (:class:`apf_mj.motion.PathWalker`, which the simulation loop uses too).
+        """
+        if not self.path:
+            return self.x_m, self.y_m
+        return self.walker().position(t_s)
+
+    def walker(self) -> PathWalker:
+        """The :class:`apf_mj.motion.PathWalker` of a moving obstacle (``ValueError`` if static)."""
+        if not self.path:
+            raise ValueError("a static obstacle (no path) does not walk")
+        return PathWalker(
+            (self.x_m, self.y_m), self.path, self.speed_mps, self.path_mode, self.start_time_s
+        )
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """``[[waypoints]]``: a point of the route, reached in turn before the goal."""
+
+    x_m: float = _key(
+        _REQUIRED, "Waypoint x in the world frame.", ge=-POSITION_LIMIT_M, le=POSITION_LIMIT_M
+    )
+    y_m: float = _key(
+        _REQUIRED, "Waypoint y in the world frame.", ge=-POSITION_LIMIT_M, le=POSITION_LIMIT_M
+    )
+    tolerance_m: float | None = _key(
+        None,
+        "The route moves on to the next waypoint once the estimated position is within this "
+        "distance (the robot does not stop); unset: goal.tolerance_m.",
+        gt=0,
+        le=10,
+    )
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """``[controller]``: the control law, ``kind`` (a registered name, see
+    :mod:`apf_mj.registry`) and ``params``, an instance of that kind's parameter dataclass
+    (None for a controller without parameters). The table's other keys fill ``params``;
+    ``params=None`` gives the kind's defaults.
+    """
+
+    kind: str = _key(
+        DEFAULT_KIND,
+        "Control law: apf_force is paper B's force-based field, distance_vector paper A's "
+        "distance-vector field; other kinds are registered controllers "
+        "(apf_mj.registry.register_controller, entry points), and from the command line "
+        "(--controller) or Python an import path module:Class.",
+    )
+    params: Any = field(default=None, metadata={NOT_A_KEY: True})
+
+    def __post_init__(self) -> None:
+        if self.params is None:
+            object.__setattr__(self, "params", controller_spec(self.kind).default_params())
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """``[sim]``: simulation rates."""
+
+    physics_dt_s: float = _key(
+        0.005,
+        "MuJoCo physics time step (0.005 s: the largest at which the physics tests hold; see the"
+        " README).",
+        ge=1e-4,
+        le=0.01,
+    )
+    ctrl_dt_s: float = _key(
+        0.02,
+        "Control period (sensors read, controller run); an integer multiple of physics_dt_s.",
+        ge=1e-3,
+        le=1,
+    )
+    stuck_timeout_s: float = _key(
+        30.0,
+        "A run ends as failed ('stuck') once the robot's true position has not moved 1 cm in "
+        "this long before it arrives.",
+        gt=0,
+        le=3600,
+    )
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control tick."""
+        return round(self.ctrl_dt_s / self.physics_dt_s)
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """``[sensors]``: what the odometry sees."""
+
+    heading_source: str = _key(
+        "gyro",
+        "Heading of the odometry from the integrated gyro or from the wheel encoders.",
+        choices=HEADING_SOURCES,
+    )
+    gyro_noise_std_radps: float = _key(
+        0.002, "Standard deviation of the gyro's white noise.", ge=0, le=10
+    )
+    gyro_bias_radps: float = _key(0.0, "Constant bias of the gyro.", ge=-10, le=10)
+    encoder_bits: int = _key(
+        32, "Width of the encoder count registers; counts wrap at 2**encoder_bits.", ge=8, le=32
+    )
+
+
+@dataclass(frozen=True)
+class Expect:
+    """``[expect]``: assertions the pytest plugin checks; an absent key is not checked."""
+
+    reached: bool | None = _key(None, "Whether the run must reach the goal (or must not).")
+    max_goal_error_m: float | None = _key(
+        None, "Largest accepted final distance between the robot and the goal.", ge=0
+    )
+    min_clearance_m: float | None = _key(
+        None, "Smallest accepted clearance between the robot footprint and any obstacle."
+    )
+    max_collisions: int | None = _key(
+        None, "Largest accepted number of robot-obstacle contacts.", ge=0
+    )
+    max_time_to_goal_s: float | None = _key(
+        None, "Latest accepted time at which the goal is reached.", gt=0
+    )
+    seeds: tuple[int, ...] = _key(
+        (),
+        "Seeds the plugin runs the scenario with (distinct); empty: just the scenario's seed.",
+        ge=0,
+        le=SEED_MAX,
+        unique=True,
+    )
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One validated scenario. Build it with :func:`load_scenario` or :func:`parse_scenario`.
+
+    ``source`` (where it came from), ``notes`` and ``allow_import`` are not TOML keys and do
+    not take part in ``==``.
+    """
+
+    name: str = _key(_REQUIRED, "Name of the scenario, used in reports.", nonempty=True)
+    robot: str = _key(_REQUIRED, "Robot model, models/<robot>.xml.", choices=ROBOT_NAMES)
+    duration_s: float = _key(
+        _REQUIRED, "Simulated time after which the run ends, not reached.", gt=0, le=3600
+    )
+    goal: Goal = _key(_REQUIRED, "The goal.")
+    seed: int = _key(0, "Seed of the sensor noise.", ge=0, le=SEED_MAX)
+    start: Pose2 = _key(Pose2(), "Start pose of the robot.")
+    floor: Floor = _key(Floor(), "The floor.")
+    controller: ControllerConfig = field(
+        default_factory=ControllerConfig,
+        metadata={SPEC_METADATA: KeySpec("The controller: kind and its parameters (flat).")},
+    )
+    obstacles: tuple[Obstacle, ...] = _key(
+        (), "Obstacles known a priori, one [[obstacles]] table each.", max_items=MAX_OBSTACLES
+    )
+    waypoints: tuple[Waypoint, ...] = _key(
+        (),
+        "Route: points reached in turn before the goal, one [[waypoints]] table each.",
+        max_items=MAX_WAYPOINTS,
+    )
+    sim: SimConfig = _key(SimConfig(), "Simulation rates.")
+    sensors: SensorConfig = _key(SensorConfig(), "Sensor models.")
+    expect: Expect = _key(Expect(), "Expectations checked by the pytest plugin.")
+    source: str = field(default="<string>", compare=False, metadata={NOT_A_KEY: True})
+    #: What loading changed that the user should know of (one line each; see load_scenario).
+    notes: tuple[str, ...] = field(default=(), compare=False, metadata={NOT_A_KEY: True})
+    #: Whether ``controller.kind`` may be an import path ``module:Class`` (kept by replace).
+    allow_import: bool = field(default=False, compare=False, metadata={NOT_A_KEY: True})
+
+    @property
+    def route(self) -> tuple[tuple[float, float, float], ...]:
+        """The waypoints as ``(x_m, y_m, tolerance_m)``, unset tolerances resolved to the goal's.
+
+        The route the controller is given (the goal follows as its last target).
+        """
+        tol = self.goal.tolerance_m
+        return tuple(
+            (w.x_m, w.y_m, tol if w.tolerance_m is None else w.tolerance_m) for w in self.waypoints
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved scenario (defaults filled in) as a TOML-shaped, JSON-able dict.
+
+        The controller table is flat (``kind`` plus the selected kind's parameters); unset
+        optional keys are left out; ``source`` and ``notes`` are not included.
+        """
+        from apf_mj.scenario.dump import dump_table
+
+        return dump_table(self)
+
+    def replace(self, overrides: Sequence[str]) -> Scenario:
+        """A copy with ``dotted.key=value`` overrides applied, validated as a file is.
+
+        The copy starts from :meth:`to_dict`, where every parameter of the selected controller
+        kind is written out; an override ``controller.kind=<another kind>`` therefore first
+        drops them, so the new kind starts from its defaults (override its parameters after
+        the kind, e.g. ``["controller.kind=distance_vector", "controller.eta=100"]``).
+        """
+        from apf_mj.scenario.load import replace_scenario
+
+        return replace_scenario(self, overrides)

@@ -1,0 +1,4 @@
+# Declarations for Cython (the code is encoders.py).
+cpdef long long wrap_counts(long long counts, int bits)
+cpdef long long count_delta(long long new, long long old, int bits)
+cpdef long long encoder_counts(double angle_rad, int bits, long long offset_counts=*)

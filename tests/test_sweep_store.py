@@ -1,0 +1,113 @@
+"""apf_mj.sweep.store: results.jsonl lines, sweep.json, and what a resumed sweep keeps."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from sweep_helpers import ENV1, GRID, SEEDS, SHORT
+
+from apf_mj.errors import SweepError
+from apf_mj.scenario import load_scenario
+from apf_mj.sweep import store
+
+
+@pytest.fixture(scope="module")
+def base():
+    return load_scenario(ENV1, SHORT)
+
+
+def _row(cell: dict, seed: int, error: str | None = None) -> dict:
+    summary = None if error else {"passed": True, "final_goal_error_m": 0.05}
+    return {"cell": cell, "seed": seed, "summary": summary, "error": error, "wall_time_s": 0.1,
+            "worker": None}
+
+
+def test_rows_are_one_line_each_and_partial_or_corrupt_lines_are_dropped(tmp_path):
+    path = tmp_path / store.RESULTS_FILE
+    writer = store.RowWriter(path)
+    for seed in range(3):
+        writer.write(_row({"k": 1.0}, seed))
+    writer.close()
+    data = path.read_bytes()
+    assert data.count(b"\n") == 3 and data.endswith(b"\n")
+    rows, dirty = store.read_rows(path)
+    assert [r["seed"] for r in rows] == [0, 1, 2] and not dirty
+    # a truncated last line, a corrupt line, a row without summary or error, a repeated run
+    lines = data.splitlines(keepends=True)
+    broken = b"".join([lines[0], b"{not json\n", b'{"cell": {}, "seed": 5}\n', lines[1],
+                       lines[0], lines[2][: len(lines[2]) // 2]])
+    path.write_bytes(broken)
+    rows, dirty = store.read_rows(path)
+    assert [r["seed"] for r in rows] == [0, 1] and dirty
+    assert store.read_rows(tmp_path / "missing.jsonl") == ([], False)
+
+
+def test_a_run_is_known_by_its_cell_and_seed():
+    assert store.row_key({"a": 1, "b": 2.0}, 3) == store.row_key({"b": 2.0, "a": 1}, 3)
+    assert store.row_key({"a": 1}, 3) != store.row_key({"a": 1.0}, 3)
+    assert store.row_key({"a": 1}, 3) != store.row_key({"a": 1}, 4)
+
+
+def test_the_definition_records_the_sweep_and_its_controller(base):
+    spec = store.definition(base, GRID, SEEDS, ENV1, "my_pkg.laws:Law")
+    assert spec["scenario_path"] == ENV1 and spec["grid"] == GRID and spec["seeds"] == SEEDS
+    assert spec["controller"] == "my_pkg.laws:Law"
+    assert spec["scenario"]["duration_s"] == 8.0
+    assert store.definition(base, {}, [0], None)["controller"] is None
+    assert store.definition(base, {}, [0], None)["scenario_path"] == base.source
+
+
+def test_a_folder_of_another_sweep_is_refused(base, tmp_path):
+    spec = store.definition(base, GRID, SEEDS, ENV1)
+    store.check_definition(tmp_path / "new", spec)  # a new folder is fine
+    out = tmp_path / "old"
+    out.mkdir()
+    (out / store.DEFINITION_FILE).write_text(json.dumps(spec))
+    store.check_definition(out, spec)  # the same sweep resumes
+    for other, part in [
+        (store.definition(base, {"controller.k_att": [0.5]}, SEEDS, ENV1), "grid"),
+        (store.definition(base, GRID, [0], ENV1), "seeds"),
+        (store.definition(base.replace(["duration_s=9"]), GRID, SEEDS, ENV1), "scenario"),
+        (store.definition(base, GRID, SEEDS, ENV1, "pkg:Law"), "controller"),
+    ]:
+        with pytest.raises(SweepError, match=f"its {part} differs"):
+            store.check_definition(out, other)
+    # a definition written before controllers were recorded is the default controller's
+    old = {k: v for k, v in spec.items() if k != "controller"}
+    (out / store.DEFINITION_FILE).write_text(json.dumps(old))
+    store.check_definition(out, spec)
+
+
+def test_a_folder_that_is_not_of_one_sweep_is_refused(base, tmp_path):
+    spec = store.definition(base, GRID, SEEDS, ENV1)
+    (tmp_path / "file").write_text("")
+    with pytest.raises(SweepError, match="expected a folder"):
+        store.check_definition(tmp_path / "file", spec)
+    (tmp_path / "rows").mkdir()
+    (tmp_path / "rows" / store.RESULTS_FILE).write_text("")
+    with pytest.raises(SweepError, match="without sweep.json"):
+        store.check_definition(tmp_path / "rows", spec)
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / store.DEFINITION_FILE).write_text("{")
+    with pytest.raises(SweepError, match="readable"):
+        store.check_definition(tmp_path / "bad", spec)
+
+
+def test_resuming_keeps_finished_and_failed_runs_and_redoes_crashed_ones(base, tmp_path):
+    out = tmp_path / "sweep"
+    spec = store.definition(base, {"k": [1]}, [0, 1, 2, 3], ENV1)
+    out_dir, rows, writer = store.open_results(out, spec)
+    assert rows == [] and json.loads((out / store.DEFINITION_FILE).read_text()) == spec
+    writer.write(_row({"k": 1}, 0))
+    writer.write(_row({"k": 1}, 1, error="RuntimeError: boom (at x.py:1 in f)"))
+    writer.write(_row({"k": 1}, 2, error="worker crashed (exit code -9)"))
+    writer.close()
+    with (out / store.RESULTS_FILE).open("ab") as f:
+        f.write(b'{"cell": {"k": 1}, "seed": 3, "summ')  # killed while writing
+    out_dir, rows, writer = store.open_results(out, spec)
+    writer.close()
+    assert out_dir == out
+    assert [r["seed"] for r in rows] == [0, 1]
+    lines = (out / store.RESULTS_FILE).read_text().splitlines()
+    assert [json.loads(line)["seed"] for line in lines] == [0, 1]
