@@ -24,7 +24,7 @@ from cython.cimports.libc.math import atan2, cos, hypot, sin
 from numpy.random import PCG64, Generator
 
 from apf_mj.interface import Command, MapObstacle, Observation, Pose, RobotInfo, Target, Task
-from apf_mj.metrics import ContactMonitor, path_length_m, true_pose
+from apf_mj.metrics import path_length_m, true_pose
 from apf_mj.motion import PathWalker
 from apf_mj.scene import World, configure, set_start_pose
 from apf_mj.trace import MODE_CODES, TRACE_COLUMNS, Trace
@@ -37,7 +37,7 @@ if cython.compiled:  # C calls into the other compiled modules (their .pxd decla
         wheel_speeds,
         wrap_angle,
     )
-    from cython.cimports.apf_mj.metrics import footprint_clearance
+    from cython.cimports.apf_mj.metrics import ContactMonitor, footprint_clearance
     from cython.cimports.apf_mj.odometry import Odometry
     from cython.cimports.apf_mj.sensors.encoders import encoder_counts
     from cython.cimports.apf_mj.sensors.gyro import Gyro
@@ -45,7 +45,7 @@ else:
     from apf_mj.actuators import present_rpm, quantize_units
     from apf_mj.fields import ObstacleArrays
     from apf_mj.kinematics import twist_from_wheel_speeds, wheel_speeds, wrap_angle
-    from apf_mj.metrics import footprint_clearance
+    from apf_mj.metrics import ContactMonitor, footprint_clearance
     from apf_mj.odometry import Odometry
     from apf_mj.sensors.encoders import encoder_counts
     from apf_mj.sensors.gyro import Gyro
@@ -185,7 +185,8 @@ def _as_float(value: Any, name: str) -> float:
                off_l=cython.longlong, off_r=cython.longlong, mode_code=cython.int,
                qw=cython.double, qx=cython.double, qy=cython.double, qz=cython.double,
                arrived=cython.bint, arrived_at=cython.double, warned=cython.int,
-               i=cython.Py_ssize_t, odom=Odometry, gyro=Gyro, truth=ObstacleArrays)
+               i=cython.Py_ssize_t, odom=Odometry, gyro=Gyro, truth=ObstacleArrays,
+               monitor=ContactMonitor)
 def run_loop(
     world: World,
     config: LoopConfig,

@@ -73,6 +73,7 @@ def clearance_m(x_m: float, y_m: float, footprint_radius_m: float, obstacle_xy: 
                                ObstacleArrays(xy.tolist(), np.asarray(obstacle_radius_m).tolist()))
 
 
+@cython.cclass
 class ContactMonitor:
     """Counts robot-obstacle contacts that MuJoCo reports, as distinct events.
 
@@ -83,42 +84,62 @@ class ContactMonitor:
 
     def __init__(self, model: mujoco.MjModel, robot_geoms: tuple[int, ...],
                  obstacle_geoms: tuple[int, ...], separation_s: float = 0.2) -> None:
-        self._robot = np.zeros(model.ngeom, dtype=bool)
-        self._robot[list(robot_geoms)] = True
-        self._obstacle_index = np.full(model.ngeom, -1, dtype=np.int64)
+        robot = np.zeros(model.ngeom, dtype=np.int32)
+        robot[list(robot_geoms)] = 1
+        index = np.full(model.ngeom, -1, dtype=np.int32)
         for i, g in enumerate(obstacle_geoms):
-            self._obstacle_index[g] = i
-        self._touching = np.zeros(len(obstacle_geoms), dtype=bool)
+            index[g] = i
+        self._robot = robot
+        self._obstacle_index = index
+        self._touching = np.zeros(len(obstacle_geoms), dtype=np.int32)
+        self._now = np.zeros(len(obstacle_geoms), dtype=np.int32)
         self._last_contact_s = np.full(len(obstacle_geoms), -np.inf)
         self._separation_s = float(separation_s)
         self.collisions = 0
-        self.first_collision_time_s: float | None = None
+        self.first_collision_time_s = None
 
     def reset(self) -> None:
         """Forget all contacts."""
-        self._touching[:] = False
+        self._touching[:] = 0
         self._last_contact_s[:] = -np.inf
         self.collisions = 0
         self.first_collision_time_s = None
 
-    def check(self, data: mujoco.MjData, time_s: float) -> bool:
+    @cython.boundscheck(False)
+    @cython.wraparound(False)
+    def check(self, data: mujoco.MjData, time_s: cython.double) -> cython.bint:
         """Look at the current contacts; returns True when a new collision began."""
-        touching = np.zeros_like(self._touching)
-        if data.ncon:
-            geom = data.contact.geom
-            g1, g2 = geom[:, 0], geom[:, 1]
-            o1, o2 = self._obstacle_index[g1], self._obstacle_index[g2]
-            hit1 = (o1 >= 0) & self._robot[g2]
-            hit2 = (o2 >= 0) & self._robot[g1]
-            if hit1.any() or hit2.any():
-                touching[o1[hit1]] = True
-                touching[o2[hit2]] = True
-        new = touching & ~self._touching
-        new &= (time_s - self._last_contact_s) > self._separation_s
-        self._last_contact_s[touching] = time_s
-        self._touching = touching
-        if new.any():
-            self.collisions += int(new.sum())
+        robot: cython.int[:] = self._robot
+        index: cython.int[:] = self._obstacle_index
+        touching: cython.int[:] = self._touching
+        now: cython.int[:] = self._now
+        last: cython.double[:] = self._last_contact_s
+        n: cython.Py_ssize_t = len(now)
+        i: cython.Py_ssize_t
+        k: cython.Py_ssize_t
+        g1: cython.int
+        g2: cython.int
+        new: cython.int = 0
+        for i in range(n):
+            now[i] = 0
+        ncon: cython.Py_ssize_t = data.ncon
+        if ncon and n:
+            geom: cython.int[:, :] = data.contact.geom
+            for k in range(ncon):
+                g1 = geom[k, 0]
+                g2 = geom[k, 1]
+                if index[g1] >= 0 and robot[g2]:
+                    now[index[g1]] = 1
+                elif index[g2] >= 0 and robot[g1]:
+                    now[index[g2]] = 1
+        for i in range(n):
+            if now[i]:
+                if not touching[i] and time_s - last[i] > self._separation_s:
+                    new += 1
+                last[i] = time_s
+            touching[i] = now[i]
+        if new:
+            self.collisions += new
             if self.first_collision_time_s is None:
                 self.first_collision_time_s = time_s
             return True

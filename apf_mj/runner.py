@@ -21,8 +21,9 @@ from apf_mj.scenario import Scenario, ScenarioError, load_scenario
 from apf_mj.scene import World, WorldCache
 from apf_mj.trace import Trace
 
-__all__ = ["RunResult", "make_controller", "run_scenarios", "controller_name", "loop_config", "check_start",
-           "run_scenario", "summarise", "verdict_line", "run_command", "SUMMARY_KEYS"]
+__all__ = ["RunResult", "make_controller", "run_scenarios", "controller_name", "loop_config",
+           "check_start", "run_scenario", "summarise", "verdict_line", "run_command",
+           "SUMMARY_KEYS"]
 
 #: Keys every summary.json has (the contract in docs/architecture.md), in order.
 SUMMARY_KEYS: tuple[str, ...] = (

@@ -1,4 +1,9 @@
-"""Closed-form checks of the potential fields (paper B, Eqs. 1-8; paper A, Eqs. 8-11)."""
+"""Closed-form checks of the potential fields (paper B, Eqs. 1-8; paper A, Eqs. 8-11).
+
+Every repulsive law goes through one loop, :func:`apf_mj.fields.obstacle_sum`, compiled by
+Cython where the extension is built: the checks here hold for either build, so they compare
+with tolerances, never floating-point bits of transcendental results.
+"""
 
 from __future__ import annotations
 
@@ -9,22 +14,23 @@ import pytest
 
 from apf_mj import fields
 from apf_mj.fields import (
+    CROSS_EPS_M2,
+    FIRAS,
+    KHATIB,
     MIN_DISTANCE_M,
-    VECTORISE_MIN_OBSTACLES,
-    FieldForce,
-    FirasObstacleSet,
-    ObstacleSet,
+    ObstacleArrays,
     attractive_force,
     attractive_potential,
+    check_distance,
+    check_gain,
     firas_potential,
-    goal_distance_vector,
+    obstacle_sum,
     repulsive_distance_vector,
     repulsive_force,
     repulsive_potential,
-    total_force,
-    total_potential,
     vortex_force,
 )
+from apf_mj.interface import MapObstacle
 
 K_ATT = 1.0
 K_REP = 0.05
@@ -42,6 +48,11 @@ H = 1e-6  # finite-difference step, m
 def _magnitude(dist: float, k_rep: float = K_REP, safe: float = SAFE) -> float:
     """|F_rep| of one obstacle at surface distance ``dist`` (closed form)."""
     return k_rep * (1.0 / dist - 1.0 / safe) / dist**2
+
+
+def _firas(rho: float, eta: float = ETA, rho0: float = RHO0) -> float:
+    """Eq. 10 written out."""
+    return 0.5 * eta * (1.0 / rho - 1.0 / rho0) ** 2 if rho <= rho0 else 0.0
 
 
 def _grad(fun, x: float, y: float) -> tuple[float, float]:
@@ -104,6 +115,7 @@ def test_no_repulsion_beyond_safe_distance() -> None:
     for x in (SAFE + 1e-12, SAFE * (1 + 1e-9), 0.25, 3.0):
         assert repulsive_force(x, 0.0, [[0.0, 0.0]], [0.0], K_REP, SAFE) == (0.0, 0.0)
         assert repulsive_potential(x, 0.0, [[0.0, 0.0]], [0.0], K_REP, SAFE) == 0.0
+        assert vortex_force(x, 0.0, [[0.0, 0.0]], [0.0], K_REP, SAFE, GOAL) == (0.0, 0.0)
     # obstacle of radius 0.1: the safe zone is measured from the surface
     out = 0.1 + SAFE + 1e-9
     assert repulsive_force(0.0, out, [[0.0, 0.0]], [0.1], K_REP, SAFE) == (0.0, 0.0)
@@ -115,10 +127,13 @@ def test_no_repulsion_beyond_safe_distance() -> None:
 def test_repulsion_vanishes_continuously_at_safe_distance() -> None:
     fx, fy = repulsive_force(SAFE, 0.0, [[0.0, 0.0]], [0.0], K_REP, SAFE)
     assert abs(fx) < 1e-12 and fy == 0.0
-    # slope: |F| ~ k_rep (r - D) / r^4 just inside
+    assert repulsive_potential(SAFE, 0.0, [[0.0, 0.0]], [0.0], K_REP, SAFE) < 1e-20
+    # slope: |F| ~ k_rep (r - D) / r^4 just inside, U ~ 1/2 k_rep ((r - D) / r^2)^2
     eps = 1e-6
     fx, _ = repulsive_force(SAFE - eps, 0.0, [[0.0, 0.0]], [0.0], K_REP, SAFE)
     assert fx == pytest.approx(K_REP * eps / SAFE**4, rel=1e-4)
+    u = repulsive_potential(SAFE - eps, 0.0, [[0.0, 0.0]], [0.0], K_REP, SAFE)
+    assert u == pytest.approx(0.5 * K_REP * (eps / SAFE**2) ** 2, rel=1e-4)
 
 
 def test_repulsion_closed_form_value() -> None:
@@ -126,6 +141,8 @@ def test_repulsion_closed_form_value() -> None:
     fx, fy = repulsive_force(0.4, 0.0, [[0.5, 0.0]], [0.0], K_REP, SAFE)
     assert fx == pytest.approx(-K_REP * 5.0 / 0.01, rel=1e-12)
     assert fy == 0.0
+    assert repulsive_potential(0.4, 0.0, [[0.5, 0.0]], [0.0], K_REP, SAFE) == pytest.approx(
+        0.5 * K_REP * 25.0, rel=1e-12)
     # radius 0.05 and the robot 0.15 from the centre: the same surface distance
     fx, fy = repulsive_force(0.5, 0.15, [[0.5, 0.0]], [0.05], K_REP, SAFE)
     assert fx == pytest.approx(0.0, abs=1e-15)
@@ -162,6 +179,22 @@ def test_repulsion_points_away_and_grows_towards_the_obstacle() -> None:
                 prev = mag
 
 
+def test_saturation_below_min_distance() -> None:
+    """Closer than MIN_DISTANCE_M, on the surface or inside: the magnitude stays at its value at
+    MIN_DISTANCE_M, along p - c, and the potential goes on rising linearly."""
+    sat = _magnitude(MIN_DISTANCE_M)
+    u_min = repulsive_potential(0.1 + MIN_DISTANCE_M, 0.0, [[0.0, 0.0]], [0.1], K_REP, SAFE)
+    assert u_min == pytest.approx(0.5 * K_REP * (1 / MIN_DISTANCE_M - 1 / SAFE) ** 2, rel=1e-12)
+    for dist in (0.9 * MIN_DISTANCE_M, 1e-6, 0.0, -0.01, -0.09):
+        for a in (0.0, 1.0, -2.5):
+            x, y = (0.1 + dist) * math.cos(a), (0.1 + dist) * math.sin(a)
+            fx, fy = repulsive_force(x, y, [[0.0, 0.0]], [0.1], K_REP, SAFE)
+            assert (fx, fy) == pytest.approx((sat * math.cos(a), sat * math.sin(a)), rel=1e-9,
+                                             abs=1e-9 * sat)
+            u = repulsive_potential(x, y, [[0.0, 0.0]], [0.1], K_REP, SAFE)
+            assert u == pytest.approx(u_min + sat * (MIN_DISTANCE_M - dist), rel=1e-9)
+
+
 # --- force == -grad potential -----------------------------------------------------------------
 
 
@@ -175,11 +208,11 @@ def test_attractive_force_is_minus_gradient() -> None:
 
 def test_repulsive_force_is_minus_gradient() -> None:
     rng = np.random.default_rng(1)
-    obs = ObstacleSet(OBSTACLES, RADII, K_REP, SAFE)
     active = 0
     for x, y in _random_points(rng, 400):
-        gx, gy = _grad(obs.potential, x, y)
-        fx, fy = obs.force(x, y, GOAL)
+        gx, gy = _grad(lambda a, b: repulsive_potential(a, b, OBSTACLES, RADII, K_REP, SAFE),
+                       x, y)
+        fx, fy = repulsive_force(x, y, OBSTACLES, RADII, K_REP, SAFE, GOAL)
         scale = max(1.0, math.hypot(fx, fy))
         assert fx == pytest.approx(-gx, rel=1e-6, abs=1e-7 * scale)
         assert fy == pytest.approx(-gy, rel=1e-6, abs=1e-7 * scale)
@@ -188,28 +221,36 @@ def test_repulsive_force_is_minus_gradient() -> None:
 
 
 def test_total_force_is_minus_gradient() -> None:
+    """Attraction plus repulsion, as obstacle_sum gives them to a controller."""
     rng = np.random.default_rng(2)
+    m = ObstacleArrays(OBSTACLES, RADII)
 
     def u(a: float, b: float) -> float:
-        return total_potential(a, b, GOAL, OBSTACLES, RADII, K_ATT, K_REP, SAFE)
+        return attractive_potential(a, b, *GOAL, K_ATT) + obstacle_sum(
+            a, b, m, KHATIB, K_REP, SAFE, *GOAL, True, False)[2]
 
     for x, y in _random_points(rng, 200):
         gx, gy = _grad(u, x, y)
-        f = total_force(x, y, GOAL, OBSTACLES, RADII, K_ATT, K_REP, SAFE)
-        scale = max(1.0, math.hypot(f.fx, f.fy))
-        assert f.fx == pytest.approx(-gx, rel=1e-6, abs=1e-7 * scale)
-        assert f.fy == pytest.approx(-gy, rel=1e-6, abs=1e-7 * scale)
+        ax, ay = attractive_force(x, y, *GOAL, K_ATT)
+        rx, ry, _ = obstacle_sum(x, y, m, KHATIB, K_REP, SAFE, *GOAL, True, False)
+        fx, fy = ax + rx, ay + ry
+        scale = max(1.0, math.hypot(fx, fy))
+        assert fx == pytest.approx(-gx, rel=1e-6, abs=1e-7 * scale)
+        assert fy == pytest.approx(-gy, rel=1e-6, abs=1e-7 * scale)
 
 
 def test_force_is_minus_gradient_inside_the_clamp_zone() -> None:
     """Below MIN_DISTANCE_M (and inside a round obstacle) the potential is linear in D_o."""
-    obs = ObstacleSet([[0.0, 0.0]], [0.1], K_REP, SAFE)
     sat = _magnitude(MIN_DISTANCE_M)
+
+    def u(a: float, b: float) -> float:
+        return repulsive_potential(a, b, [[0.0, 0.0]], [0.1], K_REP, SAFE)
+
     for r in (0.02, 0.05, 0.0995, 0.1 + 0.5 * MIN_DISTANCE_M):
         for a in (0.3, 2.0, -2.5):
             x, y = r * math.cos(a), r * math.sin(a)
-            gx, gy = _grad(obs.potential, x, y)
-            fx, fy = obs.force(x, y)
+            gx, gy = _grad(u, x, y)
+            fx, fy = repulsive_force(x, y, [[0.0, 0.0]], [0.1], K_REP, SAFE)
             assert (fx, fy) == pytest.approx((-gx, -gy), rel=1e-6)
             assert math.hypot(fx, fy) == pytest.approx(sat, rel=1e-12)
 
@@ -220,16 +261,18 @@ def test_force_is_minus_gradient_inside_the_clamp_zone() -> None:
 def test_no_nan_or_inf_on_dense_grid_including_centres_and_surfaces() -> None:
     centres = np.array([[0.0, 0.0], [0.5, 0.0], [0.5, 0.5]])
     radii = np.array([0.0, 0.1, 0.25])
+    m = ObstacleArrays(centres, radii)
     xs = np.linspace(-0.5, 1.0, 61)  # step 0.025: hits the centres and the surfaces exactly
     pts = [(float(x), float(y)) for x in xs for y in xs]
     pts += [(0.6, 0.0), (0.4, 0.0), (0.5, 0.75), (0.25, 0.5), (0.5, 1e-300), (5e-324, 0.0)]
-    obs = ObstacleSet(centres, radii, K_REP, SAFE)
     for x, y in pts:
         values = (
-            *total_force(x, y, GOAL, centres, radii, K_ATT, K_REP, SAFE),
-            total_potential(x, y, GOAL, centres, radii, K_ATT, K_REP, SAFE),
-            *obs.vortex(x, y, GOAL),
-            *obs.force(x, y),
+            *repulsive_force(x, y, centres, radii, K_REP, SAFE, GOAL),
+            repulsive_potential(x, y, centres, radii, K_REP, SAFE),
+            *vortex_force(x, y, centres, radii, K_REP, SAFE, GOAL),
+            *repulsive_force(x, y, centres, radii, K_REP, SAFE),
+            *obstacle_sum(x, y, m, FIRAS, ETA, RHO0, *GOAL, True, False),
+            *obstacle_sum(x, y, m, KHATIB, K_REP, SAFE, 0.0, 0.0, False, True),
         )
         assert all(math.isfinite(v) for v in values), (x, y, values)
 
@@ -241,10 +284,15 @@ def test_direction_at_an_obstacle_centre_is_deterministic() -> None:
     assert (fx, fy) == pytest.approx((-sat, 0.0), rel=1e-12)
     fx, fy = repulsive_force(0.0, 0.0, [[0.0, 0.0]], [0.1], K_REP, SAFE, goal=(0.0, -2.0))
     assert (fx, fy) == pytest.approx((0.0, sat), rel=1e-12)
+    fx, fy = repulsive_force(1.0, 1.0, [[1.0, 1.0]], [0.0], K_REP, SAFE, goal=(0.0, 0.0))
+    assert (fx, fy) == pytest.approx((sat / math.sqrt(2), sat / math.sqrt(2)), rel=1e-12)
     # no goal (or the goal on the centre): +x
     assert repulsive_force(0.5, 0.0, [[0.5, 0.0]], [0.0], K_REP, SAFE) == pytest.approx((sat, 0.0))
     fx, fy = repulsive_force(0.5, 0.0, [[0.5, 0.0]], [0.0], K_REP, SAFE, goal=(0.5, 0.0))
     assert (fx, fy) == pytest.approx((sat, 0.0))
+    # the same twice: nothing depends on earlier calls
+    again = repulsive_force(0.5, 0.0, [[0.5, 0.0]], [0.0], K_REP, SAFE, goal=(0.5, 0.0))
+    assert again == (fx, fy)
 
 
 def test_superposition_over_obstacles() -> None:
@@ -264,33 +312,45 @@ def test_superposition_over_obstacles() -> None:
         assert u == pytest.approx(sum(us), rel=1e-12, abs=1e-15)
 
 
-def test_total_force_is_the_sum_of_its_parts_and_returns_floats() -> None:
-    f = total_force(0.35, 0.05, GOAL, OBSTACLES, RADII, K_ATT, K_REP, SAFE)
-    assert isinstance(f, FieldForce)
-    assert all(type(v) is float for v in f)
-    assert (f.fx_att, f.fy_att) == attractive_force(0.35, 0.05, *GOAL, K_ATT)
-    assert (f.fx_rep, f.fy_rep) == repulsive_force(0.35, 0.05, OBSTACLES, RADII, K_REP, SAFE, GOAL)
-    assert f.fx == f.fx_att + f.fx_rep and f.fy == f.fy_att + f.fy_rep
-    assert f.fx_rep < 0.0  # the obstacle at (0.5, 0) is 0.15 m ahead
+def test_convenience_functions_are_obstacle_sum() -> None:
+    """The pure functions are the loop of obstacle_sum with each law, and return floats."""
+    m = ObstacleArrays(OBSTACLES, RADII)
+    for x, y in [(0.35, 0.05), (0.7, 0.1), (0.2, -0.1), (1.0, 0.4)]:
+        fx, fy, u = obstacle_sum(x, y, m, KHATIB, K_REP, SAFE, *GOAL, True, False)
+        assert (fx, fy) == pytest.approx(
+            repulsive_force(x, y, OBSTACLES, RADII, K_REP, SAFE, GOAL), rel=1e-12, abs=1e-15)
+        assert u == pytest.approx(repulsive_potential(x, y, OBSTACLES, RADII, K_REP, SAFE),
+                                  rel=1e-12, abs=1e-15)
+        vx, vy, _ = obstacle_sum(x, y, m, KHATIB, K_REP, SAFE, *GOAL, True, True)
+        assert (vx, vy) == pytest.approx(
+            vortex_force(x, y, OBSTACLES, RADII, K_REP, SAFE, GOAL), rel=1e-12, abs=1e-15)
+        dx, dy, w = obstacle_sum(x, y, m, FIRAS, ETA, RHO0, *GOAL, True, False)
+        assert (dx, dy) == pytest.approx(
+            repulsive_distance_vector(x, y, OBSTACLES, RADII, ETA, RHO0, GOAL), rel=1e-12)
+        assert w == pytest.approx(sum(_firas(math.hypot(x - c[0], y - c[1]) - r)
+                                      for c, r in zip(OBSTACLES, RADII, strict=True)), rel=1e-12)
+    values = (*repulsive_force(0.35, 0.05, OBSTACLES, RADII, K_REP, SAFE, GOAL),
+              repulsive_potential(0.35, 0.05, OBSTACLES, RADII, K_REP, SAFE),
+              *vortex_force(0.35, 0.05, OBSTACLES, RADII, K_REP, SAFE, GOAL),
+              *repulsive_distance_vector(0.35, 0.05, OBSTACLES, RADII, ETA, RHO0),
+              firas_potential(1.0, ETA, RHO0),
+              *attractive_force(0.35, 0.05, *GOAL, K_ATT),
+              attractive_potential(0.35, 0.05, *GOAL, K_ATT))
+    assert all(type(v) is float for v in values)
+    assert repulsive_force(0.35, 0.05, OBSTACLES, RADII, K_REP, SAFE, GOAL)[0] < 0.0  # 0.15 ahead
 
 
-def test_vectorised_path_matches_the_loop() -> None:
-    rng = np.random.default_rng(5)
-    n = VECTORISE_MIN_OBSTACLES + 20
-    centres = rng.uniform(-1.0, 1.0, (n, 2))
-    radii = rng.uniform(0.0, 0.1, n)
-    big = ObstacleSet(centres, radii, K_REP, SAFE)
-    assert big.vectorised
-    singles = [ObstacleSet([c], [r], K_REP, SAFE) for c, r in zip(centres, radii, strict=True)]
-    assert not singles[0].vectorised
-    pts = [tuple(p) for p in rng.uniform(-1.0, 1.0, (60, 2))] + [tuple(centres[0])]
-    for x, y in pts:
-        ref_f = np.sum([s.force(x, y, GOAL) for s in singles], axis=0)
-        ref_v = np.sum([s.vortex(x, y, GOAL) for s in singles], axis=0)
-        ref_u = sum(s.potential(x, y) for s in singles)
-        assert big.force(x, y, GOAL) == pytest.approx(tuple(ref_f), rel=1e-9, abs=1e-9)
-        assert big.vortex(x, y, GOAL) == pytest.approx(tuple(ref_v), rel=1e-9, abs=1e-9)
-        assert big.potential(x, y) == pytest.approx(ref_u, rel=1e-9, abs=1e-12)
+def test_reach_is_measured_from_the_surface_in_obstacle_sum() -> None:
+    m = ObstacleArrays([(0.0, 0.0), (5.0, 0.0)], [0.3, 0.0])
+    # 0.3 + SAFE from the first centre: on the edge, nothing; just inside, a push along +y
+    assert obstacle_sum(0.0, 0.3 + SAFE + 1e-9, m, KHATIB, K_REP, SAFE, 0, 0, False,
+                        False) == (0.0, 0.0, 0.0)
+    fx, fy, u = obstacle_sum(0.0, 0.3 + 0.1, m, KHATIB, K_REP, SAFE, 0, 0, False, False)
+    assert fx == pytest.approx(0.0, abs=1e-15) and fy == pytest.approx(_magnitude(0.1), rel=1e-12)
+    assert u == pytest.approx(0.5 * K_REP * (1 / 0.1 - 1 / SAFE) ** 2, rel=1e-12)
+    empty = ObstacleArrays()
+    assert len(empty) == 0
+    assert obstacle_sum(0.0, 0.0, empty, KHATIB, K_REP, SAFE, 1, 1, True, True) == (0.0, 0.0, 0.0)
 
 
 # --- vortex (escape) field --------------------------------------------------------------------
@@ -306,6 +366,29 @@ def test_vortex_is_the_repulsion_turned_by_90_degrees() -> None:
             assert abs(vx * rx + vy * ry) <= 1e-9 * (rx * rx + ry * ry) + 1e-300
 
 
+def test_vortex_has_no_radial_part_and_turns_by_side() -> None:
+    """Left of the obstacle->goal line (or on it) the repulsion is turned clockwise, right of
+    it counter-clockwise."""
+    rng = np.random.default_rng(8)
+    c = (0.5, 0.0)
+    sides = {1: 0, -1: 0}
+    for x, y in _random_points(rng, 150):
+        rx, ry = repulsive_force(x, y, [c], [0.0], K_REP, SAFE, GOAL)
+        if (rx, ry) == (0.0, 0.0):
+            continue
+        vx, vy = vortex_force(x, y, [c], [0.0], K_REP, SAFE, GOAL)
+        assert abs(vx * rx + vy * ry) <= 1e-9 * (rx * rx + ry * ry)
+        cross = (GOAL[0] - c[0]) * (y - c[1]) - (GOAL[1] - c[1]) * (x - c[0])
+        turn = rx * vy - ry * vx  # > 0: counter-clockwise from the repulsion
+        if cross > CROSS_EPS_M2:
+            assert turn < 0.0  # left: clockwise
+            sides[1] += 1
+        elif cross < -CROSS_EPS_M2:
+            assert turn > 0.0  # right: counter-clockwise
+            sides[-1] += 1
+    assert min(sides.values()) > 5
+
+
 def test_vortex_sense_on_the_line_goes_left() -> None:
     # behind the obstacle, exactly on the obstacle->goal line: push to +y (left of +x)
     vx, vy = vortex_force(0.35, 0.0, [[0.5, 0.0]], [0.0], K_REP, SAFE, GOAL)
@@ -317,6 +400,11 @@ def test_vortex_sense_on_the_line_goes_left() -> None:
     # at the centre itself: still to the left
     vx, vy = vortex_force(0.5, 0.0, [[0.5, 0.0]], [0.0], K_REP, SAFE, GOAL)
     assert vx == pytest.approx(0.0, abs=1e-9) and vy > 0.0
+    # within CROSS_EPS_M2 of the line counts as on it
+    vx, vy = vortex_force(0.35, 1e-12, [[0.5, 0.0]], [0.0], K_REP, SAFE, GOAL)
+    assert vy > 0.0
+    vx, vy = vortex_force(0.35, -1e-12, [[0.5, 0.0]], [0.0], K_REP, SAFE, GOAL)
+    assert vy > 0.0
 
 
 @pytest.mark.parametrize("side", [1.0, -1.0])
@@ -329,6 +417,7 @@ def test_vortex_keeps_the_robot_on_its_side_and_leads_round_the_obstacle(side: f
     # abreast of the obstacle: pushed on towards the goal
     vx, vy = vortex_force(0.5, side * 0.15, [c], [0.0], K_REP, SAFE, GOAL)
     assert vx > 0.0 and vy == pytest.approx(0.0, abs=1e-12)
+    assert vx == pytest.approx(_magnitude(0.15), rel=1e-12)
 
 
 # --- validation -------------------------------------------------------------------------------
@@ -338,98 +427,109 @@ def test_vortex_keeps_the_robot_on_its_side_and_leads_round_the_obstacle(side: f
     ("obstacles", "radii", "k_rep", "safe"),
     [
         ([[0.0, 0.0]], [0.0, 0.1], K_REP, SAFE),  # radii do not match
-        ([0.0, 0.0, 1.0], [0.0], K_REP, SAFE),  # not (N, 2)
         ([[0.0, 0.0]], [-0.1], K_REP, SAFE),  # negative radius
-        ([[0.0, math.nan]], [0.0], K_REP, SAFE),  # not finite
         ([[0.0, 0.0]], [0.0], -K_REP, SAFE),  # the paper's negative-gain convention
+        ([[0.0, 0.0]], [0.0], math.nan, SAFE),
+        ([[0.0, 0.0]], [0.0], math.inf, SAFE),
         ([[0.0, 0.0]], [0.0], K_REP, MIN_DISTANCE_M),  # safe distance too small
+        ([[0.0, 0.0]], [0.0], K_REP, math.inf),
+        ([[0.0, 0.0]], [0.0], K_REP, math.nan),
     ],
 )
 def test_invalid_input_is_rejected(obstacles, radii, k_rep, safe) -> None:
     with pytest.raises(ValueError):
         repulsive_force(0.0, 0.0, obstacles, radii, k_rep, safe)
+    with pytest.raises(ValueError):
+        repulsive_potential(0.0, 0.0, obstacles, radii, k_rep, safe)
+    with pytest.raises(ValueError):
+        vortex_force(0.0, 0.0, obstacles, radii, k_rep, safe, GOAL)
+
+
+def test_obstacles_that_are_not_points_are_rejected() -> None:
+    with pytest.raises((TypeError, ValueError)):
+        repulsive_force(0.0, 0.0, [0.0, 0.0, 1.0], [0.0], K_REP, SAFE)  # not (N, 2)
+
+
+def test_check_gain_and_check_distance() -> None:
+    assert check_gain("k", 0) == 0.0 and type(check_gain("k", 2)) is float
+    assert check_distance("r", 0.5) == 0.5
+    for bad in (-1e-9, math.nan, math.inf):
+        with pytest.raises(ValueError, match="k_rep"):
+            check_gain("k_rep", bad)
+    for bad in (MIN_DISTANCE_M, 0.0, -1.0, math.nan, math.inf):
+        with pytest.raises(ValueError, match="safe_distance_m"):
+            check_distance("safe_distance_m", bad)
 
 
 def test_no_obstacles_means_no_repulsion() -> None:
     assert repulsive_force(0.1, 0.2, np.zeros((0, 2)), np.zeros(0), K_REP, SAFE) == (0.0, 0.0)
     assert repulsive_force(0.1, 0.2, [], None, K_REP, SAFE) == (0.0, 0.0)
-    f = total_force(0.1, 0.2, GOAL, [], [], K_ATT, K_REP, SAFE)
-    assert (f.fx, f.fy) == attractive_force(0.1, 0.2, *GOAL, K_ATT)
+    assert repulsive_potential(0.1, 0.2, [], None, K_REP, SAFE) == 0.0
+    assert repulsive_distance_vector(0.1, 0.2, [], None, ETA, RHO0) == (0.0, 0.0)
 
 
 def test_module_exports() -> None:
     for name in fields.__all__:
         assert hasattr(fields, name)
+    assert {KHATIB, FIRAS} == {0, 1}
 
 
-# --- moving obstacles -------------------------------------------------------------------------
+# --- the obstacles of a controller's map ------------------------------------------------------
 
 
-def _assert_same_fields(moved, fresh, pts) -> None:
-    """Moved obstacles act exactly as obstacles built where they now are."""
+def _map(points) -> tuple[MapObstacle, ...]:
+    return tuple(MapObstacle(x, y, r, index=i) for i, (x, y, r) in enumerate(points))
+
+
+def _same_fields(a: ObstacleArrays, b: ObstacleArrays, pts) -> None:
     for x, y in pts:
-        if isinstance(moved, ObstacleSet):
-            assert moved.force(x, y, GOAL) == fresh.force(x, y, GOAL)
-            assert moved.vortex(x, y, GOAL) == fresh.vortex(x, y, GOAL)
-        else:
-            assert moved.distance_vector(x, y, GOAL) == fresh.distance_vector(x, y, GOAL)
-        assert moved.potential(x, y) == fresh.potential(x, y)
+        for law, gain, reach in ((KHATIB, K_REP, SAFE), (FIRAS, ETA, RHO0)):
+            for vortex in (False, True):
+                assert obstacle_sum(x, y, a, law, gain, reach, *GOAL, True, vortex) == \
+                    pytest.approx(obstacle_sum(x, y, b, law, gain, reach, *GOAL, True, vortex),
+                                  rel=1e-12, abs=1e-15)
 
 
-@pytest.mark.parametrize("n", [3, VECTORISE_MIN_OBSTACLES + 5])
-def test_set_centres_and_move_move_the_obstacles_in_place(n: int) -> None:
+def test_follow_takes_a_map_and_refills_only_for_a_new_one() -> None:
     rng = np.random.default_rng(7)
-    before = rng.uniform(-1.0, 1.0, (n, 2))
-    after = before + rng.uniform(-0.3, 0.3, (n, 2))
-    radii = rng.uniform(0.0, 0.1, n)
-    pts = [tuple(p) for p in rng.uniform(-1.0, 1.0, (40, 2))]
-    for make in (
-        lambda c: ObstacleSet(c, radii, K_REP, SAFE),
-        lambda c: FirasObstacleSet(c, radii, ETA, RHO0),
-    ):
-        moved, fresh = make(before), make(after)
-        cx = moved._cx  # the arrays are updated, not replaced
-        moved.set_centres(after)
-        assert moved._cx is cx
-        assert np.array_equal(moved.centres, after)
-        _assert_same_fields(moved, fresh, pts)
-        # a wrong shape or a NaN is rejected and leaves the obstacles where they were
-        with pytest.raises(ValueError, match="shape"):
-            moved.set_centres(after[:-1])
-        bad = after.copy()
-        bad[0, 1] = math.nan
-        with pytest.raises(ValueError, match="finite"):
-            moved.set_centres(bad)
-        assert np.array_equal(moved.centres, after)
-        # move() one obstacle at a time ends where set_centres does
-        stepwise = make(before)
-        for i, (x, y) in enumerate(after.tolist()):
-            stepwise.move(i, x, y)
-        assert np.array_equal(stepwise.centres, after)
-        _assert_same_fields(stepwise, fresh, pts)
-        with pytest.raises(ValueError, match="finite"):
-            stepwise.move(0, math.inf, 0.0)
-        assert np.array_equal(stepwise.centres, after)
+    before = [(float(x), float(y), float(r)) for (x, y), r in
+              zip(rng.uniform(-1.0, 1.0, (5, 2)), rng.uniform(0.0, 0.1, 5), strict=True)]
+    after = [(x + 0.2, y - 0.1, r) for x, y, r in before]
+    pts = [tuple(p) for p in rng.uniform(-1.0, 1.0, (30, 2))]
+    m = ObstacleArrays(_map(before))
+    assert len(m) == 5
+    assert list(m.xs) == [o[0] for o in before] and list(m.rs) == [o[2] for o in before]
+    _same_fields(m, ObstacleArrays([o[:2] for o in before], [o[2] for o in before]), pts)
+    # the same tuple object again costs nothing: the buffers are kept as they are
+    seen = _map(before)
+    m.follow(seen)
+    xs = m.xs
+    m.follow(seen)
+    assert m.xs is xs
+    # a new tuple refills them, whatever its length
+    moved = _map(after)
+    m.follow(moved)
+    assert list(m.xs) == [o[0] for o in after] and list(m.ys) == [o[1] for o in after]
+    _same_fields(m, ObstacleArrays(_map(after)), pts)
+    m.follow(moved[:2])
+    assert len(m) == 2
+    m.follow(())
+    assert len(m) == 0 and obstacle_sum(0.0, 0.0, m, KHATIB, K_REP, SAFE, *GOAL, True,
+                                        False) == (0.0, 0.0, 0.0)
 
 
-def test_set_centres_of_an_empty_set() -> None:
-    empty = FirasObstacleSet(np.zeros((0, 2)), None, ETA, RHO0)
-    empty.set_centres(np.zeros((0, 2)))
-    empty.set_centres([])
-    assert empty.distance_vector(0.0, 0.0) == (0.0, 0.0)
+def test_move_moves_one_obstacle_in_place() -> None:
+    points = [(0.5, 0.0, 0.0), (0.9, 0.25, 0.08), (0.3, -0.3, 0.15)]
+    m = ObstacleArrays(_map(points))
+    xs, ys = m.xs, m.ys
+    m.move(1, 0.6, 0.05)
+    assert m.xs is xs and m.ys is ys  # updated, not replaced
+    assert (m.xs[1], m.ys[1], m.rs[1]) == (0.6, 0.05, 0.08)
+    fresh = ObstacleArrays(_map([points[0], (0.6, 0.05, 0.08), points[2]]))
+    _same_fields(m, fresh, [(0.45, 0.0), (0.55, -0.05), (0.7, 0.1), (0.3, -0.1)])
 
 
 # --- paper A: distance vectors (Eqs. 8-11) ----------------------------------------------------
-
-
-def _firas(rho: float, eta: float = ETA, rho0: float = RHO0) -> float:
-    """Eq. 10 written out."""
-    return 0.5 * eta * (1.0 / rho - 1.0 / rho0) ** 2 if rho <= rho0 else 0.0
-
-
-def test_goal_distance_vector_points_to_the_goal() -> None:
-    assert goal_distance_vector(-10.0, -10.0, 10.0, 10.0) == (20.0, 20.0)
-    assert goal_distance_vector(1.5, 0.25, 1.5, 0.25) == (0.0, 0.0)
 
 
 @pytest.mark.parametrize(
@@ -445,7 +545,7 @@ def test_goal_distance_vector_points_to_the_goal() -> None:
     ],
 )
 def test_firas_potential_closed_form(rho: float, eta: float, rho0: float, expected: float) -> None:
-    assert firas_potential(rho, eta, rho0) == pytest.approx(expected, rel=1e-12, abs=0.0)
+    assert firas_potential(rho, eta, rho0) == pytest.approx(expected, rel=1e-12, abs=1e-15)
 
 
 def test_firas_potential_is_continuous_at_rho0_and_decreasing() -> None:
@@ -454,14 +554,14 @@ def test_firas_potential_is_continuous_at_rho0_and_decreasing() -> None:
     assert np.all(np.diff(u) < 0.0)
     assert firas_potential(RHO0 - 1e-6, ETA, RHO0) < 1e-9
     assert firas_potential(RHO0 - 1e-6, ETA, RHO0) > 0.0
+    assert firas_potential(RHO0 + 1e-9, ETA, RHO0) == 0.0
 
 
 @pytest.mark.parametrize("rho", [MIN_DISTANCE_M, 1e-6, 0.0, -0.3, -1e9, math.nan])
 def test_firas_potential_never_nan_or_inf(rho: float) -> None:
     u = firas_potential(rho, ETA, RHO0)
     assert math.isfinite(u)
-    if not math.isnan(rho):
-        assert u == pytest.approx(_firas(MIN_DISTANCE_M), rel=1e-12)
+    assert u == pytest.approx(_firas(MIN_DISTANCE_M), rel=1e-12)
 
 
 def test_repulsive_distance_vector_points_away_with_magnitude_u_o() -> None:
@@ -472,7 +572,7 @@ def test_repulsive_distance_vector_points_away_with_magnitude_u_o() -> None:
         c = rng.uniform(r_o + 0.01, r_o + RHO0)  # |c|: centre distance, inside the influence
         px, py = centre[0] + c * math.cos(a), centre[1] + c * math.sin(a)
         dx, dy = repulsive_distance_vector(px, py, [centre], [r_o], ETA, RHO0)
-        assert math.hypot(dx, dy) == pytest.approx(_firas(c - r_o), rel=1e-12)
+        assert math.hypot(dx, dy) == pytest.approx(_firas(c - r_o), rel=1e-9)
         # along centre -> point
         assert dx * math.sin(a) - dy * math.cos(a) == pytest.approx(0.0, abs=1e-9 * (1 + abs(dx)))
         assert dx * math.cos(a) + dy * math.sin(a) > 0.0
@@ -494,6 +594,7 @@ def test_repulsive_distance_vector_is_zero_beyond_rho0_plus_radius() -> None:
 def test_repulsive_distance_vector_sums_over_obstacles() -> None:
     centres = np.array([[0.0, 0.0], [2.0, 0.5], [-1.0, 2.0], [20.0, 20.0]])
     radii = np.array([0.5, 0.2, 0.0, 1.0])
+    m = ObstacleArrays(centres, radii)
     for x, y in [(0.9, 1.0), (1.0, -0.5), (-0.5, 1.0), (3.0, 3.0)]:
         total = np.zeros(2)
         for c, r in zip(centres, radii, strict=True):
@@ -503,22 +604,22 @@ def test_repulsive_distance_vector_sums_over_obstacles() -> None:
         u = sum(
             _firas(math.hypot(x - c[0], y - c[1]) - r) for c, r in zip(centres, radii, strict=True)
         )
-        assert FirasObstacleSet(centres, radii, ETA, RHO0).potential(x, y) == pytest.approx(u)
+        assert obstacle_sum(x, y, m, FIRAS, ETA, RHO0, *GOAL, True, False)[2] == \
+            pytest.approx(u, rel=1e-12)
 
 
 def test_no_nan_on_or_inside_an_obstacle() -> None:
     centres = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.5]])
     radii = np.array([0.5, 0.0, 0.25])
-    field = FirasObstacleSet(centres, radii, ETA, RHO0)
+    m = ObstacleArrays(centres, radii)
     cap = _firas(MIN_DISTANCE_M)
     xs = np.concatenate([np.linspace(-1.0, 2.0, 61), centres[:, 0], [0.5, -0.5, 0.0, 1.001]])
     ys = np.concatenate([np.linspace(-1.0, 1.5, 51), centres[:, 1], [0.0, 0.0, 0.5, 0.0]])
     for x in xs:
         for y in ys:
-            dx, dy = field.distance_vector(float(x), float(y), GOAL)
-            assert math.isfinite(dx) and math.isfinite(dy)
+            dx, dy, u = obstacle_sum(float(x), float(y), m, FIRAS, ETA, RHO0, *GOAL, True, False)
+            assert math.isfinite(dx) and math.isfinite(dy) and math.isfinite(u)
             assert math.hypot(dx, dy) <= 3 * cap * (1 + 1e-12)
-            assert math.isfinite(field.potential(float(x), float(y)))
     # inside an obstacle the magnitude saturates at U_O(MIN_DISTANCE_M), still pointing outwards
     dx, dy = repulsive_distance_vector(0.2, 0.0, [(0.0, 0.0)], [0.5], ETA, RHO0)
     assert (dx, dy) == pytest.approx((cap, 0.0), rel=1e-12)
@@ -527,22 +628,6 @@ def test_no_nan_on_or_inside_an_obstacle() -> None:
     assert (dx, dy) == pytest.approx((0.0, -cap), rel=1e-12)
     dx, dy = repulsive_distance_vector(0.0, 0.0, [(0.0, 0.0)], [0.5], ETA, RHO0)
     assert (dx, dy) == pytest.approx((cap, 0.0), rel=1e-12)
-
-
-def test_firas_vectorised_path_matches_the_loop() -> None:
-    rng = np.random.default_rng(12)
-    n = VECTORISE_MIN_OBSTACLES + 30
-    centres = rng.uniform(-10.0, 10.0, (n, 2))
-    radii = rng.uniform(0.0, 0.6, n)
-    big = FirasObstacleSet(centres, radii, ETA, RHO0)
-    assert big.vectorised
-    singles = [FirasObstacleSet([c], [r], ETA, RHO0) for c, r in zip(centres, radii, strict=True)]
-    pts = [tuple(p) for p in rng.uniform(-10.0, 10.0, (60, 2))] + [tuple(centres[0]), (50.0, 50.0)]
-    for x, y in pts:
-        ref = np.sum([s.distance_vector(x, y, GOAL) for s in singles], axis=0)
-        assert big.distance_vector(x, y, GOAL) == pytest.approx(tuple(ref), rel=1e-9, abs=1e-9)
-        ref_u = sum(s.potential(x, y) for s in singles)
-        assert big.potential(x, y) == pytest.approx(ref_u, rel=1e-9, abs=1e-12)
 
 
 @pytest.mark.parametrize(

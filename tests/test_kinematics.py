@@ -110,3 +110,26 @@ def test_wrap_angle_range_and_equivalence() -> None:
         assert math.cos(w) == pytest.approx(math.cos(a), abs=1e-9)
         assert math.sin(w) == pytest.approx(math.sin(a), abs=1e-9)
     assert wrap_angle(-math.pi) == math.pi  # the open end of the interval
+
+
+def test_the_faster_wheel_sits_exactly_at_a_limit_of_any_size() -> None:
+    for limit in (0.5, MAX, 20.0, 366.0):
+        left, right = wheel_speeds(10.0, 30.0, R, B, limit)
+        assert max(abs(left), abs(right)) == limit
+        assert abs(right) > abs(left)
+
+
+@pytest.mark.xfail(strict=True, reason="package bug: kinematics.py wheel_speeds lines 50-61: "
+                   "Eq. 7 overflows to inf for a finite |v| above ~6e306 m/s, the scale "
+                   "limit/inf is 0 and inf * 0 is NaN, so one wheel comes out NaN (a stop in "
+                   "the servo) and the other at +-limit (by NaN's sign bit): a straight command "
+                   "turns the robot")
+@pytest.mark.parametrize(("v", "omega"), [(1e308, 0.0), (-1e308, 0.0), (0.0, 1e308)])
+def test_huge_finite_twists_are_scaled_like_any_other(v: float, omega: float) -> None:
+    left, right = wheel_speeds(v, omega, R, B, MAX)
+    assert math.isfinite(left) and math.isfinite(right)
+    assert max(abs(left), abs(right)) == MAX
+    if omega == 0.0:
+        assert left == right == math.copysign(MAX, v)
+    else:
+        assert right == -left == MAX

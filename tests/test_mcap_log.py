@@ -22,7 +22,7 @@ from apf_mj.io import json_ready
 from apf_mj.outputs import mcap_log
 from apf_mj.outputs.mcap_log import PLOT_FIELDS, TELEMETRY_TOPIC, TOPIC_SCHEMAS, write_mcap
 from apf_mj.outputs.record import RunRecord, record_from_drive, record_from_run
-from apf_mj.sim import MODE_CODES, Trace
+from apf_mj.trace import MODE_CODES, Trace
 
 NS = 1_000_000_000
 

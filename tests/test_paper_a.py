@@ -11,7 +11,7 @@ import pytest
 from apf_mj.actuators import RPM_TO_RADPS
 from apf_mj.runner import run_scenario
 from apf_mj.scenario import load_scenario
-from apf_mj.sim import MODE_CODES
+from apf_mj.trace import MODE_CODES
 
 PERSON = "scenarios/paper_a_person.toml"
 

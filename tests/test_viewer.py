@@ -12,8 +12,7 @@ import mujoco
 import pytest
 
 from apf_mj import viewer as vw
-from apf_mj.io import OutputError
-from apf_mj.scenario import ScenarioError, load_scenario
+from apf_mj.scenario import load_scenario
 from apf_mj.scene import WorldCache
 
 ENV1 = "scenarios/paper_b_env1.toml"
@@ -215,16 +214,9 @@ def test_a_gain_change_rebuilds_the_policy_and_the_run_goes_on(scenario):
 
 
 def _main(argv):
-    from apf_mj.cli import EXIT_USAGE, UsageError, _Parser
+    from apf_mj.cli import main
 
-    parser = _Parser(prog="apf-mj")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    vw.add_view_parser(sub)
-    try:
-        return vw.view_command(parser.parse_args(argv))
-    except (UsageError, ScenarioError, OutputError) as error:
-        print(f"error: {error}", file=sys.stderr)
-        return EXIT_USAGE
+    return main(argv)
 
 
 def test_display_problem():

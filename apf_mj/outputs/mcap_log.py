@@ -60,7 +60,7 @@ from mcap_protobuf.schema import build_file_descriptor_set
 
 from apf_mj.io import json_ready, temporary_file
 from apf_mj.outputs.record import RunRecord
-from apf_mj.trace import MODE_CODES, TRACE_COLUMNS
+from apf_mj.trace import TRACE_COLUMNS
 
 __all__ = [
     "PLOT_FIELDS",
@@ -246,8 +246,9 @@ def _write(
     per_tick.append(
         (
             TELEMETRY_TOPIC,
-            ch.json(TELEMETRY_TOPIC, TOPIC_SCHEMAS[TELEMETRY_TOPIC], _telemetry_schema(groups)),
-            _telemetry_payloads(data, groups),
+            ch.json(TELEMETRY_TOPIC, TOPIC_SCHEMAS[TELEMETRY_TOPIC],
+                    _telemetry_schema(groups, trace.modes)),
+            _telemetry_payloads(data, groups, trace.modes),
         )
     )
 
@@ -407,7 +408,7 @@ def _tf_payloads(record: RunRecord, ns: np.ndarray, moving: Sequence[int] = ()) 
 # with "properties" and arrays with typed "items"; values may still be null.
 
 
-def _telemetry_schema(groups: Sequence[str]) -> dict:
+def _telemetry_schema(groups: Sequence[str], modes: Sequence[str]) -> dict:
     """The JSON schema of ``/telemetry`` (a null value stands for a non-finite number)."""
     properties: dict[str, Any] = {
         group: {
@@ -416,7 +417,7 @@ def _telemetry_schema(groups: Sequence[str]) -> dict:
         }
         for group in groups
     }
-    properties["mode"] = _mode_schema()
+    properties["mode"] = _mode_schema(modes)
     return {"title": "telemetry", "type": "object", "properties": properties}
 
 
@@ -450,18 +451,19 @@ def _summary_schema(summary: dict) -> dict:
     return {"title": "apf_mj run summary", **schema}
 
 
-def _mode_schema() -> dict:
+def _mode_schema(modes: Sequence[str]) -> dict:
     return {
         "title": "mode",
         "type": "object",
         "properties": {
             "mode": {"type": "integer", "description": "controller mode code"},
-            "name": {"type": "string", "enum": [*MODE_CODES, "unknown"]},
+            "name": {"type": "string", "enum": [*modes, "unknown"]},
         },
     }
 
 
-def _telemetry_payloads(data: np.ndarray, groups: Sequence[str]) -> list[bytes]:
+def _telemetry_payloads(data: np.ndarray, groups: Sequence[str],
+                        modes: Sequence[str]) -> list[bytes]:
     """One JSON object per tick: a member per group, then the mode.
 
     The numbers of all ticks are turned into text in two ``orjson`` calls, the real numbers
@@ -484,7 +486,7 @@ def _telemetry_payloads(data: np.ndarray, groups: Sequence[str]) -> list[bytes]:
     options = orjson.OPT_SERIALIZE_NUMPY
     real_rows = orjson.dumps(np.ascontiguousarray(data[:, reals]), option=options)[2:-2].split(
         b"],[")
-    modes = [text.encode() for text in _mode_texts(data[:, _COL["mode"]])]
+    modes = [text.encode() for text in _mode_texts(data[:, _COL["mode"]], modes)]
     if not integers:
         return [template % (*row.split(b","), mode)
                 for row, mode in zip(real_rows, modes, strict=True)]
@@ -514,11 +516,11 @@ def _null_integer(payload: bytes, key: str) -> bytes:
     return json.dumps(value, separators=(",", ":")).encode()
 
 
-def _mode_texts(modes: np.ndarray) -> list[str]:
-    names = {code: name for name, code in MODE_CODES.items()}
+def _mode_texts(codes: np.ndarray, modes: Sequence[str]) -> list[str]:
+    names = dict(enumerate(modes))
     cache: dict[int, str] = {}
     out: list[str] = []
-    for value in modes.tolist():
+    for value in codes.tolist():
         code = int(value) if math.isfinite(value) else -1
         text = cache.get(code)
         if text is None:

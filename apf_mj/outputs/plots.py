@@ -111,7 +111,7 @@ def _draw(fig: Figure, record: RunRecord) -> None:
         # put the truth on the estimate's branch (a start heading of 3*pi/2 is -pi/2 as a yaw)
         heading = heading + 2.0 * np.pi * np.round((est_heading[0] - heading[0]) / (2.0 * np.pi))
     v_true, omega_true = _true_speeds(t, x, y, heading)
-    spans = _escape_spans(t, tr["mode"])
+    spans = _escape_spans(t, tr["mode"], _escape_code(tr))
 
     fig.suptitle(_title(record), fontsize=11.5, y=0.994, va="top", linespacing=1.3)
     # one legend for the line styles every time panel shares (true, estimate, commanded)
@@ -315,7 +315,7 @@ def _draw_trajectory(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
         label="odometry estimate",
         zorder=4,
     )
-    escape = tr["mode"][idx] == MODE_CODES["escape"]
+    escape = tr["mode"][idx] == _escape_code(tr)
     if escape.any():
         ax.plot(
             np.where(escape, x[idx], np.nan),
@@ -608,11 +608,17 @@ def _true_speeds(
     return v, np.gradient(heading, t)
 
 
-def _escape_spans(t: np.ndarray, mode: np.ndarray) -> list[tuple[float, float]]:
+def _escape_code(trace) -> int:
+    """The code of the ``escape`` mode in ``trace`` (-1 if it has none)."""
+    return trace.modes.index("escape") if "escape" in trace.modes else -1
+
+
+def _escape_spans(t: np.ndarray, mode: np.ndarray,
+                  escape_code: int = MODE_CODES["escape"]) -> list[tuple[float, float]]:
     """Time intervals during which the controller was in escape mode."""
     if not len(t):
         return []
-    on = (mode == MODE_CODES["escape"]).astype(np.int8)
+    on = (mode == escape_code).astype(np.int8)
     edges = np.diff(np.concatenate([[0], on, [0]]))
     starts = np.flatnonzero(edges == 1)
     ends = np.flatnonzero(edges == -1)  # first row after the span

@@ -7,6 +7,8 @@ video and the plots draw (obstacles with their influence circles, the goal with 
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,7 +16,7 @@ import numpy as np
 from apf_mj.scene import World
 from apf_mj.trace import Trace
 
-__all__ = ["RunRecord", "record_from_run", "record_from_drive"]
+__all__ = ["RunRecord", "record_from_run", "record_from_drive", "influence_distance_m"]
 
 
 @dataclass
@@ -46,12 +48,24 @@ class RunRecord:
         return xy
 
 
+def influence_distance_m(params) -> float:
+    """The distance from an obstacle's surface within which a controller's field acts, drawn
+    as the influence circles: its parameter named ``safe_distance_m`` or ending in
+    ``influence_m`` (paper B's safe distance, paper A's rho_0); 0 when it has none."""
+    if params is None or not dataclasses.is_dataclass(params):
+        return 0.0
+    for f in dataclasses.fields(params):
+        if f.name == "safe_distance_m" or f.name.endswith("influence_m"):
+            value = getattr(params, f.name)
+            if isinstance(value, (int, float)) and math.isfinite(value) and value > 0:
+                return float(value)
+    return 0.0
+
+
 def record_from_run(result) -> RunRecord:
     """A record of an ``apf-mj run`` (:class:`apf_mj.runner.RunResult`)."""
     s = result.scenario
-    params = s.controller.params
-    # the distance within which obstacles act: paper B's safe distance, paper A's rho_0
-    safe = float(getattr(params, "safe_distance_m", getattr(params, "influence_m", 0.0)))
+    safe = influence_distance_m(s.controller.params)
     radii = np.array([o.radius_m for o in s.obstacles], dtype=float)
     return RunRecord(
         name=s.name,

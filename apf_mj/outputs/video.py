@@ -42,7 +42,7 @@ from PIL import Image, ImageDraw, ImageFont
 
 from apf_mj.io import OutputError
 from apf_mj.outputs.record import RunRecord
-from apf_mj.trace import MODE_CODES, TRACE_COLUMNS
+from apf_mj.trace import TRACE_COLUMNS
 
 __all__ = [
     "CAMERAS",
@@ -88,7 +88,6 @@ _MIN_HALF_EXTENT_M = 0.3
 _CRF = 22  # x264 constant rate factor: visually clean, ~1-3 Mbit/s at 720p for these scenes
 
 _COL = {name: i for i, name in enumerate(TRACE_COLUMNS)}
-_MODE_NAMES = {code: name for name, code in MODE_CODES.items()}
 _SIZE_RE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
 
 
@@ -552,7 +551,8 @@ class FrameRenderer:
     def _text_lines(self, row: int) -> str:
         d = self.record.trace.data[row]
         code = d[_COL["mode"]]
-        mode = _MODE_NAMES.get(int(code), "?") if math.isfinite(code) else "?"
+        modes = self.record.trace.modes
+        mode = modes[int(code)] if math.isfinite(code) and 0 <= code < len(modes) else "?"
         return _format_text(
             self.record.name,
             d[_COL["t_s"]],
