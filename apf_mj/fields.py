@@ -31,6 +31,7 @@ __all__ = [
     "firas_potential",
     "repulsive_distance_vector",
     "check_gain",
+    "check_positive",
     "check_distance",
 ]
 
@@ -46,6 +47,14 @@ CROSS_EPS_M2: float = 1e-9
 #: squared potential) and paper A's FIRAS length ``1/2 eta (1/rho - 1/rho_0)^2``.
 KHATIB: int = 0
 FIRAS: int = 1
+
+
+def check_positive(name: str, value: float) -> float:
+    """``value`` as a float if it is finite and > 0, else ``ValueError`` naming ``name``."""
+    value = float(value)
+    if not (value > 0.0 and value < float("inf")):
+        raise ValueError(f"{name}: expected a finite value > 0, got {value!r}")
+    return value
 
 
 def check_gain(name: str, value: float) -> float:

@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from apf_mj.errors import OutputError
 
 __all__ = [
     "OutputError", "prepare_output_dir", "write_json_atomic", "write_text_atomic", "json_ready",
     "temporary_file",
+    "atomic_file",
 ]
 
 
@@ -67,16 +70,25 @@ def temporary_file(target: Path) -> tuple[int, str]:
     return fd, tmp
 
 
-def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file in the same folder and a rename."""
+@contextlib.contextmanager
+def atomic_file(path: str | os.PathLike[str], mode: str = "wb") -> Iterator[IO[Any]]:
+    """A file opened for writing beside ``path`` that replaces ``path`` once the block ends
+    without an exception (flushed and synced first); removed otherwise, leaving ``path`` as it
+    was."""
     target = Path(path)
     fd, tmp = temporary_file(target)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
+        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as handle:
+            yield handle
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` to ``path`` via a temporary file in the same folder and a rename."""
+    with atomic_file(path, "w") as handle:
+        handle.write(text)

@@ -89,15 +89,32 @@ def test_tracks_a_command_below_no_load_speed_without_error_and_with_finite_resp
     assert math.isfinite(speeds.sum())
 
 
-def test_units_is_the_register_value_of_command():
-    """The control loop's inlined path: units() and the unit give exactly command()'s fields."""
+def test_quantize_units_rounds_ties_away_from_zero_and_clamps():
+    unit = act.VELOCITY_UNIT_RPM * act.RPM_TO_RADPS
+    assert act.quantize_units(0.0, unit, 265) == 0
+    assert act.quantize_units(2.4 * unit, unit, 265) == 2
+    assert act.quantize_units(2.6 * unit, unit, 265) == 3
+    assert act.quantize_units(-2.6 * unit, unit, 265) == -3
+    assert act.quantize_units(2.5 * unit * (1 + 1e-12), unit, 265) == 3
+    assert act.quantize_units(-2.5 * unit * (1 + 1e-12), unit, 265) == -3
+    assert act.quantize_units(300 * unit, unit, 265) == 265
+    assert act.quantize_units(-1e300, unit, 265) == -265
+    assert act.quantize_units(50 * unit, unit, 40) == 40
+    for stop in (math.nan, math.inf, -math.inf):  # a non-finite command is a stop
+        assert act.quantize_units(stop, unit, 265) == 0
+
+
+def test_the_servo_object_reports_its_unit_limit_and_present_velocity():
     servo = act.VelocityServo()
-    rng = np.random.default_rng(3)
-    unit = servo.unit_radps
-    values = np.r_[rng.uniform(-8.0, 8.0, 2000), np.arange(-300, 301) * unit,
-                   (np.arange(-300, 300) + 0.5) * unit, 0.0, -0.0, math.inf, -math.inf, math.nan]
-    for radps in values.tolist():
-        cmd = servo.command(radps)
-        units = servo.units(radps)
-        assert units == cmd.units
-        assert units * unit == cmd.radps and units * servo.unit_rpm == cmd.rpm
+    assert servo.unit_rpm == 0.229 and servo.limit_units == 265
+    assert servo.unit_radps == pytest.approx(0.229 * act.RPM_TO_RADPS)
+    assert servo.limit_radps == pytest.approx(265 * 0.229 * act.RPM_TO_RADPS)
+    cmd = servo.command(10.0 * act.RPM_TO_RADPS)
+    assert cmd == (44, 44 * servo.unit_radps, 44 * 0.229)
+    assert servo.units(10.0 * act.RPM_TO_RADPS) == 44
+    # Present Velocity: the measured speed to the nearest unit, in rev/min
+    assert servo.present_rpm(10.0 * act.RPM_TO_RADPS) == pytest.approx(44 * 0.229)
+    assert servo.present_rpm(-0.4 * servo.unit_radps) == 0.0
+    assert servo.present_rpm(-0.6 * servo.unit_radps) == pytest.approx(-0.229)
+    narrow = act.VelocityServo(unit_rpm=0.5, limit_units=10)
+    assert narrow.command(100.0).units == 10 and narrow.command(100.0).rpm == 5.0

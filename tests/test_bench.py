@@ -7,30 +7,50 @@ from pathlib import Path
 
 import pytest
 
-from apf_mj import compiled
-from apf_mj.bench import bench_command, bench_loop
+from apf_mj import loop, registry
+from apf_mj.bench import bench_command, bench_loop, default_scenario
+from apf_mj.registry import register_controller
 from apf_mj.scenario import load_scenario
 
 ENV1 = Path(__file__).resolve().parent.parent / "scenarios" / "paper_b_env1.toml"
 
 
-def test_bench_loop_reports_the_same_work_for_loop_and_raw() -> None:
-    scenario = load_scenario(ENV1, ["duration_s=2"])
-    f = bench_loop(scenario, repeats=2)
-    assert f["repeats"] == 2
-    assert f["ticks"] == 100 and f["physics_steps"] == 400
-    assert f["sim_time_s"] == pytest.approx(2.0)
+def _check_figures(f: dict, ticks: int, steps_per_tick: int = 4) -> None:
+    assert f["ticks"] == ticks and f["physics_steps"] == ticks * steps_per_tick
     for key in ("raw_wall_s_median", "loop_wall_s_median"):
         assert f[key] > 0.0
     assert f["loop_over_raw"] == pytest.approx(f["loop_wall_s_median"] / f["raw_wall_s_median"])
     assert f["loop_real_time_factor"] == pytest.approx(f["sim_time_s"] / f["loop_wall_s_median"])
-    assert f["compiled"] == compiled.available()
-    if f["compiled"]:
-        assert f["loop_over_raw_c"] == pytest.approx(
-            f["loop_wall_s_median"] / f["raw_c_wall_s_median"])
-        assert f["compiled_speedup"] == pytest.approx(
-            f["interpreted_wall_s_median"] / f["loop_wall_s_median"])
-        assert f["compiled_status"] is None
+    assert f["raw_real_time_factor"] == pytest.approx(f["sim_time_s"] / f["raw_wall_s_median"])
+    assert f["overhead_us_per_tick"] == pytest.approx(
+        (f["loop_wall_s_median"] - f["raw_wall_s_median"]) / ticks * 1e6)
+    assert f["compiled"] is loop.COMPILED
+
+
+def test_bench_loop_reports_the_same_work_for_loop_and_raw() -> None:
+    scenario = load_scenario(ENV1, ["duration_s=2"])
+    (f,) = bench_loop([scenario], repeats=2)
+    assert f["repeats"] == 2
+    assert f["scenario"] == "paper-b-env1" and f["controller"] == "apf_force"
+    assert f["sim_time_s"] == pytest.approx(2.0)
+    assert f["physics_dt_s"] == 0.005 and f["ctrl_dt_s"] == 0.02 and f["obstacles"] == 1
+    assert f["failure"] is None  # the loop's own failures only: no timeout here
+    _check_figures(f, 100)
+
+
+def test_bench_loop_takes_one_scenario_per_controller() -> None:
+    scenarios = [load_scenario(ENV1, ["duration_s=1"]),
+                 load_scenario(ENV1, ["duration_s=1"], controller="distance_vector")]
+    figures = bench_loop(scenarios, repeats=1)
+    assert [f["controller"] for f in figures] == ["apf_force", "distance_vector"]
+    for f in figures:
+        assert f["repeats"] == 1
+        _check_figures(f, 50)
+
+
+def test_the_default_scenario_is_paper_b_env4() -> None:
+    assert Path(default_scenario()).name == "paper_b_env4.toml"
+    assert Path(default_scenario()).is_file()
 
 
 def test_bench_command_prints_and_writes_the_figures(tmp_path: Path) -> None:
@@ -42,6 +62,32 @@ def test_bench_command_prints_and_writes_the_figures(tmp_path: Path) -> None:
     scenario.write_text(text.replace("duration_s = 120.0", "duration_s = 1.0"))
     assert bench_command(str(scenario), 1, str(out), lines.append) == 0
     printed = "\n".join(lines)
-    assert "raw mj_step" in printed and "closed loop" in printed and "loop / raw" in printed
+    assert "raw ms" in printed and "loop ms" in printed and "loop/raw" in printed
+    assert "compiled" in lines[0] or "interpreted" in lines[0]
+    assert any(line.strip().startswith("apf_force") for line in lines)
     figures = json.loads(out.read_text())
     assert figures["repeats"] == 1 and figures["ticks"] == 50
+
+
+def test_bench_command_with_more_controllers_writes_a_list(tmp_path: Path, monkeypatch) -> None:
+    """Each --controller is benched on the same world; one that fails shows its failure code."""
+    from helpers import FaultyController
+
+    class FailsAt10(FaultyController):
+        def __init__(self) -> None:
+            super().__init__("raise", at=10)
+
+    monkeypatch.setattr(registry, "REGISTRY", registry.ControllerRegistry())
+    register_controller("test_bench_fails", FailsAt10, replace=True)
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(ENV1.read_text().replace("duration_s = 120.0", "duration_s = 1.0"))
+    out = tmp_path / "bench.json"
+    lines: list[str] = []
+    assert bench_command(str(scenario), 1, str(out), lines.append,
+                         controllers=["distance_vector", "test_bench_fails"]) == 0
+    figures = json.loads(out.read_text())
+    assert [f["controller"] for f in figures] == ["apf_force", "distance_vector",
+                                                  "test_bench_fails"]
+    assert figures[2]["failure"]["code"] == "controller_error" and figures[2]["ticks"] == 8
+    failing = next(line for line in lines if "test_bench_fails" in line)
+    assert "(controller_error)" in failing

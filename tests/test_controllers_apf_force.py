@@ -16,13 +16,7 @@ from helpers import make_task, map_obstacles, obs_at, unicycle_run
 
 from apf_mj import controllers
 from apf_mj.controllers import ApfForceController, ApfForceParams
-from apf_mj.controllers.apf_force import (
-    EVENT_ESCAPE_ENDED,
-    EVENT_ESCAPE_ENGAGED,
-    EVENT_GOAL_REACHED,
-    EVENT_STALL_DETECTED,
-    STALL_EXPECTED_FRACTION,
-)
+from apf_mj.controllers.apf_force import STALL_EXPECTED_FRACTION
 from apf_mj.interface import Command, Controller
 from apf_mj.registry import controller_spec
 from apf_mj.runner import make_controller, run_scenario
@@ -35,6 +29,12 @@ DT = 0.02
 GOAL = (1.5, 0.0)
 TOLERANCE_M = 0.1
 STOP_RADIUS_M = P.stop_fraction * TOLERANCE_M
+
+#: The events' texts, as summary.json and the MCAP log carry them.
+EVENT_STALL_DETECTED = "stall detected"
+EVENT_ESCAPE_ENGAGED = "escape engaged"
+EVENT_ESCAPE_ENDED = "escape ended"
+EVENT_GOAL_REACHED = "goal reached"
 
 ENVIRONMENTS = {  # paper B, Table 1
     "env1": [(0.5, 0.0)],
@@ -166,10 +166,9 @@ def test_turns_in_place_when_the_goal_is_behind() -> None:
     assert run.commands[-1].mode == "arrived"
 
 
-def test_an_exact_balance_of_forces_holds_the_heading() -> None:
-    # symmetric about the robot: the two repulsions cancel the attraction exactly at one point;
-    # on the goal itself (no obstacles) the field vanishes too
-    task = make_task((0.0, 0.0), tolerance=1e-6)
+def test_a_vanishing_field_holds_the_heading() -> None:
+    # on a waypoint (no stop there) without obstacles the field is exactly zero
+    task = make_task((2.0, 0.0), waypoints=[(0.0, 0.0, 0.1)])
     c = controller(task)
     cmd = c.step(obs_at(0.0, 0.0, 0.0, 1.0, task))
     assert cmd.force_xy == (0.0, 0.0) and cmd.mode == "drive"
@@ -225,7 +224,7 @@ def test_reset_forgets_the_arrival() -> None:
     cmd = c.step(obs_at(0.0, 0.0, 0.0, 0.0, task))
     assert cmd.mode == "drive" and cmd.v_mps == pytest.approx(0.1) and not cmd.done
     # a new task replaces the old one: its goal, map and stop radius
-    other = make_task((0.0, 1.0), tolerance=0.4, obstacles=[(0.0, 0.3, 0.0)])
+    other = make_task((0.0, 1.0), tolerance=0.4, obstacles=[(0.0, 0.15, 0.0)])
     c.reset(other)
     cmd = c.step(obs_at(0.0, 0.0, 0.0, math.pi / 2, other))
     assert cmd.force_xy[1] < 1.0  # the obstacle ahead pushes back
@@ -279,7 +278,11 @@ def test_stall_threshold_is_relaxed_near_the_goal(goal_distance_m: float) -> Non
     STALL_EXPECTED_FRACTION of what the attraction alone would make near it."""
     v_att = min(P.max_speed_mps, P.speed_gain_mps * P.k_att * goal_distance_m)
     threshold = min(P.stall_progress_m, STALL_EXPECTED_FRACTION * P.stall_window_s * v_att)
-    if goal_distance_m >= 1.0:
+    # the two meet where STALL_EXPECTED_FRACTION * window * speed_gain * k_att * D_g = 0.03 m
+    near = P.stall_progress_m / (STALL_EXPECTED_FRACTION * P.stall_window_s * P.speed_gain_mps
+                                 * P.k_att)
+    assert near == pytest.approx(0.15)
+    if goal_distance_m > near:
         assert threshold == P.stall_progress_m
     else:
         assert threshold < P.stall_progress_m
@@ -314,13 +317,13 @@ def test_symmetric_trap_is_escaped_deterministically() -> None:
     abreast = np.argmin(np.abs(run.x - 0.5))
     assert run.y[abreast] > 0.1
     assert clearance(run, ENVIRONMENTS["env1"]) > 0.1
-    # deterministic: the same run again, with a fresh controller or the same one reset
-    for c in (ApfForceController(P), None):
-        again = unicycle_run(c or run_controller, task) if c is None else unicycle_run(c, task)
+    # deterministic: the same run again, with a fresh controller and with that one reset
+    c = ApfForceController(P)
+    for _ in range(2):
+        again = unicycle_run(c, task)  # resets c with the task first
         assert again.names == run.names
         assert np.allclose(again.x, run.x, rtol=0.0, atol=1e-12)
         assert np.allclose(again.y, run.y, rtol=0.0, atol=1e-12)
-        run_controller = c
 
 
 def test_escape_ends_on_progress_with_the_goal_distance_dropped() -> None:
@@ -550,25 +553,50 @@ def test_module_exports() -> None:
 
     for name in apf_force.__all__:
         assert hasattr(apf_force, name)
+    assert (apf_force.EVENT_STALL_DETECTED, apf_force.EVENT_ESCAPE_ENGAGED,
+            apf_force.EVENT_ESCAPE_ENDED) == (EVENT_STALL_DETECTED, EVENT_ESCAPE_ENGAGED,
+                                              EVENT_ESCAPE_ENDED)
 
 
 # --- in the full simulation -------------------------------------------------------------------
 
 
+def _passing_side(result) -> float:
+    """The true y of the robot as it passes the obstacle at (0.5, 0)."""
+    tr = result.trace
+    abreast = np.argmin(np.abs(tr["x_m"] - 0.5) + 10.0 * (tr["x_m"] > 0.6))
+    return float(tr["y_m"][abreast])
+
+
 def test_paper_b_trap_in_the_simulation_is_escaped_to_the_left() -> None:
-    result = run_scenario(load_scenario("scenarios/paper_b_env1.toml", ["duration_s=80"]))
+    # noise-free sensors: the estimate sits on the start-goal line (within CROSS_EPS_M2 of it)
+    scenario = load_scenario("scenarios/paper_b_env1.toml",
+                             ["duration_s=80", "sensors.gyro_noise_std_radps=0"])
+    result = run_scenario(scenario)
     assert result.passed, result.summary["failure"]
     names = [e["event"] for e in result.summary["events"]]
     assert_event_grammar(names)
-    assert names[:2] == [EVENT_STALL_DETECTED, EVENT_ESCAPE_ENGAGED]
+    assert names[:3] == [EVENT_STALL_DETECTED, EVENT_ESCAPE_ENGAGED, EVENT_ESCAPE_ENDED]
+    assert _passing_side(result) > 0.1  # round the left of the obstacle
     tr = result.trace
-    modes = tr.mode_names()
+    modes = np.array(tr.mode_names())
     assert "escape" in modes and modes[-1] == "arrived"
-    abreast = np.argmin(np.abs(tr["x_m"] - 0.5) + 10.0 * (tr["x_m"] > 0.6))
-    assert tr["y_m"][abreast] > 0.05  # round the left of the obstacle
-    # the command of each tick is the law's, from the estimate: stopped once arrived
-    arrived = np.array(modes) == "arrived"
-    assert np.all(tr["v_cmd_mps"][arrived] == 0.0) and np.all(tr["omega_cmd_radps"][arrived] == 0)
-    drive = np.array(modes) == "drive"
-    assert np.all(tr["v_cmd_mps"][drive] <= result.scenario.controller.params.max_speed_mps)
-    assert np.all(np.abs(tr["omega_cmd_radps"]) <= 0.6 + 1e-12)  # the scenario's yaw limit
+    # the commands are the law's: stopped once arrived, within the scenario's limits
+    arrived = modes == "arrived"
+    assert np.all(tr["v_cmd_mps"][arrived] == 0.0)
+    assert np.all(tr["omega_cmd_radps"][arrived] == 0.0)
+    p = result.scenario.controller.params
+    assert np.all(tr["v_cmd_mps"] <= p.max_speed_mps)
+    assert np.all(np.abs(tr["omega_cmd_radps"]) <= p.max_yaw_rate_radps)
+
+
+def test_paper_b_trap_with_sensor_noise_is_left_on_the_estimates_side() -> None:
+    result = run_scenario(load_scenario("scenarios/paper_b_env1.toml", ["duration_s=80"]))
+    assert result.passed, result.summary["failure"]
+    stall = next(e["t_s"] for e in result.summary["events"] if e["event"] == EVENT_STALL_DETECTED)
+    tr = result.trace
+    row = int(np.argmin(np.abs(tr["t_s"] - stall)))
+    y_est = float(tr["est_y_m"][row])
+    assert abs(y_est) > 1e-9  # off the line: the vortex sends it further out on its side
+    assert _passing_side(result) * y_est > 0.0
+    assert abs(_passing_side(result)) > 0.1

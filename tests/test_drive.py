@@ -11,7 +11,8 @@ from helpers import fit_circle
 
 from apf_mj.actuators import NO_LOAD_SPEED_RPM, RPM_TO_RADPS
 from apf_mj.cli import main
-from apf_mj.drive import drive
+from apf_mj.drive import ConstantWheels, drive, encoder_path_length_m
+from apf_mj.interface import Command
 
 R = 0.034  # wheel radius, m (paper B: 0.068 m diameter)
 B = 0.0815  # half the wheel separation, m (paper B: 0.163 m)
@@ -31,6 +32,28 @@ def test_equal_speeds_drive_straight_at_rpm_times_r(rpm):
     assert speed == pytest.approx(commanded * RPM_TO_RADPS * R, rel=0.02)
     assert np.abs(tr["y_m"]).max() < 1e-3
     assert abs(res.summary["true_pose"][2]) < 1e-3
+    assert res.summary["failure"] is None and res.summary["mujoco_warnings"] == 0
+
+
+def test_constant_wheels_is_an_open_loop_controller():
+    law = ConstantWheels(1.5, -2.0)
+    cmd = law.step(None)
+    assert cmd == Command(left_radps=1.5, right_radps=-2.0, mode="open_loop")
+    assert law.step(None) == cmd
+    res = drive("ddmr_xl430", 20.0, -20.0, 0.5)
+    tr = res.loop.trace
+    assert set(tr.mode_names()) == {"open_loop"}
+    assert res.summary["command_units"] == [round(20.0 / 0.229), -round(20.0 / 0.229)]
+    assert np.all(tr["left_cmd_rpm"] == res.summary["commanded_rpm"][0])
+    assert np.all(tr["right_cmd_rpm"] == res.summary["commanded_rpm"][1])
+
+
+def test_encoder_path_length_is_wrap_safe():
+    counts = np.array([2040, 2047, -2046, -2040])  # 12-bit registers: +7, +3 (wrapped), +6
+    m_per_count = 2 * math.pi * R / 4096
+    assert encoder_path_length_m(counts, counts, 12, R) == pytest.approx(16 * m_per_count)
+    # a spin in place: the base centre does not travel
+    assert encoder_path_length_m(counts, -counts, 32, R) == 0.0
 
 
 def test_opposite_speeds_spin_in_place_without_translation():

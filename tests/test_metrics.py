@@ -8,12 +8,15 @@ import mujoco
 import numpy as np
 import pytest
 
+from apf_mj.fields import ObstacleArrays
+from apf_mj.interface import MapObstacle
+from apf_mj.kinematics import wrap_angle
 from apf_mj.metrics import (
-    ClearanceMeter,
     ContactMonitor,
     clearance_m,
+    footprint_clearance,
     path_length_m,
-    wrap_angle,
+    true_pose,
     yaw_from_quat,
 )
 from apf_mj.scene import build_world, set_start_pose
@@ -24,19 +27,29 @@ def test_clearance_is_footprint_to_surface():
     r = np.array([0.1, 0.5])
     assert clearance_m(0.0, 0.0, 0.2, xy, r) == pytest.approx(0.7)
     assert clearance_m(0.0, 0.0, 0.2, np.zeros((0, 2)), np.zeros(0)) == math.inf
-    meter = ClearanceMeter(0.2, xy, r)
-    assert meter(0.0, 0.0) == pytest.approx(0.7)
-    meter.move(0, 0.25, 0.0)
-    assert meter(0.0, 0.0) == pytest.approx(-0.05)
+    circles = ObstacleArrays(xy.tolist(), r.tolist())
+    assert footprint_clearance(0.0, 0.0, 0.2, circles) == pytest.approx(0.7)
+    circles.move(0, 0.25, 0.0)
+    assert footprint_clearance(0.0, 0.0, 0.2, circles) == pytest.approx(-0.05)  # overlap
+    assert footprint_clearance(0.0, 0.0, 0.2, ObstacleArrays()) == math.inf
 
 
-def test_many_obstacles_take_the_vectorised_path_with_the_same_answer():
+def test_clearance_of_a_map_of_obstacles():
+    """ObstacleArrays from MapObstacles, as a controller's observation holds them."""
+    obstacles = (MapObstacle(3.0, 4.0, 1.0), MapObstacle(-1.0, 0.0, 0.25, index=1))
+    circles = ObstacleArrays(obstacles)
+    assert len(circles) == 2
+    assert footprint_clearance(0.0, 0.0, 0.1, circles) == pytest.approx(0.65)
+    assert footprint_clearance(3.0, 0.0, 0.1, circles) == pytest.approx(2.9)
+
+
+def test_clearance_against_closed_form_for_many_obstacles():
     rng = np.random.default_rng(0)
     xy = rng.uniform(-5, 5, size=(200, 2))
     r = rng.uniform(0, 0.3, size=200)
-    meter = ClearanceMeter(0.1, xy, r)
     for x, y in rng.uniform(-5, 5, size=(20, 2)):
-        assert meter(x, y) == pytest.approx(clearance_m(x, y, 0.1, xy, r))
+        expected = min(math.dist((x, y), c) - rc for c, rc in zip(xy.tolist(), r, strict=True))
+        assert clearance_m(x, y, 0.1, xy, r) == pytest.approx(expected - 0.1, abs=1e-12)
 
 
 def test_yaw_and_wrap():
@@ -69,3 +82,18 @@ def test_contact_monitor_counts_onsets_not_steps():
     # it drives into the post and stays pressed against it: one collision, not hundreds
     assert monitor.collisions == 1 == onsets
     assert monitor.first_collision_time_s is not None
+    # reset forgets the contact: still pressed against the post, it is a new onset
+    monitor.reset()
+    assert monitor.collisions == 0 and monitor.first_collision_time_s is None
+    mujoco.mj_step(world.model, data)
+    assert monitor.check(data, float(data.time)) and monitor.collisions == 1
+
+
+def test_true_pose_reads_the_free_joint():
+    world = build_world("ddmr_xl430")
+    data = mujoco.MjData(world.model)
+    set_start_pose(world, data, 1.5, -0.5, 2.0)
+    x, y, yaw = true_pose(data, world.handles)
+    assert (x, y) == (1.5, -0.5)
+    assert yaw == pytest.approx(2.0, abs=1e-12)
+

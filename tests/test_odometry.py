@@ -78,3 +78,26 @@ def test_counts_across_a_register_wrap():
 def test_unknown_heading_source_is_rejected():
     with pytest.raises(ValueError, match="heading_source"):
         Odometry(R, SEP, "compass")
+
+
+def test_update_returns_the_wheel_travel_and_the_heading_is_not_wrapped():
+    odom = Odometry(R, SEP, "gyro")
+    odom.reset(1.0, 2.0, 3.0, 10, -10)
+    assert odom.pose == (1.0, 2.0, 3.0)
+    dd = odom.update(30, -20, 1.0, 0.5)  # +20 and -10 counts; heading +0.5 rad from the gyro
+    assert dd == pytest.approx((20 * M_PER_COUNT, -10 * M_PER_COUNT))
+    assert odom.heading_rad == pytest.approx(3.5)  # beyond pi: not wrapped
+    ds = 0.5 * (20 - 10) * M_PER_COUNT
+    assert odom.x_m == pytest.approx(1.0 + ds * math.cos(3.25))
+    assert odom.y_m == pytest.approx(2.0 + ds * math.sin(3.25))
+    assert odom.heading_source == "gyro"
+
+
+def test_a_full_turn_by_the_gyro_returns_to_the_start():
+    odom = Odometry(R, SEP, "gyro")
+    ticks, dt = 400, 0.02
+    rate = 2 * math.pi / (ticks * dt)  # one turn
+    x, y, th = _drive(odom, 40, 40, ticks, rate, dt)
+    assert th == pytest.approx(2 * math.pi)
+    # equal steps along equally spaced headings over a whole turn: a closed polygon
+    assert math.hypot(x, y) < 1e-12

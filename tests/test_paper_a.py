@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 
 from apf_mj.actuators import RPM_TO_RADPS
+from apf_mj.controllers import DistanceVectorParams
 from apf_mj.runner import run_scenario
 from apf_mj.scenario import load_scenario
-from apf_mj.trace import MODE_CODES
 
 PERSON = "scenarios/paper_a_person.toml"
+ROUTE = "scenarios/paper_a_warehouse_route.toml"
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +31,7 @@ def person():
 
 
 def _driving(tr):
-    return tr["mode"] == MODE_CODES["drive"]
+    return np.array(tr.mode_names()) == "drive"
 
 
 def test_speed_is_v_max_outside_the_docking_radius_and_linear_inside(free_space):
@@ -72,13 +73,18 @@ def test_wheel_commands_follow_eq_7_within_the_servo_resolution(free_space):
     # and the real robot follows: true speed close to the command once under way
     t = tr["t_s"]
     speed = np.hypot(np.gradient(tr["x_m"], t), np.gradient(tr["y_m"], t))
-    steady = (t > 5) & (np.abs(w) < 0.05) & (tr["mode"] == MODE_CODES["drive"])
+    steady = (t > 5) & (np.abs(w) < 0.05) & _driving(tr)
     assert steady.sum() > 50
     assert np.median(np.abs(speed[steady] - v[steady])) < 0.02
 
 
 def test_free_space_run_reaches_the_goal(free_space):
     assert free_space.passed, free_space.summary["failure"]
+    assert isinstance(free_space.scenario.controller.params, DistanceVectorParams)
+    assert free_space.summary["controller"] == "distance_vector"
+    assert [e["event"] for e in free_space.summary["events"]] == ["goal reached"]
+    modes = free_space.trace.mode_names()
+    assert modes[-1] == "arrived" and "escape" not in modes  # paper A's law has no escape
 
 
 def test_the_person_walks_at_speed_mps(person):
@@ -117,3 +123,26 @@ def test_either_controller_runs_on_either_robot():
         assert r.summary["path_length_m"] > 0.1
         assert r.summary["mujoco_warnings"] == 0
     assert math.isfinite(r.summary["final_goal_error_m"])
+
+
+def test_waypoint_route_is_followed_in_order_without_stopping():
+    """Paper A's proposal: a long route as consecutive goal points; the testbed switches the
+    target once the estimate is within a waypoint's tolerance, the robot stops at the goal only."""
+    result = run_scenario(load_scenario(ROUTE))
+    assert result.passed, result.summary["failure"]
+    s = result.scenario
+    events = result.summary["events"]
+    n = len(s.waypoints)
+    assert [e["event"] for e in events] == [f"waypoint {i} reached" for i in range(n)] + [
+        "goal reached"]
+    tr = result.trace
+    t = tr["t_s"]
+    for (wx, wy, tol), e in zip(s.route, events[:n], strict=True):
+        row = int(np.argmin(np.abs(t - e["t_s"])))
+        assert np.hypot(tr["est_x_m"][row] - wx, tr["est_y_m"][row] - wy) < tol
+        assert np.hypot(tr["est_x_m"][row - 1] - wx, tr["est_y_m"][row - 1] - wy) >= tol
+        assert tr["v_cmd_mps"][row] > 0.0  # drives on
+    modes = np.array(tr.mode_names())
+    first_stop = int(np.argmax(modes == "arrived"))
+    assert t[first_stop] == pytest.approx(events[-1]["t_s"])
+    assert np.all(modes[:first_stop] == "drive")

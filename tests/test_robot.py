@@ -8,7 +8,7 @@ import mujoco
 import pytest
 
 from apf_mj import names
-from apf_mj.actuators import RPM_TO_RADPS
+from apf_mj.actuators import NO_LOAD_SPEED_RPM, RPM_TO_RADPS, servo_parameters
 from apf_mj.robot import footprint_radius_m, robot_handles
 
 
@@ -63,6 +63,48 @@ def test_servo_numerics_are_read_from_the_model():
     h = robot_handles(spec.compile())
     assert h.servo.limit_units == 100
     assert h.max_wheel_radps == pytest.approx(100 * 0.229 * RPM_TO_RADPS)
+
+
+def test_top_wheel_speed_is_the_no_load_speed_under_the_register_limit(empty_world):
+    h = empty_world.handles
+    p = servo_parameters(empty_world.model, h.left_actuator)
+    assert h.top_wheel_radps == pytest.approx(p.stall_torque_nm / p.back_emf_damping_nms)
+    assert h.top_wheel_radps == pytest.approx(NO_LOAD_SPEED_RPM * RPM_TO_RADPS, rel=1e-3)
+    assert h.top_wheel_radps < h.max_wheel_radps
+    assert h.top_wheel_radps == min(h.max_wheel_radps, p.no_load_speed_radps)
+
+
+def test_a_low_register_limit_is_the_top_wheel_speed():
+    spec = mujoco.MjSpec.from_file(str(names.robot_model_path("ddmr_xl430")))
+    limit = next(n for n in spec.numerics if n.name == names.SERVO_LIMIT_NUMERIC)
+    limit.data = [100.0]  # 22.9 rev/min, under the motor's 57
+    h = robot_handles(spec.compile())
+    assert h.top_wheel_radps == h.max_wheel_radps == pytest.approx(100 * 0.229 * RPM_TO_RADPS)
+
+
+def test_without_back_emf_the_register_limit_is_the_top_wheel_speed():
+    model = mujoco.MjModel.from_xml_path(str(names.robot_model_path("ddmr_xl430")))
+    model.dof_damping[:] = 0.0
+    h = robot_handles(model)
+    assert h.top_wheel_radps == h.max_wheel_radps
+
+
+def test_the_slower_wheel_sets_the_top_wheel_speed():
+    model = mujoco.MjModel.from_xml_path(str(names.robot_model_path("ddmr_xl430")))
+    h = robot_handles(model)
+    right_joint = model.jnt_dofadr[model.actuator_trnid[h.right_actuator, 0]]
+    model.dof_damping[right_joint] *= 2.0  # the right motor reaches half the speed
+    slow = robot_handles(model)
+    assert slow.top_wheel_radps == pytest.approx(h.top_wheel_radps / 2)
+
+
+def test_castor_wmr_limits():
+    from apf_mj.scene import build_world
+
+    h = build_world("castor_wmr").handles
+    assert h.top_wheel_radps <= h.max_wheel_radps
+    p = servo_parameters(build_world("castor_wmr").model, h.left_actuator)
+    assert h.top_wheel_radps == pytest.approx(min(h.max_wheel_radps, p.no_load_speed_radps))
 
 
 def test_a_missing_element_is_named():

@@ -1,17 +1,27 @@
-"""Scenario runs: the summary contract, ground-truth verdicts, world reuse, determinism."""
+"""Scenario runs: the summary contract, ground-truth verdicts, world reuse, determinism, and
+runs whose controller fails (``controller_error``) through run_scenario and run_command."""
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
+from helpers import ControllerFault, FaultyController, mcap_message_count
 
-from apf_mj.runner import SUMMARY_KEYS, run_scenario
+from apf_mj import registry
+from apf_mj.interface import Command
+from apf_mj.outputs.artefacts import ArtefactOptions
+from apf_mj.registry import register_controller
+from apf_mj.runner import SUMMARY_KEYS, make_controller, run_command, run_scenario
 from apf_mj.scenario import ScenarioError, load_scenario, parse_scenario
 from apf_mj.scene import WorldCache
-from apf_mj.sim import MODE_CODES
+from apf_mj.trace import MODE_CODES
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 MINIMAL = """
 name = "minimal"
@@ -183,3 +193,153 @@ def test_the_symmetric_traps_are_escaped_without_any_noise(env):
     assert "escape engaged" in events
     assert result.passed, result.summary["failure"]
     assert result.summary["min_clearance_m"] >= 0.02
+
+
+# --- controllers given from Python, and controllers that fail ---
+
+
+class Late(FaultyController):
+    """Registered controller (no parameters): raises at its 50th step."""
+
+    def __init__(self) -> None:
+        super().__init__("raise", at=50)
+
+
+class Garbage(FaultyController):
+    """Registered controller: returns None at its 50th step."""
+
+    def __init__(self) -> None:
+        super().__init__("none", at=50)
+
+
+class Unbuildable:
+    """Registered controller whose constructor raises."""
+
+    def __init__(self) -> None:
+        raise ControllerFault("cannot be built")
+
+    def step(self, obs):  # pragma: no cover - never built
+        return Command(v_mps=0.0, omega_radps=0.0)
+
+
+class ResetRaises(FaultyController):
+    """Registered controller whose reset raises."""
+
+    def __init__(self) -> None:
+        super().__init__("reset")
+
+
+KINDS = {"test_runner_late": Late, "test_runner_garbage": Garbage,
+         "test_runner_unbuildable": Unbuildable, "test_runner_reset_raises": ResetRaises}
+
+
+@pytest.fixture(autouse=True)
+def _registered(monkeypatch):
+    """KINDS registered, in a registry of this test's own (nothing leaks to other tests)."""
+    monkeypatch.setattr(registry, "REGISTRY", registry.ControllerRegistry())
+    for name, cls in KINDS.items():
+        register_controller(name, cls, replace=True)
+
+
+@pytest.fixture()
+def minimal_file(tmp_path) -> Path:
+    path = tmp_path / "minimal.toml"
+    path.write_text(MINIMAL.replace("40.0", "2.0"))
+    return path
+
+
+def test_a_controller_object_replaces_the_scenarios():
+    s = parse_scenario(MINIMAL, "minimal.toml", ["duration_s=3"])
+
+    class Ahead:
+        def step(self, obs):
+            return Command(v_mps=0.1, omega_radps=0.0, events=("go",) if obs.t_s == 0 else ())
+
+    result = run_scenario(s, controller=Ahead())
+    assert result.summary["controller"].endswith(":" + Ahead.__qualname__)
+    assert result.summary["events"] == [{"t_s": 0.0, "event": "go"}]
+    assert result.summary["failure"]["code"] == "timeout"
+    assert result.summary["final_true_pose"][0] > 0.2
+
+    def law(obs):
+        return Command(v_mps=0.0, omega_radps=0.0)
+
+    still = run_scenario(s, controller=law)
+    assert still.summary["controller"] == f"{__name__}:{law.__qualname__}"
+    assert still.summary["final_goal_error_m"] == pytest.approx(math.hypot(1.0, 0.5), abs=1e-3)
+
+
+def test_make_controller_builds_the_scenarios_kind():
+    s = load_scenario(SCENARIOS / "paper_b_env4.toml")
+    a, b = make_controller(s), make_controller(s)
+    assert a is not b and type(a).__name__ == "ApfForceController"
+    assert a.params == s.controller.params
+
+
+@pytest.mark.parametrize("fault", ["raise", "none", "nan_v", "string", "neither", "both",
+                                   "events_str", "mode_int"])
+def test_a_faulty_controller_fails_the_run_with_controller_error(fault):
+    s = parse_scenario(MINIMAL, "minimal.toml", ["duration_s=2"])
+    result = run_scenario(s, controller=FaultyController(fault, at=50))
+    summary = result.summary
+    assert summary["failure"]["code"] == "controller_error"
+    assert "tick 49" in summary["failure"]["text"]
+    if fault == "raise":
+        assert "ControllerFault: deliberate fault" in summary["failure"]["text"]
+    assert not result.passed and summary["reached"] is False and summary["passed"] is False
+    assert len(result.trace) == 49
+    assert summary["sim_time_s"] == pytest.approx(0.98)
+    assert summary["final_true_pose"][0] > 0.03  # it did creep ahead until then
+    json.dumps(summary)  # JSON-ready
+
+
+@pytest.mark.parametrize(("kind", "tick", "needle"), [
+    ("test_runner_unbuildable", 0, "ControllerFault: cannot be built"),
+    ("test_runner_reset_raises", 0, "reset refused"),
+    ("test_runner_late", 49, "ControllerFault: deliberate fault"),
+    ("test_runner_garbage", 49, "NoneType"),
+])
+def test_a_registered_controller_that_fails_fails_its_run(minimal_file, kind, tick, needle):
+    s = load_scenario(minimal_file, [f"controller.kind={kind}"])
+    assert s.controller.kind == kind
+    result = run_scenario(s)  # never raises, the constructor's error included
+    failure = result.summary["failure"]
+    assert failure["code"] == "controller_error"
+    assert f"tick {tick} " in failure["text"] and needle in failure["text"]
+    assert len(result.trace) == tick
+    assert result.summary["controller"] == kind
+
+
+@pytest.mark.parametrize(("kind", "rows"), [("test_runner_late", 49),
+                                            ("test_runner_unbuildable", 0),
+                                            ("test_runner_reset_raises", 0)])
+def test_run_command_writes_the_outputs_of_a_failed_run_and_exits_1(minimal_file, tmp_path,
+                                                                   kind, rows):
+    out = tmp_path / "out"
+    lines: list[str] = []
+    code = run_command(str(minimal_file), str(out), None, [f"controller.kind={kind}"],
+                       ArtefactOptions(plots=rows == 0), echo=lines.append)
+    assert code == 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["failure"]["code"] == "controller_error"
+    assert f"tick {rows} " in summary["failure"]["text"]
+    assert summary["passed"] is False
+    assert mcap_message_count(out / "run.mcap") > 0
+    assert (out / "model.xml").is_file()
+    if rows == 0:
+        assert (out / "plots.png").is_file()
+    assert len(lines) == 1 and lines[0].startswith("FAIL") and "controller_error" in lines[0]
+
+
+def test_run_command_with_a_controller_name_replaces_the_files(tmp_path):
+    out = tmp_path / "out"
+    notes: list[str] = []
+    code = run_command(str(SCENARIOS / "paper_b_env4.toml"), str(out), None, ["duration_s=2"],
+                       ArtefactOptions(plots=False), warn=notes.append,
+                       controller="test_runner_late")
+    assert code == 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["failure"]["code"] == "controller_error" and summary["controller"] == \
+        "test_runner_late"
+    assert mcap_message_count(out / "run.mcap") > 0
+    assert len(notes) == 1 and "dropped" in notes[0]

@@ -64,18 +64,33 @@ def test_gyro_without_noise_reports_truth_plus_bias_and_is_seed_deterministic():
     assert ra != [c.read(0.0) for _ in range(5000)]
 
 
-def test_noise_ahead_is_the_noise_reads_would_add() -> None:
-    """Gyro.noise_ahead draws as read does, across block boundaries and after reads."""
-    import numpy as np
 
-    from apf_mj.sensors import Gyro
+@pytest.mark.parametrize("bits", [8, 12, 32, 62])
+def test_the_register_is_signed_and_wraps_at_its_width(bits):
+    half = 1 << (bits - 1)
+    assert wrap_counts(half - 1, bits) == half - 1
+    assert wrap_counts(half, bits) == -half
+    assert wrap_counts(-half, bits) == -half
+    assert wrap_counts(-half - 1, bits) == half - 1
+    turns = 3 if bits <= 32 else 1  # the register's arithmetic is 64-bit
+    assert wrap_counts(turns * (2 * half) + 5, bits) == 5
+    assert wrap_counts(-turns * (2 * half) - 5, bits) == -5
 
-    n = Gyro._BLOCK + 10
-    reading = Gyro(0.01, 0.0, np.random.default_rng(4))
-    ahead = Gyro(0.01, 0.0, np.random.default_rng(4))
-    first = [reading.read(0.0) for _ in range(3)]
-    assert [ahead.read(0.0) for _ in range(3)] == first
-    expected = [reading.read(0.0) for _ in range(n)]
-    np.testing.assert_array_equal(ahead.noise_ahead(n), expected)
-    assert reading.read(0.0) == ahead.read(0.0)  # both go on alike
-    np.testing.assert_array_equal(Gyro(0.0, 0.1, np.random.default_rng(0)).noise_ahead(5), 0.0)
+
+def test_counts_are_the_floor_of_the_angle_plus_the_offset():
+    unit = 2 * math.pi / 4096
+    assert encoder_counts(-0.5 * unit, 32) == -1  # the last edge passed, below zero too
+    assert encoder_counts(0.5 * unit, 32) == 0
+    assert encoder_counts(0.5 * unit, 32, offset_counts=100) == 100
+    assert encoder_counts(10.5 * unit, 12, offset_counts=2045) == wrap_counts(2055, 12) == -2041
+
+
+def test_gyro_readings_go_on_across_the_noise_blocks():
+    """Many readings (several of the gyro's internal blocks) stay white with the right std."""
+    std = 0.005
+    gyro = Gyro(std, 0.0, np.random.Generator(np.random.PCG64(11)))
+    readings = np.array([gyro.read(-0.2) for _ in range(3 * 4096 + 17)]) + 0.2
+    assert len(set(readings.tolist())) == len(readings)  # no block is repeated
+    for part in np.array_split(readings, 3):
+        assert part.std() == pytest.approx(std, rel=0.05)
+        assert abs(part.mean()) < 5 * std / math.sqrt(len(part))

@@ -15,13 +15,16 @@ from dataclasses import dataclass
 import cython
 from cython.cimports.libc.math import atan2, cos, hypot, remainder
 
-from apf_mj.fields import KHATIB, check_distance
+from apf_mj.controllers.stop import EVENT_GOAL_REACHED
+from apf_mj.fields import KHATIB, check_distance, check_positive
 from apf_mj.interface import Command, Controller, Observation, Task
 from apf_mj.keys import key
 
 if cython.compiled:  # a C call into the compiled fields module
+    from cython.cimports.apf_mj.controllers.stop import GoalStop
     from cython.cimports.apf_mj.fields import ObstacleArrays, obstacle_sum
 else:
+    from apf_mj.controllers.stop import GoalStop
     from apf_mj.fields import ObstacleArrays, obstacle_sum
 
 __all__ = ["ApfForceParams", "ApfForceController", "STALL_EXPECTED_FRACTION", "MIN_FORCE",
@@ -37,10 +40,8 @@ MIN_FORCE: float = 1e-12
 EVENT_STALL_DETECTED = "stall detected"
 EVENT_ESCAPE_ENGAGED = "escape engaged"
 EVENT_ESCAPE_ENDED = "escape ended"
-EVENT_GOAL_REACHED = "goal reached"
 _STALL_EVENTS = (EVENT_STALL_DETECTED, EVENT_ESCAPE_ENGAGED)
 _ENDED_EVENTS = (EVENT_ESCAPE_ENDED,)
-_GOAL_EVENTS = (EVENT_GOAL_REACHED,)
 _TAU = 2.0 * math.pi
 
 
@@ -79,13 +80,6 @@ class ApfForceParams:
     escape_timeout_s: float = key(20.0, "Longest a local-minimum escape may last.", gt=0)
 
 
-def _positive(name: str, value: float) -> float:
-    value = float(value)
-    if not (value > 0.0 and value < math.inf):
-        raise ValueError(f"{name}: expected a finite value > 0, got {value!r}")
-    return value
-
-
 class ApfForceController(Controller):
     """Paper B's artificial-potential-field controller with vortex escape (``apf_force``)."""
 
@@ -94,47 +88,45 @@ class ApfForceController(Controller):
     def __init__(self, params: ApfForceParams | None = None) -> None:
         super().__init__(params)
         p = self.params
-        self._k_att = _positive("k_att", p.k_att)
-        self._k_rep = _positive("k_rep", p.k_rep)
+        self._k_att = check_positive("k_att", p.k_att)
+        self._k_rep = check_positive("k_rep", p.k_rep)
         self._safe = check_distance("safe_distance_m", p.safe_distance_m)
-        self._max_speed = _positive("max_speed_mps", p.max_speed_mps)
-        self._speed_gain = _positive("speed_gain_mps", p.speed_gain_mps)
-        self._heading_gain = _positive("heading_gain_per_s", p.heading_gain_per_s)
-        self._max_yaw = _positive("max_yaw_rate_radps", p.max_yaw_rate_radps)
-        self._stall_window = _positive("stall_window_s", p.stall_window_s)
-        self._stall_progress = _positive("stall_progress_m", p.stall_progress_m)
-        self._escape_progress = _positive("escape_progress_m", p.escape_progress_m)
-        self._escape_timeout = _positive("escape_timeout_s", p.escape_timeout_s)
-        self._stop_fraction = _positive("stop_fraction", p.stop_fraction)
+        self._max_speed = check_positive("max_speed_mps", p.max_speed_mps)
+        self._speed_gain = check_positive("speed_gain_mps", p.speed_gain_mps)
+        self._heading_gain = check_positive("heading_gain_per_s", p.heading_gain_per_s)
+        self._max_yaw = check_positive("max_yaw_rate_radps", p.max_yaw_rate_radps)
+        self._stall_window = check_positive("stall_window_s", p.stall_window_s)
+        self._stall_progress = check_positive("stall_progress_m", p.stall_progress_m)
+        self._escape_progress = check_positive("escape_progress_m", p.escape_progress_m)
+        self._escape_timeout = check_positive("escape_timeout_s", p.escape_timeout_s)
+        self._stop = GoalStop(p.stop_fraction)
         self._map = ObstacleArrays()
-        self.reset_state(0.02, 0.0)
-        self._target_index = -1
+        self._ctrl_dt = 0.02
+        self.reset_state()
 
     def reset(self, task: Task) -> None:
         """Start a run: the map, the control period and the goal's stop radius."""
         super().reset(task)
         self._map = ObstacleArrays(task.obstacles)
-        self._stop_radius = self._stop_fraction * task.goal.tolerance_m
-        self.reset_state(task.ctrl_dt_s, self._stop_radius)
+        self._stop.reset(task)
+        self._ctrl_dt = task.ctrl_dt_s
+        self.reset_state()
 
-    def reset_state(self, ctrl_dt_s: float, stop_radius_m: float) -> None:
-        """Forget the stall history, any escape and the arrival (a new run or target)."""
-        window_ticks = max(1, math.ceil(self._stall_window / ctrl_dt_s - 1e-9))
-        self._ctrl_dt = ctrl_dt_s
-        self._stall_speed_to_progress = STALL_EXPECTED_FRACTION * window_ticks * ctrl_dt_s
+    def reset_state(self) -> None:
+        """Forget the stall history and any escape (a new run or target)."""
+        window_ticks = max(1, math.ceil(self._stall_window / self._ctrl_dt - 1e-9))
+        self._stall_speed_to_progress = STALL_EXPECTED_FRACTION * window_ticks * self._ctrl_dt
         self._history = [0.0] * (window_ticks + 1)  # ring buffer of goal distances
         self._head = 0
         self._count = 0
         self._mode = "drive"
         self._escape_t0 = 0.0
         self._escape_dg0 = 0.0
-        self._active_stop = stop_radius_m
-        self._target_index = -1
 
     @property
     def mode(self) -> str:
         """``"drive"``, ``"escape"`` or ``"arrived"``."""
-        return self._mode
+        return "arrived" if self._stop.arrived else self._mode
 
     @cython.locals(x=cython.double, y=cython.double, heading=cython.double, gx=cython.double,
                    gy=cython.double, dgx=cython.double, dgy=cython.double, dg=cython.double,
@@ -146,10 +138,9 @@ class ApfForceController(Controller):
     def step(self, obs: Observation) -> Command:
         """One control tick from the estimated pose."""
         target = obs.target
-        if target.index != self._target_index:
-            # a new target (the next waypoint): a fresh stall history; stop only at the goal
-            self.reset_state(self._ctrl_dt, self._stop_radius if target.is_goal else -1.0)
-            self._target_index = target.index
+        stop: GoalStop = self._stop
+        if stop.new_target(target):  # the next waypoint: a fresh stall history
+            self.reset_state()
         self._map.follow(obs.obstacles)
         pose = obs.pose_est
         x = pose.x_m
@@ -164,14 +155,9 @@ class ApfForceController(Controller):
         k_att = self._k_att
         mode = self._mode
         events = ()
-        if mode == "arrived" or dg < self._active_stop:
-            if mode != "arrived":
-                self._mode = "arrived"
-                events = _GOAL_EVENTS
+        if stop.arrives(dg):
             fx, fy = self._field(x, y, gx, gy, False)
-            return Command(v_mps=0.0, omega_radps=0.0, mode="arrived",
-                           force_xy=(k_att * dgx + fx, k_att * dgy + fy), events=events,
-                           done=True)
+            return stop.command((k_att * dgx + fx, k_att * dgy + fy))
         if mode == "drive":
             history = self._history
             n = len(history)

@@ -8,26 +8,24 @@ the law is evaluated are in ``docs/laws.md``. Compiled by Cython where the exten
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import cython
 from cython.cimports.libc.math import atan2, cos, hypot, sin
 
-from apf_mj.controllers.apf_force import EVENT_GOAL_REACHED, MIN_FORCE
-from apf_mj.fields import FIRAS, check_distance, check_gain
+from apf_mj.controllers.apf_force import MIN_FORCE
+from apf_mj.fields import FIRAS, check_distance, check_gain, check_positive
 from apf_mj.interface import Command, Controller, Observation, Task
 from apf_mj.keys import key
 
 if cython.compiled:  # a C call into the compiled fields module
+    from cython.cimports.apf_mj.controllers.stop import GoalStop
     from cython.cimports.apf_mj.fields import ObstacleArrays, obstacle_sum
 else:
+    from apf_mj.controllers.stop import GoalStop
     from apf_mj.fields import ObstacleArrays, obstacle_sum
 
 __all__ = ["DistanceVectorParams", "DistanceVectorController"]
-
-_GOAL_EVENTS = (EVENT_GOAL_REACHED,)
-
 
 @dataclass(frozen=True)
 class DistanceVectorParams:
@@ -88,13 +86,6 @@ class DistanceVectorParams:
     )
 
 
-def _positive(name: str, value: float) -> float:
-    value = float(value)
-    if not (value > 0.0 and value < math.inf):
-        raise ValueError(f"{name}: expected a finite value > 0, got {value!r}")
-    return value
-
-
 class DistanceVectorController(Controller):
     """Paper A's distance-vector controller (``distance_vector``)."""
 
@@ -103,18 +94,14 @@ class DistanceVectorController(Controller):
     def __init__(self, params: DistanceVectorParams | None = None) -> None:
         super().__init__(params)
         p = self.params
-        self._v_max = _positive("v_max_mps", p.v_max_mps)
-        self._omega_max = _positive("omega_max_radps", p.omega_max_radps)
-        self._k_r = _positive("docking_radius_m", p.docking_radius_m)
+        self._v_max = check_positive("v_max_mps", p.v_max_mps)
+        self._omega_max = check_positive("omega_max_radps", p.omega_max_radps)
+        self._k_r = check_positive("docking_radius_m", p.docking_radius_m)
         self._eta = check_gain("eta", p.eta)
         self._rho0 = check_distance("influence_m", p.influence_m)
-        self._stop_fraction = _positive("stop_fraction", p.stop_fraction)
+        self._stop = GoalStop(p.stop_fraction)
         self._d = 0.0 if p.control_point_offset_m is None else float(p.control_point_offset_m)
         self._map = ObstacleArrays()
-        self._stop_radius = 0.0
-        self._mode = "drive"
-        self._target_index = -1
-        self._active_stop = 0.0
 
     def reset(self, task: Task) -> None:
         """Start a run: the map, the stop radius and P's offset (the robot's ``control_point``
@@ -122,16 +109,14 @@ class DistanceVectorController(Controller):
         super().reset(task)
         p = self.params
         self._map = ObstacleArrays(task.obstacles)
-        self._stop_radius = self._stop_fraction * task.goal.tolerance_m
+        self._stop.reset(task)
         self._d = (task.robot.control_point_offset_m if p.control_point_offset_m is None
                    else float(p.control_point_offset_m))
-        self._mode = "drive"
-        self._target_index = -1
 
     @property
     def mode(self) -> str:
         """``"drive"`` or ``"arrived"``."""
-        return self._mode
+        return "arrived" if self._stop.arrived else "drive"
 
     @property
     def control_point_offset_m(self) -> float:
@@ -145,10 +130,8 @@ class DistanceVectorController(Controller):
     def step(self, obs: Observation) -> Command:
         """One control tick from the estimated pose; ``force_xy`` is ``d_res`` (metres)."""
         target = obs.target
-        if target.index != self._target_index:
-            self._target_index = target.index
-            self._mode = "drive"
-            self._active_stop = self._stop_radius if target.is_goal else -1.0
+        stop: GoalStop = self._stop
+        stop.new_target(target)
         self._map.follow(obs.obstacles)
         pose = obs.pose_est
         x = pose.x_m
@@ -165,13 +148,8 @@ class DistanceVectorController(Controller):
                                      target.x_m, target.y_m, True, False)
         resx += dgx
         resy += dgy
-        if self._mode == "arrived" or dg < self._active_stop:
-            events = ()
-            if self._mode != "arrived":
-                self._mode = "arrived"
-                events = _GOAL_EVENTS
-            return Command(v_mps=0.0, omega_radps=0.0, mode="arrived", force_xy=(resx, resy),
-                           events=events, done=True)
+        if stop.arrives(dg):
+            return stop.command((resx, resy))
         res = hypot(resx, resy)
         v = self._v_max if res > self._k_r else self._v_max * res / self._k_r
         omega = self._omega_max * sin(atan2(resy, resx) - heading) if res > MIN_FORCE else 0.0

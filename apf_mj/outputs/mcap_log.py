@@ -43,7 +43,6 @@ import json
 import math
 import os
 from collections.abc import Sequence
-from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
@@ -58,7 +57,7 @@ from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap_protobuf.schema import build_file_descriptor_set
 
-from apf_mj.io import json_ready, temporary_file
+from apf_mj.io import atomic_file, json_ready
 from apf_mj.outputs.record import RunRecord
 from apf_mj.trace import TRACE_COLUMNS
 
@@ -152,18 +151,8 @@ def write_mcap(
     """
     if not path_rate_hz > 0:
         raise ValueError(f"path_rate_hz must be > 0, got {path_rate_hz!r}")
-    target = Path(path)
-    fd, tmp = temporary_file(target)
-    try:
-        with os.fdopen(fd, "wb") as stream:
-            counts = _write(stream, record, path_rate_hz, path_step_m)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return counts
+    with atomic_file(path) as stream:
+        return _write(stream, record, path_rate_hz, path_step_m)
 
 
 # --------------------------------------------------------------------------------------------

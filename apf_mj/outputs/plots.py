@@ -33,9 +33,8 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch
 from matplotlib.ticker import MaxNLocator, ScalarFormatter
 
-from apf_mj.io import temporary_file
+from apf_mj.io import atomic_file
 from apf_mj.outputs.record import RunRecord
-from apf_mj.trace import MODE_CODES
 
 __all__ = ["write_plots"]
 
@@ -57,6 +56,10 @@ _C_CMD = "black"
 _C_LEFT = "tab:green"
 _C_RIGHT = "tab:purple"
 _C_ESCAPE = "tab:red"
+#: Colours of a controller's own modes in the figure, in order of their codes.
+_MODE_COLOURS = ("tab:purple", "tab:olive", "tab:cyan", "tab:pink")
+#: Modes the figure leaves unmarked.
+_PLAIN_MODES = ("drive", "arrived", "open_loop")
 _C_OBSTACLE = "dimgray"
 _C_SAFE = "tab:red"
 _C_GOAL = "goldenrod"
@@ -111,7 +114,8 @@ def _draw(fig: Figure, record: RunRecord) -> None:
         # put the truth on the estimate's branch (a start heading of 3*pi/2 is -pi/2 as a yaw)
         heading = heading + 2.0 * np.pi * np.round((est_heading[0] - heading[0]) / (2.0 * np.pi))
     v_true, omega_true = _true_speeds(t, x, y, heading)
-    spans = _escape_spans(t, tr["mode"], _escape_code(tr))
+    marked = _marked_modes(tr)
+    spans = [(colour, _mode_spans(t, tr["mode"], code)) for code, _, colour in marked]
 
     fig.suptitle(_title(record), fontsize=11.5, y=0.994, va="top", linespacing=1.3)
     # one legend for the line styles every time panel shares (true, estimate, commanded)
@@ -120,8 +124,8 @@ def _draw(fig: Figure, record: RunRecord) -> None:
         Line2D([], [], color=_C_EST, lw=1.5, ls="--", label="odometry estimate"),
         Line2D([], [], color=_C_CMD, lw=1.0, ls="--", label="commanded"),
     ]
-    if spans:
-        shared.append(Patch(color=_C_ESCAPE, alpha=0.15, label="escape mode (shaded)"))
+    for _, name, colour in marked:
+        shared.append(Patch(color=colour, alpha=0.15, label=f"{name} mode (shaded)"))
     fig.legend(
         handles=shared,
         loc="upper center",
@@ -315,16 +319,16 @@ def _draw_trajectory(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
         label="odometry estimate",
         zorder=4,
     )
-    escape = tr["mode"][idx] == _escape_code(tr)
-    if escape.any():
+    for code, name, colour in _marked_modes(tr):
+        on = tr["mode"][idx] == code
         ax.plot(
-            np.where(escape, x[idx], np.nan),
-            np.where(escape, y[idx], np.nan),
-            color=_C_ESCAPE,
+            np.where(on, x[idx], np.nan),
+            np.where(on, y[idx], np.nan),
+            color=colour,
             lw=5.0,
             alpha=0.35,
             solid_capstyle="butt",
-            label="escape mode",
+            label=f"{name} mode",
             zorder=3,
         )
 
@@ -608,17 +612,23 @@ def _true_speeds(
     return v, np.gradient(heading, t)
 
 
-def _escape_code(trace) -> int:
-    """The code of the ``escape`` mode in ``trace`` (-1 if it has none)."""
-    return trace.modes.index("escape") if "escape" in trace.modes else -1
+def _marked_modes(trace) -> list[tuple[int, str, str]]:
+    """``(code, name, colour)`` of the modes the figure marks: every mode in the trace but the
+    ordinary ones (``drive``, ``arrived``, ``open_loop``): paper B's escape, a controller's own."""
+    present = set(np.unique(trace["mode"]).astype(int).tolist()) if len(trace) else set()
+    marked = []
+    for code, name in enumerate(trace.modes):
+        if code in present and name not in _PLAIN_MODES:
+            colour = _C_ESCAPE if name == "escape" else _MODE_COLOURS[len(marked) % 4]
+            marked.append((code, name, colour))
+    return marked
 
 
-def _escape_spans(t: np.ndarray, mode: np.ndarray,
-                  escape_code: int = MODE_CODES["escape"]) -> list[tuple[float, float]]:
-    """Time intervals during which the controller was in escape mode."""
+def _mode_spans(t: np.ndarray, mode: np.ndarray, code: int) -> list[tuple[float, float]]:
+    """Time intervals during which the controller was in the mode ``code``."""
     if not len(t):
         return []
-    on = (mode == escape_code).astype(np.int8)
+    on = (mode == code).astype(np.int8)
     edges = np.diff(np.concatenate([[0], on, [0]]))
     starts = np.flatnonzero(edges == 1)
     ends = np.flatnonzero(edges == -1)  # first row after the span
@@ -626,10 +636,11 @@ def _escape_spans(t: np.ndarray, mode: np.ndarray,
     return [(float(t[s]), float(t[min(e, last)])) for s, e in zip(starts, ends, strict=True)]
 
 
-def _shade(ax: Axes, spans: Sequence[tuple[float, float]]) -> None:
-    """Shade the escape-mode time spans behind the lines of ``ax``."""
-    for t0, t1 in spans:
-        ax.axvspan(t0, t1, color=_C_ESCAPE, alpha=0.15, lw=0, zorder=0)
+def _shade(ax: Axes, spans: Sequence[tuple[str, Sequence[tuple[float, float]]]]) -> None:
+    """Shade the marked modes' time spans behind the lines of ``ax``."""
+    for colour, intervals in spans:
+        for t0, t1 in intervals:
+            ax.axvspan(t0, t1, color=colour, alpha=0.15, lw=0, zorder=0)
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
@@ -718,15 +729,6 @@ def _title(record: RunRecord) -> str:
 
 def _save_atomic(fig: Figure, target: Path, dpi: int) -> None:
     """Write ``fig`` as PNG to a temporary file beside ``target``, then rename it over it."""
-    fd, tmp = temporary_file(target)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            # light compression: about half the encoding time of the default, a slightly
-            # larger file
-            fig.savefig(handle, format="png", dpi=dpi, pil_kwargs={"compress_level": 3})
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_file(target) as handle:
+        # light compression: about half the encoding time of the default, a slightly larger file
+        fig.savefig(handle, format="png", dpi=dpi, pil_kwargs={"compress_level": 3})
