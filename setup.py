@@ -5,6 +5,7 @@ extension modules, which Python imports in their place. The compilation is optio
 C compiler or Cython the package installs and runs the same files interpreted, only slower.
 """
 
+import os
 import sys
 
 from setuptools import Extension, setup
@@ -41,4 +42,5 @@ def _extensions() -> list:
     return built
 
 
-setup(ext_modules=_extensions())
+# the extensions compile in parallel, one per core
+setup(ext_modules=_extensions(), options={"build_ext": {"parallel": os.cpu_count() or 1}})

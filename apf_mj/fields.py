@@ -95,6 +95,9 @@ class ObstacleArrays:
                        [float(r) for r in radii])
 
     def _fill(self, xs: list, ys: list, rs: list) -> None:
+        for v in (*xs, *ys, *rs):
+            if not (v - v == 0.0):  # NaN or infinite
+                raise ValueError(f"obstacles: centres and radii must be finite, got {v!r}")
         self.xs = array("d", xs)
         self.ys = array("d", ys)
         self.rs = array("d", rs)
@@ -204,7 +207,11 @@ def obstacle_sum(
 
 def _arrays(obstacles, radii) -> ObstacleArrays:
     """Centres ``(N, 2)`` and radii ``(N,)`` (None: points) as :class:`ObstacleArrays`."""
-    pts = [(float(p[0]), float(p[1])) for p in obstacles]
+    pts = []
+    for p in obstacles:
+        if len(p) != 2:
+            raise ValueError(f"obstacles: expected centres (x_m, y_m), got {p!r}")
+        pts.append((float(p[0]), float(p[1])))
     rs = [0.0] * len(pts) if radii is None else [float(r) for r in radii]
     if len(rs) != len(pts):
         raise ValueError(f"radii: expected {len(pts)} values to match the obstacles, got {len(rs)}")
@@ -261,6 +268,8 @@ def vortex_force(x: float, y: float, obstacles, radii, k_rep: float, safe_distan
 def firas_potential(rho: float, eta: float, rho0: float) -> float:
     """Khatib's FIRAS function ``1/2 eta (1/rho - 1/rho_0)^2`` for ``rho <= rho_0``, else 0
     (paper A, Eq. 10); ``rho`` clamped to :data:`MIN_DISTANCE_M`."""
+    if not rho <= rho0:  # beyond the influence, or NaN
+        return 0.0
     # one obstacle of radius -rho seen from its centre: its surface distance is rho
     return obstacle_sum(0.0, 0.0, ObstacleArrays([(0.0, 0.0)], [-float(rho)]), FIRAS,
                         float(eta), float(rho0), 0.0, 0.0, False, False)[2]

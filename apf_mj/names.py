@@ -1,12 +1,13 @@
 """Names of MJCF elements and files used from Python, kept in one place.
 
 Every element of the robot models that Python code looks up is named here, so a renamed element
-breaks in one obvious spot. Robot models live in ``models/<robot>.xml``; every robot uses the same
-element names so that the simulator, sensors and metrics work for any of them.
+breaks in one obvious spot. Robot models live in ``apf_mj/models/<robot>.xml``; every robot uses
+the same element names so that the simulator, sensors and metrics work for any of them.
 """
 
 from __future__ import annotations
 
+from importlib import resources
 from pathlib import Path
 
 __all__ = [
@@ -34,9 +35,10 @@ __all__ = [
 ]
 
 #: Folder holding the robot MJCF files and the scene.
-MODELS_DIR: Path = Path(__file__).resolve().parent.parent / "models"
+MODELS_DIR: Path = Path(str(resources.files("apf_mj").joinpath("models")))
+"""The robot models, package data of apf_mj (``apf_mj/models``), found through the package."""
 
-#: Robots that scenarios may name; each is ``models/<name>.xml``.
+#: Robots that scenarios may name; each is ``apf_mj/models/<name>.xml``.
 ROBOT_NAMES: tuple[str, ...] = ("ddmr_xl430", "castor_wmr")
 
 #: The scene (floor and light) that includes a robot, for ``python -m mujoco.viewer``.

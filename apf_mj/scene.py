@@ -32,7 +32,7 @@ __all__ = [
     "obstacle_effective_radius_m",
 ]
 
-# Arena appearance (matches models/scene.xml, which is the same arena around the robot alone).
+# Arena appearance (as in apf_mj/models/scene.xml, the same arena around the robot alone).
 _FLOOR_RGB1 = (0.55, 0.45, 0.4)
 _FLOOR_RGB2 = (0.5, 0.4, 0.35)
 
@@ -152,7 +152,7 @@ def build_world(
 
 
 def _add_arena(root: mjcf.RootElement) -> None:
-    """Floor, lights, sky and a headlight, as in models/scene.xml."""
+    """Floor, lights, sky and a headlight, as in apf_mj/models/scene.xml."""
     root.visual.headlight.diffuse = [0.6, 0.6, 0.6]
     root.visual.headlight.ambient = [0.3, 0.3, 0.3]
     root.visual.headlight.specular = [0.0, 0.0, 0.0]

@@ -561,7 +561,10 @@ def test_firas_potential_is_continuous_at_rho0_and_decreasing() -> None:
 def test_firas_potential_never_nan_or_inf(rho: float) -> None:
     u = firas_potential(rho, ETA, RHO0)
     assert math.isfinite(u)
-    assert u == pytest.approx(_firas(MIN_DISTANCE_M), rel=1e-12)
+    if math.isnan(rho):
+        assert u == 0.0  # no distance: no influence
+    else:
+        assert u == pytest.approx(_firas(MIN_DISTANCE_M), rel=1e-12)
 
 
 def test_repulsive_distance_vector_points_away_with_magnitude_u_o() -> None:

@@ -1,6 +1,7 @@
 """Fuzzed scenario input: every malformed or extreme file either loads or fails with one clear
 message naming the key; through the CLI, exit status 2 writes nothing and never shows a
-traceback."""
+traceback. Fuzzed controllers: whatever a controller raises or returns, at whatever tick, the
+run ends with a summary (``controller_error`` for a fault within the run), never an exception."""
 
 from __future__ import annotations
 
@@ -8,11 +9,15 @@ import math
 import string
 
 import pytest
+from helpers import FAULTS, faulty_output
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from apf_mj.cli import main
-from apf_mj.scenario import ScenarioError, load_scenario
+from apf_mj.interface import Command
+from apf_mj.runner import run_scenario
+from apf_mj.scenario import ScenarioError, load_scenario, parse_scenario
+from apf_mj.scene import WorldCache
 from apf_mj.sweep.grid import toml_text
 
 BASE: dict = {
@@ -183,3 +188,117 @@ def test_not_a_scenario_file(tmp_path, capsys, make):
     err = capsys.readouterr().err
     assert str(path) in err and err.strip().count("\n") == 0
     assert not (tmp_path / "o").exists()
+
+
+# --- faulty controllers ---
+
+#: 0.5 s at 20 ms: ticks 0 to 25.
+FUZZ_RUN = """
+name = "fuzz-controller"
+robot = "ddmr_xl430"
+duration_s = 0.5
+[goal]
+x_m = 1.0
+y_m = 0.0
+[[obstacles]]
+x_m = 0.6
+y_m = 0.4
+radius_m = 0.05
+"""
+LAST_TICK = 25
+_CACHE = WorldCache()
+
+any_float = st.floats(allow_nan=False, allow_infinity=False)
+non_finite = st.sampled_from([math.nan, math.inf, -math.inf])
+exceptions = st.sampled_from([ValueError, RuntimeError, ZeroDivisionError, KeyError, TypeError,
+                              AssertionError, NotImplementedError, OverflowError, IndexError,
+                              ArithmeticError, LookupError, StopIteration])
+
+
+@st.composite
+def good_commands(draw) -> Command:
+    """A valid command: finite numbers of any size, any mode text, events, a force or none."""
+    extra = {
+        "mode": draw(st.sampled_from(["drive", "escape"]) | st.text(max_size=8)),
+        "events": tuple(draw(st.lists(st.text(max_size=6), max_size=2))),
+        "force_xy": draw(st.none() | st.tuples(any_float, any_float)),
+    }
+    if draw(st.booleans()):
+        return Command(v_mps=draw(any_float), omega_radps=draw(any_float), **extra)
+    return Command(left_radps=draw(any_float), right_radps=draw(any_float), **extra)
+
+
+@st.composite
+def faults(draw):
+    """``(kind, detail)``: what the controller does wrong."""
+    kind = draw(st.sampled_from(["raise", "non_finite", "named", "reset"]))
+    if kind == "raise":
+        return kind, draw(exceptions)
+    if kind == "non_finite":
+        field = draw(st.sampled_from(["v_mps", "omega_radps", "left_radps", "right_radps",
+                                      "force_x", "force_y"]))
+        return kind, (field, draw(non_finite))
+    if kind == "named":
+        return kind, draw(st.sampled_from(FAULTS))
+    return kind, None
+
+
+def _non_finite_command(field: str, value: float) -> Command:
+    if field in ("v_mps", "omega_radps"):
+        return Command(**{"v_mps": 0.1, "omega_radps": 0.0, field: value})
+    if field in ("left_radps", "right_radps"):
+        return Command(**{"left_radps": 1.0, "right_radps": 1.0, field: value})
+    force = (value, 0.0) if field == "force_x" else (0.0, value)
+    return Command(v_mps=0.1, omega_radps=0.0, force_xy=force)
+
+
+class Fuzzed:
+    """Answers ``commands`` in turn (cycling); at step ``at`` (0-based) commits ``fault``."""
+
+    def __init__(self, commands, fault, at) -> None:
+        self.commands = commands
+        self.kind, self.detail = fault
+        self.at = at
+        self.n = 0
+
+    def reset(self, task) -> None:
+        self.n = 0
+        if self.kind == "reset":
+            raise RuntimeError("reset fault")
+
+    def step(self, obs):
+        n = self.n
+        self.n += 1
+        if n != self.at:
+            return self.commands[n % len(self.commands)]
+        if self.kind == "raise":
+            raise self.detail("fuzzed fault")
+        if self.kind == "non_finite":
+            return _non_finite_command(*self.detail)
+        return faulty_output(self.detail)
+
+
+@settings(max_examples=150, deadline=None)
+@given(commands=st.lists(good_commands(), min_size=1, max_size=4), fault=faults(),
+       at=st.integers(0, LAST_TICK + 15), plain=st.booleans())
+def test_a_faulty_controller_always_ends_with_a_summary(commands, fault, at, plain):
+    scenario = parse_scenario(FUZZ_RUN, "fuzz.toml")
+    law = Fuzzed(commands, fault, at)
+    controller = law.step if plain and fault[0] != "reset" else law  # a callable, no reset
+    result = run_scenario(scenario, _CACHE, controller=controller)
+    summary = result.summary
+    failure = summary["failure"]
+    assert failure is not None  # 0.5 s never reaches the goal 1 m away
+    if fault[0] == "reset":
+        assert failure["code"] == "controller_error" and "tick 0 " in failure["text"]
+        assert len(result.trace) == 0
+    elif at <= LAST_TICK:
+        assert failure["code"] == "controller_error", failure
+        assert f"tick {at} " in failure["text"]
+        assert len(result.trace) == at
+    else:
+        assert failure["code"] != "controller_error", failure
+        assert len(result.trace) == LAST_TICK + 1
+    assert summary["passed"] is False and summary["reached"] is False
+    assert math.isfinite(summary["final_goal_error_m"])
+    assert summary["mujoco_warnings"] == 0

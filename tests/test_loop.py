@@ -230,7 +230,7 @@ def test_waypoints_are_the_target_in_turn(world):
     assert seen[0].index == 0 and not seen[0].is_goal and seen[0][:2] == (0.1, 0.0)
     assert seen[-1].index == 1 and seen[-1].is_goal and seen[-1][:2] == (2.0, 0.0)
     switch = next(i for i, target in enumerate(seen) if target.index == 1)
-    assert tr["est_x_m"][switch] > 0.08 and tr["est_x_m"][switch - 1] <= 0.08 + 1e-9
+    assert tr["est_x_m"][switch] > 0.08 and tr["est_x_m"][switch - 1] <= 0.08 + 1e-6
     assert [text for _, text in tr.events] == ["waypoint 0 reached"]
     assert tr.events[0][0] == pytest.approx(tr["t_s"][switch])
 

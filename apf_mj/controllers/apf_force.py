@@ -109,7 +109,7 @@ class ApfForceController(Controller):
         super().reset(task)
         self._map = ObstacleArrays(task.obstacles)
         self._stop.reset(task)
-        self._ctrl_dt = task.ctrl_dt_s
+        self._ctrl_dt = check_positive("ctrl_dt_s", task.ctrl_dt_s)
         self.reset_state()
 
     def reset_state(self) -> None:

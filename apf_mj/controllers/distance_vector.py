@@ -86,6 +86,13 @@ class DistanceVectorParams:
     )
 
 
+def _offset(d: float) -> float:
+    d = float(d)
+    if not (d >= 0.0 and d < float("inf")):
+        raise ValueError(f"control_point_offset_m: expected a finite value >= 0, got {d!r}")
+    return d
+
+
 class DistanceVectorController(Controller):
     """Paper A's distance-vector controller (``distance_vector``)."""
 
@@ -100,7 +107,7 @@ class DistanceVectorController(Controller):
         self._eta = check_gain("eta", p.eta)
         self._rho0 = check_distance("influence_m", p.influence_m)
         self._stop = GoalStop(p.stop_fraction)
-        self._d = 0.0 if p.control_point_offset_m is None else float(p.control_point_offset_m)
+        self._d = 0.0 if p.control_point_offset_m is None else _offset(p.control_point_offset_m)
         self._map = ObstacleArrays()
 
     def reset(self, task: Task) -> None:
@@ -110,8 +117,8 @@ class DistanceVectorController(Controller):
         p = self.params
         self._map = ObstacleArrays(task.obstacles)
         self._stop.reset(task)
-        self._d = (task.robot.control_point_offset_m if p.control_point_offset_m is None
-                   else float(p.control_point_offset_m))
+        self._d = _offset(task.robot.control_point_offset_m if p.control_point_offset_m is None
+                          else p.control_point_offset_m)
 
     @property
     def mode(self) -> str:
