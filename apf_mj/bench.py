@@ -25,7 +25,7 @@ import numpy as np
 
 from apf_mj import loop
 from apf_mj.actuators import RPM_TO_RADPS
-from apf_mj.runner import loop_config, make_controller
+from apf_mj.runner import build_controller, loop_config
 from apf_mj.scenario import Scenario, load_scenario
 from apf_mj.scene import WorldCache, configure, set_start_pose
 
@@ -65,12 +65,13 @@ def bench_loop(scenarios: Sequence[Scenario], repeats: int = 5) -> list[dict]:
     for _ in range(max(1, repeats)):
         for row in rows:
             s, world, config = row["scenario"], row["world"], row["config"]
-            result = loop.run_loop(world, config, make_controller(s))
+            result = loop.run_loop(world, config, build_controller(s))
             row["loop"].append(result.measures["wall_time_s"])
             row["sim"] = result.measures["sim_time_s"]
             tr = result.trace
-            row["ticks"] = len(tr) - 1
-            ctrl = np.c_[tr["left_cmd_rpm"][:-1], tr["right_cmd_rpm"][:-1]] * RPM_TO_RADPS
+            ticks = round(row["sim"] / config.ctrl_dt_s)  # the ticks the physics was stepped
+            row["ticks"] = ticks
+            ctrl = np.c_[tr["left_cmd_rpm"][:ticks], tr["right_cmd_rpm"][:ticks]] * RPM_TO_RADPS
             row["raw"].append(_raw_replay(world, config, ctrl))
             row["failure"] = result.measures["failure"]
     out = []

@@ -12,6 +12,7 @@ import math
 import signal
 import sys
 import threading
+import time
 from collections.abc import Sequence
 
 from apf_mj.errors import UsageError
@@ -24,7 +25,12 @@ EXIT_USAGE = 2
 
 
 class _Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line and exit status 2."""
+    """An argument parser whose errors are one line and exit status 2, and whose help shows
+    every option's default."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", argparse.ArgumentDefaultsHelpFormatter)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> None:  # type: ignore[override]
         raise UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
@@ -83,17 +89,75 @@ def artefact_options(args: argparse.Namespace):
     )
 
 
-def progress_bar(label: str, total: int):
-    """A tqdm bar on stderr for a long writer; returns its ``(done, total)`` callback."""
-    from tqdm import tqdm
+class Progress:
+    """Progress of a long job on ``stream`` (stderr): a live bar on a terminal; anywhere else (a
+    log, a pipe) a line at the start, one every ``every_s`` seconds and a last line with the
+    rate; nothing when ``quiet``."""
 
-    bar = tqdm(total=total, desc=label, unit="frame", leave=False, file=sys.stderr,
-               mininterval=0.5, disable=not sys.stderr.isatty())
+    def __init__(self, label: str, unit: str, quiet: bool = False, stream=None,
+                 every_s: float = 2.0, clock=time.monotonic) -> None:
+        self.label, self.unit, self.quiet = label, unit, quiet
+        self.stream = sys.stderr if stream is None else stream
+        self.every_s = every_s
+        self._clock = clock
+        self._bar = None
+        self._started: float | None = None
+        self._last_line = -math.inf
+        self._done = self._total = 0
+
+    def update(self, done: int, total: int, eta_s: float | None = None) -> None:
+        """``done`` of ``total`` finished (``eta_s``: the time left, if known)."""
+        if self.quiet:
+            return
+        now = self._clock()
+        if self._started is None:
+            self._started = now
+        self._done, self._total = done, total
+        if self.stream.isatty():
+            if self._bar is None:
+                from tqdm import tqdm
+
+                self._bar = tqdm(total=total, initial=done, desc=self.label, unit=self.unit,
+                                 file=self.stream, mininterval=0.5, dynamic_ncols=True)
+            self._bar.update(done - self._bar.n)
+            if eta_s is not None:
+                self._bar.set_postfix_str(f"{eta_s:.0f} s left", refresh=False)
+        elif now - self._last_line >= self.every_s and done < total:
+            self._last_line = now
+            elapsed = now - self._started
+            rate = done / elapsed if elapsed > 0 and done else None
+            eta = eta_s if eta_s is not None else (
+                (total - done) / rate if rate else None)
+            parts = [f"{self.label}: {done}/{total} {self.unit}s"]
+            if rate:
+                parts.append(f"{rate:.2f} {self.unit}s/s")
+            if eta is not None:
+                parts.append(f"ETA {eta:.0f} s")
+            print(", ".join(parts), file=self.stream, flush=True)
+
+    def close(self) -> None:
+        """The last line (or the bar's last state), once."""
+        if self.quiet or self._started is None:
+            return
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+        elif self._last_line > -math.inf or self._done:
+            elapsed = self._clock() - self._started
+            rate = f", {self._done / elapsed:.2f} {self.unit}s/s" if elapsed > 0 else ""
+            print(f"{self.label}: {self._done}/{self._total} {self.unit}s in {elapsed:.1f} s"
+                  f"{rate}", file=self.stream, flush=True)
+        self._started = None
+
+
+def progress_bar(label: str, total: int, quiet: bool = False):
+    """A :class:`Progress` for a long writer (video frames); its ``(done, total)`` callback."""
+    progress = Progress(label, "frame", quiet)
 
     def update(done: int, total_: int) -> None:
-        bar.update(done - bar.n)
+        progress.update(done, total_)
         if done >= total_:
-            bar.close()
+            progress.close()
 
     return update
 
@@ -112,6 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--set", dest="overrides", action="append", default=[],
                      metavar="KEY=VALUE", help="override a scenario key (dotted), repeatable")
     _add_controller_option(run)
+    _add_strict_option(run)
     _add_artefact_options(run)
 
     drive = sub.add_parser("drive", help="open-loop drive test at fixed wheel speeds")
@@ -149,6 +214,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _add_strict_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--strict", action="store_true",
+                   help="treat warnings about likely unit mistakes as errors (exit status 2)")
+
+
 def _add_controller_option(p: argparse.ArgumentParser) -> None:
     p.add_argument("--controller", default=None, metavar="NAME|MODULE:CLASS",
                    help="run this controller instead of the scenario's: a registered name, "
@@ -181,6 +251,7 @@ def _add_view_parser(sub) -> None:
     p.add_argument("--speed", type=_speed, default=1.0,
                    help="simulated seconds per wall-clock second (default 1: real time)")
     _add_controller_option(p)
+    _add_strict_option(p)
 
 
 def _check_drive(args: argparse.Namespace) -> None:
@@ -236,7 +307,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     return run_command(args.scenario, args.out, args.seed, args.overrides,
                        artefact_options(args), progress_bar, echo=print, warn=_warn,
-                       controller=args.controller)
+                       controller=args.controller, strict=args.strict)
 
 
 def keys_markdown() -> str:
@@ -335,7 +406,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
     from apf_mj.viewer import view_command
 
     return view_command(args.scenario, args.overrides, args.seed, args.speed,
-                        args.controller, warn=_warn)
+                        args.controller, warn=_warn, strict=args.strict)
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:

@@ -55,7 +55,8 @@ class MapObstacle(NamedTuple):
     x_m: float
     y_m: float
     radius_m: float
-    """Radius of the circle (0.005 m for paper B's point obstacles)."""
+    """Radius of the circle, as the scenario gives it (0 for paper B's point obstacles, whose
+    posts in the simulation are 5 mm thick)."""
     vx_mps: float = 0.0
     vy_mps: float = 0.0
     moving: bool = False

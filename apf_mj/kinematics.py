@@ -50,7 +50,15 @@ def wheel_speeds(
     left: cython.double = (v_mps - half_track_m * omega_radps) / wheel_radius_m
     fastest: cython.double = max(fabs(left), fabs(right))
     scale: cython.double
-    if fastest > max_wheel_radps:
+    overflow: cython.bint = False
+    if not (fastest < math.inf) and fabs(v_mps) < math.inf and fabs(omega_radps) < math.inf:
+        # a twist so large that Eq. 7 overflows: the same direction, scaled down first
+        scale = max(fabs(v_mps), fabs(omega_radps))
+        right = (v_mps / scale + half_track_m * (omega_radps / scale)) / wheel_radius_m
+        left = (v_mps / scale - half_track_m * (omega_radps / scale)) / wheel_radius_m
+        fastest = max(fabs(left), fabs(right))
+        overflow = True
+    if fastest > max_wheel_radps or (overflow and fastest > 0.0):
         scale = max_wheel_radps / fastest
         left *= scale
         right *= scale

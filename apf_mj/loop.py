@@ -156,6 +156,8 @@ def _command_fault(cmd: Any) -> str:
 
 def _as_float(value: Any, name: str) -> float:
     try:
+        if isinstance(value, (str, bytes)):
+            raise TypeError
         f = float(value)
     except (TypeError, ValueError):
         raise _Fault(f"returned {name} = {value!r:.40}, expected a number") from None
@@ -378,19 +380,23 @@ def run_loop(
             if force is None:
                 fx = math.nan
                 fy = math.nan
-            else:
+            elif isinstance(force, (tuple, list)) and len(force) == 2:
                 fx = _as_float(force[0], "force_xy[0]")
                 fy = _as_float(force[1], "force_xy[1]")
-            mode_code = modes.get(cmd.mode, -1)
+            else:
+                raise _Fault(f"returned force_xy = {force!r:.40}, expected None or (fx, fy)")
+            mode = cmd.mode
+            if not isinstance(mode, str):
+                raise _Fault(f"returned mode = {mode!r:.40}, expected a string")
+            mode_code = modes.get(mode, -1)
             if mode_code < 0:
-                if not isinstance(cmd.mode, str):
-                    raise _Fault(f"returned mode = {cmd.mode!r:.40}, expected a string")
-                mode_code = modes[cmd.mode] = len(modes)
+                mode_code = modes[mode] = len(modes)
             if cmd.events:
-                if isinstance(cmd.events, str):
+                if not isinstance(cmd.events, (tuple, list)) or not all(
+                        isinstance(text, str) for text in cmd.events):
                     raise _Fault(f"returned events = {cmd.events!r:.40}, expected a tuple "
                                  "of strings")
-                tick_events += tuple(str(text) for text in cmd.events)
+                tick_events += tuple(cmd.events)
             for text in tick_events:
                 events.append((t, text))
             # --- measure (ground truth) ---

@@ -14,8 +14,9 @@ measured with the expectations::
     seeds = [0, 1, 2, 3, 4]
 
 A failure lists every expectation with the measured value beside it. A file that is not valid
-is reported as a collection error carrying the validator's one-line message. TOML files without
-an ``[expect]`` table (``pyproject.toml``, say) are ignored.
+is reported as a collection error carrying the validator's one-line message, and a mistake
+found only when the run starts (a start overlapping an obstacle) as that one line per item.
+TOML files without an ``[expect]`` table (``pyproject.toml``, say) are ignored.
 
 ``--apf-mj-out DIR`` keeps each item's summary.json under ``DIR/<scenario>/seed_<n>/``.
 """
@@ -146,6 +147,10 @@ class ScenarioItem(pytest.Item):
             self.user_properties.append((name, got))
 
     def repr_failure(self, excinfo, style=None):
+        from apf_mj.errors import ApfError
+
+        if isinstance(excinfo.value, ApfError):  # a user mistake found at run time: one line
+            return f"seed {self.seed}: {excinfo.value}"
         if isinstance(excinfo.value, ExpectationFailure):
             rows, summary = excinfo.value.args
             width = max(len(r[0]) for r in rows)

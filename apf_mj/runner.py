@@ -13,17 +13,20 @@ from typing import Any
 
 import numpy as np
 
+from apf_mj.errors import UsageError
 from apf_mj.loop import LoopConfig, LoopResult, run_loop
 from apf_mj.motion import PathWalker
 from apf_mj.outputs.artefacts import ArtefactOptions
 from apf_mj.registry import controller_spec
+from apf_mj.robot import RobotHandles
 from apf_mj.scenario import Scenario, ScenarioError, load_scenario
+from apf_mj.scenario.plausibility import plausibility_warnings
 from apf_mj.scene import World, WorldCache
 from apf_mj.trace import Trace
 
-__all__ = ["RunResult", "make_controller", "run_scenarios", "controller_name", "loop_config",
-           "check_start", "run_scenario", "summarise", "verdict_line", "run_command",
-           "SUMMARY_KEYS"]
+__all__ = ["RunResult", "make_controller", "build_controller", "run_scenarios",
+           "controller_name", "loop_config", "check_start", "check_warnings", "unit_warnings",
+           "run_scenario", "summarise", "verdict_line", "run_command", "SUMMARY_KEYS"]
 
 #: Keys every summary.json has (the contract in docs/architecture.md), in order.
 SUMMARY_KEYS: tuple[str, ...] = (
@@ -51,7 +54,9 @@ class _Unbuilt:
         raise self.error
 
 
-def _built(scenario: Scenario) -> Any:
+def build_controller(scenario: Scenario) -> Any:
+    """:func:`make_controller`, or where the constructor raises a stand-in whose run fails at
+    its start with ``controller_error`` (the controller's fault is its run's)."""
     try:
         return make_controller(scenario)
     except Exception as err:  # the user's constructor: the run's fault, not the testbed's
@@ -112,6 +117,22 @@ def moving_obstacles(scenario: Scenario) -> tuple[tuple[int, PathWalker], ...]:
     return tuple((i, o.walker()) for i, o in enumerate(scenario.obstacles) if o.moving)
 
 
+def unit_warnings(scenario: Scenario, handles: RobotHandles) -> list[str]:
+    """Values of ``scenario`` that are valid but almost surely a unit mistake, for the robot of
+    ``handles`` (:func:`apf_mj.scenario.plausibility.plausibility_warnings`)."""
+    speed = handles.top_wheel_radps * handles.wheel_radius_m
+    return plausibility_warnings(scenario, speed, speed / handles.half_track_m)
+
+
+def check_warnings(warnings: list[str], strict: bool, warn: Callable[[str], None]) -> None:
+    """Hand each warning to ``warn``; with ``strict`` the first becomes a :class:`UsageError`."""
+    for line in warnings:
+        warn(f"warning: {line}")
+    if strict and warnings:
+        more = f" (and {len(warnings) - 1} more)" if len(warnings) > 1 else ""
+        raise UsageError(f"--strict: {warnings[0]}{more}")
+
+
 def check_start(scenario: Scenario, world: World) -> None:
     """Reject a start pose whose footprint overlaps an obstacle (a user error)."""
     r = world.handles.footprint_radius_m
@@ -139,7 +160,7 @@ def run_scenario(scenario: Scenario, cache: WorldCache | None = None,
     world = cache.get(scenario.robot, scenario.obstacles, (scenario.goal.x_m, scenario.goal.y_m),
                       scenario.goal.tolerance_m)
     check_start(scenario, world)
-    law = _built(scenario) if controller is None else controller
+    law = build_controller(scenario) if controller is None else controller
     result = run_loop(world, loop_config(scenario), law)
     return summarise(scenario, world, result, controller_name(scenario, controller))
 
@@ -238,6 +259,7 @@ def run_command(
     echo: Callable[[str], None] = lambda line: None,
     warn: Callable[[str], None] = lambda line: None,
     controller: str | None = None,
+    strict: bool = False,
 ) -> int:
     """``apf-mj run``: validate, run, write ``summary.json``, ``model.xml`` and the requested
     artefacts (MCAP log, plots, video); returns the exit status. ``controller`` (a registered
@@ -261,6 +283,7 @@ def run_command(
     world = cache.get(scenario.robot, scenario.obstacles, (scenario.goal.x_m, scenario.goal.y_m),
                       scenario.goal.tolerance_m)
     check_start(scenario, world)
+    check_warnings(unit_warnings(scenario, world.handles), strict, warn)
     check_artefacts(world.model, artefacts)
     out_dir = prepare_output_dir(out)
     result = run_scenario(scenario, cache)

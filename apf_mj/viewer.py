@@ -631,10 +631,10 @@ def _open_display() -> str | None:
 
 def view_command(scenario_path: str, overrides: list[str], seed: int | None = None,
                  speed: float = 1.0, controller: str | None = None,
-                 warn: Callable[[str], None] = lambda line: None) -> int:
+                 warn: Callable[[str], None] = lambda line: None, strict: bool = False) -> int:
     """``apf-mj view``: validate, check for a display, open the viewer and run until closed."""
     from apf_mj.errors import UsageError
-    from apf_mj.runner import check_start
+    from apf_mj.runner import check_start, check_warnings, unit_warnings
     from apf_mj.scenario import load_scenario
     from apf_mj.scene import WorldCache
 
@@ -659,6 +659,7 @@ def view_command(scenario_path: str, overrides: list[str], seed: int | None = No
         scenario.goal.tolerance_m,
     )
     check_start(scenario, world)
+    check_warnings(unit_warnings(scenario, world.handles), strict, warn)
     data = mujoco.MjData(world.model)
     keys: queue.SimpleQueue[int] = queue.SimpleQueue()
     state = ViewerState(scenario)

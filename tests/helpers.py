@@ -179,12 +179,9 @@ def unicycle_run(controller, task, start=(0.0, 0.0, 0.0), duration_s: float | No
 FAULTS: tuple[str, ...] = (
     "raise", "raise_key_error", "none", "string", "tuple", "number", "neither", "half", "both",
     "nan_v", "inf_omega", "neg_inf_left", "nan_right", "text_v", "complex_v", "nan_force",
-    "events_str", "mode_int", "mode_none",
+    "events_str", "mode_int", "mode_none", "mode_list", "events_int", "force_int",
+    "force_short",
 )
-
-#: Faults a controller can commit that run_loop does not turn into ``controller_error`` (they
-#: raise out of the loop): the package bugs tests/test_loop.py marks xfail.
-UNHANDLED_FAULTS: tuple[str, ...] = ("mode_list", "events_int", "force_int", "force_short")
 
 
 class ControllerFault(Exception):

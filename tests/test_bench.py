@@ -88,6 +88,7 @@ def test_bench_command_with_more_controllers_writes_a_list(tmp_path: Path, monke
     figures = json.loads(out.read_text())
     assert [f["controller"] for f in figures] == ["apf_force", "distance_vector",
                                                   "test_bench_fails"]
-    assert figures[2]["failure"]["code"] == "controller_error" and figures[2]["ticks"] == 8
+    # the 10th step raises: the physics was stepped after each of the 9 before it
+    assert figures[2]["failure"]["code"] == "controller_error" and figures[2]["ticks"] == 9
     failing = next(line for line in lines if "test_bench_fails" in line)
     assert "(controller_error)" in failing

@@ -119,7 +119,7 @@ def test_a_static_map_is_the_same_tuple_object_on_every_tick(env4):
     assert recorder.task.obstacles is first
 
 
-def test_the_task_tells_the_route_the_robot_and_the_timing(env4, cache):
+def test_the_task_tells_the_route_the_robot_and_the_timing(env4):
     scenario, recorder, result = env4
     task = recorder.task
     assert recorder.resets == 1
@@ -160,7 +160,7 @@ def test_a_moving_map_is_a_new_tuple_each_tick(person):
     assert all(a is not b for a, b in zip(maps, maps[1:], strict=False))
 
 
-def test_without_a_known_map_the_controller_is_told_no_obstacles(env4, cache):
+def test_without_a_known_map_the_controller_is_told_no_obstacles(env4):
     from apf_mj.runner import loop_config
 
     scenario, _, result = env4

@@ -119,11 +119,6 @@ def test_the_faster_wheel_sits_exactly_at_a_limit_of_any_size() -> None:
         assert abs(right) > abs(left)
 
 
-@pytest.mark.xfail(strict=True, reason="package bug: kinematics.py wheel_speeds lines 50-61: "
-                   "Eq. 7 overflows to inf for a finite |v| above ~6e306 m/s, the scale "
-                   "limit/inf is 0 and inf * 0 is NaN, so one wheel comes out NaN (a stop in "
-                   "the servo) and the other at +-limit (by NaN's sign bit): a straight command "
-                   "turns the robot")
 @pytest.mark.parametrize(("v", "omega"), [(1e308, 0.0), (-1e308, 0.0), (0.0, 1e308)])
 def test_huge_finite_twists_are_scaled_like_any_other(v: float, omega: float) -> None:
     left, right = wheel_speeds(v, omega, R, B, MAX)

@@ -9,7 +9,7 @@ import signal
 import mujoco
 import numpy as np
 import pytest
-from helpers import FAULTS, UNHANDLED_FAULTS, FaultyController
+from helpers import FAULTS, FaultyController
 
 from apf_mj.actuators import RPM_TO_RADPS, quantize_velocity
 from apf_mj.drive import ConstantWheels
@@ -336,13 +336,3 @@ def test_a_controller_whose_reset_raises_fails_at_tick_0(world):
 def test_a_fault_after_the_last_tick_is_never_seen(world):
     result = run_loop(world, LoopConfig(duration_s=0.5), FaultyController("raise", at=27))
     assert result.measures["failure"] is None and len(result.trace) == 26
-
-
-@pytest.mark.parametrize("fault", UNHANDLED_FAULTS)
-@pytest.mark.xfail(strict=True, raises=(TypeError, IndexError),
-                   reason="package bug: loop.py lines 376-392 call hash(mode), iterate events "
-                          "and index force_xy outside the fault handling, so these escape "
-                          "run_loop instead of failing the run with controller_error")
-def test_a_mode_events_or_force_of_the_wrong_shape_is_a_controller_error(world, fault):
-    result = run_loop(world, LoopConfig(duration_s=2.0), FaultyController(fault, at=50))
-    assert result.measures["failure"]["code"] == "controller_error"

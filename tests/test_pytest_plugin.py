@@ -68,3 +68,15 @@ def test_summaries_are_kept_with_the_out_option(pytester):
     result = pytester.runpytest_subprocess("-p", "no:cacheprovider", f"--apf-mj-out={out}")
     result.assert_outcomes(passed=2)
     assert (out / "kept" / "seed_0" / "summary.json").is_file()
+
+
+def test_a_start_overlapping_an_obstacle_is_one_line_per_item_not_a_traceback(pytester):
+    text = textwrap.dedent(SCENARIO.format(name="overlap", duration=5.0, clearance=0.0))
+    text = text.replace("x_m = 0.3\ny_m = 0.25", "x_m = 0.05\ny_m = 0.0")
+    pytester.makefile(".toml", overlap=text)
+    result = pytester.runpytest_subprocess("-p", "no:cacheprovider")
+    result.assert_outcomes(failed=2)
+    out = result.stdout.lines
+    assert len(out) < 60
+    hits = [line for line in out if line.startswith("seed ") and "start: expected a start" in line]
+    assert len(hits) == 2 and "Traceback" not in result.stdout.str()

@@ -239,7 +239,8 @@ def test_unknown_names_list_the_known_ones(fresh, no_entry_points):
 # --- the process's registry ---
 
 
-def test_the_module_functions_use_the_process_registry():
+def test_the_module_functions_use_the_process_registry(monkeypatch):
+    monkeypatch.setattr(registry, "REGISTRY", ControllerRegistry())  # nothing leaks out
     name = f"test_registry_{uuid.uuid4().hex[:8]}"
     spec = register_controller(name, NestedLaw, replace=True)
     assert controller_spec(name) is spec

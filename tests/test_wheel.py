@@ -1,0 +1,56 @@
+"""A wheel built from the repository installs into a fresh virtual environment and runs a
+scenario from a folder that is not the repository (models found through the package)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import venv
+import zipfile
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+
+pytestmark = pytest.mark.slow
+
+
+def _check(args: list[str], cwd: Path, timeout: float) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    env["MUJOCO_GL"] = "egl"
+    out = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True,
+                         timeout=timeout)
+    assert out.returncode == 0, f"{args}: {out.stdout[-2000:]}\n{out.stderr[-4000:]}"
+    return out
+
+
+def test_the_wheel_holds_models_and_extensions_and_runs_from_anywhere(tmp_path):
+    dist = tmp_path / "dist"
+    _check([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(dist),
+            str(REPO)], tmp_path, 900)
+    wheel = next(dist.glob("apf_mj-*.whl"))
+    names = zipfile.ZipFile(wheel).namelist()
+    assert "apf_mj/models/ddmr_xl430.xml" in names
+    assert "apf_mj/models/castor_wmr.xml" in names
+    assert not [n for n in names if n.endswith(".c")], "generated C in the wheel"
+    assert any(n.startswith("apf_mj/loop.") and n.endswith((".so", ".pyd")) for n in names)
+
+    env_dir = tmp_path / "env"
+    venv.create(env_dir, with_pip=True)
+    bin_dir = env_dir / ("Scripts" if os.name == "nt" else "bin")
+    _check([str(bin_dir / "python"), "-m", "pip", "install", "-q", str(wheel)], tmp_path, 900)
+
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    out = _check([str(bin_dir / "apf-mj"), "run", str(REPO / "scenarios" / "paper_b_env1.toml"),
+                  "--out", "run", "--no-plot"], elsewhere, 300)
+    assert out.stdout.startswith("PASS")
+    summary = json.loads((elsewhere / "run" / "summary.json").read_text())
+    assert summary["reached"] and summary["collisions"] == 0
+    where = _check([str(bin_dir / "python"), "-c",
+                    "import apf_mj.loop as l, apf_mj.names as n; print(l.COMPILED, n.MODELS_DIR)"],
+                   elsewhere, 120).stdout.split()
+    assert where[0] == "True" and str(env_dir) in where[1]
