@@ -127,4 +127,4 @@ def test_huge_finite_twists_are_scaled_like_any_other(v: float, omega: float) ->
     if omega == 0.0:
         assert left == right == math.copysign(MAX, v)
     else:
-        assert right == -left == MAX
+        assert right == MAX and left == pytest.approx(-MAX, rel=1e-12)

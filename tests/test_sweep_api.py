@@ -162,9 +162,8 @@ def test_the_package_is_callable_and_exports_its_names():
     for name in sw.__all__:
         assert hasattr(sw, name), name
     assert sw.sweep is api.sweep and sw.SweepError is apf_mj.errors.SweepError
-    assert "run_scenarios" not in apf_mj.__all__
-    with pytest.raises(AttributeError):
-        apf_mj.run_scenarios  # noqa: B018 - batched runs are gone
+    assert "run_scenarios" in apf_mj.__all__  # one run after another, no batches
+    assert apf_mj.run_scenarios is apf_mj.runner.run_scenarios
 
 
 def _sibling_imports(path: Path) -> set[str]:
