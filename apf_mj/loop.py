@@ -154,6 +154,18 @@ def _command_fault(cmd: Any) -> str:
             "left_radps and right_radps")
 
 
+@cython.cfunc
+@cython.inline
+def _number(value: Any, name: str) -> cython.double:
+    """A command's number: a finite float as it is, anything else through :func:`_as_float`."""
+    f: cython.double
+    if type(value) is float:
+        f = value
+        if f - f == 0.0:
+            return f
+    return _as_float(value, name)
+
+
 def _as_float(value: Any, name: str) -> float:
     try:
         if isinstance(value, (str, bytes)):
@@ -187,7 +199,8 @@ def _as_float(value: Any, name: str) -> float:
                off_l=cython.longlong, off_r=cython.longlong, mode_code=cython.int,
                qw=cython.double, qx=cython.double, qy=cython.double, qz=cython.double,
                arrived=cython.bint, arrived_at=cython.double, warned=cython.int,
-               i=cython.Py_ssize_t, odom=Odometry, gyro=Gyro, truth=ObstacleArrays,
+               i=cython.Py_ssize_t, tx=cython.double, ty=cython.double, ttol=cython.double,
+               c=tuple, nan=cython.double, odom=Odometry, gyro=Gyro, truth=ObstacleArrays,
                monitor=ContactMonitor)
 def run_loop(
     world: World,
@@ -294,6 +307,9 @@ def run_loop(
     target_i = 0
     last_target = len(targets) - 1
     target = targets[0]
+    tx, ty, ttol = target.x_m, target.y_m, target.tolerance_m
+    mj_step = mujoco.mj_step
+    nan = math.nan
     gx, gy = targets[-1].x_m, targets[-1].y_m
     new_tuple = tuple.__new__
 
@@ -327,7 +343,7 @@ def run_loop(
             x = qpos[qa]
             y = qpos[qa + 1]
             z = qpos[qa + 2]
-            if not (abs(z) < 1.0 and math.isfinite(x + y)):
+            if not (abs(z) < 1.0 and (x + y) - (x + y) == 0.0):  # finite
                 failure = {"code": "left_floor", "text": "the robot left the floor (or diverged)"}
                 break
             qw = qpos[qa + 3]
@@ -346,11 +362,11 @@ def run_loop(
             ey = odom.y_m
             eth = odom.heading_rad
             tick_events: tuple = ()
-            while target_i < last_target and hypot(target.x_m - ex, target.y_m - ey) \
-                    < target.tolerance_m:
+            while target_i < last_target and hypot(tx - ex, ty - ey) < ttol:
                 tick_events += (f"waypoint {target_i} reached",)
                 target_i += 1
                 target = targets[target_i]
+                tx, ty, ttol = target.x_m, target.y_m, target.tolerance_m
             # --- decide ---
             obs = new_tuple(Observation, (t, new_tuple(Pose, (ex, ey, eth)), (cl, cr), rate,
                                           target, obstacles_now, None))
@@ -360,15 +376,14 @@ def run_loop(
                 raise _Fault(f"raised {type(err).__name__}: {err}") from None
             if not isinstance(cmd, Command):
                 raise _Fault(_command_fault(cmd))
-            if cmd.v_mps is not None and cmd.omega_radps is not None \
-                    and cmd.left_radps is None and cmd.right_radps is None:
-                v = _as_float(cmd.v_mps, "v_mps")
-                omega = _as_float(cmd.omega_radps, "omega_radps")
+            c = cython.cast(tuple, cmd)  # a tuple subclass: its fields by position
+            if c[0] is not None and c[1] is not None and c[2] is None and c[3] is None:
+                v = _number(c[0], "v_mps")
+                omega = _number(c[1], "omega_radps")
                 left, right = wheel_speeds(v, omega, wheel_r, half_b, top)
-            elif cmd.left_radps is not None and cmd.right_radps is not None \
-                    and cmd.v_mps is None and cmd.omega_radps is None:
-                left = _as_float(cmd.left_radps, "left_radps")
-                right = _as_float(cmd.right_radps, "right_radps")
+            elif c[2] is not None and c[3] is not None and c[0] is None and c[1] is None:
+                left = _number(c[2], "left_radps")
+                right = _number(c[3], "right_radps")
                 v, omega = twist_from_wheel_speeds(left, right, wheel_r, half_b)
             else:
                 raise _Fault(_command_fault(cmd))
@@ -376,27 +391,28 @@ def run_loop(
             units_r = quantize_units(right, unit_radps, limit_units)
             ctrl[la] = units_l * unit_radps
             ctrl[ra] = units_r * unit_radps
-            force = cmd.force_xy
+            force = c[5]
             if force is None:
-                fx = math.nan
-                fy = math.nan
+                fx = nan
+                fy = nan
             elif isinstance(force, (tuple, list)) and len(force) == 2:
-                fx = _as_float(force[0], "force_xy[0]")
-                fy = _as_float(force[1], "force_xy[1]")
+                fx = _number(force[0], "force_xy[0]")
+                fy = _number(force[1], "force_xy[1]")
             else:
                 raise _Fault(f"returned force_xy = {force!r:.40}, expected None or (fx, fy)")
-            mode = cmd.mode
+            mode = c[4]
             if not isinstance(mode, str):
                 raise _Fault(f"returned mode = {mode!r:.40}, expected a string")
             mode_code = modes.get(mode, -1)
             if mode_code < 0:
                 mode_code = modes[mode] = len(modes)
-            if cmd.events:
-                if not isinstance(cmd.events, (tuple, list)) or not all(
-                        isinstance(text, str) for text in cmd.events):
-                    raise _Fault(f"returned events = {cmd.events!r:.40}, expected a tuple "
+            cmd_events = c[6]
+            if cmd_events:
+                if not isinstance(cmd_events, (tuple, list)) or not all(
+                        isinstance(text, str) for text in cmd_events):
+                    raise _Fault(f"returned events = {cmd_events!r:.40}, expected a tuple "
                                  "of strings")
-                tick_events += tuple(cmd.events)
+                tick_events += tuple(cmd_events)
             for text in tick_events:
                 events.append((t, text))
             # --- measure (ground truth) ---
@@ -443,7 +459,7 @@ def run_loop(
             done_rows = row + 1
             if on_tick is not None:
                 on_tick(row)
-            if cmd.done and not arrived:
+            if c[7] and not arrived:
                 arrived = True
                 arrived_at = t
             if (x - still_x) ** 2 + (y - still_y) ** 2 > 1e-4:
@@ -463,7 +479,7 @@ def run_loop(
                         ox, oy = walker.position(t + (k + 1) * dt_phys)
                         mocap_pos[mocap, 0] = ox
                         mocap_pos[mocap, 1] = oy
-                    mujoco.mj_step(model, data)
+                    mj_step(model, data)
                     if monitor.check(data, t + (k + 1) * dt_phys):
                         events.append((float(data.time), "collision"))
             else:
@@ -471,8 +487,8 @@ def run_loop(
                     ox, oy = walker.position(t + ctrl_dt)  # far from the robot: a whole tick
                     mocap_pos[mocap, 0] = ox
                     mocap_pos[mocap, 1] = oy
-                mujoco.mj_step(model, data, nsub)
-            if row % _WARNING_CHECK_TICKS == 0 and warning_number.any():
+                mj_step(model, data, nsub)
+            if row % _WARNING_CHECK_TICKS == 0 and _warned(warning_number):
                 failure = _warning_failure(data)
                 break
     except _Fault as fault:
@@ -517,6 +533,16 @@ def _measures(world: World, data: mujoco.MjData, trace: Trace,
         "failure": failure,
         "mujoco_warnings": int(data.warning.number.sum()),
     }
+
+
+@cython.cfunc
+def _warned(counts: cython.int[:]) -> cython.bint:
+    """True if any of MuJoCo's warning counters is set."""
+    i: cython.Py_ssize_t
+    for i in range(len(counts)):
+        if counts[i]:
+            return True
+    return False
 
 
 def _warning_failure(data: mujoco.MjData) -> dict:

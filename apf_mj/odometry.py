@@ -22,7 +22,12 @@ import math
 import cython
 from cython.cimports.libc.math import cos, sin
 
-from apf_mj.sensors.encoders import COUNTS_PER_REV, count_delta
+from apf_mj.sensors.encoders import COUNTS_PER_REV
+
+if cython.compiled:  # a C call into the compiled encoders module
+    from cython.cimports.apf_mj.sensors.encoders import count_delta
+else:
+    from apf_mj.sensors.encoders import count_delta
 
 __all__ = ["HEADING_SOURCES", "Odometry"]
 
