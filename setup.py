@@ -13,6 +13,7 @@ from setuptools import Extension, setup
 #: The closed loop and everything it calls every tick: one text each, run compiled or not.
 COMPILED = (
     "apf_mj/loop.py",
+    "apf_mj/interface.py",
     "apf_mj/fields.py",
     "apf_mj/kinematics.py",
     "apf_mj/odometry.py",

@@ -3,11 +3,15 @@
 Every controller, the built-in ones included, is called the same way (docs/controllers.md):
 ``reset(task)`` once before a run, then ``step(obs) -> Command`` once per control tick. The
 observation holds only what the robot's own sensors and its map give (never ground truth).
+Compiled by Cython where the extension is built (``Observation`` and ``Command`` are then
+extension types the loop reads in C).
 """
 
 from __future__ import annotations
 
 from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
+
+import cython
 
 __all__ = [
     "Pose",
@@ -117,45 +121,92 @@ class Task(NamedTuple):
     seed: int
 
 
-class Observation(NamedTuple):
-    """What the controller gets every control tick."""
-
-    t_s: float
-    pose_est: Pose
-    """Dead-reckoned pose (paper B's Eq. 9 from the encoders and the gyro)."""
-    encoder_counts: tuple[int, int]
-    """(left, right) encoder registers, raw (they wrap; 4096 counts per revolution)."""
-    gyro_radps: float
-    """The gyro's yaw-rate reading (bias and noise included)."""
-    target: Target
-    obstacles: tuple[MapObstacle, ...]
-    """The map the controller may know, where each obstacle is now. The same tuple object
-    comes back every tick while nothing moves."""
-    scan: Scan | None = None
-    """The newest range scan, on the ticks a new one exists; None otherwise."""
+_OBSERVATION_FIELDS = ("t_s", "pose_est", "encoder_counts", "gyro_radps", "target", "obstacles",
+                       "scan")
+_COMMAND_FIELDS = ("v_mps", "omega_radps", "left_radps", "right_radps", "mode", "force_xy",
+                   "events", "done")
 
 
-class Command(NamedTuple):
+@cython.cclass
+class Observation:
+    """What the controller gets every control tick (fields are read-only).
+
+    ``t_s``: simulated time; ``pose_est``: the dead-reckoned :class:`Pose` (paper B's Eq. 9
+    from the encoders and the gyro); ``encoder_counts``: the (left, right) encoder registers,
+    raw integers that wrap (4096 counts per revolution); ``gyro_radps``: the gyro's yaw-rate
+    reading, bias and noise included; ``target``: the current :class:`Target`; ``obstacles``:
+    the map the controller may know, a tuple of :class:`MapObstacle` where each is now (the
+    same tuple object every tick while nothing moves); ``scan``: the newest :class:`Scan` on
+    the ticks a new one exists, else None.
+    """
+
+    def __init__(self, t_s: float, pose_est: Pose, encoder_counts: tuple, gyro_radps: float,
+                 target: Target, obstacles: tuple, scan: Scan | None = None) -> None:
+        self.t_s = t_s
+        self.pose_est = pose_est
+        self.encoder_counts = encoder_counts
+        self.gyro_radps = gyro_radps
+        self.target = target
+        self.obstacles = obstacles
+        self.scan = scan
+
+    def __repr__(self) -> str:
+        return _repr(self, _OBSERVATION_FIELDS)
+
+    def __reduce__(self):
+        return Observation, tuple(getattr(self, f) for f in _OBSERVATION_FIELDS)
+
+
+@cython.cclass
+class Command:
     """A controller's answer: ``Command(v_mps=..., omega_radps=...)`` or
-    ``Command(left_radps=..., right_radps=...)``.
+    ``Command(left_radps=..., right_radps=...)`` (fields are read-only).
 
-    For (v, omega) the testbed applies Eq. 7 and, where a wheel would exceed what the servo can
+    For (v, omega) the testbed applies Eq. 7 and, where a wheel would exceed what the servos can
     deliver, scales both wheels by the same factor (the turn is kept). The rest is diagnostics
     for the trace, the MCAP log and the plots: ``mode`` (a short name such as ``"drive"``),
     ``force_xy`` (the field the law follows, any units), ``events`` (texts logged at this tick)
     and ``done`` (the controller has arrived and stopped: the run ends once the wheels stop).
     """
 
-    v_mps: float | None = None
-    omega_radps: float | None = None
-    left_radps: float | None = None
-    right_radps: float | None = None
-    mode: str = "drive"
-    force_xy: tuple[float, float] | None = None
-    events: tuple[str, ...] = NO_EVENTS
-    done: bool = False
+    def __init__(self, v_mps: Any = None, omega_radps: Any = None, left_radps: Any = None,
+                 right_radps: Any = None, mode: Any = "drive", force_xy: Any = None,
+                 events: Any = NO_EVENTS, done: Any = False) -> None:
+        self.v_mps = v_mps
+        self.omega_radps = omega_radps
+        self.left_radps = left_radps
+        self.right_radps = right_radps
+        self.mode = mode
+        self.force_xy = force_xy
+        self.events = events
+        self.done = done
+
+    def replace(self, **changes: Any) -> Command:
+        """A copy with some fields changed."""
+        fields = {f: getattr(self, f) for f in _COMMAND_FIELDS}
+        fields.update(changes)
+        return Command(**fields)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Command):
+            return NotImplemented
+        return all(getattr(self, f) == getattr(other, f) for f in _COMMAND_FIELDS)
+
+    def __hash__(self) -> int:
+        return hash(tuple(getattr(self, f) for f in _COMMAND_FIELDS))
+
+    def __repr__(self) -> str:
+        return _repr(self, _COMMAND_FIELDS)
+
+    def __reduce__(self):
+        return Command, tuple(getattr(self, f) for f in _COMMAND_FIELDS)
 
 
+def _repr(obj: Any, fields: tuple[str, ...]) -> str:
+    return f"{type(obj).__name__}(" + ", ".join(f"{f}={getattr(obj, f)!r}" for f in fields) + ")"
+
+
+@cython.cclass
 class Controller:
     """Base class of controllers (inheriting is optional: any object with ``step`` works, and
     so does a plain callable ``obs -> Command``).
@@ -171,12 +222,14 @@ class Controller:
         if params is None and self.Params is not None:
             params = self.Params()
         self.params = params
-        self.task: Task | None = None
+        self.task = None
 
+    @cython.annotation_typing(False)
     def reset(self, task: Task) -> None:
         """Forget everything from a previous run; ``task`` says what this run is."""
         self.task = task
 
+    @cython.annotation_typing(False)
     def step(self, obs: Observation) -> Command:
         """The command for this tick."""
         raise NotImplementedError

@@ -23,7 +23,7 @@ import numpy as np
 from cython.cimports.libc.math import atan2, cos, hypot, sin
 from numpy.random import PCG64, Generator
 
-from apf_mj.interface import Command, MapObstacle, Observation, Pose, RobotInfo, Target, Task
+from apf_mj.interface import MapObstacle, Pose, RobotInfo, Target, Task
 from apf_mj.metrics import path_length_m, true_pose
 from apf_mj.motion import PathWalker
 from apf_mj.scene import World, configure, set_start_pose
@@ -32,6 +32,7 @@ from apf_mj.trace import MODE_CODES, TRACE_COLUMNS, Trace
 if cython.compiled:  # C calls into the other compiled modules (their .pxd declarations)
     from cython.cimports.apf_mj.actuators import present_rpm, quantize_units
     from cython.cimports.apf_mj.fields import ObstacleArrays
+    from cython.cimports.apf_mj.interface import Command, Observation
     from cython.cimports.apf_mj.kinematics import (
         twist_from_wheel_speeds,
         wheel_speeds,
@@ -44,6 +45,7 @@ if cython.compiled:  # C calls into the other compiled modules (their .pxd decla
 else:
     from apf_mj.actuators import present_rpm, quantize_units
     from apf_mj.fields import ObstacleArrays
+    from apf_mj.interface import Command, Observation
     from apf_mj.kinematics import twist_from_wheel_speeds, wheel_speeds, wrap_angle
     from apf_mj.metrics import ContactMonitor, footprint_clearance
     from apf_mj.odometry import Odometry
@@ -200,8 +202,8 @@ def _as_float(value: Any, name: str) -> float:
                qw=cython.double, qx=cython.double, qy=cython.double, qz=cython.double,
                arrived=cython.bint, arrived_at=cython.double, warned=cython.int,
                i=cython.Py_ssize_t, tx=cython.double, ty=cython.double, ttol=cython.double,
-               c=tuple, nan=cython.double, odom=Odometry, gyro=Gyro, truth=ObstacleArrays,
-               monitor=ContactMonitor)
+               c=Command, obs=Observation, nan=cython.double, odom=Odometry, gyro=Gyro,
+               truth=ObstacleArrays, monitor=ContactMonitor)
 def run_loop(
     world: World,
     config: LoopConfig,
@@ -368,22 +370,30 @@ def run_loop(
                 target = targets[target_i]
                 tx, ty, ttol = target.x_m, target.y_m, target.tolerance_m
             # --- decide ---
-            obs = new_tuple(Observation, (t, new_tuple(Pose, (ex, ey, eth)), (cl, cr), rate,
-                                          target, obstacles_now, None))
+            obs = Observation.__new__(Observation)
+            obs.t_s = t
+            obs.pose_est = new_tuple(Pose, (ex, ey, eth))
+            obs.encoder_counts = (cl, cr)
+            obs.gyro_radps = rate
+            obs.target = target
+            obs.obstacles = obstacles_now
+            obs.scan = None
             try:
                 cmd = step(obs)
             except Exception as err:
                 raise _Fault(f"raised {type(err).__name__}: {err}") from None
             if not isinstance(cmd, Command):
                 raise _Fault(_command_fault(cmd))
-            c = cython.cast(tuple, cmd)  # a tuple subclass: its fields by position
-            if c[0] is not None and c[1] is not None and c[2] is None and c[3] is None:
-                v = _number(c[0], "v_mps")
-                omega = _number(c[1], "omega_radps")
+            c = cython.cast(Command, cmd)
+            if c.v_mps is not None and c.omega_radps is not None and c.left_radps is None \
+                    and c.right_radps is None:
+                v = _number(c.v_mps, "v_mps")
+                omega = _number(c.omega_radps, "omega_radps")
                 left, right = wheel_speeds(v, omega, wheel_r, half_b, top)
-            elif c[2] is not None and c[3] is not None and c[0] is None and c[1] is None:
-                left = _number(c[2], "left_radps")
-                right = _number(c[3], "right_radps")
+            elif c.left_radps is not None and c.right_radps is not None and c.v_mps is None \
+                    and c.omega_radps is None:
+                left = _number(c.left_radps, "left_radps")
+                right = _number(c.right_radps, "right_radps")
                 v, omega = twist_from_wheel_speeds(left, right, wheel_r, half_b)
             else:
                 raise _Fault(_command_fault(cmd))
@@ -391,7 +401,7 @@ def run_loop(
             units_r = quantize_units(right, unit_radps, limit_units)
             ctrl[la] = units_l * unit_radps
             ctrl[ra] = units_r * unit_radps
-            force = c[5]
+            force = c.force_xy
             if force is None:
                 fx = nan
                 fy = nan
@@ -400,13 +410,13 @@ def run_loop(
                 fy = _number(force[1], "force_xy[1]")
             else:
                 raise _Fault(f"returned force_xy = {force!r:.40}, expected None or (fx, fy)")
-            mode = c[4]
+            mode = c.mode
             if not isinstance(mode, str):
                 raise _Fault(f"returned mode = {mode!r:.40}, expected a string")
             mode_code = modes.get(mode, -1)
             if mode_code < 0:
                 mode_code = modes[mode] = len(modes)
-            cmd_events = c[6]
+            cmd_events = c.events
             if cmd_events:
                 if not isinstance(cmd_events, (tuple, list)) or not all(
                         isinstance(text, str) for text in cmd_events):
@@ -459,7 +469,7 @@ def run_loop(
             done_rows = row + 1
             if on_tick is not None:
                 on_tick(row)
-            if c[7] and not arrived:
+            if c.done and not arrived:
                 arrived = True
                 arrived_at = t
             if (x - still_x) ** 2 + (y - still_y) ** 2 > 1e-4:

@@ -10,6 +10,7 @@ extension is built.
 from __future__ import annotations
 
 import math
+from array import array
 from dataclasses import dataclass
 
 import cython
@@ -17,15 +18,17 @@ from cython.cimports.libc.math import atan2, cos, hypot, remainder
 
 from apf_mj.controllers.stop import EVENT_GOAL_REACHED
 from apf_mj.fields import KHATIB, check_distance, check_positive
-from apf_mj.interface import Command, Controller, Observation, Task
+from apf_mj.interface import Task
 from apf_mj.keys import key
 
 if cython.compiled:  # a C call into the compiled fields module
     from cython.cimports.apf_mj.controllers.stop import GoalStop
     from cython.cimports.apf_mj.fields import ObstacleArrays, obstacle_sum
+    from cython.cimports.apf_mj.interface import Command, Controller, Observation
 else:
     from apf_mj.controllers.stop import GoalStop
     from apf_mj.fields import ObstacleArrays, obstacle_sum
+    from apf_mj.interface import Command, Controller, Observation
 
 __all__ = ["ApfForceParams", "ApfForceController", "STALL_EXPECTED_FRACTION", "MIN_FORCE",
            "EVENT_STALL_DETECTED", "EVENT_ESCAPE_ENGAGED", "EVENT_ESCAPE_ENDED",
@@ -80,6 +83,7 @@ class ApfForceParams:
     escape_timeout_s: float = key(20.0, "Longest a local-minimum escape may last.", gt=0)
 
 
+@cython.cclass
 class ApfForceController(Controller):
     """Paper B's artificial-potential-field controller with vortex escape (``apf_force``)."""
 
@@ -116,7 +120,8 @@ class ApfForceController(Controller):
         """Forget the stall history and any escape (a new run or target)."""
         window_ticks = max(1, math.ceil(self._stall_window / self._ctrl_dt - 1e-9))
         self._stall_speed_to_progress = STALL_EXPECTED_FRACTION * window_ticks * self._ctrl_dt
-        self._history = [0.0] * (window_ticks + 1)  # ring buffer of goal distances
+        self._history = array("d", [0.0] * (window_ticks + 1))  # ring buffer: goal distances
+        self._ring = self._history
         self._head = 0
         self._count = 0
         self._mode = "drive"
@@ -134,11 +139,12 @@ class ApfForceController(Controller):
                    speed=cython.double, c=cython.double, v=cython.double, omega=cython.double,
                    k_att=cython.double, t=cython.double, progress=cython.double,
                    v_att=cython.double, threshold=cython.double, head=cython.Py_ssize_t,
-                   n=cython.Py_ssize_t, count=cython.Py_ssize_t)
+                   n=cython.Py_ssize_t, count=cython.Py_ssize_t, history=cython.double[:],
+                   stop=GoalStop)
     def step(self, obs: Observation) -> Command:
         """One control tick from the estimated pose."""
         target = obs.target
-        stop: GoalStop = self._stop
+        stop = self._stop
         if stop.new_target(target):  # the next waypoint: a fresh stall history
             self.reset_state()
         self._map.follow(obs.obstacles)
@@ -159,7 +165,7 @@ class ApfForceController(Controller):
             fx, fy = self._field(x, y, gx, gy, False)
             return stop.command((k_att * dgx + fx, k_att * dgy + fy))
         if mode == "drive":
-            history = self._history
+            history = self._ring
             n = len(history)
             head = self._head
             history[head] = dg
@@ -184,8 +190,8 @@ class ApfForceController(Controller):
               or t - self._escape_t0 >= self._escape_timeout):
             mode = self._mode = "drive"
             events = _ENDED_EVENTS
-            self._history[0] = dg
-            self._head = 1 % len(self._history)
+            self._ring[0] = dg
+            self._head = 1 % len(self._ring)
             self._count = 1
         fx, fy = self._field(x, y, gx, gy, mode == "escape")
         fx += k_att * dgx
@@ -202,8 +208,11 @@ class ApfForceController(Controller):
         omega = max(-self._max_yaw, min(self._max_yaw, self._heading_gain * e))
         return Command(v_mps=v, omega_radps=omega, mode=mode, force_xy=(fx, fy), events=events)
 
-    @cython.locals(m=ObstacleArrays)
-    def _field(self, x: float, y: float, gx: float, gy: float, escape: bool) -> tuple:
+    @cython.cfunc
+    @cython.locals(m=ObstacleArrays, rx=cython.double, ry=cython.double, vx=cython.double,
+                   vy=cython.double)
+    def _field(self, x: cython.double, y: cython.double, gx: cython.double, gy: cython.double,
+               escape: cython.bint) -> tuple:
         """Repulsion at ``(x, y)``, plus the vortex while escaping."""
         m = self._map
         rx, ry, _ = obstacle_sum(x, y, m, KHATIB, self._k_rep, self._safe,

@@ -15,15 +15,17 @@ from cython.cimports.libc.math import atan2, cos, hypot, sin
 
 from apf_mj.controllers.apf_force import MIN_FORCE
 from apf_mj.fields import FIRAS, check_distance, check_gain, check_positive
-from apf_mj.interface import Command, Controller, Observation, Task
+from apf_mj.interface import Task
 from apf_mj.keys import key
 
 if cython.compiled:  # a C call into the compiled fields module
     from cython.cimports.apf_mj.controllers.stop import GoalStop
     from cython.cimports.apf_mj.fields import ObstacleArrays, obstacle_sum
+    from cython.cimports.apf_mj.interface import Command, Controller, Observation
 else:
     from apf_mj.controllers.stop import GoalStop
     from apf_mj.fields import ObstacleArrays, obstacle_sum
+    from apf_mj.interface import Command, Controller, Observation
 
 __all__ = ["DistanceVectorParams", "DistanceVectorController"]
 
@@ -93,6 +95,7 @@ def _offset(d: float) -> float:
     return d
 
 
+@cython.cclass
 class DistanceVectorController(Controller):
     """Paper A's distance-vector controller (``distance_vector``)."""
 
@@ -133,11 +136,11 @@ class DistanceVectorController(Controller):
     @cython.locals(x=cython.double, y=cython.double, heading=cython.double, dgx=cython.double,
                    dgy=cython.double, dg=cython.double, px=cython.double, py=cython.double,
                    resx=cython.double, resy=cython.double, res=cython.double, v=cython.double,
-                   omega=cython.double, d=cython.double)
+                   omega=cython.double, d=cython.double, stop=GoalStop, m=ObstacleArrays)
     def step(self, obs: Observation) -> Command:
         """One control tick from the estimated pose; ``force_xy`` is ``d_res`` (metres)."""
         target = obs.target
-        stop: GoalStop = self._stop
+        stop = self._stop
         stop.new_target(target)
         self._map.follow(obs.obstacles)
         pose = obs.pose_est
@@ -150,7 +153,7 @@ class DistanceVectorController(Controller):
         d = self._d
         px = x + d * cos(heading)
         py = y + d * sin(heading)
-        m: ObstacleArrays = self._map
+        m = self._map
         resx, resy, _ = obstacle_sum(px, py, m, FIRAS, self._eta, self._rho0,
                                      target.x_m, target.y_m, True, False)
         resx += dgx
