@@ -107,7 +107,23 @@ class ObstacleArrays:
 
     def follow(self, obstacles: Sequence) -> None:
         """Take the map ``obstacles`` (objects with ``x_m``, ``y_m``, ``radius_m``)."""
-        if obstacles is self._seen:
+        seen = self._seen
+        if obstacles is seen:
+            return
+        i: cython.Py_ssize_t
+        if seen is not None and len(obstacles) == len(seen):
+            # the same map but for a few moved obstacles: only those are written
+            for i in range(len(obstacles)):
+                o = obstacles[i]
+                if o is not seen[i]:
+                    x, y, r = o.x_m, o.y_m, o.radius_m
+                    if not ((x - x) + (y - y) + (r - r) == 0.0):
+                        raise ValueError(f"obstacles: centres and radii must be finite, got "
+                                         f"{(x, y, r)!r}")
+                    self._xs[i] = x
+                    self._ys[i] = y
+                    self._rs[i] = r
+            self._seen = obstacles
             return
         self._seen = obstacles
         self._fill([o.x_m for o in obstacles], [o.y_m for o in obstacles],

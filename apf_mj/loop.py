@@ -203,7 +203,8 @@ def _as_float(value: Any, name: str) -> float:
                arrived=cython.bint, arrived_at=cython.double, warned=cython.int,
                i=cython.Py_ssize_t, tx=cython.double, ty=cython.double, ttol=cython.double,
                c=Command, obs=Observation, nan=cython.double, odom=Odometry, gyro=Gyro,
-               truth=ObstacleArrays, monitor=ContactMonitor)
+               truth=ObstacleArrays, monitor=ContactMonitor, mocap=cython.Py_ssize_t,
+               index=cython.Py_ssize_t)
 def run_loop(
     world: World,
     config: LoopConfig,
@@ -273,7 +274,7 @@ def run_loop(
     qpos: cython.double[:] = data.qpos
     qvel: cython.double[:] = data.qvel
     ctrl: cython.double[:] = data.ctrl
-    mocap_pos = data.mocap_pos
+    mocap_v: cython.double[:, :] = data.mocap_pos
     nmocap = model.nmocap
     warning_number = data.warning.number
     rate = gyro.read(float(data.sensordata[h.gyro_adr + 2]))  # at rest: the gyro's error alone
@@ -291,6 +292,7 @@ def run_loop(
     qpos_table = np.zeros((cap, nq))
     qrows: cython.double[:, :] = qpos_table
     mocap_table = np.zeros((cap, nmocap, 3))
+    mrows: cython.double[:, :, :] = mocap_table
     events: list[tuple[float, str]] = []
     modes: dict[str, int] = dict(MODE_CODES)
 
@@ -309,6 +311,8 @@ def run_loop(
     target_i = 0
     last_target = len(targets) - 1
     target = targets[0]
+    ahead: dict = {}  # moving obstacles' states at the next tick, from the physics step
+    map_radius = [o.radius_m for o in base_map]
     tx, ty, ttol = target.x_m, target.y_m, target.tolerance_m
     mj_step = mujoco.mj_step
     nan = math.nan
@@ -335,10 +339,11 @@ def run_loop(
             if movers:
                 current = list(base_map)
                 for index, _mocap, walker in movers:
-                    ox, oy, ovx, ovy = walker.state(t)
+                    state = ahead.pop(index, None)  # computed for the physics last tick
+                    ox, oy, ovx, ovy = state if state is not None else walker.state(t)
                     truth.move(index, ox, oy)
-                    current[index] = base_map[index]._replace(x_m=ox, y_m=oy, vx_mps=ovx,
-                                                              vy_mps=ovy)
+                    current[index] = new_tuple(MapObstacle, (ox, oy, map_radius[index], ovx,
+                                                             ovy, True, index))
                 if known:
                     obstacles_now = tuple(current)
             # --- ground truth of this instant ---
@@ -439,6 +444,7 @@ def run_loop(
                 table = np.concatenate([table, np.zeros_like(table)])
                 qpos_table = np.concatenate([qpos_table, np.zeros_like(qpos_table)])
                 mocap_table = np.concatenate([mocap_table, np.zeros_like(mocap_table)])
+                mrows = mocap_table
                 rows = table
                 qrows = qpos_table
             rows[row, 0] = t
@@ -465,7 +471,10 @@ def run_loop(
             for i in range(nq):
                 qrows[row, i] = qpos[i]
             if nmocap:
-                mocap_table[row] = mocap_pos
+                for i in range(nmocap):
+                    mrows[row, i, 0] = mocap_v[i, 0]
+                    mrows[row, i, 1] = mocap_v[i, 1]
+                    mrows[row, i, 2] = mocap_v[i, 2]
             done_rows = row + 1
             if on_tick is not None:
                 on_tick(row)
@@ -485,18 +494,21 @@ def run_loop(
             # --- act ---
             if clear < fine_margin:
                 for k in range(nsub):
-                    for _, mocap, walker in movers:
-                        ox, oy = walker.position(t + (k + 1) * dt_phys)
-                        mocap_pos[mocap, 0] = ox
-                        mocap_pos[mocap, 1] = oy
+                    for index, mocap, walker in movers:
+                        state = walker.state(t + (k + 1) * dt_phys)
+                        mocap_v[mocap, 0] = state[0]
+                        mocap_v[mocap, 1] = state[1]
+                        if k == nsub - 1:
+                            ahead[index] = state
                     mj_step(model, data)
                     if monitor.check(data, t + (k + 1) * dt_phys):
                         events.append((float(data.time), "collision"))
             else:
-                for _, mocap, walker in movers:
-                    ox, oy = walker.position(t + ctrl_dt)  # far from the robot: a whole tick
-                    mocap_pos[mocap, 0] = ox
-                    mocap_pos[mocap, 1] = oy
+                for index, mocap, walker in movers:
+                    state = walker.state(t + ctrl_dt)  # far from the robot: a whole tick
+                    mocap_v[mocap, 0] = state[0]
+                    mocap_v[mocap, 1] = state[1]
+                    ahead[index] = state
                 mj_step(model, data, nsub)
             if row % _WARNING_CHECK_TICKS == 0 and _warned(warning_number):
                 failure = _warning_failure(data)

@@ -9,19 +9,19 @@ are a pure function of time, so a run is reproducible and a renderer can recompu
 
 from __future__ import annotations
 
-import bisect
 import math
 from collections.abc import Sequence
+
+import cython
 
 __all__ = ["PATH_MODES", "PathWalker"]
 
 PATH_MODES: tuple[str, ...] = ("stop", "loop", "reverse")
 
 
+@cython.cclass
 class PathWalker:
     """Position along a polyline at time ``t`` for a constant walking speed."""
-
-    __slots__ = ("_xs", "_ys", "_cum", "_length", "speed_mps", "mode", "start_time_s")
 
     def __init__(
         self,
@@ -75,22 +75,31 @@ class PathWalker:
         x, y, _, _ = self.state(t_s)
         return x, y
 
+    @cython.locals(s=cython.double, walked=cython.double, seg=cython.double,
+                   f=cython.double, dx=cython.double, dy=cython.double, x=cython.double,
+                   y=cython.double, k=cython.double, sign=cython.double, i=cython.Py_ssize_t,
+                   n=cython.Py_ssize_t, cum=list, xs=list, ys=list)
     def state(self, t_s: float) -> tuple[float, float, float, float]:
         """Centre and velocity ``(x_m, y_m, vx_mps, vy_mps)`` at time ``t_s`` (the velocity
         of the segment walked then; zero before the start and once stopped)."""
         s = self.distance_at(t_s)
         cum = self._cum
-        i = bisect.bisect_right(cum, s) - 1
-        if i >= len(cum) - 1:
-            i = len(cum) - 2
-        if i < 0:
-            return self._xs[0], self._ys[0], 0.0, 0.0
+        xs = self._xs
+        ys = self._ys
+        n = len(cum)
+        i = 0
+        while i < n - 2 and cum[i + 1] <= s:  # the segment holding s (the last one at the end)
+            i += 1
+        if n < 2:
+            return xs[0], ys[0], 0.0, 0.0
         seg = cum[i + 1] - cum[i]
         f = (s - cum[i]) / seg if seg > 0.0 else 0.0
-        dx = self._xs[i + 1] - self._xs[i]
-        dy = self._ys[i + 1] - self._ys[i]
-        x = self._xs[i] + f * dx
-        y = self._ys[i] + f * dy
+        if f > 1.0:
+            f = 1.0
+        dx = xs[i + 1] - xs[i]
+        dy = ys[i + 1] - ys[i]
+        x = xs[i] + f * dx
+        y = ys[i] + f * dy
         walked = (t_s - self.start_time_s) * self.speed_mps
         if seg <= 0.0 or walked <= 0.0 or (self.mode == "stop" and walked >= self._length):
             return x, y, 0.0, 0.0
