@@ -8,6 +8,7 @@ naming the file or option, the key and what was expected; nothing is written).
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import signal
 import sys
@@ -24,12 +25,24 @@ EXIT_FAILED = 1
 EXIT_USAGE = 2
 
 
+class _DefaultsFormatter(argparse.HelpFormatter):
+    """Help that shows each option's default, where it has a meaningful one."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if "%(default)" in text or default in (None, False, [], argparse.SUPPRESS) \
+                or action.option_strings == [] and action.nargs is None:
+            return text
+        return f"{text} (default: %(default)s)"
+
+
 class _Parser(argparse.ArgumentParser):
     """An argument parser whose errors are one line and exit status 2, and whose help shows
     every option's default."""
 
     def __init__(self, *args, **kwargs) -> None:
-        kwargs.setdefault("formatter_class", argparse.ArgumentDefaultsHelpFormatter)
+        kwargs.setdefault("formatter_class", _DefaultsFormatter)
         super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> None:  # type: ignore[override]
@@ -70,10 +83,12 @@ def _add_artefact_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--no-mcap", action="store_true", help="do not write run.mcap")
     group.add_argument("--no-plot", action="store_true", help="do not write plots.png")
     group.add_argument("--video", action="store_true", help="render video.mp4 (EGL, H.264)")
-    group.add_argument("--video-camera", choices=("overview", "chase"), default="overview")
-    group.add_argument("--video-size", default="960x540", metavar="WxH")
+    group.add_argument("--video-camera", choices=("overview", "chase"), default="overview",
+                       help="a fixed camera over the whole scenario, or one following the robot")
+    group.add_argument("--video-size", default="960x540", metavar="WxH", help="video frame size")
     group.add_argument("--video-fps", default=20.0,
-                       type=_finite_float("a number in (0, 120]", positive=True))
+                       type=_finite_float("a number in (0, 120]", positive=True),
+                       help="video frames per simulated second")
 
 
 def artefact_options(args: argparse.Namespace):
@@ -177,25 +192,35 @@ def build_parser() -> argparse.ArgumentParser:
                      metavar="KEY=VALUE", help="override a scenario key (dotted), repeatable")
     _add_controller_option(run)
     _add_strict_option(run)
+    _add_quiet_option(run)
     _add_artefact_options(run)
 
     drive = sub.add_parser("drive", help="open-loop drive test at fixed wheel speeds")
-    drive.add_argument("--robot", default=names.ROBOT_NAMES[0], choices=names.ROBOT_NAMES)
+    drive.add_argument("--robot", default=names.ROBOT_NAMES[0], choices=names.ROBOT_NAMES,
+                       help="robot model")
     drive.add_argument("--rpm", nargs=2, required=True, metavar=("LEFT", "RIGHT"),
-                       type=_finite_float("a number (rev/min)"))
+                       type=_finite_float("a number (rev/min)"),
+                       help="wheel speed commands, rev/min")
     drive.add_argument("--duration-s", required=True, type=_finite_float("a number > 0",
-                                                                          positive=True))
+                                                                          positive=True),
+                       help="how long to drive, simulated seconds")
     drive.add_argument("--floor-friction", default=1.0,
-                       type=_finite_float("a number in (0, 5]", positive=True))
-    drive.add_argument("--seed", type=seed_arg, default=0)
-    drive.add_argument("--heading-source", choices=("gyro", "encoders"), default="gyro")
+                       type=_finite_float("a number in (0, 5]", positive=True),
+                       help="sliding friction of floor and tyres")
+    drive.add_argument("--seed", type=seed_arg, default=0, help="noise seed")
+    drive.add_argument("--heading-source", choices=("gyro", "encoders"), default="gyro",
+                       help="where the odometry's heading comes from")
     drive.add_argument("--physics-dt-s", default=0.005,
-                       type=_finite_float("a number in (0, 0.01]", positive=True))
+                       type=_finite_float("a number in (0, 0.01]", positive=True),
+                       help="physics time step")
     drive.add_argument("--ctrl-dt-s", default=0.02,
-                       type=_finite_float("a number in (0, 1]", positive=True))
+                       type=_finite_float("a number in (0, 1]", positive=True),
+                       help="control period (a multiple of the physics step)")
     drive.add_argument("--gyro-noise-std-radps", default=0.002,
-                       type=_finite_float("a number >= 0", non_negative=True))
-    drive.add_argument("--gyro-bias-radps", default=0.0, type=_finite_float("a number"))
+                       type=_finite_float("a number >= 0", non_negative=True),
+                       help="gyro white noise, standard deviation")
+    drive.add_argument("--gyro-bias-radps", default=0.0, type=_finite_float("a number"),
+                       help="gyro bias")
     drive.add_argument("--out", required=True, help="output folder")
     _add_artefact_options(drive)
 
@@ -206,12 +231,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="closed loop against raw mj_step, side by side")
     bench.add_argument("--scenario", default=None, help="scenario file (default: paper B env 4)")
-    bench.add_argument("--repeats", type=int, default=5)
+    bench.add_argument("--repeats", type=_positive_int_arg, default=5,
+                       help="timed runs of each, interleaved (medians are reported)")
     bench.add_argument("--json", default=None, help="also write the figures to this file")
     bench.add_argument("--controller", dest="controllers", action="append", default=[],
                        metavar="NAME|MODULE:CLASS",
                        help="also bench this controller on the same world (repeatable)")
     return parser
+
+
+def _add_quiet_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress output (a bar on a terminal, a line every few seconds "
+                   "in a log)")
 
 
 def _add_strict_option(p: argparse.ArgumentParser) -> None:
@@ -306,8 +338,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from apf_mj.runner import run_command
 
     return run_command(args.scenario, args.out, args.seed, args.overrides,
-                       artefact_options(args), progress_bar, echo=print, warn=_warn,
-                       controller=args.controller, strict=args.strict)
+                       artefact_options(args),
+                       functools.partial(progress_bar, quiet=args.quiet), echo=print,
+                       warn=_warn, controller=args.controller, strict=args.strict)
 
 
 def keys_markdown() -> str:
@@ -371,7 +404,7 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
                    help="a swept key with its values, or COUNT values from START to STOP; "
                    "repeatable (cells are every combination)")
     p.add_argument("--seeds", default="0-9", type=_seeds_arg, metavar="SEEDS",
-                   help="noise seeds, e.g. 0-9, 3, 0,2,5 or 0-4,10 (default 0-9)")
+                   help="noise seeds, e.g. 0-9, 3, 0,2,5 or 0-4,10")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario key for every run, repeatable")
     p.add_argument("--controller", default=None, metavar="MODULE:CLASS_OR_NAME",
@@ -381,9 +414,11 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--workers", type=_positive_int_arg, default=None,
                    help="parallel runs (default: the CPU count)")
     p.add_argument("--backend", choices=BACKENDS, default="local",
-                   help="local worker processes (default) or Ray")
+                   help="local worker processes or Ray")
     p.add_argument("--ray-address", default=None, metavar="ADDR",
                    help="Ray cluster to use with --backend ray (default: a local instance)")
+    _add_strict_option(p)
+    _add_quiet_option(p)
     return p
 
 
@@ -395,10 +430,12 @@ def _cmd_sweep(args: argparse.Namespace, echo=print) -> int:
         if key in grid:
             raise UsageError(f"apf-mj sweep: --grid {key}: expected each key once, got it twice")
         grid[key] = values
+    progress = Progress("sweep", "run", quiet=args.quiet)
     return sweep_command(
         args.scenario, grid, args.seeds, args.out, overrides=args.overrides,
         workers=args.workers, backend=args.backend, ray_address=args.ray_address,
-        controller=args.controller, echo=echo,
+        controller=args.controller, echo=echo, warn=_warn,
+        progress=(progress.update, progress.close), strict=args.strict,
     )
 
 

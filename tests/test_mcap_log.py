@@ -20,7 +20,14 @@ from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 
 from apf_mj.io import json_ready
 from apf_mj.outputs import mcap_log
-from apf_mj.outputs.mcap_log import PLOT_FIELDS, TELEMETRY_TOPIC, TOPIC_SCHEMAS, write_mcap
+from apf_mj.outputs.mcap_log import (
+    PLOT_FIELDS,
+    TELEMETRY_TOPIC,
+    TOPIC_SCHEMAS,
+    WALL_CLOCK_KEYS,
+    write_mcap,
+)
+from apf_mj.outputs.mcap_robot import encoded_points
 from apf_mj.outputs.record import RunRecord, record_from_drive, record_from_run
 from apf_mj.trace import MODE_CODES, Trace
 
@@ -209,7 +216,10 @@ def test_plot_topics_match_the_trace(run_log: _Log) -> None:
 
 def test_summary_message(run_log: _Log) -> None:
     ((log_time, _, summary),) = run_log.messages["/summary"]
-    assert summary == json_ready(run_log.record.summary)
+    kept = {k: v for k, v in run_log.record.summary.items() if k not in WALL_CLOCK_KEYS}
+    assert summary == json_ready(kept)
+    assert WALL_CLOCK_KEYS <= set(run_log.record.summary)  # they stay in summary.json
+    assert not WALL_CLOCK_KEYS & set(summary)
     assert summary["reached"] is True
     assert summary["final_goal_error_m"] == run_log.record.summary["final_goal_error_m"]
 
@@ -232,8 +242,10 @@ def test_scene_has_obstacles_influence_and_goal(run_log: _Log) -> None:
     ((log_time, _, scene),) = run_log.messages["/scene"]
     assert log_time == 0
     entities = {e.id: e for e in scene.entities}
-    assert set(entities) == {"obstacle_0", "goal"}
-    assert all(e.frame_id == "world" for e in scene.entities)
+    assert set(entities) == {"obstacle_0", "goal", "robot", "robot_odometry"}
+    assert entities["robot"].frame_id == "base_link"
+    assert entities["robot_odometry"].frame_id == "base_link_odom"
+    assert all(entities[i].frame_id == "world" for i in ("obstacle_0", "goal"))
     obstacle = entities["obstacle_0"]
     body, disc = obstacle.cylinders
     geom = record.world.obstacle_geoms[0]
@@ -295,8 +307,8 @@ def test_encoded_points_parse_as_points_added_one_by_one() -> None:
     x = np.array([0.0, -0.0, 1.5, -2.25e-300, 1e300, 3.0, math.pi])
     y = np.array([0.0, 2.0, -0.0, 7.0, -1e-310, 0.1, -math.e])
     merged = LinePrimitive()
-    merged.MergeFromString(mcap_log._encoded_points(x[:3], y[:3]).tobytes())
-    merged.MergeFromString(mcap_log._encoded_points(x[3:], y[3:]).tobytes())
+    merged.MergeFromString(encoded_points(x[:3], y[:3]).tobytes())
+    merged.MergeFromString(encoded_points(x[3:], y[3:]).tobytes())
     added = LinePrimitive()
     for a, b in zip(x.tolist(), y.tolist(), strict=True):
         added.points.add(x=a, y=b, z=0.0)
@@ -311,11 +323,12 @@ def test_drive_record_writes_a_valid_file(drive_log: _Log) -> None:
     telemetry = [m for _, _, m in drive_log.messages[TELEMETRY_TOPIC]]
     assert "goal" not in telemetry[0]  # no goal: no goal distance
     ((_, _, scene),) = drive_log.messages["/scene"]
-    assert len(scene.entities) == 0
+    assert [e.id for e in scene.entities] == ["robot", "robot_odometry"]  # only the robot
     assert telemetry[ticks // 2]["field"] == {"force_x": None, "force_y": None}  # no field
     assert telemetry[0]["clearance"] == {"clearance_m": None}  # no obstacle
     assert drive_log.messages["/events"][-1][2].message.startswith("finished")
-    assert drive_log.messages["/summary"][0][2] == json_ready(drive_log.record.summary)
+    kept = {k: v for k, v in drive_log.record.summary.items() if k not in WALL_CLOCK_KEYS}
+    assert drive_log.messages["/summary"][0][2] == json_ready(kept)
 
 
 def _first_rows(record: RunRecord, rows: int, mocap: np.ndarray | None = None) -> RunRecord:
@@ -348,7 +361,7 @@ def test_moving_obstacles_move_with_their_frames(run_record: RunRecord, tmp_path
     ((log_time, _, scene),) = log.messages["/scene"]
     assert log_time == 0
     entities = {e.id: e for e in scene.entities}
-    assert set(entities) == {"obstacle_0", "goal"}
+    assert set(entities) == {"obstacle_0", "goal", "robot", "robot_odometry"}
     obstacle = entities["obstacle_0"]
     assert obstacle.frame_id == mcap_log.obstacle_frame(0) == "obstacle_0"
     assert obstacle.frame_locked and not entities["goal"].frame_locked
@@ -414,3 +427,25 @@ def test_the_same_record_gives_the_same_bytes(run_record: RunRecord, tmp_path: P
     write_mcap(second, record)
     assert first.read_bytes() == second.read_bytes()
     assert first.stat().st_size > 1000
+
+
+def test_two_runs_with_the_same_seed_give_the_same_bytes(tmp_path: Path) -> None:
+    """Nothing of the wall clock reaches the file: not the summary's wall-clock figures (which
+    differ between the runs and stay in the summary), not the header, not the log times."""
+    from apf_mj.runner import run_scenario
+    from apf_mj.scenario import load_scenario
+
+    files, summaries = [], []
+    for name in ("first", "second"):
+        result = run_scenario(load_scenario("scenarios/paper_b_env1.toml", ["duration_s=5"]))
+        path = tmp_path / name / "run.mcap"
+        path.parent.mkdir()
+        write_mcap(path, record_from_run(result))
+        files.append(path.read_bytes())
+        summaries.append(result.summary)
+    assert summaries[0]["wall_time_s"] != summaries[1]["wall_time_s"]
+    assert files[0] == files[1]
+    assert len(files[0]) > 1000
+    with (tmp_path / "first" / "run.mcap").open("rb") as stream:
+        header = make_reader(stream).get_header()
+    assert header.library.startswith("foxglove-sdk")

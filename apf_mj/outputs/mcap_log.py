@@ -3,9 +3,14 @@
 :func:`write_mcap` writes one :class:`~apf_mj.outputs.record.RunRecord` as a chunked, compressed
 MCAP file. Scene, transform and log topics use the Foxglove protobuf schemas of
 ``foxglove-schemas-protobuf`` (registered with ``mcap-protobuf-support``); the per-tick numbers
-are small JSON messages with a JSON schema, which Foxglove plots directly. Every log and publish
-time is the simulated time in nanoseconds from 0 (no wall-clock epoch), so the file of a run is
-the same whenever it is written.
+are small JSON messages with a JSON schema, which Foxglove plots directly. What draws the robot
+(its frames, body and paths) is in :mod:`apf_mj.outputs.mcap_robot`.
+
+The file is reproducible byte for byte: every log and publish time is the simulated time in
+nanoseconds from 0 (no wall-clock epoch; the SDK stamps nothing itself, every ``log`` is given
+its time), the header and metadata hold no clock, ``/summary`` leaves out the wall-clock
+figures (:data:`WALL_CLOCK_KEYS`), and zstd compresses on the calling thread. Two runs with the
+same seed write the same bytes.
 
 Topics (see :data:`TOPIC_SCHEMAS`):
 
@@ -15,11 +20,14 @@ Topics (see :data:`TOPIC_SCHEMAS`):
     and, for each moving obstacle ``i``, ``world -> obstacle_<i>`` (its centre on the floor).
 ``/scene`` (``foxglove.SceneUpdate``), once at t = 0
     Obstacles (cylinders as tall as their geoms) with their influence circles (a translucent disc
-    and an outline of radius ``influence_radius_m``), the goal with its tolerance circle and the
-    waypoints of a route, with stable ids (``obstacle_<i>``, ``goal``, ``waypoints``). Static
-    ones are in frame ``world``; a moving obstacle is drawn about the origin of its own frame
-    ``obstacle_<i>`` and frame-locked to it, so it moves with its transform in ``/tf``: one
-    scene message serves the whole run, also for a viewer that seeks.
+    and an outline of radius ``influence_radius_m``), the goal with its tolerance circle, the
+    waypoints of a route and the robot, with stable ids (``obstacle_<i>``, ``goal``,
+    ``waypoints``, ``robot``, ``robot_odometry``). Static ones are in frame ``world``; a moving
+    obstacle is drawn about the origin of its own frame ``obstacle_<i>`` and frame-locked to it,
+    so it moves with its transform in ``/tf``: one scene message serves the whole run, also for a
+    viewer that seeks. The robot's body (chassis, wheels, casters: every visible geom of the
+    model's robot subtree as cubes, cylinders and spheres, wheels fixed to the base) is
+    frame-locked to ``base_link``, and again as a translucent ghost to ``base_link_odom``.
 ``/path/true`` and ``/path/odometry`` (``foxglove.SceneUpdate``), at ``path_rate_hz`` + the end
     The path so far as a line strip (points at least ``path_step_m`` apart, plus every published
     position) and the robot footprint circle with a heading tick, frame-locked to ``base_link``
@@ -33,12 +41,11 @@ Topics (see :data:`TOPIC_SCHEMAS`):
 ``/events`` (``foxglove.Log``)
     One message per event of the trace at its time, then the verdict at the end.
 ``/summary`` (JSON)
-    The summary dict, once, at the end.
+    The summary dict without :data:`WALL_CLOCK_KEYS`, once, at the end.
 """
 
 from __future__ import annotations
 
-import bisect
 import json
 import math
 import os
@@ -58,6 +65,26 @@ from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap_protobuf.schema import build_file_descriptor_set
 
 from apf_mj.io import atomic_file, json_ready
+from apf_mj.outputs.mcap_robot import (
+    BASE_FRAME,
+    FLOOR_Z_M,
+    GHOST_ENTITY,
+    NS,
+    ODOM_FRAME,
+    ODOM_RGBA,
+    ROBOT_ENTITY,
+    TRUE_RGBA,
+    WORLD_FRAME,
+    PathWriter,
+    add_circle,
+    add_robot,
+    obstacle_frame,
+    path_ticks,
+    robot_parts,
+    set_color,
+    set_pose,
+    tf_payloads,
+)
 from apf_mj.outputs.record import RunRecord
 from apf_mj.trace import TRACE_COLUMNS
 
@@ -68,13 +95,12 @@ __all__ = [
     "WORLD_FRAME",
     "BASE_FRAME",
     "ODOM_FRAME",
+    "ROBOT_ENTITY",
+    "GHOST_ENTITY",
+    "WALL_CLOCK_KEYS",
     "obstacle_frame",
     "write_mcap",
 ]
-
-WORLD_FRAME = "world"
-BASE_FRAME = "base_link"
-ODOM_FRAME = "base_link_odom"
 
 #: The ``/telemetry`` topic's groups and their fields as (JSON key, trace column, JSON type).
 PLOT_FIELDS: MappingProxyType[str, tuple[tuple[str, str, str], ...]] = MappingProxyType(
@@ -119,11 +145,11 @@ TOPIC_SCHEMAS: MappingProxyType[str, str] = MappingProxyType(
     }
 )
 
-_NS = 1_000_000_000
+#: Summary keys left out of ``/summary`` (they stay in ``summary.json``): they measure the
+#: computer, not the run, and would make two files of the same run differ.
+WALL_CLOCK_KEYS: frozenset[str] = frozenset({"wall_time_s", "real_time_factor"})
+
 _COL = {name: i for i, name in enumerate(TRACE_COLUMNS)}
-_CIRCLE_POINTS = 48
-_FLOOR_Z_M = 0.002
-"""Height at which flat things (circles, paths) are drawn, just above the floor."""
 
 # colours (r, g, b, a)
 _INFLUENCE_RGBA = (1.0, 0.55, 0.1, 0.18)
@@ -131,8 +157,6 @@ _INFLUENCE_LINE_RGBA = (1.0, 0.55, 0.1, 0.9)
 _GOAL_RGBA = (0.1, 0.8, 0.2, 1.0)
 _GOAL_DISC_RGBA = (0.1, 0.8, 0.2, 0.3)
 _WAYPOINT_RGBA = (0.6, 0.3, 0.9, 1.0)
-_TRUE_RGBA = (0.15, 0.45, 1.0, 1.0)
-_ODOM_RGBA = (1.0, 0.6, 0.0, 1.0)
 
 
 def write_mcap(
@@ -207,12 +231,14 @@ def _write(
     trace = record.trace
     n = len(trace)
     data = trace.data
-    ns = np.rint(data[:, _COL["t_s"]] * _NS).astype(np.int64) if n else np.zeros(0, np.int64)
+    ns = np.rint(data[:, _COL["t_s"]] * NS).astype(np.int64) if n else np.zeros(0, np.int64)
     tick_ns: list[int] = ns.tolist()
     end_ns = _end_ns(record, tick_ns)
     moving = [i for i, m in enumerate(record.world.obstacle_mocap) if m >= 0]
-    # first, so that a summary that is not JSON fails before any work
-    summary_value = json_ready(record.summary)
+    # first, so that a summary that is not JSON fails before any work; without the wall-clock
+    # figures, so that a run's file is the same byte for byte every time
+    summary_value = json_ready(
+        {k: v for k, v in record.summary.items() if k not in WALL_CLOCK_KEYS})
     summary = json.dumps(summary_value, separators=(",", ":"), allow_nan=False).encode()
 
     context = foxglove.Context()
@@ -229,7 +255,7 @@ def _write(
 
     # per-tick payloads, one list per topic, written interleaved in time order below
     per_tick: list[tuple[str, int, list[bytes]]] = [
-        ("/tf", ch.protobuf("/tf", FrameTransforms), _tf_payloads(record, ns, moving))
+        ("/tf", ch.protobuf("/tf", FrameTransforms), tf_payloads(record, ns, moving))
     ]
     groups = [g for g in PLOT_FIELDS if g != "goal" or record.goal_xy is not None]
     per_tick.append(
@@ -245,24 +271,24 @@ def _write(
     scene = _SceneWriter(record, moving)
     true_channel = ch.protobuf("/path/true", SceneUpdate)
     odom_channel = ch.protobuf("/path/odometry", SceneUpdate)
-    path_ticks = _path_ticks(data[:, _COL["t_s"]], path_rate_hz)
-    true_path = _PathWriter(
+    published = path_ticks(data[:, _COL["t_s"]], path_rate_hz)
+    true_path = PathWriter(
         "true",
         BASE_FRAME,
-        _TRUE_RGBA,
+        TRUE_RGBA,
         data[:, _COL["x_m"]],
         data[:, _COL["y_m"]],
-        path_ticks,
+        published,
         path_step_m,
         record,
     )
-    odom_path = _PathWriter(
+    odom_path = PathWriter(
         "odometry",
         ODOM_FRAME,
-        _ODOM_RGBA,
+        ODOM_RGBA,
         data[:, _COL["est_x_m"]],
         data[:, _COL["est_y_m"]],
-        path_ticks,
+        published,
         path_step_m,
         record,
     )
@@ -273,15 +299,15 @@ def _write(
 
     next_event = 0
     n_events = len(events)
-    path_set = set(path_ticks)
+    path_set = set(published)
     scene_channel.log(scene.payload(), log_time=0)
     counts["/scene"] += 1
     # every payload is bytes already: straight to the channels' Rust side (``Channel.log`` only
     # checks the type first, which costs more than the write)
-    ((_, tf_channel, tf_payloads), (_, telemetry_channel, telemetry_payloads)) = per_tick
+    ((_, tf_channel, tf_bytes), (_, telemetry_channel, telemetry_bytes)) = per_tick
     log_tf, log_telemetry = tf_channel.base.log, telemetry_channel.base.log
     next_event_ns = events[0][0] if events else None
-    for i, (t, tf, telemetry) in enumerate(zip(tick_ns, tf_payloads, telemetry_payloads,
+    for i, (t, tf, telemetry) in enumerate(zip(tick_ns, tf_bytes, telemetry_bytes,
                                                strict=True)):
         if next_event_ns is not None and next_event_ns <= t:
             while next_event < n_events and events[next_event][0] <= t:
@@ -296,7 +322,7 @@ def _write(
             odom_channel.log(odom_path.payload(i, t), log_time=t)
     for topic, _, payloads in per_tick:
         counts[topic] = len(payloads)
-    counts["/path/true"] = counts["/path/odometry"] = len(path_ticks)
+    counts["/path/true"] = counts["/path/odometry"] = len(published)
     for e_ns, e_data in events[next_event:]:
         events_channel.log(e_data, log_time=e_ns)
     counts["/events"] = n_events
@@ -311,85 +337,14 @@ def _end_ns(record: RunRecord, tick_ns: list[int]) -> int:
     end = tick_ns[-1] if tick_ns else 0
     sim = record.summary.get("sim_time_s")
     if isinstance(sim, (int, float)) and math.isfinite(sim):
-        end = max(end, round(sim * _NS))
+        end = max(end, round(sim * NS))
     if record.trace.events:
-        end = max(end, round(max(t for t, _ in record.trace.events) * _NS))
+        end = max(end, round(max(t for t, _ in record.trace.events) * NS))
     return int(end)
 
 
 # --------------------------------------------------------------------------------------------
-# per-tick topics
-
-
-def obstacle_frame(index: int) -> str:
-    """The frame of moving obstacle ``index`` in ``/tf``."""
-    return f"obstacle_{index}"
-
-
-def _tf_payloads(record: RunRecord, ns: np.ndarray, moving: Sequence[int] = ()) -> list[bytes]:
-    """One serialized ``FrameTransforms`` per tick (true and estimated base frames, and the
-    moving obstacles' frames)."""
-    trace = record.trace
-    data = trace.data
-    n = len(trace)
-    if n == 0:
-        return []
-    qa = record.world.handles.qpos_adr
-    if trace.qpos is not None:
-        pose = trace.qpos[:, qa : qa + 7]
-    else:
-        z0 = float(record.world.model.body_pos[record.world.handles.base_body][2])
-        half = 0.5 * data[:, _COL["heading_rad"]]
-        pose = np.column_stack(
-            [
-                data[:, _COL["x_m"]],
-                data[:, _COL["y_m"]],
-                np.full(n, z0),
-                np.cos(half),
-                np.zeros(n),
-                np.zeros(n),
-                np.sin(half),
-            ]
-        )
-    half_est = 0.5 * data[:, _COL["est_heading_rad"]]
-    columns = [
-        (ns // _NS).tolist(),
-        (ns % _NS).tolist(),
-        *(pose[:, k].tolist() for k in range(7)),
-        data[:, _COL["est_x_m"]].tolist(),
-        data[:, _COL["est_y_m"]].tolist(),
-        np.cos(half_est).tolist(),
-        np.sin(half_est).tolist(),
-    ]
-    message = FrameTransforms()
-    true_tf = message.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id=BASE_FRAME)
-    odom_tf = message.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id=ODOM_FRAME)
-    odom_tf.translation.z = float(pose[0, 2])  # odometry is planar: the axle height at start
-    ts_a, ts_b = true_tf.timestamp, odom_tf.timestamp
-    pa, qa_, pb, qb = true_tf.translation, true_tf.rotation, odom_tf.translation, odom_tf.rotation
-    serialize = message.SerializeToString
-    out: list[bytes] = []
-    append = out.append
-    movers = []
-    for i in moving:
-        tf = message.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id=obstacle_frame(i))
-        tf.rotation.w = 1.0
-        movers.append((tf.timestamp, tf.translation))
-        columns += [record.obstacle_xy[:, i, 0].tolist(), record.obstacle_xy[:, i, 1].tolist()]
-    for sec, nsec, x, y, z, qw, qx, qy, qz, ex, ey, ow, oz, *xy in zip(*columns, strict=True):
-        ts_a.seconds = ts_b.seconds = sec
-        ts_a.nanos = ts_b.nanos = nsec
-        pa.x, pa.y, pa.z = x, y, z
-        qa_.w, qa_.x, qa_.y, qa_.z = qw, qx, qy, qz
-        pb.x, pb.y = ex, ey
-        qb.w, qb.z = ow, oz
-        for k, (stamp, translation) in enumerate(movers):
-            stamp.seconds = sec
-            stamp.nanos = nsec
-            translation.x = xy[2 * k]
-            translation.y = xy[2 * k + 1]
-        append(serialize())
-    return out
+# per-tick topics (the robot's frames in /tf: apf_mj.outputs.mcap_robot)
 
 
 # JSON schemas. Foxglove derives the message fields from the schema and accepts only a plain
@@ -523,15 +478,6 @@ def _mode_texts(codes: np.ndarray, modes: Sequence[str]) -> list[str]:
 # scene
 
 
-def _set_color(color: Any, rgba: Sequence[float]) -> None:
-    color.r, color.g, color.b, color.a = (float(c) for c in rgba)
-
-
-def _set_pose(pose: Any, x: float, y: float, z: float) -> None:
-    pose.position.x, pose.position.y, pose.position.z = float(x), float(y), float(z)
-    pose.orientation.w = 1.0
-
-
 def _add_cylinder(
     entity: SceneEntity,
     x: float,
@@ -542,37 +488,17 @@ def _add_cylinder(
     rgba: Sequence[float],
 ) -> Any:
     cylinder = entity.cylinders.add()
-    _set_pose(cylinder.pose, x, y, z)
+    set_pose(cylinder.pose, x, y, z)
     cylinder.size.x = cylinder.size.y = float(diameter)
     cylinder.size.z = float(height)
     cylinder.bottom_scale = cylinder.top_scale = 1.0
-    _set_color(cylinder.color, rgba)
+    set_color(cylinder.color, rgba)
     return cylinder
 
 
-def _add_circle(
-    entity: SceneEntity,
-    x: float,
-    y: float,
-    z: float,
-    radius: float,
-    rgba: Sequence[float],
-    thickness: float = 0.004,
-) -> Any:
-    """A circle outline (LINE_LOOP) of ``radius`` about the primitive's pose ``(x, y, z)``."""
-    line = entity.lines.add(type=LinePrimitive.LINE_LOOP, thickness=thickness)
-    _set_pose(line.pose, x, y, z)
-    _set_color(line.color, rgba)
-    angles = np.linspace(0.0, 2.0 * math.pi, _CIRCLE_POINTS, endpoint=False)
-    for px, py in zip(
-        (radius * np.cos(angles)).tolist(), (radius * np.sin(angles)).tolist(), strict=True
-    ):
-        line.points.add(x=px, y=py, z=0.0)
-    return line
-
 
 class _SceneWriter:
-    """The ``/scene`` message: obstacles, influence circles, goal and waypoints."""
+    """The ``/scene`` message: obstacles, influence circles, goal, waypoints and the robot."""
 
     def __init__(self, record: RunRecord, moving: Sequence[int]) -> None:
         world = record.world
@@ -597,9 +523,9 @@ class _SceneWriter:
                 r_inf = float(influence[i])
                 entity.metadata.add(key="influence_radius_m", value=f"{r_inf:g}")
                 _add_cylinder(
-                    entity, ox, oy, _FLOOR_Z_M / 2.0, 2.0 * r_inf, _FLOOR_Z_M, _INFLUENCE_RGBA
+                    entity, ox, oy, FLOOR_Z_M / 2.0, 2.0 * r_inf, FLOOR_Z_M, _INFLUENCE_RGBA
                 )
-                _add_circle(entity, ox, oy, _FLOOR_Z_M, r_inf, _INFLUENCE_LINE_RGBA)
+                add_circle(entity, ox, oy, FLOOR_Z_M, r_inf, _INFLUENCE_LINE_RGBA)
         if record.goal_xy is not None:
             gx, gy = (float(v) for v in record.goal_xy)
             entity = self._message.entities.add(frame_id=WORLD_FRAME, id="goal")
@@ -608,128 +534,32 @@ class _SceneWriter:
             if tolerance is not None and tolerance > 0:
                 entity.metadata.add(key="tolerance_m", value=f"{tolerance:g}")
                 _add_cylinder(
-                    entity, gx, gy, _FLOOR_Z_M / 2.0, 2.0 * tolerance, _FLOOR_Z_M, _GOAL_DISC_RGBA
+                    entity, gx, gy, FLOOR_Z_M / 2.0, 2.0 * tolerance, FLOOR_Z_M, _GOAL_DISC_RGBA
                 )
-                _add_circle(entity, gx, gy, _FLOOR_Z_M, tolerance, _GOAL_RGBA)
+                add_circle(entity, gx, gy, FLOOR_Z_M, tolerance, _GOAL_RGBA)
             text = entity.texts.add(
                 billboard=True, font_size=14.0, scale_invariant=True, text="goal"
             )
-            _set_pose(text.pose, gx, gy, 0.25)
-            _set_color(text.color, (1.0, 1.0, 1.0, 1.0))
+            set_pose(text.pose, gx, gy, 0.25)
+            set_color(text.color, (1.0, 1.0, 1.0, 1.0))
         if record.waypoints_xy is not None and len(record.waypoints_xy):
             entity = self._message.entities.add(frame_id=WORLD_FRAME, id="waypoints")
             line = entity.lines.add(type=LinePrimitive.LINE_STRIP, thickness=0.004)
-            _set_pose(line.pose, 0.0, 0.0, _FLOOR_Z_M)
-            _set_color(line.color, _WAYPOINT_RGBA)
+            set_pose(line.pose, 0.0, 0.0, FLOOR_Z_M)
+            set_color(line.color, _WAYPOINT_RGBA)
             for wx, wy in np.asarray(record.waypoints_xy, dtype=float).reshape(-1, 2).tolist():
                 line.points.add(x=wx, y=wy, z=0.0)
                 _add_cylinder(entity, wx, wy, 0.03, 0.03, 0.06, _WAYPOINT_RGBA)
+        parts = robot_parts(model, world.handles.base_body)
+        if parts:
+            robot = str(world.robot)
+            add_robot(self._message, parts, BASE_FRAME, ROBOT_ENTITY, robot)
+            add_robot(self._message, parts, ODOM_FRAME, GHOST_ENTITY, robot, ghost=True)
 
     def payload(self) -> bytes:
         """The serialized scene."""
         return self._message.SerializeToString()
 
-
-def _path_ticks(t_s: np.ndarray, rate_hz: float) -> list[int]:
-    """Trace rows at which the paths are published: the first row of each 1/rate period, and
-    the last row."""
-    if len(t_s) == 0:
-        return []
-    period = np.floor(t_s * rate_hz + 1e-9).astype(np.int64)
-    ticks = np.flatnonzero(np.diff(period, prepend=period[0] - 1))
-    return sorted({*ticks.tolist(), len(t_s) - 1})
-
-
-class _PathWriter:
-    """A ``/path/*`` message: the line strip of the path so far and the robot footprint."""
-
-    def __init__(
-        self,
-        name: str,
-        frame: str,
-        rgba: Sequence[float],
-        x: np.ndarray,
-        y: np.ndarray,
-        publish: Sequence[int],
-        step_m: float,
-        record: RunRecord,
-    ) -> None:
-        self._points = _path_points(x, y, publish, step_m)
-        self._encoded = _encoded_points(x[self._points], y[self._points])
-        self._next = 0  # index into self._points of the next point to append
-        self._message = SceneUpdate()
-        path = self._message.entities.add(frame_id=WORLD_FRAME, id=f"path_{name}")
-        self._entity = path
-        self._line = path.lines.add(type=LinePrimitive.LINE_STRIP, thickness=0.006)
-        _set_pose(self._line.pose, 0.0, 0.0, _FLOOR_Z_M)
-        _set_color(self._line.color, rgba)
-        footprint = self._message.entities.add(
-            frame_id=frame, id=f"footprint_{name}", frame_locked=True
-        )
-        radius = float(record.world.handles.footprint_radius_m)
-        # the base frame sits on the wheel axle: draw the footprint on the floor below it
-        z = _FLOOR_Z_M - float(record.world.model.body_pos[record.world.handles.base_body][2])
-        _add_circle(footprint, 0.0, 0.0, z, radius, rgba, thickness=0.005)
-        tick = footprint.lines.add(type=LinePrimitive.LINE_LIST, thickness=0.005)
-        _set_pose(tick.pose, 0.0, 0.0, z)
-        _set_color(tick.color, rgba)
-        tick.points.add(x=0.0, y=0.0, z=0.0)
-        tick.points.add(x=radius, y=0.0, z=0.0)
-        self._footprint = footprint
-
-    def payload(self, tick: int, t_ns: int) -> bytes:
-        """The serialized path up to trace row ``tick`` (a published row)."""
-        end = bisect.bisect_right(self._points, tick)
-        if end > self._next:
-            # the new points, appended in one parse of their encoding
-            self._line.MergeFromString(self._encoded[self._next:end].tobytes())
-            self._next = end
-        sec, nsec = divmod(t_ns, _NS)
-        for entity in (self._entity, self._footprint):
-            entity.timestamp.seconds = sec
-            entity.timestamp.nanos = nsec
-        return self._message.SerializeToString()
-
-
-def _point_encoding() -> tuple[np.dtype, int, int, int]:
-    """The protobuf encoding of a ``LinePrimitive.points`` entry with ``z = 0`` as a numpy
-    record: the field's key, the entry's length, then ``x`` and ``y`` (fixed 64-bit, each after
-    its key); the field numbers are read from the schemas' descriptors."""
-    points = LinePrimitive.DESCRIPTOR.fields_by_name["points"]
-    point = points.message_type.fields_by_name
-    keys = ((points.number << 3) | 2, (point["x"].number << 3) | 1, (point["y"].number << 3) | 1)
-    if max(keys) > 127:
-        raise AssertionError("a LinePrimitive point's keys no longer fit one byte")
-    dtype = np.dtype([("key", "u1"), ("length", "u1"), ("x_key", "u1"), ("x", "<f8"),
-                      ("y_key", "u1"), ("y", "<f8")])
-    return dtype, *keys
-
-
-def _encoded_points(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """The encodings of the points ``(x, y, 0)``, one record each (see :func:`_point_encoding`):
-    appending ``k`` of them to a line is one ``MergeFromString`` instead of ``k`` ``add`` calls."""
-    dtype, key, x_key, y_key = _point_encoding()
-    out = np.zeros(len(x), dtype=dtype)
-    out["key"] = key
-    out["length"] = dtype.itemsize - 2
-    out["x_key"] = x_key
-    out["x"] = x
-    out["y_key"] = y_key
-    out["y"] = y
-    return out
-
-
-def _path_points(x: np.ndarray, y: np.ndarray, publish: Sequence[int], step_m: float) -> list[int]:
-    """Rows drawn on a path: one per ``step_m`` of travel, every published row, no non-finite
-    positions."""
-    if len(x) == 0:
-        return []
-    step = np.hypot(np.diff(x), np.diff(y))
-    travelled = np.concatenate([[0.0], np.cumsum(np.where(np.isfinite(step), step, 0.0))])
-    bins = np.floor(travelled / step_m) if step_m > 0 else np.arange(len(x), dtype=float)
-    rows = {0, *(np.flatnonzero(np.diff(bins) > 0) + 1).tolist(), *publish}
-    finite = np.isfinite(x) & np.isfinite(y)
-    return sorted(r for r in rows if finite[r])
 
 
 # --------------------------------------------------------------------------------------------
@@ -773,13 +603,13 @@ def _event_payloads(record: RunRecord, end_ns: int) -> list[tuple[int, bytes]]:
     """``(time, serialized Log)`` for each event, in time order, then the verdict at ``end_ns``."""
     message = Log(name=str(record.name))
     stamped = [
-        (max(0, round(t * _NS)), _event_level(str(e)), str(e))
+        (max(0, round(t * NS)), _event_level(str(e)), str(e))
         for t, e in sorted(record.trace.events, key=lambda event: event[0])
     ]
     stamped.append((end_ns, *_verdict(record)))
     out: list[tuple[int, bytes]] = []
     for t_ns, level, text in stamped:
-        message.timestamp.seconds, message.timestamp.nanos = divmod(t_ns, _NS)
+        message.timestamp.seconds, message.timestamp.nanos = divmod(t_ns, NS)
         message.level = level
         message.message = text
         out.append((t_ns, message.SerializeToString()))

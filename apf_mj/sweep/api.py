@@ -11,16 +11,16 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import sys
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from apf_mj.errors import SweepError, UsageError
+from apf_mj.runner import check_warnings
 from apf_mj.scenario import Scenario, load_scenario
 from apf_mj.sweep.figure import PLOT_FILE, plot_sweep
-from apf_mj.sweep.grid import check_seeds, make_cells, normalise_grid
+from apf_mj.sweep.grid import check_seeds, grid_warnings, make_cells, normalise_grid
 from apf_mj.sweep.local import LocalPool
 from apf_mj.sweep.ray_backend import RayPool, check_ray_address, ray_module
 from apf_mj.sweep.store import (
@@ -31,7 +31,7 @@ from apf_mj.sweep.store import (
     open_results,
     row_key,
 )
-from apf_mj.sweep.table import cell_stats, format_table
+from apf_mj.sweep.table import TABLE_FOOTER, cell_stats, format_table
 from apf_mj.sweep.task import Task
 
 __all__ = ["BACKENDS", "ProgressFn", "SUMMARY_COLUMNS", "sweep", "sweep_command"]
@@ -254,39 +254,6 @@ def _as_frame(rows: list[dict[str, Any]]) -> Any:
     return pandas.DataFrame(flat)
 
 
-def _progress_bar() -> tuple[ProgressFn, Callable[[], None]]:
-    """A tqdm bar on stderr (off when stderr is not a terminal): its callback and its close."""
-    from tqdm import tqdm
-
-    bars: list[Any] = []
-
-    def update(done: int, total: int, eta_s: float | None) -> None:
-        if not bars:
-            bars.append(
-                tqdm(
-                    total=total,
-                    initial=done,
-                    desc="sweep",
-                    unit="run",
-                    file=sys.stderr,
-                    mininterval=0.5,
-                    leave=False,
-                    disable=not sys.stderr.isatty(),
-                    dynamic_ncols=True,
-                )
-            )
-        bar = bars[0]
-        bar.update(done - bar.n)
-        if eta_s is not None:
-            bar.set_postfix_str(f"{eta_s:.0f} s left", refresh=False)
-
-    def close() -> None:
-        for bar in bars:
-            bar.close()
-
-    return update, close
-
-
 def sweep_command(
     scenario: str,
     grid: Mapping[str, Sequence[Any]],
@@ -299,6 +266,9 @@ def sweep_command(
     ray_address: str | None = None,
     controller: str | None = None,
     echo: Callable[[str], None] = print,
+    warn: Callable[[str], None] = lambda line: None,
+    progress: tuple[ProgressFn, Callable[[], None]] | None = None,
+    strict: bool = False,
 ) -> int:
     """``apf-mj sweep``: validate, run (resuming), write the files, hand the table to ``echo``.
 
@@ -309,7 +279,10 @@ def sweep_command(
     2 through the CLI).
     """
     base = load_scenario(scenario, overrides, controller=controller)
-    update, close = _progress_bar()
+    for note in base.notes:
+        warn(note)
+    check_warnings(grid_warnings(base, normalise_grid(grid)), strict, warn)
+    update, close = progress if progress is not None else (None, lambda: None)
     try:
         rows = _sweep(
             base,
@@ -328,6 +301,7 @@ def sweep_command(
     finally:
         close()
     echo(format_table(cell_stats(rows)))
+    echo(TABLE_FOOTER)
     out_dir = Path(out)
     errors = sum(1 for r in rows if r["error"] is not None)
     passed = sum(1 for r in rows if r["summary"] is not None and r["summary"].get("passed"))

@@ -302,6 +302,33 @@ def _check_starts(base: Scenario, cells: Sequence[dict], scenarios: Sequence[Sce
             raise _relabel(err, base, "--grid " + " ".join(cell_overrides(cell))) from None
 
 
+def grid_warnings(base: Scenario, grid: dict[str, list[Any]]) -> list[str]:
+    """The likely unit mistakes (:func:`apf_mj.runner.unit_warnings`) of the base scenario and
+    of every grid value, each once; the robots are compiled alone."""
+    import mujoco
+
+    from apf_mj import names
+    from apf_mj.robot import robot_handles
+    from apf_mj.runner import unit_warnings
+
+    scenarios = [base]
+    for key, values in grid.items():
+        for value in values:
+            try:
+                scenarios.append(base.replace(cell_overrides({key: value})))
+            except ScenarioError:
+                continue  # reported by make_cells
+    handles: dict[str, Any] = {}
+    seen: dict[str, None] = {}
+    for scenario in scenarios:
+        if scenario.robot not in handles:
+            model = mujoco.MjModel.from_xml_path(str(names.robot_model_path(scenario.robot)))
+            handles[scenario.robot] = robot_handles(model)
+        for line in unit_warnings(scenario, handles[scenario.robot]):
+            seen.setdefault(line, None)
+    return list(seen)
+
+
 def normalise_grid(grid: Mapping[str, Sequence[Any]] | None) -> dict[str, list[Any]]:
     """The ``grid`` argument of :func:`apf_mj.sweep.sweep` checked: stripped keys, plain values."""
     if grid is None:

@@ -6,7 +6,7 @@ import json
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-__all__ = ["cell_stats", "format_table", "value_text"]
+__all__ = ["cell_stats", "format_table", "value_text", "TABLE_FOOTER"]
 
 
 def _percentile(values: Sequence[float], q: float) -> float | None:
@@ -108,3 +108,13 @@ def format_table(stats: Sequence[Mapping[str, Any]]) -> str:
     ]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)
+
+
+#: What the table's terms mean (printed under it, and in the README).
+TABLE_FOOTER = (
+    "success: runs that reached the goal without collision or failure; goal err: final "
+    "distance to the goal (median, max); clear p5 / med: the 5th percentile and median over "
+    "runs of each run's smallest clearance (robot footprint to obstacle surface, negative = "
+    "overlap); t goal med: median time to the goal of the runs that reached it; errors: runs "
+    "that raised or whose worker crashed (not failures of the controller)"
+)

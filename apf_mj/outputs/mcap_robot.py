@@ -1,0 +1,428 @@
+"""The robot in the MCAP log: its frames in ``/tf``, its body in ``/scene`` and its paths.
+
+:mod:`apf_mj.outputs.mcap_log` writes the file; this module makes what shows the robot in it,
+plus the few drawing helpers (colours, poses, circles) that the rest of the scene shares.
+
+The frames
+    ``world -> base_link`` is the true pose of the base body (from the free joint's qpos: the
+    base frame sits on the wheel axle); ``world -> base_link_odom`` is the odometry estimate
+    (``est_x_m``, ``est_y_m``, ``est_heading_rad``) at the axle height of the start; a moving
+    obstacle ``i`` has ``world -> obstacle_<i>``.
+The body (:func:`robot_parts`, :func:`add_robot`)
+    Every visible geom of the robot's subtree (the bodies under ``handles.base_body``), read from
+    the compiled model and placed in the base body's frame at the model's initial configuration,
+    becomes Foxglove primitives: a box a cube, a cylinder a cylinder, a capsule a cylinder and
+    two spheres, a sphere or an ellipsoid a (scaled) sphere, a mesh its bounding box. So a new
+    robot model needs no code here. ``/scene`` carries it twice, once, frame-locked: entity
+    ``robot`` in ``base_link`` and a translucent ghost ``robot_odometry`` in ``base_link_odom``.
+    Wheels and casters are drawn fixed to the base as they are at the initial configuration:
+    they do not spin or swivel in the log (their joint angles are not in ``/tf``).
+The paths (:class:`PathWriter`)
+    The path so far as a line strip and the footprint circle with a heading tick.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
+from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
+from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+
+from apf_mj.outputs.record import RunRecord
+from apf_mj.trace import TRACE_COLUMNS
+
+__all__ = [
+    "WORLD_FRAME",
+    "BASE_FRAME",
+    "ODOM_FRAME",
+    "ROBOT_ENTITY",
+    "GHOST_ENTITY",
+    "RobotPart",
+    "obstacle_frame",
+    "robot_parts",
+    "add_robot",
+]
+
+WORLD_FRAME = "world"
+BASE_FRAME = "base_link"
+"""The true pose of the robot's base body in ``/tf``."""
+ODOM_FRAME = "base_link_odom"
+"""The odometry estimate of the base pose in ``/tf``."""
+ROBOT_ENTITY = "robot"
+"""Id of the robot's body in ``/scene`` (frame :data:`BASE_FRAME`)."""
+GHOST_ENTITY = "robot_odometry"
+"""Id of the robot's translucent ghost in ``/scene`` (frame :data:`ODOM_FRAME`)."""
+
+NS = 1_000_000_000
+FLOOR_Z_M = 0.002
+"""Height at which flat things (circles, paths) are drawn, just above the floor."""
+_COL = {name: i for i, name in enumerate(TRACE_COLUMNS)}
+_CIRCLE_POINTS = 48
+
+TRUE_RGBA = (0.15, 0.45, 1.0, 1.0)
+ODOM_RGBA = (1.0, 0.6, 0.0, 1.0)
+_GHOST_ALPHA = 0.35
+"""The ghost's opacity (times the geom's); its colour is the geom's, half-way to ODOM_RGBA."""
+
+#: Geom groups that MuJoCo draws by default (``mjv_defaultOption``): 0, 1 and 2.
+_VISIBLE_GROUPS = frozenset(np.flatnonzero(mujoco.MjvOption().geomgroup).tolist())
+_DEFAULT_RGBA = [0.5, 0.5, 0.5, 1.0]
+"""A geom's rgba when the model does not set it: then its material's colour shows."""
+
+
+# --------------------------------------------------------------------------------------------
+# drawing helpers
+
+
+def set_color(color: Any, rgba: Sequence[float]) -> None:
+    color.r, color.g, color.b, color.a = (float(c) for c in rgba)
+
+
+def set_pose(pose: Any, x: float, y: float, z: float) -> None:
+    pose.position.x, pose.position.y, pose.position.z = float(x), float(y), float(z)
+    pose.orientation.w = 1.0
+
+
+def add_circle(
+    entity: SceneEntity,
+    x: float,
+    y: float,
+    z: float,
+    radius: float,
+    rgba: Sequence[float],
+    thickness: float = 0.004,
+) -> Any:
+    """A circle outline (LINE_LOOP) of ``radius`` about the primitive's pose ``(x, y, z)``."""
+    line = entity.lines.add(type=LinePrimitive.LINE_LOOP, thickness=thickness)
+    set_pose(line.pose, x, y, z)
+    set_color(line.color, rgba)
+    angles = np.linspace(0.0, 2.0 * math.pi, _CIRCLE_POINTS, endpoint=False)
+    for px, py in zip(
+        (radius * np.cos(angles)).tolist(), (radius * np.sin(angles)).tolist(), strict=True
+    ):
+        line.points.add(x=px, y=py, z=0.0)
+    return line
+
+
+# --------------------------------------------------------------------------------------------
+# the body
+
+
+@dataclass(frozen=True)
+class RobotPart:
+    """One primitive of the robot's body, posed in the base body's frame."""
+
+    geom: int
+    """The MuJoCo geom it draws (a capsule gives three parts)."""
+    shape: str
+    """``"cube"``, ``"cylinder"`` (axis along its z) or ``"sphere"`` (scaled: an ellipsoid)."""
+    position: tuple[float, float, float]
+    orientation: tuple[float, float, float, float]
+    """Quaternion (w, x, y, z)."""
+    size: tuple[float, float, float]
+    """Full extents along the part's axes, as Foxglove sizes them (diameters, not radii)."""
+    rgba: tuple[float, float, float, float]
+
+
+def robot_parts(model: mujoco.MjModel, base_body: int) -> tuple[RobotPart, ...]:
+    """The primitives that draw every visible geom of ``base_body``'s subtree, in geom order.
+
+    Poses are those of the model's initial configuration (``qpos0``, through
+    :func:`mujoco.mj_kinematics` on a fresh ``MjData``) relative to ``base_body``: a wheel or a
+    caster is drawn as it sits there, fixed to the base. A geom is left out when MuJoCo does not
+    draw it by default (its group is hidden in ``mjv_defaultOption``, or its alpha is 0) and
+    when it has no extent to draw (a plane or a height field).
+    """
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    rot = data.xmat[base_body].reshape(3, 3).copy()
+    origin = data.xpos[base_body].copy()
+    bodies = {base_body}
+    for body in range(base_body + 1, model.nbody):  # a parent always comes before its children
+        if int(model.body_parentid[body]) in bodies:
+            bodies.add(body)
+    parts: list[RobotPart] = []
+    for geom in range(model.ngeom):
+        if int(model.geom_bodyid[geom]) not in bodies:
+            continue
+        if int(model.geom_group[geom]) not in _VISIBLE_GROUPS:
+            continue
+        rgba = _geom_rgba(model, geom)
+        if not rgba[3] > 0:
+            continue
+        position = rot.T @ (data.geom_xpos[geom] - origin)
+        mat = rot.T @ data.geom_xmat[geom].reshape(3, 3)
+        parts.extend(_geom_parts(model, geom, position, mat, rgba))
+    return tuple(parts)
+
+
+def _geom_rgba(model: mujoco.MjModel, geom: int) -> tuple[float, float, float, float]:
+    """The colour MuJoCo draws a geom in: its material's unless the geom sets its own."""
+    rgba = model.geom_rgba[geom].tolist()
+    material = int(model.geom_matid[geom])
+    if material >= 0 and rgba == _DEFAULT_RGBA:
+        rgba = model.mat_rgba[material].tolist()
+    r, g, b, a = (float(c) for c in rgba)
+    return r, g, b, a
+
+
+def _geom_parts(model: mujoco.MjModel, geom: int, position: np.ndarray, mat: np.ndarray,
+                rgba: tuple[float, float, float, float]) -> list[RobotPart]:
+    """The parts of one geom posed at ``position``, ``mat`` (in the base frame)."""
+    kind = int(model.geom_type[geom])
+    size = model.geom_size[geom].astype(float)
+    quat = _quat(mat)
+
+    def part(shape: str, at: np.ndarray, extents: Sequence[float]) -> RobotPart:
+        x, y, z = (float(v) for v in at)
+        sx, sy, sz = (float(v) for v in extents)
+        return RobotPart(geom, shape, (x, y, z), quat, (sx, sy, sz), rgba)
+
+    if kind == mujoco.mjtGeom.mjGEOM_BOX:
+        return [part("cube", position, 2.0 * size)]
+    if kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        return [part("cylinder", position, (2.0 * size[0], 2.0 * size[0], 2.0 * size[1]))]
+    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        radius, half = size[0], size[1]
+        ball = (2.0 * radius,) * 3
+        return [
+            part("cylinder", position, (2.0 * radius, 2.0 * radius, 2.0 * half)),
+            part("sphere", position - half * mat[:, 2], ball),
+            part("sphere", position + half * mat[:, 2], ball),
+        ]
+    if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return [part("sphere", position, (2.0 * size[0],) * 3)]
+    if kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
+        return [part("sphere", position, 2.0 * size)]
+    if kind in (mujoco.mjtGeom.mjGEOM_MESH, mujoco.mjtGeom.mjGEOM_SDF):
+        # the bounding box, which MuJoCo keeps in the geom's frame: centre, then half sizes
+        aabb = model.geom_aabb[geom].astype(float)
+        return [part("cube", position + mat @ aabb[:3], 2.0 * aabb[3:])]
+    return []
+
+
+def _quat(mat: np.ndarray) -> tuple[float, float, float, float]:
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(mat, dtype=float).reshape(9))
+    w, x, y, z = (float(v) for v in quat)
+    return w, x, y, z
+
+
+def add_robot(scene: SceneUpdate, parts: Sequence[RobotPart], frame_id: str, entity_id: str,
+              robot: str, ghost: bool = False) -> SceneEntity:
+    """Add the robot's body to ``scene`` as one entity frame-locked to ``frame_id``.
+
+    A ``ghost`` is the same body, translucent and tinted with :data:`ODOM_RGBA`.
+    """
+    entity = scene.entities.add(frame_id=frame_id, id=entity_id, frame_locked=True)
+    entity.metadata.add(key="robot", value=robot)
+    entity.metadata.add(key="wheels", value="fixed to the base, at the initial configuration")
+    for p in parts:
+        if p.shape == "cube":
+            primitive = entity.cubes.add()
+        elif p.shape == "cylinder":
+            primitive = entity.cylinders.add(bottom_scale=1.0, top_scale=1.0)
+        elif p.shape == "sphere":
+            primitive = entity.spheres.add()
+        else:
+            raise ValueError(f"unknown robot part shape {p.shape!r}")
+        pose = primitive.pose
+        pose.position.x, pose.position.y, pose.position.z = p.position
+        o = pose.orientation
+        o.w, o.x, o.y, o.z = p.orientation
+        primitive.size.x, primitive.size.y, primitive.size.z = p.size
+        rgba = p.rgba
+        if ghost:
+            rgba = (*(0.5 * (c + t) for c, t in zip(rgba[:3], ODOM_RGBA[:3], strict=True)),
+                    _GHOST_ALPHA * rgba[3])
+        set_color(primitive.color, rgba)
+    return entity
+
+
+# --------------------------------------------------------------------------------------------
+# the frames
+
+
+def obstacle_frame(index: int) -> str:
+    """The frame of moving obstacle ``index`` in ``/tf``."""
+    return f"obstacle_{index}"
+
+
+def tf_payloads(record: RunRecord, ns: np.ndarray, moving: Sequence[int] = ()) -> list[bytes]:
+    """One serialized ``FrameTransforms`` per tick (true and estimated base frames, and the
+    moving obstacles' frames)."""
+    trace = record.trace
+    data = trace.data
+    n = len(trace)
+    if n == 0:
+        return []
+    qa = record.world.handles.qpos_adr
+    if trace.qpos is not None:
+        pose = trace.qpos[:, qa : qa + 7]
+    else:
+        z0 = float(record.world.model.body_pos[record.world.handles.base_body][2])
+        half = 0.5 * data[:, _COL["heading_rad"]]
+        pose = np.column_stack(
+            [
+                data[:, _COL["x_m"]],
+                data[:, _COL["y_m"]],
+                np.full(n, z0),
+                np.cos(half),
+                np.zeros(n),
+                np.zeros(n),
+                np.sin(half),
+            ]
+        )
+    half_est = 0.5 * data[:, _COL["est_heading_rad"]]
+    columns = [
+        (ns // NS).tolist(),
+        (ns % NS).tolist(),
+        *(pose[:, k].tolist() for k in range(7)),
+        data[:, _COL["est_x_m"]].tolist(),
+        data[:, _COL["est_y_m"]].tolist(),
+        np.cos(half_est).tolist(),
+        np.sin(half_est).tolist(),
+    ]
+    message = FrameTransforms()
+    true_tf = message.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id=BASE_FRAME)
+    odom_tf = message.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id=ODOM_FRAME)
+    odom_tf.translation.z = float(pose[0, 2])  # odometry is planar: the axle height at start
+    ts_a, ts_b = true_tf.timestamp, odom_tf.timestamp
+    pa, qa_, pb, qb = true_tf.translation, true_tf.rotation, odom_tf.translation, odom_tf.rotation
+    serialize = message.SerializeToString
+    out: list[bytes] = []
+    append = out.append
+    movers = []
+    for i in moving:
+        tf = message.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id=obstacle_frame(i))
+        tf.rotation.w = 1.0
+        movers.append((tf.timestamp, tf.translation))
+        columns += [record.obstacle_xy[:, i, 0].tolist(), record.obstacle_xy[:, i, 1].tolist()]
+    for sec, nsec, x, y, z, qw, qx, qy, qz, ex, ey, ow, oz, *xy in zip(*columns, strict=True):
+        ts_a.seconds = ts_b.seconds = sec
+        ts_a.nanos = ts_b.nanos = nsec
+        pa.x, pa.y, pa.z = x, y, z
+        qa_.w, qa_.x, qa_.y, qa_.z = qw, qx, qy, qz
+        pb.x, pb.y = ex, ey
+        qb.w, qb.z = ow, oz
+        for k, (stamp, translation) in enumerate(movers):
+            stamp.seconds = sec
+            stamp.nanos = nsec
+            translation.x = xy[2 * k]
+            translation.y = xy[2 * k + 1]
+        append(serialize())
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# the paths
+
+
+def path_ticks(t_s: np.ndarray, rate_hz: float) -> list[int]:
+    """Trace rows at which the paths are published: the first row of each 1/rate period, and
+    the last row."""
+    if len(t_s) == 0:
+        return []
+    period = np.floor(t_s * rate_hz + 1e-9).astype(np.int64)
+    ticks = np.flatnonzero(np.diff(period, prepend=period[0] - 1))
+    return sorted({*ticks.tolist(), len(t_s) - 1})
+
+
+class PathWriter:
+    """A ``/path/*`` message: the line strip of the path so far and the robot footprint."""
+
+    def __init__(
+        self,
+        name: str,
+        frame: str,
+        rgba: Sequence[float],
+        x: np.ndarray,
+        y: np.ndarray,
+        publish: Sequence[int],
+        step_m: float,
+        record: RunRecord,
+    ) -> None:
+        self._points = path_points(x, y, publish, step_m)
+        self._encoded = encoded_points(x[self._points], y[self._points])
+        self._next = 0  # index into self._points of the next point to append
+        self._message = SceneUpdate()
+        path = self._message.entities.add(frame_id=WORLD_FRAME, id=f"path_{name}")
+        self._entity = path
+        self._line = path.lines.add(type=LinePrimitive.LINE_STRIP, thickness=0.006)
+        set_pose(self._line.pose, 0.0, 0.0, FLOOR_Z_M)
+        set_color(self._line.color, rgba)
+        footprint = self._message.entities.add(
+            frame_id=frame, id=f"footprint_{name}", frame_locked=True
+        )
+        radius = float(record.world.handles.footprint_radius_m)
+        # the base frame sits on the wheel axle: draw the footprint on the floor below it
+        z = FLOOR_Z_M - float(record.world.model.body_pos[record.world.handles.base_body][2])
+        add_circle(footprint, 0.0, 0.0, z, radius, rgba, thickness=0.005)
+        tick = footprint.lines.add(type=LinePrimitive.LINE_LIST, thickness=0.005)
+        set_pose(tick.pose, 0.0, 0.0, z)
+        set_color(tick.color, rgba)
+        tick.points.add(x=0.0, y=0.0, z=0.0)
+        tick.points.add(x=radius, y=0.0, z=0.0)
+        self._footprint = footprint
+
+    def payload(self, tick: int, t_ns: int) -> bytes:
+        """The serialized path up to trace row ``tick`` (a published row)."""
+        end = bisect.bisect_right(self._points, tick)
+        if end > self._next:
+            # the new points, appended in one parse of their encoding
+            self._line.MergeFromString(self._encoded[self._next:end].tobytes())
+            self._next = end
+        sec, nsec = divmod(t_ns, NS)
+        for entity in (self._entity, self._footprint):
+            entity.timestamp.seconds = sec
+            entity.timestamp.nanos = nsec
+        return self._message.SerializeToString()
+
+
+def _point_encoding() -> tuple[np.dtype, int, int, int]:
+    """The protobuf encoding of a ``LinePrimitive.points`` entry with ``z = 0`` as a numpy
+    record: the field's key, the entry's length, then ``x`` and ``y`` (fixed 64-bit, each after
+    its key); the field numbers are read from the schemas' descriptors."""
+    points = LinePrimitive.DESCRIPTOR.fields_by_name["points"]
+    point = points.message_type.fields_by_name
+    keys = ((points.number << 3) | 2, (point["x"].number << 3) | 1, (point["y"].number << 3) | 1)
+    if max(keys) > 127:
+        raise AssertionError("a LinePrimitive point's keys no longer fit one byte")
+    dtype = np.dtype([("key", "u1"), ("length", "u1"), ("x_key", "u1"), ("x", "<f8"),
+                      ("y_key", "u1"), ("y", "<f8")])
+    return dtype, *keys
+
+
+def encoded_points(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The encodings of the points ``(x, y, 0)``, one record each (see :func:`_point_encoding`):
+    appending ``k`` of them to a line is one ``MergeFromString`` instead of ``k`` ``add`` calls."""
+    dtype, key, x_key, y_key = _point_encoding()
+    out = np.zeros(len(x), dtype=dtype)
+    out["key"] = key
+    out["length"] = dtype.itemsize - 2
+    out["x_key"] = x_key
+    out["x"] = x
+    out["y_key"] = y_key
+    out["y"] = y
+    return out
+
+
+def path_points(x: np.ndarray, y: np.ndarray, publish: Sequence[int], step_m: float) -> list[int]:
+    """Rows drawn on a path: one per ``step_m`` of travel, every published row, no non-finite
+    positions."""
+    if len(x) == 0:
+        return []
+    step = np.hypot(np.diff(x), np.diff(y))
+    travelled = np.concatenate([[0.0], np.cumsum(np.where(np.isfinite(step), step, 0.0))])
+    bins = np.floor(travelled / step_m) if step_m > 0 else np.arange(len(x), dtype=float)
+    rows = {0, *(np.flatnonzero(np.diff(bins) > 0) + 1).tolist(), *publish}
+    finite = np.isfinite(x) & np.isfinite(y)
+    return sorted(r for r in rows if finite[r])
