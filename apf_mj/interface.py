@@ -9,6 +9,7 @@ extension types the loop reads in C).
 
 from __future__ import annotations
 
+import math
 from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
 
 import cython
@@ -54,27 +55,93 @@ class Target(NamedTuple):
 
 
 class MapObstacle(NamedTuple):
-    """One obstacle of the map the controller may know, where it is now."""
+    """One obstacle of the map the controller may know, where it is now: a circle (a post, a
+    person) or a box (a box, a wall).
+
+    :meth:`distance_m` and :meth:`closest_point` give the surface distance and the nearest
+    surface point for either shape.
+    """
 
     x_m: float
     y_m: float
+    """The centre."""
     radius_m: float
-    """Radius of the circle, as the scenario gives it (0 for paper B's point obstacles, whose
-    posts in the simulation are 5 mm thick)."""
+    """A circle's radius as the scenario gives it (0 for paper B's point obstacles, whose posts
+    in the simulation are 5 mm thick); 0 for a box."""
     vx_mps: float = 0.0
     vy_mps: float = 0.0
     moving: bool = False
     index: int = 0
     """Position in the scenario's ``[[obstacles]]`` list."""
+    shape: str = "circle"
+    """``"circle"`` or ``"box"`` (a scenario's ``wall`` is a box along its segment)."""
+    half_x_m: float = 0.0
+    half_y_m: float = 0.0
+    """A box's half sizes along its own axes."""
+    yaw_rad: float = 0.0
+    """A box's rotation about z (its x axis from the world's x axis)."""
+
+    def closest_point(self, x_m: float, y_m: float) -> tuple[float, float]:
+        """The point of the obstacle's boundary nearest ``(x_m, y_m)`` (for a point inside a
+        box, the nearest point of its boundary)."""
+        return closest_point(self, x_m, y_m)[:2]
+
+    def distance_m(self, x_m: float, y_m: float) -> float:
+        """Signed distance from ``(x_m, y_m)`` to the obstacle's surface (negative inside)."""
+        return closest_point(self, x_m, y_m)[2]
+
+
+def closest_point(o: MapObstacle, x_m: float, y_m: float) -> tuple[float, float, float]:
+    """``(qx, qy, signed distance)`` of ``o``'s surface nearest ``(x_m, y_m)``."""
+    if o.shape != "box":
+        dx, dy = x_m - o.x_m, y_m - o.y_m
+        d = math.hypot(dx, dy)
+        if d == 0.0:
+            return o.x_m + o.radius_m, o.y_m, -o.radius_m
+        return o.x_m + dx / d * o.radius_m, o.y_m + dy / d * o.radius_m, d - o.radius_m
+    c, s = math.cos(o.yaw_rad), math.sin(o.yaw_rad)
+    lx = c * (x_m - o.x_m) + s * (y_m - o.y_m)
+    ly = -s * (x_m - o.x_m) + c * (y_m - o.y_m)
+    qx, qy = max(-o.half_x_m, min(o.half_x_m, lx)), max(-o.half_y_m, min(o.half_y_m, ly))
+    if qx != lx or qy != ly:
+        dist = math.hypot(lx - qx, ly - qy)
+    else:  # inside: the nearest face
+        to_x, to_y = o.half_x_m - abs(lx), o.half_y_m - abs(ly)
+        if to_x <= to_y:
+            qx = math.copysign(o.half_x_m, lx)
+        else:
+            qy = math.copysign(o.half_y_m, ly)
+        dist = -min(to_x, to_y)
+    return o.x_m + c * qx - s * qy, o.y_m + s * qx + c * qy, dist
 
 
 class Scan(NamedTuple):
-    """One scan of a range sensor: ranges (m, ``inf`` beyond range) at beam angles (rad, in the
-    sensor's frame), taken at ``t_s``."""
+    """One scan of a range sensor: ranges (m, ``inf`` where nothing was hit within range or the
+    beam dropped out) at beam angles (rad, counter-clockwise in the sensor's frame), taken at
+    ``t_s``. The sensor sits at ``mount_x_m``, ``mount_y_m`` ahead of and left of the base origin,
+    turned by ``mount_yaw_rad``; a hit at range r, angle a is, in the robot's frame,
+    ``mount + r (cos(mount_yaw + a), sin(mount_yaw + a))``."""
 
     t_s: float
     angles_rad: Any
     ranges_m: Any
+    range_min_m: float = 0.0
+    range_max_m: float = math.inf
+    mount_x_m: float = 0.0
+    mount_y_m: float = 0.0
+    mount_yaw_rad: float = 0.0
+
+    def hits_xy(self, pose: Pose) -> list[tuple[float, float]]:
+        """The finite hits in the world frame, seen from ``pose`` (the robot's estimate)."""
+        c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
+        ox = pose.x_m + c * self.mount_x_m - s * self.mount_y_m
+        oy = pose.y_m + s * self.mount_x_m + c * self.mount_y_m
+        out = []
+        for a, r in zip(self.angles_rad, self.ranges_m, strict=True):
+            if r < math.inf:
+                b = pose.heading_rad + self.mount_yaw_rad + a
+                out.append((ox + r * math.cos(b), oy + r * math.sin(b)))
+        return out
 
 
 class RobotInfo(NamedTuple):

@@ -205,8 +205,8 @@ def test_geoms_map_to_primitives_in_the_base_frame(
         [0.0, -1.0, 0.0], abs=1e-12)
     assert (end_a.shape, end_b.shape) == ("sphere", "sphere")
     assert end_a.size == end_b.size == pytest.approx((0.04,) * 3)
-    assert sorted([end_a.position, end_b.position]) == pytest.approx(
-        [(0.1, -0.05, 0.0), (0.1, 0.05, 0.0)], abs=1e-12)
+    ends = np.array(sorted([end_a.position, end_b.position], key=lambda p: p[1]))
+    np.testing.assert_allclose(ends, [(0.1, -0.05, 0.0), (0.1, 0.05, 0.0)], atol=1e-12)
     (ellipsoid,) = parts["ellipsoid"]  # in the wheel body, turned 90 degrees about x
     assert ellipsoid.shape == "sphere" and ellipsoid.size == pytest.approx((0.06, 0.06, 0.02))
     assert ellipsoid.position == pytest.approx((0.0, 0.1, 0.0), abs=1e-12)
