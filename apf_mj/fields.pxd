@@ -1,10 +1,17 @@
 # Declarations for Cython (the code is fields.py).
 cdef class ObstacleArrays:
-    cdef public object xs, ys, rs
-    cdef double[:] _xs, _ys, _rs
+    cdef public object xs, ys, rs, hxs, hys, cos_yaw, sin_yaw
+    cdef double[:] _xs, _ys, _rs, _hxs, _hys, _cs, _ss
     cdef object _seen
     cpdef follow(self, obstacles)
     cpdef move(self, Py_ssize_t index, double x_m, double y_m)
+
+cpdef (double, double, double, double, double) shape_surface(
+    double cx, double cy, double r, double hx, double hy, double c, double s, double x,
+    double y) noexcept
+
+cdef (double, double, double, double, double) surface(
+    ObstacleArrays m, Py_ssize_t i, double x, double y) noexcept
 
 cpdef (double, double, double) obstacle_sum(
     double x, double y, ObstacleArrays m, int law, double gain, double reach_m,

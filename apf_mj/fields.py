@@ -10,11 +10,12 @@ same text runs interpreted otherwise).
 
 from __future__ import annotations
 
+import math
 from array import array
 from collections.abc import Sequence
 
 import cython
-from cython.cimports.libc.math import hypot
+from cython.cimports.libc.math import fabs, hypot
 
 __all__ = [
     "MIN_DISTANCE_M",
@@ -23,6 +24,7 @@ __all__ = [
     "FIRAS",
     "ObstacleArrays",
     "obstacle_sum",
+    "shape_surface",
     "attractive_force",
     "attractive_potential",
     "repulsive_force",
@@ -77,13 +79,15 @@ def check_distance(name: str, value: float) -> float:
 
 @cython.cclass
 class ObstacleArrays:
-    """Circles as float buffers ``xs``, ``ys``, ``rs`` (metres), rebuilt only when the map
-    changes.
+    """Obstacles as float buffers (metres), rebuilt only when the map changes: centres ``xs``,
+    ``ys``, circle radii ``rs``, and for boxes their half sizes ``hxs``, ``hys`` and the cosine and
+    sine of their yaw (``hxs[i] < 0`` marks a circle).
 
     :meth:`follow` takes an observation's ``obstacles`` (a tuple of
     :class:`~apf_mj.interface.MapObstacle`): the same tuple object as last time costs nothing;
-    a new one (moving obstacles, a sensed map) refills the buffers. ``ObstacleArrays(centres,
-    radii)`` takes ``(N, 2)`` centres and ``(N,)`` radii instead; :meth:`move` moves one.
+    one in which a few obstacles moved rewrites those; another refills the buffers.
+    ``ObstacleArrays(centres, radii)`` takes ``(N, 2)`` centres and ``(N,)`` radii of circles
+    instead; :meth:`move` moves one obstacle.
     """
 
     def __init__(self, obstacles: Sequence = (), radii: Sequence | None = None) -> None:
@@ -91,22 +95,31 @@ class ObstacleArrays:
         if radii is None:
             self.follow(tuple(obstacles))
         else:
+            n = len(radii)
             self._fill([float(p[0]) for p in obstacles], [float(p[1]) for p in obstacles],
-                       [float(r) for r in radii])
+                       [float(r) for r in radii], [-1.0] * n, [0.0] * n, [0.0] * n)
 
-    def _fill(self, xs: list, ys: list, rs: list) -> None:
-        for v in (*xs, *ys, *rs):
+    def _fill(self, xs: list, ys: list, rs: list, hxs: list, hys: list, yaws: list) -> None:
+        for v in (*xs, *ys, *rs, *hxs, *hys, *yaws):
             if not (v - v == 0.0):  # NaN or infinite
-                raise ValueError(f"obstacles: centres and radii must be finite, got {v!r}")
+                raise ValueError(f"obstacles: centres and sizes must be finite, got {v!r}")
         self.xs = array("d", xs)
         self.ys = array("d", ys)
         self.rs = array("d", rs)
+        self.hxs = array("d", hxs)
+        self.hys = array("d", hys)
+        self.cos_yaw = array("d", [math.cos(a) for a in yaws])
+        self.sin_yaw = array("d", [math.sin(a) for a in yaws])
         self._xs = self.xs
         self._ys = self.ys
         self._rs = self.rs
+        self._hxs = self.hxs
+        self._hys = self.hys
+        self._cs = self.cos_yaw
+        self._ss = self.sin_yaw
 
     def follow(self, obstacles: Sequence) -> None:
-        """Take the map ``obstacles`` (objects with ``x_m``, ``y_m``, ``radius_m``)."""
+        """Take the map ``obstacles`` (:class:`~apf_mj.interface.MapObstacle`)."""
         seen = self._seen
         if obstacles is seen:
             return
@@ -118,16 +131,30 @@ class ObstacleArrays:
                 if o is not seen[i]:
                     x, y, r = o.x_m, o.y_m, o.radius_m
                     if not ((x - x) + (y - y) + (r - r) == 0.0):
-                        raise ValueError(f"obstacles: centres and radii must be finite, got "
+                        raise ValueError(f"obstacles: centres and sizes must be finite, got "
                                          f"{(x, y, r)!r}")
                     self._xs[i] = x
                     self._ys[i] = y
                     self._rs[i] = r
+                    if o.shape == "box" or self._hxs[i] >= 0.0:
+                        self._set_box(i, o)
             self._seen = obstacles
             return
         self._seen = obstacles
+        box = [o.shape == "box" for o in obstacles]
         self._fill([o.x_m for o in obstacles], [o.y_m for o in obstacles],
-                   [o.radius_m for o in obstacles])
+                   [0.0 if b else o.radius_m for o, b in zip(obstacles, box, strict=True)],
+                   [o.half_x_m if b else -1.0 for o, b in zip(obstacles, box, strict=True)],
+                   [o.half_y_m for o in obstacles], [o.yaw_rad for o in obstacles])
+
+    def _set_box(self, i: cython.Py_ssize_t, o) -> None:
+        box = o.shape == "box"
+        self._hxs[i] = o.half_x_m if box else -1.0
+        self._hys[i] = o.half_y_m
+        self._cs[i] = math.cos(o.yaw_rad)
+        self._ss[i] = math.sin(o.yaw_rad)
+        if box:
+            self._rs[i] = 0.0
 
     def move(self, index: cython.Py_ssize_t, x_m: cython.double, y_m: cython.double) -> None:
         """Obstacle ``index`` is now centred at ``(x_m, y_m)``."""
@@ -136,6 +163,61 @@ class ObstacleArrays:
 
     def __len__(self) -> int:
         return len(self.xs)
+
+
+@cython.ccall
+@cython.exceptval(check=False)
+def shape_surface(cx: cython.double, cy: cython.double, r: cython.double, hx: cython.double,
+                  hy: cython.double, c: cython.double, s: cython.double, x: cython.double,
+                  y: cython.double) -> tuple[cython.double, cython.double, cython.double,
+                                             cython.double, cython.double]:
+    """``(distance, ux, uy, rx, ry)`` of a circle (centre, radius ``r``, ``hx < 0``) or a box
+    (centre, half sizes ``hx``, ``hy``, yaw cosine ``c`` and sine ``s``) seen from ``(x, y)``:
+    the signed distance to its surface (negative inside), the unit vector from the surface to
+    the point (0 at a circle's centre) and the reference point the vortex turns about (a
+    circle's centre, a box's nearest boundary point)."""
+    dx: cython.double = x - cx
+    dy: cython.double = y - cy
+    d: cython.double
+    if hx < 0.0:  # a circle
+        d = hypot(dx, dy)
+        if d > 0.0:
+            return d - r, dx / d, dy / d, cx, cy
+        return d - r, 0.0, 0.0, cx, cy
+    lx: cython.double = c * dx + s * dy  # the point in the box's frame
+    ly: cython.double = -s * dx + c * dy
+    qx: cython.double = min(hx, max(-hx, lx))
+    qy: cython.double = min(hy, max(-hy, ly))
+    nx: cython.double
+    ny: cython.double
+    if qx != lx or qy != ly:  # outside: the nearest boundary point
+        nx = lx - qx
+        ny = ly - qy
+        d = hypot(nx, ny)
+        nx /= d
+        ny /= d
+    elif hx - fabs(lx) <= hy - fabs(ly):  # inside (or on it): the nearest face
+        qx = hx if lx >= 0.0 else -hx
+        d = -(hx - fabs(lx))
+        nx = 1.0 if lx >= 0.0 else -1.0
+        ny = 0.0
+    else:
+        qy = hy if ly >= 0.0 else -hy
+        d = -(hy - fabs(ly))
+        nx = 0.0
+        ny = 1.0 if ly >= 0.0 else -1.0
+    return d, c * nx - s * ny, s * nx + c * ny, cx + c * qx - s * qy, cy + s * qx + c * qy
+
+
+@cython.cfunc
+@cython.inline
+@cython.exceptval(check=False)
+def surface(m: ObstacleArrays, i: cython.Py_ssize_t, x: cython.double, y: cython.double
+            ) -> tuple[cython.double, cython.double, cython.double, cython.double,
+                       cython.double]:
+    """:func:`shape_surface` of obstacle ``i`` of ``m``."""
+    return shape_surface(m._xs[i], m._ys[i], m._rs[i], m._hxs[i], m._hys[i], m._cs[i],
+                         m._ss[i], x, y)
 
 
 @cython.ccall
@@ -150,39 +232,29 @@ def obstacle_sum(
     ``(sx, sy, potential)``.
 
     Each term has the law's magnitude (:data:`KHATIB` or :data:`FIRAS`) along the unit vector
-    from the obstacle's centre to ``(x, y)``, turned by 90 degrees with ``vortex`` (clockwise
-    left of the obstacle->goal line or on it, counter-clockwise right of it). At a centre the
-    direction is away from the goal (``+x`` without one). The potential is paper B's squared
-    Eq. 4 (continued linearly below :data:`MIN_DISTANCE_M`) or the FIRAS length.
+    from the obstacle's surface to ``(x, y)``, turned by 90 degrees with ``vortex`` (clockwise
+    left of the line from the obstacle's reference point to the goal or on it,
+    counter-clockwise right of it). At a circle's centre the direction is away from the goal
+    (``+x`` without one). The potential is paper B's squared Eq. 4 (continued linearly below
+    :data:`MIN_DISTANCE_M`) or the FIRAS length.
     """
-    xs: cython.double[:] = m._xs
-    ys: cython.double[:] = m._ys
-    rs: cython.double[:] = m._rs
     sx: cython.double = 0.0
     sy: cython.double = 0.0
     pot: cython.double = 0.0
     inv_reach: cython.double = 1.0 / reach_m
     inv_min: cython.double = 1.0 / MIN_DISTANCE_M
-    n: cython.Py_ssize_t = len(xs)
+    n: cython.Py_ssize_t = len(m._xs)
     i: cython.Py_ssize_t
-    cx: cython.double
-    cy: cython.double
-    dx: cython.double
-    dy: cython.double
-    d: cython.double
     dist: cython.double
     b: cython.double
     mag: cython.double
     ux: cython.double
     uy: cython.double
     e: cython.double
+    cx: cython.double
+    cy: cython.double
     for i in range(n):
-        cx = xs[i]
-        cy = ys[i]
-        dx = x - cx
-        dy = y - cy
-        d = hypot(dx, dy)
-        dist = d - rs[i]
+        dist, ux, uy, cx, cy = surface(m, i, x, y)
         if dist > reach_m:
             continue
         if law == KHATIB:
@@ -198,12 +270,8 @@ def obstacle_sum(
             b = (1.0 / dist if dist >= MIN_DISTANCE_M else inv_min) - inv_reach
             mag = 0.5 * gain * b * b
             pot += mag
-        if d > 0.0:
-            ux = dx / d
-            uy = dy / d
-        else:
+        if ux == 0.0 and uy == 0.0:  # at a circle's centre
             ux = 1.0
-            uy = 0.0
             if has_goal:
                 e = hypot(cx - gx, cy - gy)
                 if e > 0.0:
@@ -212,7 +280,7 @@ def obstacle_sum(
         if not vortex:
             sx += mag * ux
             sy += mag * uy
-        elif (gx - cx) * dy - (gy - cy) * dx <= -CROSS_EPS_M2:
+        elif (gx - cx) * (y - cy) - (gy - cy) * (x - cx) <= -CROSS_EPS_M2:
             sx -= mag * uy  # right of the obstacle->goal line: counter-clockwise
             sy += mag * ux
         else:

@@ -92,27 +92,18 @@ class MapObstacle(NamedTuple):
 
 
 def closest_point(o: MapObstacle, x_m: float, y_m: float) -> tuple[float, float, float]:
-    """``(qx, qy, signed distance)`` of ``o``'s surface nearest ``(x_m, y_m)``."""
-    if o.shape != "box":
-        dx, dy = x_m - o.x_m, y_m - o.y_m
-        d = math.hypot(dx, dy)
-        if d == 0.0:
-            return o.x_m + o.radius_m, o.y_m, -o.radius_m
-        return o.x_m + dx / d * o.radius_m, o.y_m + dy / d * o.radius_m, d - o.radius_m
-    c, s = math.cos(o.yaw_rad), math.sin(o.yaw_rad)
-    lx = c * (x_m - o.x_m) + s * (y_m - o.y_m)
-    ly = -s * (x_m - o.x_m) + c * (y_m - o.y_m)
-    qx, qy = max(-o.half_x_m, min(o.half_x_m, lx)), max(-o.half_y_m, min(o.half_y_m, ly))
-    if qx != lx or qy != ly:
-        dist = math.hypot(lx - qx, ly - qy)
-    else:  # inside: the nearest face
-        to_x, to_y = o.half_x_m - abs(lx), o.half_y_m - abs(ly)
-        if to_x <= to_y:
-            qx = math.copysign(o.half_x_m, lx)
-        else:
-            qy = math.copysign(o.half_y_m, ly)
-        dist = -min(to_x, to_y)
-    return o.x_m + c * qx - s * qy, o.y_m + s * qx + c * qy, dist
+    """``(qx, qy, signed distance)`` of ``o``'s surface nearest ``(x_m, y_m)``
+    (:func:`apf_mj.fields.shape_surface`)."""
+    from apf_mj.fields import shape_surface
+
+    if o.shape == "box":
+        d, ux, uy, _, _ = shape_surface(o.x_m, o.y_m, 0.0, o.half_x_m, o.half_y_m,
+                                        math.cos(o.yaw_rad), math.sin(o.yaw_rad), x_m, y_m)
+    else:
+        d, ux, uy, _, _ = shape_surface(o.x_m, o.y_m, o.radius_m, -1.0, 0.0, 1.0, 0.0, x_m, y_m)
+        if ux == 0.0 and uy == 0.0:  # at the centre: any direction
+            ux = 1.0
+    return x_m - d * ux, y_m - d * uy, d
 
 
 class Scan(NamedTuple):

@@ -343,7 +343,8 @@ def run_loop(
                     ox, oy, ovx, ovy = state if state is not None else walker.state(t)
                     truth.move(index, ox, oy)
                     current[index] = new_tuple(MapObstacle, (ox, oy, map_radius[index], ovx,
-                                                             ovy, True, index))
+                                                             ovy, True, index, "circle", 0.0,
+                                                             0.0, 0.0))
                 if known:
                     obstacles_now = tuple(current)
             # --- ground truth of this instant ---

@@ -11,14 +11,13 @@ import math
 import cython
 import mujoco
 import numpy as np
-from cython.cimports.libc.math import hypot
 
 from apf_mj.robot import RobotHandles
 
 if cython.compiled:
-    from cython.cimports.apf_mj.fields import ObstacleArrays
+    from cython.cimports.apf_mj.fields import ObstacleArrays, surface
 else:
-    from apf_mj.fields import ObstacleArrays
+    from apf_mj.fields import ObstacleArrays, surface
 
 __all__ = [
     "true_pose",
@@ -50,16 +49,13 @@ def true_pose(data: mujoco.MjData, handles: RobotHandles) -> tuple[float, float,
 @cython.wraparound(False)
 def footprint_clearance(x_m: cython.double, y_m: cython.double, footprint_radius_m: cython.double,
                         m: ObstacleArrays) -> cython.double:
-    """Smallest gap between the footprint circle at (x, y) and any circle of ``m`` (m):
+    """Smallest gap between the footprint circle at (x, y) and any obstacle of ``m`` (m):
     negative when they overlap, ``inf`` without obstacles."""
-    xs: cython.double[:] = m._xs
-    ys: cython.double[:] = m._ys
-    rs: cython.double[:] = m._rs
     best: cython.double = math.inf
     gap: cython.double
     i: cython.Py_ssize_t
-    for i in range(len(xs)):
-        gap = hypot(x_m - xs[i], y_m - ys[i]) - rs[i]
+    for i in range(len(m._xs)):
+        gap = surface(m, i, x_m, y_m)[0]
         if gap < best:
             best = gap
     return best - footprint_radius_m

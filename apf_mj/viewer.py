@@ -23,8 +23,19 @@ A parameter change is applied with :meth:`Scenario.replace <apf_mj.scenario.Scen
 the controller policy, which takes over at the next tick.
 
 The key handling and the state (parameters, pause, restart, trails, time) live in
-:class:`ViewerState`, a plain class that needs neither a display nor MuJoCo; :class:`LiveSession`
-runs the loop against any object with the viewer handle's methods, so both are tested headless.
+:class:`ViewerState` (:mod:`apf_mj.viewer_state`), a plain class that needs neither a display nor
+MuJoCo; :class:`LiveSession` runs the loop against any object with the viewer handle's methods,
+so both are tested headless.
+
+Shutdown. The viewer draws on a thread of its own (the render thread ``launch_passive``
+starts), which owns the window and its OpenGL context. Ctrl-C (SIGINT), SIGTERM and closing the
+window all end the same way: while the viewer is open the two signals only set a flag
+(:class:`StopRequest`) that the loop checks between ticks, so nothing is raised in the middle of
+a sync or with the viewer's lock held; then the text thread is stopped, the handle closed and
+the render thread waited for, so it has destroyed its window before ``apf-mj view`` returns (and
+before GLFW is terminated at exit, which under a still-drawing render thread ends in
+``GLXBadDrawable`` and a segmentation fault). Signals that come during the shutdown are ignored.
+Exit status: 130 after a signal, 0 when the window was closed.
 """
 
 from __future__ import annotations
@@ -33,13 +44,29 @@ import contextlib
 import math
 import os
 import queue
+import signal
 import sys
+import threading
 import time
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator, Mapping
 from typing import Any, Protocol
 
-from apf_mj.scenario import Scenario, ScenarioError
+from apf_mj.scenario import Scenario
+from apf_mj.viewer_state import (
+    KEY_BACKSPACE,
+    KEY_DOWN,
+    KEY_LEFT,
+    KEY_MINUS,
+    KEY_PLUS,
+    KEY_R,
+    KEY_RIGHT,
+    KEY_SPACE,
+    KEY_T,
+    KEY_UP,
+    Tunable,
+    ViewerState,
+    tunables_for,
+)
 
 __all__ = [
     "KEY_BACKSPACE",
@@ -53,6 +80,7 @@ __all__ = [
     "KEY_T",
     "KEY_UP",
     "LiveSession",
+    "StopRequest",
     "Tunable",
     "ViewerHandle",
     "ViewerState",
@@ -61,20 +89,6 @@ __all__ = [
     "view_command",
 ]
 
-# GLFW key codes (letters are their upper-case ASCII codes)
-KEY_SPACE = 32
-KEY_MINUS = 45
-KEY_PLUS = 61  # the '=' key, which carries '+'
-KEY_R = 82
-KEY_T = 84
-KEY_BACKSPACE = 259
-KEY_RIGHT = 262
-KEY_LEFT = 263
-KEY_DOWN = 264
-KEY_UP = 265
-
-#: A trail point is added once the robot has moved this far from the last one.
-_TRAIL_STEP_M = 0.01
 _TRAIL_WIDTH_M = 0.006
 _TRAIL_Z_M = 0.004
 _TRUE_RGBA = (0.1, 0.75, 0.2, 1.0)
@@ -84,189 +98,9 @@ _IDLE_PERIOD_S = 1.0 / 60.0
 #: Shortest wall time between two syncs of the viewer, s: syncing more often than the screen
 #: refreshes only makes the loop wait for the viewer's lock.
 _SYNC_PERIOD_S = 1.0 / 60.0
-
-
-@dataclass(frozen=True)
-class Tunable:
-    """A controller parameter the viewer's keys change."""
-
-    key: str
-    """Dotted scenario key, e.g. ``controller.k_att``."""
-    label: str
-    factor: float = 1.25
-    """Up multiplies the value by this, Down divides it."""
-
-    @property
-    def name(self) -> str:
-        """The parameter's field name (the last part of the key)."""
-        return self.key.rsplit(".", 1)[-1]
-
-
-def tunables_for(scenario: Scenario) -> tuple[Tunable, ...]:
-    """The parameters the keys change for the scenario's controller kind.
-
-    ``apf_force``: ``k_att``, ``k_rep``, ``safe_distance_m``; ``distance_vector``:
-    ``v_max_mps``, ``eta``, ``influence_m`` (its counterpart of the safe distance). Another kind
-    gets its first three positive numeric parameters.
-    """
-    kind = scenario.controller.kind
-    known = {
-        "apf_force": (
-            ("k_att", "k_att"),
-            ("k_rep", "k_rep"),
-            ("safe_distance_m", "safe distance (m)"),
-        ),
-        "distance_vector": (
-            ("v_max_mps", "v_max (m/s)"),
-            ("eta", "eta (m^3)"),
-            ("influence_m", "influence rho_0 (m)"),
-        ),
-    }
-    params = scenario.controller.params
-    chosen = known.get(kind)
-    if chosen is None:
-        numeric = [
-            (name, name)
-            for name, value in vars(params).items()
-            if isinstance(value, float) and value > 0
-        ]
-        chosen = tuple(numeric[:3])
-    return tuple(
-        Tunable(f"controller.{name}", label) for name, label in chosen if hasattr(params, name)
-    )
-
-
-class ViewerState:
-    """What the viewer's keys change, without a display: parameters, pause, restart, trails.
-
-    ``scenario`` is the current scenario (the base one with the parameter changes so far);
-    ``policy_version`` counts the changes, so the loop knows when to rebuild the policy.
-    ``time_s`` is the simulated time of the current run, ``trails`` whether they are drawn,
-    ``true_trail`` / ``estimate_trail`` the points so far of this run.
-    """
-
-    def __init__(self, scenario: Scenario) -> None:
-        self.base = scenario
-        self.scenario = scenario
-        self.tunables = tunables_for(scenario)
-        self.selected = 0
-        self.paused = False
-        self.trails = True
-        self.time_s = 0.0
-        self.runs = 0
-        self.policy_version = 0
-        self.restart_requested = False
-        self.finished = False
-        self.message = ""
-        self.true_trail: list[tuple[float, float]] = []
-        self.estimate_trail: list[tuple[float, float]] = []
-
-    # --- keys -----------------------------------------------------------------------------
-
-    def handle_key(self, keycode: int) -> bool:
-        """Apply one key press; False for a key the viewer does not use."""
-        if keycode in (KEY_UP, KEY_PLUS):
-            self.adjust(+1)
-        elif keycode in (KEY_DOWN, KEY_MINUS):
-            self.adjust(-1)
-        elif keycode == KEY_RIGHT:
-            self.select(+1)
-        elif keycode == KEY_LEFT:
-            self.select(-1)
-        elif keycode == KEY_SPACE:
-            self.paused = not self.paused
-        elif keycode in (KEY_BACKSPACE, KEY_R):
-            self.restart_requested = True
-        elif keycode == KEY_T:
-            self.trails = not self.trails
-        else:
-            return False
-        return True
-
-    def select(self, step: int) -> None:
-        """Select the next (``+1``) or previous (``-1``) parameter."""
-        if self.tunables:
-            self.selected = (self.selected + step) % len(self.tunables)
-
-    def value(self, tunable: Tunable) -> float:
-        """The current value of a parameter."""
-        return float(getattr(self.scenario.controller.params, tunable.name))
-
-    def adjust(self, direction: int) -> None:
-        """Raise (``+1``) or lower (``-1``) the selected parameter, validated by the scenario."""
-        if not self.tunables:
-            self.message = f"no parameters to tune for kind {self.scenario.controller.kind!r}"
-            return
-        tunable = self.tunables[self.selected]
-        new = self.value(tunable) * tunable.factor**direction
-        new = float(f"{new:.6g}")
-        try:
-            self.scenario = self.scenario.replace([f"{tunable.key}={new!r}"])
-        except ScenarioError as err:
-            self.message = str(err)
-            return
-        self.policy_version += 1
-        self.message = f"{tunable.label} = {new:g}"
-
-    # --- the run ----------------------------------------------------------------------------
-
-    def begin_run(self) -> None:
-        """A (re)start: time back to 0, trails cleared, the restart request consumed."""
-        self.time_s = 0.0
-        self.restart_requested = False
-        self.finished = False
-        self.true_trail.clear()
-        self.estimate_trail.clear()
-        self.runs += 1
-
-    def should_step(self) -> bool:
-        """Whether the loop may advance the simulation now."""
-        return not self.paused and not self.restart_requested
-
-    def record(
-        self, t_s: float, true_xy: tuple[float, float], estimate_xy: tuple[float, float] | None
-    ) -> bool:
-        """Note the time and the poses of a tick; True when a trail point was added."""
-        self.time_s = t_s
-        added = _append_point(self.true_trail, true_xy)
-        if estimate_xy is not None:
-            added = _append_point(self.estimate_trail, estimate_xy) or added
-        return added
-
-    def overlay(self) -> tuple[str, str]:
-        """The two text columns shown top left: labels and values."""
-        status = "paused" if self.paused else ("finished" if self.finished else "running")
-        left = ["apf-mj view", "time", "status", "controller"]
-        right = [self.scenario.name, f"{self.time_s:6.2f} s", status, self.scenario.controller.kind]
-        for i, tunable in enumerate(self.tunables):
-            left.append(("> " if i == self.selected else "  ") + tunable.label)
-            right.append(f"{self.value(tunable):.4g}")
-        left.append("trails")
-        right.append("on" if self.trails else "off")
-        if self.message:
-            left.append("last")
-            right.append(self.message)
-        return "\n".join(left), "\n".join(right)
-
-    @staticmethod
-    def help_text() -> tuple[str, str]:
-        """The two text columns shown bottom left: keys and what they do."""
-        keys = ["Up / Down", "Left / Right", "Space", "Backspace / R", "T"]
-        does = [
-            "raise / lower the selected parameter",
-            "select the parameter",
-            "pause",
-            "restart",
-            "trails",
-        ]
-        return "\n".join(keys), "\n".join(does)
-
-
-def _append_point(trail: list[tuple[float, float]], xy: tuple[float, float]) -> bool:
-    if trail and math.hypot(xy[0] - trail[-1][0], xy[1] - trail[-1][1]) < _TRAIL_STEP_M:
-        return False
-    trail.append((float(xy[0]), float(xy[1])))
-    return True
+#: How long the shutdown waits for the text thread, then for the render thread, s.
+_TEXTS_JOIN_S = 2.0
+_RENDER_JOIN_S = 10.0
 
 
 # --------------------------------------------------------------------------------------------
@@ -291,6 +125,29 @@ class ViewerHandle(Protocol):
     def set_texts(self, texts: Any) -> None:
         """Replace the text overlays."""
 
+    def close(self) -> None:
+        """Ask the render thread to close the window (it returns at once)."""
+
+
+class StopRequest:
+    """A stop asked for by a signal: the handler of SIGINT and SIGTERM while the viewer is open.
+
+    Calling it (as a signal handler: ``stop(signum, frame)``) only sets :attr:`requested`; the
+    loop checks it between ticks and ends the session. Nothing is raised in the frame the signal
+    interrupted, so it cannot land inside a sync, with the viewer's lock held, or in the middle
+    of the shutdown.
+    """
+
+    def __init__(self) -> None:
+        self.requested = False
+        self.signum: int | None = None
+
+    def __call__(self, signum: int | None = None, frame: object = None) -> None:
+        # only plain assignments: a signal handler must not take a lock the main thread may hold
+        self.requested = True
+        if self.signum is None:
+            self.signum = signum
+
 
 class _Restart(Exception):
     """Raised from the tick hook to end the current run and start again."""
@@ -298,6 +155,10 @@ class _Restart(Exception):
 
 class _Closed(Exception):
     """Raised from the tick hook when the viewer window was closed."""
+
+
+class _Interrupted(Exception):
+    """Raised from the tick hook when a stop was requested (Ctrl-C or SIGTERM)."""
 
 
 class _SwitchableController:
@@ -335,8 +196,6 @@ class _TextPoster:
     """
 
     def __init__(self, viewer: ViewerHandle) -> None:
-        import threading
-
         self._viewer = viewer
         self._latest: Any = None
         self._cond = threading.Condition()
@@ -350,12 +209,22 @@ class _TextPoster:
             self._latest = texts
             self._cond.notify()
 
-    def close(self) -> None:
-        """Stop the thread."""
+    def close(self, timeout: float = _TEXTS_JOIN_S) -> bool:
+        """Stop the thread and wait for it (at most ``timeout``); False if it is still running.
+
+        Called while the render thread still runs, so a ``set_texts`` in progress completes.
+        """
         with self._cond:
             self._stop = True
+            self._latest = None
             self._cond.notify()
-        self._thread.join(timeout=2.0)
+        self._thread.join(timeout=timeout)
+        return not self._thread.is_alive()
+
+    @property
+    def alive(self) -> bool:
+        """Whether the thread is still running."""
+        return self._thread.is_alive()
 
     def _run(self) -> None:
         while True:
@@ -365,7 +234,12 @@ class _TextPoster:
                 if self._stop:
                     return
                 texts, self._latest = self._latest, None
-            self._viewer.set_texts(texts)
+            try:
+                if not self._viewer.is_running():
+                    return  # no render thread to take them
+                self._viewer.set_texts(texts)
+            except Exception:  # noqa: BLE001 - the viewer went away under us: nothing to show
+                return
 
 
 class LiveSession:
@@ -374,7 +248,12 @@ class LiveSession:
     ``world`` and ``data`` are those the viewer shows (``launch_passive(world.model, data)``);
     ``keys`` receives the key codes of the viewer's ``key_callback`` (it runs on the viewer's
     thread, so keys are queued and applied between ticks). ``speed`` scales real time (2: twice
-    as fast). ``clock`` and ``sleep`` are injectable for tests.
+    as fast). ``stop`` is checked between ticks (:class:`StopRequest`: set by SIGINT / SIGTERM
+    while ``apf-mj view`` runs). ``clock`` and ``sleep`` are injectable for tests.
+
+    :meth:`run` returns only once the text thread is stopped and the viewer asked to close
+    (:meth:`close`); waiting for the render thread is the caller's, who started it
+    (:func:`view_command`).
     """
 
     def __init__(
@@ -387,6 +266,7 @@ class LiveSession:
         speed: float = 1.0,
         clock: Callable[[], float] = time.perf_counter,
         sleep: Callable[[float], None] = time.sleep,
+        stop: StopRequest | None = None,
     ) -> None:
         self.state = state
         self.world = world
@@ -396,6 +276,7 @@ class LiveSession:
         self.speed = speed
         self._clock = clock
         self._sleep = sleep
+        self.stop = StopRequest() if stop is None else stop
         self._drawn = [0, 0]  # segments of the true and estimated trails in user_scn
         self._trails_shown = state.trails
         self._last_sync = -math.inf
@@ -405,26 +286,53 @@ class LiveSession:
         """Control ticks run so far, over all runs."""
 
     def run(self) -> str:
-        """Run, restart on request, and idle when a run ends, until the window closes.
+        """Run, restart on request, and idle when a run ends, until the window closes or a stop
+        is requested; then :meth:`close`.
 
-        Returns ``"closed"`` (the window was closed) or ``"interrupted"`` (Ctrl-C).
+        Returns ``"closed"`` (the window was closed) or ``"interrupted"`` (a stop requested, or a
+        KeyboardInterrupt).
         """
         self._texts = _TextPoster(self.viewer)
+        outcome = "closed"
         try:
-            while self.viewer.is_running():
-                outcome = self._run_once()
-                if outcome in ("closed", "interrupted"):
-                    return outcome
-                if outcome == "finished":
-                    self.state.finished = True
-                    self._idle_until_restart()
+            outcome = self._run_until_closed()
         except _Closed:
-            pass
-        except KeyboardInterrupt:
-            return "interrupted"
+            outcome = "closed"
+        except (_Interrupted, KeyboardInterrupt):
+            outcome = "interrupted"
         finally:
+            self.close()
+        if self.stop.requested:
+            outcome = "interrupted"
+        return outcome
+
+    def close(self) -> None:
+        """Stop the text thread, then ask the viewer to close its window (idempotent).
+
+        In that order: the text thread may be waiting for the render thread to take its texts,
+        which it does only while it runs.
+        """
+        if self._texts is not None:
             self._texts.close()
+        close = getattr(self.viewer, "close", None)
+        if close is not None:
+            with contextlib.suppress(Exception):  # a viewer already gone
+                close()
+
+    def _run_until_closed(self) -> str:
+        while self.viewer.is_running():
+            self._check_stop()
+            outcome = self._run_once()
+            if outcome in ("closed", "interrupted"):
+                return outcome
+            if outcome == "finished":
+                self.state.finished = True
+                self._idle_until_restart()
         return "closed"
+
+    def _check_stop(self) -> None:
+        if self.stop.requested:
+            raise _Interrupted
 
     # --- one run ----------------------------------------------------------------------------
 
@@ -487,6 +395,7 @@ class LiveSession:
     # --- keys and drawing -------------------------------------------------------------------
 
     def _apply_keys(self) -> None:
+        self._check_stop()
         while True:
             try:
                 key = self.keys.get_nowait()
@@ -629,10 +538,81 @@ def _open_display() -> str | None:
     return None
 
 
+@contextlib.contextmanager
+def signals_as_stop(
+    stop: StopRequest, signums: tuple[int, ...] = (signal.SIGINT, signal.SIGTERM)
+) -> Iterator[StopRequest]:
+    """While inside, the signals ``signums`` only call ``stop`` (which sets a flag) instead of
+    their handlers (``apf-mj``'s SIGTERM handler and Python's SIGINT one raise
+    KeyboardInterrupt wherever the main thread is); on the way out the handlers are put back.
+
+    A signal that is ignored (``SIG_IGN``, as in a background job of a script) stays ignored.
+    Outside the main thread, where no handler can be set, nothing changes.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+    previous: dict[int, Any] = {}
+    try:
+        for signum in signums:
+            handler = signal.getsignal(signum)
+            if handler is signal.SIG_IGN:
+                continue
+            previous[signum] = handler
+            signal.signal(signum, stop)
+        yield stop
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, signal.SIG_DFL if handler is None else handler)
+
+
+class _LaunchedViewer:
+    """A passive viewer's handle and the threads that launching it started: the render thread,
+    which owns the window and its OpenGL context, and its loader thread.
+
+    ``launch_passive`` keeps its render thread to itself, so the threads are those that were
+    not running before ``launch()`` and are after it.
+    """
+
+    def __init__(self, launch: Callable[[], Any]) -> None:
+        before = set(threading.enumerate())
+        self.handle = launch()
+        self.threads = [
+            thread
+            for thread in threading.enumerate()
+            if thread not in before and thread is not threading.current_thread()
+        ]
+
+    def close(self, timeout: float = _RENDER_JOIN_S) -> bool:
+        """Ask the render thread to close the window and wait (at most ``timeout``) until it
+        has, and destroyed its window and context; False if a thread is still running."""
+        with contextlib.suppress(Exception):  # a window closed already: its viewer is gone
+            self.handle.close()
+        deadline = time.monotonic() + timeout
+        for thread in self.threads:
+            thread.join(max(0.0, deadline - time.monotonic()))
+        return not any(thread.is_alive() for thread in self.threads)
+
+
+def _spare_running_window() -> None:
+    """The render thread did not stop: do not terminate GLFW under it at exit (``mujoco.viewer``
+    registers ``glfw.terminate`` with atexit), which would destroy its window mid-frame."""
+    import atexit
+
+    with contextlib.suppress(ImportError):
+        import glfw
+
+        atexit.unregister(glfw.terminate)
+
+
 def view_command(scenario_path: str, overrides: list[str], seed: int | None = None,
                  speed: float = 1.0, controller: str | None = None,
                  warn: Callable[[str], None] = lambda line: None, strict: bool = False) -> int:
-    """``apf-mj view``: validate, check for a display, open the viewer and run until closed."""
+    """``apf-mj view``: validate, check for a display, open the viewer and run until closed.
+
+    Returns 0 when the window was closed, 130 after Ctrl-C (SIGINT) or SIGTERM; either way only
+    once the viewer's render thread has closed its window (see the module's "Shutdown").
+    """
     from apf_mj.errors import UsageError
     from apf_mj.runner import check_start, check_warnings, unit_warnings
     from apf_mj.scenario import load_scenario
@@ -663,16 +643,31 @@ def view_command(scenario_path: str, overrides: list[str], seed: int | None = No
     data = mujoco.MjData(world.model)
     keys: queue.SimpleQueue[int] = queue.SimpleQueue()
     state = ViewerState(scenario)
-    try:
-        viewer = mujoco.viewer.launch_passive(
-            world.model, data, key_callback=keys.put, show_left_ui=False, show_right_ui=False
-        )
-    except RuntimeError as err:  # macOS without mjpython
-        raise UsageError(f"apf-mj view: cannot open the viewer: {err}") from None
-    with contextlib.closing(viewer):
-        _frame_world(viewer, scenario)
-        outcome = LiveSession(state, world, data, viewer, keys, speed=speed).run()
-    return 130 if outcome == "interrupted" else 0
+    outcome = "interrupted"
+    # from before the window opens until its render thread has ended, SIGINT and SIGTERM only
+    # set the flag: nothing is raised while the viewer starts, runs or shuts down
+    with signals_as_stop(StopRequest()) as stop:
+        try:
+            viewer = _LaunchedViewer(
+                lambda: mujoco.viewer.launch_passive(
+                    world.model,
+                    data,
+                    key_callback=keys.put,
+                    show_left_ui=False,
+                    show_right_ui=False,
+                )
+            )
+        except RuntimeError as err:  # macOS without mjpython
+            raise UsageError(f"apf-mj view: cannot open the viewer: {err}") from None
+        try:
+            _frame_world(viewer.handle, scenario)
+            session = LiveSession(state, world, data, viewer.handle, keys, speed=speed, stop=stop)
+            outcome = session.run()  # stops the text thread and closes the handle on its way out
+        finally:
+            if not viewer.close():
+                _spare_running_window()
+                warn(f"apf-mj view: the viewer did not close its window in {_RENDER_JOIN_S:g} s")
+    return 130 if outcome == "interrupted" or stop.requested else 0
 
 
 def _frame_world(viewer: Any, scenario: Scenario) -> None:

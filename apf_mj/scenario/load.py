@@ -24,7 +24,8 @@ from apf_mj.scenario.checks import cross_check
 from apf_mj.scenario.controller import parse_controller
 from apf_mj.scenario.overrides import Applied, apply_override, attribute, override_value
 from apf_mj.scenario.parse import parse_table
-from apf_mj.scenario.schema import DEFAULT_KIND, ControllerConfig, Scenario
+from apf_mj.scenario.schema import DEFAULT_KIND, ControllerConfig, Obstacle, Scenario
+from apf_mj.scenario.shapes import common_keys, parse_obstacle
 from apf_mj.scenario.spec import got
 
 __all__ = ["load_scenario", "parse_scenario", "scenario_from_dict", "replace_scenario"]
@@ -49,7 +50,8 @@ def _build(
         raise ScenarioError(source, "", "a table of scenario keys", got(data))
     raw: dict[str, Any] = copy.deepcopy(dict(data))
     applied = [*applied, *(apply_override(raw, text, source) for text in overrides)]
-    special = {ControllerConfig: functools.partial(parse_controller, allow_import=allow_import)}
+    special = {ControllerConfig: functools.partial(parse_controller, allow_import=allow_import),
+               Obstacle: parse_obstacle}
     try:
         scenario: Scenario = parse_table(Scenario, raw, (), source, special=special)
         cross_check(scenario, source)

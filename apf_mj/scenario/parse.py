@@ -165,7 +165,9 @@ def _parse_array(
             f"at least {count} {noun}{plural} (leave the key out for none)",
             f"{len(value)} items" if value else "an empty array",
         )
-    if dataclasses.is_dataclass(item):
+    if special and item in special:
+        items = tuple(special[item](v, (*path, i), source) for i, v in enumerate(value))
+    elif dataclasses.is_dataclass(item):
         items = tuple(
             parse_table(item, v, (*path, i), source, special=special)  # type: ignore[arg-type]
             for i, v in enumerate(value)

@@ -15,16 +15,20 @@ from apf_mj.keys import key as _key
 from apf_mj.motion import PATH_MODES, PathWalker
 from apf_mj.names import POINT_OBSTACLE_RADIUS_M, ROBOT_NAMES
 from apf_mj.registry import controller_spec
+from apf_mj.scenario.geometry import OBSTACLE_SHAPES, Footprint, footprint
 from apf_mj.scenario.spec import NOT_A_KEY
 
 __all__ = [
     "MAX_PHYSICS_STEPS",
     "HEADING_SOURCES",
+    "MAP_SOURCES",
+    "OBSTACLE_SHAPES",
     "DEFAULT_KIND",
     "ControllerConfig",
     "Expect",
     "Floor",
     "Goal",
+    "LidarConfig",
     "Obstacle",
     "Pose2",
     "Scenario",
@@ -35,6 +39,8 @@ __all__ = [
 
 #: Accepted values of ``sensors.heading_source``.
 HEADING_SOURCES: tuple[str, ...] = ("gyro", "encoders")
+#: Accepted values of ``controller.map``.
+MAP_SOURCES: tuple[str, ...] = ("known", "sensed")
 #: ``controller.kind`` when the file gives none.
 DEFAULT_KIND = "apf_force"
 
@@ -99,39 +105,47 @@ class Floor:
 
 @dataclass(frozen=True)
 class Obstacle:
-    """``[[obstacles]]``: a cylindrical post known to the controller, static or moving.
+    """``[[obstacles]]``: an obstacle known to the controller: a cylindrical post (``shape =
+    "circle"``, the default), static or moving, or a static box or wall.
 
     A moving obstacle (non-empty ``path``) stands at ``(x_m, y_m)`` until ``start_time_s``, then
     walks at ``speed_mps`` along straight segments from ``(x_m, y_m)`` through the points of
     ``path`` in order. At the end of the path it stops (``path_mode = "stop"``), walks back to
     ``(x_m, y_m)`` and round again (``"loop"``), or walks the path backwards to ``(x_m, y_m)``
     and forwards again (``"reverse"``). :meth:`position_at` gives its centre at any time.
+
+    A box (``shape = "box"``) is centred at ``(x_m, y_m)``, ``size_x_m`` by ``size_y_m``, turned
+    by ``yaw_rad``; a wall (``shape = "wall"``) is a box along the segment from ``(x_m, y_m)``
+    to ``(x2_m, y2_m)``, ``thickness_m`` across. Each shape takes only its own keys
+    (:data:`apf_mj.scenario.geometry.SHAPE_KEYS`); :attr:`footprint` is the outline of any.
     """
 
     x_m: float = _key(
         _REQUIRED,
-        "Obstacle centre x in the world frame (a moving obstacle's start point).",
+        "Obstacle centre x in the world frame (a moving obstacle's start point, a wall's first end).",
         ge=-POSITION_LIMIT_M,
         le=POSITION_LIMIT_M,
     )
     y_m: float = _key(
         _REQUIRED,
-        "Obstacle centre y in the world frame (a moving obstacle's start point).",
+        "Obstacle centre y in the world frame (a moving obstacle's start point, a wall's first end).",
         ge=-POSITION_LIMIT_M,
         le=POSITION_LIMIT_M,
     )
     radius_m: float = _key(
         0.0,
-        "Obstacle radius; 0 is a point obstacle (paper B), built as a thin post of "
+        "A circle's radius; 0 is a point obstacle (paper B), built as a thin post of "
         f"radius {POINT_OBSTACLE_RADIUS_M} m.",
         ge=0,
         le=50,
     )
-    height_m: float = _key(0.3, "Height of the post (visual and collision).", gt=0, le=10)
+    height_m: float = _key(
+        0.3, "Height of the post, box or wall (visual and collision).", gt=0, le=10
+    )
     path: tuple[tuple[float, float], ...] = _key(
         (),
-        "Points [x_m, y_m] a moving obstacle walks through in order, starting from its x_m, y_m; "
-        "absent: a static obstacle.",
+        "Points [x_m, y_m] a moving obstacle (a circle) walks through in order, starting from its "
+        "x_m, y_m; absent: a static obstacle.",
         ge=-POSITION_LIMIT_M,
         le=POSITION_LIMIT_M,
         min_items=1,
@@ -155,19 +169,74 @@ class Obstacle:
         ge=0,
         le=3600,
     )
+    shape: str = _key(
+        "circle",
+        "circle: a post of radius_m, static or moving; box: a rectangle size_x_m by size_y_m "
+        "centred at x_m, y_m, turned by yaw_rad; wall: a box along the segment from x_m, y_m to "
+        "x2_m, y2_m, thickness_m across. Boxes and walls do not move; each shape takes only its "
+        "own keys.",
+        choices=OBSTACLE_SHAPES,
+    )
+    size_x_m: float | None = _key(
+        None,
+        'A box\'s full size along its own x axis (shape = "box", required there).',
+        gt=0,
+        le=2 * POSITION_LIMIT_M,
+    )
+    size_y_m: float | None = _key(
+        None,
+        'A box\'s full size along its own y axis (shape = "box", required there).',
+        gt=0,
+        le=2 * POSITION_LIMIT_M,
+    )
+    yaw_rad: float = _key(
+        0.0,
+        'A box\'s rotation about z, counter-clockwise from the world x axis to its own x axis '
+        '(shape = "box").',
+    )
+    x2_m: float | None = _key(
+        None,
+        'A wall\'s other end x; it runs from x_m, y_m to x2_m, y2_m (shape = "wall", required '
+        "there).",
+        ge=-POSITION_LIMIT_M,
+        le=POSITION_LIMIT_M,
+    )
+    y2_m: float | None = _key(
+        None,
+        'A wall\'s other end y (shape = "wall", required there).',
+        ge=-POSITION_LIMIT_M,
+        le=POSITION_LIMIT_M,
+    )
+    thickness_m: float = _key(
+        0.1,
+        'A wall\'s thickness, across its segment (shape = "wall"); the wall is exactly as long as '
+        "its segment (to close a corner, run one wall on by half a thickness).",
+        gt=0,
+        le=10,
+    )
 
     @property
     def moving(self) -> bool:
         """True for a moving obstacle (one with a path)."""
         return bool(self.path)
 
+    @property
+    def footprint(self) -> Footprint:
+        """The outline on the floor at the start: a circle (a point obstacle as the thin post it
+        is built as) or a box (a wall's along its segment), with centre, half sizes and yaw."""
+        return footprint(self)
+
     def position_at(self, t_s: float) -> tuple[float, float]:
         """The obstacle's centre ``(x, y)`` in metres at simulated time ``t_s`` (seconds).
 
-        Constant for a static obstacle; a moving one walks as the class notes describe
-        (:class:`apf_mj.motion.PathWalker`, which the simulation loop uses too).
+        Constant for a static obstacle (a wall's centre is its segment's midpoint); a moving
+        one walks as the class notes describe (:class:`apf_mj.motion.PathWalker`, which the
+        simulation loop uses too).
         """
         if not self.path:
+            if self.shape == "wall":
+                fp = self.footprint
+                return fp.x_m, fp.y_m
             return self.x_m, self.y_m
         return self.walker().position(t_s)
 
@@ -203,8 +272,9 @@ class Waypoint:
 class ControllerConfig:
     """``[controller]``: the control law, ``kind`` (a registered name, see
     :mod:`apf_mj.registry`) and ``params``, an instance of that kind's parameter dataclass
-    (None for a controller without parameters). The table's other keys fill ``params``;
-    ``params=None`` gives the kind's defaults.
+    (None for a controller without parameters), and ``map``, what the controller is told of
+    the obstacles (for every kind). The table's other keys fill ``params``; ``params=None``
+    gives the kind's defaults.
     """
 
     kind: str = _key(
@@ -215,6 +285,14 @@ class ControllerConfig:
         "(--controller) or Python an import path module:Class.",
     )
     params: Any = field(default=None, metadata={NOT_A_KEY: True})
+    map: str = _key(
+        "known",
+        "What the controller knows of the obstacles: known is the a-priori map (every obstacle "
+        "where it is, the papers' assumption); sensed is an empty map, the obstacles seen only "
+        "in the lidar's scans (needs sensors.lidar.enabled = true). Any kind; kept by "
+        "--controller.",
+        choices=MAP_SOURCES,
+    )
 
     def __post_init__(self) -> None:
         if self.params is None:
@@ -253,8 +331,40 @@ class SimConfig:
 
 
 @dataclass(frozen=True)
+class LidarConfig:
+    """``[sensors.lidar]``: a planar scanning range finder on the robot, by default like the
+    TurtleBot3's LDS-01 (360 beams a degree apart, 0.12 to 3.5 m, about 5 scans a second)."""
+
+    enabled: bool = _key(False, "Whether the robot carries the lidar (the scans are simulated).")
+    beams: int = _key(
+        360, "Beams per scan, evenly spaced over a full turn (360: one per degree).", ge=1,
+        le=4096,
+    )
+    range_min_m: float = _key(
+        0.12, "Shortest range the lidar measures; a nearer hit reads as no hit.", ge=0, le=100
+    )
+    range_max_m: float = _key(
+        3.5, "Longest range the lidar measures; beyond it a beam reads as no hit.", gt=0,
+        le=1000,
+    )
+    rate_hz: float = _key(5.0, "Scans per second (the LDS-01 turns at about 5 Hz).", gt=0,
+                          le=1000)
+    noise_std_m: float = _key(
+        0.01, "Standard deviation of a range's Gaussian noise, the part independent of the "
+        "range.", ge=0, le=1,
+    )
+    noise_range_fraction: float = _key(
+        0.01, "The part of a range's noise standard deviation proportional to the range (0.01: "
+        "1 % of it), added to noise_std_m.", ge=0, le=1,
+    )
+    dropout_fraction: float = _key(
+        0.0, "Fraction of beams that return nothing, at random (read as no hit).", ge=0, lt=1
+    )
+
+
+@dataclass(frozen=True)
 class SensorConfig:
-    """``[sensors]``: what the odometry sees."""
+    """``[sensors]``: what the odometry sees, and the lidar."""
 
     heading_source: str = _key(
         "gyro",
@@ -268,6 +378,7 @@ class SensorConfig:
     encoder_bits: int = _key(
         32, "Width of the encoder count registers; counts wrap at 2**encoder_bits.", ge=8, le=32
     )
+    lidar: LidarConfig = _key(LidarConfig(), "The lidar (off by default).")
 
 
 @dataclass(frozen=True)
