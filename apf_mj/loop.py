@@ -27,6 +27,7 @@ from apf_mj.interface import MapObstacle, Pose, RobotInfo, Target, Task
 from apf_mj.metrics import path_length_m, true_pose
 from apf_mj.motion import PathWalker
 from apf_mj.scene import World, configure, set_start_pose
+from apf_mj.sensors.lidar import Lidar, LidarSpec
 from apf_mj.trace import MODE_CODES, TRACE_COLUMNS, Trace
 
 if cython.compiled:  # C calls into the other compiled modules (their .pxd declarations)
@@ -38,7 +39,11 @@ if cython.compiled:  # C calls into the other compiled modules (their .pxd decla
         wheel_speeds,
         wrap_angle,
     )
-    from cython.cimports.apf_mj.metrics import ContactMonitor, footprint_clearance
+    from cython.cimports.apf_mj.metrics import (
+        ContactMonitor,
+        ExactClearance,
+        footprint_clearance,
+    )
     from cython.cimports.apf_mj.odometry import Odometry
     from cython.cimports.apf_mj.sensors.encoders import encoder_counts
     from cython.cimports.apf_mj.sensors.gyro import Gyro
@@ -47,7 +52,7 @@ else:
     from apf_mj.fields import ObstacleArrays
     from apf_mj.interface import Command, Observation
     from apf_mj.kinematics import twist_from_wheel_speeds, wheel_speeds, wrap_angle
-    from apf_mj.metrics import ContactMonitor, footprint_clearance
+    from apf_mj.metrics import ContactMonitor, ExactClearance, footprint_clearance
     from apf_mj.odometry import Odometry
     from apf_mj.sensors.encoders import encoder_counts
     from apf_mj.sensors.gyro import Gyro
@@ -92,6 +97,8 @@ class LoopConfig:
     """Moving obstacles: (obstacle index, its walker). The world must hold them as mocap bodies."""
     known_map: bool = True
     """True: the controller is told every obstacle (the papers' a priori map); False: none."""
+    lidar: LidarSpec | None = None
+    """The robot's 2D lidar, or None for none (the robot model must have a ``lidar`` site)."""
     map_radii_m: tuple[float, ...] | None = None
     """The obstacle radii the controller is told (the scenario's: 0 for paper B's points, whose
     posts are 5 mm thick); None: the world's geoms'."""
@@ -203,7 +210,8 @@ def _as_float(value: Any, name: str) -> float:
                arrived=cython.bint, arrived_at=cython.double, warned=cython.int,
                i=cython.Py_ssize_t, tx=cython.double, ty=cython.double, ttol=cython.double,
                c=Command, obs=Observation, nan=cython.double, odom=Odometry, gyro=Gyro,
-               truth=ObstacleArrays, monitor=ContactMonitor, mocap=cython.Py_ssize_t,
+               truth=ObstacleArrays, monitor=ContactMonitor, exact=ExactClearance,
+               fpx=cython.double, fpy=cython.double, mocap=cython.Py_ssize_t,
                index=cython.Py_ssize_t)
 def run_loop(
     world: World,
@@ -301,6 +309,11 @@ def run_loop(
     foot_r = h.footprint_radius_m
     foot_off = h.footprint_offset_m
     monitor = ContactMonitor(model, h.robot_geoms, world.obstacle_geoms)
+    exact = ExactClearance(model, h.robot_geoms, world.obstacle_geoms)
+    lidar = None if config.lidar is None else Lidar(
+        model, h.lidar_site, h.base_body, h.lidar_mount, config.lidar, ctrl_dt,
+        Generator(PCG64([int(config.seed), 1])))  # a stream of its own: the gyro's is unchanged
+    scans: list = []
     fine_margin = fine_margin_m(world, [w for _, _, w in movers], ctrl_dt)
     wheel_r = h.wheel_radius_m
     half_b = h.half_track_m
@@ -383,7 +396,12 @@ def run_loop(
             obs.gyro_radps = rate
             obs.target = target
             obs.obstacles = obstacles_now
-            obs.scan = None
+            if lidar is not None and lidar.due(row):
+                scan = lidar.scan(data, t)
+                scans.append(scan)
+                obs.scan = scan
+            else:
+                obs.scan = None
             try:
                 cmd = step(obs)
             except Exception as err:
@@ -432,13 +450,13 @@ def run_loop(
             for text in tick_events:
                 events.append((t, text))
             # --- measure (ground truth) ---
-            if foot_off != 0.0:
-                clear = footprint_clearance(x + foot_off * cos(yaw), y + foot_off * sin(yaw),
-                                            foot_r, truth)
-            else:
-                clear = footprint_clearance(x, y, foot_r, truth)
+            fpx = x + foot_off * cos(yaw)
+            fpy = y + foot_off * sin(yaw)
+            clear = footprint_clearance(fpx, fpy, foot_r, truth)
             if clear < min_clear:
                 min_clear = clear
+            if clear < exact.best_m:  # only then can an obstacle come nearer than so far
+                exact.update(data, truth, fpx, fpy, foot_r)
             wl = qvel[ld]
             wr = qvel[rd]
             if row >= rows.shape[0]:
@@ -524,10 +542,12 @@ def run_loop(
         failure = _warning_failure(data)
     names = tuple(sorted(modes, key=modes.__getitem__))
     trace = Trace(table[:done_rows].copy(), events, qpos_table[:done_rows].copy(),
-                  mocap_table[:done_rows].copy(), names)
+                  mocap_table[:done_rows].copy(), names, scans)
     wall = time.perf_counter() - wall_start
-    return LoopResult(trace, _measures(world, data, trace, odom.pose, min_clear, monitor,
-                                       arrived_at if arrived else None, failure, wall))
+    measures = _measures(world, data, trace, odom.pose, exact.best_m, monitor,
+                         arrived_at if arrived else None, failure, wall)
+    measures["min_footprint_clearance_m"] = None if math.isinf(min_clear) else min_clear
+    return LoopResult(trace, measures)
 
 
 def _measures(world: World, data: mujoco.MjData, trace: Trace,

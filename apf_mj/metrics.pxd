@@ -10,3 +10,10 @@ cdef class ContactMonitor:
     cdef public int collisions
     cdef public object first_collision_time_s
     cpdef bint check(self, data, double time_s)
+
+cdef class ExactClearance:
+    cdef object _model
+    cdef list _robot, _obstacles
+    cdef public double best_m
+    cpdef update(self, data, ObstacleArrays truth, double x_m, double y_m,
+                 double footprint_radius_m)

@@ -24,6 +24,7 @@ __all__ = [
     "yaw_from_quat",
     "clearance_m",
     "ContactMonitor",
+    "ExactClearance",
     "footprint_clearance",
     "path_length_m",
 ]
@@ -140,6 +141,45 @@ class ContactMonitor:
                 self.first_collision_time_s = time_s
             return True
         return False
+
+
+@cython.cclass
+class ExactClearance:
+    """The smallest signed distance over a run between the robot's collision geoms and the
+    obstacles' geoms, as MuJoCo computes it (``mj_geomDistance``).
+
+    The footprint circle holds the robot, so an obstacle whose footprint clearance is above the
+    best distance so far cannot come closer: only the others are measured, which after the
+    first tick is rarely any.
+    """
+
+    def __init__(self, model: mujoco.MjModel, robot_geoms: tuple[int, ...],
+                 obstacle_geoms: tuple[int, ...]) -> None:
+        self._model = model
+        self._robot = list(robot_geoms)
+        self._obstacles = list(obstacle_geoms)
+        self.best_m = math.inf
+
+    @cython.boundscheck(False)
+    @cython.wraparound(False)
+    def update(self, data: mujoco.MjData, truth: ObstacleArrays, x_m: cython.double,
+               y_m: cython.double, footprint_radius_m: cython.double) -> None:
+        """Measure the obstacles near enough the footprint circle at ``(x_m, y_m)`` to beat
+        the best distance so far."""
+        i: cython.Py_ssize_t
+        gap: cython.double
+        d: cython.double
+        best: cython.double = self.best_m
+        distance = mujoco.mj_geomDistance
+        for i in range(len(truth._xs)):
+            gap = surface(truth, i, x_m, y_m)[0] - footprint_radius_m
+            if gap < best:
+                og = self._obstacles[i]
+                for rg in self._robot:
+                    d = distance(self._model, data, rg, og, min(best, 10.0), None)
+                    if d < best:
+                        best = d
+        self.best_m = best
 
 
 def path_length_m(xy: np.ndarray) -> float:

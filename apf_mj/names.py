@@ -27,6 +27,7 @@ __all__ = [
     "SERVO_UNIT_NUMERIC",
     "SERVO_LIMIT_NUMERIC",
     "CONTROL_POINT_SITE",
+    "LIDAR_SITE",
     "FLOOR_GEOM",
     "GOAL_SITE",
     "OBSTACLE_PREFIX",
@@ -59,6 +60,8 @@ SERVO_UNIT_NUMERIC = "servo_velocity_unit_rpm"
 SERVO_LIMIT_NUMERIC = "servo_velocity_limit_units"
 #: The point P that paper A's controller steers, a site on the base (absent: the axle centre).
 CONTROL_POINT_SITE = "control_point"
+#: Where a robot's 2D lidar scans from (optional: robots without it have no lidar).
+LIDAR_SITE = "lidar"
 FLOOR_GEOM = "floor"
 GOAL_SITE = "goal"
 #: Obstacle bodies and geoms are named ``obstacle_<index>``.

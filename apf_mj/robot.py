@@ -27,6 +27,7 @@ _BODY = mujoco.mjtObj.mjOBJ_BODY
 _JOINT = mujoco.mjtObj.mjOBJ_JOINT
 _ACTUATOR = mujoco.mjtObj.mjOBJ_ACTUATOR
 _SENSOR = mujoco.mjtObj.mjOBJ_SENSOR
+_SITE = mujoco.mjtObj.mjOBJ_SITE
 
 
 def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
@@ -75,6 +76,10 @@ class RobotHandles:
     """The servo's command path (unit and Velocity Limit from the model's custom numerics)."""
     control_point_offset_m: float = 0.0
     """Paper A's d: how far ahead of the axle the ``control_point`` site is (0 without one)."""
+    lidar_site: int = -1
+    """The ``lidar`` site (-1: the robot has no lidar)."""
+    lidar_mount: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """The lidar's (x, y, yaw) in the base frame."""
 
     @property
     def wheel_separation_m(self) -> float:
@@ -164,6 +169,17 @@ def _site_offset(model: mujoco.MjModel, data: mujoco.MjData, base: int, name: st
     return float((rot.T @ (data.site_xpos[site] - data.xpos[base]))[0])
 
 
+def _site_mount(model: mujoco.MjModel, data: mujoco.MjData, base: int,
+                site: int) -> tuple[float, float, float]:
+    """A site's (x, y, yaw) in the base body's frame (zeros without the site)."""
+    if site < 0:
+        return (0.0, 0.0, 0.0)
+    rot = data.xmat[base].reshape(3, 3)
+    rel = rot.T @ (data.site_xpos[site] - data.xpos[base])
+    srot = rot.T @ data.site_xmat[site].reshape(3, 3)
+    return (float(rel[0]), float(rel[1]), float(math.atan2(srot[1, 0], srot[0, 0])))
+
+
 def _numeric(model: mujoco.MjModel, name: str, default: float) -> float:
     index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
     if index < 0:
@@ -213,6 +229,7 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "") -> RobotHandles:
         _numeric(model, prefix + names.SERVO_UNIT_NUMERIC, VELOCITY_UNIT_RPM),
         int(round(_numeric(model, prefix + names.SERVO_LIMIT_NUMERIC, VELOCITY_LIMIT_UNITS))),
     )
+    lidar = mujoco.mj_name2id(model, _SITE, prefix + names.LIDAR_SITE)
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     rot = data.xmat[base].reshape(3, 3)
@@ -239,4 +256,6 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "") -> RobotHandles:
         top_wheel_radps=min(servo.limit_radps, _no_load_radps(model, left_a, right_a)),
         servo=servo,
         control_point_offset_m=_site_offset(model, data, base, prefix + names.CONTROL_POINT_SITE),
+        lidar_site=lidar,
+        lidar_mount=_site_mount(model, data, base, lidar),
     )

@@ -91,7 +91,10 @@ class RunResult:
 
 def loop_config(scenario: Scenario) -> LoopConfig:
     """The loop settings of a scenario."""
+    from apf_mj.sensors.lidar import LidarSpec
+
     s = scenario
+    lidar = s.sensors.lidar
     return LoopConfig(
         duration_s=s.duration_s,
         physics_dt_s=s.sim.physics_dt_s,
@@ -107,6 +110,13 @@ def loop_config(scenario: Scenario) -> LoopConfig:
         goal_tolerance_m=s.goal.tolerance_m,
         waypoints=tuple(s.route),
         moving=moving_obstacles(s),
+        known_map=s.controller.map == "known",
+        lidar=LidarSpec(
+            beams=lidar.beams, range_min_m=lidar.range_min_m, range_max_m=lidar.range_max_m,
+            rate_hz=lidar.rate_hz, noise_std_m=lidar.noise_std_m,
+            noise_range_fraction=lidar.noise_range_fraction,
+            dropout_fraction=lidar.dropout_fraction,
+        ) if lidar.enabled else None,
         map_radii_m=tuple(o.radius_m for o in s.obstacles),
         stuck_timeout_s=s.sim.stuck_timeout_s,
     )
@@ -134,13 +144,26 @@ def check_warnings(warnings: list[str], strict: bool, warn: Callable[[str], None
 
 
 def check_start(scenario: Scenario, world: World) -> None:
-    """Reject a start pose whose footprint overlaps an obstacle (a user error)."""
+    """Reject a start pose whose footprint overlaps an obstacle (a user error).
+
+    The footprint circle is measured against each obstacle's outline: a circle's, or a box's
+    (a scenario's box or wall) by the distance from the footprint's centre to the box. A world
+    without ``obstacle_kind`` (a stand-in of the sweep's) is read as the scenario's shapes.
+    """
     r = world.handles.footprint_radius_m
     off = world.handles.footprint_offset_m
     cx = scenario.start.x_m + off * math.cos(scenario.start.heading_rad)
     cy = scenario.start.y_m + off * math.sin(scenario.start.heading_rad)
+    kinds = getattr(world, "obstacle_kind", None)
     for i, (ox, oy) in enumerate(world.obstacle_xy):
-        gap = math.hypot(cx - ox, cy - oy) - world.obstacle_radius_m[i] - r
+        if kinds is not None and len(kinds) == len(world.obstacle_xy):
+            outline = world.obstacle_footprint(i)
+        else:  # the sweep's stand-in: the scenario's shapes
+            outline = scenario.obstacles[i].footprint
+        if outline.kind == "box":
+            gap = outline.map_obstacle().distance_m(cx, cy) - r
+        else:
+            gap = math.hypot(cx - ox, cy - oy) - world.obstacle_radius_m[i] - r
         if gap < 0:
             raise ScenarioError(
                 scenario.source, "start",
@@ -210,6 +233,7 @@ def summarise(scenario: Scenario, world: World, result: LoopResult,
         "reached": reached,
         "final_goal_error_m": goal_error,
         "min_clearance_m": m["min_clearance_m"],
+        "min_footprint_clearance_m": m.get("min_footprint_clearance_m"),
         "collisions": m["collisions"],
         "time_to_goal_s": time_to_goal if reached else None,
         "path_length_m": m["path_length_m"],

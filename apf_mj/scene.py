@@ -20,17 +20,28 @@ import numpy as np
 from dm_control import mjcf
 
 from apf_mj import names
+from apf_mj.interface import MapObstacle
 from apf_mj.robot import RobotHandles, robot_handles
+from apf_mj.scenario.geometry import Footprint, footprint
 
 __all__ = [
+    "OBSTACLE_CIRCLE",
+    "OBSTACLE_BOX",
     "ObstacleLike",
     "World",
     "WorldCache",
     "build_world",
     "configure",
+    "map_obstacles",
     "set_start_pose",
     "obstacle_effective_radius_m",
 ]
+
+#: ``World.obstacle_kind`` of a circle (a post) and of a box (a scenario's box or wall).
+OBSTACLE_CIRCLE: int = 0
+OBSTACLE_BOX: int = 1
+_OBSTACLE_RGBA = [0.8, 0.25, 0.2, 1.0]
+_MOVING_RGBA = [0.2, 0.35, 0.85, 1.0]
 
 # Arena appearance (as in apf_mj/models/scene.xml, the same arena around the robot alone).
 _FLOOR_RGB1 = (0.55, 0.45, 0.4)
@@ -38,7 +49,12 @@ _FLOOR_RGB2 = (0.5, 0.4, 0.35)
 
 
 class ObstacleLike(Protocol):
-    """What the world needs to know of an obstacle (see :class:`apf_mj.scenario.Obstacle`)."""
+    """What the world needs to know of an obstacle (see :class:`apf_mj.scenario.Obstacle`).
+
+    ``shape`` (absent: ``"circle"``) and the keys of a box (``size_x_m``, ``size_y_m``,
+    ``yaw_rad``) or a wall (``x2_m``, ``y2_m``, ``thickness_m``) are read where present;
+    ``path`` (absent: static) makes a circle move.
+    """
 
     x_m: float
     y_m: float
@@ -55,6 +71,11 @@ def obstacle_effective_radius_m(radius_m: float) -> float:
     return max(float(radius_m), names.POINT_OBSTACLE_RADIUS_M)
 
 
+#: The geom group of obstacles (visible by default): what a lidar's rays see, not the floor
+#: (group 0) nor the robot (0 and 2).
+OBSTACLE_GEOM_GROUP = 1
+
+
 @dataclass
 class World:
     """A compiled world: its MJCF, MuJoCo model, robot handles and obstacle geometry."""
@@ -65,14 +86,29 @@ class World:
     handles: RobotHandles
     obstacle_geoms: tuple[int, ...]
     obstacle_xy: np.ndarray
-    """Obstacle centres, shape (N, 2), m."""
+    """Obstacle centres, shape (N, 2), m (a wall's: its segment's midpoint)."""
     obstacle_radius_m: np.ndarray
-    """Effective (geom) radii, shape (N,), m."""
+    """Effective (geom) radii, shape (N,), m: a circle's as built (a point obstacle is a thin
+    post), a box's half-diagonal (the radius of the circle round it)."""
     floor_geom: int
     goal_site: int
     obstacle_mocap: tuple[int, ...] = ()
     """Per obstacle, its mocap index in ``MjData.mocap_pos`` (moving obstacles), or -1 (static)."""
+    obstacle_kind: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int32))
+    """Per obstacle, :data:`OBSTACLE_CIRCLE` (0) or :data:`OBSTACLE_BOX` (1, a box or a wall),
+    shape (N,), int32."""
+    obstacle_half_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    """Per obstacle, a box's half sizes along its own axes, (r, r) for a circle; shape (N, 2)."""
+    obstacle_yaw_rad: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """Per obstacle, a box's rotation about z (0 for a circle), shape (N,)."""
     xml: str = field(repr=False, default="")
+
+    def obstacle_footprint(self, index: int) -> Footprint:
+        """Obstacle ``index``'s outline at the start (centre, half sizes, yaw, radius)."""
+        kind = "box" if int(self.obstacle_kind[index]) == OBSTACLE_BOX else "circle"
+        (x, y), (hx, hy) = self.obstacle_xy[index].tolist(), self.obstacle_half_m[index].tolist()
+        return Footprint(kind, x, y, hx, hy, float(self.obstacle_yaw_rad[index]),
+                         float(self.obstacle_radius_m[index]))
 
     def to_xml(self) -> str:
         """The compiled world as one self-contained MJCF text, with the model's current friction
@@ -94,28 +130,35 @@ def build_world(
     """Compose and compile the world of ``robot`` with ``obstacles``.
 
     Static obstacles are fixed bodies; moving ones (a non-empty ``path``) are mocap bodies, which
-    the loop moves and whose contacts with the robot are real. ``goal_xy`` adds a visual
-    (non-colliding) disc of radius ``goal_tolerance_m`` at the goal.
+    the loop moves and whose contacts with the robot are real. A circle is a cylinder geom; a
+    box is a ``box`` geom (its half sizes, turned by its yaw about z) and a wall a box along
+    its segment (centred at the midpoint, half as long as the segment, half its thickness
+    across, turned by the segment's angle), coloured and colliding as the posts. ``goal_xy``
+    adds a visual (non-colliding) disc of radius ``goal_tolerance_m`` at the goal.
     """
     if robot not in names.ROBOT_NAMES:
         raise KeyError(f"unknown robot {robot!r}; known: {', '.join(names.ROBOT_NAMES)}")
     root = mjcf.from_path(str(names.robot_model_path(robot)))
     root.model = f"{robot}_world"
     _add_arena(root)
-    for index, obstacle in enumerate(obstacles):
-        radius = obstacle_effective_radius_m(obstacle.radius_m)
+    shapes = [footprint(o) for o in obstacles]
+    for index, (obstacle, fp) in enumerate(zip(obstacles, shapes, strict=True)):
         height = float(obstacle.height_m)
         moving = _is_moving(obstacle)
+        if moving and fp.kind != "circle":
+            raise ValueError(f"obstacle {index}: a {obstacle.shape} cannot move")  # type: ignore
         body = root.worldbody.add(
-            "body", name=f"{names.OBSTACLE_PREFIX}{index}",
-            pos=[float(obstacle.x_m), float(obstacle.y_m), height / 2.0],
-            mocap=moving or None,
+            "body", name=f"{names.OBSTACLE_PREFIX}{index}", pos=[fp.x_m, fp.y_m, height / 2.0],
+            quat=_yaw_quat(fp.yaw_rad) if fp.kind == "box" else None, mocap=moving or None,
         )
+        if fp.kind == "box":
+            kind, size = "box", [fp.half_x_m, fp.half_y_m, height / 2.0]
+        else:
+            kind, size = "cylinder", [fp.radius_m, height / 2.0]
         body.add(
-            "geom", name=f"{names.OBSTACLE_PREFIX}{index}", type="cylinder",
-            size=[radius, height / 2.0],
-            rgba=[0.2, 0.35, 0.85, 1.0] if moving else [0.8, 0.25, 0.2, 1.0], condim=3,
-            friction=[0.6, 0.005, 0.0001],
+            "geom", name=f"{names.OBSTACLE_PREFIX}{index}", type=kind, size=size,
+            rgba=_MOVING_RGBA if moving else _OBSTACLE_RGBA, condim=3,
+            friction=[0.6, 0.005, 0.0001], group=OBSTACLE_GEOM_GROUP,
         )
     gx, gy = goal_xy if goal_xy is not None else (0.0, 0.0)
     root.worldbody.add(
@@ -136,19 +179,48 @@ def build_world(
         model=model,
         handles=handles,
         obstacle_geoms=obstacle_geoms,
-        obstacle_xy=np.array([[o.x_m, o.y_m] for o in obstacles], dtype=float).reshape(-1, 2),
-        obstacle_radius_m=np.array(
-            [obstacle_effective_radius_m(o.radius_m) for o in obstacles], dtype=float
-        ),
+        obstacle_xy=np.array([[fp.x_m, fp.y_m] for fp in shapes], dtype=float).reshape(-1, 2),
+        obstacle_radius_m=np.array([fp.radius_m for fp in shapes], dtype=float),
         obstacle_mocap=tuple(
             int(model.body_mocapid[mujoco.mj_name2id(
                 model, mujoco.mjtObj.mjOBJ_BODY, f"{names.OBSTACLE_PREFIX}{i}")])
             for i in range(len(obstacles))
         ),
+        obstacle_kind=np.array(
+            [OBSTACLE_BOX if fp.kind == "box" else OBSTACLE_CIRCLE for fp in shapes],
+            dtype=np.int32,
+        ),
+        obstacle_half_m=np.array([[fp.half_x_m, fp.half_y_m] for fp in shapes],
+                                 dtype=float).reshape(-1, 2),
+        obstacle_yaw_rad=np.array([fp.yaw_rad for fp in shapes], dtype=float),
         floor_geom=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, names.FLOOR_GEOM),
         goal_site=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, names.GOAL_SITE),
         xml=xml,
     )
+
+
+def _yaw_quat(yaw_rad: float) -> list[float]:
+    """The quaternion (w, x, y, z) of a rotation by ``yaw_rad`` about z."""
+    return [math.cos(yaw_rad / 2.0), 0.0, 0.0, math.sin(yaw_rad / 2.0)]
+
+
+def map_obstacles(world: World, radii: Sequence[float] | None = None) -> tuple[MapObstacle, ...]:
+    """The a-priori map of ``world`` at time 0: one :class:`~apf_mj.interface.MapObstacle` per
+    obstacle, ``index`` its position in the list.
+
+    A circle gets ``radii[i]`` (the scenario's radius: 0 for paper B's points, whose posts are
+    built 1 cm thick; None: the built radii); a box (a scenario's box or wall) gets shape
+    ``"box"``, its half sizes and yaw, radius 0. A moving obstacle is at its start position,
+    ``moving=True``, with no velocity (the loop gives it its walker's).
+    """
+    out = []
+    for i in range(len(world.obstacle_xy)):
+        fp = world.obstacle_footprint(i)
+        obstacle = fp.map_obstacle(i, None if radii is None else radii[i])
+        if world.obstacle_mocap and world.obstacle_mocap[i] >= 0:
+            obstacle = obstacle._replace(moving=True)
+        out.append(obstacle)
+    return tuple(out)
 
 
 def _add_arena(root: mjcf.RootElement) -> None:
@@ -210,7 +282,8 @@ def set_start_pose(world: World, data: mujoco.MjData, x_m: float, y_m: float,
 
 
 class WorldCache:
-    """Compiled worlds keyed by what needs a recompilation (robot and obstacle geometry).
+    """Compiled worlds keyed by what needs a recompilation (robot, obstacle geometry: shape,
+    centre, sizes, yaw, height, whether it moves).
 
     Owned by the caller (a sweep worker keeps one), so there is no module-level state.
     """
@@ -224,7 +297,7 @@ class WorldCache:
         """The world for these inputs, compiled once."""
         key = (
             robot,
-            tuple((o.x_m, o.y_m, o.radius_m, o.height_m, _is_moving(o)) for o in obstacles),
+            tuple((footprint(o), o.radius_m, o.height_m, _is_moving(o)) for o in obstacles),
             tuple(goal_xy),
             goal_tolerance_m,
         )

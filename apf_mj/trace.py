@@ -48,6 +48,8 @@ class Trace:
     qpos: np.ndarray | None = None
     mocap_pos: np.ndarray | None = None
     modes: tuple[str, ...] = tuple(MODE_CODES)
+    scans: list = field(default_factory=list)
+    """The lidar's scans (:class:`~apf_mj.interface.Scan`), in order; empty without one."""
 
     def __getitem__(self, column: str) -> np.ndarray:
         return self.data[:, COLUMN[column]]

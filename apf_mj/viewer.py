@@ -540,11 +540,17 @@ def _open_display() -> str | None:
 
 @contextlib.contextmanager
 def signals_as_stop(
-    stop: StopRequest, signums: tuple[int, ...] = (signal.SIGINT, signal.SIGTERM)
+    stop: StopRequest,
+    signums: tuple[int, ...] = (signal.SIGINT, signal.SIGTERM),
+    keep_after_stop: bool = False,
 ) -> Iterator[StopRequest]:
     """While inside, the signals ``signums`` only call ``stop`` (which sets a flag) instead of
     their handlers (``apf-mj``'s SIGTERM handler and Python's SIGINT one raise
-    KeyboardInterrupt wherever the main thread is); on the way out the handlers are put back.
+    KeyboardInterrupt wherever the main thread is); on the way out the handlers are put back,
+    unless ``keep_after_stop`` and a stop was requested: then the signals are left ignored
+    (``SIG_IGN``, which Python keeps through its finalisation, where it resets a handler of its
+    own to the default action), so a second Ctrl-C while the process exits neither raises in
+    its exit nor kills it.
 
     A signal that is ignored (``SIG_IGN``, as in a background job of a script) stays ignored.
     Outside the main thread, where no handler can be set, nothing changes.
@@ -563,6 +569,8 @@ def signals_as_stop(
         yield stop
     finally:
         for signum, handler in previous.items():
+            if keep_after_stop and stop.requested:
+                handler = signal.SIG_IGN
             signal.signal(signum, signal.SIG_DFL if handler is None else handler)
 
 
@@ -607,11 +615,15 @@ def _spare_running_window() -> None:
 
 def view_command(scenario_path: str, overrides: list[str], seed: int | None = None,
                  speed: float = 1.0, controller: str | None = None,
-                 warn: Callable[[str], None] = lambda line: None, strict: bool = False) -> int:
+                 warn: Callable[[str], None] = lambda line: None, strict: bool = False,
+                 ignore_late_signals: bool = True) -> int:
     """``apf-mj view``: validate, check for a display, open the viewer and run until closed.
 
     Returns 0 when the window was closed, 130 after Ctrl-C (SIGINT) or SIGTERM; either way only
     once the viewer's render thread has closed its window (see the module's "Shutdown").
+    After a signal, SIGINT and SIGTERM stay ignored (``SIG_IGN``), so that a second Ctrl-C
+    cannot end the exiting process by KeyboardInterrupt or by the signal;
+    ``ignore_late_signals=False`` (a caller that goes on) puts the previous handlers back.
     """
     from apf_mj.errors import UsageError
     from apf_mj.runner import check_start, check_warnings, unit_warnings
@@ -646,7 +658,7 @@ def view_command(scenario_path: str, overrides: list[str], seed: int | None = No
     outcome = "interrupted"
     # from before the window opens until its render thread has ended, SIGINT and SIGTERM only
     # set the flag: nothing is raised while the viewer starts, runs or shuts down
-    with signals_as_stop(StopRequest()) as stop:
+    with signals_as_stop(StopRequest(), keep_after_stop=ignore_late_signals) as stop:
         try:
             viewer = _LaunchedViewer(
                 lambda: mujoco.viewer.launch_passive(

@@ -199,6 +199,7 @@ def test_full_file_loads_and_round_trips(tmp_path: Path) -> None:
     assert "apf_force" not in d["controller"]
     assert "source" not in d
     assert d["obstacles"][1] == {
+        "shape": "circle",  # only a circle's keys
         "x_m": 1.0,
         "y_m": 0.3,
         "radius_m": 0.1,
@@ -716,7 +717,7 @@ def _schema_keys(cls: type, prefix: str) -> list[str]:
         key = f"{prefix}.{f.name}" if prefix else f.name
         hint = hints[f.name]
         if hint is ControllerConfig:
-            keys += [key, key + ".kind"]
+            keys += [key, key + ".kind", key + ".map"]
             for kind in controller_kinds():
                 params = controller_spec(kind).params
                 keys += [] if params is None else _schema_keys(params, key)

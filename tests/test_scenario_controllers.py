@@ -105,8 +105,8 @@ def test_plain_dataclass_params_are_keys_and_round_trip() -> None:
     assert t.controller.params == PlainParams(3.0, 4, False, "slow", (1.0, 2.0), (5, 6), 0.5)
     assert isinstance(t.controller.params.gain, float)
     d = t.to_dict()
-    assert d["controller"] == {"kind": kind, "gain": 3.0, "count": 4, "enabled": False,
-                               "mode": "slow", "limits": [1.0, 2.0], "pair": [5, 6],
+    assert d["controller"] == {"kind": kind, "map": "known", "gain": 3.0, "count": 4,
+                               "enabled": False, "mode": "slow", "limits": [1.0, 2.0], "pair": [5, 6],
                                "offset_m": 0.5}
     assert "offset_m" not in s.to_dict()["controller"]  # unset: left out, as for key()s
     assert scenario_from_dict(d) == t
@@ -140,13 +140,13 @@ def test_plain_params_unknown_and_other_kinds_keys() -> None:
     with pytest.raises(ScenarioError) as info:
         parse_scenario(controller(kind, "gian = 1\n"), "f.toml")
     assert str(info.value) == (
-        "f.toml: controller.gian: expected one of the keys kind, gain, count, enabled, mode, "
+        "f.toml: controller.gian: expected one of the keys kind, map, gain, count, enabled, mode, "
         "limits, pair, offset_m, got unknown key 'gian' (did you mean 'gain'?)"
     )
     with pytest.raises(ScenarioError) as info:
         parse_scenario(controller(kind, "k_att = 1\n"), "f.toml")
     assert str(info.value) == (
-        f"f.toml: controller.k_att: expected one of the keys of kind {kind!r}: kind, gain, "
+        f"f.toml: controller.k_att: expected one of the keys of kind {kind!r}: kind, map, gain, "
         "count, enabled, mode, limits, pair, offset_m, got 'k_att', a key of kind 'apf_force'"
     )
     # and the other way round: a registered kind's key under a built-in kind
@@ -208,17 +208,17 @@ def test_kind_without_params() -> None:
     kind = register("t_bare", BareLaw)
     s = parse_scenario(controller(kind))
     assert s.controller == ControllerConfig(kind) and s.controller.params is None
-    assert s.to_dict()["controller"] == {"kind": kind}
+    assert s.to_dict()["controller"] == {"kind": kind, "map": "known"}
     assert scenario_from_dict(s.to_dict()) == s
     with pytest.raises(ScenarioError) as info:
         parse_scenario(controller(kind, "gain = 1\n"), "f.toml")
     assert str(info.value) == (
-        "f.toml: controller.gain: expected one of the keys kind, got unknown key 'gain'"
+        "f.toml: controller.gain: expected one of the keys kind, map, got unknown key 'gain'"
     )
     with pytest.raises(ScenarioError) as info:
         parse_scenario(controller(kind, "k_att = 1\n"), "f.toml")
     assert str(info.value) == (
-        f"f.toml: controller.k_att: expected one of the keys of kind {kind!r}: kind, got "
+        f"f.toml: controller.k_att: expected one of the keys of kind {kind!r}: kind, map, got "
         "'k_att', a key of kind 'apf_force'"
     )
 

@@ -10,6 +10,7 @@ cdef class ApfForceController(Controller):
     cdef double _stall_speed_to_progress, _escape_t0, _escape_dg0
     cdef GoalStop _stop
     cdef ObstacleArrays _map
+    cdef object _sensed
     cdef object _history
     cdef double[:] _ring
     cdef Py_ssize_t _head, _count

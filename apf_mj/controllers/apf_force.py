@@ -20,6 +20,7 @@ from apf_mj.controllers.stop import EVENT_GOAL_REACHED
 from apf_mj.fields import KHATIB, check_distance, check_positive
 from apf_mj.interface import Task
 from apf_mj.keys import key
+from apf_mj.perception import SensedMap
 
 if cython.compiled:  # a C call into the compiled fields module
     from cython.cimports.apf_mj.controllers.stop import GoalStop
@@ -81,6 +82,10 @@ class ApfForceParams:
         0.05, "Progress that ends a local-minimum escape manoeuvre.", gt=0
     )
     escape_timeout_s: float = key(20.0, "Longest a local-minimum escape may last.", gt=0)
+    sensed_spacing_m: float = key(
+        0.05, "With a sensed map (controller.map = \"sensed\"): the lidar's hits become point "
+        "obstacles (paper B's equations are written for points), thinned to at least this far "
+        "apart.", ge=0, le=1)
 
 
 @cython.cclass
@@ -105,6 +110,7 @@ class ApfForceController(Controller):
         self._escape_timeout = check_positive("escape_timeout_s", p.escape_timeout_s)
         self._stop = GoalStop(p.stop_fraction)
         self._map = ObstacleArrays()
+        self._sensed = SensedMap(p.sensed_spacing_m)
         self._ctrl_dt = 0.02
         self.reset_state()
 
@@ -112,6 +118,7 @@ class ApfForceController(Controller):
         """Start a run: the map, the control period and the goal's stop radius."""
         super().reset(task)
         self._map = ObstacleArrays(task.obstacles)
+        self._sensed.reset()
         self._stop.reset(task)
         self._ctrl_dt = check_positive("ctrl_dt_s", task.ctrl_dt_s)
         self.reset_state()
@@ -147,8 +154,8 @@ class ApfForceController(Controller):
         stop = self._stop
         if stop.new_target(target):  # the next waypoint: a fresh stall history
             self.reset_state()
-        self._map.follow(obs.obstacles)
         pose = obs.pose_est
+        self._map.follow(self._sensed.update(obs.obstacles, obs.scan, pose))
         x = pose.x_m
         y = pose.y_m
         heading = pose.heading_rad

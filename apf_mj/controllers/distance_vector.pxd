@@ -8,3 +8,4 @@ cdef class DistanceVectorController(Controller):
     cdef double _v_max, _omega_max, _k_r, _eta, _rho0, _d
     cdef GoalStop _stop
     cdef ObstacleArrays _map
+    cdef object _sensed

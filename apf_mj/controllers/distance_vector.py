@@ -17,6 +17,7 @@ from apf_mj.controllers.apf_force import MIN_FORCE
 from apf_mj.fields import FIRAS, check_distance, check_gain, check_positive
 from apf_mj.interface import Task
 from apf_mj.keys import key
+from apf_mj.perception import SensedMap
 
 if cython.compiled:  # a C call into the compiled fields module
     from cython.cimports.apf_mj.controllers.stop import GoalStop
@@ -79,6 +80,10 @@ class DistanceVectorParams:
         gt=0,
         le=1,
     )
+    sensed_spacing_m: float = key(
+        0.25, "With a sensed map (controller.map = \"sensed\"): the lidar's hits become point "
+        "obstacles, thinned to at least this far apart (each point's FIRAS vector adds up: "
+        "closer points make a wall repel harder).", ge=0, le=5)
     control_point_offset_m: float | None = key(
         None,
         "d: how far ahead of the wheel axle the point P lies where obstacles are sensed; unset: "
@@ -112,6 +117,7 @@ class DistanceVectorController(Controller):
         self._stop = GoalStop(p.stop_fraction)
         self._d = 0.0 if p.control_point_offset_m is None else _offset(p.control_point_offset_m)
         self._map = ObstacleArrays()
+        self._sensed = SensedMap(p.sensed_spacing_m)
 
     def reset(self, task: Task) -> None:
         """Start a run: the map, the stop radius and P's offset (the robot's ``control_point``
@@ -119,6 +125,7 @@ class DistanceVectorController(Controller):
         super().reset(task)
         p = self.params
         self._map = ObstacleArrays(task.obstacles)
+        self._sensed.reset()
         self._stop.reset(task)
         self._d = _offset(task.robot.control_point_offset_m if p.control_point_offset_m is None
                           else p.control_point_offset_m)
@@ -142,8 +149,8 @@ class DistanceVectorController(Controller):
         target = obs.target
         stop = self._stop
         stop.new_target(target)
-        self._map.follow(obs.obstacles)
         pose = obs.pose_est
+        self._map.follow(self._sensed.update(obs.obstacles, obs.scan, pose))
         x = pose.x_m
         y = pose.y_m
         heading = pose.heading_rad

@@ -152,6 +152,7 @@
       <geom name="lidar" class="visual" type="cylinder" size="0.05 0.04" pos="0.0 0 0.515"
             material="counterweight_material"/>
       <site name="imu" pos="0 0 0.1" size="0.01"/>
+      <site name="lidar" pos="0 0 0.53" size="0.01"/>
       <!-- paper A's point P (d = 0.4 m) -->
       <site name="control_point" pos="0.4 0 0" size="0.02" rgba="0.1 0.4 0.9 1"/>
 

@@ -78,6 +78,11 @@
       <geom name="heading_marker" class="visual" type="box" size="0.02 0.005 0.002"
             pos="0.055 0 0.056" material="marker_material"/>
       <site name="imu" pos="0 0 0.03" size="0.005"/>
+      <!-- the 2D lidar (an LDS-01 on a TurtleBot3 Burger): its housing, and the site it scans
+           from, above every other part of the robot -->
+      <geom name="lidar_housing" class="visual" type="cylinder" size="0.035 0.0125"
+            pos="-0.02 0 0.0665" rgba="0.1 0.1 0.1 1"/>
+      <site name="lidar" pos="-0.02 0 0.075" size="0.005"/>
       <geom name="front_caster" class="caster" pos="0.065 0 -0.024"/>
       <geom name="rear_caster" class="caster" pos="-0.065 0 -0.024"/>
 

@@ -32,6 +32,9 @@ Topics (see :data:`TOPIC_SCHEMAS`):
     The path so far as a line strip (points at least ``path_step_m`` apart, plus every published
     position) and the robot footprint circle with a heading tick, frame-locked to ``base_link``
     (``base_link_odom`` for the estimate).
+``/scan`` (``foxglove.LaserScan``), once per lidar scan (runs with the lidar on)
+    The scan's ranges in frame ``lidar`` (``base_link -> lidar`` in ``/tf`` once at t = 0,
+    :mod:`apf_mj.outputs.mcap_scan`), ``inf`` where nothing returned.
 ``/telemetry`` (JSON), every tick
     One object per tick with a member per group of :data:`PLOT_FIELDS` (``cmd``, ``wheels``,
     ``encoders``, ``gyro``, ``field``, ``goal``, ``clearance``) plus ``mode`` (code and name), so
@@ -57,6 +60,7 @@ import foxglove
 import numpy as np
 import orjson
 from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
+from foxglove_schemas_protobuf.LaserScan_pb2 import LaserScan
 from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
 from foxglove_schemas_protobuf.Log_pb2 import Log
 from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
@@ -85,6 +89,7 @@ from apf_mj.outputs.mcap_robot import (
     set_pose,
     tf_payloads,
 )
+from apf_mj.outputs.mcap_scan import SCAN_TOPIC, lidar_transform, scan_payloads
 from apf_mj.outputs.record import RunRecord
 from apf_mj.trace import TRACE_COLUMNS
 
@@ -326,6 +331,13 @@ def _write(
     for e_ns, e_data in events[next_event:]:
         events_channel.log(e_data, log_time=e_ns)
     counts["/events"] = n_events
+    if trace.scans:
+        tf_channel.log(lidar_transform(record), log_time=0)
+        counts["/tf"] += 1
+        scan_channel = ch.protobuf(SCAN_TOPIC, LaserScan)
+        for ns_scan, payload in scan_payloads(trace.scans):
+            scan_channel.log(payload, log_time=ns_scan)
+        counts[SCAN_TOPIC] = len(trace.scans)
     summary_channel.log(summary, log_time=end_ns)
     counts["/summary"] = 1
     writer.close()

@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 
 from apf_mj.errors import ScenarioError
-from apf_mj.names import POINT_OBSTACLE_RADIUS_M
 from apf_mj.scenario.schema import MAX_OBSTACLE_SPEED_MPS, MAX_PHYSICS_STEPS, Obstacle, Scenario
+from apf_mj.scenario.shapes import check_shape, describe_obstacle, point_inside
 from apf_mj.scenario.spec import got, num
 
-__all__ = ["MULTIPLE_RTOL", "check_motion", "cross_check"]
+__all__ = ["MULTIPLE_RTOL", "check_motion", "check_sensors", "cross_check"]
 
 #: Relative tolerance of the "ctrl_dt_s is an integer multiple of physics_dt_s" check.
 MULTIPLE_RTOL = 1e-9
@@ -68,19 +67,40 @@ def cross_check(s: Scenario, source: str) -> None:
         raise err
     for i, ob in enumerate(s.obstacles):
         check_motion(ob, f"obstacles[{i}]", source)
+        check_shape(ob, f"obstacles[{i}]", source)
     points = [("start", s.start.x_m, s.start.y_m), ("goal", s.goal.x_m, s.goal.y_m)]
     points += [(f"waypoints[{j}]", w.x_m, w.y_m) for j, w in enumerate(s.waypoints)]
     for i, ob in enumerate(s.obstacles):
-        radius = max(ob.radius_m, POINT_OBSTACLE_RADIUS_M)
         for key, x, y in points:
-            distance = math.hypot(x - ob.x_m, y - ob.y_m)
-            if distance < radius:
+            inside = point_inside(ob, x, y)
+            if inside is not None:
                 err = ScenarioError(
-                    source,
-                    key,
-                    f"a point outside obstacles[{i}] (centre x_m = {num(ob.x_m)}, "
-                    f"y_m = {num(ob.y_m)}, radius {num(radius)} m)",
-                    f"x_m = {num(x)}, y_m = {num(y)}, {distance:.3g} m from its centre",
+                    source, key, f"a point outside obstacles[{i}] ({describe_obstacle(ob)})",
+                    inside,
                 )
                 err.related = (f"obstacles[{i}]",)
                 raise err
+    check_sensors(s, source)
+
+
+def check_sensors(s: Scenario, source: str) -> None:
+    """The lidar's range interval is not empty; a sensed map needs the lidar."""
+    lidar = s.sensors.lidar
+    if not lidar.range_min_m < lidar.range_max_m:
+        err = ScenarioError(
+            source,
+            "sensors.lidar.range_min_m",
+            f"a range < sensors.lidar.range_max_m = {num(lidar.range_max_m)}",
+            got(lidar.range_min_m),
+        )
+        err.related = ("sensors.lidar.range_max_m",)
+        raise err
+    if s.controller.map == "sensed" and not lidar.enabled:
+        err = ScenarioError(
+            source,
+            "controller.map",
+            "'known' unless sensors.lidar.enabled = true (a sensed map is what the lidar sees)",
+            got(s.controller.map),
+        )
+        err.related = ("sensors.lidar.enabled",)
+        raise err

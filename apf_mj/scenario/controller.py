@@ -1,5 +1,5 @@
-"""The ``[controller]`` table: ``kind`` looked up in :mod:`apf_mj.registry`, the table's other
-keys filling that kind's parameter dataclass.
+"""The ``[controller]`` table: ``kind`` looked up in :mod:`apf_mj.registry`, ``map`` (for any
+kind), the table's other keys filling that kind's parameter dataclass.
 
 A parameter field declared with :func:`apf_mj.keys.key` carries its description and range; a
 plain field is accepted too: its type from the annotation (float, int, bool, str, a tuple of
@@ -16,7 +16,7 @@ from typing import Any, get_args, get_origin
 from apf_mj import registry
 from apf_mj.errors import ControllerSpecError, ScenarioError
 from apf_mj.keys import KeySpec
-from apf_mj.scenario.parse import check_keys, parse_table
+from apf_mj.scenario.parse import check_keys, parse_scalar, parse_table
 from apf_mj.scenario.schema import DEFAULT_KIND, ControllerConfig
 from apf_mj.scenario.spec import PathT, fmt_path, got, hints, is_point, key_fields, unwrap_optional
 
@@ -36,6 +36,9 @@ _IMPORT_ONLY = (
 )
 
 Fields = list[tuple[dataclasses.Field[Any], KeySpec]]
+
+#: The table's keys that are not parameters of the kind (a parameter of that name is shadowed).
+_OWN_KEYS: tuple[str, ...] = ("kind", "map")
 
 
 class ParamsError(Exception):
@@ -136,7 +139,11 @@ def parse_controller(
     except ParamsError as err:
         raise ScenarioError(source, kind_path, f"a controller with {_PARAM_TYPES}", str(err)) \
             from None
-    rest = {k: v for k, v in raw.items() if k != "kind"}
+    map_field, map_spec = {f.name: (f, sp) for f, sp in key_fields(ControllerConfig)}["map"]
+    source_map = map_field.default
+    if "map" in raw:
+        source_map = parse_scalar(str, map_spec, raw["map"], (*path, "map"), source)
+    rest = {k: v for k, v in raw.items() if k not in _OWN_KEYS}
     own = {f.name for f, _ in own_fields}
     for k in rest:
         if k in own:
@@ -147,7 +154,7 @@ def parse_controller(
             if name != spec.name and k in {f.name for f, _ in fields}
         ]
         if others:
-            accepted = ", ".join(["kind", *(f.name for f, _ in own_fields)])
+            accepted = ", ".join([*_OWN_KEYS, *(f.name for f, _ in own_fields)])
             err = ScenarioError(
                 source,
                 fmt_path((*path, k)),
@@ -157,10 +164,10 @@ def parse_controller(
             err.related = (kind_path,)
             raise err
     if spec.params is None:
-        check_keys(rest, ["kind"], path, source)
-        return ControllerConfig(spec.name, None)
+        check_keys(rest, list(_OWN_KEYS), path, source)
+        return ControllerConfig(spec.name, None, source_map)
     try:
-        params = parse_table(spec.params, rest, path, source, extra_keys=("kind",))
+        params = parse_table(spec.params, rest, path, source, extra_keys=_OWN_KEYS)
     except (TypeError, ValueError) as err:  # the parameter dataclass's own checks
         raise ScenarioError(
             source,
@@ -168,4 +175,4 @@ def parse_controller(
             f"parameters that {spec.params.__qualname__} accepts",
             f"{type(err).__name__}: {err}".replace("\n", " "),
         ) from None
-    return ControllerConfig(spec.name, params)
+    return ControllerConfig(spec.name, params, source_map)

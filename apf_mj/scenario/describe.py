@@ -59,11 +59,15 @@ def _describe(cls: type, prefix: str, rows: list[Row]) -> None:
 
 
 def _describe_controller(prefix: str, rows: list[Row]) -> None:
-    kind_field, kind_spec = {f.name: (f, s) for f, s in key_fields(ControllerConfig)}["kind"]
+    own = {f.name: (f, s) for f, s in key_fields(ControllerConfig)}
+    kind_field, kind_spec = own["kind"]
     expected = kinds_text(kind_names())
     rows.append(
         (f"{prefix}.kind", _default_text(kind_field), f"{kind_spec.doc} Expected: {expected}.")
     )
+    map_field, map_spec = own["map"]
+    rows.append((f"{prefix}.map", _default_text(map_field),
+                 f"{map_spec.doc} Expected: {what(str, map_spec)}."))
     # a key shared by several kinds is listed once (dotted keys are unique)
     entries: dict[str, list[tuple[str, str, str]]] = {}
     for kind, params, _ in known_kinds():

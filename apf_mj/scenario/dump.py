@@ -5,17 +5,22 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from apf_mj.scenario.schema import ControllerConfig
+from apf_mj.scenario.geometry import SHAPE_KEYS
+from apf_mj.scenario.schema import ControllerConfig, Obstacle
 from apf_mj.scenario.spec import key_fields
 
 __all__ = ["dump_table", "dump_value"]
 
 
 def dump_value(value: Any) -> Any:
-    """A value as TOML writes it: tables as dicts, tuples as lists, the controller flat."""
+    """A value as TOML writes it: tables as dicts, tuples as lists, the controller flat, an
+    obstacle with its shape's keys only."""
     if isinstance(value, ControllerConfig):
         params = {} if value.params is None else dump_table(value.params)
-        return {"kind": value.kind, **params}
+        return {"kind": value.kind, "map": value.map, **params}
+    if isinstance(value, Obstacle):  # only its shape's keys
+        table = dump_table(value)
+        return {k: table[k] for k in SHAPE_KEYS[value.shape] if k in table}
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return dump_table(value)
     if isinstance(value, tuple):

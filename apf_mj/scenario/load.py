@@ -22,6 +22,7 @@ from apf_mj.errors import ScenarioError
 from apf_mj.registry import controller_kinds, is_import_path
 from apf_mj.scenario.checks import cross_check
 from apf_mj.scenario.controller import parse_controller
+from apf_mj.scenario.geometry import OBSTACLE_SHAPES
 from apf_mj.scenario.overrides import Applied, apply_override, attribute, override_value
 from apf_mj.scenario.parse import parse_table
 from apf_mj.scenario.schema import DEFAULT_KIND, ControllerConfig, Obstacle, Scenario
@@ -121,7 +122,9 @@ def _replace_controller(data: dict[str, Any], controller: str, source: str) -> t
     data["controller"] = {"kind": controller}
     if not isinstance(table, Mapping):
         return ()
-    dropped = [str(k) for k in table if k != "kind"]
+    if "map" in table:  # not a parameter of the kind: it stays
+        data["controller"]["map"] = table["map"]
+    dropped = [str(k) for k in table if k not in ("kind", "map")]
     if not dropped:
         return ()
     its = "its key" if len(dropped) == 1 else "its keys"
@@ -164,18 +167,36 @@ def scenario_from_dict(
 def replace_scenario(scenario: Scenario, overrides: Sequence[str]) -> Scenario:
     """:meth:`Scenario.replace`: ``scenario`` with ``overrides`` applied, validated anew.
 
-    An override ``controller.kind=<another kind>`` first drops the parameters of the old kind.
+    An override ``controller.kind=<another kind>`` first drops the parameters of the old kind
+    (``controller.map`` stays); ``obstacles.<i>.shape=<another shape>`` first drops the keys of
+    obstacle i's old shape that the new one does not take (``x_m``, ``y_m`` and ``height_m``
+    stay).
     """
     data = scenario.to_dict()
     if not isinstance(overrides, str):
+        kind_seen = False
+        shapes = {i: o.shape for i, o in enumerate(scenario.obstacles)}
         for text in overrides:
             key, sep, value = text.partition("=")
-            if sep and key.strip() == "controller.kind":
+            key = key.strip()
+            if not sep:
+                continue
+            if key == "controller.kind" and not kind_seen:
+                kind_seen = True
                 kind = override_value(value.strip())
                 if kind != scenario.controller.kind and isinstance(kind, str) and (
                     kind in controller_kinds() or is_import_path(kind)
                 ):
-                    data["controller"] = {"kind": scenario.controller.kind}
-                break
+                    data["controller"] = {"kind": scenario.controller.kind,
+                                          "map": scenario.controller.map}
+            match = re.fullmatch(r"obstacles\.([0-9]+)\.shape", key)
+            if match and int(match.group(1)) in shapes:
+                index, shape = int(match.group(1)), override_value(value.strip())
+                old = shapes[index]
+                if shape != old and shape in OBSTACLE_SHAPES:
+                    item = data["obstacles"][index]
+                    data["obstacles"][index] = {k: item[k] for k in common_keys(old, shape)
+                                                if k in item}
+                    shapes[index] = shape
     allow = scenario.allow_import or is_import_path(scenario.controller.kind)
     return _build(data, scenario.source, overrides, allow_import=allow, notes=scenario.notes)

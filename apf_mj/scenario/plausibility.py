@@ -8,8 +8,9 @@ also listed in ``docs/scenario-keys.md``:
   rate (``controller.*_radps``) above its top yaw rate: cm/s or deg/s where m/s and rad/s are
   expected, or simply more than the servos can give;
 * a distance (a key ending ``_m`` that is not a coordinate) larger than the whole arena (the box
-  round start, goal, waypoints and obstacles, at least 10 m across): millimetres or centimetres
-  where metres are expected; or smaller than a millimetre but not zero.
+  round start, goal, waypoints and obstacles, boxes' and walls' corners included, at least 10 m
+  across): millimetres or centimetres where metres are expected; or smaller than a millimetre
+  but not zero.
 """
 
 from __future__ import annotations
@@ -53,6 +54,10 @@ def _arena_span_m(s: Scenario) -> float:
     for o in s.obstacles:
         xs += [o.x_m, *(p[0] for p in o.path)]
         ys += [o.y_m, *(p[1] for p in o.path)]
+        if o.shape != "circle":  # a box's or a wall's corners
+            corners = o.footprint.corners()
+            xs += [c[0] for c in corners]
+            ys += [c[1] for c in corners]
     return max(ARENA_MIN_SPAN_M, math.hypot(max(xs) - min(xs), max(ys) - min(ys)))
 
 

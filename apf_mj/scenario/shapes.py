@@ -46,11 +46,11 @@ def parse_obstacle(raw: Any, path: PathT, source: str) -> Obstacle:
     own = SHAPE_KEYS[shape]
     for k, value in raw.items():
         if k in fields and k not in own:
-            why = "; boxes and walls do not move" if k in MOTION_KEYS else ""
+            why = "boxes and walls do not move; " if k in MOTION_KEYS else ""
             err = ScenarioError(
                 source,
                 fmt_path((*path, k)),
-                f"no {k} for shape {shape!r}{why} (its keys: {shape_keys_text(shape)})",
+                f'no {k} for shape "{shape}" ({why}its keys: {shape_keys_text(shape)})',
                 got(value),
             )
             err.related = (shape_path,)
@@ -68,7 +68,7 @@ def parse_obstacle(raw: Any, path: PathT, source: str) -> Obstacle:
                 continue
         elif not required:
             continue
-        extra = f" for shape {shape!r}" if for_shape else ""
+        extra = f' for shape "{shape}"' if for_shape else ""
         err = ScenarioError(
             source, fmt_path(sub), f"{what(types_of[name], spec)} (required{extra})",
             got(raw[name]) if name in raw else "nothing",

@@ -1,0 +1,63 @@
+"""Obstacles from a range scan, for controllers that sense their map instead of knowing it.
+
+:func:`scan_points` turns a scan's hits into point obstacles in the world frame (seen from the
+pose estimate), thinned so that no two are closer than a spacing; :class:`SensedMap` keeps the
+last scan's points between scans and joins them to the known map, returning the same tuple
+object while nothing changes (so a controller's :class:`~apf_mj.fields.ObstacleArrays` is not
+rebuilt every tick). The built-in laws use both (docs/controllers.md, "Sensed maps").
+"""
+
+from __future__ import annotations
+
+import math
+
+from apf_mj.interface import MapObstacle, Pose, Scan
+
+__all__ = ["scan_points", "SensedMap", "SENSED_INDEX"]
+
+#: ``MapObstacle.index`` of a sensed point (it is no obstacle of the scenario).
+SENSED_INDEX = -1
+
+
+def scan_points(scan: Scan, pose: Pose, spacing_m: float) -> tuple[MapObstacle, ...]:
+    """The scan's hits as point obstacles in the world frame, in beam order, each at least
+    ``spacing_m`` from the one kept before it (0 keeps every hit)."""
+    out: list[MapObstacle] = []
+    last_x = last_y = math.inf
+    spacing2 = spacing_m * spacing_m
+    for x, y in scan.hits_xy(pose):
+        if (x - last_x) ** 2 + (y - last_y) ** 2 >= spacing2 or not out:
+            out.append(MapObstacle(x, y, 0.0, index=SENSED_INDEX))
+            last_x, last_y = x, y
+    return tuple(out)
+
+
+class SensedMap:
+    """The known map plus the points of the last scan (see the module notes)."""
+
+    def __init__(self, spacing_m: float) -> None:
+        if not (spacing_m >= 0.0 and spacing_m < math.inf):
+            raise ValueError(f"spacing_m: expected a finite value >= 0, got {spacing_m!r}")
+        self.spacing_m = float(spacing_m)
+        self.points: tuple[MapObstacle, ...] = ()
+        self._known: object = None
+        self._joined: tuple[MapObstacle, ...] = ()
+
+    def reset(self) -> None:
+        """Forget every scan (a new run)."""
+        self.points = ()
+        self._known = None
+        self._joined = ()
+
+    def update(self, known: tuple[MapObstacle, ...], scan: Scan | None,
+               pose: Pose) -> tuple[MapObstacle, ...]:
+        """The map to steer by this tick: ``known`` and the last scan's points."""
+        if scan is not None:
+            self.points = scan_points(scan, pose, self.spacing_m)
+            self._known = None
+        if not self.points:
+            return known
+        if known is not self._known:
+            self._known = known
+            self._joined = tuple(known) + self.points
+        return self._joined
