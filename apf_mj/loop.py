@@ -26,7 +26,7 @@ from numpy.random import PCG64, Generator
 from apf_mj.interface import MapObstacle, Pose, RobotInfo, Target, Task
 from apf_mj.metrics import path_length_m, true_pose
 from apf_mj.motion import PathWalker
-from apf_mj.scene import World, configure, set_start_pose
+from apf_mj.scene import World, configure, map_obstacles, set_start_pose
 from apf_mj.sensors.lidar import Lidar, LidarSpec
 from apf_mj.trace import MODE_CODES, TRACE_COLUMNS, Trace
 
@@ -252,17 +252,10 @@ def run_loop(
     targets = _targets(config)
     movers = _movers(world, config)
     mover_of = {index: (mocap, walker) for index, mocap, walker in movers}
-    base_map: list = []
-    for i in range(len(world.obstacle_radius_m)):
-        ox0 = float(world.obstacle_xy[i, 0])
-        oy0 = float(world.obstacle_xy[i, 1])
-        radius = float(world.obstacle_radius_m[i] if config.map_radii_m is None
-                       else config.map_radii_m[i])
-        if i in mover_of:
-            sx, sy, svx, svy = mover_of[i][1].state(0.0)
-            base_map.append(MapObstacle(sx, sy, radius, svx, svy, True, i))
-        else:
-            base_map.append(MapObstacle(ox0, oy0, radius, 0.0, 0.0, False, i))
+    base_map: list = list(map_obstacles(world, config.map_radii_m))
+    for i, (_mocap, walker) in mover_of.items():
+        sx, sy, svx, svy = walker.state(0.0)
+        base_map[i] = base_map[i]._replace(x_m=sx, y_m=sy, vx_mps=svx, vy_mps=svy, moving=True)
     known = config.known_map
     obstacles_now: tuple = tuple(base_map) if known else ()
     task = Task(targets[-1], targets, info, config.substeps * config.physics_dt_s,
@@ -305,7 +298,7 @@ def run_loop(
     modes: dict[str, int] = dict(MODE_CODES)
 
     # the obstacles' true centres (moving ones updated every tick) and radii
-    truth = ObstacleArrays(world.obstacle_xy.tolist(), world.obstacle_radius_m.tolist())
+    truth = ObstacleArrays(map_obstacles(world))  # circles as built (posts 5 mm), boxes
     foot_r = h.footprint_radius_m
     foot_off = h.footprint_offset_m
     monitor = ContactMonitor(model, h.robot_geoms, world.obstacle_geoms)

@@ -655,7 +655,7 @@ def view_command(scenario_path: str, overrides: list[str], seed: int | None = No
     data = mujoco.MjData(world.model)
     keys: queue.SimpleQueue[int] = queue.SimpleQueue()
     state = ViewerState(scenario)
-    outcome = "interrupted"
+    outcome = "closed"
     # from before the window opens until its render thread has ended, SIGINT and SIGTERM only
     # set the flag: nothing is raised while the viewer starts, runs or shuts down
     with signals_as_stop(StopRequest(), keep_after_stop=ignore_late_signals) as stop:

@@ -106,8 +106,8 @@ def test_plain_dataclass_params_are_keys_and_round_trip() -> None:
     assert isinstance(t.controller.params.gain, float)
     d = t.to_dict()
     assert d["controller"] == {"kind": kind, "map": "known", "gain": 3.0, "count": 4,
-                               "enabled": False, "mode": "slow", "limits": [1.0, 2.0], "pair": [5, 6],
-                               "offset_m": 0.5}
+                               "enabled": False, "mode": "slow", "limits": [1.0, 2.0],
+                               "pair": [5, 6], "offset_m": 0.5}
     assert "offset_m" not in s.to_dict()["controller"]  # unset: left out, as for key()s
     assert scenario_from_dict(d) == t
     assert pickle.loads(pickle.dumps(t)) == t

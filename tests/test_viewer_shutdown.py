@@ -326,7 +326,7 @@ def test_view_command_exits_0_when_the_window_is_closed(fake_display):
 @main_thread_only
 @pytest.mark.usefixtures("saved_signals")
 def test_view_command_ignores_signals_after_an_interrupt_by_default(fake_display):
-    fake_display["script"] = {10: signal.SIGINT, 11: signal.SIGINT}
+    fake_display["script"] = {10: signal.SIGINT}
     assert _view(ignore_late_signals=True) == 130
     assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN

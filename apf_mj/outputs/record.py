@@ -1,7 +1,8 @@
 """What every output writer gets: one finished run, whatever produced it.
 
 A :class:`RunRecord` bundles the trace, the summary and the geometry that the MCAP log, the
-video and the plots draw (obstacles with their influence circles, the goal with its tolerance).
+video and the plots draw (obstacles with their influence circles, or a box's influence outline,
+the goal with its tolerance).
 ``apf-mj run`` and ``apf-mj drive`` both build one.
 """
 
@@ -32,9 +33,22 @@ class RunRecord:
     goal_tolerance_m: float | None
     influence_radius_m: np.ndarray
     """Per obstacle, the distance from its centre within which it repels (radius + safe
-    distance), shape (N,); empty when there are no obstacles."""
+    distance; for a box, its half-diagonal + safe distance, the circle round its influence
+    outline), shape (N,); empty when there are no obstacles."""
     waypoints_xy: np.ndarray | None = None
     """Waypoints of a route, shape (K, 2), if any."""
+
+    @property
+    def influence_margin_m(self) -> np.ndarray:
+        """Per obstacle, how far outside its surface its influence reaches, shape (N,): a box's
+        influence outline is its rectangle grown by this (:meth:`Footprint.outline
+        <apf_mj.scenario.geometry.Footprint.outline>`); 0 where it has none."""
+        n = len(self.world.obstacle_xy)
+        influence = np.zeros(n)
+        given = np.asarray(self.influence_radius_m, dtype=float)[:n]
+        influence[: len(given)] = given
+        margin = influence - np.asarray(self.world.obstacle_radius_m, dtype=float)
+        return np.where(influence > 0, np.maximum(margin, 0.0), 0.0)
 
     @property
     def obstacle_xy(self) -> np.ndarray:
@@ -66,7 +80,9 @@ def record_from_run(result) -> RunRecord:
     """A record of an ``apf-mj run`` (:class:`apf_mj.runner.RunResult`)."""
     s = result.scenario
     safe = influence_distance_m(s.controller.params)
-    radii = np.array([o.radius_m for o in s.obstacles], dtype=float)
+    built = result.world.obstacle_radius_m
+    radii = np.array([o.radius_m if o.shape == "circle" else built[i]
+                      for i, o in enumerate(s.obstacles)], dtype=float)
     return RunRecord(
         name=s.name,
         world=result.world,

@@ -74,6 +74,28 @@ class Footprint(NamedTuple):
         r = self.radius_m if radius_m is None else float(radius_m)
         return MapObstacle(self.x_m, self.y_m, r, index=index)
 
+    def outline(self, margin_m: float = 0.0, arc_segments: int = 8) -> list[tuple[float, float]]:
+        """The outline grown by ``margin_m``, as a closed polygon (the first point repeated
+        last): a box's is a rounded rectangle (``arc_segments`` segments per quarter round each
+        corner, none for no margin), a circle's a circle of ``4 * arc_segments`` segments."""
+        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        m = max(float(margin_m), 0.0)
+        local: list[tuple[float, float]] = []
+        if self.kind == "box":
+            n = max(1, int(arc_segments)) if m > 0 else 0
+            for q, (sx, sy) in enumerate(((1, 1), (-1, 1), (-1, -1), (1, -1))):
+                for k in range(n + 1):
+                    t = (q + k / n) * math.pi / 2.0 if n else 0.0
+                    local.append((sx * self.half_x_m + m * math.cos(t),
+                                  sy * self.half_y_m + m * math.sin(t)))
+        else:
+            n = 4 * max(1, int(arc_segments))
+            r = self.radius_m + m
+            local = [(r * math.cos(2 * math.pi * k / n), r * math.sin(2 * math.pi * k / n))
+                     for k in range(n)]
+        local.append(local[0])
+        return [(self.x_m + c * px - s * py, self.y_m + s * px + c * py) for px, py in local]
+
     def corners(self) -> list[tuple[float, float]]:
         """A box's four corners, counter-clockwise (a circle's bounding square, unturned)."""
         c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)

@@ -122,13 +122,15 @@ class Obstacle:
 
     x_m: float = _key(
         _REQUIRED,
-        "Obstacle centre x in the world frame (a moving obstacle's start point, a wall's first end).",
+        "Obstacle centre x in the world frame (a moving obstacle's start point, a wall's first "
+        "end).",
         ge=-POSITION_LIMIT_M,
         le=POSITION_LIMIT_M,
     )
     y_m: float = _key(
         _REQUIRED,
-        "Obstacle centre y in the world frame (a moving obstacle's start point, a wall's first end).",
+        "Obstacle centre y in the world frame (a moving obstacle's start point, a wall's first "
+        "end).",
         ge=-POSITION_LIMIT_M,
         le=POSITION_LIMIT_M,
     )
