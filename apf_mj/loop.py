@@ -515,6 +515,16 @@ def run_loop(
                     mj_step(model, data)
                     if monitor.check(data, t + (k + 1) * dt_phys):
                         events.append((float(data.time), "collision"))
+                    # near an obstacle the exact clearance is measured every physics step
+                    qw = qpos[qa + 3]
+                    qz = qpos[qa + 6]
+                    qx = qpos[qa + 4]
+                    qy = qpos[qa + 5]
+                    yaw = atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+                    fpx = qpos[qa] + foot_off * cos(yaw)
+                    fpy = qpos[qa + 1] + foot_off * sin(yaw)
+                    if footprint_clearance(fpx, fpy, foot_r, truth) < exact.best_m:
+                        exact.update(data, truth, fpx, fpy, foot_r)
             else:
                 for index, mocap, walker in movers:
                     state = walker.state(t + ctrl_dt)  # far from the robot: a whole tick

@@ -171,9 +171,13 @@ class ExactClearance:
         d: cython.double
         best: cython.double = self.best_m
         distance = mujoco.mj_geomDistance
+        fresh: cython.bint = False
         for i in range(len(truth._xs)):
             gap = surface(truth, i, x_m, y_m)[0] - footprint_radius_m
             if gap < best:
+                if not fresh:  # the geoms where qpos puts them now (mj_step left them a step
+                    mujoco.mj_kinematics(self._model, data)  # behind); the next step redoes it
+                    fresh = True
                 og = self._obstacles[i]
                 for rg in self._robot:
                     d = distance(self._model, data, rg, og, min(best, 10.0), None)

@@ -27,15 +27,15 @@ The key handling and the state (parameters, pause, restart, trails, time) live i
 MuJoCo; :class:`LiveSession` runs the loop against any object with the viewer handle's methods,
 so both are tested headless.
 
-Shutdown. The viewer draws on a thread of its own (the render thread ``launch_passive``
-starts), which owns the window and its OpenGL context. Ctrl-C (SIGINT), SIGTERM and closing the
-window all end the same way: while the viewer is open the two signals only set a flag
-(:class:`StopRequest`) that the loop checks between ticks, so nothing is raised in the middle of
-a sync or with the viewer's lock held; then the text thread is stopped, the handle closed and
-the render thread waited for, so it has destroyed its window before ``apf-mj view`` returns (and
-before GLFW is terminated at exit, which under a still-drawing render thread ends in
-``GLXBadDrawable`` and a segmentation fault). Signals that come during the shutdown are ignored.
-Exit status: 130 after a signal, 0 when the window was closed.
+Shutdown (:mod:`apf_mj.viewer_shutdown`). The viewer draws on a thread of its own (the render
+thread ``launch_passive`` starts), which owns the window and its OpenGL context. Ctrl-C
+(SIGINT), SIGTERM and closing the window all end the same way: while the viewer is open the two
+signals only set a flag (:class:`StopRequest`) that the loop checks between ticks, so nothing is
+raised in the middle of a sync or with the viewer's lock held; then the text thread is stopped,
+the handle closed and the render thread waited for, so it has destroyed its window before
+``apf-mj view`` returns (and before GLFW is terminated at exit, which under a still-drawing
+render thread ends in ``GLXBadDrawable`` and a segmentation fault). Signals that come during
+the shutdown are ignored. Exit status: 130 after a signal, 0 when the window was closed.
 """
 
 from __future__ import annotations
@@ -44,14 +44,20 @@ import contextlib
 import math
 import os
 import queue
-import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Mapping
 from typing import Any, Protocol
 
 from apf_mj.scenario import Scenario
+from apf_mj.viewer_shutdown import (
+    RENDER_JOIN_S,
+    LaunchedViewer,
+    StopRequest,
+    signals_as_stop,
+    spare_running_window,
+)
 from apf_mj.viewer_state import (
     KEY_BACKSPACE,
     KEY_DOWN,
@@ -85,6 +91,7 @@ __all__ = [
     "ViewerHandle",
     "ViewerState",
     "display_problem",
+    "signals_as_stop",
     "tunables_for",
     "view_command",
 ]
@@ -98,9 +105,8 @@ _IDLE_PERIOD_S = 1.0 / 60.0
 #: Shortest wall time between two syncs of the viewer, s: syncing more often than the screen
 #: refreshes only makes the loop wait for the viewer's lock.
 _SYNC_PERIOD_S = 1.0 / 60.0
-#: How long the shutdown waits for the text thread, then for the render thread, s.
+#: How long the shutdown waits for the text thread, s.
 _TEXTS_JOIN_S = 2.0
-_RENDER_JOIN_S = 10.0
 
 
 # --------------------------------------------------------------------------------------------
@@ -127,26 +133,6 @@ class ViewerHandle(Protocol):
 
     def close(self) -> None:
         """Ask the render thread to close the window (it returns at once)."""
-
-
-class StopRequest:
-    """A stop asked for by a signal: the handler of SIGINT and SIGTERM while the viewer is open.
-
-    Calling it (as a signal handler: ``stop(signum, frame)``) only sets :attr:`requested`; the
-    loop checks it between ticks and ends the session. Nothing is raised in the frame the signal
-    interrupted, so it cannot land inside a sync, with the viewer's lock held, or in the middle
-    of the shutdown.
-    """
-
-    def __init__(self) -> None:
-        self.requested = False
-        self.signum: int | None = None
-
-    def __call__(self, signum: int | None = None, frame: object = None) -> None:
-        # only plain assignments: a signal handler must not take a lock the main thread may hold
-        self.requested = True
-        if self.signum is None:
-            self.signum = signum
 
 
 class _Restart(Exception):
@@ -538,81 +524,6 @@ def _open_display() -> str | None:
     return None
 
 
-@contextlib.contextmanager
-def signals_as_stop(
-    stop: StopRequest,
-    signums: tuple[int, ...] = (signal.SIGINT, signal.SIGTERM),
-    keep_after_stop: bool = False,
-) -> Iterator[StopRequest]:
-    """While inside, the signals ``signums`` only call ``stop`` (which sets a flag) instead of
-    their handlers (``apf-mj``'s SIGTERM handler and Python's SIGINT one raise
-    KeyboardInterrupt wherever the main thread is); on the way out the handlers are put back,
-    unless ``keep_after_stop`` and a stop was requested: then the signals are left ignored
-    (``SIG_IGN``, which Python keeps through its finalisation, where it resets a handler of its
-    own to the default action), so a second Ctrl-C while the process exits neither raises in
-    its exit nor kills it.
-
-    A signal that is ignored (``SIG_IGN``, as in a background job of a script) stays ignored.
-    Outside the main thread, where no handler can be set, nothing changes.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield stop
-        return
-    previous: dict[int, Any] = {}
-    try:
-        for signum in signums:
-            handler = signal.getsignal(signum)
-            if handler is signal.SIG_IGN:
-                continue
-            previous[signum] = handler
-            signal.signal(signum, stop)
-        yield stop
-    finally:
-        for signum, handler in previous.items():
-            if keep_after_stop and stop.requested:
-                handler = signal.SIG_IGN
-            signal.signal(signum, signal.SIG_DFL if handler is None else handler)
-
-
-class _LaunchedViewer:
-    """A passive viewer's handle and the threads that launching it started: the render thread,
-    which owns the window and its OpenGL context, and its loader thread.
-
-    ``launch_passive`` keeps its render thread to itself, so the threads are those that were
-    not running before ``launch()`` and are after it.
-    """
-
-    def __init__(self, launch: Callable[[], Any]) -> None:
-        before = set(threading.enumerate())
-        self.handle = launch()
-        self.threads = [
-            thread
-            for thread in threading.enumerate()
-            if thread not in before and thread is not threading.current_thread()
-        ]
-
-    def close(self, timeout: float = _RENDER_JOIN_S) -> bool:
-        """Ask the render thread to close the window and wait (at most ``timeout``) until it
-        has, and destroyed its window and context; False if a thread is still running."""
-        with contextlib.suppress(Exception):  # a window closed already: its viewer is gone
-            self.handle.close()
-        deadline = time.monotonic() + timeout
-        for thread in self.threads:
-            thread.join(max(0.0, deadline - time.monotonic()))
-        return not any(thread.is_alive() for thread in self.threads)
-
-
-def _spare_running_window() -> None:
-    """The render thread did not stop: do not terminate GLFW under it at exit (``mujoco.viewer``
-    registers ``glfw.terminate`` with atexit), which would destroy its window mid-frame."""
-    import atexit
-
-    with contextlib.suppress(ImportError):
-        import glfw
-
-        atexit.unregister(glfw.terminate)
-
-
 def view_command(scenario_path: str, overrides: list[str], seed: int | None = None,
                  speed: float = 1.0, controller: str | None = None,
                  warn: Callable[[str], None] = lambda line: None, strict: bool = False,
@@ -660,7 +571,7 @@ def view_command(scenario_path: str, overrides: list[str], seed: int | None = No
     # set the flag: nothing is raised while the viewer starts, runs or shuts down
     with signals_as_stop(StopRequest(), keep_after_stop=ignore_late_signals) as stop:
         try:
-            viewer = _LaunchedViewer(
+            viewer = LaunchedViewer(
                 lambda: mujoco.viewer.launch_passive(
                     world.model,
                     data,
@@ -677,8 +588,8 @@ def view_command(scenario_path: str, overrides: list[str], seed: int | None = No
             outcome = session.run()  # stops the text thread and closes the handle on its way out
         finally:
             if not viewer.close():
-                _spare_running_window()
-                warn(f"apf-mj view: the viewer did not close its window in {_RENDER_JOIN_S:g} s")
+                spare_running_window()
+                warn(f"apf-mj view: the viewer did not close its window in {RENDER_JOIN_S:g} s")
     return 130 if outcome == "interrupted" or stop.requested else 0
 
 

@@ -252,7 +252,7 @@ def test_closing_the_launched_viewer_waits_for_its_render_thread():
     handle = FakeViewer.__new__(FakeViewer)
     handle.running, handle.closes = True, 0
     launch = _RenderThread(handle)
-    launched = vw._LaunchedViewer(launch)
+    launched = vw.LaunchedViewer(launch)
     assert launched.handle is handle and launched.threads == [launch.thread]
     assert launched.close(timeout=5.0)
     assert launch.exited.is_set() and not launch.thread.is_alive() and handle.closes == 1
@@ -262,7 +262,7 @@ def test_a_render_thread_that_does_not_stop_is_reported():
     handle = FakeViewer.__new__(FakeViewer)
     handle.running, handle.closes = True, 0
     launch = _RenderThread(handle, ends=False)
-    launched = vw._LaunchedViewer(launch)
+    launched = vw.LaunchedViewer(launch)
     assert not launched.close(timeout=0.05)
     launch.exited.set()
     launch.thread.join(2.0)

@@ -77,7 +77,6 @@ def draw_trajectory(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
     by the influence distance), start, goal, events; ``idx`` are the rows drawn."""
     tr = record.trace
     n = len(tr)
-    world = record.world
     x, y = tr["x_m"], tr["y_m"]
     xs: list[np.ndarray] = [x, tr["est_x_m"]]
     ys: list[np.ndarray] = [y, tr["est_y_m"]]

@@ -3,9 +3,10 @@
 :func:`write_plots` draws one figure on a grid (about 1800 x 1400 px at the default 110 dpi):
 
 - Paper B: (a) the trajectory in the plane (true path, odometry estimate, start, goal with its
-  tolerance circle, obstacles with their safe-distance circles, moving obstacles at a few times,
-  controller events on the path), (b) heading over time, (c) left and (d) right wheel speed in
-  rpm, commanded and measured.
+  tolerance circle, obstacles with their safe-distance circles, boxes and walls as turned
+  rectangles with their grown outlines, moving obstacles at a few times, controller events on
+  the path: :mod:`apf_mj.outputs.plot_plane`), (b) heading over time, (c) left and (d) right
+  wheel speed in rpm, commanded and measured.
 - Paper A: x(t), y(t), v(t) and omega(t) (commanded, and the truth from finite differences of
   the traced pose), both wheel speeds in rad/s.
 - Odometry against truth: position and heading error over time, so drift is visible; and the
@@ -26,14 +27,23 @@ from pathlib import Path
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.collections import PatchCollection
 from matplotlib.figure import Figure
 from matplotlib.gridspec import GridSpec
 from matplotlib.lines import Line2D
-from matplotlib.patches import Circle, Patch
+from matplotlib.patches import Patch
 from matplotlib.ticker import MaxNLocator, ScalarFormatter
 
 from apf_mj.io import atomic_file
+from apf_mj.outputs.plot_plane import C_EST as _C_EST
+from apf_mj.outputs.plot_plane import C_GOAL as _C_GOAL
+from apf_mj.outputs.plot_plane import C_SAFE as _C_SAFE
+from apf_mj.outputs.plot_plane import C_TRUE as _C_TRUE
+from apf_mj.outputs.plot_plane import LABEL_FONT as _LABEL_FONT
+from apf_mj.outputs.plot_plane import TICK_FONT as _TICK_FONT
+from apf_mj.outputs.plot_plane import TITLE_FONT as _TITLE_FONT
+from apf_mj.outputs.plot_plane import draw_trajectory as _draw_trajectory
+from apf_mj.outputs.plot_plane import legend as _legend
+from apf_mj.outputs.plot_plane import marked_modes as _marked_modes
 from apf_mj.outputs.record import RunRecord
 
 __all__ = ["write_plots"]
@@ -43,42 +53,12 @@ _MAX_POINTS = 2000
 """Most points drawn per line."""
 _FIG_SIZE_IN = (1800 / 110, 1400 / 110)
 """Figure size in inches: 1800 x 1400 px at the default dpi."""
-_MOVING_SNAPSHOTS = 5
-"""Times at which a moving obstacle is drawn."""
-_MAX_EVENT_LABELS = 12
-"""Most event times written next to the path (markers are drawn for all)."""
 _MAX_TITLE_CHARS = 200
 """Longest failure line in the title."""
 
-_C_TRUE = "tab:blue"
-_C_EST = "tab:orange"
 _C_CMD = "black"
 _C_LEFT = "tab:green"
 _C_RIGHT = "tab:purple"
-_C_ESCAPE = "tab:red"
-#: Colours of a controller's own modes in the figure, in order of their codes.
-_MODE_COLOURS = ("tab:purple", "tab:olive", "tab:cyan", "tab:pink")
-#: Modes the figure leaves unmarked.
-_PLAIN_MODES = ("drive", "arrived", "open_loop")
-_C_OBSTACLE = "dimgray"
-_C_SAFE = "tab:red"
-_C_GOAL = "goldenrod"
-_C_START = "tab:green"
-
-_TICK_FONT = 8
-_LABEL_FONT = 9
-_LEGEND_FONT = 7.5
-_TITLE_FONT = 10
-
-# (event text, marker, colour, size) for the events the controller and the loop report
-_EVENT_STYLES: tuple[tuple[str, str, str, float], ...] = (
-    ("stall detected", "o", "tab:red", 11.0),
-    ("escape engaged", "x", "tab:red", 7.0),
-    ("escape ended", "D", "tab:cyan", 6.0),
-    ("goal reached", "P", "black", 9.0),
-    ("collision", "X", "black", 9.0),
-)
-_EVENT_DEFAULT_STYLE = ("d", "gray", 7.0)
 
 
 def write_plots(path: str | os.PathLike[str], record: RunRecord, *, dpi: int = 110) -> Path:
@@ -277,271 +257,9 @@ def _finish(
         _legend(ax, ncol=ncol, loc=loc)
 
 
-def _legend(ax: Axes, ncol: int = 1, loc: str = "best") -> None:
-    """A compact legend of the labelled artists of ``ax``, if any."""
-    handles, labels = ax.get_legend_handles_labels()
-    if handles:
-        ax.legend(
-            handles,
-            labels,
-            fontsize=_LEGEND_FONT,
-            loc=loc,
-            ncol=ncol,
-            framealpha=0.8,
-            handlelength=1.8,
-            borderpad=0.3,
-            labelspacing=0.25,
-            columnspacing=0.8,
-        )
-
-
 # --------------------------------------------------------------------------------------------
 # panels
 # --------------------------------------------------------------------------------------------
-
-
-def _draw_trajectory(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
-    """Paper B (a): paths, obstacles with their influence circles, start, goal, events."""
-    tr = record.trace
-    n = len(tr)
-    world = record.world
-    x, y = tr["x_m"], tr["y_m"]
-    xs: list[np.ndarray] = [x, tr["est_x_m"]]
-    ys: list[np.ndarray] = [y, tr["est_y_m"]]
-
-    ax.plot(x[idx], y[idx], color=_C_TRUE, lw=1.6, label="true path", zorder=4)
-    ax.plot(
-        tr["est_x_m"][idx],
-        tr["est_y_m"][idx],
-        color=_C_EST,
-        lw=1.4,
-        ls="--",
-        label="odometry estimate",
-        zorder=4,
-    )
-    for code, name, colour in _marked_modes(tr):
-        on = tr["mode"][idx] == code
-        ax.plot(
-            np.where(on, x[idx], np.nan),
-            np.where(on, y[idx], np.nan),
-            color=colour,
-            lw=5.0,
-            alpha=0.35,
-            solid_capstyle="butt",
-            label=f"{name} mode",
-            zorder=3,
-        )
-
-    # obstacles: the post, and the circle within which it repels
-    radius = np.asarray(world.obstacle_radius_m, dtype=float)
-    influence = np.asarray(record.influence_radius_m, dtype=float)
-    mocap = tr.mocap_pos
-    moving = [i for i, m in enumerate(world.obstacle_mocap) if m >= 0 and mocap is not None and n]
-    static = [i for i in range(len(world.obstacle_xy)) if i not in moving]
-    # circles go into two collections (much cheaper than one patch each); limits are set below
-    discs: list[Circle] = []
-    rings: list[Circle] = []
-    for k, i in enumerate(static):
-        ox, oy = float(world.obstacle_xy[i, 0]), float(world.obstacle_xy[i, 1])
-        discs.append(Circle((ox, oy), float(radius[i]), color=_C_OBSTACLE))
-        ax.plot(
-            [ox], [oy], "o", color=_C_OBSTACLE, ms=5, zorder=5, label="obstacle" if k == 0 else None
-        )
-        if i < len(influence) and influence[i] > 0:
-            rings.append(
-                Circle(
-                    (ox, oy),
-                    float(influence[i]),
-                    fill=False,
-                    color=_C_SAFE,
-                    ls="--",
-                    lw=1.0,
-                    alpha=0.8,
-                )
-            )
-        xs.append(np.array([ox - influence[i], ox + influence[i]]))
-        ys.append(np.array([oy - influence[i], oy + influence[i]]))
-    if moving:
-        xy_all = record.obstacle_xy
-        snaps = np.unique(np.linspace(0, n - 1, _MOVING_SNAPSHOTS).round().astype(int))
-        for k, i in enumerate(moving):
-            track = xy_all[:, i, :]
-            ax.plot(
-                track[idx, 0],
-                track[idx, 1],
-                color=_C_OBSTACLE,
-                lw=0.8,
-                ls=":",
-                label="moving obstacle track" if k == 0 else None,
-                zorder=2,
-            )
-            infl = float(influence[i]) if i < len(influence) else 0.0
-            for j, s in enumerate(snaps):
-                alpha = 0.15 + 0.7 * (j + 1) / len(snaps)
-                cx, cy = float(track[s, 0]), float(track[s, 1])
-                discs.append(Circle((cx, cy), float(radius[i]), color=_C_OBSTACLE, alpha=alpha))
-                if infl > 0:
-                    rings.append(
-                        Circle(
-                            (cx, cy), infl, fill=False, color=_C_SAFE, ls="--", lw=0.9, alpha=alpha
-                        )
-                    )
-                ax.annotate(
-                    f"{tr['t_s'][s]:.0f} s",
-                    (cx, cy),
-                    xytext=(3, 3),
-                    textcoords="offset points",
-                    fontsize=6.5,
-                    alpha=min(1.0, alpha + 0.2),
-                    color=_C_OBSTACLE,
-                )
-                # the robot at the same instant, so the encounter reads at a glance
-                ax.plot(
-                    [x[s]],
-                    [y[s]],
-                    "o",
-                    color=_C_TRUE,
-                    mec="black",
-                    mew=0.5,
-                    ms=5,
-                    alpha=alpha,
-                    zorder=6,
-                    label="robot at those times" if k == 0 and j == len(snaps) - 1 else None,
-                )
-            xs.append(np.concatenate([track[:, 0] - infl, track[:, 0] + infl]))
-            ys.append(np.concatenate([track[:, 1] - infl, track[:, 1] + infl]))
-    if len(world.obstacle_xy):
-        ax.add_line(
-            Line2D([], [], color=_C_SAFE, ls="--", lw=1.0, label="safe distance (influence)")
-        )
-
-    # waypoints, goal with tolerance, start with heading
-    if record.waypoints_xy is not None and len(record.waypoints_xy):
-        wp = np.asarray(record.waypoints_xy, dtype=float)
-        ax.plot(wp[:, 0], wp[:, 1], "s:", color="gray", ms=4, lw=0.8, label="waypoints")
-        for k, (wx, wy) in enumerate(wp):
-            ax.annotate(
-                str(k + 1),
-                (wx, wy),
-                xytext=(3, -9),
-                textcoords="offset points",
-                fontsize=7,
-                color="gray",
-            )
-        xs.append(wp[:, 0])
-        ys.append(wp[:, 1])
-    if record.goal_xy is not None:
-        gx, gy = record.goal_xy
-        ax.plot(
-            [gx], [gy], "*", color=_C_GOAL, mec="black", mew=0.6, ms=15, label="goal", zorder=11
-        )
-        tol = record.goal_tolerance_m or 0.0
-        if tol > 0:
-            rings.append(Circle((gx, gy), tol, fill=False, color=_C_GOAL, lw=1.3))
-            ax.add_line(Line2D([], [], color=_C_GOAL, lw=1.3, label=f"goal tolerance ({tol:g} m)"))
-        xs.append(np.array([gx - tol, gx + tol]))
-        ys.append(np.array([gy - tol, gy + tol]))
-    if n:
-        ax.plot(
-            [x[0]], [y[0]], "o", color=_C_START, mec="black", mew=0.6, ms=9, label="start", zorder=7
-        )
-        ax.plot(
-            [x[-1]],
-            [y[-1]],
-            "s",
-            color=_C_TRUE,
-            mec="black",
-            mew=0.6,
-            ms=6,
-            label="end (true)",
-            zorder=7,
-        )
-        ax.plot(
-            [tr["est_x_m"][-1]],
-            [tr["est_y_m"][-1]],
-            "s",
-            color=_C_EST,
-            mec="black",
-            mew=0.6,
-            ms=6,
-            label="end (estimate)",
-            zorder=7,
-        )
-
-    if rings:
-        ax.add_collection(PatchCollection(rings, match_original=True, zorder=2), autolim=False)
-    if discs:
-        ax.add_collection(PatchCollection(discs, match_original=True, zorder=5), autolim=False)
-    _draw_events(ax, record)
-    _set_plane_limits(ax, xs, ys)
-    ax.set_aspect("equal", adjustable="box")
-    ax.set_title("(a) trajectory in the plane", fontsize=_TITLE_FONT + 1, pad=3, y=1.0)
-    ax.set_xlabel("x (m)", fontsize=_LABEL_FONT)
-    ax.set_ylabel("y (m)", fontsize=_LABEL_FONT)
-    ax.tick_params(labelsize=_TICK_FONT)
-    ax.grid(True, lw=0.4, alpha=0.5)
-    _legend(ax, loc="upper left", ncol=2)
-    if n:
-        # start heading as an arrow, scaled to the plot
-        span = max(float(np.ptp(x)), float(np.ptp(y)), 0.1)
-        th = float(tr["heading_rad"][0])
-        ax.annotate(
-            "",
-            xy=(x[0] + 0.06 * span * math.cos(th), y[0] + 0.06 * span * math.sin(th)),
-            xytext=(x[0], y[0]),
-            arrowprops={"arrowstyle": "->", "color": _C_START, "lw": 1.5},
-            zorder=8,
-        )
-
-
-def _draw_events(ax: Axes, record: RunRecord) -> None:
-    """Controller and loop events as markers on the true path, with their times."""
-    tr = record.trace
-    n = len(tr)
-    if not n or not tr.events:
-        return
-    t = tr["t_s"]
-    x, y = tr["x_m"], tr["y_m"]
-    styles = {name: (m, c, s) for name, m, c, s in _EVENT_STYLES}
-    seen: set[str] = set()
-    label_times: list[int] = []
-    for t_event, text in tr.events:
-        i = int(np.clip(np.searchsorted(t, t_event - 1e-9), 0, n - 1))
-        marker, colour, size = styles.get(text, _EVENT_DEFAULT_STYLE)
-        filled = marker not in ("o",)
-        ax.plot(
-            [x[i]],
-            [y[i]],
-            marker,
-            ms=size,
-            mec=colour,
-            mfc=colour if filled else "none",
-            mew=1.4,
-            ls="none",
-            zorder=9,
-            label=text if text not in seen else None,
-        )
-        seen.add(text)
-        if i not in label_times:
-            label_times.append(i)
-    gx, gy = record.goal_xy if record.goal_xy is not None else (math.nan, math.nan)
-    near = 2.0 * (record.goal_tolerance_m or 0.0)
-    for k, i in enumerate(label_times[:_MAX_EVENT_LABELS]):
-        if math.hypot(x[i] - gx, y[i] - gy) <= near:
-            # beside the goal: write the time on the far side of the path from the goal star
-            offset = (-30.0 if x[i] < gx else 8.0, -16.0 if y[i] < gy else 8.0)
-        else:
-            offset = (7.0, 7.0 if k % 2 == 0 else -14.0)
-        ax.annotate(
-            f"{t[i]:.1f} s",
-            (x[i], y[i]),
-            xytext=offset,
-            textcoords="offset points",
-            fontsize=7,
-            color="tab:red",
-            zorder=10,
-            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8},
-        )
 
 
 def _draw_clearance(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
@@ -612,18 +330,6 @@ def _true_speeds(
     return v, np.gradient(heading, t)
 
 
-def _marked_modes(trace) -> list[tuple[int, str, str]]:
-    """``(code, name, colour)`` of the modes the figure marks: every mode in the trace but the
-    ordinary ones (``drive``, ``arrived``, ``open_loop``): paper B's escape, a controller's own."""
-    present = set(np.unique(trace["mode"]).astype(int).tolist()) if len(trace) else set()
-    marked = []
-    for code, name in enumerate(trace.modes):
-        if code in present and name not in _PLAIN_MODES:
-            colour = _C_ESCAPE if name == "escape" else _MODE_COLOURS[len(marked) % 4]
-            marked.append((code, name, colour))
-    return marked
-
-
 def _mode_spans(t: np.ndarray, mode: np.ndarray, code: int) -> list[tuple[float, float]]:
     """Time intervals during which the controller was in the mode ``code``."""
     if not len(t):
@@ -646,30 +352,6 @@ def _shade(ax: Axes, spans: Sequence[tuple[str, Sequence[tuple[float, float]]]])
 def _wrap(angle: np.ndarray) -> np.ndarray:
     """Angles wrapped to [-pi, pi)."""
     return np.remainder(angle + np.pi, 2.0 * np.pi) - np.pi
-
-
-def _set_plane_limits(ax: Axes, xs: Sequence[np.ndarray], ys: Sequence[np.ndarray]) -> None:
-    """Limits that hold every drawn thing with a margin and have the axes box's aspect ratio,
-    so an equal aspect fills the box (the shorter extent is centred and widened)."""
-    xv = np.concatenate([np.ravel(a) for a in xs]) if xs else np.zeros(1)
-    yv = np.concatenate([np.ravel(a) for a in ys]) if ys else np.zeros(1)
-    xv, yv = xv[np.isfinite(xv)], yv[np.isfinite(yv)]
-    if not len(xv) or not len(yv):
-        xv, yv = np.zeros(1), np.zeros(1)
-    x0, x1, y0, y1 = float(xv.min()), float(xv.max()), float(yv.min()), float(yv.max())
-    pad = 0.06 * max(x1 - x0, y1 - y0, 0.2)
-    x0, x1, y0, y1 = x0 - pad, x1 + pad, y0 - pad, y1 + pad
-    box = ax.get_position()
-    fig_w, fig_h = ax.get_figure().get_size_inches()  # type: ignore[union-attr]
-    ratio = (box.height * fig_h) / (box.width * fig_w)
-    if (y1 - y0) < ratio * (x1 - x0):
-        grow = 0.5 * (ratio * (x1 - x0) - (y1 - y0))
-        y0, y1 = y0 - grow, y1 + grow
-    else:
-        grow = 0.5 * ((y1 - y0) / ratio - (x1 - x0))
-        x0, x1 = x0 - grow, x1 + grow
-    ax.set_xlim(x0, x1)
-    ax.set_ylim(y0, y1)
 
 
 def _fmt(value: object, unit: str, digits: int = 3) -> str:

@@ -8,8 +8,8 @@
 What a frame shows, besides the world itself:
 
 * the true path so far (blue) and the odometry estimate of it (magenta, dashed);
-* each obstacle's influence circle (radius + safe distance, orange) and the goal tolerance
-  circle (green);
+* each obstacle's influence circle (radius + safe distance, orange; a box's or a wall's: its
+  rectangle grown by the safe distance, corners rounded) and the goal tolerance circle (green);
 * a small text box in the top-left corner: scenario, time, mode, commanded v and omega.
 
 The overlays are ``mjGEOM_LINE`` geoms appended to the MuJoCo scene after ``update_scene``:
@@ -17,7 +17,8 @@ on the software rasteriser (Mesa llvmpipe, on machines without a GPU) a line cos
 of microseconds a frame, a solid geom (drawn again for the shadow map, the floor's reflection
 and the shadowed light's pass) around a millisecond. Trails are
 simplified (Ramer-Douglas-Peucker, about a pixel of tolerance) and capped at
-:data:`MAX_TRAIL_SEGMENTS` segments each; the estimate is dashed by arc length.
+:data:`MAX_TRAIL_SEGMENTS` segments each; the estimate is dashed by arc length (the frame clock
+and the trails' geometry are in :mod:`apf_mj.outputs.video_trails`).
 
 :class:`FrameRenderer` is the frame source on its own, shared with the gallery
 (:mod:`apf_mj.outputs.gallery`). :func:`check_video_request` validates the CLI's video options
@@ -42,6 +43,14 @@ from PIL import Image, ImageDraw, ImageFont
 
 from apf_mj.io import OutputError
 from apf_mj.outputs.record import RunRecord
+from apf_mj.outputs.video_trails import (
+    MAX_TRAIL_SEGMENTS,
+    dashes,
+    frame_rows,
+    simplify_path,
+    trail_indices,
+)
+from apf_mj.scene import OBSTACLE_BOX
 from apf_mj.trace import TRACE_COLUMNS
 
 __all__ = [
@@ -62,9 +71,6 @@ CAMERAS: tuple[str, ...] = ("overview", "chase")
 
 #: Highest frame rate :func:`check_video_request` accepts (``--video-fps``).
 MAX_FPS: float = 120.0
-
-#: At most this many line segments per trail (true path, estimated path) in a frame.
-MAX_TRAIL_SEGMENTS: int = 150
 
 # Overlay colours (RGBA) as they appear in the image, chosen to stand out on the checker floor.
 _TRUE_RGBA = (0.05, 0.45, 1.0, 1.0)
@@ -139,83 +145,11 @@ def temporary_sibling(target: Path) -> Path:
     return target.with_name(f".{target.stem}.{os.getpid()}-{secrets.token_hex(4)}{target.suffix}")
 
 
-def frame_rows(t_s: np.ndarray, fps: float, speed: float = 1.0) -> np.ndarray:
-    """Trace row nearest each frame time of a video at ``fps`` playing ``speed`` times real time.
-
-    There are ``floor(duration * fps / speed) + 1`` frames, the first at the first row's time.
-    """
-    t = np.asarray(t_s, dtype=float)
-    if t.size == 0:
-        return np.zeros(0, dtype=np.intp)
-    duration = float(t[-1] - t[0])
-    n = int(math.floor(duration * fps / speed + 1e-9)) + 1
-    if t.size == 1:
-        return np.zeros(n, dtype=np.intp)
-    times = t[0] + np.arange(n) * (speed / fps)
-    right = np.clip(np.searchsorted(t, times), 1, max(t.size - 1, 1))
-    left = right - 1
-    nearest = np.where(np.abs(t[right] - times) < np.abs(times - t[left]), right, left)
-    return np.clip(nearest, 0, t.size - 1).astype(np.intp)
-
-
-def simplify_path(xy: np.ndarray, tolerance_m: float) -> np.ndarray:
-    """Indices of the points of polyline ``xy`` (K, 2) that Ramer-Douglas-Peucker keeps.
-
-    Every dropped point lies within ``tolerance_m`` of the chord between the kept points around
-    it; the first and last points are always kept. Returns sorted indices.
-    """
-    n = len(xy)
-    if n <= 2:
-        return np.arange(n, dtype=np.intp)
-    keep = np.zeros(n, dtype=bool)
-    keep[0] = keep[-1] = True
-    stack = [(0, n - 1)]
-    while stack:
-        i, j = stack.pop()
-        if j - i < 2:
-            continue
-        a, b = xy[i], xy[j]
-        seg = b - a
-        pts = xy[i + 1 : j] - a
-        length = math.hypot(seg[0], seg[1])
-        if length > 1e-12:
-            dist = np.abs(seg[0] * pts[:, 1] - seg[1] * pts[:, 0]) / length
-        else:
-            dist = np.hypot(pts[:, 0], pts[:, 1])
-        k = int(np.argmax(dist))
-        if dist[k] > tolerance_m:
-            mid = i + 1 + k
-            keep[mid] = True
-            stack.append((i, mid))
-            stack.append((mid, j))
-    return np.flatnonzero(keep)
-
-
-def _trail_indices(xy: np.ndarray, tolerance_m: float) -> np.ndarray:
-    """The rows a trail is drawn through: simplified, then thinned to the segment budget."""
-    kept = simplify_path(xy, tolerance_m)
-    if len(kept) - 1 > MAX_TRAIL_SEGMENTS:
-        stride = math.ceil((len(kept) - 1) / MAX_TRAIL_SEGMENTS)
-        kept = np.unique(np.append(kept[::stride], kept[-1]))
-    return kept
-
-
-def _dashes(xy: np.ndarray, dash_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Dashes of ``dash_m`` (gaps as long) along polyline ``xy``, at most the segment budget.
-
-    Returns the dashes' start and end points (D, 2) each and the arc length at each dash's end.
-    """
-    steps = np.hypot(*np.diff(xy, axis=0).T) if len(xy) > 1 else np.zeros(0)
-    s = np.concatenate([[0.0], np.cumsum(steps)])
-    total = float(s[-1])
-    dash_m = max(dash_m, total / (2 * MAX_TRAIL_SEGMENTS))
-    if total < dash_m or dash_m <= 0:
-        empty = np.zeros((0, 2))
-        return empty, empty, np.zeros(0)
-    marks = np.arange(0.0, total, dash_m)
-    pts = np.column_stack([np.interp(marks, s, xy[:, 0]), np.interp(marks, s, xy[:, 1])])
-    n = (len(marks) - 1) // 2
-    return pts[0 : 2 * n : 2], pts[1 : 2 * n + 1 : 2], marks[1 : 2 * n + 1 : 2]
+def _geom_height(model: mujoco.MjModel, geom: int) -> float:
+    """Full height of an obstacle's geom: a cylinder's size is (radius, half height), a box's
+    (half x, half y, half height)."""
+    box = int(model.geom_type[geom]) == int(mujoco.mjtGeom.mjGEOM_BOX)
+    return float(2.0 * model.geom_size[geom, 2 if box else 1])
 
 
 def _format_text(name: str, t_s: float, mode: str, v_mps: float, omega_radps: float) -> str:
@@ -274,6 +208,12 @@ class FrameRenderer:
         )
         self._obstacle_xy = record.obstacle_xy  # (ticks, N, 2)
         self._influence = np.asarray(record.influence_radius_m, dtype=float)
+        world = record.world
+        kinds = np.asarray(world.obstacle_kind)
+        #: static boxes (a scenario's boxes and walls): their outlines, which do not move
+        self._boxes = {i: world.obstacle_footprint(i) for i in range(len(world.obstacle_xy))
+                       if i < len(kinds) and kinds[i] == OBSTACLE_BOX}
+        self._box_margin = record.influence_margin_m
         angles = np.linspace(0.0, 2.0 * math.pi, _RING_SEGMENTS + 1)
         self._ring = np.column_stack([np.cos(angles), np.sin(angles)])
         scale = self.height / 720.0
@@ -308,11 +248,20 @@ class FrameRenderer:
         self._px_per_m = 1.3 * self.height / (2.0 * distance * math.tan(fovy / 2.0))
         self._rings: dict[int, np.ndarray] = {}
         span = float(np.ptp(points[:, :2], axis=0).max())
-        self._true_rows = _trail_indices(self._true_xyz[:, :2], max(span / 1500.0, 5e-4))
-        starts, ends, self._dash_end_m = _dashes(self._est_xyz[:, :2], max(span / 70.0, 0.005))
+        self._true_rows = trail_indices(self._true_xyz[:, :2], max(span / 1500.0, 5e-4))
+        starts, ends, self._dash_end_m = dashes(self._est_xyz[:, :2], max(span / 70.0, 0.005))
         z = np.full((len(starts), 1), _EST_Z_M)
         self._dash_from = np.hstack([starts, z])
         self._dash_to = np.hstack([ends, z])
+        # each box's influence outline (its rectangle grown by the influence distance)
+        self._box_lines: list[tuple[np.ndarray, np.ndarray]] = []
+        for i, fp in self._boxes.items():
+            margin = float(self._box_margin[i]) if i < len(self._box_margin) else 0.0
+            if margin > 0:
+                arc = self._unit_ring(margin)
+                pts = np.array(fp.outline(margin, max(2, (len(arc) - 1) // 4)))
+                pts = np.column_stack([pts, np.full(len(pts), _RING_Z_M)])
+                self._box_lines.append((pts[:-1], pts[1:]))
 
         self._font: ImageFont.ImageFont | ImageFont.FreeTypeFont | None = None
         if text:
@@ -429,9 +378,15 @@ class FrameRenderer:
             xy.append(np.asarray(rec.goal_xy) + ring * ((rec.goal_tolerance_m or 0.0) + 0.03))
         obstacle_xy = self._obstacle_xy.reshape(-1, 2)
         for i, radius in enumerate(self._influence):
+            if i in self._boxes:
+                continue
             centres = np.unique(self._obstacle_xy[:, i, :], axis=0)
             for centre in centres[:: max(1, len(centres) // 16)]:
                 xy.append(centre + ring * (radius + 0.03))
+        box_corners = [np.array(fp.outline()) for fp in self._boxes.values()]
+        for i, fp in self._boxes.items():
+            margin = float(self._box_margin[i]) if i < len(self._box_margin) else 0.0
+            xy.append(np.array(fp.outline(margin + 0.03, 4)))
         # the robot's footprint around its path
         path = np.concatenate(xy[:2])
         flat = np.concatenate([path - foot, path + foot, *xy[2:]])
@@ -442,13 +397,15 @@ class FrameRenderer:
         corners = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [lo[0], hi[1]], [hi[0], hi[1]]])
         ground = np.column_stack([np.concatenate([flat, corners]), np.zeros(len(flat) + 4)])
         tops = [np.column_stack([corners, np.full(4, _ROBOT_TOP_M)])]
-        heights = [float(2.0 * self._model.geom_size[g, 1]) for g in rec.world.obstacle_geoms]
+        heights = [_geom_height(self._model, g) for g in rec.world.obstacle_geoms]
         if heights:
             n = len(heights)
             per_tick = np.column_stack(
                 [obstacle_xy, np.tile(np.asarray(heights), len(obstacle_xy) // n)]
             )
             tops.append(np.unique(per_tick, axis=0))
+        for (i, _), corners in zip(self._boxes.items(), box_corners, strict=True):
+            tops.append(np.column_stack([corners, np.full(len(corners), heights[i])]))
         return np.concatenate([ground, *tops])
 
     def _smoothed_heading_deg(self) -> np.ndarray:
@@ -485,9 +442,13 @@ class FrameRenderer:
         if rec.goal_xy is not None and rec.goal_tolerance_m:
             self._add_ring(scene, rec.goal_xy, rec.goal_tolerance_m, self._colours["goal"])
         if len(self._influence):
-            for centre, radius in zip(self._obstacle_xy[row], self._influence, strict=True):
-                if radius > 0:
+            for i, (centre, radius) in enumerate(
+                zip(self._obstacle_xy[row], self._influence, strict=True)
+            ):
+                if radius > 0 and i not in self._boxes:
                     self._add_ring(scene, centre, float(radius), self._colours["influence"])
+        for starts, ends in self._box_lines:
+            self._add_lines(scene, starts, ends, self._colours["influence"], self._ring_px)
         if self.trails and row > 0:
             rows = self._true_rows[: np.searchsorted(self._true_rows, row, side="right")]
             if rows[-1] != row:

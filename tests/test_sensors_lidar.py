@@ -1,0 +1,135 @@
+"""The 2D lidar against closed form: a wall's range, open space, a rotated box's shadow; seeded
+noise and dropout; scans at their rate, in the observation and the trace."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from apf_mj.interface import Command
+from apf_mj.loop import run_loop
+from apf_mj.runner import loop_config
+from apf_mj.scenario import parse_scenario
+from apf_mj.scene import WorldCache
+from apf_mj.sensors.lidar import LidarSpec
+
+STILL = Command(left_radps=0.0, right_radps=0.0)
+LIDAR_X = -0.02  # the ddmr_xl430's lidar site, ahead of the base origin
+
+
+def _scenario(obstacles: str, extra: str = "") -> object:
+    text = f"""
+name = "lidar-test"
+robot = "ddmr_xl430"
+duration_s = 0.5
+[goal]
+x_m = -3.0
+y_m = 3.0
+[sensors.lidar]
+enabled = true
+{extra}
+{obstacles}
+"""
+    return parse_scenario(text, "lidar-test.toml")
+
+
+def _scans(scenario, spec: LidarSpec | None = None):
+    world = WorldCache().get(scenario.robot, scenario.obstacles,
+                             (scenario.goal.x_m, scenario.goal.y_m), scenario.goal.tolerance_m)
+    config = loop_config(scenario)
+    if spec is not None:
+        config = dataclasses.replace(config, lidar=spec)
+    seen = []
+
+    def still(obs):
+        if obs.scan is not None:
+            seen.append(obs.scan)
+        return STILL
+
+    result = run_loop(world, config, still)
+    assert result.measures["failure"] is None
+    assert len(seen) == len(result.trace.scans)
+    return result.trace.scans
+
+
+WALL = """
+[[obstacles]]
+shape = "wall"
+x_m = 1.025
+y_m = -1.0
+x2_m = 1.025
+y2_m = 1.0
+thickness_m = 0.05
+height_m = 0.5
+"""
+
+
+def test_a_wall_ahead_reads_its_distance_within_three_sigma_and_nothing_behind():
+    scans = _scans(_scenario(WALL))
+    scan = scans[0]
+    expected = 1.0 - LIDAR_X  # the wall's near face is at x = 1.0
+    sigma = 0.01 + 0.01 * expected
+    assert len(scan.ranges_m) == 360 and scan.angles_rad[0] == 0.0
+    assert abs(scan.ranges_m[0] - expected) < 3 * sigma
+    assert scan.ranges_m[180] == math.inf  # open space behind
+    # beams that meet the wall at an angle read the slant distance
+    a = scan.angles_rad[20]
+    assert abs(scan.ranges_m[20] - expected / math.cos(a)) < 3 * (0.01 + 0.01 * expected / math.cos(a))
+
+
+def test_scans_come_at_their_rate_stamped_with_their_time():
+    scans = _scans(_scenario(WALL))
+    assert [round(s.t_s, 6) for s in scans] == [0.0, 0.2, 0.4]  # 5 Hz over 0.5 s
+
+
+def test_a_rotated_box_shadows_exactly_the_beams_its_corners_predict():
+    cx, cy, sx, sy, yaw = 1.2, 0.3, 0.4, 0.2, 0.5
+    box = f"""
+[[obstacles]]
+shape = "box"
+x_m = {cx}
+y_m = {cy}
+size_x_m = {sx}
+size_y_m = {sy}
+yaw_rad = {yaw}
+height_m = 0.5
+"""
+    exact = LidarSpec(noise_std_m=0.0, noise_range_fraction=0.0)
+    scan = _scans(_scenario(box), exact)[0]
+    c, s = math.cos(yaw), math.sin(yaw)
+    corners = [(cx + c * u - s * v - LIDAR_X, cy + s * u + c * v)
+               for u in (-sx / 2, sx / 2) for v in (-sy / 2, sy / 2)]
+    bearings = [math.atan2(y, x) for x, y in corners]
+    lo, hi = min(bearings), max(bearings)
+    margin = math.radians(0.3)
+    for a, r in zip(scan.angles_rad, scan.ranges_m, strict=True):
+        b = math.remainder(a, 2 * math.pi)
+        if lo + margin < b < hi - margin:
+            assert math.isfinite(r), math.degrees(b)
+        elif b < lo - margin or b > hi + margin:
+            assert r == math.inf, math.degrees(b)
+
+
+def test_noise_is_seeded_and_has_the_stated_spread():
+    spec = LidarSpec(noise_std_m=0.02, noise_range_fraction=0.0)
+    sc = _scenario(WALL)
+    a = np.concatenate([s.ranges_m[:1] for s in _scans(sc.replace(["duration_s=20"]), spec)])
+    b = np.concatenate([s.ranges_m[:1] for s in _scans(sc.replace(["duration_s=20"]), spec)])
+    assert np.array_equal(a, b)
+    assert len(a) == 101 and abs(np.std(a) - 0.02) < 0.006 and abs(np.mean(a) - 1.02) < 0.008
+
+
+def test_dropout_drops_about_the_stated_fraction():
+    spec = LidarSpec(noise_std_m=0.0, noise_range_fraction=0.0, dropout_fraction=0.5)
+    scans = _scans(_scenario(WALL).replace(["duration_s=10"]), spec)
+    front = np.array([s.ranges_m[i] for s in scans for i in range(-40, 41)])
+    assert 0.35 < np.mean(front == math.inf) < 0.65
+
+
+@pytest.mark.parametrize("far", [3.6, 10.0])
+def test_beyond_range_max_is_inf(far):
+    wall = WALL.replace("1.025", str(far + 0.025))
+    assert _scans(_scenario(wall))[0].ranges_m[0] == math.inf
