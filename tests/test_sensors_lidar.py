@@ -76,8 +76,8 @@ def test_a_wall_ahead_reads_its_distance_within_three_sigma_and_nothing_behind()
     assert abs(scan.ranges_m[0] - expected) < 3 * sigma
     assert scan.ranges_m[180] == math.inf  # open space behind
     # beams that meet the wall at an angle read the slant distance
-    a = scan.angles_rad[20]
-    assert abs(scan.ranges_m[20] - expected / math.cos(a)) < 3 * (0.01 + 0.01 * expected / math.cos(a))
+    slant = expected / math.cos(scan.angles_rad[20])
+    assert abs(scan.ranges_m[20] - slant) < 3 * (0.01 + 0.01 * slant)
 
 
 def test_scans_come_at_their_rate_stamped_with_their_time():

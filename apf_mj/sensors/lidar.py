@@ -2,10 +2,10 @@
 
 Each scan casts every beam with ``mj_multiRay`` from the site against the obstacles' geoms
 (their geom group, :data:`apf_mj.scene.OBSTACLE_GEOM_GROUP`): not the floor, not the robot. A
-range below ``range_min_m``, beyond ``range_max_m`` or dropped out is ``inf``; the others get white noise of
-standard deviation ``noise_std_m + noise_range_fraction * range`` from the run's seeded
-generator. Scans are taken every ``rate_hz`` (rounded to whole control ticks) and stamped with
-the time they were taken.
+range below ``range_min_m``, beyond ``range_max_m`` or dropped out is ``inf``; the others get
+white noise of standard deviation ``noise_std_m + noise_range_fraction * range`` from the run's
+seeded generator (a stream of its own). Scans are taken every ``rate_hz`` (rounded to whole
+control ticks) and stamped with the time they were taken.
 """
 
 from __future__ import annotations
