@@ -22,6 +22,7 @@ COMPILED = (
     "apf_mj/motion.py",
     "apf_mj/sensors/encoders.py",
     "apf_mj/sensors/gyro.py",
+    "apf_mj/sensors/lidar.py",
     "apf_mj/perception.py",
     "apf_mj/controllers/stop.py",
     "apf_mj/controllers/apf_force.py",

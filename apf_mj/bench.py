@@ -53,9 +53,26 @@ def _raw_replay(world, config, ctrl_radps: np.ndarray) -> float:
     return time.perf_counter() - start
 
 
-def bench_loop(scenarios: Sequence[Scenario], repeats: int = 5) -> list[dict]:
-    """Closed loop against raw stepping for each scenario (one per controller); one dict of
-    medians and ratios each, measured interleaved."""
+def forest(scenario: Scenario, posts: int, seed: int = 0) -> Scenario:
+    """``scenario`` with posts added to ``posts`` obstacles in all, scattered 3-6 m round the
+    middle of its course: a forest the robot never reaches, so that only their cost shows."""
+    rng = np.random.default_rng(seed)
+    n = max(0, posts - len(scenario.obstacles))
+    cx = 0.5 * (scenario.start.x_m + scenario.goal.x_m)
+    cy = 0.5 * (scenario.start.y_m + scenario.goal.y_m)
+    angle = rng.uniform(0.0, 2.0 * np.pi, n)
+    radius = rng.uniform(3.0, 6.0, n)
+    first = len(scenario.obstacles)
+    extra = [f"obstacles.{first + i}={{x_m = {cx + r * np.cos(a):.3f}, "
+             f"y_m = {cy + r * np.sin(a):.3f}, radius_m = 0.05}}"
+             for i, (a, r) in enumerate(zip(angle, radius, strict=True))]
+    return scenario.replace(extra) if extra else scenario
+
+
+def bench_loop(scenarios: Sequence[Scenario], repeats: int = 5,
+               labels: Sequence[str] | None = None) -> list[dict]:
+    """Closed loop against raw stepping for each scenario; one dict of medians and ratios
+    each, measured interleaved. ``labels`` name the rows (default: the controllers)."""
     cache = WorldCache()
     rows = []
     for s in scenarios:
@@ -75,7 +92,7 @@ def bench_loop(scenarios: Sequence[Scenario], repeats: int = 5) -> list[dict]:
             row["raw"].append(_raw_replay(world, config, ctrl))
             row["failure"] = result.measures["failure"]
     out = []
-    for row in rows:
+    for k, row in enumerate(rows):
         s, config = row["scenario"], row["config"]
         loop_med = statistics.median(row["loop"])
         raw_med = statistics.median(row["raw"])
@@ -83,6 +100,8 @@ def bench_loop(scenarios: Sequence[Scenario], repeats: int = 5) -> list[dict]:
         out.append({
             "scenario": s.name,
             "controller": s.controller.kind,
+            "label": labels[k] if labels is not None else s.controller.kind,
+            "lidar": config.lidar is not None,
             "compiled": loop.COMPILED,
             "physics_dt_s": config.physics_dt_s,
             "ctrl_dt_s": config.ctrl_dt_s,
@@ -104,16 +123,28 @@ def bench_loop(scenarios: Sequence[Scenario], repeats: int = 5) -> list[dict]:
 
 def bench_command(
     scenario_path: str | None, repeats: int, json_path: str | None,
-    echo: Callable[[str], None], controllers: Sequence[str] = (),
+    echo: Callable[[str], None], controllers: Sequence[str] = (), lidar: bool = True,
+    posts: int = 360,
 ) -> int:
-    """``apf-mj bench``: the scenario's own controller and each of ``controllers`` (registered
-    names or ``module:Class``) on the same world; figures to ``echo`` (and JSON); exit status."""
+    """``apf-mj bench``: the scenario's own controller; with ``lidar`` the same with the lidar
+    on (360 beams at 5 Hz); with ``posts`` the same world in a forest of that many posts in all;
+    and each of ``controllers`` (registered names or ``module:Class``) on the first world.
+    Figures to ``echo`` (and JSON); exit status."""
     from apf_mj.io import write_json_atomic
 
     path = scenario_path or default_scenario()
-    scenarios = [load_scenario(path)]
-    scenarios += [load_scenario(path, controller=c) for c in controllers]
-    figures = bench_loop(scenarios, repeats)
+    base = load_scenario(path)
+    scenarios, labels = [base], [base.controller.kind]
+    if lidar:
+        scenarios.append(base.replace(["sensors.lidar.enabled=true"]))
+        labels.append(f"{base.controller.kind}, lidar on")
+    if posts:
+        scenarios.append(forest(base, posts))
+        labels.append(f"{base.controller.kind}, {posts} posts")
+    for c in controllers:
+        scenarios.append(load_scenario(path, controller=c))
+        labels.append(c)
+    figures = bench_loop(scenarios, repeats, labels)
     first = figures[0]
     echo(f"{first['scenario']}: {first['sim_time_s']:.1f} s simulated, {first['physics_steps']} "
          f"steps of {first['physics_dt_s'] * 1e3:g} ms, {first['repeats']} repeats (medians), "
@@ -122,9 +153,23 @@ def bench_command(
          f"{'rtf':>6}")
     for f in figures:
         note = "" if f["failure"] is None else f"  ({f['failure']['code']})"
-        echo(f"  {f['controller']:<40} {f['raw_wall_s_median'] * 1e3:8.1f} "
+        echo(f"  {f['label']:<40} {f['raw_wall_s_median'] * 1e3:8.1f} "
              f"{f['loop_wall_s_median'] * 1e3:8.1f} {f['loop_over_raw']:9.3f} "
              f"{f['overhead_us_per_tick']:8.1f} {f['loop_real_time_factor']:6.0f}{note}")
+    result: dict = {"rows": figures}
+    by_label = {f["label"]: f for f in figures}
+    if lidar:
+        on = by_label[labels[1]]
+        share = (on["loop_wall_s_median"] - first["loop_wall_s_median"]) / on["loop_wall_s_median"]
+        result["lidar_share_of_loop"] = share
+        echo(f"  the lidar costs {100 * share:.1f} % of the loop's time "
+             f"({on['ticks']} ticks, a scan every {round(0.2 / first['ctrl_dt_s'])} ticks)")
+    if posts:
+        woods = by_label[f"{base.controller.kind}, {posts} posts"]
+        ratio = woods["loop_real_time_factor"] / first["loop_real_time_factor"]
+        result["posts_real_time_ratio"] = ratio
+        echo(f"  with {posts} posts the loop runs at {ratio:.2f} of the real-time factor of "
+             f"{len(base.obstacles)}")
     if json_path:
-        write_json_atomic(json_path, figures if len(figures) > 1 else first)
+        write_json_atomic(json_path, result)
     return 0

@@ -234,6 +234,11 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--repeats", type=_positive_int_arg, default=5,
                        help="timed runs of each, interleaved (medians are reported)")
     bench.add_argument("--json", default=None, help="also write the figures to this file")
+    bench.add_argument("--no-lidar", dest="lidar", action="store_false",
+                       help="leave out the row with the lidar on")
+    bench.add_argument("--posts", type=int, default=360,
+                       help="also the same world in a forest of this many posts in all "
+                       "(0: not)")
     bench.add_argument("--controller", dest="controllers", action="append", default=[],
                        metavar="NAME|MODULE:CLASS",
                        help="also bench this controller on the same world (repeatable)")
@@ -450,7 +455,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from apf_mj.bench import bench_command
 
     return bench_command(args.scenario, args.repeats, args.json, echo=print,
-                         controllers=args.controllers)
+                         controllers=args.controllers, lidar=args.lidar, posts=args.posts)
 
 
 def one_line(text: str) -> str:

@@ -177,6 +177,9 @@ class Task(NamedTuple):
     obstacles: tuple[MapObstacle, ...]
     """The map at the start (empty for a sensed map)."""
     seed: int
+    map: str = "known"
+    """``"known"`` (the obstacles are given, the papers' a-priori map) or ``"sensed"`` (none
+    are: the controller has the range sensor's scans)."""
 
 
 _OBSERVATION_FIELDS = ("t_s", "pose_est", "encoder_counts", "gyro_radps", "target", "obstacles",

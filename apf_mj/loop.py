@@ -259,7 +259,8 @@ def run_loop(
     known = config.known_map
     obstacles_now: tuple = tuple(base_map) if known else ()
     task = Task(targets[-1], targets, info, config.substeps * config.physics_dt_s,
-                float(config.duration_s), obstacles_now, int(config.seed))
+                float(config.duration_s), obstacles_now, int(config.seed),
+                "known" if known else "sensed")
     reset = getattr(controller, "reset", None)
 
     # --- sensors, odometry, measures ---
@@ -306,6 +307,8 @@ def run_loop(
     lidar = None if config.lidar is None else Lidar(
         model, h.lidar_site, h.base_body, h.lidar_mount, config.lidar, ctrl_dt,
         Generator(PCG64([int(config.seed), 1])))  # a stream of its own: the gyro's is unchanged
+    if lidar is not None:
+        lidar.attach(data)
     scans: list = []
     fine_margin = fine_margin_m(world, [w for _, _, w in movers], ctrl_dt)
     wheel_r = h.wheel_radius_m

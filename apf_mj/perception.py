@@ -40,11 +40,13 @@ class SensedMap:
             raise ValueError(f"spacing_m: expected a finite value >= 0, got {spacing_m!r}")
         self.spacing_m = float(spacing_m)
         self.points: tuple[MapObstacle, ...] = ()
+        self.active = True
         self._known: object = None
         self._joined: tuple[MapObstacle, ...] = ()
 
-    def reset(self) -> None:
-        """Forget every scan (a new run)."""
+    def reset(self, active: bool = True) -> None:
+        """Forget every scan (a new run); ``active`` False ignores the scans (a known map)."""
+        self.active = active
         self.points = ()
         self._known = None
         self._joined = ()
@@ -52,7 +54,7 @@ class SensedMap:
     def update(self, known: tuple[MapObstacle, ...], scan: Scan | None,
                pose: Pose) -> tuple[MapObstacle, ...]:
         """The map to steer by this tick: ``known`` and the last scan's points."""
-        if scan is not None:
+        if scan is not None and self.active:
             self.points = scan_points(scan, pose, self.spacing_m)
             self._known = None
         if not self.points:

@@ -60,13 +60,18 @@ def test_bench_command_prints_and_writes_the_figures(tmp_path: Path) -> None:
     text = ENV1.read_text()
     assert "duration_s = 120.0" in text
     scenario.write_text(text.replace("duration_s = 120.0", "duration_s = 1.0"))
-    assert bench_command(str(scenario), 1, str(out), lines.append) == 0
+    assert bench_command(str(scenario), 1, str(out), lines.append, posts=40) == 0
     printed = "\n".join(lines)
     assert "raw ms" in printed and "loop ms" in printed and "loop/raw" in printed
     assert "compiled" in lines[0] or "interpreted" in lines[0]
     assert any(line.strip().startswith("apf_force") for line in lines)
-    figures = json.loads(out.read_text())
-    assert figures["repeats"] == 1 and figures["ticks"] == 50
+    assert "the lidar costs" in printed and "with 40 posts the loop runs at" in printed
+    result = json.loads(out.read_text())
+    plain, lidar, woods = result["rows"]
+    assert plain["repeats"] == 1 and plain["ticks"] == 50 and not plain["lidar"]
+    assert lidar["lidar"] and lidar["label"] == "apf_force, lidar on"
+    assert woods["obstacles"] == 40 and woods["label"] == "apf_force, 40 posts"
+    assert 0.0 < result["posts_real_time_ratio"] and -1.0 < result["lidar_share_of_loop"] < 1.0
 
 
 def test_bench_command_with_more_controllers_writes_a_list(tmp_path: Path, monkeypatch) -> None:
@@ -83,9 +88,9 @@ def test_bench_command_with_more_controllers_writes_a_list(tmp_path: Path, monke
     scenario.write_text(ENV1.read_text().replace("duration_s = 120.0", "duration_s = 1.0"))
     out = tmp_path / "bench.json"
     lines: list[str] = []
-    assert bench_command(str(scenario), 1, str(out), lines.append,
+    assert bench_command(str(scenario), 1, str(out), lines.append, lidar=False, posts=0,
                          controllers=["distance_vector", "test_bench_fails"]) == 0
-    figures = json.loads(out.read_text())
+    figures = json.loads(out.read_text())["rows"]
     assert [f["controller"] for f in figures] == ["apf_force", "distance_vector",
                                                   "test_bench_fails"]
     # the 10th step raises: the physics was stepped after each of the 9 before it

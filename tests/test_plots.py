@@ -91,3 +91,48 @@ def test_short_and_failed_run(env1_record: RunRecord, tmp_path: Path) -> None:
     )
     record = dataclasses.replace(env1_record, trace=trace, summary=summary)
     _check_png(write_plots(tmp_path / "short.png", record, dpi=55), dpi=55)
+
+
+@pytest.fixture(scope="module")
+def box_record() -> RunRecord:
+    """A few seconds of the corridor world: two walls and a turned box."""
+    from apf_mj.outputs.record import record_from_run
+    from apf_mj.runner import run_scenario
+    from apf_mj.scenario import load_scenario
+
+    scenario = load_scenario(ROOT / "scenarios" / "corridor_box.toml", ["duration_s=3"])
+    return record_from_run(run_scenario(scenario))
+
+
+def test_boxes_and_walls_draw_as_turned_rectangles_with_grown_outlines(
+    box_record: RunRecord, tmp_path: Path
+) -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.collections import PatchCollection
+    from matplotlib.figure import Figure
+
+    from apf_mj.outputs.plot_plane import draw_trajectory
+
+    world = box_record.world
+    assert world.obstacle_kind.tolist() == [1, 1, 1]
+    assert box_record.influence_margin_m == pytest.approx([0.2, 0.2, 0.2])
+    _check_png(write_plots(tmp_path / "boxes.png", box_record, dpi=55), dpi=55)
+
+    fig = Figure()
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    draw_trajectory(ax, box_record, np.arange(len(box_record.trace)))
+    collections = [c for c in ax.collections if isinstance(c, PatchCollection)]
+    solid = max(collections, key=lambda c: c.get_zorder())  # the obstacles, over the outlines
+    box = solid.get_paths()[2].vertices
+    corners = np.array(world.obstacle_footprint(2).corners())
+    assert all(np.isclose(box, c).all(axis=1).any() for c in corners)  # the turned corners
+    outlines = min(collections, key=lambda c: c.get_zorder())
+    assert len(outlines.get_paths()) == 3 + 1  # three grown outlines and the goal's circle
+    grown = outlines.get_paths()[2].vertices
+    distances = [world.obstacle_footprint(2).map_obstacle().distance_m(*p) for p in grown]
+    assert distances == pytest.approx([0.2] * len(grown))
+    labels = ax.get_legend_handles_labels()[1]
+    assert "box / wall" in labels and "obstacle" not in labels
+    x0, x1 = ax.get_xlim()
+    assert x0 < -0.5 - 0.2 and x1 > 3.5 + 0.2  # the walls and their outlines are in view

@@ -74,7 +74,9 @@ def test_clearance_is_measured_from_the_true_footprint(env1):
     centre = np.hypot(tr["x_m"] - 0.5, tr["y_m"] - 0.0)
     expected = centre - r - env1.world.obstacle_radius_m[0]
     np.testing.assert_allclose(tr["clearance_m"], expected)
-    assert env1.summary["min_clearance_m"] == pytest.approx(expected.min())
+    assert env1.summary["min_footprint_clearance_m"] == pytest.approx(expected.min())
+    # the exact clearance (collision geoms, mj_geomDistance) is never below the footprint's
+    assert env1.summary["min_clearance_m"] >= expected.min() - 1e-9
 
 
 def test_controller_never_sees_ground_truth_estimate_differs_from_truth(env1):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import imageio.v2 as imageio
+import mujoco
 import numpy as np
 import pytest
 
@@ -158,3 +159,34 @@ def test_simplify_path_keeps_corners_only():
     corner = np.concatenate([line, np.column_stack([np.ones(50), np.linspace(0, 1, 50)])[1:]])
     kept = simplify_path(corner, 1e-3)
     assert kept.tolist() == [0, 49, 98]
+
+
+def test_boxes_and_walls_get_their_influence_outlines(tmp_path):
+    """The walls and the box render as MuJoCo geoms; the overlays add their grown outlines,
+    and the overview holds the whole corridor."""
+    from pathlib import Path
+
+    from apf_mj.outputs.record import record_from_run
+    from apf_mj.runner import run_scenario
+    from apf_mj.scenario import load_scenario
+
+    scenario = load_scenario(
+        Path(__file__).resolve().parent.parent / "scenarios" / "corridor_box.toml",
+        ["duration_s=1"],
+    )
+    rec = record_from_run(run_scenario(scenario))
+    with FrameRenderer(rec, width=W, height=H, trails=False, text=False) as frames:
+        assert sorted(frames._boxes) == [0, 1, 2]
+        assert len(frames._box_lines) == 3
+        points = frames._scene_points()
+        assert points[:, 0].min() < -0.5 - 0.2 and points[:, 0].max() > 3.5 + 0.2
+        assert points[:, 2].max() == pytest.approx(0.3)  # the walls' tops, not a post's radius
+        frames.render(0)
+        scene = frames._renderer.scene
+        lines = sum(1 for g in scene.geoms[: scene.ngeom]
+                    if g.type == mujoco.mjtGeom.mjGEOM_LINE)
+        goal_ring = len(frames._unit_ring(rec.goal_tolerance_m)) - 1
+        assert lines == sum(len(a) for a, _ in frames._box_lines) + goal_ring
+        assert frames.render(0).std() > 10
+    info = render_video(tmp_path / "boxes.mp4", rec, width=W, height=H, fps=2)
+    assert info["frames"] == 3

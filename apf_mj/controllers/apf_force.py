@@ -118,7 +118,7 @@ class ApfForceController(Controller):
         """Start a run: the map, the control period and the goal's stop radius."""
         super().reset(task)
         self._map = ObstacleArrays(task.obstacles)
-        self._sensed.reset()
+        self._sensed.reset(task.map == "sensed")
         self._stop.reset(task)
         self._ctrl_dt = check_positive("ctrl_dt_s", task.ctrl_dt_s)
         self.reset_state()

@@ -125,7 +125,7 @@ class DistanceVectorController(Controller):
         super().reset(task)
         p = self.params
         self._map = ObstacleArrays(task.obstacles)
-        self._sensed.reset()
+        self._sensed.reset(task.map == "sensed")
         self._stop.reset(task)
         self._d = _offset(task.robot.control_point_offset_m if p.control_point_offset_m is None
                           else p.control_point_offset_m)

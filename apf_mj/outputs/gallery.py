@@ -42,7 +42,7 @@ _REPO = Path(__file__).resolve().parents[2]
 
 def default_scenarios() -> list[Path]:
     """The paper B environments shipped in ``scenarios/`` (``paper_b_env*.toml``), in order."""
-    return sorted((_REPO / "scenarios").glob("paper_b_env*.toml"))
+    return sorted((_REPO / "scenarios").glob("paper_b_env[0-9].toml"))
 
 
 def _file_stem(name: str) -> str:

@@ -5,7 +5,8 @@ Each scan casts every beam with ``mj_multiRay`` from the site against the obstac
 range below ``range_min_m``, beyond ``range_max_m`` or dropped out is ``inf``; the others get
 white noise of standard deviation ``noise_std_m + noise_range_fraction * range`` from the run's
 seeded generator (a stream of its own). Scans are taken every ``rate_hz`` (rounded to whole
-control ticks) and stamped with the time they were taken.
+control ticks) and stamped with the time they were taken. Compiled by Cython where the extension
+is built.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cython
 import mujoco
 import numpy as np
 
@@ -20,6 +22,9 @@ from apf_mj.interface import Scan
 from apf_mj.scene import OBSTACLE_GEOM_GROUP
 
 __all__ = ["LidarSpec", "Lidar"]
+
+#: Noise is drawn for this many scans at a time.
+_SCANS_PER_DRAW = 64
 
 
 @dataclass(frozen=True)
@@ -52,9 +57,14 @@ class Lidar:
         n = int(spec.beams)
         self.angles_rad = np.arange(n) * (2.0 * math.pi / n)
         self.angles_rad.flags.writeable = False
-        # beam directions in the site's frame, (3, n)
-        self._local = np.stack([np.cos(self.angles_rad), np.sin(self.angles_rad), np.zeros(n)])
+        self._cos = np.cos(self.angles_rad)
+        self._sin = np.sin(self.angles_rad)
         self._vec = np.zeros(3 * n)
+        self._noise = np.zeros(0)
+        self._uniform = self._noise
+        self._used = 0
+        self._xmat = np.eye(3).ravel()
+        self._xpos = np.zeros(3)
         self._geom = np.zeros(n, dtype=np.int32)
         self._dist = np.zeros(n)
         self._mount = mount
@@ -62,27 +72,63 @@ class Lidar:
         self._groups[OBSTACLE_GEOM_GROUP] = 1
         self.scans = 0
 
+    def attach(self, data: mujoco.MjData) -> None:
+        """Scan ``data`` (a run's): its site pose is read in place."""
+        self._xmat = data.site_xmat[self._site]
+        self._xpos = data.site_xpos[self._site]
+
     def due(self, row: int) -> bool:
         """True on the ticks a scan is taken."""
         return row % self.period_ticks == 0
 
+    def _draws(self, n: int) -> tuple:
+        """The next ``n`` noise draws and uniform draws (blocks of many scans at a time)."""
+        if self._used + n > len(self._noise):
+            self._noise = self._rng.standard_normal(n * _SCANS_PER_DRAW)
+            self._uniform = (self._rng.random(n * _SCANS_PER_DRAW)
+                             if self.spec.dropout_fraction > 0.0 else self._noise)
+            self._used = 0
+        k = self._used
+        self._used += n
+        return self._noise[k:k + n], self._uniform[k:k + n]
+
+    @cython.boundscheck(False)
+    @cython.wraparound(False)
+    @cython.locals(i=cython.Py_ssize_t, n=cython.Py_ssize_t, r=cython.double,
+                   lo=cython.double, hi=cython.double, s0=cython.double, s1=cython.double,
+                   drop=cython.double, dist=cython.double[:], out=cython.double[:],
+                   noise=cython.double[:], keep=cython.double[:], vec=cython.double[:],
+                   xm=cython.double[:], ca=cython.double[:], sa=cython.double[:])
     def scan(self, data: mujoco.MjData, t_s: float) -> Scan:
         """One scan of the current state."""
         spec = self.spec
-        xmat = data.site_xmat[self._site].reshape(3, 3)
-        self._vec[:] = (xmat @ self._local).T.ravel()
-        mujoco.mj_multiRay(self._model, data, data.site_xpos[self._site], self._vec,
-                           self._groups, 1, self._base, self._geom, self._dist, None,
-                           len(self._dist), spec.range_max_m)
-        r = self._dist.copy()
-        hit = (r >= spec.range_min_m) & (r <= spec.range_max_m)
-        sigma = spec.noise_std_m + spec.noise_range_fraction * r
-        if spec.noise_std_m > 0.0 or spec.noise_range_fraction > 0.0:
-            r = r + sigma * self._rng.standard_normal(len(r))
-        if spec.dropout_fraction > 0.0:
-            hit &= self._rng.random(len(r)) >= spec.dropout_fraction
-        r = np.where(hit, np.clip(r, spec.range_min_m, spec.range_max_m), np.inf)
-        r.flags.writeable = False
+        n = len(self._dist)
+        xm = self._xmat  # the site's rotation, row-major 3x3 (a view into data)
+        vec = self._vec
+        ca = self._cos
+        sa = self._sin
+        for i in range(n):  # each beam: the site's x axis turned by its angle about its z
+            vec[3 * i] = xm[0] * ca[i] + xm[1] * sa[i]
+            vec[3 * i + 1] = xm[3] * ca[i] + xm[4] * sa[i]
+            vec[3 * i + 2] = xm[6] * ca[i] + xm[7] * sa[i]
+        mujoco.mj_multiRay(self._model, data, self._xpos, self._vec,
+                           self._groups, 1, self._base, self._geom, self._dist, None, n,
+                           spec.range_max_m)
+        ranges = np.empty(n)
+        dist = self._dist
+        out = ranges
+        lo = spec.range_min_m
+        hi = spec.range_max_m
+        s0 = spec.noise_std_m
+        s1 = spec.noise_range_fraction
+        drop = spec.dropout_fraction
+        noise, keep = self._draws(n)
+        for i in range(n):
+            r = dist[i]
+            if r < lo or r > hi or (drop > 0.0 and keep[i] < drop):  # no return, or dropped
+                out[i] = math.inf
+            else:
+                r += (s0 + s1 * r) * noise[i]
+                out[i] = min(hi, max(lo, r))
         self.scans += 1
-        mx, my, myaw = self._mount
-        return Scan(t_s, self.angles_rad, r, spec.range_min_m, spec.range_max_m, mx, my, myaw)
+        return tuple.__new__(Scan, (t_s, self.angles_rad, ranges, lo, hi, *self._mount))
