@@ -129,12 +129,13 @@ def build_world(
 ) -> World:
     """Compose and compile the world of ``robot`` with ``obstacles``.
 
-    Static obstacles are fixed bodies; moving ones (a non-empty ``path``) are mocap bodies, which
-    the loop moves and whose contacts with the robot are real. A circle is a cylinder geom; a
-    box is a ``box`` geom (its half sizes, turned by its yaw about z) and a wall a box along
-    its segment (centred at the midpoint, half as long as the segment, half its thickness
-    across, turned by the segment's angle), coloured and colliding as the posts. ``goal_xy``
-    adds a visual (non-colliding) disc of radius ``goal_tolerance_m`` at the goal.
+    Static obstacles are geoms of the world body (a body each would cost every physics step:
+    a forest of 360 posts ran four times slower); moving ones (a non-empty ``path``) are mocap
+    bodies, which the loop moves and whose contacts with the robot are real. A circle is a
+    cylinder geom; a box is a ``box`` geom (its half sizes, turned by its yaw about z) and a
+    wall a box along its segment (centred at the midpoint, half as long as the segment, half
+    its thickness across, turned by the segment's angle), coloured and colliding as the posts.
+    ``goal_xy`` adds a visual (non-colliding) disc of radius ``goal_tolerance_m`` at the goal.
     """
     if robot not in names.ROBOT_NAMES:
         raise KeyError(f"unknown robot {robot!r}; known: {', '.join(names.ROBOT_NAMES)}")
@@ -147,18 +148,22 @@ def build_world(
         moving = _is_moving(obstacle)
         if moving and fp.kind != "circle":
             raise ValueError(f"obstacle {index}: a {obstacle.shape} cannot move")  # type: ignore
-        body = root.worldbody.add(
-            "body", name=f"{names.OBSTACLE_PREFIX}{index}", pos=[fp.x_m, fp.y_m, height / 2.0],
-            quat=_yaw_quat(fp.yaw_rad) if fp.kind == "box" else None, mocap=moving or None,
-        )
+        pose = {"pos": [fp.x_m, fp.y_m, height / 2.0],
+                "quat": _yaw_quat(fp.yaw_rad) if fp.kind == "box" else None}
+        if moving:  # a mocap body the loop moves, its geom at the body's origin
+            parent = root.worldbody.add("body", name=f"{names.OBSTACLE_PREFIX}{index}",
+                                        mocap=True, **pose)
+            pose = {}
+        else:  # a geom of the world body: no body of its own, which costs every step
+            parent = root.worldbody
         if fp.kind == "box":
             kind, size = "box", [fp.half_x_m, fp.half_y_m, height / 2.0]
         else:
             kind, size = "cylinder", [fp.radius_m, height / 2.0]
-        body.add(
+        parent.add(
             "geom", name=f"{names.OBSTACLE_PREFIX}{index}", type=kind, size=size,
             rgba=_MOVING_RGBA if moving else _OBSTACLE_RGBA, condim=3,
-            friction=[0.6, 0.005, 0.0001], group=OBSTACLE_GEOM_GROUP,
+            friction=[0.6, 0.005, 0.0001], group=OBSTACLE_GEOM_GROUP, **pose,
         )
     gx, gy = goal_xy if goal_xy is not None else (0.0, 0.0)
     root.worldbody.add(
@@ -181,11 +186,7 @@ def build_world(
         obstacle_geoms=obstacle_geoms,
         obstacle_xy=np.array([[fp.x_m, fp.y_m] for fp in shapes], dtype=float).reshape(-1, 2),
         obstacle_radius_m=np.array([fp.radius_m for fp in shapes], dtype=float),
-        obstacle_mocap=tuple(
-            int(model.body_mocapid[mujoco.mj_name2id(
-                model, mujoco.mjtObj.mjOBJ_BODY, f"{names.OBSTACLE_PREFIX}{i}")])
-            for i in range(len(obstacles))
-        ),
+        obstacle_mocap=tuple(_mocap_index(model, i) for i in range(len(obstacles))),
         obstacle_kind=np.array(
             [OBSTACLE_BOX if fp.kind == "box" else OBSTACLE_CIRCLE for fp in shapes],
             dtype=np.int32,
@@ -197,6 +198,12 @@ def build_world(
         goal_site=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, names.GOAL_SITE),
         xml=xml,
     )
+
+
+def _mocap_index(model: mujoco.MjModel, index: int) -> int:
+    """Obstacle ``index``'s mocap index, or -1 for a static one (a geom of the world body)."""
+    body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{names.OBSTACLE_PREFIX}{index}")
+    return int(model.body_mocapid[body]) if body >= 0 else -1
 
 
 def _yaw_quat(yaw_rad: float) -> list[float]:

@@ -120,7 +120,7 @@ def test_the_keys_are_described():
     assert "Expected: one of 'known', 'sensed'." in table["controller.map"][1]
     assert table["sensors.lidar"][0] == "(table)"
     assert table["sensors.lidar.beams"][0] == "360"
-    assert "LDS" not in table["sensors.lidar.beams"][1]  # the words are in the table's doc
+    assert "LDS-01" in table["sensors.lidar"][1]
     assert table["obstacles[].shape"][0] == '"circle"'
     assert table["obstacles[].size_x_m"][0] == "(unset)"
     keys = list(table)

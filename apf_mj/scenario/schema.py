@@ -380,7 +380,11 @@ class SensorConfig:
     encoder_bits: int = _key(
         32, "Width of the encoder count registers; counts wrap at 2**encoder_bits.", ge=8, le=32
     )
-    lidar: LidarConfig = _key(LidarConfig(), "The lidar (off by default).")
+    lidar: LidarConfig = _key(
+        LidarConfig(),
+        "A planar scanning lidar on the robot, off by default; the defaults are the TurtleBot3's "
+        "LDS-01 (360 beams at 1 degree, 0.12 to 3.5 m, about 5 Hz).",
+    )
 
 
 @dataclass(frozen=True)
