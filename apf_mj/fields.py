@@ -117,6 +117,9 @@ class ObstacleArrays:
         self._hys = self.hys
         self._cs = self.cos_yaw
         self._ss = self.sin_yaw
+        self._near = array("q", [0] * len(xs))
+        self._mobile = array("b", [0] * len(xs))
+        self._near_reach = -1.0  # no candidates yet
 
     def follow(self, obstacles: Sequence) -> None:
         """Take the map ``obstacles`` (:class:`~apf_mj.interface.MapObstacle`)."""
@@ -138,6 +141,9 @@ class ObstacleArrays:
                     self._rs[i] = r
                     if o.shape == "box" or self._hxs[i] >= 0.0:
                         self._set_box(i, o)
+                    if not self._mobile[i]:  # an obstacle that moves is always a candidate
+                        self._mobile[i] = 1
+                        self._near_reach = -1.0
             self._seen = obstacles
             return
         self._seen = obstacles
@@ -160,6 +166,9 @@ class ObstacleArrays:
         """Obstacle ``index`` is now centred at ``(x_m, y_m)``."""
         self._xs[index] = x_m
         self._ys[index] = y_m
+        if not self._mobile[index]:  # an obstacle that moves is always a candidate
+            self._mobile[index] = 1
+            self._near_reach = -1.0
 
     def __len__(self) -> int:
         return len(self.xs)
@@ -220,6 +229,35 @@ def surface(m: ObstacleArrays, i: cython.Py_ssize_t, x: cython.double, y: cython
                          m._ss[i], x, y)
 
 
+#: From this many obstacles on, the sums visit only candidates: the obstacles within their reach
+#: (plus :data:`NEAR_SLACK_M`) of the point where the candidates were last listed, and every
+#: obstacle that moves; the list is redone once the point has moved ``NEAR_SLACK_M``.
+NEAR_FROM: int = 32
+NEAR_SLACK_M: float = 0.5
+
+
+@cython.cfunc
+@cython.boundscheck(False)
+@cython.wraparound(False)
+def near(m: ObstacleArrays, x: cython.double, y: cython.double,
+         reach_m: cython.double) -> cython.Py_ssize_t:
+    """The number of candidates for a sum within ``reach_m`` of ``(x, y)``, listed at the start
+    of ``m._near`` (see :data:`NEAR_FROM`)."""
+    if reach_m == m._near_reach and hypot(x - m._near_x, y - m._near_y) <= NEAR_SLACK_M:
+        return m._near_n
+    i: cython.Py_ssize_t
+    k: cython.Py_ssize_t = 0
+    for i in range(len(m._xs)):
+        if m._mobile[i] or surface(m, i, x, y)[0] <= reach_m + NEAR_SLACK_M:
+            m._near[k] = i
+            k += 1
+    m._near_n = k
+    m._near_x = x
+    m._near_y = y
+    m._near_reach = reach_m
+    return k
+
+
 @cython.ccall
 @cython.boundscheck(False)
 @cython.wraparound(False)
@@ -244,6 +282,10 @@ def obstacle_sum(
     inv_reach: cython.double = 1.0 / reach_m
     inv_min: cython.double = 1.0 / MIN_DISTANCE_M
     n: cython.Py_ssize_t = len(m._xs)
+    use_near: cython.bint = n >= NEAR_FROM
+    if use_near:
+        n = near(m, x, y, reach_m)
+    k: cython.Py_ssize_t
     i: cython.Py_ssize_t
     dist: cython.double
     b: cython.double
@@ -253,7 +295,8 @@ def obstacle_sum(
     e: cython.double
     cx: cython.double
     cy: cython.double
-    for i in range(n):
+    for k in range(n):
+        i = m._near[k] if use_near else k
         dist, ux, uy, cx, cy = surface(m, i, x, y)
         if dist > reach_m:
             continue

@@ -15,9 +15,15 @@ import numpy as np
 from apf_mj.robot import RobotHandles
 
 if cython.compiled:
-    from cython.cimports.apf_mj.fields import ObstacleArrays, surface
+    from cython.cimports.apf_mj.fields import ObstacleArrays, near, surface
 else:
-    from apf_mj.fields import ObstacleArrays, surface
+    from apf_mj.fields import ObstacleArrays, near, surface
+
+from apf_mj.fields import NEAR_FROM
+
+#: In a world of :data:`~apf_mj.fields.NEAR_FROM` obstacles or more, the footprint clearance is
+#: measured up to this (a larger one reads as this).
+NEAR_CLEARANCE_M: float = 1.0
 
 __all__ = [
     "true_pose",
@@ -51,11 +57,20 @@ def true_pose(data: mujoco.MjData, handles: RobotHandles) -> tuple[float, float,
 def footprint_clearance(x_m: cython.double, y_m: cython.double, footprint_radius_m: cython.double,
                         m: ObstacleArrays) -> cython.double:
     """Smallest gap between the footprint circle at (x, y) and any obstacle of ``m`` (m):
-    negative when they overlap, ``inf`` without obstacles."""
+    negative when they overlap, ``inf`` without obstacles. From
+    :data:`~apf_mj.fields.NEAR_FROM` obstacles on, gaps above :data:`NEAR_CLEARANCE_M` read
+    as that (only nearer obstacles are measured every tick)."""
     best: cython.double = math.inf
     gap: cython.double
     i: cython.Py_ssize_t
-    for i in range(len(m._xs)):
+    k: cython.Py_ssize_t
+    n: cython.Py_ssize_t = len(m._xs)
+    use_near: cython.bint = n >= NEAR_FROM
+    if use_near:  # a forest: only the obstacles within NEAR_CLEARANCE_M are measured
+        n = near(m, x_m, y_m, NEAR_CLEARANCE_M + footprint_radius_m)
+        best = NEAR_CLEARANCE_M + footprint_radius_m
+    for k in range(n):
+        i = m._near[k] if use_near else k
         gap = surface(m, i, x_m, y_m)[0]
         if gap < best:
             best = gap

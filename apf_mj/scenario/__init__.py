@@ -4,7 +4,8 @@
 
 Modules: :mod:`.schema` (the tables as frozen dataclasses), :mod:`.spec` (keys and their words),
 :mod:`.parse` (values and tables), :mod:`.controller` (``[controller]`` and the registry),
-:mod:`.checks` (cross-field checks), :mod:`.overrides`, :mod:`.load` (the entry points),
+:mod:`.checks` (cross-field checks), :mod:`.geometry` and :mod:`.shapes` (the obstacles'
+shapes: their keys, outlines and parsing), :mod:`.overrides`, :mod:`.load` (the entry points),
 :mod:`.dump` (:meth:`Scenario.to_dict`) and :mod:`.describe`.
 """
 
@@ -20,6 +21,7 @@ from apf_mj.scenario.schema import (
     Expect,
     Floor,
     Goal,
+    LidarConfig,
     Obstacle,
     Pose2,
     Scenario,
@@ -35,6 +37,7 @@ __all__ = [
     "Expect",
     "Floor",
     "Goal",
+    "LidarConfig",
     "Obstacle",
     "Pose2",
     "Scenario",
