@@ -57,6 +57,7 @@ from types import MappingProxyType
 from typing import Any
 
 import foxglove
+import mujoco
 import numpy as np
 import orjson
 from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
@@ -520,7 +521,8 @@ class _SceneWriter:
         for i, (ox, oy) in enumerate(np.asarray(world.obstacle_xy, dtype=float).tolist()):
             geom = world.obstacle_geoms[i]
             radius = float(world.obstacle_radius_m[i])
-            height = 2.0 * float(model.geom_size[geom][1])
+            box = model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_BOX
+            height = 2.0 * float(model.geom_size[geom][2 if box else 1])
             rgba = model.geom_rgba[geom].tolist()
             if i in moving:
                 # drawn about its own frame, which /tf moves every tick
@@ -529,6 +531,17 @@ class _SceneWriter:
                 ox = oy = 0.0
             else:
                 entity = self._message.entities.add(frame_id=WORLD_FRAME, id=f"obstacle_{i}")
+            if box:  # a box or a wall, turned by its yaw
+                hx, hy = (float(v) for v in world.obstacle_half_m[i])
+                yaw = float(world.obstacle_yaw_rad[i])
+                entity.metadata.add(key="size_m", value=f"{2 * hx:g} x {2 * hy:g}")
+                cube = entity.cubes.add()
+                set_pose(cube.pose, ox, oy, height / 2.0)
+                cube.pose.orientation.w = math.cos(yaw / 2.0)
+                cube.pose.orientation.z = math.sin(yaw / 2.0)
+                cube.size.x, cube.size.y, cube.size.z = 2.0 * hx, 2.0 * hy, height
+                set_color(cube.color, rgba)
+                continue
             entity.metadata.add(key="radius_m", value=f"{radius:g}")
             _add_cylinder(entity, ox, oy, height / 2.0, 2.0 * radius, height, rgba)
             if i < len(influence) and influence[i] > 0:
