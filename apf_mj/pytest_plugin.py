@@ -12,6 +12,7 @@ measured with the expectations::
     max_collisions = 0
     max_time_to_goal_s = 60.0
     seeds = [0, 1, 2, 3, 4]
+    maps = ["known", "sensed"]     # optional: each seed with the a-priori map and the lidar's
 
 A failure lists every expectation with the measured value beside it. A file that is not valid
 is reported as a collection error carrying the validator's one-line message, and a mistake
@@ -37,6 +38,11 @@ else:  # pragma: no cover
 __all__ = ["ScenarioFile", "ScenarioItem", "ExpectationFailure", "check_expectations"]
 
 _CACHE_KEY = pytest.StashKey[Any]()
+#: The overrides that run a scenario with each map (``expect.maps``).
+_MAP_OVERRIDES = {
+    "known": ["controller.map=known"],
+    "sensed": ["sensors.lidar.enabled=true", "controller.map=sensed"],
+}
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
@@ -105,9 +111,17 @@ class ScenarioFile(pytest.File):
         except ScenarioError as error:
             raise self.CollectError(str(error)) from None
         seeds = scenario.expect.seeds or (scenario.seed,)
-        for seed in seeds:
-            yield ScenarioItem.from_parent(self, name=f"seed_{seed}", scenario=scenario,
-                                           seed=seed)
+        maps = scenario.expect.maps or (scenario.controller.map,)
+        for map_kind in maps:
+            try:
+                variant = scenario.replace(_MAP_OVERRIDES[map_kind]) \
+                    if map_kind != scenario.controller.map else scenario
+            except ScenarioError as error:
+                raise self.CollectError(str(error)) from None
+            prefix = "" if len(maps) == 1 else f"{map_kind}_"
+            for seed in seeds:
+                yield ScenarioItem.from_parent(self, name=f"{prefix}seed_{seed}",
+                                               scenario=variant, seed=seed)
 
 
 class ScenarioItem(pytest.Item):

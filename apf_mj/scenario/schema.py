@@ -411,6 +411,14 @@ class Expect:
         le=SEED_MAX,
         unique=True,
     )
+    maps: tuple[str, ...] = _key(
+        (),
+        "Maps the plugin checks the scenario with, each with every seed: \"known\" (the "
+        "a-priori map) and \"sensed\" (the lidar on, the controller told no obstacles); "
+        "empty: the scenario's own controller.map.",
+        choices=("known", "sensed"),
+        unique=True,
+    )
 
 
 @dataclass(frozen=True)
