@@ -5,11 +5,14 @@ pose estimate), thinned so that no two are closer than a spacing; :class:`Sensed
 last scan's points between scans and joins them to the known map, returning the same tuple
 object while nothing changes (so a controller's :class:`~apf_mj.fields.ObstacleArrays` is not
 rebuilt every tick). The built-in laws use both (docs/controllers.md, "Sensed maps").
+Compiled by Cython where the extension is built.
 """
 
 from __future__ import annotations
 
 import math
+
+import cython
 
 from apf_mj.interface import MapObstacle, Pose, Scan
 
@@ -32,6 +35,7 @@ def scan_points(scan: Scan, pose: Pose, spacing_m: float) -> tuple[MapObstacle, 
     return tuple(out)
 
 
+@cython.cclass
 class SensedMap:
     """The known map plus the points of the last scan (see the module notes)."""
 
@@ -39,10 +43,10 @@ class SensedMap:
         if not (spacing_m >= 0.0 and spacing_m < math.inf):
             raise ValueError(f"spacing_m: expected a finite value >= 0, got {spacing_m!r}")
         self.spacing_m = float(spacing_m)
-        self.points: tuple[MapObstacle, ...] = ()
+        self.points = ()
         self.active = True
-        self._known: object = None
-        self._joined: tuple[MapObstacle, ...] = ()
+        self._known = None
+        self._joined = ()
 
     def reset(self, active: bool = True) -> None:
         """Forget every scan (a new run); ``active`` False ignores the scans (a known map)."""

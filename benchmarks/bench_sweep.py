@@ -55,18 +55,26 @@ def measure(base, grid, seeds, workers: int, backend: str) -> dict:
     }
 
 
-def main() -> int:
+def plan(runs: int) -> tuple[dict | None, list[int]]:
+    """The grid and seeds of ``runs`` runs: four ``controller.k_att`` cells when ``runs`` is a
+    multiple of four, else one cell (the scenario's own) over ``runs`` seeds."""
+    if runs >= 4 and runs % 4 == 0:
+        return {"controller.k_att": [0.5, 1.0, 1.5, 2.0]}, list(range(runs // 4))
+    return None, list(range(max(1, runs)))
+
+
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--runs", type=int, default=16)
     parser.add_argument("--duration-s", type=float, default=20.0)
     parser.add_argument("--backend", choices=("local", "ray"), default="local")
     parser.add_argument("--json", default=None, help="also write the figures to this file")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
+    if args.workers < 1 or args.runs < 1:
+        parser.error("--workers and --runs: expected integers >= 1")
     base = load_scenario(SCENARIO, [f"duration_s={args.duration_s}"])
-    cells = 4 if args.runs % 4 == 0 else 1
-    grid = {"controller.k_att": [0.5, 1.0, 1.5, 2.0][:cells]} if cells > 1 else None
-    seeds = list(range(args.runs // cells))
+    grid, seeds = plan(args.runs)
     if args.backend == "ray":  # one Ray instance for both measurements: its start is not counted
         import logging
 

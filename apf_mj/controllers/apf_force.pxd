@@ -2,6 +2,7 @@
 from apf_mj.controllers.stop cimport GoalStop
 from apf_mj.fields cimport ObstacleArrays
 from apf_mj.interface cimport Controller
+from apf_mj.perception cimport SensedMap
 
 
 cdef class ApfForceController(Controller):
@@ -10,7 +11,7 @@ cdef class ApfForceController(Controller):
     cdef double _stall_speed_to_progress, _escape_t0, _escape_dg0
     cdef GoalStop _stop
     cdef ObstacleArrays _map
-    cdef object _sensed
+    cdef SensedMap _sensed
     cdef object _history
     cdef double[:] _ring
     cdef Py_ssize_t _head, _count

@@ -20,16 +20,17 @@ from apf_mj.controllers.stop import EVENT_GOAL_REACHED
 from apf_mj.fields import KHATIB, check_distance, check_positive
 from apf_mj.interface import Task
 from apf_mj.keys import key
-from apf_mj.perception import SensedMap
 
 if cython.compiled:  # a C call into the compiled fields module
     from cython.cimports.apf_mj.controllers.stop import GoalStop
     from cython.cimports.apf_mj.fields import ObstacleArrays, obstacle_sum
     from cython.cimports.apf_mj.interface import Command, Controller, Observation
+    from cython.cimports.apf_mj.perception import SensedMap
 else:
     from apf_mj.controllers.stop import GoalStop
     from apf_mj.fields import ObstacleArrays, obstacle_sum
     from apf_mj.interface import Command, Controller, Observation
+    from apf_mj.perception import SensedMap
 
 __all__ = ["ApfForceParams", "ApfForceController", "STALL_EXPECTED_FRACTION", "MIN_FORCE",
            "EVENT_STALL_DETECTED", "EVENT_ESCAPE_ENGAGED", "EVENT_ESCAPE_ENDED",

@@ -17,16 +17,17 @@ from apf_mj.controllers.apf_force import MIN_FORCE
 from apf_mj.fields import FIRAS, check_distance, check_gain, check_positive
 from apf_mj.interface import Task
 from apf_mj.keys import key
-from apf_mj.perception import SensedMap
 
 if cython.compiled:  # a C call into the compiled fields module
     from cython.cimports.apf_mj.controllers.stop import GoalStop
     from cython.cimports.apf_mj.fields import ObstacleArrays, obstacle_sum
     from cython.cimports.apf_mj.interface import Command, Controller, Observation
+    from cython.cimports.apf_mj.perception import SensedMap
 else:
     from apf_mj.controllers.stop import GoalStop
     from apf_mj.fields import ObstacleArrays, obstacle_sum
     from apf_mj.interface import Command, Controller, Observation
+    from apf_mj.perception import SensedMap
 
 __all__ = ["DistanceVectorParams", "DistanceVectorController"]
 
