@@ -1,9 +1,9 @@
 """Print the README's comparison of paper B's four environments with what the testbed measures.
 
-    .venv/bin/python benchmarks/compare_paper_b.py [--seeds 0-4]
+    .venv/bin/python benchmarks/compare_paper_b.py [--seeds 0-4] [--envs 1-4]
 
 Runs every environment over the seeds and prints a Markdown table: final true position and
-heading (seed 0, and the spread over seeds), peak wheel speed, time to goal, goal error and
+heading (the first seed, and the spread over seeds), peak wheel speed, time to goal, goal error and
 minimum clearance, next to what the paper reports.
 """
 
@@ -26,21 +26,29 @@ PAPER = {
 }
 
 
-def main() -> None:
+def span(text: str) -> range:
+    """``"2"`` or ``"0-4"`` (both ends included) as a range."""
+    lo, _, hi = text.partition("-")
+    return range(int(lo), int(hi or lo) + 1)
+
+
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", default="0-4")
-    args = parser.parse_args()
-    lo, hi = (int(v) for v in args.seeds.split("-"))
+    parser.add_argument("--seeds", default="0-4", type=span, help="e.g. 0-4 or 0")
+    parser.add_argument("--envs", default="1-4", type=span, help="of 1-4, e.g. 1-4 or 2")
+    args = parser.parse_args(argv)
+    if not args.seeds or not args.envs or not set(args.envs) <= set(PAPER):
+        parser.error("--seeds: expected a non-empty range; --envs: within 1-4")
     cache = WorldCache()
     print(
         "| env | paper: stop | paper: heading (rad) | paper: wheel rpm start -> peak L/R "
-        "| testbed: stop (seed 0) | heading (rad) | start / peak wheel rpm | time to goal (s) "
-        "| goal error (m) | min clearance (m) | passed |"
+        f"| testbed: stop (seed {args.seeds[0]}) | heading (rad) | start / peak wheel rpm "
+        "| time to goal (s) | goal error (m) | min clearance (m) | passed |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for env in range(1, 5):
+    for env in args.envs:
         base = load_scenario(ROOT / "scenarios" / f"paper_b_env{env}.toml")
-        runs = [run_scenario(base.replace([f"seed={s}"]), cache) for s in range(lo, hi + 1)]
+        runs = [run_scenario(base.replace([f"seed={s}"]), cache) for s in args.seeds]
         first = runs[0]
         x, y, th = first.summary["final_true_pose"]
         start_rpm = abs(first.trace["left_rpm"][5:50]).max()

@@ -1,6 +1,8 @@
 """Print the open-loop calibration figures quoted in the README (straight, spin, circle, slip).
 
-.venv/bin/python benchmarks/drive_calibration.py
+    .venv/bin/python benchmarks/drive_calibration.py
+
+Eq. 7's references use the wheel radius and half track of the compiled robot model.
 """
 
 from __future__ import annotations
@@ -12,11 +14,12 @@ import numpy as np
 from apf_mj.actuators import NO_LOAD_SPEED_RPM, RPM_TO_RADPS
 from apf_mj.drive import drive
 
-R, B = 0.034, 0.0815
+ROBOT = "ddmr_xl430"
 
 
 def main() -> None:
-    res = drive("ddmr_xl430", 30.0, 30.0, 6.0)
+    res = drive(ROBOT, 30.0, 30.0, 6.0)
+    R, B = res.world.handles.wheel_radius_m, res.world.handles.half_track_m
     tr = res.loop.trace
     m = tr["t_s"] > 1
     v = np.polyfit(tr["t_s"][m], tr["x_m"][m], 1)[0]
@@ -25,7 +28,7 @@ def main() -> None:
         f"straight 30 rpm: {v:.5f} m/s vs rpm*2pi/60*r = {ref:.5f} ({(v / ref - 1) * 100:+.2f} %)"
     )
 
-    res = drive("ddmr_xl430", -30.0, 30.0, 6.0)
+    res = drive(ROBOT, -30.0, 30.0, 6.0)
     tr = res.loop.trace
     m = tr["t_s"] > 1
     w = np.polyfit(tr["t_s"][m], np.unwrap(tr["heading_rad"])[m], 1)[0]
@@ -36,7 +39,7 @@ def main() -> None:
         f"centre wanders {drift * 1e3:.2f} mm"
     )
 
-    res = drive("ddmr_xl430", 20.0, 40.0, 20.0)
+    res = drive(ROBOT, 20.0, 40.0, 20.0)
     tr = res.loop.trace
     m = tr["t_s"] > 1
     x, y = tr["x_m"][m], tr["y_m"][m]
@@ -52,14 +55,14 @@ def main() -> None:
     duration = 1.0 / (NO_LOAD_SPEED_RPM * RPM_TO_RADPS * R)
     for mu in (1.0, 0.3, 0.1):
         s = drive(
-            "ddmr_xl430", 60.7, 60.7, duration, friction=mu, heading_source="encoders"
+            ROBOT, 60.7, 60.7, duration, friction=mu, heading_source="encoders"
         ).summary
         print(
             f"hard start, 1 m straight, friction {mu}: encoder odometry error "
             f"{s['odometry_error_m'] * 1e3:.2f} mm, slip ratio {s['slip_ratio']:.4f}"
         )
     for src in ("encoders", "gyro"):
-        s = drive("ddmr_xl430", 60.7, 20.0, 4.0, friction=0.1, heading_source=src).summary
+        s = drive(ROBOT, 60.7, 20.0, 4.0, friction=0.1, heading_source=src).summary
         print(
             f"hard turn on friction 0.1, heading from {src}: heading error "
             f"{s['heading_error_rad']:+.4f} rad, "
