@@ -1,21 +1,8 @@
 """apf-mj: a physics-based testbed in MuJoCo for potential-field navigation of wheeled robots.
 
-The main entry points::
-
-    import apf_mj
-    result = apf_mj.run_scenario(apf_mj.load_scenario("scenarios/paper_b_env1.toml"))
-
-    class MyLaw(apf_mj.Controller):          # a controller of one's own
-        def step(self, obs: apf_mj.Observation) -> apf_mj.Command:
-            return apf_mj.Command(v_mps=0.1, omega_radps=0.0)
-    apf_mj.register_controller("my_law", MyLaw)   # controller.kind = "my_law" in a scenario
-    result = apf_mj.run_scenario(scenario, controller=MyLaw())
-
-    import apf_mj
-    rows = apf_mj.sweep("scenarios/paper_b_env1.toml", grid={"controller.k_att": [0.5, 1, 2]},
-                        seeds=range(5))   # a pandas DataFrame when pandas is installed
-
-Submodules are imported on first use, so ``import apf_mj`` is cheap.
+``apf_mj.load_scenario``, ``apf_mj.run_scenario``, the controller interface (``Controller``,
+``Observation``, ``Command``, ``Task``) and ``apf_mj.register_controller`` are the entry points;
+see the README. Submodules are imported on first use, so ``import apf_mj`` is cheap.
 """
 
 from __future__ import annotations

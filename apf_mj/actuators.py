@@ -1,24 +1,6 @@
-"""The Dynamixel XL430-W250-T velocity servo, as the simulator models it.
-
-The servo is split between the MJCF model and this module:
-
-* **Command path (here, at the control rate).** A wheel-speed command is quantised to the servo's
-  velocity unit of 0.229 rev/min and clamped to the Velocity Limit register (default 265 units,
-  about 60.7 rev/min), exactly as the Goal Velocity register would store it.
-* **Motor and loop (in MuJoCo, at the physics rate).** Each wheel has a ``general`` actuator whose
-  activation follows the command through a first-order filter (``dyntype="filterexact"``, time
-  constant :data:`SERVO_TIME_CONSTANT_S`): the finite response of the servo's internal loop. Its
-  force is ``(kv + c) * act - kv * qvel``, clamped to the stall torque: a proportional velocity
-  loop with back-EMF feed-forward. The joint carries damping ``c = stall torque / no-load speed``,
-  so the total torque obeys the motor's speed-torque line ``|tau| <= tau_stall - c * omega`` and
-  no-load speed is 57 rev/min even for a larger command. The rotor's inertia reflected through
-  the 258.5:1 gearbox is the joint's ``armature``. The ``implicitfast`` integrator treats both the
-  damping and the velocity gain implicitly, which keeps the stiff loop stable at any time step we
-  allow.
-
-Sources: ROBOTIS e-Manual for the XL430-W250-T (stall torque 1.4 N m and no-load speed 57 rev/min
-at 11.1 V, gear ratio 258.5:1, velocity unit 0.229 rev/min, Velocity Limit default 265). The rotor
-inertia is not published; :data:`ROTOR_INERTIA_KGM2` is an estimate for a motor of its size.
+"""The Dynamixel XL430-W250-T velocity servo as the simulator models it: command quantisation and
+clamping, its documented parameters and their sources (docs/robot.md), read-back of the model's
+actuator.
 """
 
 from __future__ import annotations

@@ -1,16 +1,5 @@
-"""Benchmarks of the closed loop against MuJoCo's own stepping, measured side by side.
-
-For a scenario and each controller, :func:`bench_loop` times, in one process and interleaved
-over ``repeats``:
-
-* **raw**: ``mj_step`` of the same compiled world over the same number of physics steps,
-  replaying the wheel commands the closed loop sent (so the physics does the same work: the same
-  contacts and solver iterations), one ``mujoco.mj_step(model, data, nsub)`` call per tick;
-* **loop**: the full closed loop of :func:`apf_mj.loop.run_loop` (sensors, odometry, the
-  controller, Eq. 7, servo quantisation, metrics, trace), without any output writer.
-
-It reports medians, the ratio loop/raw (the testbed's overhead plus the controller's own cost)
-and real-time factors. Timings on a shared machine are noisy: compare the ratios.
+"""The closed loop against MuJoCo's own stepping of the same world, side by side (``apf-mj
+bench``): medians of interleaved repeats and their ratios; compare ratios, not absolute figures.
 """
 
 from __future__ import annotations

@@ -1,13 +1,6 @@
-"""Differential-drive kinematics (paper A, Eq. 7; paper B's robot).
-
-Units: linear speed ``v`` in m/s, yaw rate ``omega`` in rad/s (counter-clockwise positive),
-wheel speeds in rad/s (positive drives the robot forward), wheel radius ``r`` and half track
-``b`` (distance from each wheel to the symmetry axis) in metres. Paper A, Eq. 7::
-
-    phidot_r = (v + b omega) / r        phidot_l = (v - b omega) / r
-
-and its inverse ``v = r (phidot_r + phidot_l) / 2``, ``omega = r (phidot_r - phidot_l) / (2 b)``.
-Compiled by Cython where the extension is built.
+"""Differential-drive kinematics (paper A's Eq. 7, docs/laws.md): wheel speeds from a twist with
+scaling to the servos' limit, its inverse, angle wrapping. Compiled by Cython where the
+extension is built.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 cdef class Odometry:
     cdef public double x_m, y_m, heading_rad
     cdef public str heading_source
-    cdef double _metres_per_count, _separation_m, _last_rate
+    cdef double _metres_per_count, _separation_m
     cdef int _bits
     cdef long long _last_left, _last_right
     cdef bint _use_gyro

@@ -1,18 +1,5 @@
-"""Dead reckoning by paper B's Eq. 9, counter-clockwise positive.
-
-Per control tick, from the wheel travel since the last tick (``dd_r``, ``dd_l``, from encoder
-count changes and the wheel circumference) and a heading change ``dtheta``::
-
-    x     += (dd_r + dd_l) / 2 * cos(theta + dtheta / 2)
-    y     += (dd_r + dd_l) / 2 * sin(theta + dtheta / 2)
-    theta += dtheta
-
-Paper B prints ``dtheta = (dd_l - dd_r) / 2L`` for a clockwise-positive heading; with theta
-counter-clockwise (as here and in MuJoCo) it is ``(dd_r - dd_l) / 2L``, 2L being the wheel
-separation. With ``heading_source="gyro"`` (the default, as paper B and the TurtleBot3 firmware
-do) ``dtheta`` is the gyro's reading times the tick: the gyro reports the mean yaw rate over the
-tick (see :mod:`apf_mj.sensors`), which is not fooled by wheel slip; with ``"encoders"`` it is
-the encoder difference above. Compiled by Cython where the extension is built.
+"""Dead reckoning by paper B's Eq. 9 (derivation in docs/laws.md), heading from the gyro or the
+encoders. Compiled by Cython where the extension is built.
 """
 
 from __future__ import annotations
@@ -59,7 +46,6 @@ class Odometry:
         self.heading_rad = 0.0
         self._last_left = 0
         self._last_right = 0
-        self._last_rate = 0.0
 
     def reset(
         self, x_m: float, y_m: float, heading_rad: float,
@@ -68,7 +54,6 @@ class Odometry:
         """Start from a known pose and the encoders' current register values."""
         self.x_m, self.y_m, self.heading_rad = float(x_m), float(y_m), float(heading_rad)
         self._last_left, self._last_right = int(left_counts), int(right_counts)
-        self._last_rate = float(gyro_rate_radps)
 
     @cython.locals(dd_l=cython.double, dd_r=cython.double, dtheta=cython.double,
                    ds=cython.double, mid=cython.double)
@@ -86,7 +71,6 @@ class Odometry:
             dtheta = gyro_rate_radps * dt_s
         else:
             dtheta = (dd_r - dd_l) / self._separation_m
-        self._last_rate = gyro_rate_radps
         ds = 0.5 * (dd_r + dd_l)
         mid = self.heading_rad + 0.5 * dtheta
         self.x_m += ds * cos(mid)

@@ -1,25 +1,5 @@
-"""A pytest plugin that turns scenario files with an ``[expect]`` table into test items.
-
-Registered through the ``pytest11`` entry point, so ``pytest scenarios/`` (or any folder of the
-user's own scenario files) checks them. Each file gives one item per seed in ``expect.seeds``
-(or one for the file's own ``seed``). An item runs the scenario and compares what ground truth
-measured with the expectations::
-
-    [expect]
-    reached = true
-    max_goal_error_m = 0.1
-    min_clearance_m = 0.02
-    max_collisions = 0
-    max_time_to_goal_s = 60.0
-    seeds = [0, 1, 2, 3, 4]
-    maps = ["known", "sensed"]     # optional: each seed with the a-priori map and the lidar's
-
-A failure lists every expectation with the measured value beside it. A file that is not valid
-is reported as a collection error carrying the validator's one-line message, and a mistake
-found only when the run starts (a start overlapping an obstacle) as that one line per item.
-TOML files without an ``[expect]`` table (``pyproject.toml``, say) are ignored.
-
-``--apf-mj-out DIR`` keeps each item's summary.json under ``DIR/<scenario>/seed_<n>/``.
+"""A pytest plugin that turns scenario files with an ``[expect]`` table into test items; see
+docs/sweeps.md.
 """
 
 from __future__ import annotations

@@ -1,41 +1,5 @@
-"""The live viewer: ``apf-mj view SCENARIO`` runs the closed loop in real time in MuJoCo's viewer.
-
-The loop is :func:`apf_mj.sim.run_loop` itself, driven tick by tick through its ``on_tick`` hook:
-after each control tick the hook draws the trails, updates the text overlay, syncs the passive
-viewer (``mujoco.viewer.launch_passive``) and sleeps until the wall clock catches up with the
-simulated time. So what the viewer shows is exactly what ``apf-mj run`` computes, sensors,
-odometry, servos and moving obstacles included.
-
-Keys (GLFW key codes, as the viewer's ``key_callback`` receives them):
-
-* Up / Down (or ``=`` / ``-``): raise / lower the selected parameter by a factor of 1.25;
-* Left / Right: select the parameter: ``k_att``, ``k_rep`` and ``safe_distance_m`` for
-  ``apf_force``; ``v_max_mps``, ``eta`` and ``influence_m`` for ``distance_vector``;
-* Space: pause / resume;
-* Backspace or R: restart the run from the start pose (with the current parameters);
-* T: toggle the trails (true path in green, odometry estimate in orange).
-
-(The viewer's own shortcuts stay active: R and T also toggle its reflection and transparency
-flags; in a passive viewer Space, the arrows, ``=`` and ``-`` do nothing else.)
-
-A parameter change is applied with :meth:`Scenario.replace <apf_mj.scenario.Scenario.replace>`
-(validated; a rejected value leaves the parameter as it was and shows the message) and rebuilds
-the controller policy, which takes over at the next tick.
-
-The key handling and the state (parameters, pause, restart, trails, time) live in
-:class:`ViewerState` (:mod:`apf_mj.viewer_state`), a plain class that needs neither a display nor
-MuJoCo; :class:`LiveSession` runs the loop against any object with the viewer handle's methods,
-so both are tested headless.
-
-Shutdown (:mod:`apf_mj.viewer_shutdown`). The viewer draws on a thread of its own (the render
-thread ``launch_passive`` starts), which owns the window and its OpenGL context. Ctrl-C
-(SIGINT), SIGTERM and closing the window all end the same way: while the viewer is open the two
-signals only set a flag (:class:`StopRequest`) that the loop checks between ticks, so nothing is
-raised in the middle of a sync or with the viewer's lock held; then the text thread is stopped,
-the handle closed and the render thread waited for, so it has destroyed its window before
-``apf-mj view`` returns (and before GLFW is terminated at exit, which under a still-drawing
-render thread ends in ``GLXBadDrawable`` and a segmentation fault). Signals that come during
-the shutdown are ignored. Exit status: 130 after a signal, 0 when the window was closed.
+"""``apf-mj view``: the closed loop live in MuJoCo's passive viewer, with keys to tune the gains;
+see docs/viewer.md.
 """
 
 from __future__ import annotations

@@ -1,24 +1,5 @@
-"""The robot in the MCAP log: its frames in ``/tf``, its body in ``/scene`` and its paths.
-
-:mod:`apf_mj.outputs.mcap_log` writes the file; this module makes what shows the robot in it,
-plus the few drawing helpers (colours, poses, circles) that the rest of the scene shares.
-
-The frames
-    ``world -> base_link`` is the true pose of the base body (from the free joint's qpos: the
-    base frame sits on the wheel axle); ``world -> base_link_odom`` is the odometry estimate
-    (``est_x_m``, ``est_y_m``, ``est_heading_rad``) at the axle height of the start; a moving
-    obstacle ``i`` has ``world -> obstacle_<i>``.
-The body (:func:`robot_parts`, :func:`add_robot`)
-    Every visible geom of the robot's subtree (the bodies under ``handles.base_body``), read from
-    the compiled model and placed in the base body's frame at the model's initial configuration,
-    becomes Foxglove primitives: a box a cube, a cylinder a cylinder, a capsule a cylinder and
-    two spheres, a sphere or an ellipsoid a (scaled) sphere, a mesh its bounding box. So a new
-    robot model needs no code here. ``/scene`` carries it twice, once, frame-locked: entity
-    ``robot`` in ``base_link`` and a translucent ghost ``robot_odometry`` in ``base_link_odom``.
-    Wheels and casters are drawn fixed to the base as they are at the initial configuration:
-    they do not spin or swivel in the log (their joint angles are not in ``/tf``).
-The paths (:class:`PathWriter`)
-    The path so far as a line strip and the footprint circle with a heading tick.
+"""The robot in the MCAP log: its frames in ``/tf``, its body in ``/scene`` and the paths; see
+docs/outputs.md.
 """
 
 from __future__ import annotations

@@ -24,6 +24,8 @@ from apf_mj.scene import OBSTACLE_BOX
 
 __all__ = [
     "draw_trajectory",
+    "draw_obstacles",
+    "set_plane_limits",
     "legend",
     "marked_modes",
     "C_TRUE",
@@ -167,7 +169,7 @@ def draw_trajectory(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
     if discs:
         ax.add_collection(PatchCollection(discs, match_original=True, zorder=5), autolim=False)
     _draw_events(ax, record)
-    _set_plane_limits(ax, xs, ys)
+    set_plane_limits(ax, xs, ys)
     ax.set_aspect("equal", adjustable="box")
     ax.set_title("(a) trajectory in the plane", fontsize=TITLE_FONT + 1, pad=3, y=1.0)
     ax.set_xlabel("x (m)", fontsize=LABEL_FONT)
@@ -186,6 +188,24 @@ def draw_trajectory(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
             arrowprops={"arrowstyle": "->", "color": _C_START, "lw": 1.5},
             zorder=8,
         )
+
+
+def draw_obstacles(ax: Axes, record: RunRecord, idx: np.ndarray, *, fill: str,
+                   edge: str) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """The obstacles alone as the trajectory panel draws them (moving ones at a few times), in
+    ``fill`` with an ``edge`` outline and without their influence outlines, as one collection;
+    returns the x and y extents they cover (for :func:`set_plane_limits`)."""
+    xs: list[np.ndarray] = []
+    ys: list[np.ndarray] = []
+    discs: list[Patch] = []
+    _draw_obstacles(ax, record, idx, xs, ys, discs, [])
+    for patch in discs:
+        patch.set_facecolor(fill)
+        patch.set_edgecolor(edge)
+        patch.set_linewidth(0.9)
+    if discs:
+        ax.add_collection(PatchCollection(discs, match_original=True, zorder=5), autolim=False)
+    return xs, ys
 
 
 def _draw_obstacles(ax: Axes, record: RunRecord, idx: np.ndarray, xs: list[np.ndarray],
@@ -338,7 +358,7 @@ def _draw_events(ax: Axes, record: RunRecord) -> None:
         )
 
 
-def _set_plane_limits(ax: Axes, xs: Sequence[np.ndarray], ys: Sequence[np.ndarray]) -> None:
+def set_plane_limits(ax: Axes, xs: Sequence[np.ndarray], ys: Sequence[np.ndarray]) -> None:
     """Limits that hold every drawn thing with a margin and have the axes box's aspect ratio,
     so an equal aspect fills the box (the shorter extent is centred and widened)."""
     xv = np.concatenate([np.ravel(a) for a in xs]) if xs else np.zeros(1)

@@ -1,20 +1,4 @@
-"""The plot writer: one PNG that shows a finished run the way the two papers do, and more.
-
-:func:`write_plots` draws one figure on a grid (about 1800 x 1400 px at the default 110 dpi):
-
-- Paper B: (a) the trajectory in the plane (true path, odometry estimate, start, goal with its
-  tolerance circle, obstacles with their safe-distance circles, boxes and walls as turned
-  rectangles with their grown outlines, moving obstacles at a few times, controller events on
-  the path: :mod:`apf_mj.outputs.plot_plane`), (b) heading over time, (c) left and (d) right
-  wheel speed in rpm, commanded and measured.
-- Paper A: x(t), y(t), v(t) and omega(t) (commanded, and the truth from finite differences of
-  the traced pose), both wheel speeds in rad/s.
-- Odometry against truth: position and heading error over time, so drift is visible; and the
-  clearance and goal distance over time.
-
-Spans where the controller was in escape mode are shaded on every time axis. Lines are
-decimated to at most :data:`_MAX_POINTS` points so a long run still draws quickly. Only the
-object-oriented Agg API is used (no pyplot), so nothing global changes.
+"""The paper-style figure ``plots.png`` of a run; see docs/outputs.md.
 """
 
 from __future__ import annotations

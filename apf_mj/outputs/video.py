@@ -1,28 +1,4 @@
-"""Video of a finished run: the trace replayed in MuJoCo and encoded as a browser-ready mp4.
-
-:func:`render_video` replays :class:`~apf_mj.outputs.record.RunRecord` ``trace.qpos`` (and
-``trace.mocap_pos``) at the video's frame times, renders each frame offscreen with one
-:class:`mujoco.Renderer` (headless through EGL, see :mod:`apf_mj`) and pipes it to ffmpeg
-(H.264, yuv420p, ``+faststart``), which plays in every browser.
-
-What a frame shows, besides the world itself:
-
-* the true path so far (blue) and the odometry estimate of it (magenta, dashed);
-* each obstacle's influence circle (radius + safe distance, orange; a box's or a wall's: its
-  rectangle grown by the safe distance, corners rounded) and the goal tolerance circle (green);
-* a small text box in the top-left corner: scenario, time, mode, commanded v and omega.
-
-The overlays are ``mjGEOM_LINE`` geoms appended to the MuJoCo scene after ``update_scene``:
-on the software rasteriser (Mesa llvmpipe, on machines without a GPU) a line costs a few tens
-of microseconds a frame, a solid geom (drawn again for the shadow map, the floor's reflection
-and the shadowed light's pass) around a millisecond. Trails are
-simplified (Ramer-Douglas-Peucker, about a pixel of tolerance) and capped at
-:data:`MAX_TRAIL_SEGMENTS` segments each; the estimate is dashed by arc length (the frame clock
-and the trails' geometry are in :mod:`apf_mj.outputs.video_trails`).
-
-:class:`FrameRenderer` is the frame source on its own, shared with the gallery
-(:mod:`apf_mj.outputs.gallery`). :func:`check_video_request` validates the CLI's video options
-before any simulation time is spent.
+"""EGL rendering of a run to H.264 (``video.mp4``), with trails and overlays; see docs/outputs.md.
 """
 
 from __future__ import annotations
@@ -43,6 +19,7 @@ from PIL import Image, ImageDraw, ImageFont
 
 from apf_mj.io import OutputError
 from apf_mj.outputs.record import RunRecord
+from apf_mj.outputs.video_scan import ScanOverlay
 from apf_mj.outputs.video_trails import (
     MAX_TRAIL_SEGMENTS,
     dashes,
@@ -77,6 +54,8 @@ _TRUE_RGBA = (0.05, 0.45, 1.0, 1.0)
 _EST_RGBA = (0.9, 0.1, 0.8, 1.0)
 _INFLUENCE_RGBA = (1.0, 0.5, 0.0, 1.0)
 _GOAL_RGBA = (0.0, 0.75, 0.15, 1.0)
+_SCAN_RGBA = (1.0, 0.9, 0.05, 1.0)  # the lidar's hits: on the red obstacles and the brown floor
+_SCAN_RAY_RGBA = (0.75, 0.68, 0.2, 1.0)  # its rays, muted
 
 _RING_SEGMENTS = 36  # of the circles the overview's framing samples
 _RING_SAGITTA_PX = 0.5  # drawn circles: segments enough to stay within half a pixel of round
@@ -173,6 +152,7 @@ class FrameRenderer:
         camera: str = "overview",
         trails: bool = True,
         text: bool = True,
+        scans: bool = True,
     ) -> None:
         if camera not in CAMERAS:
             raise ValueError(f"camera: expected one of {', '.join(CAMERAS)}, got {camera!r}")
@@ -230,6 +210,8 @@ class FrameRenderer:
                 ("est", _EST_RGBA),
                 ("influence", _INFLUENCE_RGBA),
                 ("goal", _GOAL_RGBA),
+                ("scan", _SCAN_RGBA),
+                ("scan_ray", _SCAN_RAY_RGBA),
             )
         }
         self._zero = np.zeros(3)
@@ -262,6 +244,12 @@ class FrameRenderer:
                 pts = np.array(fp.outline(margin, max(2, (len(arc) - 1) // 4)))
                 pts = np.column_stack([pts, np.full(len(pts), _RING_Z_M)])
                 self._box_lines.append((pts[:-1], pts[1:]))
+        # with a lidar (and ``scans``): the latest scan's hits (dashes of ~5 px along the beams)
+        # and a fan of its rays at the sensor's height, from the true pose at the scan's time
+        site = world.handles.lidar_site
+        z = float(self._data.site_xpos[site, 2]) if site >= 0 else _TRAIL_Z_M
+        self._scan = ScanOverlay(trace, z, 5.0 / self._px_per_m) if scans and trace.scans else None
+        self._scan_px = max(2.5, 4.0 * scale)
 
         self._font: ImageFont.ImageFont | ImageFont.FreeTypeFont | None = None
         if text:
@@ -449,6 +437,10 @@ class FrameRenderer:
                     self._add_ring(scene, centre, float(radius), self._colours["influence"])
         for starts, ends in self._box_lines:
             self._add_lines(scene, starts, ends, self._colours["influence"], self._ring_px)
+        if self._scan is not None:
+            starts, ends, ray_from, ray_to = self._scan.segments(row)
+            self._add_lines(scene, ray_from, ray_to, self._colours["scan_ray"], 1.0)
+            self._add_lines(scene, starts, ends, self._colours["scan"], self._scan_px)
         if self.trails and row > 0:
             rows = self._true_rows[: np.searchsorted(self._true_rows, row, side="right")]
             if rows[-1] != row:

@@ -1,16 +1,5 @@
-"""Values that are valid but almost surely a unit mistake: one warning line each.
-
-A run still goes on after a warning (``--strict`` makes them errors, exit status 2). The rules,
-also listed in ``docs/scenario-keys.md``:
-
-* an angle (a key ending ``_rad``) outside [-2 pi, 2 pi]: degrees where radians are expected;
-* a controller speed (``controller.*_mps``) above the robot's top speed, or a controller yaw
-  rate (``controller.*_radps``) above its top yaw rate: cm/s or deg/s where m/s and rad/s are
-  expected, or simply more than the servos can give;
-* a distance (a key ending ``_m`` that is not a coordinate) larger than the whole arena (the box
-  round start, goal, waypoints and obstacles, boxes' and walls' corners included, at least 10 m
-  across): millimetres or centimetres where metres are expected; or smaller than a millimetre
-  but not zero.
+"""Values that are valid but almost surely a unit mistake, one warning line each (``--strict``
+makes them errors); the rules are listed in docs/scenario-keys.md.
 """
 
 from __future__ import annotations

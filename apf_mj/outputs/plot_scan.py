@@ -1,0 +1,179 @@
+"""The lidar's panels of the plot writer (:mod:`apf_mj.outputs.plots`), drawn when the run's
+trace holds scans.
+
+- :func:`draw_scan_snapshots`: a few scans in the world frame (the first, the one taken where
+  the robot was nearest an obstacle, the last), each seen from the robot's true pose at its
+  time, so the panel shows what the sensor saw (not what the odometry believed): the hits
+  coloured by scan, the robot's footprint and the sensor's range at those poses, the obstacles'
+  outlines and the true path.
+- :func:`draw_scan_ranges`: every scan's ranges as an image over time and beam bearing (in the
+  robot's frame, 0 ahead, positive to the left), white where a beam had no return.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, Patch
+
+from apf_mj.outputs.plot_plane import C_TRUE, LABEL_FONT, LEGEND_FONT, TICK_FONT, TITLE_FONT
+from apf_mj.outputs.plot_plane import draw_obstacles as _draw_obstacles
+from apf_mj.outputs.plot_plane import set_plane_limits as _set_plane_limits
+from apf_mj.outputs.record import RunRecord
+from apf_mj.outputs.video_scan import scan_hits, scan_origin, scan_rows
+
+__all__ = ["SCAN_COLOURS", "draw_scan_ranges", "draw_scan_snapshots", "pick_scans"]
+
+#: Colours of the scans the snapshot panel draws, in time order.
+SCAN_COLOURS = ("#1b9e77", "#d95f02", "#7570b3")
+_MAX_IMAGE_SCANS = 1500
+"""Most scans (columns) in the range image; more are evenly strided."""
+_C_OBSTACLE_FILL = "0.86"
+_C_OBSTACLE_EDGE = "dimgray"
+
+
+def pick_scans(record: RunRecord) -> list[tuple[int, str]]:
+    """``(index, why)`` of the scans the snapshot panel draws, in time order: the first, the
+    one taken where the robot was nearest an obstacle (its true clearance; without obstacles,
+    the scan with the shortest range; failing that, the middle one) and the last, each once."""
+    scans = record.trace.scans
+    if not scans:
+        return []
+    clearance = record.trace["clearance_m"][scan_rows(record.trace["t_s"], scans)]
+    if np.isfinite(clearance).any():
+        near = int(np.nanargmin(np.where(np.isfinite(clearance), clearance, np.nan)))
+        why = "nearest an obstacle"
+    else:
+        shortest = np.array([_min_range(s) for s in scans])
+        if np.isfinite(shortest).any():
+            near, why = int(np.argmin(shortest)), "shortest range"
+        else:
+            near, why = len(scans) // 2, "middle"
+    picked: dict[int, str] = {0: "first"}
+    picked.setdefault(near, why)
+    picked.setdefault(len(scans) - 1, "last")
+    return sorted(picked.items())
+
+
+def _min_range(scan) -> float:
+    r = np.asarray(scan.ranges_m, dtype=float)
+    r = r[np.isfinite(r)]
+    return float(r.min()) if len(r) else math.inf
+
+
+def draw_scan_snapshots(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
+    """A few scans' hits in the world frame from the true pose at each scan's time, coloured
+    by scan, with the robot's footprint, the sensor's range circle (faint), the obstacles'
+    outlines and the true path (``idx``: its rows drawn)."""
+    tr = record.trace
+    scans = tr.scans
+    handles_robot = record.world.handles
+    foot_r = float(handles_robot.footprint_radius_m)
+    foot_off = float(handles_robot.footprint_offset_m)
+    xs, ys = _draw_obstacles(ax, record, idx, fill=_C_OBSTACLE_FILL, edge=_C_OBSTACLE_EDGE)
+    ax.plot(tr["x_m"][idx], tr["y_m"][idx], color=C_TRUE, lw=1.0, alpha=0.45, zorder=3)
+    xs.append(tr["x_m"])
+    ys.append(tr["y_m"])
+    rows = scan_rows(tr["t_s"], scans)
+    legend: list[Line2D | Patch] = []
+    for colour, (k, why) in zip(SCAN_COLOURS, pick_scans(record), strict=False):
+        scan = scans[k]
+        row = int(rows[k])
+        x, y, heading = (float(tr[c][row]) for c in ("x_m", "y_m", "heading_rad"))
+        hits = scan_hits(scan, x, y, heading)
+        ox, oy = scan_origin(scan, x, y, heading)
+        ax.scatter(hits[:, 0], hits[:, 1], s=5, color=colour, lw=0, zorder=7)
+        c, s = math.cos(heading), math.sin(heading)
+        cx, cy = x + foot_off * c, y + foot_off * s
+        ax.add_patch(Circle((cx, cy), foot_r, fill=False, ec=colour, lw=1.3, zorder=8))
+        ax.plot([cx, cx + foot_r * c], [cy, cy + foot_r * s], color=colour, lw=1.3, zorder=8)
+        ax.plot([ox], [oy], "+", color=colour, ms=6, mew=1.2, zorder=8)
+        if math.isfinite(scan.range_max_m):
+            ring = Circle((ox, oy), scan.range_max_m, fill=False, ec=colour, lw=0.8, ls=":",
+                          alpha=0.45, zorder=2)
+            ax.add_patch(ring)
+        legend.append(Line2D([], [], color=colour, marker="o", ms=4, ls="none",
+                             label=f"t = {scan.t_s:.1f} s ({why}): {len(hits)} hits"))
+        xs.extend([hits[:, 0], np.array([cx - foot_r, cx + foot_r])])
+        ys.extend([hits[:, 1], np.array([cy - foot_r, cy + foot_r])])
+    legend.append(Line2D([], [], color="gray", marker="o", mfc="none", ms=7, ls="none",
+                         label="robot footprint (true pose), + sensor"))
+    legend.append(Line2D([], [], color="gray", ls=":", lw=0.8, label="sensor's range max"))
+    if len(record.world.obstacle_xy):
+        legend.append(Patch(fc=_C_OBSTACLE_FILL, ec=_C_OBSTACLE_EDGE, label="obstacle"))
+    legend.append(Line2D([], [], color=C_TRUE, lw=1.0, alpha=0.45, label="true path"))
+    _set_plane_limits(ax, xs, ys)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_title("lidar scans, hits seen from the TRUE pose at each scan's time (world frame)",
+                 fontsize=TITLE_FONT, pad=3, y=1.0)
+    ax.set_xlabel("x (m)", fontsize=LABEL_FONT, labelpad=1)
+    ax.set_ylabel("y (m)", fontsize=LABEL_FONT, labelpad=2)
+    ax.tick_params(labelsize=TICK_FONT)
+    ax.grid(True, lw=0.4, alpha=0.5)
+    ax.legend(handles=legend, fontsize=LEGEND_FONT, loc="upper left", ncol=2, framealpha=0.85,
+              handlelength=1.6, borderpad=0.3, labelspacing=0.25, columnspacing=0.8)
+
+
+def draw_scan_ranges(ax: Axes, record: RunRecord) -> None:
+    """Every scan's ranges (colour) by time and beam bearing in the robot's frame; white where
+    a beam had no return; the snapshot panel's scans marked by lines of their colours."""
+    scans = record.trace.scans
+    first = scans[0]
+    n_beams = len(first.angles_rad)
+    bearing = np.degrees(_wrap(np.asarray(first.angles_rad, dtype=float) + first.mount_yaw_rad))
+    order = np.argsort(bearing, kind="stable")
+    keep = np.arange(len(scans))
+    if len(keep) > _MAX_IMAGE_SCANS:
+        keep = np.unique(np.linspace(0, len(scans) - 1, _MAX_IMAGE_SCANS).round().astype(int))
+    image = np.full((n_beams, len(keep)), np.nan)
+    for j, k in enumerate(keep):
+        r = np.asarray(scans[k].ranges_m, dtype=float)
+        if len(r) == n_beams:
+            image[:, j] = np.where(np.isfinite(r), r, np.nan)[order]
+    times = np.array([float(scans[k].t_s) for k in keep])
+    dt = float(np.median(np.diff(times))) if len(times) > 1 else 0.1
+    b = bearing[order]
+    db = float(np.median(np.diff(b))) if len(b) > 1 else 1.0
+    finite = image[np.isfinite(image)]
+    vmax = first.range_max_m if math.isfinite(first.range_max_m) else (
+        float(finite.max()) if len(finite) else 1.0)
+    cmap = _colormap()
+    im = ax.imshow(
+        np.ma.masked_invalid(image),
+        cmap=cmap,
+        vmin=0.0,
+        vmax=vmax,
+        origin="lower",
+        aspect="auto",
+        interpolation="nearest",
+        extent=(times[0] - dt / 2, times[-1] + dt / 2, b[0] - db / 2, b[-1] + db / 2),
+    )
+    for colour, (k, _) in zip(SCAN_COLOURS, pick_scans(record), strict=False):
+        ax.axvline(float(scans[k].t_s), color=colour, lw=1.6, alpha=0.95)
+    bar = ax.get_figure().colorbar(im, ax=ax, pad=0.01, fraction=0.035)  # type: ignore[union-attr]
+    bar.set_label("range (m); white: no return", fontsize=LABEL_FONT)
+    bar.ax.tick_params(labelsize=TICK_FONT)
+    ax.set_yticks([-180, -90, 0, 90, 180])
+    ax.set_yticklabels(["−180 behind", "−90 right", "0 ahead", "90 left", "180"])
+    ax.set_title(f"lidar ranges over time: {len(scans)} scans of {n_beams} beams",
+                 fontsize=TITLE_FONT, pad=3, y=1.0)
+    ax.set_ylabel("beam bearing, robot frame (deg)", fontsize=LABEL_FONT, labelpad=2)
+    ax.set_xlabel("time (s)", fontsize=LABEL_FONT, labelpad=1)
+    ax.tick_params(labelsize=TICK_FONT)
+
+
+def _colormap():
+    from matplotlib import colormaps
+
+    cmap = colormaps["viridis"].copy()
+    cmap.set_bad("white")
+    return cmap
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    """Angles wrapped to [-pi, pi)."""
+    return np.remainder(angle + np.pi, 2.0 * np.pi) - np.pi
+
