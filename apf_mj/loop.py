@@ -393,7 +393,7 @@ def run_loop(
             obs.target = target
             obs.obstacles = obstacles_now
             if lidar is not None and lidar.due(row):
-                scan = lidar.scan(data, t)
+                scan = lidar.scan(data, t, truth)
                 scans.append(scan)
                 obs.scan = scan
             else:

@@ -133,3 +133,45 @@ def test_dropout_drops_about_the_stated_fraction():
 def test_beyond_range_max_is_inf(far):
     wall = WALL.replace("1.025", str(far + 0.025))
     assert _scans(_scenario(wall))[0].ranges_m[0] == math.inf
+
+
+def test_casting_only_the_beams_that_can_meet_an_obstacle_gives_the_same_scan():
+    import mujoco
+
+    from apf_mj.scene import set_start_pose
+    from apf_mj.sensors.lidar import Lidar
+
+    scenario = _scenario(WALL + """
+[[obstacles]]
+x_m = -1.0
+y_m = 1.0
+radius_m = 0.1
+height_m = 0.5
+[[obstacles]]
+shape = "box"
+x_m = -0.5
+y_m = -2.0
+size_x_m = 1.0
+size_y_m = 0.3
+yaw_rad = 0.7
+""")
+    world = WorldCache().get(scenario.robot, scenario.obstacles,
+                             (scenario.goal.x_m, scenario.goal.y_m), 0.1)
+    h = world.handles
+    data = mujoco.MjData(world.model)
+    from apf_mj.fields import ObstacleArrays
+    from apf_mj.scene import map_obstacles
+
+    truth = ObstacleArrays(map_obstacles(world))
+    for x, y, heading in [(0.0, 0.0, 0.0), (0.3, -0.4, 2.0), (-0.6, 0.5, -1.0),
+                          (0.8, 0.0, 3.0)]:
+        set_start_pose(world, data, x, y, heading)
+        scans = []
+        for cull in (False, True):
+            lidar = Lidar(world.model, h.lidar_site, h.base_body, h.lidar_mount, LidarSpec(),
+                          0.02, np.random.default_rng(7))
+            lidar.attach(data)
+            scans.append(lidar.scan(data, 0.0, truth if cull else None))
+            if cull:
+                assert lidar.beams_cast < 360  # the shortcut did something
+        np.testing.assert_array_equal(scans[0].ranges_m, scans[1].ranges_m)

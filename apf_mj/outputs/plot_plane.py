@@ -190,28 +190,35 @@ def draw_trajectory(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
         )
 
 
-def draw_obstacles(ax: Axes, record: RunRecord, idx: np.ndarray, *, fill: str,
-                   edge: str) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """The obstacles alone as the trajectory panel draws them (moving ones at a few times), in
-    ``fill`` with an ``edge`` outline and without their influence outlines, as one collection;
-    returns the x and y extents they cover (for :func:`set_plane_limits`)."""
+def draw_obstacles(ax: Axes, record: RunRecord, idx: np.ndarray, *, fill: str, edge: str,
+                   rows: np.ndarray | None = None) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """The obstacles alone as the trajectory panel draws them, in ``fill`` with an ``edge``
+    outline and without their influence outlines, as one collection, moving ones at the trace
+    ``rows`` (default: a few evenly spaced; the robot is not drawn with them); returns the x and
+    y extents of the obstacles drawn (for :func:`set_plane_limits`)."""
+    discs: list[Patch] = []
+    _draw_obstacles(ax, record, idx, [], [], discs, [], rows=rows, robot=False)
     xs: list[np.ndarray] = []
     ys: list[np.ndarray] = []
-    discs: list[Patch] = []
-    _draw_obstacles(ax, record, idx, xs, ys, discs, [])
     for patch in discs:
         patch.set_facecolor(fill)
         patch.set_edgecolor(edge)
         patch.set_linewidth(0.9)
+        corners = patch.get_patch_transform().transform(patch.get_path().vertices)
+        xs.append(corners[:, 0])
+        ys.append(corners[:, 1])
     if discs:
         ax.add_collection(PatchCollection(discs, match_original=True, zorder=5), autolim=False)
     return xs, ys
 
 
 def _draw_obstacles(ax: Axes, record: RunRecord, idx: np.ndarray, xs: list[np.ndarray],
-                    ys: list[np.ndarray], discs: list[Patch], rings: list[Patch]) -> None:
+                    ys: list[np.ndarray], discs: list[Patch], rings: list[Patch],
+                    rows: np.ndarray | None = None, robot: bool = True) -> None:
     """The obstacles into ``discs`` and their influence outlines into ``rings`` (drawn later as
-    two collections, much cheaper than a patch each); what they cover into ``xs``, ``ys``."""
+    two collections, much cheaper than a patch each); what they cover into ``xs``, ``ys``.
+    Moving obstacles are drawn at the trace ``rows`` (default: a few evenly spaced), with the
+    robot at the same instants if ``robot``."""
     tr = record.trace
     n = len(tr)
     world = record.world
@@ -255,7 +262,8 @@ def _draw_obstacles(ax: Axes, record: RunRecord, idx: np.ndarray, xs: list[np.nd
         ys.append(np.array([oy - reach, oy + reach]))
     if moving:
         xy_all = record.obstacle_xy
-        snaps = np.unique(np.linspace(0, n - 1, _MOVING_SNAPSHOTS).round().astype(int))
+        snaps = np.unique(np.linspace(0, n - 1, _MOVING_SNAPSHOTS).round().astype(int)
+                          if rows is None else np.asarray(rows, dtype=int))
         for k, i in enumerate(moving):
             track = xy_all[:, i, :]
             ax.plot(
@@ -287,6 +295,8 @@ def _draw_obstacles(ax: Axes, record: RunRecord, idx: np.ndarray, xs: list[np.nd
                     alpha=min(1.0, alpha + 0.2),
                     color=_C_OBSTACLE,
                 )
+                if not robot:
+                    continue
                 # the robot at the same instant, so the encounter reads at a glance
                 ax.plot(
                     [x[s]],

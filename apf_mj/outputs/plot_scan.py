@@ -31,6 +31,10 @@ __all__ = ["SCAN_COLOURS", "draw_scan_ranges", "draw_scan_snapshots", "pick_scan
 SCAN_COLOURS = ("#1b9e77", "#d95f02", "#7570b3")
 _MAX_IMAGE_SCANS = 1500
 """Most scans (columns) in the range image; more are evenly strided."""
+_BAR_CELL = 0.042
+"""Width (figure fraction) the range image gives up for its colour bar and the bar's labels."""
+_LEGEND_SHARE = 0.2
+"""Top share of the snapshot panel's height kept free for its legend (three rows)."""
 _C_OBSTACLE_FILL = "0.86"
 _C_OBSTACLE_EDGE = "dimgray"
 
@@ -73,13 +77,15 @@ def draw_scan_snapshots(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
     handles_robot = record.world.handles
     foot_r = float(handles_robot.footprint_radius_m)
     foot_off = float(handles_robot.footprint_offset_m)
-    xs, ys = _draw_obstacles(ax, record, idx, fill=_C_OBSTACLE_FILL, edge=_C_OBSTACLE_EDGE)
+    picked = pick_scans(record)
+    rows = scan_rows(tr["t_s"], scans)
+    xs, ys = _draw_obstacles(ax, record, idx, fill=_C_OBSTACLE_FILL, edge=_C_OBSTACLE_EDGE,
+                             rows=rows[[k for k, _ in picked]])
     ax.plot(tr["x_m"][idx], tr["y_m"][idx], color=C_TRUE, lw=1.0, alpha=0.45, zorder=3)
     xs.append(tr["x_m"])
     ys.append(tr["y_m"])
-    rows = scan_rows(tr["t_s"], scans)
     legend: list[Line2D | Patch] = []
-    for colour, (k, why) in zip(SCAN_COLOURS, pick_scans(record), strict=False):
+    for colour, (k, why) in zip(SCAN_COLOURS, picked, strict=False):
         scan = scans[k]
         row = int(rows[k])
         x, y, heading = (float(tr[c][row]) for c in ("x_m", "y_m", "heading_rad"))
@@ -96,7 +102,8 @@ def draw_scan_snapshots(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
                           alpha=0.45, zorder=2)
             ax.add_patch(ring)
         legend.append(Line2D([], [], color=colour, marker="o", ms=4, ls="none",
-                             label=f"t = {scan.t_s:.1f} s ({why}): {len(hits)} hits"))
+                             label=f"t = {scan.t_s:.1f} s ({why}): {len(hits)} "
+                             + ("hit" if len(hits) == 1 else "hits")))
         xs.extend([hits[:, 0], np.array([cx - foot_r, cx + foot_r])])
         ys.extend([hits[:, 1], np.array([cy - foot_r, cy + foot_r])])
     legend.append(Line2D([], [], color="gray", marker="o", mfc="none", ms=7, ls="none",
@@ -105,16 +112,32 @@ def draw_scan_snapshots(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
     if len(record.world.obstacle_xy):
         legend.append(Patch(fc=_C_OBSTACLE_FILL, ec=_C_OBSTACLE_EDGE, label="obstacle"))
     legend.append(Line2D([], [], color=C_TRUE, lw=1.0, alpha=0.45, label="true path"))
-    _set_plane_limits(ax, xs, ys)
+    _limits_below_legend(ax, xs, ys)
     ax.set_aspect("equal", adjustable="box")
-    ax.set_title("lidar scans, hits seen from the TRUE pose at each scan's time (world frame)",
+    ax.set_title("lidar scans in the world frame, drawn from the true pose at each scan's time",
                  fontsize=TITLE_FONT, pad=3, y=1.0)
     ax.set_xlabel("x (m)", fontsize=LABEL_FONT, labelpad=1)
     ax.set_ylabel("y (m)", fontsize=LABEL_FONT, labelpad=2)
     ax.tick_params(labelsize=TICK_FONT)
     ax.grid(True, lw=0.4, alpha=0.5)
-    ax.legend(handles=legend, fontsize=LEGEND_FONT, loc="upper left", ncol=2, framealpha=0.85,
+    ax.legend(handles=legend, fontsize=LEGEND_FONT, loc="upper center", ncol=3, framealpha=0.85,
               handlelength=1.6, borderpad=0.3, labelspacing=0.25, columnspacing=0.8)
+
+
+def _limits_below_legend(ax: Axes, xs: list[np.ndarray], ys: list[np.ndarray]) -> None:
+    """The plane's limits (:func:`~apf_mj.outputs.plot_plane.set_plane_limits`), raised where
+    needed so that what is drawn stays below the legend along the top."""
+    _set_plane_limits(ax, xs, ys)
+    y_all = np.concatenate([np.ravel(v) for v in ys])
+    y_all = y_all[np.isfinite(y_all)]
+    if not len(y_all):
+        return
+    y0, y1 = ax.get_ylim()
+    top, bottom = float(y_all.max()), float(y_all.min())
+    if top > y1 - _LEGEND_SHARE * (y1 - y0):
+        # a point as far above the data as the legend needs, once the limits fit it
+        lift = top + _LEGEND_SHARE / (1.0 - _LEGEND_SHARE) * (top - min(bottom, y0))
+        _set_plane_limits(ax, [*xs, np.array([np.mean(ax.get_xlim())])], [*ys, np.array([lift])])
 
 
 def draw_scan_ranges(ax: Axes, record: RunRecord) -> None:
@@ -153,14 +176,18 @@ def draw_scan_ranges(ax: Axes, record: RunRecord) -> None:
     )
     for colour, (k, _) in zip(SCAN_COLOURS, pick_scans(record), strict=False):
         ax.axvline(float(scans[k].t_s), color=colour, lw=1.6, alpha=0.95)
-    bar = ax.get_figure().colorbar(im, ax=ax, pad=0.01, fraction=0.035)  # type: ignore[union-attr]
-    bar.set_label("range (m); white: no return", fontsize=LABEL_FONT)
+    # the colour bar to the right, inside the panel's cell: the axes gives up that width
+    fig = ax.get_figure()
+    box = ax.get_position()
+    ax.set_position((box.x0, box.y0, box.width - _BAR_CELL, box.height))
+    cax = fig.add_axes((box.x1 - _BAR_CELL + 0.006, box.y0, 0.007, box.height))  # type: ignore[union-attr]
+    bar = fig.colorbar(im, cax=cax)  # type: ignore[union-attr]
+    bar.set_label("range (m); white: no return", fontsize=LABEL_FONT, labelpad=2)
     bar.ax.tick_params(labelsize=TICK_FONT)
     ax.set_yticks([-180, -90, 0, 90, 180])
-    ax.set_yticklabels(["−180 behind", "−90 right", "0 ahead", "90 left", "180"])
-    ax.set_title(f"lidar ranges over time: {len(scans)} scans of {n_beams} beams",
-                 fontsize=TITLE_FONT, pad=3, y=1.0)
-    ax.set_ylabel("beam bearing, robot frame (deg)", fontsize=LABEL_FONT, labelpad=2)
+    ax.set_title(f"lidar ranges over time: {len(scans)} scans of {n_beams} beams "
+                 "(the left-hand panel's scans marked)", fontsize=TITLE_FONT, pad=3, y=1.0)
+    ax.set_ylabel("beam bearing (deg): 0 ahead, 90 left", fontsize=LABEL_FONT, labelpad=2)
     ax.set_xlabel("time (s)", fontsize=LABEL_FONT, labelpad=1)
     ax.tick_params(labelsize=TICK_FONT)
 

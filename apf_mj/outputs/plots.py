@@ -28,6 +28,7 @@ from apf_mj.outputs.plot_plane import TITLE_FONT as _TITLE_FONT
 from apf_mj.outputs.plot_plane import draw_trajectory as _draw_trajectory
 from apf_mj.outputs.plot_plane import legend as _legend
 from apf_mj.outputs.plot_plane import marked_modes as _marked_modes
+from apf_mj.outputs.plot_scan import draw_scan_ranges, draw_scan_snapshots
 from apf_mj.outputs.record import RunRecord
 
 __all__ = ["write_plots"]
@@ -39,6 +40,8 @@ _FIG_SIZE_IN = (1800 / 110, 1400 / 110)
 """Figure size in inches: 1800 x 1400 px at the default dpi."""
 _MAX_TITLE_CHARS = 200
 """Longest failure line in the title."""
+_SCAN_ROW = 1.6
+"""Height of the lidar's row (a run with scans), in time panel rows; the figure grows by it."""
 
 _C_CMD = "black"
 _C_LEFT = "tab:green"
@@ -49,11 +52,14 @@ def write_plots(path: str | os.PathLike[str], record: RunRecord, *, dpi: int = 1
     """Draw ``record`` as one PNG at ``path`` (written atomically) and return the path.
 
     The figure is 1800 x 1400 px at ``dpi=110``; another ``dpi`` scales the resolution, not the
-    layout. Works for scenario runs and for open-loop drives (no goal, no obstacles). The folder
-    of ``path`` must exist; a file already there is replaced only once the new one is complete.
+    layout. A run with lidar scans gets one more row (about 1800 x 1862 px): a few scans in the
+    plane, seen from the true pose, and every scan's ranges over time
+    (:mod:`apf_mj.outputs.plot_scan`). Works for scenario runs and for open-loop drives (no goal,
+    no obstacles). The folder of ``path`` must exist; a file already there is replaced only once
+    the new one is complete.
     """
     target = Path(path)
-    fig = Figure(figsize=_FIG_SIZE_IN, dpi=dpi)
+    fig = Figure(figsize=_layout(bool(record.trace.scans))["size"], dpi=dpi)
     FigureCanvasAgg(fig)
     _draw(fig, record)
     _save_atomic(fig, target, dpi)
@@ -81,7 +87,9 @@ def _draw(fig: Figure, record: RunRecord) -> None:
     marked = _marked_modes(tr)
     spans = [(colour, _mode_spans(t, tr["mode"], code)) for code, _, colour in marked]
 
-    fig.suptitle(_title(record), fontsize=11.5, y=0.994, va="top", linespacing=1.3)
+    scans = bool(tr.scans)
+    layout = _layout(scans)
+    fig.suptitle(_title(record), fontsize=11.5, y=layout["title_y"], va="top", linespacing=1.3)
     # one legend for the line styles every time panel shares (true, estimate, commanded)
     shared = [
         Line2D([], [], color=_C_TRUE, lw=1.5, label="true / measured"),
@@ -93,7 +101,7 @@ def _draw(fig: Figure, record: RunRecord) -> None:
     fig.legend(
         handles=shared,
         loc="upper center",
-        bbox_to_anchor=(0.74, 0.943),
+        bbox_to_anchor=(0.74, layout["legend_y"]),
         ncol=4,
         fontsize=_LABEL_FONT,
         frameon=False,
@@ -101,15 +109,16 @@ def _draw(fig: Figure, record: RunRecord) -> None:
         columnspacing=1.6,
     )
     grid = GridSpec(
-        4,
+        5 if scans else 4,
         4,
         figure=fig,
         left=0.045,
         right=0.99,
-        bottom=0.04,
-        top=0.905,
+        bottom=layout["bottom"],
+        top=layout["top"],
         wspace=0.28,
-        hspace=0.5,
+        hspace=layout["hspace"],
+        height_ratios=[1, 1, 1, 1, _SCAN_ROW] if scans else None,
     )
     ax_traj = fig.add_subplot(grid[0:2, 0:2])
     ax_head = fig.add_subplot(grid[0, 2:4])
@@ -192,6 +201,12 @@ def _draw(fig: Figure, record: RunRecord) -> None:
     _finish(ax_herr, "odometry heading error (estimate − true)", "heading error (mrad)")
 
     _draw_clearance(ax_clear, record, idx)
+    if scans:
+        # the lidar's row: a few scans in the plane, and every scan's ranges over time
+        draw_scan_snapshots(fig.add_subplot(grid[4, 0:2]), record, idx)
+        ax_ranges = fig.add_subplot(grid[4, 2:4], sharex=ax_head)
+        draw_scan_ranges(ax_ranges, record)
+        ax_ranges.xaxis.set_major_locator(MaxNLocator(nbins=8, steps=[1, 2, 2.5, 5, 10]))
 
     for ax in (
         ax_head,
@@ -211,6 +226,26 @@ def _draw(fig: Figure, record: RunRecord) -> None:
         ax.xaxis.set_major_locator(MaxNLocator(nbins=6, steps=[1, 2, 2.5, 5, 10]))
         if n:
             ax.set_xlim(float(t[0]), float(max(t[-1], t[0] + 1e-3)))
+
+
+def _layout(scans: bool) -> dict:
+    """Figure size (in), the grid's top, bottom and row spacing, and the title's and the
+    legend's heights (figure fractions); with ``scans``, one row more of :data:`_SCAN_ROW`
+    rows' height, every other panel keeping its size in pixels."""
+    width, height = _FIG_SIZE_IN
+    if not scans:
+        return {"size": (width, height), "top": 0.905, "bottom": 0.04, "hspace": 0.5,
+                "title_y": 0.994, "legend_y": 0.943}
+    row = height * (0.905 - 0.04) / 5.5  # a time panel's height: 4 rows, 3 gaps of half a row
+    grown = height + (0.5 + _SCAN_ROW) * row
+    return {
+        "size": (width, grown),
+        "top": 1.0 - (1.0 - 0.905) * height / grown,
+        "bottom": 0.04 * height / grown,
+        "hspace": 0.5 * 5.0 / (4.0 + _SCAN_ROW),  # half a time row, as a fraction of the mean
+        "title_y": 1.0 - 0.006 * height / grown,
+        "legend_y": 1.0 - 0.057 * height / grown,
+    }
 
 
 def _finish(
