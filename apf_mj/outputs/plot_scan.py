@@ -146,6 +146,10 @@ def draw_scan_ranges(ax: Axes, record: RunRecord) -> None:
     scans = record.trace.scans
     first = scans[0]
     n_beams = len(first.angles_rad)
+    if not n_beams:
+        ax.text(0.5, 0.5, "the scans have no beams", transform=ax.transAxes, ha="center",
+                va="center", fontsize=LABEL_FONT, color="gray")
+        return
     bearing = np.degrees(_wrap(np.asarray(first.angles_rad, dtype=float) + first.mount_yaw_rad))
     order = np.argsort(bearing, kind="stable")
     keep = np.arange(len(scans))
@@ -195,9 +199,7 @@ def draw_scan_ranges(ax: Axes, record: RunRecord) -> None:
 def _colormap():
     from matplotlib import colormaps
 
-    cmap = colormaps["viridis"].copy()
-    cmap.set_bad("white")
-    return cmap
+    return colormaps["viridis"].with_extremes(bad="white")
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:

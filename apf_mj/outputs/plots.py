@@ -59,7 +59,7 @@ def write_plots(path: str | os.PathLike[str], record: RunRecord, *, dpi: int = 1
     the new one is complete.
     """
     target = Path(path)
-    fig = Figure(figsize=_layout(bool(record.trace.scans))["size"], dpi=dpi)
+    fig = Figure(figsize=_layout(_has_scans(record))["size"], dpi=dpi)
     FigureCanvasAgg(fig)
     _draw(fig, record)
     _save_atomic(fig, target, dpi)
@@ -87,7 +87,7 @@ def _draw(fig: Figure, record: RunRecord) -> None:
     marked = _marked_modes(tr)
     spans = [(colour, _mode_spans(t, tr["mode"], code)) for code, _, colour in marked]
 
-    scans = bool(tr.scans)
+    scans = _has_scans(record)
     layout = _layout(scans)
     fig.suptitle(_title(record), fontsize=11.5, y=layout["title_y"], va="top", linespacing=1.3)
     # one legend for the line styles every time panel shares (true, estimate, commanded)
@@ -226,6 +226,11 @@ def _draw(fig: Figure, record: RunRecord) -> None:
         ax.xaxis.set_major_locator(MaxNLocator(nbins=6, steps=[1, 2, 2.5, 5, 10]))
         if n:
             ax.set_xlim(float(t[0]), float(max(t[-1], t[0] + 1e-3)))
+
+
+def _has_scans(record: RunRecord) -> bool:
+    """Whether the figure gets the lidar's row: the trace has rows and scans."""
+    return bool(record.trace.scans) and len(record.trace) > 0
 
 
 def _layout(scans: bool) -> dict:

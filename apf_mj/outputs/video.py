@@ -248,8 +248,10 @@ class FrameRenderer:
         # and a fan of its rays at the sensor's height, from the true pose at the scan's time
         site = world.handles.lidar_site
         z = float(self._data.site_xpos[site, 2]) if site >= 0 else _TRAIL_Z_M
-        self._scan = ScanOverlay(trace, z, 5.0 / self._px_per_m) if scans and trace.scans else None
-        self._scan_px = max(2.5, 4.0 * scale)
+        clear = world.handles.footprint_radius_m + abs(world.handles.footprint_offset_m) + 0.01
+        self._scan = (ScanOverlay(trace, z, 5.0 / self._px_per_m, clear)
+                      if scans and trace.scans else None)
+        self._scan_px = max(2.5, 5.0 * scale)
 
         self._font: ImageFont.ImageFont | ImageFont.FreeTypeFont | None = None
         if text:

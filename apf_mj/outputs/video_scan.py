@@ -25,9 +25,9 @@ __all__ = [
 ]
 
 #: At most this many hits of a scan are drawn in a video frame (evenly strided beyond).
-MAX_SCAN_MARKERS: int = 180
-#: At most this many rays (sensor to hit) of a scan are drawn in a video frame.
-MAX_SCAN_RAYS: int = 45
+MAX_SCAN_MARKERS: int = 150
+#: At most this many rays (towards a hit) of a scan are drawn in a video frame.
+MAX_SCAN_RAYS: int = 36
 
 
 def scan_rows(t_s: np.ndarray, scans: Sequence) -> np.ndarray:
@@ -63,6 +63,10 @@ def scan_hits(scan, x_m: float, y_m: float, heading_rad: float) -> np.ndarray:
     return np.column_stack([ox + r * np.cos(bearing), oy + r * np.sin(bearing)])
 
 
+_Marks = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+"""A scan's marks: the dashes' starts and ends, the rays' starts and ends, each (M, 3)."""
+
+
 def _strided(n: int, most: int) -> np.ndarray:
     """At most ``most`` evenly strided indices of ``n``."""
     if n <= most:
@@ -72,11 +76,12 @@ def _strided(n: int, most: int) -> np.ndarray:
 
 class ScanOverlay:
     """The latest scan at each trace row as the line segments a video frame draws, at the
-    sensor's height: a dot-like dash along the beam ending at each hit (at most
-    :data:`MAX_SCAN_MARKERS`, evenly strided) and a fan of rays from the sensor to every few
-    hits (at most :data:`MAX_SCAN_RAYS`); computed once per scan, when first drawn."""
+    sensor's height: a dot-like dash of ``dash_m`` along the beam ending at each hit (at most
+    :data:`MAX_SCAN_MARKERS`, evenly strided) and a fan of rays to every few hits (at most
+    :data:`MAX_SCAN_RAYS`), from ``ray_start_m`` (or the scan's shortest range, if farther)
+    off the sensor so the robot itself stays clear; computed once per scan, when first drawn."""
 
-    def __init__(self, trace: Trace, z_m: float, dash_m: float) -> None:
+    def __init__(self, trace: Trace, z_m: float, dash_m: float, ray_start_m: float = 0.0) -> None:
         self._scans = list(trace.scans)
         d = trace.data
         self._t = d[:, COLUMN["t_s"]]
@@ -85,7 +90,8 @@ class ScanOverlay:
         self._pose = d[rows][:, [COLUMN["x_m"], COLUMN["y_m"], COLUMN["heading_rad"]]]
         self.z_m = float(z_m)
         self.dash_m = float(dash_m)
-        self._cache: dict[int, tuple[np.ndarray, ...]] = {}
+        self.ray_start_m = float(ray_start_m)
+        self._cache: dict[int, _Marks] = {}
 
     def __len__(self) -> int:
         return len(self._scans)
@@ -96,7 +102,7 @@ class ScanOverlay:
             return -1
         return int(np.searchsorted(self._times, self._t[row] + 1e-9, side="right")) - 1
 
-    def segments(self, row: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def segments(self, row: int) -> _Marks:
         """The latest scan's marks at trace row ``row``: the hits' dashes' starts and ends and
         the rays' starts and ends, each (M, 3); all empty before the first scan."""
         k = self.latest(row)
@@ -106,21 +112,31 @@ class ScanOverlay:
         cached = self._cache.get(k)
         if cached is None:
             cached = self._cache[k] = self._build(k)
-        return cached  # type: ignore[return-value]
+        return cached
 
-    def _build(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _build(self, k: int) -> _Marks:
         scan = self._scans[k]
         x, y, heading = (float(v) for v in self._pose[k])
         hits = scan_hits(scan, x, y, heading)
+        origin = np.array(scan_origin(scan, x, y, heading))
         rays = hits[_strided(len(hits), MAX_SCAN_RAYS)]
         hits = hits[_strided(len(hits), MAX_SCAN_MARKERS)]
-        origin = np.array(scan_origin(scan, x, y, heading))
-        ray = hits - origin
-        length = np.maximum(np.hypot(ray[:, 0], ray[:, 1]), 1e-9)
-        back = ray * (np.minimum(self.dash_m, length) / length)[:, None]
+        dash_from = _along(hits, origin, -self.dash_m)
+        start = max(self.ray_start_m, float(scan.range_min_m))
+        ray_to = rays[np.hypot(*(rays - origin).T) > start]
         z = self.z_m
-        return (_at(hits - back, z), _at(hits, z),
-                _at(np.broadcast_to(origin, rays.shape), z), _at(rays, z))
+        return (_at(dash_from, z), _at(hits, z), _at(_along(ray_to, origin, start), z),
+                _at(ray_to, z))
+
+
+def _along(points: np.ndarray, origin: np.ndarray, distance_m: float) -> np.ndarray:
+    """Points on the lines from ``origin`` to ``points`` (M, 2): ``distance_m`` from the origin,
+    or, for a negative one, that far short of each point (never behind the origin)."""
+    ray = points - origin
+    length = np.maximum(np.hypot(ray[:, 0], ray[:, 1]), 1e-9)
+    if distance_m >= 0:
+        return origin + ray * (distance_m / length)[:, None]
+    return points - ray * (np.minimum(-distance_m, length) / length)[:, None]
 
 
 def _at(xy: np.ndarray, z_m: float) -> np.ndarray:
