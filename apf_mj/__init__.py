@@ -20,7 +20,7 @@ __all__ = [
     "__version__", "load_scenario", "run_scenario", "run_scenarios", "sweep", "drive",
     "Observation", "Command", "Controller", "Task", "Pose", "Target", "MapObstacle", "Scan",
     "RobotInfo", "register_controller", "controller_kinds", "controller_spec", "Scenario",
-    "ScenarioError", "RunResult",
+    "ScenarioError", "RunResult"
 ]
 
 _LAZY = {

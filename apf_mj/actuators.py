@@ -14,22 +14,10 @@ import mujoco
 from cython.cimports.libc.math import fabs, floor
 
 __all__ = [
-    "VELOCITY_UNIT_RPM",
-    "VELOCITY_LIMIT_UNITS",
-    "STALL_TORQUE_NM",
-    "NO_LOAD_SPEED_RPM",
-    "GEAR_RATIO",
-    "ROTOR_INERTIA_KGM2",
-    "SERVO_TIME_CONSTANT_S",
-    "SERVO_VELOCITY_GAIN_NMS",
-    "BACK_EMF_DAMPING_NMS",
-    "REFLECTED_INERTIA_KGM2",
-    "RPM_TO_RADPS",
-    "ServoCommand",
-    "quantize_velocity",
-    "VelocityServo",
-    "ServoParameters",
-    "servo_parameters",
+    "VELOCITY_UNIT_RPM", "VELOCITY_LIMIT_UNITS", "STALL_TORQUE_NM", "NO_LOAD_SPEED_RPM",
+    "GEAR_RATIO", "ROTOR_INERTIA_KGM2", "SERVO_TIME_CONSTANT_S", "SERVO_VELOCITY_GAIN_NMS",
+    "BACK_EMF_DAMPING_NMS", "REFLECTED_INERTIA_KGM2", "RPM_TO_RADPS", "ServoCommand",
+    "quantize_velocity", "VelocityServo", "ServoParameters", "servo_parameters"
 ]
 
 #: Resolution of Goal Velocity / Present Velocity (rev/min per unit).

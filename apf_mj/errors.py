@@ -3,12 +3,7 @@
 from __future__ import annotations
 
 __all__ = [
-    "ApfError",
-    "ScenarioError",
-    "UsageError",
-    "SweepError",
-    "OutputError",
-    "ControllerSpecError",
+    "ApfError", "ScenarioError", "UsageError", "SweepError", "OutputError", "ControllerSpecError"
 ]
 
 

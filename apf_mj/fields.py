@@ -18,23 +18,10 @@ import cython
 from cython.cimports.libc.math import fabs, hypot
 
 __all__ = [
-    "MIN_DISTANCE_M",
-    "CROSS_EPS_M2",
-    "KHATIB",
-    "FIRAS",
-    "ObstacleArrays",
-    "obstacle_sum",
-    "shape_surface",
-    "attractive_force",
-    "attractive_potential",
-    "repulsive_force",
-    "repulsive_potential",
-    "vortex_force",
-    "firas_potential",
-    "repulsive_distance_vector",
-    "check_gain",
-    "check_positive",
-    "check_distance",
+    "MIN_DISTANCE_M", "CROSS_EPS_M2", "KHATIB", "FIRAS", "ObstacleArrays", "obstacle_sum",
+    "shape_surface", "attractive_force", "attractive_potential", "repulsive_force",
+    "repulsive_potential", "vortex_force", "firas_potential", "repulsive_distance_vector",
+    "check_gain", "check_positive", "check_distance"
 ]
 
 #: Smallest obstacle-surface distance used in the repulsive terms, in metres. Closer (or inside

@@ -15,17 +15,8 @@ from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
 import cython
 
 __all__ = [
-    "Pose",
-    "Target",
-    "MapObstacle",
-    "Scan",
-    "RobotInfo",
-    "Task",
-    "Observation",
-    "Command",
-    "Controller",
-    "ControllerLike",
-    "NO_EVENTS",
+    "Pose", "Target", "MapObstacle", "Scan", "RobotInfo", "Task", "Observation", "Command",
+    "Controller", "ControllerLike", "NO_EVENTS"
 ]
 
 #: An empty event tuple (a command with no events shares it).

@@ -15,8 +15,7 @@ from apf_mj.errors import OutputError
 
 __all__ = [
     "OutputError", "prepare_output_dir", "write_json_atomic", "write_text_atomic", "json_ready",
-    "temporary_file",
-    "atomic_file",
+    "temporary_file", "atomic_file"
 ]
 
 

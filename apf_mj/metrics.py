@@ -26,13 +26,8 @@ from apf_mj.fields import NEAR_FROM
 NEAR_CLEARANCE_M: float = 1.0
 
 __all__ = [
-    "true_pose",
-    "yaw_from_quat",
-    "clearance_m",
-    "ContactMonitor",
-    "ExactClearance",
-    "footprint_clearance",
-    "path_length_m",
+    "true_pose", "yaw_from_quat", "clearance_m", "ContactMonitor", "ExactClearance",
+    "footprint_clearance", "path_length_m"
 ]
 
 

@@ -11,28 +11,11 @@ from importlib import resources
 from pathlib import Path
 
 __all__ = [
-    "MODELS_DIR",
-    "ROBOT_NAMES",
-    "SCENE_FILE",
-    "BASE_BODY",
-    "BASE_FREEJOINT",
-    "BASE_SITE",
-    "GYRO_SENSOR",
-    "LEFT_WHEEL_JOINT",
-    "RIGHT_WHEEL_JOINT",
-    "LEFT_WHEEL_GEOM",
-    "RIGHT_WHEEL_GEOM",
-    "LEFT_ACTUATOR",
-    "RIGHT_ACTUATOR",
-    "SERVO_UNIT_NUMERIC",
-    "SERVO_LIMIT_NUMERIC",
-    "CONTROL_POINT_SITE",
-    "LIDAR_SITE",
-    "FLOOR_GEOM",
-    "GOAL_SITE",
-    "OBSTACLE_PREFIX",
-    "POINT_OBSTACLE_RADIUS_M",
-    "robot_model_path",
+    "MODELS_DIR", "ROBOT_NAMES", "SCENE_FILE", "BASE_BODY", "BASE_FREEJOINT", "BASE_SITE",
+    "GYRO_SENSOR", "LEFT_WHEEL_JOINT", "RIGHT_WHEEL_JOINT", "LEFT_WHEEL_GEOM", "RIGHT_WHEEL_GEOM",
+    "LEFT_ACTUATOR", "RIGHT_ACTUATOR", "SERVO_UNIT_NUMERIC", "SERVO_LIMIT_NUMERIC",
+    "CONTROL_POINT_SITE", "LIDAR_SITE", "FLOOR_GEOM", "GOAL_SITE", "OBSTACLE_PREFIX",
+    "POINT_OBSTACLE_RADIUS_M", "robot_model_path"
 ]
 
 #: Folder holding the robot MJCF files and the scene.

@@ -26,14 +26,8 @@ from typing import Any
 from apf_mj.errors import ControllerSpecError
 
 __all__ = [
-    "ENTRY_POINT_GROUP",
-    "ControllerSpec",
-    "ControllerRegistry",
-    "REGISTRY",
-    "register_controller",
-    "controller_spec",
-    "controller_kinds",
-    "is_import_path",
+    "ENTRY_POINT_GROUP", "ControllerSpec", "ControllerRegistry", "REGISTRY", "register_controller",
+    "controller_spec", "controller_kinds", "is_import_path"
 ]
 
 #: Entry-point group through which installed packages register controllers.

@@ -25,16 +25,8 @@ from apf_mj.robot import RobotHandles, robot_handles
 from apf_mj.scenario.geometry import Footprint, footprint
 
 __all__ = [
-    "OBSTACLE_CIRCLE",
-    "OBSTACLE_BOX",
-    "ObstacleLike",
-    "World",
-    "WorldCache",
-    "build_world",
-    "configure",
-    "map_obstacles",
-    "set_start_pose",
-    "obstacle_effective_radius_m",
+    "OBSTACLE_CIRCLE", "OBSTACLE_BOX", "ObstacleLike", "World", "WorldCache", "build_world",
+    "configure", "map_obstacles", "set_start_pose", "obstacle_effective_radius_m"
 ]
 
 #: ``World.obstacle_kind`` of a circle (a post) and of a box (a scenario's box or wall).

@@ -39,25 +39,9 @@ from apf_mj.viewer_state import (
 )
 
 __all__ = [
-    "KEY_BACKSPACE",
-    "KEY_DOWN",
-    "KEY_LEFT",
-    "KEY_MINUS",
-    "KEY_PLUS",
-    "KEY_R",
-    "KEY_RIGHT",
-    "KEY_SPACE",
-    "KEY_T",
-    "KEY_UP",
-    "LiveSession",
-    "StopRequest",
-    "Tunable",
-    "ViewerHandle",
-    "ViewerState",
-    "display_problem",
-    "signals_as_stop",
-    "tunables_for",
-    "view_command",
+    "KEY_BACKSPACE", "KEY_DOWN", "KEY_LEFT", "KEY_MINUS", "KEY_PLUS", "KEY_R", "KEY_RIGHT",
+    "KEY_SPACE", "KEY_T", "KEY_UP", "LiveSession", "StopRequest", "Tunable", "ViewerHandle",
+    "ViewerState", "display_problem", "signals_as_stop", "tunables_for", "view_command"
 ]
 
 _TRAIL_WIDTH_M = 0.006

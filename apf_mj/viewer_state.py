@@ -14,19 +14,8 @@ from dataclasses import dataclass
 from apf_mj.scenario import Scenario, ScenarioError
 
 __all__ = [
-    "KEY_BACKSPACE",
-    "KEY_DOWN",
-    "KEY_LEFT",
-    "KEY_MINUS",
-    "KEY_PLUS",
-    "KEY_R",
-    "KEY_RIGHT",
-    "KEY_SPACE",
-    "KEY_T",
-    "KEY_UP",
-    "Tunable",
-    "ViewerState",
-    "tunables_for",
+    "KEY_BACKSPACE", "KEY_DOWN", "KEY_LEFT", "KEY_MINUS", "KEY_PLUS", "KEY_R", "KEY_RIGHT",
+    "KEY_SPACE", "KEY_T", "KEY_UP", "Tunable", "ViewerState", "tunables_for"
 ]
 
 # GLFW key codes (letters are their upper-case ASCII codes)

@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+import importlib.util
+import sys
 from pathlib import Path
 
 from PIL import Image
 
-from apf_mj.outputs.gallery import default_scenarios, make_gallery
+_SPEC = importlib.util.spec_from_file_location(
+    "gallery", Path(__file__).resolve().parents[1] / "tools" / "gallery.py")
+gallery = importlib.util.module_from_spec(_SPEC)
+sys.modules["gallery"] = gallery
+_SPEC.loader.exec_module(gallery)
+default_scenarios, make_gallery = gallery.default_scenarios, gallery.make_gallery
 
 ENV1 = Path(__file__).resolve().parents[1] / "scenarios" / "paper_b_env1.toml"
 

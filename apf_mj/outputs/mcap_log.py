@@ -49,17 +49,8 @@ from apf_mj.outputs.record import RunRecord
 from apf_mj.trace import TRACE_COLUMNS
 
 __all__ = [
-    "PLOT_FIELDS",
-    "TELEMETRY_TOPIC",
-    "TOPIC_SCHEMAS",
-    "WORLD_FRAME",
-    "BASE_FRAME",
-    "ODOM_FRAME",
-    "ROBOT_ENTITY",
-    "GHOST_ENTITY",
-    "WALL_CLOCK_KEYS",
-    "obstacle_frame",
-    "write_mcap",
+    "PLOT_FIELDS", "TELEMETRY_TOPIC", "TOPIC_SCHEMAS", "WORLD_FRAME", "BASE_FRAME", "ODOM_FRAME",
+    "ROBOT_ENTITY", "GHOST_ENTITY", "WALL_CLOCK_KEYS", "obstacle_frame", "write_mcap"
 ]
 
 #: The ``/telemetry`` topic's groups and their fields as (JSON key, trace column, JSON type).

@@ -21,15 +21,8 @@ from apf_mj.outputs.record import RunRecord
 from apf_mj.trace import TRACE_COLUMNS
 
 __all__ = [
-    "WORLD_FRAME",
-    "BASE_FRAME",
-    "ODOM_FRAME",
-    "ROBOT_ENTITY",
-    "GHOST_ENTITY",
-    "RobotPart",
-    "obstacle_frame",
-    "robot_parts",
-    "add_robot",
+    "WORLD_FRAME", "BASE_FRAME", "ODOM_FRAME", "ROBOT_ENTITY", "GHOST_ENTITY", "RobotPart",
+    "obstacle_frame", "robot_parts", "add_robot"
 ]
 
 WORLD_FRAME = "world"

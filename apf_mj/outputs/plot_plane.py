@@ -23,20 +23,8 @@ from apf_mj.outputs.record import RunRecord
 from apf_mj.scene import OBSTACLE_BOX
 
 __all__ = [
-    "draw_trajectory",
-    "draw_obstacles",
-    "set_plane_limits",
-    "legend",
-    "marked_modes",
-    "C_TRUE",
-    "C_EST",
-    "C_ESCAPE",
-    "C_SAFE",
-    "C_GOAL",
-    "TICK_FONT",
-    "LABEL_FONT",
-    "LEGEND_FONT",
-    "TITLE_FONT",
+    "draw_trajectory", "draw_obstacles", "set_plane_limits", "legend", "marked_modes", "C_TRUE",
+    "C_EST", "C_ESCAPE", "C_SAFE", "C_GOAL", "TICK_FONT", "LABEL_FONT", "LEGEND_FONT", "TITLE_FONT"
 ]
 
 _MOVING_SNAPSHOTS = 5

@@ -31,16 +31,8 @@ from apf_mj.scene import OBSTACLE_BOX
 from apf_mj.trace import TRACE_COLUMNS
 
 __all__ = [
-    "CAMERAS",
-    "MAX_FPS",
-    "MAX_TRAIL_SEGMENTS",
-    "FrameRenderer",
-    "check_video_request",
-    "frame_rows",
-    "parse_video_size",
-    "render_video",
-    "simplify_path",
-    "temporary_sibling",
+    "CAMERAS", "MAX_FPS", "MAX_TRAIL_SEGMENTS", "FrameRenderer", "check_video_request",
+    "frame_rows", "parse_video_size", "render_video", "simplify_path", "temporary_sibling"
 ]
 
 #: Camera names :func:`render_video` accepts (``--video-camera``).

@@ -16,12 +16,7 @@ import numpy as np
 from apf_mj.trace import COLUMN, Trace
 
 __all__ = [
-    "MAX_SCAN_MARKERS",
-    "MAX_SCAN_RAYS",
-    "ScanOverlay",
-    "scan_hits",
-    "scan_origin",
-    "scan_rows",
+    "MAX_SCAN_MARKERS", "MAX_SCAN_RAYS", "ScanOverlay", "scan_hits", "scan_origin", "scan_rows"
 ]
 
 #: At most this many hits of a scan are drawn in a video frame (evenly strided beyond).

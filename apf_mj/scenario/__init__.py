@@ -31,22 +31,7 @@ from apf_mj.scenario.schema import (
 )
 
 __all__ = [
-    "MAX_PHYSICS_STEPS",
-    "HEADING_SOURCES",
-    "ControllerConfig",
-    "Expect",
-    "Floor",
-    "Goal",
-    "LidarConfig",
-    "Obstacle",
-    "Pose2",
-    "Scenario",
-    "ScenarioError",
-    "SensorConfig",
-    "SimConfig",
-    "Waypoint",
-    "describe_keys",
-    "load_scenario",
-    "parse_scenario",
-    "scenario_from_dict",
+    "MAX_PHYSICS_STEPS", "HEADING_SOURCES", "ControllerConfig", "Expect", "Floor", "Goal",
+    "LidarConfig", "Obstacle", "Pose2", "Scenario", "ScenarioError", "SensorConfig", "SimConfig",
+    "Waypoint", "describe_keys", "load_scenario", "parse_scenario", "scenario_from_dict"
 ]

@@ -21,12 +21,7 @@ from apf_mj.scenario.schema import DEFAULT_KIND, ControllerConfig
 from apf_mj.scenario.spec import PathT, fmt_path, got, hints, is_point, key_fields, unwrap_optional
 
 __all__ = [
-    "ParamsError",
-    "param_fields",
-    "kind_names",
-    "known_kinds",
-    "kinds_text",
-    "parse_controller",
+    "ParamsError", "param_fields", "kind_names", "known_kinds", "kinds_text", "parse_controller"
 ]
 
 _SCALARS = (float, int, bool, str)

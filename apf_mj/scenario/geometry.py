@@ -17,14 +17,8 @@ from apf_mj.interface import MapObstacle
 from apf_mj.names import POINT_OBSTACLE_RADIUS_M
 
 __all__ = [
-    "OBSTACLE_SHAPES",
-    "SHAPE_KEYS",
-    "SHAPE_REQUIRED",
-    "MOTION_KEYS",
-    "Footprint",
-    "footprint",
-    "wall_box",
-    "signed_distance_m",
+    "OBSTACLE_SHAPES", "SHAPE_KEYS", "SHAPE_REQUIRED", "MOTION_KEYS", "Footprint", "footprint",
+    "wall_box", "signed_distance_m"
 ]
 
 #: Accepted values of ``obstacles[].shape``.

@@ -19,22 +19,9 @@ from apf_mj.scenario.geometry import OBSTACLE_SHAPES, Footprint, footprint
 from apf_mj.scenario.spec import NOT_A_KEY
 
 __all__ = [
-    "MAX_PHYSICS_STEPS",
-    "HEADING_SOURCES",
-    "MAP_SOURCES",
-    "OBSTACLE_SHAPES",
-    "DEFAULT_KIND",
-    "ControllerConfig",
-    "Expect",
-    "Floor",
-    "Goal",
-    "LidarConfig",
-    "Obstacle",
-    "Pose2",
-    "Scenario",
-    "SensorConfig",
-    "SimConfig",
-    "Waypoint",
+    "MAX_PHYSICS_STEPS", "HEADING_SOURCES", "MAP_SOURCES", "OBSTACLE_SHAPES", "DEFAULT_KIND",
+    "ControllerConfig", "Expect", "Floor", "Goal", "LidarConfig", "Obstacle", "Pose2", "Scenario",
+    "SensorConfig", "SimConfig", "Waypoint"
 ]
 
 #: Accepted values of ``sensors.heading_source``.

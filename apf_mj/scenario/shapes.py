@@ -14,12 +14,8 @@ from apf_mj.scenario.schema import Obstacle
 from apf_mj.scenario.spec import PathT, fmt_path, got, has_default, hints, key_fields, num, what
 
 __all__ = [
-    "parse_obstacle",
-    "check_shape",
-    "describe_obstacle",
-    "point_inside",
-    "shape_keys_text",
-    "common_keys",
+    "parse_obstacle", "check_shape", "describe_obstacle", "point_inside", "shape_keys_text",
+    "common_keys"
 ]
 
 

@@ -14,22 +14,9 @@ from typing import Any, Union, get_args, get_origin, get_type_hints
 from apf_mj.keys import KeySpec, key_spec
 
 __all__ = [
-    "NOT_A_KEY",
-    "PathT",
-    "fmt_path",
-    "got",
-    "num",
-    "key_fields",
-    "has_default",
-    "default_of",
-    "hints",
-    "unwrap_optional",
-    "is_point",
-    "fixed_length",
-    "range_text",
-    "what",
-    "point_what",
-    "in_range",
+    "NOT_A_KEY", "PathT", "fmt_path", "got", "num", "key_fields", "has_default", "default_of",
+    "hints", "unwrap_optional", "is_point", "fixed_length", "range_text", "what", "point_what",
+    "in_range"
 ]
 
 #: Metadata flag of a dataclass field that is not a scenario key (``Scenario.source``, ...).

@@ -17,21 +17,9 @@ from apf_mj.sweep.table import cell_stats, format_table
 from apf_mj.sweep.task import CRASH_ERROR
 
 __all__ = [
-    "BACKENDS",
-    "CRASH_ERROR",
-    "DEFINITION_FILE",
-    "PLOT_FILE",
-    "ProgressFn",
-    "RESULTS_FILE",
-    "SUMMARY_COLUMNS",
-    "SweepError",
-    "cell_stats",
-    "format_table",
-    "parse_grid_arg",
-    "parse_seeds",
-    "plot_sweep",
-    "sweep",
-    "sweep_command",
+    "BACKENDS", "CRASH_ERROR", "DEFINITION_FILE", "PLOT_FILE", "ProgressFn", "RESULTS_FILE",
+    "SUMMARY_COLUMNS", "SweepError", "cell_stats", "format_table", "parse_grid_arg", "parse_seeds",
+    "plot_sweep", "sweep", "sweep_command"
 ]
 
 

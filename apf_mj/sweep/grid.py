@@ -27,15 +27,8 @@ from apf_mj.io import json_ready
 from apf_mj.scenario import Scenario
 
 __all__ = [
-    "SEED_MAX",
-    "canonical",
-    "cell_overrides",
-    "check_seeds",
-    "make_cells",
-    "normalise_grid",
-    "parse_grid_arg",
-    "parse_seeds",
-    "toml_text",
+    "SEED_MAX", "canonical", "cell_overrides", "check_seeds", "make_cells", "normalise_grid",
+    "parse_grid_arg", "parse_seeds", "toml_text"
 ]
 
 #: The largest noise seed.

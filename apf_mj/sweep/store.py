@@ -22,14 +22,8 @@ from apf_mj.sweep.grid import canonical
 from apf_mj.sweep.task import CRASH_ERROR
 
 __all__ = [
-    "DEFINITION_FILE",
-    "RESULTS_FILE",
-    "RowWriter",
-    "check_definition",
-    "definition",
-    "open_results",
-    "read_rows",
-    "row_key",
+    "DEFINITION_FILE", "RESULTS_FILE", "RowWriter", "check_definition", "definition",
+    "open_results", "read_rows", "row_key"
 ]
 
 #: Result rows, one JSON line per run.

@@ -8,7 +8,7 @@ the renderer of ``apf-mj run --video``.
 
 Regenerate the committed gallery (``renders/gallery/``) with::
 
-    .venv/bin/python -m apf_mj.outputs.gallery
+    .venv/bin/python tools/gallery.py
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ GIF_HOLD_MS = 1500
 #: Colours of the PNG still's palette (a palette PNG is a third the size of an RGB one).
 PNG_COLOURS = 256
 
-_REPO = Path(__file__).resolve().parents[2]
+_REPO = Path(__file__).resolve().parents[1]
 
 
 def default_scenarios() -> list[Path]:
