@@ -80,6 +80,8 @@ class RobotHandles:
     """The ``lidar`` site (-1: the robot has no lidar)."""
     lidar_mount: tuple[float, float, float] = (0.0, 0.0, 0.0)
     """The lidar's (x, y, yaw) in the base frame."""
+    lidar_height_m: float = 0.0
+    """The lidar's height above the floor at rest (its beams' plane)."""
 
     @property
     def wheel_separation_m(self) -> float:
@@ -258,4 +260,5 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "") -> RobotHandles:
         control_point_offset_m=_site_offset(model, data, base, prefix + names.CONTROL_POINT_SITE),
         lidar_site=lidar,
         lidar_mount=_site_mount(model, data, base, lidar),
+        lidar_height_m=float(data.site_xpos[lidar][2]) if lidar >= 0 else 0.0,
     )

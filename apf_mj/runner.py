@@ -131,7 +131,16 @@ def unit_warnings(scenario: Scenario, handles: RobotHandles) -> list[str]:
     """Values of ``scenario`` that are valid but almost surely a unit mistake, for the robot of
     ``handles`` (:func:`apf_mj.scenario.plausibility.plausibility_warnings`)."""
     speed = handles.top_wheel_radps * handles.wheel_radius_m
-    return plausibility_warnings(scenario, speed, speed / handles.half_track_m)
+    out = plausibility_warnings(scenario, speed, speed / handles.half_track_m)
+    if scenario.sensors.lidar.enabled:
+        low = [i for i, o in enumerate(scenario.obstacles)
+               if o.height_m <= handles.lidar_height_m]
+        if low:
+            out.append(f"{scenario.source}: obstacles[{low[0]}].height_m: "
+                       f"{scenario.obstacles[low[0]].height_m:g} m is below the lidar "
+                       f"({handles.lidar_height_m:.2f} m up), which cannot see it"
+                       + (f" (nor {len(low) - 1} more obstacles)" if len(low) > 1 else ""))
+    return out
 
 
 def check_warnings(warnings: list[str], strict: bool, warn: Callable[[str], None]) -> None:

@@ -76,3 +76,16 @@ def test_sweep_strict_exits_2_for_a_grid_value(tmp_path):
                "--out", "sw", "--strict", cwd=tmp_path)
     assert out.returncode == 2 and "start.heading_rad" in out.stderr
     assert not (tmp_path / "sw" / "results.jsonl").exists()
+
+
+def test_obstacles_lower_than_the_lidar_are_warned_about_once():
+    from apf_mj.runner import unit_warnings
+    from apf_mj.scene import WorldCache
+
+    person = ROOT / "scenarios" / "paper_a_person.toml"
+    s = load_scenario(person, ["sensors.lidar.enabled=true", "obstacles.0.height_m=0.3"])
+    world = WorldCache().get(s.robot, s.obstacles, (s.goal.x_m, s.goal.y_m), s.goal.tolerance_m)
+    lines = unit_warnings(s, world.handles)
+    assert len(lines) == 1 and ": obstacles[0].height_m: 0.3 m is below the lidar" in lines[0]
+    tall = s.replace(["obstacles.0.height_m=1.7"])
+    assert unit_warnings(tall, world.handles) == []
