@@ -157,8 +157,8 @@ def bench_command(
         woods = by_label[f"{base.controller.kind}, {posts} posts"]
         ratio = woods["loop_real_time_factor"] / first["loop_real_time_factor"]
         result["posts_real_time_ratio"] = ratio
-        echo(f"  with {posts} posts the loop runs at {ratio:.2f} of the real-time factor of "
-             f"{len(base.obstacles)}")
+        echo(f"  with {posts} posts the loop runs at {ratio:.2f} of its real-time factor with "
+             f"the scenario's {len(base.obstacles)} obstacles")
     if json_path:
         write_json_atomic(json_path, result)
     return 0

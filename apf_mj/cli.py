@@ -32,6 +32,7 @@ class _DefaultsFormatter(argparse.HelpFormatter):
         text = action.help or ""
         default = action.default
         if "%(default)" in text or default in (None, False, [], argparse.SUPPRESS) \
+                or isinstance(action, argparse._StoreFalseAction) \
                 or action.option_strings == [] and action.nargs is None:
             return text
         return f"{text} (default: %(default)s)"

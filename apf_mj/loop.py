@@ -159,7 +159,11 @@ def fine_margin_m(world: World, walkers: list, ctrl_dt_s: float) -> float:
 def _command_fault(cmd: Any) -> str:
     if not isinstance(cmd, Command):
         return f"returned {type(cmd).__name__} {cmd!r:.60}, expected an apf_mj.Command"
-    return ("returned a Command without a wheel command: give v_mps and omega_radps, or "
+    if all(f is not None for f in (cmd.v_mps, cmd.omega_radps, cmd.left_radps,
+                                   cmd.right_radps)):
+        return ("returned a Command with both wheel commands: give v_mps and omega_radps, or "
+                "left_radps and right_radps, not both")
+    return ("returned a Command without a whole wheel command: give v_mps and omega_radps, or "
             "left_radps and right_radps")
 
 

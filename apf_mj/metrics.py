@@ -189,8 +189,9 @@ class ExactClearance:
                     mujoco.mj_kinematics(self._model, data)  # behind); the next step redoes it
                     fresh = True
                 og = self._obstacles[i]
-                for rg in self._robot:
-                    d = distance(self._model, data, rg, og, min(best, 10.0), None)
+                for rg in self._robot:  # the robot lies within gap + 2 radii of the obstacle
+                    d = distance(self._model, data, rg, og,
+                                 min(best, gap + 2.0 * footprint_radius_m + 0.01), None)
                     if d < best:
                         best = d
         self.best_m = best

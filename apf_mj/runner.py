@@ -229,7 +229,8 @@ def summarise(scenario: Scenario, world: World, result: LoopResult,
     if failure is None and not reached:
         if m["arrived"]:
             text = (f"the controller stopped {goal_error:.3f} m from the goal "
-                    f"(tolerance {scenario.goal.tolerance_m} m): odometry drift")
+                    f"(tolerance {scenario.goal.tolerance_m} m): it said done there (odometry "
+                    "drift, or a stop short of the goal)")
             failure = {"code": "stopped_outside_tolerance", "text": text}
         else:
             failure = {"code": "timeout",

@@ -38,9 +38,10 @@ class PurePursuit(apf_mj.Controller):
                                   done=True)
         aim_x, aim_y, pushed = dx / dist, dy / dist, False
         for o in obs.obstacles:  # each obstacle within influence_m pushes the aim away and
-            ox, oy = x - o.x_m, y - o.y_m  # round it (on the side the robot is on: no trap)
-            d = math.hypot(ox, oy)
-            gap = max(d - o.radius_m - self.footprint_m, 1e-3)
+            qx, qy = o.closest_point(x, y)  # round it (on the side the robot is on: no trap)
+            ox, oy = x - qx, y - qy  # from its nearest point (a post's rim, a wall's face)
+            d = max(math.hypot(ox, oy), 1e-6)
+            gap = max(o.distance_m(x, y) - self.footprint_m, 1e-3)
             if gap < p.influence_m:
                 push = p.push_gain * (1.0 / gap - 1.0 / p.influence_m) / d
                 side = -1.0 if dx * oy - dy * ox >= 0.0 else 1.0

@@ -119,6 +119,8 @@ def _replace_controller(data: dict[str, Any], controller: str, source: str) -> t
     """Replace the file's ``[controller]`` table by ``{"kind": controller}``; the note saying
     which of its keys are dropped (none when it had only ``kind``)."""
     table = data.get("controller")
+    if isinstance(table, Mapping) and table.get("kind") == controller:
+        return ()  # the file's own kind: its keys stay
     data["controller"] = {"kind": controller}
     if not isinstance(table, Mapping):
         return ()

@@ -383,7 +383,8 @@ class Expect:
         None, "Largest accepted final distance between the robot and the goal.", ge=0
     )
     min_clearance_m: float | None = _key(
-        None, "Smallest accepted clearance between the robot footprint and any obstacle."
+        None, "Smallest accepted clearance (summary.json's min_clearance_m: the robot's "
+        "collision geoms to the obstacles' geoms)."
     )
     max_collisions: int | None = _key(
         None, "Largest accepted number of robot-obstacle contacts.", ge=0

@@ -149,6 +149,10 @@ def _sweep(
         raise SweepError(f"--workers: expected an integer >= 1, got {workers!r}")
     if backend not in BACKENDS:
         raise SweepError(f"--backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
+    if backend == "ray" and controller is not None and ".py:" in controller:
+        raise SweepError(f"--controller {controller}: expected a registered name or an "
+                         "importable module:Class with --backend ray (Ray's workers import "
+                         "controllers by module name), got a file path; use --backend local")
     if ray_address is not None and backend != "ray":
         raise SweepError("--ray-address: expected --backend ray with it, got --backend local")
     cells, cell_scenarios = make_cells(base, clean_grid)

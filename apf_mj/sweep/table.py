@@ -114,7 +114,7 @@ def format_table(stats: Sequence[Mapping[str, Any]]) -> str:
 TABLE_FOOTER = (
     "success: runs that reached the goal without collision or failure; goal err: final "
     "distance to the goal (median, max); clear p5 / med: the 5th percentile and median over "
-    "runs of each run's smallest clearance (robot footprint to obstacle surface, negative = "
-    "overlap); t goal med: median time to the goal of the runs that reached it; errors: runs "
-    "that raised or whose worker crashed (not failures of the controller)"
+    "runs of each run's smallest clearance (the robot's collision geoms to the obstacles', "
+    "negative = overlap); t goal med: median time to the goal of the runs that reached it; "
+    "errors: runs that raised or whose worker crashed (not failures of the controller)"
 )
