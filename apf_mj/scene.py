@@ -2,10 +2,10 @@
 
 The robot's MJCF file is the root; this module adds the arena (floor, lights, sky, cameras), a
 goal marker and the obstacles (a geom of the world body each, a mocap body for a moving one)
-through the ``dm_control.mjcf`` object model, never by formatting XML text. The compiled :class:`World` depends only on the robot and the obstacles'
-geometry: floor friction, the physics time step and the start pose are set on the compiled
-model and data per run (:func:`configure`), so a sweep over anything else reuses one compilation
-(:class:`WorldCache`).
+through the ``dm_control.mjcf`` object model, never by formatting XML text. The compiled
+:class:`World` depends only on the robot and the obstacles' geometry: floor friction, the
+physics time step and the start pose are set on the compiled model and data per run
+(:func:`configure`), so a sweep over anything else reuses one compilation (:class:`WorldCache`).
 """
 
 from __future__ import annotations
