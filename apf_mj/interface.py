@@ -10,13 +10,13 @@ extension types the loop reads in C).
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
+from typing import Any, ClassVar, NamedTuple
 
 import cython
 
 __all__ = [
     "Pose", "Target", "MapObstacle", "Scan", "RobotInfo", "Task", "Observation", "Command",
-    "Controller", "ControllerLike", "NO_EVENTS"
+    "Controller", "NO_EVENTS"
 ]
 
 #: An empty event tuple (a command with no events shares it).
@@ -285,12 +285,3 @@ class Controller:
     def step(self, obs: Observation) -> Command:
         """The command for this tick."""
         raise NotImplementedError
-
-
-@runtime_checkable
-class ControllerLike(Protocol):
-    """What the testbed accepts as a controller: ``step(obs)`` (``reset(task)`` optional)."""
-
-    def step(self, obs: Observation) -> Command:
-        """The command for this tick."""
-

@@ -14,7 +14,6 @@ from apf_mj.interface import (
     NO_EVENTS,
     Command,
     Controller,
-    ControllerLike,
     MapObstacle,
     Observation,
     Pose,
@@ -196,7 +195,6 @@ def test_an_object_with_step_only_works_and_anything_else_is_refused(empty_world
         def step(self, obs):
             return STOP
 
-    assert isinstance(StepOnly(), ControllerLike)
     assert run_loop(empty_world, LoopConfig(duration_s=0.2), StepOnly()).measures[
         "failure"] is None
     with pytest.raises(TypeError, match="controller"):
@@ -218,7 +216,6 @@ def test_the_controller_base_class():
     assert law.params == Gains() and law.task is None
     assert Law(Gains(3.0)).params.k == 3.0
     assert Controller().params is None
-    assert isinstance(law, ControllerLike)
     with pytest.raises(NotImplementedError):
         Controller().step(None)
 
