@@ -64,6 +64,9 @@ COMPILED: bool = cython.compiled
 
 #: MuJoCo's warning counters are checked every this many ticks (and at the end of the run).
 _WARNING_CHECK_TICKS = 10
+#: Away from obstacles (beyond the fine-stepping margin) the exact clearance is measured every
+#: this many ticks; near one, every physics step.
+_EXACT_EVERY_TICKS = 5
 #: Trace rows allocated at first; the arrays double when full.
 _FIRST_ROWS = 4096
 _NCOL = len(TRACE_COLUMNS)
@@ -307,7 +310,7 @@ def run_loop(
     foot_r = h.footprint_radius_m
     foot_off = h.footprint_offset_m
     monitor = ContactMonitor(model, h.robot_geoms, world.obstacle_geoms)
-    exact = ExactClearance(model, h.robot_geoms, world.obstacle_geoms)
+    exact = ExactClearance(model, h.robot_geoms, world.obstacle_geoms, data)
     lidar = None if config.lidar is None else Lidar(
         model, h.lidar_site, h.base_body, h.lidar_mount, config.lidar, ctrl_dt,
         Generator(PCG64([int(config.seed), 1])))  # a stream of its own: the gyro's is unchanged
@@ -455,7 +458,9 @@ def run_loop(
             clear = footprint_clearance(fpx, fpy, foot_r, truth)
             if clear < min_clear:
                 min_clear = clear
-            if clear < exact.best_m:  # only then can an obstacle come nearer than so far
+            # the exact clearance: every physics step near an obstacle (below), else every
+            # few ticks, and only when the footprint says an obstacle could come nearer
+            if clear < exact.best_m and row % _EXACT_EVERY_TICKS == 0:
                 exact.update(data, truth, fpx, fpy, foot_r)
             wl = qvel[ld]
             wr = qvel[rd]

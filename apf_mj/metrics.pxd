@@ -12,8 +12,8 @@ cdef class ContactMonitor:
     cpdef bint check(self, data, double time_s)
 
 cdef class ExactClearance:
-    cdef object _model
-    cdef list _robot, _obstacles
+    cdef object _model, _robot, _rbound, _gxpos
+    cdef list _obstacles
     cdef public double best_m
     cpdef update(self, data, ObstacleArrays truth, double x_m, double y_m,
                  double footprint_radius_m)

@@ -7,6 +7,7 @@ Compiled by Cython where the extension is built.
 from __future__ import annotations
 
 import math
+from array import array
 
 import cython
 import mujoco
@@ -158,42 +159,54 @@ class ExactClearance:
     """The smallest signed distance over a run between the robot's collision geoms and the
     obstacles' geoms, as MuJoCo computes it (``mj_geomDistance``).
 
-    The footprint circle holds the robot, so an obstacle whose footprint clearance is above the
-    best distance so far cannot come closer: only the others are measured, which after the
-    first tick is rarely any.
+    A pair is measured only when a lower bound says it could beat the best distance so far: the
+    footprint circle's gap for the obstacle, then each robot geom's bounding sphere's (from its
+    last position, less a step's travel). Near an obstacle that is a few pairs now and then, not
+    every pair every step.
     """
 
     def __init__(self, model: mujoco.MjModel, robot_geoms: tuple[int, ...],
-                 obstacle_geoms: tuple[int, ...]) -> None:
+                 obstacle_geoms: tuple[int, ...], data: mujoco.MjData) -> None:
         self._model = model
-        self._robot = list(robot_geoms)
+        self._robot = array("q", robot_geoms)
         self._obstacles = list(obstacle_geoms)
+        self._rbound = array("d", [float(model.geom_rbound[g]) for g in robot_geoms])
+        self._gxpos = data.geom_xpos
         self.best_m = math.inf
 
     @cython.boundscheck(False)
     @cython.wraparound(False)
+    @cython.locals(i=cython.Py_ssize_t, k=cython.Py_ssize_t, g=cython.Py_ssize_t,
+                   gap=cython.double, d=cython.double, best=cython.double,
+                   fresh=cython.bint, gx=cython.double[:, :], robot=cython.longlong[:],
+                   rb=cython.double[:])
     def update(self, data: mujoco.MjData, truth: ObstacleArrays, x_m: cython.double,
                y_m: cython.double, footprint_radius_m: cython.double) -> None:
-        """Measure the obstacles near enough the footprint circle at ``(x_m, y_m)`` to beat
-        the best distance so far."""
-        i: cython.Py_ssize_t
-        gap: cython.double
-        d: cython.double
-        best: cython.double = self.best_m
+        """Measure the pairs that could beat the best distance so far, the footprint circle
+        being at ``(x_m, y_m)``."""
+        best = self.best_m
         distance = mujoco.mj_geomDistance
-        fresh: cython.bint = False
+        fresh = False
+        gx = self._gxpos
+        robot = self._robot
+        rb = self._rbound
         for i in range(len(truth._xs)):
             gap = surface(truth, i, x_m, y_m)[0] - footprint_radius_m
-            if gap < best:
+            if gap >= best:
+                continue
+            og = self._obstacles[i]
+            for k in range(len(robot)):
+                g = robot[k]
+                # the geom's bounding sphere, from where it was a physics step ago (1 cm slack)
+                if surface(truth, i, gx[g, 0], gx[g, 1])[0] - rb[k] - 0.01 >= best:
+                    continue
                 if not fresh:  # the geoms where qpos puts them now (mj_step left them a step
                     mujoco.mj_kinematics(self._model, data)  # behind); the next step redoes it
                     fresh = True
-                og = self._obstacles[i]
-                for rg in self._robot:  # the robot lies within gap + 2 radii of the obstacle
-                    d = distance(self._model, data, rg, og,
-                                 min(best, gap + 2.0 * footprint_radius_m + 0.01), None)
-                    if d < best:
-                        best = d
+                d = distance(self._model, data, g, og,
+                             min(best, gap + 2.0 * footprint_radius_m + 0.01), None)
+                if d < best:
+                    best = d
         self.best_m = best
 
 

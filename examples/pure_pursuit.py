@@ -41,7 +41,7 @@ class PurePursuit(apf_mj.Controller):
             qx, qy = o.closest_point(x, y)  # round it (on the side the robot is on: no trap)
             ox, oy = x - qx, y - qy  # from its nearest point (a post's rim, a wall's face)
             d = max(math.hypot(ox, oy), 1e-6)
-            gap = max(o.distance_m(x, y) - self.footprint_m, 1e-3)
+            gap = max(d - self.footprint_m, 1e-3)
             if gap < p.influence_m:
                 push = p.push_gain * (1.0 / gap - 1.0 / p.influence_m) / d
                 side = -1.0 if dx * oy - dy * ox >= 0.0 else 1.0
