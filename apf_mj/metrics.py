@@ -27,7 +27,7 @@ from apf_mj.fields import NEAR_FROM
 NEAR_CLEARANCE_M: float = 1.0
 
 __all__ = [
-    "true_pose", "yaw_from_quat", "clearance_m", "ContactMonitor", "ExactClearance",
+    "true_pose", "yaw_from_quat", "ContactMonitor", "ExactClearance",
     "footprint_clearance", "path_length_m"
 ]
 
@@ -71,14 +71,6 @@ def footprint_clearance(x_m: cython.double, y_m: cython.double, footprint_radius
         if gap < best:
             best = gap
     return best - footprint_radius_m
-
-
-def clearance_m(x_m: float, y_m: float, footprint_radius_m: float, obstacle_xy: np.ndarray,
-                obstacle_radius_m: np.ndarray) -> float:
-    """:func:`footprint_clearance` for centres ``(N, 2)`` and radii ``(N,)``."""
-    xy = np.asarray(obstacle_xy, dtype=float).reshape(-1, 2)
-    return footprint_clearance(x_m, y_m, footprint_radius_m,
-                               ObstacleArrays(xy.tolist(), np.asarray(obstacle_radius_m).tolist()))
 
 
 @cython.cclass
@@ -159,10 +151,8 @@ class ExactClearance:
     """The smallest signed distance over a run between the robot's collision geoms and the
     obstacles' geoms, as MuJoCo computes it (``mj_geomDistance``).
 
-    A pair is measured only when a lower bound says it could beat the best distance so far: the
-    footprint circle's gap for the obstacle, then each robot geom's bounding sphere's (from its
-    last position, less a step's travel). Near an obstacle that is a few pairs now and then, not
-    every pair every step.
+    A pair is measured only when its lower bounds (the footprint circle's gap, then the robot
+    geom's bounding sphere's) could beat the best distance so far.
     """
 
     def __init__(self, model: mujoco.MjModel, robot_geoms: tuple[int, ...],

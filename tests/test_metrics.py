@@ -13,13 +13,19 @@ from apf_mj.interface import MapObstacle
 from apf_mj.kinematics import wrap_angle
 from apf_mj.metrics import (
     ContactMonitor,
-    clearance_m,
     footprint_clearance,
     path_length_m,
     true_pose,
     yaw_from_quat,
 )
 from apf_mj.scene import build_world, set_start_pose
+
+
+def clearance_m(x, y, footprint_radius_m, xy, radii):
+    """The footprint clearance to circles of centres ``xy`` and ``radii``."""
+    return footprint_clearance(x, y, footprint_radius_m,
+                               ObstacleArrays(np.asarray(xy).reshape(-1, 2).tolist(),
+                                              np.asarray(radii).tolist()))
 
 
 def test_clearance_is_footprint_to_surface():
