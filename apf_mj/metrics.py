@@ -26,10 +26,8 @@ from apf_mj.fields import NEAR_FROM
 #: measured up to this (a larger one reads as this).
 NEAR_CLEARANCE_M: float = 1.0
 
-__all__ = [
-    "true_pose", "yaw_from_quat", "ContactMonitor", "ExactClearance",
-    "footprint_clearance", "path_length_m"
-]
+__all__ = ["true_pose", "yaw_from_quat", "ContactMonitor", "ExactClearance",
+           "footprint_clearance", "path_length_m"]
 
 
 def yaw_from_quat(w: float, x: float, y: float, z: float) -> float:
