@@ -24,7 +24,7 @@ from cython.cimports.libc.math import atan2, cos, hypot, sin
 from numpy.random import PCG64, Generator
 
 from apf_mj.interface import MapObstacle, Pose, RobotInfo, Target, Task
-from apf_mj.metrics import path_length_m, true_pose
+from apf_mj.metrics import run_measures
 from apf_mj.motion import PathWalker
 from apf_mj.scene import World, configure, map_obstacles, set_start_pose
 from apf_mj.sensors.lidar import Lidar, LidarSpec
@@ -559,38 +559,10 @@ def run_loop(
     trace = Trace(table[:done_rows].copy(), events, qpos_table[:done_rows].copy(),
                   mocap_table[:done_rows].copy(), names, scans)
     wall = time.perf_counter() - wall_start
-    measures = _measures(world, data, trace, odom.pose, exact.best_m, monitor,
-                         arrived_at if arrived else None, failure, wall)
+    measures = run_measures(world.handles, data, trace.data, odom.pose, exact.best_m, monitor,
+                            arrived_at if arrived else None, failure, wall)
     measures["min_footprint_clearance_m"] = None if math.isinf(min_clear) else min_clear
     return LoopResult(trace, measures)
-
-
-def _measures(world: World, data: mujoco.MjData, trace: Trace,
-              odometry_pose: tuple[float, float, float], min_clear: float,
-              monitor: ContactMonitor, arrived_at: float | None, failure: dict | None,
-              wall_time_s: float) -> dict:
-    tx, ty, tyaw = true_pose(data, world.handles)
-    ox, oy, oheading = odometry_pose
-    sim_time = float(data.time)
-    return {
-        "true_pose": [tx, ty, tyaw],
-        "odometry_pose": [ox, oy, wrap_angle(oheading)],
-        "odometry_error_m": math.hypot(ox - tx, oy - ty),
-        "heading_error_rad": wrap_angle(oheading - tyaw),
-        "path_length_m": path_length_m(trace.data[:, 1:3]),
-        "estimated_path_length_m": path_length_m(trace.data[:, 4:6]),
-        "min_clearance_m": None if math.isinf(min_clear) else float(min_clear),
-        "collisions": monitor.collisions,
-        "first_collision_time_s": monitor.first_collision_time_s,
-        "max_wheel_rpm": float(np.max(np.abs(trace.data[:, 11:13]))) if len(trace) else 0.0,
-        "arrived": arrived_at is not None,
-        "arrival_time_s": arrived_at,
-        "sim_time_s": sim_time,
-        "wall_time_s": wall_time_s,
-        "real_time_factor": sim_time / wall_time_s if wall_time_s > 0 else math.inf,
-        "failure": failure,
-        "mujoco_warnings": int(data.warning.number.sum()),
-    }
 
 
 @cython.cfunc

@@ -13,6 +13,7 @@ import cython
 import mujoco
 import numpy as np
 
+from apf_mj.kinematics import wrap_angle
 from apf_mj.robot import RobotHandles
 
 if cython.compiled:
@@ -27,7 +28,7 @@ from apf_mj.fields import NEAR_FROM
 NEAR_CLEARANCE_M: float = 1.0
 
 __all__ = ["true_pose", "yaw_from_quat", "ContactMonitor", "ExactClearance",
-           "footprint_clearance", "path_length_m"]
+           "footprint_clearance", "path_length_m", "run_measures"]
 
 
 def yaw_from_quat(w: float, x: float, y: float, z: float) -> float:
@@ -203,3 +204,32 @@ def path_length_m(xy: np.ndarray) -> float:
     if len(xy) < 2:
         return 0.0
     return float(np.hypot(*np.diff(xy, axis=0).T).sum())
+
+
+def run_measures(handles: RobotHandles, data: mujoco.MjData, rows: np.ndarray,
+                 odometry_pose: tuple[float, float, float], min_clear: float,
+                 monitor: ContactMonitor, arrived_at: float | None, failure: dict | None,
+                 wall_time_s: float) -> dict:
+    """The run's measures in ``summary.json`` (see :func:`apf_mj.run_loop`) from its trace rows."""
+    tx, ty, tyaw = true_pose(data, handles)
+    ox, oy, oheading = odometry_pose
+    sim_time = float(data.time)
+    return {
+        "true_pose": [tx, ty, tyaw],
+        "odometry_pose": [ox, oy, wrap_angle(oheading)],
+        "odometry_error_m": math.hypot(ox - tx, oy - ty),
+        "heading_error_rad": wrap_angle(oheading - tyaw),
+        "path_length_m": path_length_m(rows[:, 1:3]),
+        "estimated_path_length_m": path_length_m(rows[:, 4:6]),
+        "min_clearance_m": None if math.isinf(min_clear) else float(min_clear),
+        "collisions": monitor.collisions,
+        "first_collision_time_s": monitor.first_collision_time_s,
+        "max_wheel_rpm": float(np.max(np.abs(rows[:, 11:13]))) if len(rows) else 0.0,
+        "arrived": arrived_at is not None,
+        "arrival_time_s": arrived_at,
+        "sim_time_s": sim_time,
+        "wall_time_s": wall_time_s,
+        "real_time_factor": sim_time / wall_time_s if wall_time_s > 0 else math.inf,
+        "failure": failure,
+        "mujoco_warnings": int(data.warning.number.sum()),
+    }
