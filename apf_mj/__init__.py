@@ -1,10 +1,11 @@
 """apf-mj: a physics-based testbed in MuJoCo for potential-field navigation of wheeled robots.
 
-``apf_mj.load_scenario``, ``apf_mj.run_scenario``, the controller interface (``Controller``,
-``Observation``, ``Command``, ``Task``), ``apf_mj.register_controller``, ``apf_mj.sweep`` and
-``apf_mj.benchmark.benchmark`` (over the worlds of ``apf_mj.generate_world``) are the entry
-points; see the README. Submodules are imported on first use, so ``import apf_mj`` is cheap.
-"""
+``apf_mj.load_scenario`` and ``apf_mj.run_scenario``; ``apf_mj.Simulation``, stepped a tick at a
+time (``apf_mj.run_simulation`` drives it with a controller); the controller interface
+(``Controller``, ``Observation``, ``Command``, ``Task``) and ``apf_mj.register_controller``;
+``apf_mj.sweep`` and ``apf_mj.experiments.benchmark.benchmark`` (over the worlds of
+``apf_mj.generate_world``) are the entry points; see the README. Submodules are imported on
+first use, so ``import apf_mj`` is cheap."""
 
 from __future__ import annotations
 
@@ -21,24 +22,32 @@ __all__ = [
     "__version__", "load_scenario", "run_scenario", "run_scenarios", "sweep", "drive",
     "Observation", "Command", "Controller", "Task", "Pose", "Target", "MapObstacle", "Scan",
     "RobotInfo", "register_controller", "controller_kinds", "controller_spec", "Scenario",
-    "ScenarioError", "RunResult", "generate_world", "GeneratedWorld", "FAMILIES"
+    "ScenarioError", "RunResult", "generate_world", "GeneratedWorld", "FAMILIES", "Simulation",
+    "Step", "Summary", "run_simulation", "make_controller", "LoopConfig", "Monitor",
 ]
 
 _LAZY = {
-    "load_scenario": ("apf_mj.scenario", "load_scenario"),
-    "Scenario": ("apf_mj.scenario", "Scenario"),
+    "load_scenario": ("apf_mj.experiments.scenario", "load_scenario"),
+    "Scenario": ("apf_mj.experiments.scenario", "Scenario"),
     "ScenarioError": ("apf_mj.errors", "ScenarioError"),
-    "run_scenario": ("apf_mj.runner", "run_scenario"),
-    "run_scenarios": ("apf_mj.runner", "run_scenarios"),
-    "RunResult": ("apf_mj.runner", "RunResult"),
-    "drive": ("apf_mj.drive", "drive"),
-    "register_controller": ("apf_mj.registry", "register_controller"),
-    "controller_kinds": ("apf_mj.registry", "controller_kinds"),
-    "controller_spec": ("apf_mj.registry", "controller_spec"),
-    "generate_world": ("apf_mj.worlds", "generate_world"),
-    "GeneratedWorld": ("apf_mj.worlds", "GeneratedWorld"),
-    "FAMILIES": ("apf_mj.worlds", "FAMILIES"),
-    **{name: ("apf_mj.interface", name) for name in (
+    "run_scenario": ("apf_mj.experiments.runner", "run_scenario"),
+    "run_scenarios": ("apf_mj.experiments.runner", "run_scenarios"),
+    "RunResult": ("apf_mj.experiments.runner", "RunResult"),
+    "drive": ("apf_mj.tools.drive", "drive"),
+    "Simulation": ("apf_mj.sim.simulation", "Simulation"),
+    "Step": ("apf_mj.sim.simulation", "Step"),
+    "Summary": ("apf_mj.sim.summary", "Summary"),
+    "run_simulation": ("apf_mj.sim.driver", "run_simulation"),
+    "LoopConfig": ("apf_mj.sim.config", "LoopConfig"),
+    "Monitor": ("apf_mj.sim.monitors", "Monitor"),
+    "make_controller": ("apf_mj.control.factory", "make_controller"),
+    "register_controller": ("apf_mj.control.registry", "register_controller"),
+    "controller_kinds": ("apf_mj.control.registry", "controller_kinds"),
+    "controller_spec": ("apf_mj.control.registry", "controller_spec"),
+    "generate_world": ("apf_mj.experiments.worlds", "generate_world"),
+    "GeneratedWorld": ("apf_mj.experiments.worlds", "GeneratedWorld"),
+    "FAMILIES": ("apf_mj.experiments.worlds", "FAMILIES"),
+    **{name: ("apf_mj.control.interface", name) for name in (
         "Observation", "Command", "Controller", "Task", "Pose", "Target", "MapObstacle",
         "Scan", "RobotInfo")},
 }
@@ -46,8 +55,8 @@ _LAZY = {
 
 def __getattr__(name: str) -> Any:
     if name == "sweep":
-        # the package itself: calling it runs apf_mj.sweep.sweep(...)
-        return importlib.import_module("apf_mj.sweep")
+        # the package itself: calling it runs apf_mj.experiments.sweep.sweep(...)
+        return importlib.import_module("apf_mj.experiments.sweep")
     if name in _LAZY:
         module, attr = _LAZY[name]
         return getattr(importlib.import_module(module), attr)

@@ -19,7 +19,8 @@ class UsageError(ApfError):
 class SweepError(UsageError, ValueError):
     """Invalid sweep input (grid, seeds, workers, backend, output folder): one-line message.
 
-    Also a :class:`ValueError`, as invalid arguments of :func:`apf_mj.sweep.sweep` always were.
+    Also a :class:`ValueError`, as invalid arguments of :func:`apf_mj.experiments.sweep.sweep`
+    always were.
     """
 
 

@@ -84,7 +84,7 @@ class ScenarioFile(pytest.File):
     """A scenario TOML file; yields one :class:`ScenarioItem` per seed."""
 
     def collect(self):
-        from apf_mj.scenario import ScenarioError, load_scenario
+        from apf_mj.experiments.scenario import ScenarioError, load_scenario
 
         try:
             scenario = load_scenario(self.path)
@@ -114,8 +114,8 @@ class ScenarioItem(pytest.Item):
         self.summary: dict | None = None
 
     def runtest(self) -> None:
-        from apf_mj.runner import run_scenario
-        from apf_mj.scene import WorldCache
+        from apf_mj.experiments.runner import run_scenario
+        from apf_mj.sim.scene import WorldCache
 
         cache = self.config.stash.get(_CACHE_KEY, None)
         if cache is None:

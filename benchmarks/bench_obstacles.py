@@ -4,11 +4,13 @@
         [--duration-s 30]
 
 Paper B's environment 4 with N extra point obstacles scattered 3-6 m round the middle of the
-course (:func:`apf_mj.bench.forest`: the path and the physics barely change, and what grows is the
+course (:func:`apf_mj.tools.loop_cost.forest`: the path and the physics barely change, and what
+grows is the
 field, the clearance and the collision geometry); prints, for each N, raw stepping's and the
 closed loop's real-time factors, their ratio and the loop's cost per tick over raw stepping
 (medians; every N and raw stepping measured interleaved). The field is always summed by the
-compiled law; from :data:`apf_mj.fields.NEAR_FROM` obstacles in all on, its sums visit only the
+compiled law; from :data:`apf_mj.control.fields.NEAR_FROM` obstacles in all on, its sums visit only
+the
 candidates near the robot.
 """
 
@@ -17,16 +19,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from apf_mj import fields
-from apf_mj.bench import bench_loop, forest
-from apf_mj.scenario import load_scenario
+from apf_mj.control import fields
+from apf_mj.experiments.scenario import load_scenario
+from apf_mj.tools.loop_cost import bench_loop, forest
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "paper_b_env4.toml"
 
 
 def measure(counts: list[int], repeats: int, duration_s: float) -> list[dict]:
-    """:func:`apf_mj.bench.bench_loop`'s figures for env 4 with each count of extra posts, the
+    """:func:`apf_mj.tools.loop_cost.bench_loop`'s figures for env 4 with each count of extra
+    posts, the
     counts measured interleaved (the machine's load drifts)."""
     base = load_scenario(SCENARIO, [f"duration_s={duration_s}"])
     worlds = [forest(base, len(base.obstacles) + n) for n in counts]

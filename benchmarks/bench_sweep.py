@@ -20,9 +20,9 @@ import sys
 import time
 from pathlib import Path
 
+from apf_mj.experiments.scenario import load_scenario
+from apf_mj.experiments.sweep.api import _sweep
 from apf_mj.io import write_json_atomic
-from apf_mj.scenario import load_scenario
-from apf_mj.sweep.api import _sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "paper_b_env1.toml"

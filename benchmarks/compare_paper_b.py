@@ -13,9 +13,9 @@ import argparse
 import statistics
 from pathlib import Path
 
-from apf_mj.runner import run_scenario
-from apf_mj.scenario import load_scenario
-from apf_mj.scene import WorldCache
+from apf_mj.experiments.runner import run_scenario
+from apf_mj.experiments.scenario import load_scenario
+from apf_mj.sim.scene import WorldCache
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = {

@@ -11,8 +11,8 @@ import math
 
 import numpy as np
 
-from apf_mj.actuators import NO_LOAD_SPEED_RPM, RPM_TO_RADPS
-from apf_mj.drive import drive
+from apf_mj.sim.actuators import NO_LOAD_SPEED_RPM, RPM_TO_RADPS
+from apf_mj.tools.drive import drive
 
 ROBOT = "ddmr_xl430"
 

@@ -6,7 +6,8 @@
 
 For every shipped scenario (``scenarios/paper_*.toml``): (a) raw ``mj_step`` of its compiled
 world over the run's physics steps (replaying the closed loop's wheel commands, one call per
-control tick), (b) the closed loop without artefacts (:func:`apf_mj.bench.bench_loop`, every
+control tick), (b) the closed loop without artefacts (:func:`apf_mj.tools.loop_cost.bench_loop`,
+every
 scenario and raw stepping measured interleaved) and the whole run with its MCAP log written;
 then (c) a sweep's runs per second with 1 and with N workers (in a fresh process) and (d) video
 frames per second against a bare ``mujoco.Renderer`` loop at the same size. Prints medians and
@@ -28,15 +29,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from apf_mj import loop  # noqa: E402
-from apf_mj.bench import bench_loop  # noqa: E402
+from apf_mj.experiments.runner import run_scenario  # noqa: E402
+from apf_mj.experiments.scenario import load_scenario  # noqa: E402
 from apf_mj.io import write_json_atomic  # noqa: E402
 from apf_mj.outputs.mcap_log import write_mcap  # noqa: E402
 from apf_mj.outputs.record import record_from_run  # noqa: E402
 from apf_mj.outputs.video import parse_video_size  # noqa: E402
-from apf_mj.runner import run_scenario  # noqa: E402
-from apf_mj.scenario import load_scenario  # noqa: E402
-from apf_mj.scene import WorldCache  # noqa: E402
+from apf_mj.sim import driver as loop  # noqa: E402
+from apf_mj.sim.scene import WorldCache  # noqa: E402
+from apf_mj.tools.loop_cost import bench_loop  # noqa: E402
 
 
 def shipped_scenarios() -> list[Path]:
@@ -45,8 +46,9 @@ def shipped_scenarios() -> list[Path]:
 
 
 def loop_and_mcap(paths: list[Path], repeats: int, duration_s: float | None = None) -> list[dict]:
-    """(a, b): :func:`apf_mj.bench.bench_loop`'s figures for each scenario, plus the whole run
-    (:func:`apf_mj.runner.run_scenario`) with its MCAP log written, against the same raw
+    """(a, b): :func:`apf_mj.tools.loop_cost.bench_loop`'s figures for each scenario, plus the
+    whole run
+    (:func:`apf_mj.experiments.runner.run_scenario`) with its MCAP log written, against the same raw
     stepping. ``duration_s`` shortens every scenario (default: their own)."""
     overrides = [f"duration_s={duration_s}"] if duration_s is not None else []
     scenarios = [load_scenario(p, overrides) for p in paths]

@@ -22,6 +22,6 @@ if os.environ.get("CI"):
 @pytest.fixture(scope="session")
 def empty_world():
     """The ddmr_xl430 robot on an empty floor."""
-    from apf_mj.scene import build_world
+    from apf_mj.sim.scene import build_world
 
     return build_world("ddmr_xl430")

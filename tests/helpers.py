@@ -42,18 +42,18 @@ def fit_circle(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
 
 def make_robot(control_point_offset_m: float = 0.0, wheel_radius_m: float = 0.033,
                half_track_m: float = 0.08, footprint_radius_m: float = 0.12,
-               footprint_offset_m: float = 0.0, max_wheel_radps: float = 6.0):
-    """A :class:`apf_mj.interface.RobotInfo` given by hand (a small differential drive)."""
-    from apf_mj.interface import RobotInfo
+               footprint_offset_m: float = 0.0, top_wheel_radps: float = 6.0):
+    """A :class:`apf_mj.control.interface.RobotInfo` given by hand (a small differential drive)."""
+    from apf_mj.control.interface import RobotInfo
 
     return RobotInfo(wheel_radius_m, half_track_m, footprint_radius_m, footprint_offset_m,
-                     control_point_offset_m, max_wheel_radps)
+                     control_point_offset_m, top_wheel_radps)
 
 
 def map_obstacles(obstacles=()) -> tuple:
     """``(x, y, r)`` or ``(x, y, r, vx, vy)`` tuples (or MapObstacles) as a map: a tuple of
-    :class:`apf_mj.interface.MapObstacle`, indexed in order."""
-    from apf_mj.interface import MapObstacle
+    :class:`apf_mj.control.interface.MapObstacle`, indexed in order."""
+    from apf_mj.control.interface import MapObstacle
 
     out = []
     for i, o in enumerate(obstacles):
@@ -69,9 +69,10 @@ def map_obstacles(obstacles=()) -> tuple:
 def make_task(goal=(1.5, 0.0), tolerance: float = 0.1, obstacles=(), ctrl_dt_s: float = 0.02,
               waypoints=(), duration_s: float = 150.0, control_point_offset_m: float = 0.0,
               robot=None, seed: int = 0):
-    """A :class:`apf_mj.interface.Task` as :func:`apf_mj.loop.run_loop` builds it: the route
+    """A :class:`apf_mj.control.interface.Task` as :func:`apf_mj.sim.driver.run_loop` builds it: the
+    route
     ``waypoints`` (``(x, y, tolerance)`` each) then the goal, obstacles ``(x, y, r)``."""
-    from apf_mj.interface import Target, Task
+    from apf_mj.control.interface import Target, Task
 
     route = [Target(float(x), float(y), float(tol), i, False)
              for i, (x, y, tol) in enumerate(waypoints)]
@@ -84,10 +85,10 @@ def make_task(goal=(1.5, 0.0), tolerance: float = 0.1, obstacles=(), ctrl_dt_s: 
 
 def obs_at(t: float, x: float, y: float, heading: float, task, target_index: int = 0,
            obstacles=None):
-    """The :class:`apf_mj.interface.Observation` of estimated pose ``(x, y, heading)`` at
+    """The :class:`apf_mj.control.interface.Observation` of estimated pose ``(x, y, heading)`` at
     ``t``, aiming at ``task.route[target_index]`` (the first target by default, as at the start
     of a run), with ``task.obstacles`` (the same tuple object) unless ``obstacles`` is given."""
-    from apf_mj.interface import Observation, Pose
+    from apf_mj.control.interface import Observation, Pose
 
     if obstacles is None:
         obstacles = task.obstacles
@@ -130,7 +131,7 @@ def unicycle_run(controller, task, start=(0.0, 0.0, 0.0), duration_s: float | No
     """A forward-Euler unicycle ``x += v cos(th) dt, y += v sin(th) dt, th += omega dt`` driven
     by ``controller`` (reset with ``task`` first), the estimate being the true pose.
 
-    The route is followed as :func:`apf_mj.loop.run_loop` does: the target moves on (event
+    The route is followed as :func:`apf_mj.sim.driver.run_loop` does: the target moves on (event
     ``"waypoint <i> reached"``) while the pose is within a waypoint's tolerance.
     ``obstacles_at(t)`` gives the map of moving obstacles (``(x, y, r)`` tuples) at each tick;
     without it every tick sees ``task.obstacles``. Ends ``after_arrival_ticks`` after the
@@ -190,7 +191,7 @@ class ControllerFault(Exception):
 
 def faulty_output(fault: str):
     """The faulty answer of ``fault`` (raises for ``"raise"``)."""
-    from apf_mj.interface import Command
+    from apf_mj.control.interface import Command
 
     good = {"v_mps": 0.05, "omega_radps": 0.0}
     if fault == "raise":
@@ -238,7 +239,7 @@ class FaultyController:
             raise ControllerFault("reset refused")
 
     def step(self, obs):
-        from apf_mj.interface import Command
+        from apf_mj.control.interface import Command
 
         self.steps += 1
         if self.steps == self.at:

@@ -8,8 +8,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from apf_mj import actuators as act
-from apf_mj import names
+from apf_mj.sim import actuators as act
+from apf_mj.sim import names
 
 
 def test_quantisation_is_in_units_of_0229_rpm():

@@ -14,10 +14,10 @@ from pathlib import Path
 
 import pytest
 
-from apf_mj.benchmark import benchmark
 from apf_mj.cli import main
 from apf_mj.errors import UsageError
-from apf_mj.scenario import ScenarioError
+from apf_mj.experiments.benchmark import benchmark
+from apf_mj.experiments.scenario import ScenarioError
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = dict(families="forest,crossings", controllers="apf_robust,apf_force", worlds=2,

@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import pytest
 
-from apf_mj.benchmark.score import barn_score, leaderboard_rows, outcome, ranked_controllers
+from apf_mj.experiments.benchmark.score import (
+    barn_score,
+    leaderboard_rows,
+    outcome,
+    ranked_controllers,
+)
 
 
 def row(family="forest", controller="a", reached=True, collisions=0, t=10.0, ot=4.0,

@@ -10,15 +10,15 @@ import numpy as np
 import pytest
 from helpers import fit_circle
 
-from apf_mj import names
-from apf_mj.actuators import RPM_TO_RADPS, servo_parameters
-from apf_mj.drive import drive
-from apf_mj.robot import robot_handles
-from apf_mj.scene import build_world
+from apf_mj.sim import names
+from apf_mj.sim.actuators import RPM_TO_RADPS, servo_parameters
+from apf_mj.sim.robot import robot_handles
+from apf_mj.sim.scene import build_world
+from apf_mj.tools.drive import drive
 
 ROBOT = "castor_wmr"
 ROBOT_XML = names.robot_model_path(ROBOT)
-SCENE_XML = names.MODELS_DIR / f"scene_{ROBOT}.xml"
+SCENE_XML = names.scene_model_path(ROBOT)
 
 R = 0.075  # wheel radius, m (paper A)
 B = 0.50  # wheel to symmetry axis, m (paper A's b)
@@ -99,14 +99,14 @@ def test_servo_numerics_and_parameters():
     h = robot_handles(model)
     assert h.servo.unit_rpm == pytest.approx(0.1)
     assert h.servo.limit_units == 1950
-    assert h.max_wheel_radps == pytest.approx(1950 * 0.1 * RPM_TO_RADPS)
+    assert h.servo_limit_radps == pytest.approx(1950 * 0.1 * RPM_TO_RADPS)
     for act in (h.left_actuator, h.right_actuator):
         p = servo_parameters(model, act)
-        assert p.ctrl_limit_radps == pytest.approx(h.max_wheel_radps)
+        assert p.ctrl_limit_radps == pytest.approx(h.servo_limit_radps)
         # fast enough for v_max plus turning at omega_max (Eq. 7), limit just above no-load
         assert p.no_load_speed_radps >= (V_MAX + B * OMEGA_MAX) / R
         assert p.no_load_speed_radps == pytest.approx(20.0)
-        assert p.no_load_speed_radps < h.max_wheel_radps < 1.05 * p.no_load_speed_radps
+        assert p.no_load_speed_radps < h.servo_limit_radps < 1.05 * p.no_load_speed_radps
         assert p.stall_torque_nm == pytest.approx(15.0)
         assert p.back_emf_damping_nms == pytest.approx(p.stall_torque_nm / 20.0)
         assert 0.03 <= p.time_constant_s <= 0.05

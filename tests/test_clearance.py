@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from apf_mj.runner import run_scenario
-from apf_mj.scenario import load_scenario, parse_scenario
+from apf_mj.experiments.runner import run_scenario
+from apf_mj.experiments.scenario import load_scenario, parse_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 

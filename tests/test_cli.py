@@ -116,12 +116,12 @@ def test_scenario_keys_doc_is_current(capsys):
 )
 def test_bad_video_requests_exit_2_before_simulating(tmp_path, capsys, monkeypatch, args,
                                                      needle):
-    import apf_mj.runner
+    import apf_mj.experiments.runner
 
     def no_simulation(*a, **k):
         raise AssertionError("the run started before the request was checked")
 
-    monkeypatch.setattr(apf_mj.runner, "run_scenario", no_simulation)
+    monkeypatch.setattr(apf_mj.experiments.runner, "run_scenario", no_simulation)
     out = tmp_path / "never"
     assert main(["run", ENV1, "--out", str(out), *args]) == 2
     err = capsys.readouterr().err.strip()

@@ -14,13 +14,14 @@ import numpy as np
 import pytest
 from helpers import make_task, map_obstacles, obs_at, unicycle_run
 
-from apf_mj import controllers
-from apf_mj.controllers import ApfForceController, ApfForceParams
-from apf_mj.controllers.apf_force import STALL_EXPECTED_FRACTION
-from apf_mj.interface import Command, Controller
-from apf_mj.registry import controller_spec
-from apf_mj.runner import make_controller, run_scenario
-from apf_mj.scenario import load_scenario
+from apf_mj.control import controllers
+from apf_mj.control.controllers import ApfForceController, ApfForceParams
+from apf_mj.control.controllers.apf_force import STALL_EXPECTED_FRACTION
+from apf_mj.control.factory import make_controller
+from apf_mj.control.interface import Command, Controller
+from apf_mj.control.registry import controller_spec
+from apf_mj.experiments.runner import run_scenario
+from apf_mj.experiments.scenario import load_scenario
 
 #: ApfForceParams defaults (k_rep 0.05: with 0.02 the centre passes 0.104-0.109 m from the
 #: obstacle points of environments 1-4; with 0.05 it keeps more than 0.12 m).
@@ -115,7 +116,7 @@ def test_steering_law_closed_form() -> None:
 
 
 def test_force_is_attraction_plus_repulsion() -> None:
-    from apf_mj.fields import attractive_force, repulsive_force
+    from apf_mj.control.fields import attractive_force, repulsive_force
 
     obstacles = [(0.5, 0.0, 0.0), (0.9, 0.25, 0.08)]
     task = make_task(GOAL, obstacles=obstacles)
@@ -341,7 +342,7 @@ def test_escape_ends_on_progress_with_the_goal_distance_dropped() -> None:
 
 
 def test_escape_adds_the_vortex_to_the_repulsion() -> None:
-    from apf_mj.fields import repulsive_force, vortex_force
+    from apf_mj.control.fields import repulsive_force, vortex_force
 
     task = make_task((10.0, 0.0), obstacles=[(0.15, 0.02, 0.0)])
     c = controller(task)
@@ -549,7 +550,7 @@ def test_built_from_its_params_and_registered() -> None:
 def test_module_exports() -> None:
     for name in controllers.__all__:
         assert hasattr(controllers, name)
-    from apf_mj.controllers import apf_force
+    from apf_mj.control.controllers import apf_force
 
     for name in apf_force.__all__:
         assert hasattr(apf_force, name)

@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 from helpers import make_robot, make_task, obs_at, unicycle_run
 
-from apf_mj.controllers import ApfRobustController, ApfRobustParams
-from apf_mj.interface import MapObstacle
-from apf_mj.registry import controller_kinds
-from apf_mj.scenario import ScenarioError, parse_scenario
+from apf_mj.control.controllers import ApfRobustController, ApfRobustParams
+from apf_mj.control.interface import MapObstacle
+from apf_mj.control.registry import controller_kinds
+from apf_mj.experiments.scenario import ScenarioError, parse_scenario
 
 P = ApfRobustParams()
-ROBOT = make_robot(footprint_radius_m=0.1, max_wheel_radps=6.0)  # top speed 0.198 m/s
+ROBOT = make_robot(footprint_radius_m=0.1, top_wheel_radps=6.0)  # top speed 0.198 m/s
 
 
 def controller(task, **overrides) -> ApfRobustController:
@@ -161,9 +161,9 @@ def test_a_trap_with_a_sensed_map(guide):
     """Seeing only its lidar, the law plans over the hits it remembers and leaves a U-trap;
     steering straight at the goal with the vortex alone, it stays in the trap (no contact
     either way)."""
-    from apf_mj.runner import run_scenario
-    from apf_mj.scenario import scenario_from_dict
-    from apf_mj.worlds import generate_world
+    from apf_mj.experiments.runner import run_scenario
+    from apf_mj.experiments.scenario import scenario_from_dict
+    from apf_mj.experiments.worlds import generate_world
 
     world = generate_world("traps", 0)
     data = {**world.scenario, "controller": {"kind": "apf_robust", "map": "sensed",

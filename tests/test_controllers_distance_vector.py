@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 from helpers import make_robot, make_task, obs_at, unicycle_run
 
-from apf_mj import controllers
-from apf_mj.controllers import DistanceVectorController, DistanceVectorParams
-from apf_mj.fields import firas_potential
-from apf_mj.interface import Command, Controller
-from apf_mj.registry import controller_spec
-from apf_mj.runner import make_controller
-from apf_mj.scenario import load_scenario
+from apf_mj.control import controllers
+from apf_mj.control.controllers import DistanceVectorController, DistanceVectorParams
+from apf_mj.control.factory import make_controller
+from apf_mj.control.fields import firas_potential
+from apf_mj.control.interface import Command, Controller
+from apf_mj.control.registry import controller_spec
+from apf_mj.experiments.scenario import load_scenario
 
 #: Paper A's robot and run: P 0.4 m ahead of the axle, footprint radius 0.7 m (b = 0.5 m,
 #: a = 1 m), start (-10, -10) heading 3 pi / 2, goal (10, 10), person radius 0.5 m at 1.5 m/s.
@@ -331,7 +331,7 @@ def test_built_from_its_params_and_registered() -> None:
 
 
 def test_module_exports() -> None:
-    from apf_mj.controllers import distance_vector
+    from apf_mj.control.controllers import distance_vector
 
     for name in distance_vector.__all__:
         assert hasattr(distance_vector, name)

@@ -15,27 +15,28 @@ import numpy as np
 import pytest
 from helpers import make_robot, make_task, map_obstacles, obs_at, unicycle_run
 
-from apf_mj import controllers
-from apf_mj.controllers import DwaController, DwaParams
-from apf_mj.controllers.dwa import (
+from apf_mj.control import controllers
+from apf_mj.control.controllers import DwaController, DwaParams
+from apf_mj.control.controllers.dwa import (
     EVENT_BLOCKED,
     EVENT_GOAL_REACHED,
     EVENT_RECOVERY_ENDED,
     EVENT_STUCK,
 )
-from apf_mj.interface import Controller, MapObstacle, Observation, Pose, Scan
-from apf_mj.registry import controller_kinds, controller_spec
-from apf_mj.runner import make_controller, run_scenario
-from apf_mj.scenario import ScenarioError, load_scenario, parse_scenario
+from apf_mj.control.factory import make_controller
+from apf_mj.control.interface import Controller, MapObstacle, Observation, Pose, Scan
+from apf_mj.control.registry import controller_kinds, controller_spec
+from apf_mj.experiments.runner import run_scenario
+from apf_mj.experiments.scenario import ScenarioError, load_scenario, parse_scenario
 
 P = DwaParams()
 DT = 0.02
 #: paper B's 0.1 m robot (0.203 m/s) and paper A's 1 m castor robot (1.5 m/s), as the loop
 #: tells a controller of them
 TURTLE = make_robot(wheel_radius_m=0.034, half_track_m=0.0815, footprint_radius_m=0.103,
-                    max_wheel_radps=5.97)
+                    top_wheel_radps=5.97)
 CASTOR = make_robot(control_point_offset_m=0.4, wheel_radius_m=0.075, half_track_m=0.5,
-                    footprint_radius_m=0.785, footprint_offset_m=0.363, max_wheel_radps=20.0)
+                    footprint_radius_m=0.785, footprint_offset_m=0.363, top_wheel_radps=20.0)
 ENV4 = [(0.2, 0.0, 0.0), (0.5, 0.2, 0.0), (0.8, 0.1, 0.0), (1.2, 0.0, 0.0)]  # paper B, Table 1
 BASE = 'name = "t"\nrobot = "ddmr_xl430"\nduration_s = 10.0\n[goal]\nx_m = 1.5\ny_m = 0.0\n'
 
@@ -365,7 +366,7 @@ def test_built_from_its_params_and_registered() -> None:
 
 
 def test_module_exports() -> None:
-    from apf_mj.controllers import dwa
+    from apf_mj.control.controllers import dwa
 
     for name in dwa.__all__:
         assert hasattr(dwa, name)

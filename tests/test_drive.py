@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from helpers import fit_circle
 
-from apf_mj.actuators import NO_LOAD_SPEED_RPM, RPM_TO_RADPS
 from apf_mj.cli import main
-from apf_mj.drive import ConstantWheels, drive, encoder_path_length_m
-from apf_mj.interface import Command
+from apf_mj.control.interface import Command
+from apf_mj.sim.actuators import NO_LOAD_SPEED_RPM, RPM_TO_RADPS
+from apf_mj.tools.drive import ConstantWheels, drive, encoder_path_length_m
 
 R = 0.034  # wheel radius, m (paper B: 0.068 m diameter)
 B = 0.0815  # half the wheel separation, m (paper B: 0.163 m)

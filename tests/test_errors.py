@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from apf_mj.errors import ScenarioError, one_line
-from apf_mj.scenario import parse_scenario
+from apf_mj.experiments.scenario import parse_scenario
 
 
 def test_one_line_escapes_control_characters():

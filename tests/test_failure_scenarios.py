@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from apf_mj.runner import run_scenario
-from apf_mj.scenario import load_scenario
+from apf_mj.experiments.runner import run_scenario
+from apf_mj.experiments.scenario import load_scenario
 
 FAILURES = Path(__file__).resolve().parents[1] / "scenarios" / "failures"
 

@@ -1,6 +1,6 @@
 """Closed-form checks of the potential fields (paper B, Eqs. 1-8; paper A, Eqs. 8-11).
 
-Every repulsive law goes through one loop, :func:`apf_mj.fields.obstacle_sum`, compiled by
+Every repulsive law goes through one loop, :func:`apf_mj.control.fields.obstacle_sum`, compiled by
 Cython where the extension is built: the checks here hold for either build, so they compare
 with tolerances, never floating-point bits of transcendental results.
 """
@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from apf_mj import fields
-from apf_mj.fields import (
+from apf_mj.control import fields
+from apf_mj.control.fields import (
     CROSS_EPS_M2,
     FIRAS,
     KHATIB,
@@ -30,7 +30,7 @@ from apf_mj.fields import (
     repulsive_potential,
     vortex_force,
 )
-from apf_mj.interface import MapObstacle
+from apf_mj.control.interface import MapObstacle
 
 K_ATT = 1.0
 K_REP = 0.05
@@ -643,7 +643,7 @@ def test_invalid_firas_parameters_are_rejected(eta: float, influence: float) -> 
 
 
 def test_khatib_distance_inverts_one_obstacles_potential():
-    from apf_mj.fields import khatib_distance
+    from apf_mj.control.fields import khatib_distance
 
     for d in (0.01, 0.1, 0.19):
         pot = repulsive_potential(d, 0.0, [(0.0, 0.0)], [0.0], 0.05, 0.2)

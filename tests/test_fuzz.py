@@ -14,11 +14,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from apf_mj.cli import main
-from apf_mj.interface import Command
-from apf_mj.runner import run_scenario
-from apf_mj.scenario import ScenarioError, load_scenario, parse_scenario
-from apf_mj.scene import WorldCache
-from apf_mj.sweep.grid import toml_text
+from apf_mj.control.interface import Command
+from apf_mj.experiments.runner import run_scenario
+from apf_mj.experiments.scenario import ScenarioError, load_scenario, parse_scenario
+from apf_mj.experiments.sweep.grid import toml_text
+from apf_mj.sim.scene import WorldCache
 
 BASE: dict = {
     "name": "fuzz",

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from apf_mj.interface import (
+from apf_mj.control.factory import make_controller
+from apf_mj.control.interface import (
     NO_EVENTS,
     Command,
     Controller,
@@ -21,10 +22,11 @@ from apf_mj.interface import (
     Target,
     Task,
 )
-from apf_mj.loop import LoopConfig, run_loop
-from apf_mj.runner import make_controller, run_scenario
-from apf_mj.scenario import load_scenario
-from apf_mj.scene import WorldCache
+from apf_mj.experiments.runner import run_scenario
+from apf_mj.experiments.scenario import load_scenario
+from apf_mj.sim.config import LoopConfig
+from apf_mj.sim.driver import run_loop
+from apf_mj.sim.scene import WorldCache
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 STOP = Command(v_mps=0.0, omega_radps=0.0)
@@ -130,7 +132,7 @@ def test_the_task_tells_the_route_the_robot_and_the_timing(env4):
     assert isinstance(robot, RobotInfo)
     assert robot.wheel_radius_m == h.wheel_radius_m and robot.half_track_m == h.half_track_m
     assert robot.footprint_radius_m == h.footprint_radius_m
-    assert robot.max_wheel_radps == h.top_wheel_radps
+    assert robot.top_wheel_radps == h.top_wheel_radps
 
 
 def test_the_moving_person_is_a_moving_map_obstacle_at_1_5_m_per_s(person):
@@ -160,7 +162,7 @@ def test_a_moving_map_is_a_new_tuple_each_tick(person):
 
 
 def test_without_a_known_map_the_controller_is_told_no_obstacles(env4):
-    from apf_mj.runner import loop_config
+    from apf_mj.sim.config import loop_config
 
     scenario, _, result = env4
     recorder = Recorder()

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from apf_mj.kinematics import twist_from_wheel_speeds, wheel_speeds, wrap_angle
+from apf_mj.sim.kinematics import twist_from_wheel_speeds, wheel_speeds, wrap_angle
 
 R = 0.034  # paper B: wheel diameter 0.068 m
 B = 0.0815  # paper B: 0.163 m between the wheels

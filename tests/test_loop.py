@@ -1,4 +1,4 @@
-"""The closed loop (apf_mj.loop.run_loop): ticks, the duration bound, commands to the servos,
+"""The closed loop (apf_mj.sim.driver.run_loop): ticks, the duration bound, commands to the servos,
 the trace, failures (the robot's, the physics', the controller's) and interruption."""
 
 from __future__ import annotations
@@ -11,17 +11,18 @@ import numpy as np
 import pytest
 from helpers import FAULTS, FaultyController
 
-from apf_mj.actuators import RPM_TO_RADPS, quantize_velocity
-from apf_mj.drive import ConstantWheels
-from apf_mj.interface import Command
-from apf_mj.kinematics import twist_from_wheel_speeds, wheel_speeds
-from apf_mj.loop import LoopConfig, run_loop
-from apf_mj.trace import MODE_CODES, TRACE_COLUMNS
+from apf_mj.control.interface import Command
+from apf_mj.sim.actuators import RPM_TO_RADPS, quantize_velocity
+from apf_mj.sim.config import LoopConfig
+from apf_mj.sim.driver import run_loop
+from apf_mj.sim.kinematics import twist_from_wheel_speeds, wheel_speeds
+from apf_mj.sim.trace import MODE_CODES, TRACE_COLUMNS
+from apf_mj.tools.drive import ConstantWheels
 
 
 @pytest.fixture()
 def world():
-    from apf_mj.scene import build_world
+    from apf_mj.sim.scene import build_world
 
     return build_world("ddmr_xl430")
 
@@ -77,8 +78,9 @@ def test_encoder_columns_are_integers_and_the_estimate_starts_at_the_start(world
 
 
 def test_the_tick_hook_sees_every_row(world):
-    seen: list[int] = []
-    result = run_loop(world, LoopConfig(duration_s=1.0), _wheels(), on_tick=seen.append)
+    seen: list[int] = []  # the row each tick recorded
+    result = run_loop(world, LoopConfig(duration_s=1.0), _wheels(),
+                      on_tick=lambda sim: seen.append(sim.recorder.count - 1))
     assert seen == list(range(len(result.trace)))
 
 
@@ -146,7 +148,7 @@ def test_a_twist_beyond_the_servos_is_scaled_to_the_top_wheel_speed(world, v, om
     cmd_l, cmd_r = tr["left_cmd_rpm"], tr["right_cmd_rpm"]
     top_rpm = quantize_velocity(h.top_wheel_radps).rpm
     assert top_rpm == pytest.approx(57.0, abs=0.229)
-    assert top_rpm < quantize_velocity(h.max_wheel_radps).rpm  # below the register's limit
+    assert top_rpm < quantize_velocity(h.servo_limit_radps).rpm  # below the register's limit
     faster, slower, raw_fast, raw_slow = ((cmd_r, cmd_l, raw_right, raw_left)
                                           if abs(raw_right) >= abs(raw_left)
                                           else (cmd_l, cmd_r, raw_left, raw_right))

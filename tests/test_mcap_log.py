@@ -29,7 +29,7 @@ from apf_mj.outputs.mcap_log import (
 )
 from apf_mj.outputs.mcap_robot import encoded_points
 from apf_mj.outputs.record import RunRecord, record_from_drive, record_from_run
-from apf_mj.trace import MODE_CODES, Trace
+from apf_mj.sim.trace import MODE_CODES, Trace
 
 NS = 1_000_000_000
 
@@ -103,8 +103,8 @@ def _read(path: Path, counts: dict[str, int], record: RunRecord) -> _Log:
 @pytest.fixture(scope="session")
 def run_record() -> RunRecord:
     """paper-b-env1 (one point obstacle on the line; reaches the goal), run once."""
-    from apf_mj.runner import run_scenario
-    from apf_mj.scenario import load_scenario
+    from apf_mj.experiments.runner import run_scenario
+    from apf_mj.experiments.scenario import load_scenario
 
     return record_from_run(run_scenario(load_scenario("scenarios/paper_b_env1.toml")))
 
@@ -119,7 +119,7 @@ def run_log(run_record: RunRecord, tmp_path_factory: pytest.TempPathFactory) -> 
 @pytest.fixture(scope="session")
 def drive_log(tmp_path_factory: pytest.TempPathFactory) -> _Log:
     """An open-loop drive: no goal, no obstacles."""
-    from apf_mj.drive import drive
+    from apf_mj.tools.drive import drive
 
     record = record_from_drive(drive("ddmr_xl430", 20.0, 25.0, 2.0))
     path = tmp_path_factory.mktemp("mcap") / "drive.mcap"
@@ -432,8 +432,8 @@ def test_the_same_record_gives_the_same_bytes(run_record: RunRecord, tmp_path: P
 def test_two_runs_with_the_same_seed_give_the_same_bytes(tmp_path: Path) -> None:
     """Nothing of the wall clock reaches the file: not the summary's wall-clock figures (which
     differ between the runs and stay in the summary), not the header, not the log times."""
-    from apf_mj.runner import run_scenario
-    from apf_mj.scenario import load_scenario
+    from apf_mj.experiments.runner import run_scenario
+    from apf_mj.experiments.scenario import load_scenario
 
     files, summaries = [], []
     for name in ("first", "second"):

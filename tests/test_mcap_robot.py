@@ -14,7 +14,6 @@ from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
-from apf_mj import names
 from apf_mj.outputs.mcap_log import write_mcap
 from apf_mj.outputs.mcap_robot import (
     BASE_FRAME,
@@ -26,6 +25,7 @@ from apf_mj.outputs.mcap_robot import (
     robot_parts,
 )
 from apf_mj.outputs.record import RunRecord, record_from_run
+from apf_mj.sim import names
 
 #: (robot, scenario, duration): both robot models, short runs.
 ROBOTS = (
@@ -49,8 +49,8 @@ def _protobuf_messages(path: Path) -> dict[str, list[Any]]:
 @pytest.fixture(scope="module", params=ROBOTS, ids=[r for r, _, _ in ROBOTS])
 def robot_log(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
               ) -> tuple[RunRecord, dict[str, list[Any]]]:
-    from apf_mj.runner import run_scenario
-    from apf_mj.scenario import load_scenario
+    from apf_mj.experiments.runner import run_scenario
+    from apf_mj.experiments.scenario import load_scenario
 
     robot, scenario, duration = request.param
     record = record_from_run(run_scenario(load_scenario(scenario, [f"duration_s={duration}"])))

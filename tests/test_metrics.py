@@ -8,17 +8,17 @@ import mujoco
 import numpy as np
 import pytest
 
-from apf_mj.fields import ObstacleArrays
-from apf_mj.interface import MapObstacle
-from apf_mj.kinematics import wrap_angle
-from apf_mj.metrics import (
+from apf_mj.control.fields import ObstacleArrays
+from apf_mj.control.interface import MapObstacle
+from apf_mj.sim.kinematics import wrap_angle
+from apf_mj.sim.metrics import (
     ContactMonitor,
     footprint_clearance,
     path_length_m,
     true_pose,
     yaw_from_quat,
 )
-from apf_mj.scene import build_world, set_start_pose
+from apf_mj.sim.scene import build_world, set_start_pose
 
 
 def clearance_m(x, y, footprint_radius_m, xy, radii):

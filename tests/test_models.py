@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 from helpers import unnamed_elements
 
-from apf_mj import names
-from apf_mj.robot import robot_handles
+from apf_mj.sim import names
+from apf_mj.sim.robot import robot_handles
 
 ROBOT_XML = names.robot_model_path("ddmr_xl430")
-SCENE_XML = names.MODELS_DIR / names.SCENE_FILE
+SCENE_XML = names.scene_model_path("ddmr_xl430")
 #: Every robot file and every scene: each must open alone and name every element.
-MODEL_FILES = sorted(names.MODELS_DIR.glob("*.xml"))
+MODEL_FILES = sorted(names.MODELS_DIR.glob("*/*.xml"))
 
 
 
@@ -24,7 +24,7 @@ def test_every_robot_has_its_file():
         assert names.robot_model_path(robot) in MODEL_FILES
 
 
-@pytest.mark.parametrize("path", MODEL_FILES, ids=lambda p: p.name)
+@pytest.mark.parametrize("path", MODEL_FILES, ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_file_loads_alone_without_warnings(path):
     model = mujoco.MjModel.from_xml_path(str(path))
     data = mujoco.MjData(model)
@@ -32,7 +32,7 @@ def test_file_loads_alone_without_warnings(path):
     assert data.warning.number.sum() == 0
 
 
-@pytest.mark.parametrize("path", MODEL_FILES, ids=lambda p: p.name)
+@pytest.mark.parametrize("path", MODEL_FILES, ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_every_element_is_named(path):
     assert unnamed_elements(path) == []
 
@@ -81,7 +81,8 @@ def test_integrator_is_implicitfast_for_the_stiff_servo_damping():
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
 
 
-@pytest.mark.parametrize("path", sorted(names.MODELS_DIR.glob("scene*.xml")), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", sorted(names.MODELS_DIR.glob("*/scene.xml")),
+                         ids=lambda p: p.parent.name)
 def test_contacts_creep_little_under_a_sideways_push(path):
     """Elliptic cones with a high impratio: at rest the robot does not drift, and a sideways push
     of a fifth of its friction limit moves it less than half a millimetre in 2 s (pyramidal

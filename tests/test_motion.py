@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from apf_mj.motion import PathWalker
+from apf_mj.sim.motion import PathWalker
 
 
 def test_walks_at_speed_and_stops_at_the_end():

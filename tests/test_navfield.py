@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from apf_mj.fields import ObstacleArrays
-from apf_mj.interface import MapObstacle
-from apf_mj.navfield import NavigationField, clearance_grid, grid_frame, grid_graph
+from apf_mj.control.fields import ObstacleArrays
+from apf_mj.control.interface import MapObstacle
+from apf_mj.control.navfield import NavigationField, clearance_grid, grid_frame, grid_graph
 
 BOX = MapObstacle(1.0, 0.5, 0.0, index=1, shape="box", half_x_m=0.3, half_y_m=0.1, yaw_rad=0.6)
 POST = MapObstacle(-0.5, 0.2, 0.25, index=0)

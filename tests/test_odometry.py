@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from apf_mj.odometry import Odometry
-from apf_mj.sensors import COUNTS_PER_REV
+from apf_mj.sim.odometry import Odometry
+from apf_mj.sim.sensors import COUNTS_PER_REV
 
 R = 0.034
 SEP = 0.163

@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from apf_mj.actuators import RPM_TO_RADPS
-from apf_mj.controllers import DistanceVectorParams
-from apf_mj.runner import run_scenario
-from apf_mj.scenario import load_scenario
+from apf_mj.control.controllers import DistanceVectorParams
+from apf_mj.experiments.runner import run_scenario
+from apf_mj.experiments.scenario import load_scenario
+from apf_mj.sim.actuators import RPM_TO_RADPS
 
 PERSON = "scenarios/paper_a_person.toml"
 ROUTE = "scenarios/paper_a_warehouse_route.toml"
@@ -65,7 +65,7 @@ def test_wheel_commands_follow_eq_7_within_the_servo_resolution(free_space):
     v, w = tr["v_cmd_mps"], tr["omega_cmd_radps"]
     right = (v + h.half_track_m * w) / h.wheel_radius_m
     left = (v - h.half_track_m * w) / h.wheel_radius_m
-    within = np.maximum(np.abs(left), np.abs(right)) <= h.max_wheel_radps
+    within = np.maximum(np.abs(left), np.abs(right)) <= h.servo_limit_radps
     assert within.mean() > 0.9
     half_unit = 0.5 * h.servo.unit_rpm + 1e-9
     assert np.all(np.abs(tr["right_cmd_rpm"][within] - right[within] / RPM_TO_RADPS) <= half_unit)

@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from apf_mj.interface import Pose, Scan
-from apf_mj.perception import ScanMemory
+from apf_mj.control.interface import Pose, Scan
+from apf_mj.control.perception import ScanMemory
 
 
 def scan(t_s: float, ranges) -> Scan:

@@ -14,7 +14,7 @@ from matplotlib.collections import PathCollection
 from matplotlib.figure import Figure
 from matplotlib.image import AxesImage, imread
 
-from apf_mj.interface import Pose, Scan
+from apf_mj.control.interface import Pose, Scan
 from apf_mj.outputs import plots
 from apf_mj.outputs.plot_scan import SCAN_COLOURS, pick_scans
 from apf_mj.outputs.plots import write_plots
@@ -30,9 +30,9 @@ SCAN_TITLE = "lidar scans in the world frame, drawn from the true pose"
 def lidar_record() -> RunRecord:
     """Thirty seconds of the corridor with the lidar and a sensed map (scans at 5 Hz): past the
     box, where the robot comes nearest an obstacle."""
+    from apf_mj.experiments.runner import run_scenario
+    from apf_mj.experiments.scenario import load_scenario
     from apf_mj.outputs.record import record_from_run
-    from apf_mj.runner import run_scenario
-    from apf_mj.scenario import load_scenario
 
     scenario = load_scenario(
         ROOT / "scenarios" / "corridor_box.toml",

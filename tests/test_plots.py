@@ -19,9 +19,9 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 @pytest.fixture(scope="session")
 def env1_record() -> RunRecord:
     """A run of Paper B's environment 1 (obstacle on the start-goal line: stall and escape)."""
+    from apf_mj.experiments.runner import run_scenario
+    from apf_mj.experiments.scenario import load_scenario
     from apf_mj.outputs.record import record_from_run
-    from apf_mj.runner import run_scenario
-    from apf_mj.scenario import load_scenario
 
     return record_from_run(run_scenario(load_scenario(ROOT / "scenarios" / "paper_b_env1.toml")))
 
@@ -29,8 +29,8 @@ def env1_record() -> RunRecord:
 @pytest.fixture(scope="session")
 def drive_record() -> RunRecord:
     """A short open-loop drive: no goal, no obstacles."""
-    from apf_mj.drive import drive
     from apf_mj.outputs.record import record_from_drive
+    from apf_mj.tools.drive import drive
 
     return record_from_drive(drive("ddmr_xl430", 30, 20, 2.0))
 
@@ -96,9 +96,9 @@ def test_short_and_failed_run(env1_record: RunRecord, tmp_path: Path) -> None:
 @pytest.fixture(scope="module")
 def box_record() -> RunRecord:
     """A few seconds of the corridor world: two walls and a turned box."""
+    from apf_mj.experiments.runner import run_scenario
+    from apf_mj.experiments.scenario import load_scenario
     from apf_mj.outputs.record import record_from_run
-    from apf_mj.runner import run_scenario
-    from apf_mj.scenario import load_scenario
 
     scenario = load_scenario(ROOT / "scenarios" / "corridor_box.toml", ["duration_s=3"])
     return record_from_run(run_scenario(scenario))

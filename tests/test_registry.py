@@ -11,11 +11,10 @@ from types import SimpleNamespace
 
 import pytest
 
-from apf_mj import controllers, registry
-from apf_mj.controllers import ApfForceController, ApfForceParams
-from apf_mj.errors import ApfError, ControllerSpecError
-from apf_mj.interface import Command, Controller
-from apf_mj.registry import (
+from apf_mj.control import controllers, registry
+from apf_mj.control.controllers import ApfForceController, ApfForceParams
+from apf_mj.control.interface import Command, Controller
+from apf_mj.control.registry import (
     ENTRY_POINT_GROUP,
     ControllerRegistry,
     ControllerSpec,
@@ -24,6 +23,7 @@ from apf_mj.registry import (
     is_import_path,
     register_controller,
 )
+from apf_mj.errors import ApfError, ControllerSpecError
 
 BUILTINS = tuple(controllers.BUILTIN)
 
@@ -98,7 +98,7 @@ def modules(tmp_path, monkeypatch):
 
 LAW_MODULE = """
     from dataclasses import dataclass
-    from apf_mj.interface import Command
+    from apf_mj.control.interface import Command
 
     class Law:
         '''A user's law.'''
@@ -250,8 +250,8 @@ def test_the_module_functions_use_the_process_registry(monkeypatch):
 
 
 def test_a_scenario_fills_the_params_of_a_registered_kind(tmp_path, monkeypatch):
-    from apf_mj.runner import make_controller
-    from apf_mj.scenario import load_scenario
+    from apf_mj.control.factory import make_controller
+    from apf_mj.experiments.scenario import load_scenario
 
     monkeypatch.setattr(registry, "REGISTRY", ControllerRegistry())
     register_controller("test_registry_nested", NestedLaw, replace=True)
@@ -291,7 +291,7 @@ def test_a_module_class_path_is_imported(fresh, modules):
 
 
 def test_a_module_of_the_package_is_an_import_path(fresh):
-    spec = fresh.get("apf_mj.controllers:ApfForceController")
+    spec = fresh.get("apf_mj.control.controllers:ApfForceController")
     assert spec.factory is ApfForceController and spec.params is ApfForceParams
     assert fresh.get(f"{__name__}:Outer.Inner").factory is Outer.Inner
 
@@ -315,8 +315,8 @@ def test_a_file_path_is_imported(fresh, tmp_path):
 
 @pytest.mark.parametrize(("path", "needle"), [
     ("no_such_module_for_apf_tests:Law", "cannot import module 'no_such_module_for_apf_tests'"),
-    ("apf_mj.interface:NoSuchClass", "has no attribute 'NoSuchClass'"),
-    ("apf_mj.interface:Command.nope", "has no attribute 'Command.nope'"),
+    ("apf_mj.control.interface:NoSuchClass", "has no attribute 'NoSuchClass'"),
+    ("apf_mj.control.interface:Command.nope", "has no attribute 'Command.nope'"),
     (f"{__name__}:NOT_CALLABLE", "expected a class or factory, got 42"),
 ])
 def test_import_errors_are_one_line_controller_spec_errors(fresh, path, needle):

@@ -7,16 +7,16 @@ import math
 import mujoco
 import pytest
 
-from apf_mj import names
-from apf_mj.actuators import NO_LOAD_SPEED_RPM, RPM_TO_RADPS, servo_parameters
-from apf_mj.robot import footprint_radius_m, robot_handles
+from apf_mj.sim import names
+from apf_mj.sim.actuators import NO_LOAD_SPEED_RPM, RPM_TO_RADPS, servo_parameters
+from apf_mj.sim.robot import footprint_radius_m, robot_handles
 
 
 def test_handles_of_ddmr_xl430(empty_world):
     h = empty_world.handles
     assert h.wheel_radius_m == pytest.approx(0.034)
     assert h.half_track_m == pytest.approx(0.0815)
-    assert h.max_wheel_radps == pytest.approx(265 * 0.229 * RPM_TO_RADPS)
+    assert h.servo_limit_radps == pytest.approx(265 * 0.229 * RPM_TO_RADPS)
     assert h.servo.unit_rpm == pytest.approx(0.229) and h.servo.limit_units == 265
     # the chassis box corner (0.08, 0.065) is the farthest point seen from above
     assert h.footprint_radius_m == pytest.approx(math.hypot(0.08, 0.065), abs=1e-9)
@@ -62,7 +62,7 @@ def test_servo_numerics_are_read_from_the_model():
     limit.data = [100.0]
     h = robot_handles(spec.compile())
     assert h.servo.limit_units == 100
-    assert h.max_wheel_radps == pytest.approx(100 * 0.229 * RPM_TO_RADPS)
+    assert h.servo_limit_radps == pytest.approx(100 * 0.229 * RPM_TO_RADPS)
 
 
 def test_top_wheel_speed_is_the_no_load_speed_under_the_register_limit(empty_world):
@@ -70,8 +70,8 @@ def test_top_wheel_speed_is_the_no_load_speed_under_the_register_limit(empty_wor
     p = servo_parameters(empty_world.model, h.left_actuator)
     assert h.top_wheel_radps == pytest.approx(p.stall_torque_nm / p.back_emf_damping_nms)
     assert h.top_wheel_radps == pytest.approx(NO_LOAD_SPEED_RPM * RPM_TO_RADPS, rel=1e-3)
-    assert h.top_wheel_radps < h.max_wheel_radps
-    assert h.top_wheel_radps == min(h.max_wheel_radps, p.no_load_speed_radps)
+    assert h.top_wheel_radps < h.servo_limit_radps
+    assert h.top_wheel_radps == min(h.servo_limit_radps, p.no_load_speed_radps)
 
 
 def test_a_low_register_limit_is_the_top_wheel_speed():
@@ -79,14 +79,14 @@ def test_a_low_register_limit_is_the_top_wheel_speed():
     limit = next(n for n in spec.numerics if n.name == names.SERVO_LIMIT_NUMERIC)
     limit.data = [100.0]  # 22.9 rev/min, under the motor's 57
     h = robot_handles(spec.compile())
-    assert h.top_wheel_radps == h.max_wheel_radps == pytest.approx(100 * 0.229 * RPM_TO_RADPS)
+    assert h.top_wheel_radps == h.servo_limit_radps == pytest.approx(100 * 0.229 * RPM_TO_RADPS)
 
 
 def test_without_back_emf_the_register_limit_is_the_top_wheel_speed():
     model = mujoco.MjModel.from_xml_path(str(names.robot_model_path("ddmr_xl430")))
     model.dof_damping[:] = 0.0
     h = robot_handles(model)
-    assert h.top_wheel_radps == h.max_wheel_radps
+    assert h.top_wheel_radps == h.servo_limit_radps
 
 
 def test_the_slower_wheel_sets_the_top_wheel_speed():
@@ -99,12 +99,12 @@ def test_the_slower_wheel_sets_the_top_wheel_speed():
 
 
 def test_castor_wmr_limits():
-    from apf_mj.scene import build_world
+    from apf_mj.sim.scene import build_world
 
     h = build_world("castor_wmr").handles
-    assert h.top_wheel_radps <= h.max_wheel_radps
+    assert h.top_wheel_radps <= h.servo_limit_radps
     p = servo_parameters(build_world("castor_wmr").model, h.left_actuator)
-    assert h.top_wheel_radps == pytest.approx(min(h.max_wheel_radps, p.no_load_speed_radps))
+    assert h.top_wheel_radps == pytest.approx(min(h.servo_limit_radps, p.no_load_speed_radps))
 
 
 def test_a_missing_element_is_named():

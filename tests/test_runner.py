@@ -12,14 +12,16 @@ import numpy as np
 import pytest
 from helpers import ControllerFault, FaultyController, mcap_message_count
 
-from apf_mj import registry
-from apf_mj.interface import Command
+from apf_mj.control import registry
+from apf_mj.control.factory import make_controller
+from apf_mj.control.interface import Command
+from apf_mj.control.registry import register_controller
+from apf_mj.experiments.runner import run_command, run_scenario
+from apf_mj.experiments.scenario import ScenarioError, load_scenario, parse_scenario
 from apf_mj.outputs.artefacts import ArtefactOptions
-from apf_mj.registry import register_controller
-from apf_mj.runner import SUMMARY_KEYS, make_controller, run_command, run_scenario
-from apf_mj.scenario import ScenarioError, load_scenario, parse_scenario
-from apf_mj.scene import WorldCache
-from apf_mj.trace import MODE_CODES
+from apf_mj.sim.scene import WorldCache
+from apf_mj.sim.summary import SUMMARY_KEYS
+from apf_mj.sim.trace import MODE_CODES
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 

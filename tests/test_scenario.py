@@ -1,4 +1,4 @@
-"""Tests of apf_mj.scenario: schema defaults, round trips, error messages, overrides.
+"""Tests of apf_mj.experiments.scenario: schema defaults, round trips, error messages, overrides.
 
 The controller registry's part (registered kinds, import paths, --controller) is in
 tests/test_scenario_controllers.py.
@@ -16,11 +16,10 @@ from typing import Any, get_args, get_origin, get_type_hints
 
 import pytest
 
-from apf_mj import registry
-from apf_mj.controllers import ApfForceParams, DistanceVectorParams
-from apf_mj.names import POINT_OBSTACLE_RADIUS_M, ROBOT_NAMES
-from apf_mj.registry import controller_kinds, controller_spec
-from apf_mj.scenario import (
+from apf_mj.control import registry
+from apf_mj.control.controllers import ApfForceParams, DistanceVectorParams
+from apf_mj.control.registry import controller_kinds, controller_spec
+from apf_mj.experiments.scenario import (
     ControllerConfig,
     Expect,
     Floor,
@@ -37,6 +36,7 @@ from apf_mj.scenario import (
     parse_scenario,
     scenario_from_dict,
 )
+from apf_mj.sim.names import POINT_OBSTACLE_RADIUS_M, ROBOT_NAMES
 
 ROBOT = ROBOT_NAMES[0]
 MINIMAL = f"""\

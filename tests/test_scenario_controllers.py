@@ -1,4 +1,5 @@
-"""Tests of apf_mj.scenario with the controller registry: registered kinds with plain parameter
+"""Tests of apf_mj.experiments.scenario with the controller registry: registered kinds with plain
+parameter
 dataclasses, import paths (``--controller``, ``allow_import``), the notes, describe_keys."""
 
 from __future__ import annotations
@@ -13,11 +14,10 @@ from typing import Any
 
 import pytest
 
-from apf_mj import registry
-from apf_mj.controllers import BUILTIN, ApfForceParams, DistanceVectorParams
-from apf_mj.names import ROBOT_NAMES
-from apf_mj.registry import controller_kinds, register_controller
-from apf_mj.scenario import (
+from apf_mj.control import registry
+from apf_mj.control.controllers import BUILTIN, ApfForceParams, DistanceVectorParams
+from apf_mj.control.registry import controller_kinds, register_controller
+from apf_mj.experiments.scenario import (
     ControllerConfig,
     Goal,
     Scenario,
@@ -27,6 +27,7 @@ from apf_mj.scenario import (
     parse_scenario,
     scenario_from_dict,
 )
+from apf_mj.sim.names import ROBOT_NAMES
 
 ROBOT = ROBOT_NAMES[0]
 BASE = f'name = "t"\nrobot = "{ROBOT}"\nduration_s = 10.0\n[goal]\nx_m = 1.5\ny_m = 0.0\n'
@@ -62,7 +63,7 @@ def user_laws(monkeypatch: pytest.MonkeyPatch) -> None:
 
 @dataclass(frozen=True)
 class PlainParams:
-    """A user's parameters declared without apf_mj.keys.key."""
+    """A user's parameters declared without apf_mj.control.keys.key."""
 
     gain: float = 2.0
     count: int = 3
@@ -459,15 +460,15 @@ def test_controller_option_with_the_other_kinds_keys_in_the_file(tmp_path: Path)
 
 def test_scenario_and_controllers_import_no_cycle() -> None:
     code = (
-        "import sys, apf_mj.scenario\n"
-        "assert 'apf_mj.controllers' not in sys.modules, 'scenario imports controllers'\n"
-        "import apf_mj.controllers\n"
+        "import sys, apf_mj.experiments.scenario\n"
+        "assert 'apf_mj.control.controllers' not in sys.modules, 'scenario imports controllers'\n"
+        "import apf_mj.control.controllers\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
     code = (
-        "import sys, apf_mj.controllers, apf_mj.registry\n"
-        "assert 'apf_mj.scenario' not in sys.modules, 'controllers import scenario'\n"
-        "apf_mj.registry.controller_kinds()\n"
-        "assert 'apf_mj.scenario' not in sys.modules\n"
+        "import sys, apf_mj.control.controllers, apf_mj.control.registry\n"
+        "assert 'apf_mj.experiments.scenario' not in sys.modules, 'controllers import scenario'\n"
+        "apf_mj.control.registry.controller_kinds()\n"
+        "assert 'apf_mj.experiments.scenario' not in sys.modules\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

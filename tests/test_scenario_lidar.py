@@ -5,8 +5,14 @@ from __future__ import annotations
 
 import pytest
 
-from apf_mj.runner import loop_config
-from apf_mj.scenario import LidarConfig, ScenarioError, describe_keys, load_scenario, parse_scenario
+from apf_mj.experiments.scenario import (
+    LidarConfig,
+    ScenarioError,
+    describe_keys,
+    load_scenario,
+    parse_scenario,
+)
+from apf_mj.sim.config import loop_config
 
 BASE = """\
 name = "lidar"

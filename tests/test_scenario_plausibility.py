@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from apf_mj.scenario import load_scenario
-from apf_mj.scenario.plausibility import plausibility_warnings
+from apf_mj.experiments.scenario import load_scenario
+from apf_mj.experiments.scenario.plausibility import plausibility_warnings
 
 ROOT = Path(__file__).resolve().parent.parent
 ENV4 = ROOT / "scenarios" / "paper_b_env4.toml"
@@ -24,8 +24,8 @@ def _warnings(*sets: str) -> list[str]:
 
 @pytest.mark.parametrize("path", sorted((ROOT / "scenarios").glob("*.toml")), ids=lambda p: p.name)
 def test_the_shipped_scenarios_raise_no_warning(path):
-    from apf_mj.runner import unit_warnings
-    from apf_mj.scene import WorldCache
+    from apf_mj.experiments.runner import unit_warnings
+    from apf_mj.sim.scene import WorldCache
 
     s = load_scenario(path)
     world = WorldCache().get(s.robot, s.obstacles, (s.goal.x_m, s.goal.y_m), s.goal.tolerance_m)
@@ -79,8 +79,8 @@ def test_sweep_strict_exits_2_for_a_grid_value(tmp_path):
 
 
 def test_obstacles_lower_than_the_lidar_are_warned_about_once():
-    from apf_mj.runner import unit_warnings
-    from apf_mj.scene import WorldCache
+    from apf_mj.experiments.runner import unit_warnings
+    from apf_mj.sim.scene import WorldCache
 
     person = ROOT / "scenarios" / "paper_a_person.toml"
     s = load_scenario(person, ["sensors.lidar.enabled=true", "obstacles.0.height_m=0.3"])

@@ -7,8 +7,8 @@ from types import SimpleNamespace
 import mujoco
 import pytest
 
-from apf_mj import names
-from apf_mj.scene import WorldCache, build_world, configure, set_start_pose
+from apf_mj.sim import names
+from apf_mj.sim.scene import WorldCache, build_world, configure, set_start_pose
 
 
 def _obstacle(**kw):
@@ -51,7 +51,7 @@ def test_start_pose():
     world = build_world("ddmr_xl430")
     data = mujoco.MjData(world.model)
     set_start_pose(world, data, 1.0, -2.0, 1.0)
-    from apf_mj.metrics import true_pose
+    from apf_mj.sim.metrics import true_pose
 
     assert true_pose(data, world.handles) == pytest.approx((1.0, -2.0, 1.0))
 

@@ -9,11 +9,12 @@ from pathlib import Path
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
-from apf_mj.interface import Command
-from apf_mj.loop import run_loop
-from apf_mj.runner import loop_config, run_command
-from apf_mj.scenario import load_scenario
-from apf_mj.scene import WorldCache
+from apf_mj.control.interface import Command
+from apf_mj.experiments.runner import run_command
+from apf_mj.experiments.scenario import load_scenario
+from apf_mj.sim.config import loop_config
+from apf_mj.sim.driver import run_loop
+from apf_mj.sim.scene import WorldCache
 
 ROOT = Path(__file__).resolve().parent.parent
 CORRIDOR = ROOT / "scenarios" / "corridor_box.toml"

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from apf_mj.sensors import COUNTS_PER_REV, Gyro, count_delta, encoder_counts, wrap_counts
+from apf_mj.sim.sensors import COUNTS_PER_REV, Gyro, count_delta, encoder_counts, wrap_counts
 
 
 def test_counts_are_integers_4096_per_revolution():

@@ -9,12 +9,12 @@ import math
 import numpy as np
 import pytest
 
-from apf_mj.interface import Command
-from apf_mj.loop import run_loop
-from apf_mj.runner import loop_config
-from apf_mj.scenario import parse_scenario
-from apf_mj.scene import WorldCache
-from apf_mj.sensors.lidar import LidarSpec
+from apf_mj.control.interface import Command
+from apf_mj.experiments.scenario import parse_scenario
+from apf_mj.sim.config import loop_config
+from apf_mj.sim.driver import run_loop
+from apf_mj.sim.scene import WorldCache
+from apf_mj.sim.sensors.lidar import LidarSpec
 
 STILL = Command(left_radps=0.0, right_radps=0.0)
 LIDAR_X = -0.02  # the ddmr_xl430's lidar site, ahead of the base origin
@@ -138,8 +138,8 @@ def test_beyond_range_max_is_inf(far):
 def test_casting_only_the_beams_that_can_meet_an_obstacle_gives_the_same_scan():
     import mujoco
 
-    from apf_mj.scene import set_start_pose
-    from apf_mj.sensors.lidar import Lidar
+    from apf_mj.sim.scene import set_start_pose
+    from apf_mj.sim.sensors.lidar import Lidar
 
     scenario = _scenario(WALL + """
 [[obstacles]]
@@ -159,8 +159,8 @@ yaw_rad = 0.7
                              (scenario.goal.x_m, scenario.goal.y_m), 0.1)
     h = world.handles
     data = mujoco.MjData(world.model)
-    from apf_mj.fields import ObstacleArrays
-    from apf_mj.scene import map_obstacles
+    from apf_mj.control.fields import ObstacleArrays
+    from apf_mj.sim.scene import map_obstacles
 
     truth = ObstacleArrays(map_obstacles(world))
     for x, y, heading in [(0.0, 0.0, 0.0), (0.3, -0.4, 2.0), (-0.6, 0.5, -1.0),

@@ -11,11 +11,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from apf_mj.interface import MapObstacle
-from apf_mj.runner import check_start
-from apf_mj.scenario import Obstacle, ScenarioError, parse_scenario, scenario_from_dict
-from apf_mj.scenario.geometry import SHAPE_KEYS, footprint, wall_box
-from apf_mj.scene import OBSTACLE_BOX, OBSTACLE_CIRCLE, WorldCache, build_world, map_obstacles
+from apf_mj.control.interface import MapObstacle
+from apf_mj.experiments.scenario import Obstacle, ScenarioError, parse_scenario, scenario_from_dict
+from apf_mj.experiments.scenario.geometry import SHAPE_KEYS, footprint, wall_box
+from apf_mj.sim.scene import OBSTACLE_BOX, OBSTACLE_CIRCLE, WorldCache, build_world, map_obstacles
+from apf_mj.sim.start import check_start
 
 BASE = """\
 name = "shapes"

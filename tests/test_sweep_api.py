@@ -1,4 +1,5 @@
-"""apf_mj.sweep's interface: ``apf-mj sweep`` options (parsed in apf_mj.cli), validation before
+"""apf_mj.experiments.sweep's interface: ``apf-mj sweep`` options (parsed in apf_mj.cli),
+validation before
 any run, ``--controller``, the callable package and its import layout."""
 
 from __future__ import annotations
@@ -14,9 +15,9 @@ import pytest
 from sweep_helpers import ENV1, GRID, SEEDS, SHORT, run_cli, sweep_parser
 
 import apf_mj
-from apf_mj import sweep as sw
-from apf_mj.scenario import ScenarioError, load_scenario
-from apf_mj.sweep import api, store
+from apf_mj.experiments import sweep as sw
+from apf_mj.experiments.scenario import ScenarioError, load_scenario
+from apf_mj.experiments.sweep import api, store
 
 PACKAGE = Path(sw.__file__).parent
 
@@ -156,14 +157,14 @@ def test_apf_mj_wires_the_sweep_command(tmp_path):
 
 
 def test_the_package_is_callable_and_exports_its_names():
-    assert apf_mj.sweep is sys.modules["apf_mj.sweep"] and callable(apf_mj.sweep)
+    assert apf_mj.sweep is sys.modules["apf_mj.experiments.sweep"] and callable(apf_mj.sweep)
     with pytest.raises(sw.SweepError, match="seeds"):
-        apf_mj.sweep(ENV1, None, seeds=[])
+        apf_mj.experiments.sweep(ENV1, None, seeds=[])
     for name in sw.__all__:
         assert hasattr(sw, name), name
     assert sw.sweep is api.sweep and sw.SweepError is apf_mj.errors.SweepError
     assert "run_scenarios" in apf_mj.__all__  # one run after another, no batches
-    assert apf_mj.run_scenarios is apf_mj.runner.run_scenarios
+    assert apf_mj.run_scenarios is apf_mj.experiments.runner.run_scenarios
 
 
 def _sibling_imports(path: Path) -> set[str]:
@@ -186,8 +187,9 @@ def test_the_modules_import_no_cli_and_no_cycle():
         assert "apf_mj.cli" not in imports, name
         assert "apf_mj.batch" not in imports, name
         if name != "__init__":
-            assert "apf_mj.sweep" not in imports, f"{name} imports the package"
-            graph[name] = {i.rsplit(".", 1)[1] for i in imports if i.startswith("apf_mj.sweep.")}
+            assert "apf_mj.experiments.sweep" not in imports, f"{name} imports the package"
+            graph[name] = {i.rsplit(".", 1)[1] for i in imports
+                           if i.startswith("apf_mj.experiments.sweep.")}
     done: set[str] = set()
 
     def visit(name: str, path: tuple[str, ...]) -> None:
@@ -205,8 +207,9 @@ def test_the_modules_import_no_cli_and_no_cycle():
 
 
 def test_importing_the_sweep_loads_neither_the_cli_nor_argparse_code():
-    code = ("import sys, apf_mj.sweep; "
-            "print('apf_mj.cli' in sys.modules, hasattr(apf_mj.sweep, 'add_sweep_parser'))")
+    code = ("import sys, apf_mj.experiments.sweep; "
+            "print('apf_mj.cli' in sys.modules, "
+            "hasattr(apf_mj.experiments.sweep, 'add_sweep_parser'))")
     text = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True).stdout.split()
     assert text == ["False", "False"]

@@ -1,4 +1,5 @@
-"""apf_mj.sweep.grid: ``--grid`` and ``--seeds`` parsing, grid values and cells validated with
+"""apf_mj.experiments.sweep.grid: ``--grid`` and ``--seeds`` parsing, grid values and cells
+validated with
 the scenario before any run."""
 
 from __future__ import annotations
@@ -7,8 +8,8 @@ import pytest
 from sweep_helpers import ENV1, SHORT
 
 from apf_mj.errors import ScenarioError, SweepError, UsageError
-from apf_mj.scenario import load_scenario
-from apf_mj.sweep import grid as g
+from apf_mj.experiments.scenario import load_scenario
+from apf_mj.experiments.sweep import grid as g
 
 
 @pytest.fixture(scope="module")

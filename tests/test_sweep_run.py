@@ -1,4 +1,5 @@
-"""Sweeps that run (apf_mj.sweep.api, .local, .ray_backend, .task): the local and Ray backends
+"""Sweeps that run (apf_mj.experiments.sweep.api, .local, .ray_backend, .task): the local and Ray
+backends
 give the rows of single runs, whatever the worker count; resume; failing and crashing runs."""
 
 from __future__ import annotations
@@ -9,12 +10,12 @@ import sys
 import pytest
 from sweep_helpers import ENV1, GRID, SEEDS, SHORT, physical, run_cli
 
-from apf_mj import sweep as sw
+from apf_mj.experiments import sweep as sw
+from apf_mj.experiments.runner import run_scenario
+from apf_mj.experiments.scenario import load_scenario
+from apf_mj.experiments.sweep.api import _as_frame, _sweep
 from apf_mj.io import json_ready
-from apf_mj.runner import run_scenario
-from apf_mj.scenario import load_scenario
-from apf_mj.scene import WorldCache
-from apf_mj.sweep.api import _as_frame, _sweep
+from apf_mj.sim.scene import WorldCache
 
 
 @pytest.fixture(scope="module")
@@ -167,7 +168,7 @@ def test_python_api_returns_a_dataframe_with_flat_columns(base):
     import apf_mj
 
     progress: list[tuple] = []
-    frame = apf_mj.sweep(  # the package is callable
+    frame = apf_mj.experiments.sweep(  # the package is callable
         base,
         {"controller.k_att": [0.5]},
         seeds=range(2),

@@ -1,4 +1,5 @@
-"""apf_mj.sweep.store: results.jsonl lines, sweep.json, and what a resumed sweep keeps."""
+"""apf_mj.experiments.sweep.store: results.jsonl lines, sweep.json, and what a resumed sweep
+keeps."""
 
 from __future__ import annotations
 
@@ -8,8 +9,8 @@ import pytest
 from sweep_helpers import ENV1, GRID, SEEDS, SHORT
 
 from apf_mj.errors import SweepError
-from apf_mj.scenario import load_scenario
-from apf_mj.sweep import store
+from apf_mj.experiments.scenario import load_scenario
+from apf_mj.experiments.sweep import store
 
 
 @pytest.fixture(scope="module")

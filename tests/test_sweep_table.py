@@ -1,4 +1,5 @@
-"""apf_mj.sweep.table and apf_mj.sweep.figure: per-cell statistics, the table and sweep.png."""
+"""apf_mj.experiments.sweep.table and apf_mj.experiments.sweep.figure: per-cell statistics, the
+table and sweep.png."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from itertools import product
 import pytest
 from sweep_helpers import summary_row
 
-from apf_mj.sweep import figure, table
+from apf_mj.experiments.sweep import figure, table
 
 
 def test_cell_stats_are_percentiles_over_seeds():

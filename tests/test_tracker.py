@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from apf_mj.interface import Pose, Scan
-from apf_mj.tracker import ScanTracker
+from apf_mj.control.interface import Pose, Scan
+from apf_mj.control.tracker import ScanTracker
 
 BEAMS = [2 * math.pi * i / 360 for i in range(360)]
 

@@ -9,7 +9,6 @@ import mujoco
 import numpy as np
 import pytest
 
-from apf_mj.drive import drive
 from apf_mj.io import OutputError
 from apf_mj.outputs.record import record_from_drive
 from apf_mj.outputs.video import (
@@ -20,6 +19,7 @@ from apf_mj.outputs.video import (
     render_video,
     simplify_path,
 )
+from apf_mj.tools.drive import drive
 
 DURATION_S = 4.0
 W, H = 320, 240
@@ -166,9 +166,9 @@ def test_boxes_and_walls_get_their_influence_outlines(tmp_path):
     and the overview holds the whole corridor."""
     from pathlib import Path
 
+    from apf_mj.experiments.runner import run_scenario
+    from apf_mj.experiments.scenario import load_scenario
     from apf_mj.outputs.record import record_from_run
-    from apf_mj.runner import run_scenario
-    from apf_mj.scenario import load_scenario
 
     scenario = load_scenario(
         Path(__file__).resolve().parent.parent / "scenarios" / "corridor_box.toml",

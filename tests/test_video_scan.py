@@ -29,9 +29,9 @@ W, H = 320, 240
 @pytest.fixture(scope="module")
 def lidar_record() -> RunRecord:
     """Three seconds of the corridor with the lidar and a sensed map: 16 scans at 5 Hz."""
+    from apf_mj.experiments.runner import run_scenario
+    from apf_mj.experiments.scenario import load_scenario
     from apf_mj.outputs.record import record_from_run
-    from apf_mj.runner import run_scenario
-    from apf_mj.scenario import load_scenario
 
     scenario = load_scenario(
         ROOT / "scenarios" / "corridor_box.toml",

@@ -11,9 +11,9 @@ import sys
 import mujoco
 import pytest
 
-from apf_mj import viewer as vw
-from apf_mj.scenario import load_scenario
-from apf_mj.scene import WorldCache
+from apf_mj.experiments.scenario import load_scenario
+from apf_mj.sim.scene import WorldCache
+from apf_mj.tools import viewer as vw
 
 ENV1 = "scenarios/paper_b_env1.toml"
 

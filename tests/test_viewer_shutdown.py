@@ -17,9 +17,9 @@ import mujoco.viewer
 import numpy as np
 import pytest
 
-from apf_mj import viewer as vw
-from apf_mj.scenario import load_scenario
-from apf_mj.scene import WorldCache
+from apf_mj.experiments.scenario import load_scenario
+from apf_mj.sim.scene import WorldCache
+from apf_mj.tools import viewer as vw
 
 ENV1 = "scenarios/paper_b_env1.toml"
 
@@ -147,7 +147,7 @@ def test_a_stop_during_a_run_ends_it_between_ticks_and_closes_everything(scenari
 
 
 def test_a_stop_while_paused_or_finished_ends_the_session(scenario):
-    from apf_mj.viewer_state import KEY_SPACE
+    from apf_mj.tools.viewer_state import KEY_SPACE
 
     session, viewer = _session(scenario, {20: KEY_SPACE, 30: "stop"})
     assert session.run() == "interrupted"

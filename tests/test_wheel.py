@@ -33,10 +33,11 @@ def test_the_wheel_holds_models_and_extensions_and_runs_from_anywhere(tmp_path):
             str(REPO)], tmp_path, 900)
     wheel = next(dist.glob("apf_mj-*.whl"))
     names = zipfile.ZipFile(wheel).namelist()
-    assert "apf_mj/models/ddmr_xl430.xml" in names
-    assert "apf_mj/models/castor_wmr.xml" in names
+    assert "apf_mj/models/ddmr_xl430/robot.xml" in names
+    assert "apf_mj/models/castor_wmr/robot.xml" in names
     assert not [n for n in names if n.endswith(".c")], "generated C in the wheel"
-    assert any(n.startswith("apf_mj/loop.") and n.endswith((".so", ".pyd")) for n in names)
+    assert any(n.startswith("apf_mj/sim/simulation.") and n.endswith((".so", ".pyd"))
+               for n in names)
 
     env_dir = tmp_path / "env"
     venv.create(env_dir, with_pip=True)
@@ -51,6 +52,7 @@ def test_the_wheel_holds_models_and_extensions_and_runs_from_anywhere(tmp_path):
     summary = json.loads((elsewhere / "run" / "summary.json").read_text())
     assert summary["reached"] and summary["collisions"] == 0
     where = _check([str(bin_dir / "python"), "-c",
-                    "import apf_mj.loop as l, apf_mj.names as n; print(l.COMPILED, n.MODELS_DIR)"],
+                    "import apf_mj.sim.driver as l, apf_mj.sim.names as n; "
+                    "print(l.COMPILED, n.MODELS_DIR)"],
                    elsewhere, 120).stdout.split()
     assert where[0] == "True" and str(env_dir) in where[1]

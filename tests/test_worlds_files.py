@@ -12,8 +12,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-from apf_mj.scenario import ScenarioError, load_scenario, scenario_from_dict
-from apf_mj.worlds import (
+from apf_mj.experiments.scenario import ScenarioError, load_scenario, scenario_from_dict
+from apf_mj.experiments.worlds import (
     FAMILIES,
     NoPathError,
     difficulty,
@@ -109,8 +109,8 @@ def test_a_users_head_on_walker_is_kept(tmp_path):
     import shutil
     from pathlib import Path
 
-    from apf_mj.worlds.assess import difficulty
-    from apf_mj.worlds.freespace import NoPathError
+    from apf_mj.experiments.worlds.assess import difficulty
+    from apf_mj.experiments.worlds.freespace import NoPathError
 
     src = Path(__file__).resolve().parents[1] / "scenarios" / "failures" / "head_on_walker.toml"
     shutil.copy(src, tmp_path)

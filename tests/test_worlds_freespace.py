@@ -7,11 +7,11 @@ import math
 
 import pytest
 
-from apf_mj.scenario import scenario_from_dict
-from apf_mj.worlds import NoPathError, difficulty
-from apf_mj.worlds.assess import assess
-from apf_mj.worlds.freespace import GAP_CAP_GROWS
-from apf_mj.worlds.robots import robot_facts
+from apf_mj.experiments.scenario import scenario_from_dict
+from apf_mj.experiments.worlds import NoPathError, difficulty
+from apf_mj.experiments.worlds.assess import assess
+from apf_mj.experiments.worlds.freespace import GAP_CAP_GROWS
+from apf_mj.experiments.worlds.robots import robot_facts
 
 SMALL = "ddmr_xl430"
 

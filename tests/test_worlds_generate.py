@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from apf_mj.scenario import scenario_from_dict
-from apf_mj.worlds import (
+from apf_mj.experiments.scenario import scenario_from_dict
+from apf_mj.experiments.worlds import (
     DIFFICULTY_KEYS,
     FAMILIES,
     GeneratedWorld,
@@ -16,9 +16,9 @@ from apf_mj.worlds import (
     family_worlds,
     generate_world,
 )
-from apf_mj.worlds.assess import assess
-from apf_mj.worlds.generate import world_duration_s
-from apf_mj.worlds.robots import GOAL_TOLERANCE_M, ROBOT_CYCLE, robot_facts
+from apf_mj.experiments.worlds.assess import assess
+from apf_mj.experiments.worlds.generate import world_duration_s
+from apf_mj.experiments.worlds.robots import GOAL_TOLERANCE_M, ROBOT_CYCLE, robot_facts
 
 FIRST = 3  # worlds checked per family
 

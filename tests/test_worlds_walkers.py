@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from apf_mj.scenario import scenario_from_dict
-from apf_mj.worlds import NoPathError, difficulty
-from apf_mj.worlds.assess import assess
-from apf_mj.worlds.robots import robot_facts
-from apf_mj.worlds.walkers import START_DELAYS_S, clear_start_delay_s
+from apf_mj.experiments.scenario import scenario_from_dict
+from apf_mj.experiments.worlds import NoPathError, difficulty
+from apf_mj.experiments.worlds.assess import assess
+from apf_mj.experiments.worlds.robots import robot_facts
+from apf_mj.experiments.worlds.walkers import START_DELAYS_S, clear_start_delay_s
 
 SMALL = "ddmr_xl430"
 

@@ -23,10 +23,10 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
+from apf_mj.experiments.runner import run_scenario
+from apf_mj.experiments.scenario import load_scenario
 from apf_mj.outputs.record import RunRecord, record_from_run
 from apf_mj.outputs.video import FrameRenderer, temporary_sibling
-from apf_mj.runner import run_scenario
-from apf_mj.scenario import load_scenario
 
 __all__ = ["make_gallery", "write_still", "write_preview", "default_scenarios", "main"]
 

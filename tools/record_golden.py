@@ -41,7 +41,7 @@ def figures(summary: dict) -> dict:
 def record() -> dict:
     """Every case's figures, keyed ``file|controller|seed``."""
     from apf_mj import load_scenario, run_scenario
-    from apf_mj.scene import WorldCache
+    from apf_mj.sim.scene import WorldCache
 
     sys.path.insert(0, str(ROOT / "examples"))
     cache = WorldCache()

@@ -46,7 +46,7 @@ from apf_mj.outputs.mcap_robot import (
 )
 from apf_mj.outputs.mcap_scan import SCAN_TOPIC, lidar_transform, scan_payloads
 from apf_mj.outputs.record import RunRecord
-from apf_mj.trace import TRACE_COLUMNS
+from apf_mj.sim.trace import TRACE_COLUMNS
 
 __all__ = [
     "PLOT_FIELDS", "TELEMETRY_TOPIC", "TOPIC_SCHEMAS", "WORLD_FRAME", "BASE_FRAME", "ODOM_FRAME",

@@ -18,7 +18,7 @@ from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 
 from apf_mj.outputs.record import RunRecord
-from apf_mj.trace import TRACE_COLUMNS
+from apf_mj.sim.trace import TRACE_COLUMNS
 
 __all__ = [
     "WORLD_FRAME", "BASE_FRAME", "ODOM_FRAME", "ROBOT_ENTITY", "GHOST_ENTITY", "RobotPart",

@@ -20,7 +20,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon
 
 from apf_mj.outputs.record import RunRecord
-from apf_mj.scene import OBSTACLE_BOX
+from apf_mj.sim.scene import OBSTACLE_BOX
 
 __all__ = [
     "draw_trajectory", "draw_obstacles", "set_plane_limits", "legend", "marked_modes", "C_TRUE",

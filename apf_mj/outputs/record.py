@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from apf_mj.scene import World
-from apf_mj.trace import Trace
+from apf_mj.sim.scene import World
+from apf_mj.sim.trace import Trace
 
 __all__ = ["RunRecord", "record_from_run", "record_from_drive", "influence_distance_m"]
 
@@ -42,7 +42,7 @@ class RunRecord:
     def influence_margin_m(self) -> np.ndarray:
         """Per obstacle, how far outside its surface its influence reaches, shape (N,): a box's
         influence outline is its rectangle grown by this (:meth:`Footprint.outline
-        <apf_mj.scenario.geometry.Footprint.outline>`); 0 where it has none."""
+        <apf_mj.experiments.scenario.geometry.Footprint.outline>`); 0 where it has none."""
         n = len(self.world.obstacle_xy)
         influence = np.zeros(n)
         given = np.asarray(self.influence_radius_m, dtype=float)[:n]
@@ -77,7 +77,7 @@ def influence_distance_m(params) -> float:
 
 
 def record_from_run(result) -> RunRecord:
-    """A record of an ``apf-mj run`` (:class:`apf_mj.runner.RunResult`)."""
+    """A record of an ``apf-mj run`` (:class:`apf_mj.experiments.runner.RunResult`)."""
     s = result.scenario
     safe = influence_distance_m(s.controller.params)
     built = result.world.obstacle_radius_m
@@ -97,7 +97,7 @@ def record_from_run(result) -> RunRecord:
 
 
 def record_from_drive(result) -> RunRecord:
-    """A record of an ``apf-mj drive`` (:class:`apf_mj.drive.DriveResult`)."""
+    """A record of an ``apf-mj drive`` (:class:`apf_mj.tools.drive.DriveResult`)."""
     return RunRecord(
         name="drive",
         world=result.world,

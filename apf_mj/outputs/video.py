@@ -27,8 +27,8 @@ from apf_mj.outputs.video_trails import (
     simplify_path,
     trail_indices,
 )
-from apf_mj.scene import OBSTACLE_BOX
-from apf_mj.trace import TRACE_COLUMNS
+from apf_mj.sim.scene import OBSTACLE_BOX
+from apf_mj.sim.trace import TRACE_COLUMNS
 
 __all__ = [
     "CAMERAS", "MAX_FPS", "MAX_TRAIL_SEGMENTS", "FrameRenderer", "check_video_request",

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from apf_mj.trace import COLUMN, Trace
+from apf_mj.sim.trace import COLUMN, Trace
 
 __all__ = [
     "MAX_SCAN_MARKERS", "MAX_SCAN_RAYS", "ScanOverlay", "scan_hits", "scan_origin", "scan_rows"
@@ -48,7 +48,7 @@ def scan_origin(scan, x_m: float, y_m: float, heading_rad: float) -> tuple[float
 
 def scan_hits(scan, x_m: float, y_m: float, heading_rad: float) -> np.ndarray:
     """The finite hits of ``scan`` in the world frame (K, 2), for the base at that pose: the
-    points :meth:`Scan.hits_xy <apf_mj.interface.Scan.hits_xy>` gives, as an array."""
+    points :meth:`Scan.hits_xy <apf_mj.control.interface.Scan.hits_xy>` gives, as an array."""
     ranges = np.asarray(scan.ranges_m, dtype=float)
     angles = np.asarray(scan.angles_rad, dtype=float)
     hit = np.isfinite(ranges)

@@ -9,7 +9,7 @@ from typing import Any
 
 @dataclass(frozen=True)
 class GainParams:
-    """Plain fields, no :func:`apf_mj.keys.key`."""
+    """Plain fields, no :func:`apf_mj.control.keys.key`."""
 
     gain: float = 2.0
     count: int = 3

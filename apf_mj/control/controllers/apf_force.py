@@ -1,0 +1,233 @@
+"""Paper B's controller: attraction plus Khatib repulsion, vortex escape from local minima.
+
+``F = F_att + F_rep`` at the estimated pose (``apf_mj.control.fields``); heading ``atan2(F)``, speed
+``min(max_speed, speed_gain |F|) max(0, cos e)``, yaw rate ``heading_gain e`` clipped. A stall
+(too little progress over a window) switches the vortex on until progress resumes. The
+derivation and the escape's rules are in ``docs/laws.md``. Compiled by Cython where the
+extension is built.
+"""
+
+from __future__ import annotations
+
+import math
+from array import array
+from dataclasses import dataclass
+
+import cython
+from cython.cimports.libc.math import atan2, cos, hypot, remainder
+
+from apf_mj.control.controllers.stop import EVENT_GOAL_REACHED
+from apf_mj.control.fields import KHATIB, check_distance, check_positive
+from apf_mj.control.interface import Task
+from apf_mj.control.keys import key
+
+if cython.compiled:  # a C call into the compiled fields module
+    from cython.cimports.apf_mj.control.controllers.stop import GoalStop
+    from cython.cimports.apf_mj.control.fields import ObstacleArrays, obstacle_sum
+    from cython.cimports.apf_mj.control.interface import Command, Controller, Observation
+    from cython.cimports.apf_mj.control.perception import SensedMap
+else:
+    from apf_mj.control.controllers.stop import GoalStop
+    from apf_mj.control.fields import ObstacleArrays, obstacle_sum
+    from apf_mj.control.interface import Command, Controller, Observation
+    from apf_mj.control.perception import SensedMap
+
+__all__ = ["ApfForceParams", "ApfForceController", "STALL_EXPECTED_FRACTION", "MIN_FORCE",
+           "EVENT_STALL_DETECTED", "EVENT_ESCAPE_ENGAGED", "EVENT_ESCAPE_ENDED",
+           "EVENT_GOAL_REACHED"]
+
+#: The stall threshold near the goal: this fraction of the progress the attraction alone would
+#: make over the window (see docs/laws.md).
+STALL_EXPECTED_FRACTION: float = 0.5
+#: Below this field magnitude the heading is held (an exact balance of forces).
+MIN_FORCE: float = 1e-12
+
+EVENT_STALL_DETECTED = "stall detected"
+EVENT_ESCAPE_ENGAGED = "escape engaged"
+EVENT_ESCAPE_ENDED = "escape ended"
+_STALL_EVENTS = (EVENT_STALL_DETECTED, EVENT_ESCAPE_ENGAGED)
+_ENDED_EVENTS = (EVENT_ESCAPE_ENDED,)
+_TAU = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class ApfForceParams:
+    """``[controller]`` keys when ``kind = "apf_force"``: paper B's force-based field."""
+
+    k_att: float = key(1.0, "Attractive gain of the goal force.", gt=0)
+    k_rep: float = key(0.05, "Repulsive gain of the obstacle forces.", gt=0)
+    safe_distance_m: float = key(
+        0.2, "Obstacles farther than this from the robot exert no repulsive force.", gt=0
+    )
+    max_speed_mps: float = key(0.1, "Upper limit of the commanded forward speed.", gt=0)
+    speed_gain_mps: float = key(
+        0.1, "Forward speed per unit force: speed = min(max_speed_mps, speed_gain_mps * |F|).", gt=0
+    )
+    heading_gain_per_s: float = key(
+        2.0, "Yaw rate per radian of heading error: omega = heading_gain_per_s * error.", gt=0
+    )
+    max_yaw_rate_radps: float = key(1.5, "Upper limit of the commanded yaw rate.", gt=0)
+    stop_fraction: float = key(
+        0.5,
+        "Stop once the estimated goal distance is below stop_fraction * goal.tolerance_m.",
+        gt=0,
+        le=1,
+    )
+    stall_window_s: float = key(
+        4.0, "Window over which progress towards the goal is measured to detect a stall.", gt=0
+    )
+    stall_progress_m: float = key(
+        0.03, "Less progress than this over stall_window_s counts as a local minimum.", gt=0
+    )
+    escape_progress_m: float = key(
+        0.05, "Progress that ends a local-minimum escape manoeuvre.", gt=0
+    )
+    escape_timeout_s: float = key(20.0, "Longest a local-minimum escape may last.", gt=0)
+    sensed_spacing_m: float = key(
+        0.05, "With a sensed map (controller.map = \"sensed\"): the lidar's hits become point "
+        "obstacles (paper B's equations are written for points), thinned to at least this far "
+        "apart.", ge=0, le=1)
+
+
+@cython.cclass
+class ApfForceController(Controller):
+    """Paper B's artificial-potential-field controller with vortex escape (``apf_force``)."""
+
+    Params = ApfForceParams
+
+    def __init__(self, params: ApfForceParams | None = None) -> None:
+        super().__init__(params)
+        p = self.params
+        self._k_att = check_positive("k_att", p.k_att)
+        self._k_rep = check_positive("k_rep", p.k_rep)
+        self._safe = check_distance("safe_distance_m", p.safe_distance_m)
+        self._max_speed = check_positive("max_speed_mps", p.max_speed_mps)
+        self._speed_gain = check_positive("speed_gain_mps", p.speed_gain_mps)
+        self._heading_gain = check_positive("heading_gain_per_s", p.heading_gain_per_s)
+        self._max_yaw = check_positive("max_yaw_rate_radps", p.max_yaw_rate_radps)
+        self._stall_window = check_positive("stall_window_s", p.stall_window_s)
+        self._stall_progress = check_positive("stall_progress_m", p.stall_progress_m)
+        self._escape_progress = check_positive("escape_progress_m", p.escape_progress_m)
+        self._escape_timeout = check_positive("escape_timeout_s", p.escape_timeout_s)
+        self._stop = GoalStop(p.stop_fraction)
+        self._map = ObstacleArrays()
+        self._sensed = SensedMap(p.sensed_spacing_m)
+        self._ctrl_dt = 0.02
+        self.reset_state()
+
+    def reset(self, task: Task) -> None:
+        """Start a run: the map, the control period and the goal's stop radius."""
+        super().reset(task)
+        self._map = ObstacleArrays(task.obstacles)
+        self._sensed.reset(task.map == "sensed")
+        self._stop.reset(task)
+        self._ctrl_dt = check_positive("ctrl_dt_s", task.ctrl_dt_s)
+        self.reset_state()
+
+    def reset_state(self) -> None:
+        """Forget the stall history and any escape (a new run or target)."""
+        window_ticks = max(1, math.ceil(self._stall_window / self._ctrl_dt - 1e-9))
+        self._stall_speed_to_progress = STALL_EXPECTED_FRACTION * window_ticks * self._ctrl_dt
+        self._history = array("d", [0.0] * (window_ticks + 1))  # ring buffer: goal distances
+        self._ring = self._history
+        self._head = 0
+        self._count = 0
+        self._mode = "drive"
+        self._escape_t0 = 0.0
+        self._escape_dg0 = 0.0
+
+    @property
+    def mode(self) -> str:
+        """``"drive"``, ``"escape"`` or ``"arrived"``."""
+        return "arrived" if self._stop.arrived else self._mode
+
+    @cython.locals(x=cython.double, y=cython.double, heading=cython.double, gx=cython.double,
+                   gy=cython.double, dgx=cython.double, dgy=cython.double, dg=cython.double,
+                   fx=cython.double, fy=cython.double, f=cython.double, e=cython.double,
+                   speed=cython.double, c=cython.double, v=cython.double, omega=cython.double,
+                   k_att=cython.double, t=cython.double, progress=cython.double,
+                   v_att=cython.double, threshold=cython.double, head=cython.Py_ssize_t,
+                   n=cython.Py_ssize_t, count=cython.Py_ssize_t, history=cython.double[:],
+                   stop=GoalStop)
+    def step(self, obs: Observation) -> Command:
+        """One control tick from the estimated pose."""
+        target = obs.target
+        stop = self._stop
+        if stop.new_target(target):  # the next waypoint: a fresh stall history
+            self.reset_state()
+        pose = obs.pose_est
+        self._map.follow(self._sensed.update(obs.obstacles, obs.scan, pose))
+        x = pose.x_m
+        y = pose.y_m
+        heading = pose.heading_rad
+        t = obs.t_s
+        gx = target.x_m
+        gy = target.y_m
+        dgx = gx - x
+        dgy = gy - y
+        dg = hypot(dgx, dgy)
+        k_att = self._k_att
+        mode = self._mode
+        events = ()
+        if stop.arrives(dg):
+            fx, fy = self._field(x, y, gx, gy, False)
+            return stop.command((k_att * dgx + fx, k_att * dgy + fy))
+        if mode == "drive":
+            history = self._ring
+            n = len(history)
+            head = self._head
+            history[head] = dg
+            head += 1
+            if head == n:
+                head = 0
+            self._head = head
+            count = self._count + 1
+            self._count = count
+            if count >= n:
+                progress = history[head] - dg  # history[head]: a whole window ago
+                v_att = self._speed_gain * k_att * dg
+                if v_att > self._max_speed:
+                    v_att = self._max_speed
+                threshold = min(self._stall_progress, self._stall_speed_to_progress * v_att)
+                if progress < threshold:
+                    mode = self._mode = "escape"
+                    self._escape_t0 = t
+                    self._escape_dg0 = dg
+                    events = _STALL_EVENTS
+        elif (dg <= self._escape_dg0 - self._escape_progress
+              or t - self._escape_t0 >= self._escape_timeout):
+            mode = self._mode = "drive"
+            events = _ENDED_EVENTS
+            self._ring[0] = dg
+            self._head = 1 % len(self._ring)
+            self._count = 1
+        fx, fy = self._field(x, y, gx, gy, mode == "escape")
+        fx += k_att * dgx
+        fy += k_att * dgy
+        f = hypot(fx, fy)
+        e = 0.0
+        if f > MIN_FORCE:
+            e = remainder(atan2(fy, fx) - heading, _TAU)
+            if e <= -math.pi:
+                e += _TAU
+        speed = min(self._max_speed, self._speed_gain * f)
+        c = cos(e)
+        v = speed * c if c > 0.0 else 0.0
+        omega = max(-self._max_yaw, min(self._max_yaw, self._heading_gain * e))
+        return Command(v_mps=v, omega_radps=omega, mode=mode, force_xy=(fx, fy), events=events)
+
+    @cython.cfunc
+    @cython.locals(m=ObstacleArrays, rx=cython.double, ry=cython.double, vx=cython.double,
+                   vy=cython.double)
+    def _field(self, x: cython.double, y: cython.double, gx: cython.double, gy: cython.double,
+               escape: cython.bint) -> tuple:
+        """Repulsion at ``(x, y)``, plus the vortex while escaping."""
+        m = self._map
+        rx, ry, _ = obstacle_sum(x, y, m, KHATIB, self._k_rep, self._safe,
+                                 gx, gy, True, False)
+        if escape:
+            vx, vy, _ = obstacle_sum(x, y, m, KHATIB, self._k_rep, self._safe,
+                                     gx, gy, True, True)
+            rx += vx
+            ry += vy
+        return rx, ry

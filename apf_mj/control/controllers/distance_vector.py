@@ -1,0 +1,174 @@
+"""Paper A's controller: steer a point ahead of the axle by the resultant distance vector.
+
+``d_res = d_g + d_rep`` (goal vector plus FIRAS vectors at P, ``d`` ahead of the axle);
+``v = v_max`` outside the docking radius ``k_r`` and ``v_max |d_res| / k_r`` inside;
+``omega = omega_max sin(atan2(d_res) - theta)`` (Eqs. 7-13). Derivation and the choice of where
+the law is evaluated are in ``docs/laws.md``. Compiled by Cython where the extension is built.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cython
+from cython.cimports.libc.math import atan2, cos, hypot, sin
+
+from apf_mj.control.controllers.apf_force import MIN_FORCE
+from apf_mj.control.fields import FIRAS, check_distance, check_gain, check_positive
+from apf_mj.control.interface import Task
+from apf_mj.control.keys import key
+
+if cython.compiled:  # a C call into the compiled fields module
+    from cython.cimports.apf_mj.control.controllers.stop import GoalStop
+    from cython.cimports.apf_mj.control.fields import ObstacleArrays, obstacle_sum
+    from cython.cimports.apf_mj.control.interface import Command, Controller, Observation
+    from cython.cimports.apf_mj.control.perception import SensedMap
+else:
+    from apf_mj.control.controllers.stop import GoalStop
+    from apf_mj.control.fields import ObstacleArrays, obstacle_sum
+    from apf_mj.control.interface import Command, Controller, Observation
+    from apf_mj.control.perception import SensedMap
+
+__all__ = ["DistanceVectorParams", "DistanceVectorController"]
+
+@dataclass(frozen=True)
+class DistanceVectorParams:
+    """``[controller]`` keys when ``kind = "distance_vector"``: paper A's distance-vector field.
+
+    The law (Eqs. 7-13, :class:`DistanceVectorController`): ``d_res = d_g +
+    d_rep``, ``v = v_max`` outside the docking radius ``k_r`` of ``|d_res|`` and
+    ``v_max |d_res| / k_r`` inside, ``omega = omega_max sin(heading error of d_res)``.
+
+    Defaults are paper A's where it gives them (``v_max = 1 m/s``, ``rho_0 = 3 m``). Its
+    ``omega_max`` is garbled in the text ("5 1/s"); read as pi/5 = 0.628 rad/s, the only reading
+    with a 5 that suits a 1 m/s robot (turning circle radius 1.6 m). ``k_r`` is not given;
+    1 m (one second at v_max). ``eta`` is not given either; 250 m^3 makes a 0.5 m person's
+    distance vector as long as a 14 m goal vector (half of paper A's 28 m run) at 1.5 m from
+    its surface (``eta = 2 * 14 / (1/1.5 - 1/3)^2 = 252``): 1.5 m is about what a 1 m/s robot
+    turning at pi/5 rad/s travels while it moves 1.2 m (person radius 0.5 m plus a 0.7 m
+    footprint) sideways, so the turn is well under way by then.
+    """
+
+    v_max_mps: float = key(1.0, "Forward speed outside the docking area (paper A: 1 m/s).", gt=0)
+    omega_max_radps: float = key(
+        0.628,
+        "Largest yaw rate: omega = omega_max_radps * sin(heading error); paper A's value is "
+        "garbled ('5 1/s'), read as pi/5 rad/s.",
+        gt=0,
+    )
+    docking_radius_m: float = key(
+        1.0,
+        "k_r: once the resultant distance vector is shorter than this, the speed falls in "
+        "proportion to its length (v = v_max_mps * |d_res| / k_r); not given in paper A.",
+        gt=0,
+    )
+    eta: float = key(
+        250.0,
+        "FIRAS gain in m^3: an obstacle's distance vector has length 1/2 eta (1/rho - 1/rho_0)^2 "
+        "at surface distance rho; not given in paper A (chosen so that a 0.5 m person deflects "
+        "a 1 m/s robot in time).",
+        gt=0,
+    )
+    influence_m: float = key(
+        3.0,
+        "rho_0: obstacles farther than this from P, measured from their surface, have no effect "
+        "(paper A: 3 m).",
+        gt=0.001,
+    )
+    stop_fraction: float = key(
+        0.5,
+        "Stop once the estimated goal distance is below stop_fraction * goal.tolerance_m.",
+        gt=0,
+        le=1,
+    )
+    sensed_spacing_m: float = key(
+        0.25, "With a sensed map (controller.map = \"sensed\"): the lidar's hits become point "
+        "obstacles, thinned to at least this far apart (each point's FIRAS vector adds up: "
+        "closer points make a wall repel harder).", ge=0, le=5)
+    control_point_offset_m: float | None = key(
+        None,
+        "d: how far ahead of the wheel axle the point P lies where obstacles are sensed; unset: "
+        "the robot model's control_point site (0 for a robot without one).",
+        ge=0,
+        le=10,
+    )
+
+
+def _offset(d: float) -> float:
+    d = float(d)
+    if not (d >= 0.0 and d < float("inf")):
+        raise ValueError(f"control_point_offset_m: expected a finite value >= 0, got {d!r}")
+    return d
+
+
+@cython.cclass
+class DistanceVectorController(Controller):
+    """Paper A's distance-vector controller (``distance_vector``)."""
+
+    Params = DistanceVectorParams
+
+    def __init__(self, params: DistanceVectorParams | None = None) -> None:
+        super().__init__(params)
+        p = self.params
+        self._v_max = check_positive("v_max_mps", p.v_max_mps)
+        self._omega_max = check_positive("omega_max_radps", p.omega_max_radps)
+        self._k_r = check_positive("docking_radius_m", p.docking_radius_m)
+        self._eta = check_gain("eta", p.eta)
+        self._rho0 = check_distance("influence_m", p.influence_m)
+        self._stop = GoalStop(p.stop_fraction)
+        self._d = 0.0 if p.control_point_offset_m is None else _offset(p.control_point_offset_m)
+        self._map = ObstacleArrays()
+        self._sensed = SensedMap(p.sensed_spacing_m)
+
+    def reset(self, task: Task) -> None:
+        """Start a run: the map, the stop radius and P's offset (the robot's ``control_point``
+        site unless ``control_point_offset_m`` is set)."""
+        super().reset(task)
+        p = self.params
+        self._map = ObstacleArrays(task.obstacles)
+        self._sensed.reset(task.map == "sensed")
+        self._stop.reset(task)
+        self._d = _offset(task.robot.control_point_offset_m if p.control_point_offset_m is None
+                          else p.control_point_offset_m)
+
+    @property
+    def mode(self) -> str:
+        """``"drive"`` or ``"arrived"``."""
+        return "arrived" if self._stop.arrived else "drive"
+
+    @property
+    def control_point_offset_m(self) -> float:
+        """``d``, the offset of P ahead of the base origin, metres."""
+        return self._d
+
+    @cython.locals(x=cython.double, y=cython.double, heading=cython.double, dgx=cython.double,
+                   dgy=cython.double, dg=cython.double, px=cython.double, py=cython.double,
+                   resx=cython.double, resy=cython.double, res=cython.double, v=cython.double,
+                   omega=cython.double, d=cython.double, stop=GoalStop, m=ObstacleArrays)
+    def step(self, obs: Observation) -> Command:
+        """One control tick from the estimated pose; ``force_xy`` is ``d_res`` (metres)."""
+        target = obs.target
+        stop = self._stop
+        stop.new_target(target)
+        pose = obs.pose_est
+        self._map.follow(self._sensed.update(obs.obstacles, obs.scan, pose))
+        x = pose.x_m
+        y = pose.y_m
+        heading = pose.heading_rad
+        dgx = target.x_m - x
+        dgy = target.y_m - y
+        dg = hypot(dgx, dgy)
+        d = self._d
+        px = x + d * cos(heading)
+        py = y + d * sin(heading)
+        m = self._map
+        resx, resy, _ = obstacle_sum(px, py, m, FIRAS, self._eta, self._rho0,
+                                     target.x_m, target.y_m, True, False)
+        resx += dgx
+        resy += dgy
+        if stop.arrives(dg):
+            return stop.command((resx, resy))
+        res = hypot(resx, resy)
+        v = self._v_max if res > self._k_r else self._v_max * res / self._k_r
+        omega = self._omega_max * sin(atan2(resy, resx) - heading) if res > MIN_FORCE else 0.0
+        return Command(v_mps=v, omega_radps=omega, mode="drive", force_xy=(resx, resy))

@@ -1,0 +1,183 @@
+"""The benchmark itself: :func:`benchmark` (Python) and :func:`benchmark_command`
+(``apf-mj benchmark``).
+
+Every world x controller x seed is one run, executed by the sweeps' machinery
+(:func:`apf_mj.experiments.sweep.execute.run_tasks`: local workers or Ray, one line of
+``results.jsonl`` per
+run as it finishes, a killed benchmark resumed); then the leaderboard is written.
+"""
+
+from __future__ import annotations
+
+import os
+import shlex
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from apf_mj.errors import SweepError, UsageError
+from apf_mj.experiments.benchmark.plan import (
+    DEFINITION_FILE,
+    BenchRun,
+    check_controllers,
+    check_map,
+    collect_worlds,
+    definition,
+    parse_controllers,
+    parse_families,
+    plan_runs,
+    row_key_of,
+    run_key,
+)
+from apf_mj.experiments.benchmark.report import (
+    LEADERBOARD_FILE,
+    LEADERBOARD_PLOT,
+    plot_leaderboard,
+    worst_failures,
+    write_leaderboard,
+    write_stills,
+)
+from apf_mj.experiments.benchmark.score import leaderboard_rows, ranked_controllers
+from apf_mj.experiments.sweep.api import BACKENDS
+from apf_mj.experiments.sweep.execute import ProgressFn, check_backend, run_tasks
+from apf_mj.experiments.sweep.grid import check_seeds
+from apf_mj.experiments.sweep.store import RESULTS_FILE
+from apf_mj.io import prepare_output_dir
+
+__all__ = ["benchmark", "benchmark_command", "command_line"]
+
+
+def _row(run: BenchRun, out_dir: Path, map_source: str, result: Mapping[str, Any]
+         ) -> dict[str, Any]:
+    return {
+        "family": run.family,
+        "world": run.world,
+        "controller": run.controller,
+        "seed": run.seed,
+        "robot": run.robot,
+        "map": map_source,
+        "world_file": os.path.relpath(run.path, out_dir),
+        "difficulty": run.difficulty,
+        "summary": result["summary"],
+        "error": result["error"],
+        "wall_time_s": result["wall_time_s"],
+    }
+
+
+def command_line(families: Sequence[str], controllers: Sequence[str], worlds: int,
+                 seeds: Sequence[int], out: str | os.PathLike[str], map_source: str,
+                 first: int = 0) -> str:
+    """The ``apf-mj benchmark`` command of these arguments."""
+    words = ["apf-mj", "benchmark", ",".join(families), "--controllers", ",".join(controllers),
+             "--worlds", str(worlds), "--seeds", ",".join(str(s) for s in seeds),
+             "--out", os.fspath(out)]
+    if map_source != "known":
+        words += ["--map", map_source]
+    if first:
+        words += ["--first", str(first)]
+    return shlex.join(words)
+
+
+def benchmark(
+    families: str | Sequence[str],
+    controllers: str | Sequence[str],
+    worlds: int = 25,
+    seeds: Sequence[int] = (0, 1),
+    out: str | os.PathLike[str] = "benchmark",
+    workers: int | None = None,
+    backend: str = "local",
+    ray_address: str | None = None,
+    progress: ProgressFn | None = None,
+    map_source: str = "known",
+    stills: int = 6,
+    first: int = 0,
+) -> list[dict[str, Any]]:
+    """Run every world of ``families`` with every controller and seed; write ``results.jsonl``,
+    ``benchmark.json``, ``leaderboard.md``, ``leaderboard.png`` and ``failures/`` into ``out``;
+    return the rows in run order (family, world, controller, seed).
+
+    ``families``: built-in family names (:data:`apf_mj.experiments.worlds.FAMILIES`) or folders of
+    scenario files, as a list or comma-separated; ``controllers`` likewise (registered names or
+    ``module:Class``); ``worlds`` per family (a folder gives at most that many of its files);
+    ``map_source``: ``"known"`` or ``"sensed"`` (the lidar on, no map); ``stills``: how many of
+    the worst failures are rerun with their plots; ``first``: the index of each family's first
+    world (worlds not seen before: say 1000). A folder holding part of the same benchmark
+    is resumed. Raises :class:`~apf_mj.errors.UsageError` (or a
+    :class:`~apf_mj.experiments.scenario.ScenarioError`) for invalid input before any run.
+    """
+    fams = parse_families(families if isinstance(families, str) else ",".join(families))
+    ctrls = parse_controllers(controllers if isinstance(controllers, str)
+                              else ",".join(controllers))
+    if isinstance(worlds, bool) or not isinstance(worlds, int) or worlds < 1:
+        raise UsageError(f"apf-mj benchmark: --worlds: expected an integer >= 1, got {worlds!r}")
+    if isinstance(first, bool) or not isinstance(first, int) or first < 0:
+        raise UsageError(f"apf-mj benchmark: --first: expected an integer >= 0, got {first!r}")
+    if isinstance(stills, bool) or not isinstance(stills, int) or stills < 0:
+        raise UsageError(f"apf-mj benchmark: --stills: expected an integer >= 0, got {stills!r}")
+    try:
+        seed_list = check_seeds(seeds)
+        if backend not in BACKENDS:
+            raise SweepError(f"--backend: expected one of {', '.join(BACKENDS)}, got "
+                             f"{backend!r}")
+        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                    or workers < 1):
+            raise SweepError(f"--workers: expected an integer >= 1, got {workers!r}")
+        check_map(map_source)
+        found, digest = collect_worlds(fams, worlds, first)
+        if not found:
+            raise UsageError(f"apf-mj benchmark: --first {first}: expected worlds from there "
+                             f"on, got none (a folder holds fewer files)")
+        check_controllers(ctrls, found[0][1])
+        spec = definition(fams, ctrls, worlds, seed_list, map_source, digest, first)
+        check_backend(Path(out), spec, backend, ray_address, DEFINITION_FILE)
+    except SweepError as err:
+        raise UsageError(f"apf-mj benchmark: {err}") from None
+    staging = prepare_output_dir(out)
+    runs, scenarios = plan_runs(found, ctrls, seed_list, staging, map_source)
+    try:
+        finished, _ = run_tasks(
+            scenarios, [run_key(r) for r in runs],
+            lambda i, result: _row(runs[i], staging, map_source, result),
+            out_dir=staging, definition=spec, workers=workers, backend=backend,
+            ray_address=ray_address, progress=progress, key_of=row_key_of,
+            file=DEFINITION_FILE,
+        )
+    except SweepError as err:
+        raise UsageError(f"apf-mj benchmark: {err}") from None
+    rows = [finished[i] for i in range(len(runs))]
+    table = leaderboard_rows(rows)
+    failures = worst_failures(rows, stills)
+    plot_leaderboard(table, staging / LEADERBOARD_PLOT)
+    write_leaderboard(staging, rows, table,
+                      command_line(fams, ctrls, worlds, seed_list, out, map_source, first),
+                      failures)
+    write_stills(staging, failures)  # last: the table stands even if a rerun goes wrong
+    return rows
+
+
+def benchmark_command(
+    families: str, controllers: str, worlds: int, seeds: Sequence[int], out: str, *,
+    workers: int | None = None, backend: str = "local", ray_address: str | None = None,
+    map_source: str = "known", stills: int = 6, first: int = 0,
+    echo: Callable[[str], None] = print,
+    progress: tuple[ProgressFn, Callable[[], None]] | None = None,
+) -> int:
+    """``apf-mj benchmark``: run (resuming), write the files, print the ranking. Exit status 0
+    when every run completed (whatever its outcome), 1 when a run raised or its worker
+    crashed; invalid input raises (exit status 2 through the CLI)."""
+    update, close = progress if progress is not None else (None, lambda: None)
+    try:
+        rows = benchmark(families, controllers, worlds, seeds, out, workers, backend,
+                         ray_address, update, map_source, stills, first)
+    finally:
+        close()
+    ranking = ranked_controllers(leaderboard_rows(rows))
+    width = max([len("controller")] + [len(c) for c, _, _ in ranking])
+    echo(f"{'controller':<{width}} {'score':>6} {'success':>8}")
+    for controller, score, success in ranking:
+        echo(f"{controller:<{width}} {score:6.3f} {100 * success:7.0f}%")
+    errors = sum(1 for r in rows if r["error"] is not None)
+    out_dir = Path(out)
+    echo(f"{len(rows)} runs, {errors} errors -> {out_dir / RESULTS_FILE}, "
+         f"{out_dir / LEADERBOARD_FILE}, {out_dir / LEADERBOARD_PLOT}")
+    return 1 if errors else 0

@@ -1,0 +1,126 @@
+"""Reading and validating a scenario: :func:`load_scenario`, :func:`parse_scenario`,
+:func:`scenario_from_dict`."""
+
+from __future__ import annotations
+
+import os
+import re
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+from apf_mj.errors import ScenarioError
+from apf_mj.experiments.scenario.document import Scenario, build_scenario
+from apf_mj.experiments.scenario.overrides import Applied
+from apf_mj.experiments.scenario.schema import DEFAULT_KIND
+from apf_mj.experiments.scenario.spec import got
+
+__all__ = ["load_scenario", "parse_scenario", "scenario_from_dict"]
+
+
+def _toml_error(err: tomllib.TOMLDecodeError, text: str, source: str) -> ScenarioError:
+    message = str(err)
+    match = re.search(r"\(at line (\d+), column \d+\)", message)
+    if match:
+        line: int | None = int(match.group(1))
+    elif "end of document" in message:
+        line = max(1, len(text.splitlines()))
+    else:
+        line = None
+    return ScenarioError(source, "", "valid TOML", message, line=line)
+
+
+def _read_toml(text: str, source: str) -> dict[str, Any]:
+    text = text.removeprefix("\ufeff")  # tolerate a byte order mark
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise _toml_error(err, text, source) from None
+
+
+def parse_scenario(
+    text: str, source: str = "<string>", overrides: Sequence[str] = (), allow_import: bool = False
+) -> Scenario:
+    """Parse and validate scenario TOML ``text``; ``source`` names it in error messages.
+
+    ``allow_import``: ``controller.kind`` may be an import path ``module:Class``.
+    """
+    return build_scenario(_read_toml(text, source), source, overrides, allow_import=allow_import)
+
+
+def _read_file(path: str | os.PathLike[str], source: str) -> str:
+    file = Path(path)
+    if file.is_dir():
+        raise ScenarioError(source, "", "a scenario file", "a directory")
+    try:
+        data = file.read_bytes()
+    except FileNotFoundError:
+        raise ScenarioError(source, "", "an existing scenario file", "no such file") from None
+    except OSError as err:
+        raise ScenarioError(
+            source, "", "a readable scenario file", f"{type(err).__name__}: {err.strerror}"
+        ) from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        line = data[: err.start].count(b"\n") + 1
+        raise ScenarioError(
+            source, "", "UTF-8 text", f"byte 0x{data[err.start]:02x}", line=line
+        ) from None
+
+
+def _replace_controller(data: dict[str, Any], controller: str, source: str) -> tuple[str, ...]:
+    """Replace the file's ``[controller]`` table by ``{"kind": controller}``; the note saying
+    which of its keys are dropped (none when it had only ``kind``)."""
+    table = data.get("controller")
+    if isinstance(table, Mapping) and table.get("kind") == controller:
+        return ()  # the file's own kind: its keys stay
+    data["controller"] = {"kind": controller}
+    if not isinstance(table, Mapping):
+        return ()
+    if "map" in table:  # not a parameter of the kind: it stays
+        data["controller"]["map"] = table["map"]
+    dropped = [str(k) for k in table if k not in ("kind", "map")]
+    if not dropped:
+        return ()
+    its = "its key" if len(dropped) == 1 else "its keys"
+    verb = "is" if len(dropped) == 1 else "are"
+    old = table.get("kind", DEFAULT_KIND)
+    return (
+        f"{source}: --controller {controller} replaces controller.kind {got(old)}; "
+        f"{its} {', '.join(dropped)} {verb} dropped",
+    )
+
+
+def load_scenario(
+    path: str | os.PathLike[str], overrides: Sequence[str] = (), controller: str | None = None
+) -> Scenario:
+    """Read, validate and return the scenario file at ``path``, with ``overrides`` applied.
+
+    ``controller`` (the command line's ``--controller``: a registered name or an import path
+    ``module:Class``) replaces the file's ``[controller]`` table by ``{kind = controller}``
+    before the overrides; the keys it drops are told in :attr:`Scenario.notes`.
+    """
+    source = os.fspath(path)
+    data = _read_toml(_read_file(path, source), source)
+    if controller is None:
+        return build_scenario(data, source, overrides)
+    if not isinstance(controller, str):
+        raise TypeError(f"controller must be a str, got {controller!r}")
+    notes = _replace_controller(data, controller, source)
+    applied = [Applied(label=f"{source} (--controller {controller})", key="controller",
+                       created=None)]
+    return build_scenario(data, source, overrides, allow_import=True, applied=applied, notes=notes)
+
+
+def scenario_from_dict(
+    data: dict[str, Any], source: str = "<dict>", *, allow_import: bool = False
+) -> Scenario:
+    """Validate a TOML-shaped dict (as from :meth:`Scenario.to_dict` or ``tomllib``)."""
+    return build_scenario(data, source, (), allow_import=allow_import)

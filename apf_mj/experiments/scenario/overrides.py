@@ -1,0 +1,112 @@
+"""Dotted overrides ``--set dotted.key=value``, applied to the raw data before validation.
+
+The value is read as a TOML value and, when that fails, taken as a bare string; items of an
+array of tables are addressed by index (one past the last appends an item). An error caused by
+an override names it in its source (:func:`attribute`).
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+from apf_mj.errors import ScenarioError
+from apf_mj.experiments.scenario.spec import fmt_path, got
+
+__all__ = ["Applied", "override_value", "apply_override", "attribute"]
+
+
+@dataclass(frozen=True)
+class Applied:
+    """One override as applied: its label (for messages), the key it set, what it created."""
+
+    label: str
+    key: str
+    created: str | None
+
+
+def override_value(text: str) -> Any:
+    """The value of an override: TOML (``2``, ``"a"``, ``[0, 1]``), else the bare text."""
+    try:
+        doc = tomllib.loads("v = " + text)
+    except tomllib.TOMLDecodeError:
+        return text
+    return doc["v"] if set(doc) == {"v"} else text
+
+
+def _is_index(part: str) -> bool:
+    return re.fullmatch(r"[0-9]+", part) is not None
+
+
+def apply_override(data: dict[str, Any], text: str, source: str) -> Applied:
+    """Apply one ``dotted.key=value`` override to the raw ``data`` in place."""
+    label = f"{source} (--set {text})"
+    key_text, sep, value_text = text.partition("=")
+    parts = [p.strip() for p in key_text.split(".")]
+    if not sep or not key_text.strip():
+        raise ScenarioError(label, "", "an override dotted.key=value", got(text))
+    if not all(parts):
+        raise ScenarioError(label, key_text.strip(), "a dotted key without empty parts", got(text))
+    value = override_value(value_text.strip())
+    cur: Any = data
+    path: list[str | int] = []
+    created: str | None = None
+    for i, part in enumerate(parts):
+        last = i == len(parts) - 1
+        if isinstance(cur, list):
+            if not _is_index(part) or int(part) > len(cur):
+                raise ScenarioError(
+                    label,
+                    fmt_path(tuple(path)),
+                    f"an item index from 0 to {len(cur)} ({len(cur)} appends an item)",
+                    got(part),
+                )
+            index = int(part)
+            path.append(index)
+            if index == len(cur):
+                cur.append(value if last else {})
+                created = created or fmt_path(tuple(path))
+            elif last:
+                cur[index] = value
+            cur = cur[index]
+        elif isinstance(cur, dict):
+            path.append(part)
+            if last:
+                cur[part] = value
+            else:
+                if part not in cur:
+                    cur[part] = [] if _is_index(parts[i + 1]) else {}
+                    created = created or fmt_path(tuple(path))
+                cur = cur[part]
+        else:
+            raise ScenarioError(
+                label,
+                fmt_path(tuple(path)),
+                f"a table or array to set {key_text.strip()} in",
+                got(cur),
+            )
+    return Applied(label=label, key=fmt_path(tuple(path)), created=created)
+
+
+def _under(key: str, prefix: str) -> bool:
+    return bool(prefix) and (
+        key == prefix or key.startswith(prefix + ".") or key.startswith(prefix + "[")
+    )
+
+
+def attribute(err: ScenarioError, applied: Sequence[Applied]) -> str | None:
+    """The label of the (last) override that an error is about, if any."""
+    keys = [k for k in (err.key, *err.related) if k]
+    for a in reversed(applied):
+        for k in keys:
+            if _under(k, a.key) or _under(a.key, k) or (a.created and _under(k, a.created)):
+                return a.label
+    return None

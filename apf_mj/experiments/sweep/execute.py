@@ -1,0 +1,118 @@
+"""Running a list of scenarios on a pool, resumably: the machinery that sweeps and benchmarks share.
+
+:func:`run_tasks` takes the runs (a scenario each, with an identity), skips those an output
+folder already holds, runs the rest on the local or the Ray backend, one at a time per worker,
+appends each row to ``results.jsonl`` as it finishes, and returns every row by run index.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from apf_mj.experiments.scenario import Scenario
+from apf_mj.experiments.sweep.local import LocalPool
+from apf_mj.experiments.sweep.ray_backend import RayPool, check_ray_address, ray_module
+from apf_mj.experiments.sweep.store import (
+    DEFINITION_FILE,
+    RowWriter,
+    check_definition,
+    open_results,
+    sweep_key,
+)
+from apf_mj.experiments.sweep.task import Task
+
+__all__ = ["ProgressFn", "check_backend", "run_tasks"]
+
+ProgressFn = Callable[[int, int, "float | None"], None]
+"""``progress(done, total, eta_s)``: runs finished (resumed ones included), all runs, and the
+estimated seconds left (None until a run of this session has finished)."""
+
+
+def check_backend(out_dir: Path | None, definition: dict[str, Any], backend: str,
+                  ray_address: str | None, file: str = DEFINITION_FILE) -> None:
+    """Before any run: the output folder holds nothing else, and Ray is there if asked for."""
+    if out_dir is not None:
+        check_definition(out_dir, definition, file)
+    if backend == "ray":
+        ray_module()
+        if ray_address is not None:
+            check_ray_address(ray_address)
+
+
+def run_tasks(
+    scenarios: Sequence[Scenario],
+    keys: Sequence[tuple[str, int]],
+    to_row: Callable[[int, dict[str, Any]], dict[str, Any]],
+    *,
+    out_dir: Path | None,
+    definition: dict[str, Any],
+    workers: int | None = None,
+    backend: str = "local",
+    ray_address: str | None = None,
+    progress: ProgressFn | None = None,
+    faults: Mapping[int, str] | None = None,
+    start_method: str | None = None,
+    key_of: Callable[[Mapping[str, Any]], tuple[str, int]] = sweep_key,
+    file: str = DEFINITION_FILE,
+) -> tuple[dict[int, dict[str, Any]], dict[str, Any]]:
+    """Run ``scenarios[i]`` for every i not yet in ``out_dir``; ``(rows by index, stats)``.
+
+    ``keys[i]`` is run i's identity, ``key_of(row)`` a file row's (resumed rows match by it),
+    ``to_row(i, result)`` the row written for run i's result (:func:`~apf_mj.experiments.sweep.task.
+    execute`). ``definition`` is written to ``out_dir / file``. ``faults`` maps run indices to
+    test faults (:class:`~apf_mj.experiments.sweep.task.Task`). ``stats``: ``runs_done`` (executed
+    now),
+    ``runs_skipped``, ``wall_s`` and ``workers``.
+    """
+    index_of = {key: i for i, key in enumerate(keys)}
+    pool: LocalPool | RayPool
+    if backend == "ray":
+        pool = RayPool(workers, ray_address)
+    else:
+        pool = LocalPool(workers or os.cpu_count() or 1, start_method)
+    started = time.perf_counter()
+    finished: dict[int, dict[str, Any]] = {}
+    done_now = 0
+    skipped = 0
+    try:
+        writer: RowWriter | None = None
+        if out_dir is not None:
+            out_dir, old_rows, writer = open_results(out_dir, definition, key_of, file)
+            for row in old_rows:
+                i = index_of.get(key_of(row))
+                if i is not None:
+                    finished[i] = row
+        skipped = len(finished)
+        total = len(keys)
+        tasks = [Task(i, scenarios[i], (faults or {}).get(i))
+                 for i in range(total) if i not in finished]
+        if progress is not None:
+            progress(skipped, total, None)
+
+        def on_row(result: dict[str, Any]) -> None:
+            nonlocal done_now
+            row = to_row(result["index"], result)
+            if writer is not None:
+                writer.write(row)
+            finished[result["index"]] = row
+            done_now += 1
+            if progress is not None:
+                elapsed = time.perf_counter() - started
+                left = total - skipped - done_now
+                progress(skipped + done_now, total, elapsed / done_now * left)
+
+        try:
+            pool.run(tasks, on_row)
+        finally:
+            if writer is not None:
+                writer.close()
+    finally:
+        if isinstance(pool, RayPool):
+            pool.shutdown()
+    stats = {"runs_done": done_now, "runs_skipped": skipped,
+             "wall_s": time.perf_counter() - started, "workers": pool.workers}
+    return finished, stats

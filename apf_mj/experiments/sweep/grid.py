@@ -1,0 +1,369 @@
+"""Grid and seed parsing, and the grid's cells: each a dict of dotted overrides with its
+validated :class:`~apf_mj.experiments.scenario.Scenario`.
+
+``--grid KEY=V1,V2,...`` values are read as TOML values like ``--set`` reads them;
+``KEY=START:STOP:COUNT`` is an inclusive, evenly spaced range. Every value and every cell is
+applied with :meth:`Scenario.replace <apf_mj.experiments.scenario.Scenario.replace>` before any
+run, and
+the start of every cell is checked against its obstacles.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import sys
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+from apf_mj.errors import ScenarioError, SweepError
+from apf_mj.experiments.scenario import Scenario
+from apf_mj.io import json_ready
+
+__all__ = [
+    "SEED_MAX", "canonical", "cell_overrides", "check_seeds", "make_cells", "normalise_grid",
+    "parse_grid_arg", "parse_seeds", "toml_text"
+]
+
+#: The largest noise seed.
+SEED_MAX = 2**32 - 1
+_MAX_RANGE_COUNT = 100_000
+
+
+def _toml_value(text: str) -> Any:
+    """A value as ``--set`` reads it: TOML, else the bare text (as apf_mj.experiments.scenario
+    does)."""
+    try:
+        doc = tomllib.loads("v = " + text)
+    except tomllib.TOMLDecodeError:
+        return text
+    return doc["v"] if set(doc) == {"v"} else text
+
+
+def _split_values(text: str) -> list[str]:
+    """Split on commas outside brackets, braces and quotes (``[1, 2],[3, 4]`` is two values)."""
+    parts: list[str] = []
+    depth = 0
+    quote = ""
+    current: list[str] = []
+    for ch in text:
+        if quote:
+            if ch == quote:
+                quote = ""
+        elif ch in "\"'":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            parts.append("".join(current))
+            current = []
+            continue
+        current.append(ch)
+    parts.append("".join(current))
+    return [p.strip() for p in parts]
+
+
+def _number(text: str) -> int | float | None:
+    value = _toml_value(text)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    return value
+
+
+def _linspace(key: str, text: str) -> list[Any]:
+    where = f"--grid {key}={text}"
+    start_text, stop_text, count_text = (p.strip() for p in text.split(":"))
+    start, stop = _number(start_text), _number(stop_text)
+    if start is None or stop is None or not (math.isfinite(start) and math.isfinite(stop)):
+        raise SweepError(
+            f"{where}: expected START:STOP:COUNT with finite numbers START and "
+            f"STOP, got {start_text!r} and {stop_text!r}"
+        )
+    count = _toml_value(count_text)
+    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= _MAX_RANGE_COUNT:
+        raise SweepError(
+            f"{where}: expected a COUNT that is an integer from 1 to "
+            f"{_MAX_RANGE_COUNT}, got {count_text!r}"
+        )
+    if count > 1 and start == stop:
+        raise SweepError(
+            f"{where}: expected START != STOP for COUNT > 1 (the values would "
+            f"repeat), got {start_text!r} twice"
+        )
+    if count == 1:
+        return [start]
+    if isinstance(start, int) and isinstance(stop, int) and (stop - start) % (count - 1) == 0:
+        step = (stop - start) // (count - 1)
+        return [start + i * step for i in range(count)]  # integers stay integers
+    step = (stop - start) / (count - 1)
+    # 12 significant digits: 0.1:0.3:3 gives 0.2, not 0.20000000000000001
+    values = [float(f"{start + i * step:.12g}") for i in range(count - 1)]
+    return [*values, float(stop)]
+
+
+def parse_grid_arg(text: str) -> tuple[str, list[Any]]:
+    """One ``--grid`` argument: ``KEY=V1,V2,...`` or ``KEY=START:STOP:COUNT``.
+
+    Values of a list are read as TOML values like ``--set`` reads them (``2``, ``1.5``,
+    ``true``, ``"text"``, ``[0, 1]``), falling back to the bare text; commas inside brackets,
+    braces and quotes do not split. A range is ``COUNT`` evenly spaced numbers from ``START`` to
+    ``STOP`` inclusive (integers when ``START``, ``STOP`` and the step are integers). Raises
+    :class:`SweepError` for an empty key or value, a bad range or repeated values.
+    """
+    key, sep, values_text = text.partition("=")
+    key = key.strip()
+    values_text = values_text.strip()
+    if not sep or not key:
+        raise SweepError(f"--grid {text}: expected KEY=V1,V2,... or KEY=START:STOP:COUNT")
+    if not values_text:
+        raise SweepError(f"--grid {text}: expected at least one value after '=', got none")
+    items = _split_values(values_text)
+    if len(items) == 1 and items[0].count(":") == 2 and not any(c in items[0] for c in "[{\"'"):
+        values = _linspace(key, items[0])
+    else:
+        if any(not item for item in items):
+            raise SweepError(
+                f"--grid {text}: expected non-empty values separated by commas, got an empty value"
+            )
+        values = [_toml_value(item) for item in items]
+    _check_values(key, values, f"--grid {text}")
+    return key, values
+
+
+def _check_values(key: str, values: Sequence[Any], where: str) -> None:
+    if not key or not isinstance(key, str):
+        raise SweepError(f"{where}: expected a dotted scenario key, got {key!r}")
+    if key.strip() == "seed":
+        raise SweepError(f"{where}: the seed is swept with seeds (--seeds), not in the grid")
+    if len(values) == 0:
+        raise SweepError(f"{where}: expected a non-empty list of values, got none")
+    seen: list[str] = []
+    for value in values:
+        try:
+            canon = canonical(value)
+        except (TypeError, ValueError):
+            raise SweepError(
+                f"{where}: expected TOML-like values (numbers, booleans, strings, arrays, "
+                f"tables), got {value!r}"
+            ) from None
+        if canon in seen:
+            raise SweepError(f"{where}: expected distinct values, got {value!r} twice")
+        seen.append(canon)
+
+
+def parse_seeds(text: str) -> list[int]:
+    """Seeds ``"0-9"``, ``"3"``, ``"0,2,5"`` or ``"0-4,10"``: sorted, without repeats.
+
+    Each seed is an integer in [0, 2**32 - 1]; a range ``a-b`` needs ``a <= b``. Raises
+    :class:`SweepError` otherwise.
+    """
+    seeds: set[int] = set()
+    items = [p.strip() for p in str(text).split(",")]
+    if not str(text).strip():
+        raise SweepError("--seeds: expected seeds such as 0-9, 3, 0,2,5 or 0-4,10, got ''")
+    for item in items:
+        lo_text, dash, hi_text = item.partition("-")
+        try:
+            lo = int(lo_text.strip())
+            hi = int(hi_text.strip()) if dash else lo
+        except ValueError:
+            raise SweepError(
+                f"--seeds {text}: expected integers or ranges a-b such as 0-9, got {item!r}"
+            ) from None
+        if not (0 <= lo <= SEED_MAX and 0 <= hi <= SEED_MAX):
+            raise SweepError(f"--seeds {text}: expected seeds in [0, {SEED_MAX}], got {item!r}")
+        if hi < lo:
+            raise SweepError(
+                f"--seeds {text}: expected a range a-b with a <= b, got the empty range {item!r}"
+            )
+        seeds.update(range(lo, hi + 1))
+    return sorted(seeds)
+
+
+def check_seeds(seeds: Iterable[int]) -> list[int]:
+    """The ``seeds`` argument of :func:`apf_mj.experiments.sweep.sweep` checked: sorted, without
+    repeats."""
+    out: set[int] = set()
+    for seed in seeds:
+        if hasattr(seed, "item"):
+            seed = seed.item()
+        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= SEED_MAX:
+            raise SweepError(f"seeds: expected integers in [0, {SEED_MAX}], got {seed!r}")
+        out.add(seed)
+    if not out:
+        raise SweepError("seeds: expected at least one seed, got none")
+    return sorted(out)
+
+
+# --------------------------------------------------------------------------------------------
+# Cells and their scenarios
+# --------------------------------------------------------------------------------------------
+
+
+def canonical(value: Any) -> str:
+    """A value's identity in results.jsonl (JSON text; 1 and 1.0 differ as in TOML)."""
+    return json.dumps(json_ready(value), sort_keys=True, allow_nan=False)
+
+
+def toml_text(value: Any) -> str:
+    """``value`` written as a TOML value, for an override ``key=<text>``."""
+    if hasattr(value, "item") and not isinstance(value, (str, bytes)):
+        value = value.item()
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)  # a TOML basic string
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(toml_text(v) for v in value) + "]"
+    if isinstance(value, Mapping):
+        return (
+            "{"
+            + ", ".join(f"{json.dumps(str(k))} = {toml_text(v)}" for k, v in value.items())
+            + "}"
+        )
+    raise SweepError(
+        f"grid: expected TOML-like values (numbers, booleans, strings, arrays, "
+        f"tables), got {value!r}"
+    )
+
+
+def cell_overrides(cell: Mapping[str, Any]) -> list[str]:
+    """A cell as ``--set`` overrides: ``["key=<TOML text>", ...]``."""
+    return [f"{key}={toml_text(value)}" for key, value in cell.items()]
+
+
+def _relabel(err: ScenarioError, base: Scenario, label: str) -> ScenarioError:
+    """The error of an override, named after the --grid value that caused it."""
+    new = ScenarioError(f"{base.source} ({label})", err.key, err.expected, err.got, err.line)
+    new.related = err.related
+    return new
+
+
+@dataclass(frozen=True)
+class _StartCheckWorld:
+    """What :func:`apf_mj.sim.start.check_start` reads of a world, without compiling
+    obstacles."""
+
+    handles: Any
+    obstacle_xy: Any
+    obstacle_radius_m: Any
+
+
+def _check_starts(base: Scenario, cells: Sequence[dict], scenarios: Sequence[Scenario]) -> None:
+    """Reject a cell whose start footprint overlaps an obstacle, before any run.
+
+    The footprint comes from the robot's own model (compiled alone: 5 ms, where the whole world
+    takes 60 ms), which is the root of every world built for it.
+    """
+    import mujoco
+    import numpy as np
+
+    from apf_mj.sim import names
+    from apf_mj.sim.robot import robot_handles
+    from apf_mj.sim.scene import obstacle_effective_radius_m
+    from apf_mj.sim.start import check_start
+
+    handles: dict[str, Any] = {}
+    for cell, scenario in zip(cells, scenarios, strict=True):
+        if scenario.robot not in handles:
+            model = mujoco.MjModel.from_xml_path(str(names.robot_model_path(scenario.robot)))
+            handles[scenario.robot] = robot_handles(model)
+        obstacles = scenario.obstacles
+        stand_in = _StartCheckWorld(
+            handles[scenario.robot],
+            np.array([[o.x_m, o.y_m] for o in obstacles], dtype=float).reshape(-1, 2),
+            np.array([obstacle_effective_radius_m(o.radius_m) for o in obstacles], dtype=float),
+        )
+        try:
+            check_start(scenario, stand_in)  # type: ignore[arg-type]
+        except ScenarioError as err:
+            if not cell:
+                raise
+            raise _relabel(err, base, "--grid " + " ".join(cell_overrides(cell))) from None
+
+
+def grid_warnings(base: Scenario, grid: dict[str, list[Any]]) -> list[str]:
+    """The likely unit mistakes (:func:`apf_mj.experiments.runner.unit_warnings`) of the base
+    scenario and
+    of every grid value, each once; the robots are compiled alone."""
+    import mujoco
+
+    from apf_mj.experiments.runner import unit_warnings
+    from apf_mj.sim import names
+    from apf_mj.sim.robot import robot_handles
+
+    scenarios = [base]
+    for key, values in grid.items():
+        for value in values:
+            try:
+                scenarios.append(base.replace(cell_overrides({key: value})))
+            except ScenarioError:
+                continue  # reported by make_cells
+    handles: dict[str, Any] = {}
+    seen: dict[str, None] = {}
+    for scenario in scenarios:
+        if scenario.robot not in handles:
+            model = mujoco.MjModel.from_xml_path(str(names.robot_model_path(scenario.robot)))
+            handles[scenario.robot] = robot_handles(model)
+        for line in unit_warnings(scenario, handles[scenario.robot]):
+            seen.setdefault(line, None)
+    return list(seen)
+
+
+def normalise_grid(grid: Mapping[str, Sequence[Any]] | None) -> dict[str, list[Any]]:
+    """The ``grid`` argument of :func:`apf_mj.experiments.sweep.sweep` checked: stripped keys,
+    plain values."""
+    if grid is None:
+        return {}
+    if not isinstance(grid, Mapping):
+        raise SweepError(f"grid: expected a dict of key -> list of values, got {grid!r}")
+    out: dict[str, list[Any]] = {}
+    for key, values in grid.items():
+        if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
+            raise SweepError(f"grid: {key}: expected a list of values, got {values!r}")
+        values = [v.item() if hasattr(v, "item") else v for v in values]
+        _check_values(str(key), values, f"grid: {key}")
+        clean = str(key).strip()
+        if clean in out:
+            raise SweepError(f"grid: {clean}: expected each key once, got it twice")
+        out[clean] = values
+    return out
+
+
+def make_cells(base: Scenario, grid: dict[str, list[Any]]) -> tuple[list[dict], list[Scenario]]:
+    """Every cell of the grid (last key fastest) and its validated scenario."""
+    for key, values in grid.items():
+        for value in values:
+            label = f"--grid {key}={toml_text(value)}"
+            try:
+                base.replace(cell_overrides({key: value}))
+            except ScenarioError as err:
+                raise _relabel(err, base, label) from None
+    cells = [dict(zip(grid, combo, strict=True)) for combo in itertools.product(*grid.values())]
+    scenarios = []
+    for cell in cells:
+        try:
+            scenarios.append(base.replace(cell_overrides(cell)))
+        except ScenarioError as err:
+            label = "--grid " + " ".join(cell_overrides(cell))
+            raise _relabel(err, base, label) from None
+    _check_starts(base, cells, scenarios)
+    return cells, scenarios
+

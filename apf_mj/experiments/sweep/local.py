@@ -1,0 +1,173 @@
+"""The local backend: forked worker processes, each fed one run at a time over a pipe.
+
+One run in flight per worker, so a crash is attributed to exactly the run that caused it, and
+the overhead per run is one round trip (well under 1 % of a run). A worker that dies (``os._exit``,
+a segfault) gives a crash row for its run and a fresh worker takes its place. Each worker keeps
+one :class:`~apf_mj.sim.scene.WorldCache`.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import multiprocessing.connection
+import os
+import signal
+import time
+from collections import deque
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import Any
+
+from apf_mj.experiments.sweep.task import Task, crash_row, execute
+from apf_mj.sim.scene import WorldCache
+
+__all__ = ["LocalPool"]
+
+#: How often an idle local worker checks that the sweep's process is still there, s.
+_PARENT_CHECK_S = 1.0
+
+
+def _worker_main(conn: multiprocessing.connection.Connection) -> None:
+    """A local worker: one WorldCache, tasks in and rows out over ``conn`` until ``None``."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    parent = os.getppid()
+    cache = WorldCache()
+    worlds: set[int] = set()
+    while True:
+        try:
+            # a forked sibling may hold a copy of the parent's end of the pipe, so EOF alone
+            # does not tell that the parent is gone: look at the parent process too
+            if not conn.poll(_PARENT_CHECK_S):
+                if os.getppid() != parent:
+                    return
+                continue
+            task = conn.recv()
+        except (EOFError, OSError):
+            return
+        if task is None:
+            return
+        conn.send(execute(task, cache, worlds))
+
+
+def _worker_context(method: str | None) -> multiprocessing.context.BaseContext:
+    """The multiprocessing context local workers start from.
+
+    Default ``fork`` (where the platform has it): a worker starts in milliseconds with this
+    module already imported, and a script or notebook calling
+    :func:`apf_mj.experiments.sweep.sweep` needs no
+    ``if __name__ == "__main__"`` guard. ``forkserver`` starts as fast once its server has
+    imported the project (about 0.7 s, once per process) but re-imports the caller's main
+    module, as ``spawn`` does (about a second per worker); both are accepted for measurements.
+    A worker touches nothing of the parent but the scenario it is sent, so threads the parent
+    runs (tqdm, Ray's client) do not matter to it.
+    """
+    if method is None:
+        method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+    ctx = multiprocessing.get_context(method)
+    if method == "forkserver":
+        ctx.set_forkserver_preload(["apf_mj.experiments.sweep", "apf_mj.experiments.runner"])
+    return ctx
+
+
+@dataclass
+class _Lane:
+    """One worker process, its end of the pipe and the task it runs (None: idle)."""
+
+    process: multiprocessing.process.BaseProcess
+    conn: multiprocessing.connection.Connection
+    task: Task | None = None
+    started: float = 0.0
+
+
+class LocalPool:
+    """Worker processes, one run in flight each, replaced when one dies."""
+
+    def __init__(self, workers: int, start_method: str | None = None) -> None:
+        self.workers = workers
+        self._ctx = _worker_context(start_method)
+
+    def _spawn(self) -> _Lane:
+        parent, child = self._ctx.Pipe(duplex=True)
+        process = self._ctx.Process(
+            target=_worker_main, args=(child,), daemon=True, name="apf-mj-sweep-worker"
+        )
+        process.start()
+        child.close()
+        return _Lane(process, parent)
+
+    @staticmethod
+    def _close(lane: _Lane, kill: bool = False) -> None:
+        if kill and lane.process.is_alive():
+            lane.process.kill()
+        else:
+            try:
+                lane.conn.send(None)
+            except (OSError, ValueError):
+                pass
+        lane.process.join(timeout=5)
+        if lane.process.is_alive():
+            lane.process.kill()
+            lane.process.join()
+        lane.conn.close()
+
+    def run(
+        self, tasks: Iterable[Task], on_row: Callable[[dict[str, Any]], None]
+    ) -> None:
+        """Run ``tasks``, calling ``on_row`` with each finished row in completion order."""
+        pending = deque(tasks)
+        lanes: list[_Lane] = []
+        try:
+            for _ in range(min(self.workers, len(pending))):
+                lanes.append(self._spawn())
+            for lane in lanes:
+                self._assign(lane, pending)
+            while any(lane.task is not None for lane in lanes):
+                busy = [lane for lane in lanes if lane.task is not None]
+                waitables: list[Any] = [lane.conn for lane in busy]
+                waitables += [lane.process.sentinel for lane in busy]
+                ready = multiprocessing.connection.wait(waitables)
+                for i, lane in enumerate(lanes):
+                    if lane.task is None:
+                        continue
+                    if lane.conn in ready or lane.process.sentinel in ready:
+                        row = self._collect(lane)
+                        if row is None:  # the worker died with this task
+                            lane.process.join(timeout=5)
+                            code = lane.process.exitcode
+                            on_row(crash_row(lane.task, lane.started, f"exit code {code}"))
+                            lane.task = None
+                            self._close(lane, kill=True)
+                            if not pending:
+                                continue
+                            lane = lanes[i] = self._spawn()
+                        else:
+                            lane.task = None
+                            on_row(row)
+                        self._assign(lane, pending)
+        finally:
+            for lane in lanes:
+                if lane.conn.closed:
+                    continue
+                self._close(lane, kill=lane.task is not None)
+
+    @staticmethod
+    def _collect(lane: _Lane) -> dict[str, Any] | None:
+        """The row a ready lane sent, or None if its worker died before sending it."""
+        try:
+            if lane.conn.poll() or lane.process.is_alive():
+                return lane.conn.recv()
+        except (EOFError, OSError):
+            pass
+        return None
+
+    @staticmethod
+    def _assign(lane: _Lane, pending: deque[Task]) -> None:
+        if pending and lane.task is None:
+            task = pending.popleft()
+            lane.task = task
+            lane.started = time.perf_counter()
+            try:
+                lane.conn.send(task)
+            except OSError:
+                pass  # the worker is already gone: its sentinel reports the task as crashed

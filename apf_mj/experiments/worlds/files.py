@@ -1,0 +1,78 @@
+"""Worlds as scenario files: :func:`write_world` writes one, :func:`folder_worlds` reads a
+folder of a user's own scenario files as a family.
+
+A written world is the scenario dict as TOML (through ``tomli_w``) under a comment header that
+names its family, index, robot and difficulty figures; it loads with
+:func:`apf_mj.experiments.scenario.load_scenario` into the scenario the dict describes.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import tomli_w
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+from apf_mj.experiments.scenario import load_scenario
+from apf_mj.experiments.worlds.assess import DIFFICULTY_KEYS, difficulty
+from apf_mj.experiments.worlds.freespace import NoPathError
+from apf_mj.experiments.worlds.generate import GeneratedWorld
+from apf_mj.io import write_text_atomic
+
+__all__ = ["world_header", "write_world", "folder_worlds"]
+
+
+def world_header(world: GeneratedWorld) -> str:
+    """The comment lines a written world starts with."""
+    figures = ", ".join(f"{k} = {world.difficulty[k]:g}" for k in DIFFICULTY_KEYS
+                        if k in world.difficulty)
+    return (f"# {world.name}: world {world.index} of the family {world.family!r} "
+            f"(apf_mj.experiments.worlds), robot {world.robot}\n"
+            f"# difficulty: {figures}\n\n")
+
+
+def write_world(world: GeneratedWorld, folder: str | os.PathLike[str]) -> Path:
+    """Write ``world`` to ``<folder>/<name>.toml`` (the folder made if need be), atomically;
+    return the path."""
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"{world.name}.toml"
+    write_text_atomic(path, world_header(world) + tomli_w.dumps(world.scenario))
+    return path
+
+
+def folder_worlds(folder: str | os.PathLike[str]) -> list[GeneratedWorld]:
+    """The scenario files ``*.toml`` of ``folder`` as a family named after the folder, in file
+    name order (index 0, 1, ...), each with the path check's difficulty figures.
+
+    A world's ``scenario`` is the file's own table without its ``[controller]`` (the benchmark
+    sets the controller). Raises ``ValueError`` for a folder that is missing or holds no
+    scenario file, :class:`apf_mj.experiments.scenario.ScenarioError` for an invalid file and
+    :class:`~apf_mj.experiments.worlds.freespace.NoPathError` (naming the file) for one without a
+    collision-free path among its static obstacles (its moving ones are the user's to judge:
+    the timing rule that filters generated worlds is not applied).
+    """
+    base = Path(folder)
+    if not base.is_dir():
+        raise ValueError(f"{os.fspath(folder)!r}: expected a folder of scenario files")
+    files = sorted(p for p in base.glob("*.toml") if p.is_file() and not p.name.startswith("."))
+    if not files:
+        raise ValueError(f"{os.fspath(folder)!r}: no scenario files (*.toml) in the folder")
+    family = base.resolve().name
+    worlds = []
+    for index, file in enumerate(files):
+        scenario = load_scenario(file)
+        try:
+            figures = difficulty(scenario, walkers=False)
+        except NoPathError as err:
+            raise NoPathError(f"{file}: {err}") from None
+        data = tomllib.loads(file.read_text(encoding="utf-8").removeprefix("\ufeff"))
+        data.pop("controller", None)
+        worlds.append(GeneratedWorld(family, index, file.stem, scenario.robot, data, figures))
+    return worlds

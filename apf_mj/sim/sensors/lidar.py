@@ -1,0 +1,219 @@
+"""A 2D lidar: beams in the plane of the robot's ``lidar`` site, cast by MuJoCo.
+
+Each scan casts every beam with ``mj_multiRay`` from the site against the obstacles' geoms
+(their geom group, :data:`apf_mj.sim.scene.OBSTACLE_GEOM_GROUP`): not the floor, not the robot. A
+range below ``range_min_m``, beyond ``range_max_m`` or dropped out is ``inf``; the others get
+white noise of standard deviation ``noise_std_m + noise_range_fraction * range`` from the run's
+seeded generator (a stream of its own). Scans are taken every ``rate_hz`` (rounded to whole
+control ticks) and stamped with the time they were taken. Compiled by Cython where the extension
+is built.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cython
+import mujoco
+import numpy as np
+
+from apf_mj.control.interface import Scan
+from apf_mj.sim.scene import OBSTACLE_GEOM_GROUP
+
+if cython.compiled:
+    from cython.cimports.apf_mj.control.fields import ObstacleArrays, surface
+else:
+    from apf_mj.control.fields import ObstacleArrays, surface
+
+__all__ = ["LidarSpec", "Lidar"]
+
+#: Noise is drawn for this many scans at a time.
+_SCANS_PER_DRAW = 64
+
+
+@dataclass(frozen=True)
+class LidarSpec:
+    """What a lidar is (the scenario's ``[sensors.lidar]``)."""
+
+    beams: int = 360
+    range_min_m: float = 0.12
+    range_max_m: float = 3.5
+    rate_hz: float = 5.0
+    noise_std_m: float = 0.01
+    noise_range_fraction: float = 0.01
+    dropout_fraction: float = 0.0
+
+
+class Lidar:
+    """The lidar of one run on one robot (its ``lidar`` site)."""
+
+    def __init__(self, model: mujoco.MjModel, site: int, base_body: int,
+                 mount: tuple[float, float, float], spec: LidarSpec, ctrl_dt_s: float,
+                 rng: np.random.Generator) -> None:
+        if site < 0:
+            raise ValueError("this robot has no lidar site (names.LIDAR_SITE)")
+        self.spec = spec
+        self._model = model
+        self._site = site
+        self._base = base_body
+        self._rng = rng
+        self.period_ticks = max(1, round(1.0 / (spec.rate_hz * ctrl_dt_s)))
+        n = int(spec.beams)
+        self.angles_rad = np.arange(n) * (2.0 * math.pi / n)
+        self.angles_rad.flags.writeable = False
+        self._cos = np.cos(self.angles_rad)
+        self._sin = np.sin(self.angles_rad)
+        self._vec = np.zeros(3 * n)
+        self._noise = np.zeros(0)
+        self._uniform = self._noise
+        self._used = 0
+        self._xmat = np.eye(3).ravel()
+        self._xpos = np.zeros(3)
+        self._geom = np.zeros(n, dtype=np.int32)
+        self._want = np.zeros(n, dtype=np.int32)
+        self._beam = np.zeros(n, dtype=np.int32)
+        self._got = np.zeros(n)
+        self.beams_cast = 0
+        self._dist = np.zeros(n)
+        self._mount = mount
+        self._groups = np.zeros(6, dtype=np.uint8)
+        self._groups[OBSTACLE_GEOM_GROUP] = 1
+        self.scans = 0
+
+    def attach(self, data: mujoco.MjData) -> None:
+        """Scan ``data`` (a run's): its site pose is read in place."""
+        self._xmat = data.site_xmat[self._site]
+        self._xpos = data.site_xpos[self._site]
+
+    def due(self, row: int) -> bool:
+        """True on the ticks a scan is taken."""
+        return row % self.period_ticks == 0
+
+    def _draws(self, n: int) -> tuple:
+        """The next ``n`` noise draws and uniform draws (blocks of many scans at a time)."""
+        if self._used + n > len(self._noise):
+            self._noise = self._rng.standard_normal(n * _SCANS_PER_DRAW)
+            self._uniform = (self._rng.random(n * _SCANS_PER_DRAW)
+                             if self.spec.dropout_fraction > 0.0 else self._noise)
+            self._used = 0
+        k = self._used
+        self._used += n
+        return self._noise[k:k + n], self._uniform[k:k + n]
+
+    @cython.boundscheck(False)
+    @cython.wraparound(False)
+    @cython.locals(i=cython.Py_ssize_t, j=cython.Py_ssize_t, k=cython.Py_ssize_t,
+                   n=cython.Py_ssize_t, m=cython.Py_ssize_t, r=cython.double,
+                   lo=cython.double, hi=cython.double, s0=cython.double, s1=cython.double,
+                   drop=cython.double, dist=cython.double[:], out=cython.double[:],
+                   noise=cython.double[:], keep=cython.double[:], vec=cython.double[:],
+                   xm=cython.double[:], ca=cython.double[:], sa=cython.double[:],
+                   ox=cython.double[:], oy=cython.double[:],
+                   px=cython.double, py=cython.double, yaw=cython.double, dx=cython.double,
+                   dy=cython.double, d=cython.double, half=cython.double, b=cython.double,
+                   step=cython.double, beam=cython.int[:], want=cython.int[:],
+                   cast=cython.double[:], got=cython.double[:], all_beams=cython.bint)
+    def scan(self, data: mujoco.MjData, t_s: float, truth: ObstacleArrays | None = None
+             ) -> Scan:
+        """One scan of the current state. ``truth`` (the obstacles as they are, optional) lets
+        it cast only the beams that can meet an obstacle within range (a circle's bearing
+        +- its angular radius, a box's corners' bearings, a beam more on either side): the
+        others cannot return anything, so the scan is the same."""
+        spec = self.spec
+        n = len(self._dist)
+        hi = spec.range_max_m
+        xm = self._xmat  # the site's rotation, row-major 3x3 (a view into data)
+        want = self._want
+        all_beams = truth is None or abs(xm[8]) < 0.99  # tilted: no shortcut
+        if all_beams:
+            for i in range(n):
+                want[i] = 1
+        else:
+            for i in range(n):
+                want[i] = 0
+            ox = truth._xs
+            oy = truth._ys
+            px = self._xpos[0]
+            py = self._xpos[1]
+            yaw = math.atan2(xm[3], xm[0])
+            step = 2.0 * math.pi / n
+            for j in range(len(ox)):
+                dx = ox[j] - px
+                dy = oy[j] - py
+                d = math.hypot(dx, dy)
+                if surface(truth, j, px, py)[0] > hi:
+                    continue
+                if truth._hxs[j] < 0.0:  # a circle: its bearing +- its angular radius
+                    r = truth._rs[j] + 0.01
+                    if d <= r:
+                        all_beams = True
+                        break
+                    half = math.asin(r / d) + step
+                    b = math.atan2(dy, dx) - yaw - half
+                else:  # a box: the span of its corners' bearings about its centre's
+                    if surface(truth, j, px, py)[0] <= 0.01:
+                        all_beams = True
+                        break
+                    b, half = _box_span(truth, j, px, py, math.atan2(dy, dx))
+                    half += step
+                    b -= yaw + half
+                k = int(math.floor(b / step))
+                while k * step <= b + 2.0 * half:
+                    want[k % n] = 1
+                    k += 1
+            if all_beams:
+                for i in range(n):
+                    want[i] = 1
+        ca = self._cos
+        sa = self._sin
+        vec = self._vec
+        beam = self._beam
+        m = 0
+        for i in range(n):  # each wanted beam: the site's x axis turned by its angle about z
+            if want[i]:
+                vec[3 * m] = xm[0] * ca[i] + xm[1] * sa[i]
+                vec[3 * m + 1] = xm[3] * ca[i] + xm[4] * sa[i]
+                vec[3 * m + 2] = xm[6] * ca[i] + xm[7] * sa[i]
+                beam[m] = i
+                m += 1
+        cast = self._dist
+        if m:
+            mujoco.mj_multiRay(self._model, data, self._xpos, self._vec[:3 * m], self._groups,
+                               1, self._base, self._geom[:m], self._dist[:m], None, m, hi)
+        ranges = np.empty(n)
+        out = ranges
+        got = self._got
+        for i in range(n):
+            got[i] = -1.0
+        for k in range(m):
+            got[beam[k]] = cast[k]
+        dist = got
+        lo = spec.range_min_m
+        s0 = spec.noise_std_m
+        s1 = spec.noise_range_fraction
+        drop = spec.dropout_fraction
+        noise, keep = self._draws(n)
+        for i in range(n):
+            r = dist[i]
+            if r < lo or r > hi or (drop > 0.0 and keep[i] < drop):  # no return, or dropped
+                out[i] = math.inf
+            else:
+                r += (s0 + s1 * r) * noise[i]
+                out[i] = min(hi, max(lo, r))
+        self.scans += 1
+        self.beams_cast += m
+        return tuple.__new__(Scan, (t_s, self.angles_rad, ranges, lo, hi, *self._mount))
+
+
+def _box_span(m: ObstacleArrays, j: int, px: float, py: float, centre: float) -> tuple:
+    """``(middle, half width)`` of the bearings of box ``j``'s corners from ``(px, py)``,
+    unwrapped about the bearing of its centre (the point is outside the box)."""
+    lo = hi = 0.0
+    c, s, hx, hy = m._cs[j], m._ss[j], m._hxs[j], m._hys[j]
+    for u, v in ((hx, hy), (hx, -hy), (-hx, hy), (-hx, -hy)):
+        a = math.remainder(math.atan2(m._ys[j] + s * u + c * v - py,
+                                      m._xs[j] + c * u - s * v - px) - centre, 2.0 * math.pi)
+        lo = min(lo, a)
+        hi = max(hi, a)
+    return centre + 0.5 * (lo + hi), 0.5 * (hi - lo)
