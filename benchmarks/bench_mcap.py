@@ -1,0 +1,78 @@
+"""What writing ``run.mcap`` costs against the closed loop that made the run.
+
+    .venv/bin/python benchmarks/bench_mcap.py [--repeats 5] [--duration-s 600]
+
+Paper B's environment 4 run for ``--duration-s`` of simulated time: the robot reaches the goal
+(at about 53 s) and then holds station on it to the end, because the controller's stop distance
+is made tiny (``controller.stop_fraction = 1e-6``) and the stuck timeout long
+(``sim.stuck_timeout_s = 3600``), so the trace has a row per control tick for the whole
+duration. Each repeat runs the loop once and writes its MCAP log once, both timed as process
+time (:func:`time.process_time`); prints the medians and the ratio writing / loop.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+from apf_mj.loop import run_loop
+from apf_mj.outputs.mcap_log import write_mcap
+from apf_mj.outputs.record import record_from_run
+from apf_mj.runner import build_controller, loop_config, summarise
+from apf_mj.scenario import load_scenario
+from apf_mj.scene import WorldCache
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO = ROOT / "scenarios" / "paper_b_env4.toml"
+#: The keys that make env 4 last its whole duration (see the module's docstring).
+HOLD_SETS = ("controller.stop_fraction=1e-6", "sim.stuck_timeout_s=3600")
+
+
+def measure(repeats: int, duration_s: float) -> dict:
+    """Per repeat, the loop's and the MCAP writing's process time; their medians and ratio."""
+    scenario = load_scenario(SCENARIO, [f"duration_s={duration_s}", *HOLD_SETS])
+    cache = WorldCache()
+    world = cache.get(scenario.robot, scenario.obstacles, (scenario.goal.x_m, scenario.goal.y_m),
+                      scenario.goal.tolerance_m)
+    loops, writes = [], []
+    counts: dict[str, int] = {}
+    rows = 0
+    sim_time_s = 0.0
+    with tempfile.TemporaryDirectory() as folder:
+        target = Path(folder) / "run.mcap"
+        for _ in range(repeats):
+            config, law = loop_config(scenario), build_controller(scenario)
+            start = time.process_time()
+            result = run_loop(world, config, law)
+            loops.append(time.process_time() - start)
+            record = record_from_run(summarise(scenario, world, result))
+            start = time.process_time()
+            counts = write_mcap(target, record)
+            writes.append(time.process_time() - start)
+            rows, sim_time_s = len(result.trace), float(result.measures["sim_time_s"])
+        size = target.stat().st_size
+    loop_s, write_s = statistics.median(loops), statistics.median(writes)
+    return {"loop_s": loop_s, "write_s": write_s, "ratio": write_s / loop_s, "loops": loops,
+            "writes": writes, "rows": rows, "sim_time_s": sim_time_s, "bytes": size,
+            "counts": counts}
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--duration-s", type=float, default=600.0)
+    args = parser.parse_args(argv)
+    f = measure(args.repeats, args.duration_s)
+    print(f"paper-b-env4 held {f['sim_time_s']:.1f} s simulated, {f['rows']} ticks, "
+          f"{args.repeats} repeats (medians of process time)")
+    print(f"  loop      {f['loop_s']:.3f} s   ({', '.join(f'{t:.3f}' for t in f['loops'])})")
+    print(f"  run.mcap  {f['write_s']:.3f} s   ({', '.join(f'{t:.3f}' for t in f['writes'])}), "
+          f"{f['bytes'] / 1e6:.1f} MB, {sum(f['counts'].values())} messages")
+    print(f"  mcap/loop {f['ratio']:.2f}")
+
+
+if __name__ == "__main__":
+    main()
