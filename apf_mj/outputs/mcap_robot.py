@@ -17,6 +17,7 @@ from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
 from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 
+from apf_mj.outputs.mcap_encode import encode_rows
 from apf_mj.outputs.record import RunRecord
 from apf_mj.trace import TRACE_COLUMNS
 
@@ -232,7 +233,7 @@ def obstacle_frame(index: int) -> str:
 
 def tf_payloads(record: RunRecord, ns: np.ndarray, moving: Sequence[int] = ()) -> list[bytes]:
     """One serialized ``FrameTransforms`` per tick (true and estimated base frames, and the
-    moving obstacles' frames)."""
+    moving obstacles' frames), all ticks encoded at once (:mod:`apf_mj.outputs.mcap_encode`)."""
     trace = record.trace
     data = trace.data
     n = len(trace)
@@ -256,44 +257,29 @@ def tf_payloads(record: RunRecord, ns: np.ndarray, moving: Sequence[int] = ()) -
             ]
         )
     half_est = 0.5 * data[:, _COL["est_heading_rad"]]
-    columns = [
-        (ns // NS).tolist(),
-        (ns % NS).tolist(),
-        *(pose[:, k].tolist() for k in range(7)),
-        data[:, _COL["est_x_m"]].tolist(),
-        data[:, _COL["est_y_m"]].tolist(),
-        np.cos(half_est).tolist(),
-        np.sin(half_est).tolist(),
-    ]
-    message = FrameTransforms()
-    true_tf = message.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id=BASE_FRAME)
-    odom_tf = message.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id=ODOM_FRAME)
-    odom_tf.translation.z = float(pose[0, 2])  # odometry is planar: the axle height at start
-    ts_a, ts_b = true_tf.timestamp, odom_tf.timestamp
-    pa, qa_, pb, qb = true_tf.translation, true_tf.rotation, odom_tf.translation, odom_tf.rotation
-    serialize = message.SerializeToString
-    out: list[bytes] = []
-    append = out.append
-    movers = []
-    for i in moving:
-        tf = message.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id=obstacle_frame(i))
-        tf.rotation.w = 1.0
-        movers.append((tf.timestamp, tf.translation))
-        columns += [record.obstacle_xy[:, i, 0].tolist(), record.obstacle_xy[:, i, 1].tolist()]
-    for sec, nsec, x, y, z, qw, qx, qy, qz, ex, ey, ow, oz, *xy in zip(*columns, strict=True):
-        ts_a.seconds = ts_b.seconds = sec
-        ts_a.nanos = ts_b.nanos = nsec
-        pa.x, pa.y, pa.z = x, y, z
-        qa_.w, qa_.x, qa_.y, qa_.z = qw, qx, qy, qz
-        pb.x, pb.y = ex, ey
-        qb.w, qb.z = ow, oz
-        for k, (stamp, translation) in enumerate(movers):
-            stamp.seconds = sec
-            stamp.nanos = nsec
-            translation.x = xy[2 * k]
-            translation.y = xy[2 * k + 1]
-        append(serialize())
-    return out
+    stamp = {"seconds": ns // NS, "nanos": ns % NS}
+    true_tf = {
+        "timestamp": stamp, "parent_frame_id": WORLD_FRAME, "child_frame_id": BASE_FRAME,
+        "translation": {"x": pose[:, 0], "y": pose[:, 1], "z": pose[:, 2]},
+        "rotation": {"w": pose[:, 3], "x": pose[:, 4], "y": pose[:, 5], "z": pose[:, 6]},
+    }
+    odom_tf = {
+        "timestamp": stamp, "parent_frame_id": WORLD_FRAME, "child_frame_id": ODOM_FRAME,
+        # odometry is planar: the axle height at start
+        "translation": {"x": data[:, _COL["est_x_m"]], "y": data[:, _COL["est_y_m"]],
+                        "z": float(pose[0, 2])},
+        "rotation": {"w": np.cos(half_est), "z": np.sin(half_est)},
+    }
+    transforms = [true_tf, odom_tf]
+    if moving:
+        xy = record.obstacle_xy
+        transforms += [
+            {"timestamp": stamp, "parent_frame_id": WORLD_FRAME,
+             "child_frame_id": obstacle_frame(i),
+             "translation": {"x": xy[:, i, 0], "y": xy[:, i, 1]}, "rotation": {"w": 1.0}}
+            for i in moving
+        ]
+    return encode_rows(FrameTransforms.DESCRIPTOR, {"transforms": transforms}, n)
 
 
 # --------------------------------------------------------------------------------------------
