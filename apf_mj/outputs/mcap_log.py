@@ -388,7 +388,7 @@ def _telemetry_payloads(data: np.ndarray, groups: Sequence[str],
     options = orjson.OPT_SERIALIZE_NUMPY
     real_rows = orjson.dumps(np.ascontiguousarray(data[:, reals]), option=options)[2:-2].split(
         b"],[")
-    modes = [text.encode() for text in _mode_texts(data[:, _COL["mode"]], modes)]
+    modes = _mode_texts(data[:, _COL["mode"]], modes)
     if not integers:
         return [template % (*row.split(b","), mode)
                 for row, mode in zip(real_rows, modes, strict=True)]
@@ -418,18 +418,14 @@ def _null_integer(payload: bytes, key: str) -> bytes:
     return json.dumps(value, separators=(",", ":")).encode()
 
 
-def _mode_texts(codes: np.ndarray, modes: Sequence[str]) -> list[str]:
+def _mode_texts(codes: np.ndarray, modes: Sequence[str]) -> list[bytes]:
+    """The JSON of each tick's mode: its code (-1 for a non-finite one) and name."""
     names = dict(enumerate(modes))
-    cache: dict[int, str] = {}
-    out: list[str] = []
-    for value in codes.tolist():
-        code = int(value) if math.isfinite(value) else -1
-        text = cache.get(code)
-        if text is None:
-            text = json.dumps({"mode": code, "name": names.get(code, "unknown")})
-            cache[code] = text
-        out.append(text)
-    return out
+    whole = np.where(np.isfinite(codes), codes, -1.0).astype(np.int64)
+    unique, inverse = np.unique(whole, return_inverse=True)
+    texts = [json.dumps({"mode": code, "name": names.get(code, "unknown")}).encode()
+             for code in unique.tolist()]
+    return [texts[k] for k in inverse.reshape(-1).tolist()]
 
 
 # --------------------------------------------------------------------------------------------
