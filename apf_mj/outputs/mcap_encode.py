@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from google.protobuf.descriptor import Descriptor, FieldDescriptor
 
-__all__ = ["encode_rows"]
+__all__ = ["encode_rows", "field_header"]
 
 _VARINT_TYPES = frozenset({
     FieldDescriptor.TYPE_INT32, FieldDescriptor.TYPE_INT64, FieldDescriptor.TYPE_UINT32,
@@ -107,6 +107,12 @@ def _varint_of(value: int) -> bytes:
 
 def _key(number: int, wire: int) -> bytes:
     return _varint_of((number << 3) | wire)
+
+
+def field_header(number: int, length: int) -> bytes:
+    """The key and length that come before a length-delimited field (a string, a submessage)
+    of ``length`` bytes."""
+    return _varint_of((number << 3) | 2) + _varint_of(length)
 
 
 def _column(value: Any, n: int, dtype: str) -> np.ndarray:

@@ -17,7 +17,7 @@ from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
 from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 
-from apf_mj.outputs.mcap_encode import encode_rows
+from apf_mj.outputs.mcap_encode import encode_rows, field_header
 from apf_mj.outputs.record import RunRecord
 from apf_mj.trace import TRACE_COLUMNS
 
@@ -297,7 +297,14 @@ def path_ticks(t_s: np.ndarray, rate_hz: float) -> list[int]:
 
 
 class PathWriter:
-    """A ``/path/*`` message: the line strip of the path so far and the robot footprint."""
+    """A ``/path/*`` message: the line strip of the path so far and the robot footprint.
+
+    The message is put together from its serialised parts rather than serialised whole each
+    time (the path grows to thousands of points): the line's fields before and after its
+    points, the points so far (each new one serialised once) and the two entities' own fields
+    with the publication's timestamp; the bytes are those of the whole message's
+    ``SerializeToString``.
+    """
 
     def __init__(
         self,
@@ -313,15 +320,13 @@ class PathWriter:
         self._points = path_points(x, y, publish, step_m)
         self._encoded = encoded_points(x[self._points], y[self._points])
         self._next = 0  # index into self._points of the next point to append
-        self._message = SceneUpdate()
-        path = self._message.entities.add(frame_id=WORLD_FRAME, id=f"path_{name}")
-        self._entity = path
-        self._line = path.lines.add(type=LinePrimitive.LINE_STRIP, thickness=0.006)
-        set_pose(self._line.pose, 0.0, 0.0, FLOOR_Z_M)
-        set_color(self._line.color, rgba)
-        footprint = self._message.entities.add(
-            frame_id=frame, id=f"footprint_{name}", frame_locked=True
-        )
+        self._drawn = bytearray()  # the serialised points so far
+        self._entity = SceneEntity(frame_id=WORLD_FRAME, id=f"path_{name}")
+        line = LinePrimitive(type=LinePrimitive.LINE_STRIP, thickness=0.006)
+        set_pose(line.pose, 0.0, 0.0, FLOOR_Z_M)
+        set_color(line.color, rgba)
+        self._line_head, self._line_tail = _around(line, "points")
+        footprint = SceneEntity(frame_id=frame, id=f"footprint_{name}", frame_locked=True)
         radius = float(record.world.handles.footprint_radius_m)
         # the base frame sits on the wheel axle: draw the footprint on the floor below it
         z = FLOOR_Z_M - float(record.world.model.body_pos[record.world.handles.base_body][2])
@@ -337,14 +342,45 @@ class PathWriter:
         """The serialized path up to trace row ``tick`` (a published row)."""
         end = bisect.bisect_right(self._points, tick)
         if end > self._next:
-            # the new points, appended in one parse of their encoding
-            self._line.MergeFromString(self._encoded[self._next:end].tobytes())
+            # the new points, appended in one parse of their encoding, serialised as upb does
+            new = LinePrimitive()
+            new.MergeFromString(self._encoded[self._next:end].tobytes())
+            self._drawn += new.SerializeToString()
             self._next = end
         sec, nsec = divmod(t_ns, NS)
         for entity in (self._entity, self._footprint):
             entity.timestamp.seconds = sec
             entity.timestamp.nanos = nsec
-        return self._message.SerializeToString()
+        path = self._entity.SerializeToString()  # its fields all come before its lines
+        footprint = self._footprint.SerializeToString()
+        line_length = len(self._line_head) + len(self._drawn) + len(self._line_tail)
+        line_key = field_header(_LINES, line_length)
+        return b"".join((
+            field_header(_ENTITIES, len(path) + len(line_key) + line_length), path, line_key,
+            self._line_head, self._drawn, self._line_tail,
+            field_header(_ENTITIES, len(footprint)), footprint,
+        ))
+
+
+_ENTITIES = SceneUpdate.DESCRIPTOR.fields_by_name["entities"].number
+_LINES = SceneEntity.DESCRIPTOR.fields_by_name["lines"].number
+if max(SceneEntity.DESCRIPTOR.fields_by_name[f].number
+       for f in ("timestamp", "frame_id", "id")) > _LINES:
+    raise AssertionError("a path entity's own fields no longer come before its lines")
+
+
+def _around(message: Any, name: str) -> tuple[bytes, bytes]:
+    """``message`` serialised without its field ``name``: the fields numbered below it, and
+    those above it."""
+    number = message.DESCRIPTOR.fields_by_name[name].number
+    head, tail = type(message)(), type(message)()
+    head.CopyFrom(message)
+    tail.CopyFrom(message)
+    head.ClearField(name)
+    tail.ClearField(name)
+    for field, _ in message.ListFields():
+        (tail if field.number < number else head).ClearField(field.name)
+    return head.SerializeToString(), tail.SerializeToString()
 
 
 def _point_encoding() -> tuple[np.dtype, int, int, int]:
