@@ -2,11 +2,11 @@
 
     .venv/bin/python benchmarks/bench_mcap.py [--repeats 5] [--duration-s 600]
 
-Paper B's environment 4 run for ``--duration-s`` of simulated time: the robot reaches the goal
-(at about 53 s) and then holds station on it to the end, because the controller's stop distance
-is made tiny (``controller.stop_fraction = 1e-6``) and the stuck timeout long
-(``sim.stuck_timeout_s = 3600``), so the trace has a row per control tick for the whole
-duration. Each repeat runs the loop once and writes its MCAP log once, both timed as process
+Paper B's environment 4 run for ``--duration-s`` of simulated time with its goal moved 40 m to
+the side (``goal.y_m = 40``): out of reach in 600 s at the controller's 0.055 m/s, so the robot
+drives past the obstacles and on for the whole duration (the scenario's own goal is reached at
+about 53 s, where the run ends), and the trace has a row per control tick, the paths thousands
+of points. Each repeat runs the loop once and writes its MCAP log once, both timed as process
 time (:func:`time.process_time`); prints the medians and the ratio writing / loop.
 """
 
@@ -27,13 +27,13 @@ from apf_mj.scene import WorldCache
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "paper_b_env4.toml"
-#: The keys that make env 4 last its whole duration (see the module's docstring).
-HOLD_SETS = ("controller.stop_fraction=1e-6", "sim.stuck_timeout_s=3600")
+#: The key that makes env 4 last its whole duration (see the module's docstring).
+FAR_GOAL = ("goal.y_m=40",)
 
 
 def measure(repeats: int, duration_s: float) -> dict:
     """Per repeat, the loop's and the MCAP writing's process time; their medians and ratio."""
-    scenario = load_scenario(SCENARIO, [f"duration_s={duration_s}", *HOLD_SETS])
+    scenario = load_scenario(SCENARIO, [f"duration_s={duration_s}", *FAR_GOAL])
     cache = WorldCache()
     world = cache.get(scenario.robot, scenario.obstacles, (scenario.goal.x_m, scenario.goal.y_m),
                       scenario.goal.tolerance_m)
@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--duration-s", type=float, default=600.0)
     args = parser.parse_args(argv)
     f = measure(args.repeats, args.duration_s)
-    print(f"paper-b-env4 held {f['sim_time_s']:.1f} s simulated, {f['rows']} ticks, "
+    print(f"paper-b-env4, goal 40 m off, {f['sim_time_s']:.1f} s simulated, {f['rows']} ticks, "
           f"{args.repeats} repeats (medians of process time)")
     print(f"  loop      {f['loop_s']:.3f} s   ({', '.join(f'{t:.3f}' for t in f['loops'])})")
     print(f"  run.mcap  {f['write_s']:.3f} s   ({', '.join(f'{t:.3f}' for t in f['writes'])}), "
