@@ -112,7 +112,10 @@ def _key(number: int, wire: int) -> bytes:
 def field_header(number: int, length: int) -> bytes:
     """The key and length that come before a length-delimited field (a string, a submessage)
     of ``length`` bytes."""
-    return _varint_of((number << 3) | 2) + _varint_of(length)
+    key = (number << 3) | 2
+    if key < 0x80 and length < 0x80:
+        return bytes((key, length))
+    return _varint_of(key) + _varint_of(length)
 
 
 def _column(value: Any, n: int, dtype: str) -> np.ndarray:

@@ -173,12 +173,12 @@ def _open_writer(stream: Any, context: foxglove.Context) -> foxglove.mcap.MCAPWr
     """A chunked, zstd-compressed writer (foxglove-sdk's, written in Rust: about a microsecond
     a message) on ``stream``, compressing on this thread so a file is the same every time.
 
-    Chunks of 4 MiB (the SDK's default is 1 MiB) at zstd's level 2 (its default is 3): each
+    Chunks of 4 MiB (the SDK's default is 1 MiB) at zstd's level 1 (its default is 3): each
     ``/path/*`` message repeats the path so far, which compresses against the previous one
-    when both are in one chunk; a 600 s run's file is about a quarter smaller, and written in
-    less time.
+    when both are in one chunk, and level 1 takes about half the time of level 3; a 600 s
+    run's file is still about a fifth smaller than with the defaults.
     """
-    options = foxglove.mcap.MCAPWriteOptions(compression_threads=0, compression_level=2,
+    options = foxglove.mcap.MCAPWriteOptions(compression_threads=0, compression_level=1,
                                              chunk_size=4 << 20)
     return foxglove.open_mcap(stream, context=context, writer_options=options)
 
@@ -255,35 +255,20 @@ def _write(
     summary_channel = ch.json("/summary", "apf_mj.Summary", _summary_schema(summary_value))
     counts = ch.counts
 
-    next_event = 0
-    n_events = len(events)
-    path_set = set(published)
     scene_channel.log(scene.payload(), log_time=0)
     counts["/scene"] += 1
-    # every payload is bytes already: straight to the channels' Rust side (``Channel.log`` only
-    # checks the type first, which costs more than the write)
     ((_, tf_channel, tf_bytes), (_, telemetry_channel, telemetry_bytes)) = per_tick
-    log_tf, log_telemetry = tf_channel.base.log, telemetry_channel.base.log
-    next_event_ns = events[0][0] if events else None
-    for i, (t, tf, telemetry) in enumerate(zip(tick_ns, tf_bytes, telemetry_bytes,
-                                               strict=True)):
-        if next_event_ns is not None and next_event_ns <= t:
-            while next_event < n_events and events[next_event][0] <= t:
-                e_ns, e_data = events[next_event]
-                events_channel.log(e_data, log_time=e_ns)
-                next_event += 1
-            next_event_ns = events[next_event][0] if next_event < n_events else None
-        log_tf(tf, t, None)
-        log_telemetry(telemetry, t, None)
-        if i in path_set:
-            true_channel.log(true_path.payload(i, t), log_time=t)
-            odom_channel.log(odom_path.payload(i, t), log_time=t)
+    logged = _log_ticks(
+        tick_ns, (tf_channel, tf_bytes), (telemetry_channel, telemetry_bytes),
+        (events_channel, events), published,
+        ((true_channel, true_path), (odom_channel, odom_path)),
+    )
     for topic, _, payloads in per_tick:
         counts[topic] = len(payloads)
     counts["/path/true"] = counts["/path/odometry"] = len(published)
-    for e_ns, e_data in events[next_event:]:
+    for e_ns, e_data in events[logged:]:
         events_channel.log(e_data, log_time=e_ns)
-    counts["/events"] = n_events
+    counts["/events"] = len(events)
     if trace.scans:
         tf_channel.log(lidar_transform(record), log_time=0)
         counts["/tf"] += 1
@@ -295,6 +280,47 @@ def _write(
     counts["/summary"] = 1
     writer.close()
     return dict(counts)
+
+
+def _log_ticks(
+    tick_ns: list[int],
+    tf: tuple[foxglove.Channel, list[bytes]],
+    telemetry: tuple[foxglove.Channel, list[bytes]],
+    events: tuple[foxglove.Channel, list[tuple[int, bytes]]],
+    published: Sequence[int],
+    paths: Sequence[tuple[foxglove.Channel, PathWriter]],
+) -> int:
+    """Log the per-tick topics in time order: at each tick the events due by then, its frames
+    and telemetry, then the paths where it is a published tick; returns how many events were
+    logged (the rest come after the last tick).
+
+    The ticks run in stretches between the ticks where an event or a path comes, each a plain
+    loop of two writes a tick, and every payload is bytes already: straight to the channels'
+    Rust side (``Channel.log`` only checks the type first, which costs more than the write).
+    """
+    log_tf, log_telemetry = tf[0].base.log, telemetry[0].base.log
+    log_event = events[0].base.log
+    tf_bytes, telemetry_bytes = tf[1], telemetry[1]
+    if len(tf_bytes) != len(tick_ns) or len(telemetry_bytes) != len(tick_ns):
+        raise ValueError("a per-tick topic has a payload count other than the ticks'")
+    due = np.searchsorted(np.asarray(tick_ns, dtype=np.int64),
+                          [t for t, _ in events[1]]).tolist()  # first tick at or after each
+    path_set = set(published)
+    start = logged = 0
+    for stop in sorted({*due, *(i + 1 for i in published), len(tick_ns)}):
+        while logged < len(due) and due[logged] <= start:
+            log_event(events[1][logged][1], events[1][logged][0], None)
+            logged += 1
+        for t, frames, numbers in zip(tick_ns[start:stop], tf_bytes[start:stop],
+                                      telemetry_bytes[start:stop], strict=True):
+            log_tf(frames, t, None)
+            log_telemetry(numbers, t, None)
+        if stop - 1 in path_set:
+            t = tick_ns[stop - 1]
+            for channel, writer in paths:
+                channel.base.log(writer.payload(stop - 1, t), t, None)
+        start = stop
+    return logged
 
 
 def _end_ns(record: RunRecord, tick_ns: list[int]) -> int:
