@@ -230,26 +230,10 @@ def _write(
     true_channel = ch.protobuf("/path/true", SceneUpdate)
     odom_channel = ch.protobuf("/path/odometry", SceneUpdate)
     published = path_ticks(data[:, _COL["t_s"]], path_rate_hz)
-    true_path = PathWriter(
-        "true",
-        BASE_FRAME,
-        TRUE_RGBA,
-        data[:, _COL["x_m"]],
-        data[:, _COL["y_m"]],
-        published,
-        path_step_m,
-        record,
-    )
-    odom_path = PathWriter(
-        "odometry",
-        ODOM_FRAME,
-        ODOM_RGBA,
-        data[:, _COL["est_x_m"]],
-        data[:, _COL["est_y_m"]],
-        published,
-        path_step_m,
-        record,
-    )
+    true_path = PathWriter("true", BASE_FRAME, TRUE_RGBA, data[:, _COL["x_m"]],
+                           data[:, _COL["y_m"]], published, path_step_m, record)
+    odom_path = PathWriter("odometry", ODOM_FRAME, ODOM_RGBA, data[:, _COL["est_x_m"]],
+                           data[:, _COL["est_y_m"]], published, path_step_m, record)
     events_channel = ch.protobuf("/events", Log)
     events = _event_payloads(record, end_ns)
     summary_channel = ch.json("/summary", "apf_mj.Summary", _summary_schema(summary_value))
