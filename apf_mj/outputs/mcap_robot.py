@@ -17,6 +17,7 @@ from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
 from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 
+from apf_mj.outputs.mcap_encode import encode_rows, field_header
 from apf_mj.outputs.record import RunRecord
 from apf_mj.sim.trace import TRACE_COLUMNS
 
@@ -232,7 +233,7 @@ def obstacle_frame(index: int) -> str:
 
 def tf_payloads(record: RunRecord, ns: np.ndarray, moving: Sequence[int] = ()) -> list[bytes]:
     """One serialized ``FrameTransforms`` per tick (true and estimated base frames, and the
-    moving obstacles' frames)."""
+    moving obstacles' frames), all ticks encoded at once (:mod:`apf_mj.outputs.mcap_encode`)."""
     trace = record.trace
     data = trace.data
     n = len(trace)
@@ -256,44 +257,29 @@ def tf_payloads(record: RunRecord, ns: np.ndarray, moving: Sequence[int] = ()) -
             ]
         )
     half_est = 0.5 * data[:, _COL["est_heading_rad"]]
-    columns = [
-        (ns // NS).tolist(),
-        (ns % NS).tolist(),
-        *(pose[:, k].tolist() for k in range(7)),
-        data[:, _COL["est_x_m"]].tolist(),
-        data[:, _COL["est_y_m"]].tolist(),
-        np.cos(half_est).tolist(),
-        np.sin(half_est).tolist(),
-    ]
-    message = FrameTransforms()
-    true_tf = message.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id=BASE_FRAME)
-    odom_tf = message.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id=ODOM_FRAME)
-    odom_tf.translation.z = float(pose[0, 2])  # odometry is planar: the axle height at start
-    ts_a, ts_b = true_tf.timestamp, odom_tf.timestamp
-    pa, qa_, pb, qb = true_tf.translation, true_tf.rotation, odom_tf.translation, odom_tf.rotation
-    serialize = message.SerializeToString
-    out: list[bytes] = []
-    append = out.append
-    movers = []
-    for i in moving:
-        tf = message.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id=obstacle_frame(i))
-        tf.rotation.w = 1.0
-        movers.append((tf.timestamp, tf.translation))
-        columns += [record.obstacle_xy[:, i, 0].tolist(), record.obstacle_xy[:, i, 1].tolist()]
-    for sec, nsec, x, y, z, qw, qx, qy, qz, ex, ey, ow, oz, *xy in zip(*columns, strict=True):
-        ts_a.seconds = ts_b.seconds = sec
-        ts_a.nanos = ts_b.nanos = nsec
-        pa.x, pa.y, pa.z = x, y, z
-        qa_.w, qa_.x, qa_.y, qa_.z = qw, qx, qy, qz
-        pb.x, pb.y = ex, ey
-        qb.w, qb.z = ow, oz
-        for k, (stamp, translation) in enumerate(movers):
-            stamp.seconds = sec
-            stamp.nanos = nsec
-            translation.x = xy[2 * k]
-            translation.y = xy[2 * k + 1]
-        append(serialize())
-    return out
+    stamp = {"seconds": ns // NS, "nanos": ns % NS}
+    true_tf = {
+        "timestamp": stamp, "parent_frame_id": WORLD_FRAME, "child_frame_id": BASE_FRAME,
+        "translation": {"x": pose[:, 0], "y": pose[:, 1], "z": pose[:, 2]},
+        "rotation": {"w": pose[:, 3], "x": pose[:, 4], "y": pose[:, 5], "z": pose[:, 6]},
+    }
+    odom_tf = {
+        "timestamp": stamp, "parent_frame_id": WORLD_FRAME, "child_frame_id": ODOM_FRAME,
+        # odometry is planar: the axle height at start
+        "translation": {"x": data[:, _COL["est_x_m"]], "y": data[:, _COL["est_y_m"]],
+                        "z": float(pose[0, 2])},
+        "rotation": {"w": np.cos(half_est), "z": np.sin(half_est)},
+    }
+    transforms = [true_tf, odom_tf]
+    if moving:
+        xy = record.obstacle_xy
+        transforms += [
+            {"timestamp": stamp, "parent_frame_id": WORLD_FRAME,
+             "child_frame_id": obstacle_frame(i),
+             "translation": {"x": xy[:, i, 0], "y": xy[:, i, 1]}, "rotation": {"w": 1.0}}
+            for i in moving
+        ]
+    return encode_rows(FrameTransforms.DESCRIPTOR, {"transforms": transforms}, n)
 
 
 # --------------------------------------------------------------------------------------------
@@ -311,7 +297,14 @@ def path_ticks(t_s: np.ndarray, rate_hz: float) -> list[int]:
 
 
 class PathWriter:
-    """A ``/path/*`` message: the line strip of the path so far and the robot footprint."""
+    """A ``/path/*`` message: the line strip of the path so far and the robot footprint.
+
+    The message is put together from its serialised parts rather than serialised whole each
+    time (the path grows to thousands of points): the line's fields before and after its
+    points, the points so far (each new one serialised once) and the two entities' own fields
+    with the publication's timestamp; the bytes are those of the whole message's
+    ``SerializeToString``.
+    """
 
     def __init__(
         self,
@@ -327,15 +320,13 @@ class PathWriter:
         self._points = path_points(x, y, publish, step_m)
         self._encoded = encoded_points(x[self._points], y[self._points])
         self._next = 0  # index into self._points of the next point to append
-        self._message = SceneUpdate()
-        path = self._message.entities.add(frame_id=WORLD_FRAME, id=f"path_{name}")
-        self._entity = path
-        self._line = path.lines.add(type=LinePrimitive.LINE_STRIP, thickness=0.006)
-        set_pose(self._line.pose, 0.0, 0.0, FLOOR_Z_M)
-        set_color(self._line.color, rgba)
-        footprint = self._message.entities.add(
-            frame_id=frame, id=f"footprint_{name}", frame_locked=True
-        )
+        self._drawn = bytearray()  # the serialised points so far
+        self._entity = SceneEntity(frame_id=WORLD_FRAME, id=f"path_{name}")
+        line = LinePrimitive(type=LinePrimitive.LINE_STRIP, thickness=0.006)
+        set_pose(line.pose, 0.0, 0.0, FLOOR_Z_M)
+        set_color(line.color, rgba)
+        self._line_head, self._line_tail = _around(line, "points")
+        footprint = SceneEntity(frame_id=frame, id=f"footprint_{name}", frame_locked=True)
         radius = float(record.world.handles.footprint_radius_m)
         # the base frame sits on the wheel axle: draw the footprint on the floor below it
         z = FLOOR_Z_M - float(record.world.model.body_pos[record.world.handles.base_body][2])
@@ -351,14 +342,45 @@ class PathWriter:
         """The serialized path up to trace row ``tick`` (a published row)."""
         end = bisect.bisect_right(self._points, tick)
         if end > self._next:
-            # the new points, appended in one parse of their encoding
-            self._line.MergeFromString(self._encoded[self._next:end].tobytes())
+            # the new points, appended in one parse of their encoding, serialised as upb does
+            new = LinePrimitive()
+            new.MergeFromString(self._encoded[self._next:end].tobytes())
+            self._drawn += new.SerializeToString()
             self._next = end
         sec, nsec = divmod(t_ns, NS)
         for entity in (self._entity, self._footprint):
             entity.timestamp.seconds = sec
             entity.timestamp.nanos = nsec
-        return self._message.SerializeToString()
+        path = self._entity.SerializeToString()  # its fields all come before its lines
+        footprint = self._footprint.SerializeToString()
+        line_length = len(self._line_head) + len(self._drawn) + len(self._line_tail)
+        line_key = field_header(_LINES, line_length)
+        return b"".join((
+            field_header(_ENTITIES, len(path) + len(line_key) + line_length), path, line_key,
+            self._line_head, self._drawn, self._line_tail,
+            field_header(_ENTITIES, len(footprint)), footprint,
+        ))
+
+
+_ENTITIES = SceneUpdate.DESCRIPTOR.fields_by_name["entities"].number
+_LINES = SceneEntity.DESCRIPTOR.fields_by_name["lines"].number
+if max(SceneEntity.DESCRIPTOR.fields_by_name[f].number
+       for f in ("timestamp", "frame_id", "id")) > _LINES:
+    raise AssertionError("a path entity's own fields no longer come before its lines")
+
+
+def _around(message: Any, name: str) -> tuple[bytes, bytes]:
+    """``message`` serialised without its field ``name``: the fields numbered below it, and
+    those above it."""
+    number = message.DESCRIPTOR.fields_by_name[name].number
+    head, tail = type(message)(), type(message)()
+    head.CopyFrom(message)
+    tail.CopyFrom(message)
+    head.ClearField(name)
+    tail.ClearField(name)
+    for field, _ in message.ListFields():
+        (tail if field.number < number else head).ClearField(field.name)
+    return head.SerializeToString(), tail.SerializeToString()
 
 
 def _point_encoding() -> tuple[np.dtype, int, int, int]:
