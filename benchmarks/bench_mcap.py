@@ -18,12 +18,14 @@ import tempfile
 import time
 from pathlib import Path
 
-from apf_mj.loop import run_loop
+from apf_mj.control.factory import build_controller
+from apf_mj.experiments.scenario import load_scenario
 from apf_mj.outputs.mcap_log import write_mcap
 from apf_mj.outputs.record import record_from_run
-from apf_mj.runner import build_controller, loop_config, summarise
-from apf_mj.scenario import load_scenario
-from apf_mj.scene import WorldCache
+from apf_mj.sim.config import loop_config
+from apf_mj.sim.driver import run_loop
+from apf_mj.sim.scene import WorldCache
+from apf_mj.sim.summary import summarise
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "paper_b_env4.toml"

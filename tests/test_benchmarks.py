@@ -30,7 +30,8 @@ def _module(name: str) -> ModuleType:
 
 
 def test_every_script_is_covered_here() -> None:
-    assert SCRIPTS == ["bench_obstacles", "bench_sweep", "compare_paper_b", "drive_calibration",
+    assert SCRIPTS == ["bench_mcap", "bench_obstacles", "bench_sweep", "compare_paper_b",
+                       "drive_calibration",
                        "run_all"]
 
 

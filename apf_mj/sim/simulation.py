@@ -76,9 +76,9 @@ class Simulation:
     ``Simulation(scenario)`` compiles the scenario's world (through ``cache``, a
     :class:`~apf_mj.sim.scene.WorldCache`, when given) and holds ``controller`` (None: the
     scenario's own, built from its ``[controller]`` table) for
-    :func:`~apf_mj.sim.driver.run_simulation` and :meth:`summary`. ``monitors`` are stop rules of one's own
-    (:class:`~apf_mj.sim.monitors.Monitor`). :meth:`from_world` builds one from a compiled
-    world and a :class:`~apf_mj.sim.config.LoopConfig` instead.
+    :func:`~apf_mj.sim.driver.run_simulation` and :meth:`summary`. ``monitors`` are stop
+    rules of one's own (:class:`~apf_mj.sim.monitors.Monitor`). :meth:`from_world` builds one
+    from a compiled world and a :class:`~apf_mj.sim.config.LoopConfig` instead.
     """
 
     def __init__(self, scenario, controller=None, cache=None, monitors=()):
