@@ -13,8 +13,12 @@ import importlib
 import os
 from typing import Any
 
+from apf_mj._sources import prefer_sources
+
 # Headless rendering through EGL unless the user chose otherwise; must precede MuJoCo's GL setup.
 os.environ.setdefault("MUJOCO_GL", "egl")
+# APF_MJ_INTERPRETED=1 runs the compiled modules' own .py files (apf_mj/_sources.py)
+prefer_sources()
 
 __version__ = "0.1.0"
 

@@ -25,3 +25,18 @@ def empty_world():
     from apf_mj.sim.scene import build_world
 
     return build_world("ddmr_xl430")
+
+
+@pytest.fixture(scope="session")
+def shipped_figures():
+    """The figures of every shipped scenario, seeds 0-1 (tools/record_golden.py), as JSON has
+    them: run once per session, for tests/test_golden.py and test_compiled_interpreted.py."""
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "tools" / "record_golden.py"
+    spec = importlib.util.spec_from_file_location("record_golden", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return json.loads(json.dumps(module.record()))

@@ -3,7 +3,6 @@ tests/data/golden.json (by tools/record_golden.py), within 1e-6."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 from pathlib import Path
@@ -12,14 +11,6 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN = json.loads((ROOT / "tests" / "data" / "golden.json").read_text())
-
-
-def _recorder():
-    spec = importlib.util.spec_from_file_location("record_golden",
-                                                  ROOT / "tools" / "record_golden.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def assert_close(got, want, where: str, tol: float = 1e-6) -> None:
@@ -45,8 +36,8 @@ def test_golden_covers_every_shipped_scenario():
     assert shipped <= files
 
 
-def test_every_shipped_scenario_gives_the_recorded_figures():
-    now = json.loads(json.dumps(_recorder().record()))
+def test_every_shipped_scenario_gives_the_recorded_figures(shipped_figures):
+    now = shipped_figures
     assert sorted(now) == sorted(GOLDEN)
     for key, want in GOLDEN.items():
         assert_close(now[key], want, key)

@@ -1,4 +1,4 @@
-"""apf_mj.experiments.sweep.table and apf_mj.experiments.sweep.figure: per-cell statistics, the
+"""apf_mj.experiments.sweep.table and apf_mj.outputs.sweep_figure: per-cell statistics, the
 table and sweep.png."""
 
 from __future__ import annotations
@@ -9,7 +9,8 @@ from itertools import product
 import pytest
 from sweep_helpers import summary_row
 
-from apf_mj.experiments.sweep import figure, table
+from apf_mj.experiments.sweep import table
+from apf_mj.outputs import sweep_figure as figure
 
 
 def test_cell_stats_are_percentiles_over_seeds():

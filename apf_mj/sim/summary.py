@@ -16,36 +16,40 @@ import numpy as np
 
 from apf_mj.sim.trace import Trace
 
-__all__ = ["Summary", "SUMMARY_KEYS", "summarise", "verdict_failure"]
+__all__ = ["Summary", "SUMMARY_KEYS", "SWEEP_COLUMNS", "summarise", "verdict_failure"]
+
+
+#: Marks the fields that are also a sweep's columns (:data:`SWEEP_COLUMNS`).
+_COLUMN = {"column": True}
 
 
 @dataclass(frozen=True)
 class Summary:
     """A run's verdict and figures, measured from ground truth (see the module)."""
 
-    reached: bool
+    reached: bool = field(metadata=_COLUMN)
     """The true final position is within the goal's tolerance and no failure ended the run."""
-    final_goal_error_m: float
+    final_goal_error_m: float = field(metadata=_COLUMN)
     """True distance from the robot's base to the goal at the end."""
-    min_clearance_m: float | None
+    min_clearance_m: float | None = field(metadata=_COLUMN)
     """Smallest signed distance between the robot's and the obstacles' geoms (exact, MuJoCo's
     ``mj_geomDistance``; negative: they overlapped); None without obstacles."""
     min_footprint_clearance_m: float | None
     """Smallest gap between the footprint circle and an obstacle's outline."""
-    collisions: int
+    collisions: int = field(metadata=_COLUMN)
     """Robot-obstacle contacts, each onset counted once."""
-    time_to_goal_s: float | None
+    time_to_goal_s: float | None = field(metadata=_COLUMN)
     """When the controller said done, or else when the robot came within the tolerance for
     good; None unless reached."""
-    path_length_m: float
+    path_length_m: float = field(metadata=_COLUMN)
     """Length of the true path."""
-    odometry_error_m: float
+    odometry_error_m: float = field(metadata=_COLUMN)
     """Distance between the odometry's final estimate and the true final position."""
-    heading_error_rad: float
+    heading_error_rad: float = field(metadata=_COLUMN)
     """The odometry's final heading less the true one, wrapped to (-pi, pi]."""
-    max_wheel_rpm: float
+    max_wheel_rpm: float = field(metadata=_COLUMN)
     """Fastest wheel speed the servos reported (rev/min)."""
-    sim_time_s: float
+    sim_time_s: float = field(metadata=_COLUMN)
     """Simulated time at the end."""
     wall_time_s: float
     """Wall-clock time of the run (without compiling the world)."""
@@ -104,6 +108,9 @@ class Summary:
 #: Keys of every summary.json, in order.
 SUMMARY_KEYS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Summary))
 _KEY_SET = frozenset(SUMMARY_KEYS)
+#: The figures a sweep flattens into its table's columns, the verdict first.
+SWEEP_COLUMNS: tuple[str, ...] = ("passed", *(f.name for f in dataclasses.fields(Summary)
+                                              if f.metadata.get("column")))
 
 
 def _time_within(trace: Trace, gx: float, gy: float, tolerance_m: float) -> float | None:

@@ -10,11 +10,11 @@ from typing import Any
 
 from apf_mj.errors import SweepError
 from apf_mj.experiments.sweep.api import BACKENDS, SUMMARY_COLUMNS, ProgressFn, sweep, sweep_command
-from apf_mj.experiments.sweep.figure import PLOT_FILE, plot_sweep
 from apf_mj.experiments.sweep.grid import parse_grid_arg, parse_seeds
 from apf_mj.experiments.sweep.store import DEFINITION_FILE, RESULTS_FILE
 from apf_mj.experiments.sweep.table import cell_stats, format_table
 from apf_mj.experiments.sweep.task import CRASH_ERROR
+from apf_mj.outputs.sweep_figure import PLOT_FILE, plot_sweep
 
 __all__ = [
     "BACKENDS", "CRASH_ERROR", "DEFINITION_FILE", "PLOT_FILE", "ProgressFn", "RESULTS_FILE",

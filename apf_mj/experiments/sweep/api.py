@@ -19,7 +19,6 @@ from apf_mj.errors import SweepError, UsageError
 from apf_mj.experiments.runner import check_warnings
 from apf_mj.experiments.scenario import Scenario, load_scenario
 from apf_mj.experiments.sweep.execute import ProgressFn, check_backend, run_tasks
-from apf_mj.experiments.sweep.figure import PLOT_FILE, plot_sweep
 from apf_mj.experiments.sweep.grid import check_seeds, grid_warnings, make_cells, normalise_grid
 from apf_mj.experiments.sweep.store import (
     RESULTS_FILE,
@@ -27,25 +26,15 @@ from apf_mj.experiments.sweep.store import (
     row_key,
 )
 from apf_mj.experiments.sweep.table import TABLE_FOOTER, cell_stats, format_table
+from apf_mj.outputs.sweep_figure import PLOT_FILE, plot_sweep
+from apf_mj.sim.summary import SWEEP_COLUMNS
 
 __all__ = ["BACKENDS", "ProgressFn", "SUMMARY_COLUMNS", "sweep", "sweep_command"]
 
 #: Executors a sweep can run on.
 BACKENDS: tuple[str, ...] = ("local", "ray")
 #: Summary keys that :func:`sweep` flattens into DataFrame columns (the full summary is kept too).
-SUMMARY_COLUMNS: tuple[str, ...] = (
-    "passed",
-    "reached",
-    "final_goal_error_m",
-    "min_clearance_m",
-    "collisions",
-    "time_to_goal_s",
-    "path_length_m",
-    "odometry_error_m",
-    "heading_error_rad",
-    "max_wheel_rpm",
-    "sim_time_s",
-)
+SUMMARY_COLUMNS: tuple[str, ...] = SWEEP_COLUMNS
 
 def _file_row(cell: Mapping[str, Any], seed: int, result: Mapping[str, Any]) -> dict[str, Any]:
     return {
