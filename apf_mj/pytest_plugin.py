@@ -31,6 +31,13 @@ def pytest_addoption(parser: pytest.Parser) -> None:
                     help="write each scenario item's summary.json under DIR")
 
 
+def pytest_report_header(config: pytest.Config) -> str:
+    """Says whether the closed loop runs compiled or interpreted (``APF_MJ_INTERPRETED=1``)."""
+    from apf_mj.sim.driver import COMPILED
+
+    return f"apf-mj: the closed loop runs {'compiled' if COMPILED else 'interpreted'}"
+
+
 def pytest_collect_file(parent: pytest.Collector, file_path: Path):
     if file_path.suffix != ".toml":
         return None

@@ -18,14 +18,13 @@ import tempfile
 import time
 from pathlib import Path
 
-from apf_mj.control.factory import build_controller
+from apf_mj.experiments.runner import RunResult
 from apf_mj.experiments.scenario import load_scenario
 from apf_mj.outputs.mcap_log import write_mcap
 from apf_mj.outputs.record import record_from_run
-from apf_mj.sim.config import loop_config
-from apf_mj.sim.driver import run_loop
+from apf_mj.sim.driver import run_simulation
 from apf_mj.sim.scene import WorldCache
-from apf_mj.sim.summary import summarise
+from apf_mj.sim.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "paper_b_env4.toml"
@@ -37,8 +36,6 @@ def measure(repeats: int, duration_s: float) -> dict:
     """Per repeat, the loop's and the MCAP writing's process time; their medians and ratio."""
     scenario = load_scenario(SCENARIO, [f"duration_s={duration_s}", *FAR_GOAL])
     cache = WorldCache()
-    world = cache.get(scenario.robot, scenario.obstacles, (scenario.goal.x_m, scenario.goal.y_m),
-                      scenario.goal.tolerance_m)
     loops, writes = [], []
     counts: dict[str, int] = {}
     rows = 0
@@ -46,15 +43,16 @@ def measure(repeats: int, duration_s: float) -> dict:
     with tempfile.TemporaryDirectory() as folder:
         target = Path(folder) / "run.mcap"
         for _ in range(repeats):
-            config, law = loop_config(scenario), build_controller(scenario)
+            sim = Simulation(scenario, cache=cache)
             start = time.process_time()
-            result = run_loop(world, config, law)
+            run_simulation(sim)
             loops.append(time.process_time() - start)
-            record = record_from_run(summarise(scenario, world, result))
+            result = RunResult(sim.scenario, sim.world, sim.trace, sim.summary().to_dict())
+            record = record_from_run(result)
             start = time.process_time()
             counts = write_mcap(target, record)
             writes.append(time.process_time() - start)
-            rows, sim_time_s = len(result.trace), float(result.measures["sim_time_s"])
+            rows, sim_time_s = len(sim.trace), float(sim.measures["sim_time_s"])
         size = target.stat().st_size
     loop_s, write_s = statistics.median(loops), statistics.median(writes)
     return {"loop_s": loop_s, "write_s": write_s, "ratio": write_s / loop_s, "loops": loops,

@@ -181,7 +181,7 @@ def _sibling_imports(path: Path) -> set[str]:
 def test_the_modules_import_no_cli_and_no_cycle():
     modules = {p.stem: _sibling_imports(p) for p in PACKAGE.glob("*.py")}
     assert set(modules) >= {"__init__", "api", "grid", "local", "ray_backend", "store", "table",
-                            "figure", "task"}
+                            "task"}
     graph: dict[str, set[str]] = {}
     for name, imports in modules.items():
         assert "apf_mj.cli" not in imports, name

@@ -58,7 +58,7 @@
         filter sets the response; a 1 N m load torque costs 1 / 20.75 = 0.05 rad/s of speed
         (0.4 % at 1 m/s); with the wheel lifted (J = 0.05 kg m^2) the loop would be stable even
         explicitly for steps up to 2 J / kv = 5 ms ................ modelling choice, as in
-                                                                 ddmr_xl430 and apf_mj/actuators.py
+                                                                 ddmr_xl430 and apf_mj/sim/actuators.py
     contacts: solref 0.005 (>= 2 time steps at 0.002 s) and solimp as ddmr_xl430
   Measured (tests/test_castor_model.py): 0 to 1 m/s in 0.45 s; straight speed within 0.03 %
   forward and backward, the castor swivelling to trail (0 forward, pi backward) without shimmy;

@@ -5,7 +5,7 @@
   Frame: x forward, y left, z up; the base frame sits on the wheel axle, midway between the wheels.
   Units: SI (m, kg, s, rad, N, N m).
 
-  Sources of every number (see also apf_mj/actuators.py, which checks this file against them):
+  Sources of every number (see also apf_mj/sim/actuators.py, which checks this file against them):
     wheel diameter 0.068 m, wheel separation 0.163 m ................ paper B, Sec. 3
     base about 1 kg in all, box-like 0.16 x 0.13 m chassis ............ TurtleBot3 Burger (~1 kg)
     XL430-W250-T at 11.1 V: stall torque 1.4 N m, no-load 57 rev/min,
@@ -21,7 +21,7 @@
       turning (circles too large, spins too slow); one contact also costs the solver less . modelling
     servo loop: command filter time constant 0.015 s and a proportional velocity gain
               kv = 2.0 N m s/rad with back-EMF feed-forward ............ modelling choice that
-              reproduces a fast, stiff velocity mode; see apf_mj/actuators.py
+              reproduces a fast, stiff velocity mode; see apf_mj/sim/actuators.py
 -->
 <mujoco model="ddmr_xl430">
   <compiler angle="radian" autolimits="true"/>
