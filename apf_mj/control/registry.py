@@ -1,10 +1,11 @@
 """The controller registry: a name (``controller.kind``) to a factory and its parameters.
 
-Built-in laws register themselves here (:mod:`apf_mj.control.controllers`); an installed package
-adds
-its own through the entry-point group ``apf_mj.controllers`` (the entry point names the class);
-a program calls :func:`register_controller`. An import path ``module:Class`` is resolved on
-demand (from the command line's ``--controller`` and from Python, never from a scenario file).
+The built-in laws are data (:data:`apf_mj.control.builtins.BUILTIN_LAWS`, a name to
+``module:Class``): a law's module is imported the first time its name is looked up, the others
+not. An installed package adds its own through the entry-point group ``apf_mj.controllers`` (the
+entry point names the class); a program calls :func:`register_controller`. An import path
+``module:Class`` is resolved on demand (from the command line's ``--controller`` and from
+Python, never from a scenario file).
 
 A controller's parameters are a dataclass (units in the field names): ``params=`` at
 registration, else a nested ``Params`` dataclass on the class. The scenario's ``[controller]``
@@ -24,6 +25,7 @@ from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
+from apf_mj.control.builtins import BUILTIN_LAWS
 from apf_mj.errors import ControllerSpecError
 
 __all__ = [
@@ -128,7 +130,8 @@ def _import(path: str, where: str) -> Any:
 
 
 class ControllerRegistry:
-    """Names to :class:`ControllerSpec`; entry points are read on first use."""
+    """Names to :class:`ControllerSpec`; built-ins are imported on first lookup of their name,
+    entry points read on first use."""
 
     def __init__(self) -> None:
         self._specs: dict[str, ControllerSpec] = {}
@@ -139,8 +142,6 @@ class ControllerRegistry:
                  description: str | None = None, source: str = "registered",
                  replace: bool = False) -> ControllerSpec:
         """Register ``factory`` (a class or callable) under ``name``; returns its spec."""
-        if source != "built-in":
-            self._ensure_builtins()  # built-ins first in names()
         if not isinstance(name, str) or not _NAME.match(name) or is_import_path(name):
             raise ControllerSpecError(
                 f"register_controller: expected a name of letters, digits, '_', '-' or '.', "
@@ -152,6 +153,8 @@ class ControllerRegistry:
             name, factory, _params_of(factory, params, f"register_controller({name!r})"),
             _describe(factory) if description is None else description, source)
         old = self._specs.get(name)
+        if old is None and name in BUILTIN_LAWS and not replace:
+            old = self._builtin(name, f"register_controller({name!r})")
         self._pending.pop(name, None)
         if old is not None and not replace and old.factory is not factory:
             raise ControllerSpecError(
@@ -160,22 +163,34 @@ class ControllerRegistry:
         self._specs[name] = spec
         return spec
 
+    def _builtin(self, name: str, where: str) -> ControllerSpec:
+        """The spec of the built-in ``name``, its module imported now (once)."""
+        factory = _import(BUILTIN_LAWS[name], where)
+        spec = ControllerSpec(name, factory, _params_of(factory, None, where),
+                              _describe(factory), "built-in")
+        self._specs[name] = spec
+        return spec
+
     def _read_entry_points(self) -> None:
         if self._entry_points_read:
             return
         self._entry_points_read = True
         for ep in entry_points(group=ENTRY_POINT_GROUP):
-            if ep.name not in self._specs:
+            if ep.name not in self._specs and ep.name not in BUILTIN_LAWS:
                 dist = getattr(getattr(ep, "dist", None), "name", "?")
                 self._pending[ep.name] = (ep.value, f"entry point {dist}")
 
     def get(self, name: str, where: str = "controller.kind") -> ControllerSpec:
         """The spec of ``name`` (a registered name, or ``module:Class``)."""
-        self._ensure_builtins()
         if is_import_path(name):
             factory = _import(name, where)
             return ControllerSpec(name, factory, _params_of(factory, None, where),
                                   _describe(factory), "import path")
+        spec = self._specs.get(name)
+        if spec is not None:
+            return spec
+        if name in BUILTIN_LAWS:
+            return self._builtin(name, where)
         self._read_entry_points()
         if name in self._pending:
             path, source = self._pending[name]
@@ -183,27 +198,22 @@ class ControllerRegistry:
             del self._pending[name]
             self._specs[name] = ControllerSpec(name, factory, _params_of(factory, None, where),
                                                _describe(factory), source)
-        spec = self._specs.get(name)
-        if spec is None:
-            raise ControllerSpecError(
-                f"{where}: expected one of {', '.join(map(repr, self.names()))}, got {name!r}")
-        return spec
+            return self._specs[name]
+        raise ControllerSpecError(
+            f"{where}: expected one of {', '.join(map(repr, self.names()))}, got {name!r}")
 
     def names(self) -> tuple[str, ...]:
-        """Every known name: built-ins first, then the rest in registration order."""
-        self._ensure_builtins()
+        """Every known name: built-ins first, then the registered ones in registration order,
+        then the entry points not imported yet."""
         self._read_entry_points()
-        return (*self._specs, *(n for n in self._pending if n not in self._specs))
+        return (*BUILTIN_LAWS, *(n for n in self._specs if n not in BUILTIN_LAWS),
+                *(n for n in self._pending if n not in self._specs))
 
     def __contains__(self, name: object) -> bool:
         return isinstance(name, str) and name in self.names()
 
     def __iter__(self) -> Iterator[str]:
         return iter(self.names())
-
-    def _ensure_builtins(self) -> None:
-        if "apf_force" not in self._specs:
-            importlib.import_module("apf_mj.control.controllers").register_builtins(self)
 
 
 #: The process's registry (what :func:`register_controller` writes to). Worker processes of a
