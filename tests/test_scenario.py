@@ -36,6 +36,7 @@ from apf_mj.experiments.scenario import (
     parse_scenario,
     scenario_from_dict,
 )
+from apf_mj.experiments.scenario.controller import controller_params
 from apf_mj.sim.names import POINT_OBSTACLE_RADIUS_M, ROBOT_NAMES
 
 ROBOT = ROBOT_NAMES[0]
@@ -158,12 +159,16 @@ DV = '[controller]\nkind = "distance_vector"\n'
 def test_minimal_file_gets_all_defaults(tmp_path: Path) -> None:
     path = write(tmp_path, MINIMAL)
     s = load_scenario(path)
-    assert s == Scenario(name="minimal", robot=ROBOT, duration_s=10.0, goal=Goal(x_m=1.5, y_m=0.0))
+    # the loader fills the kind's defaults; a ControllerConfig built in Python keeps params=None
+    assert s == Scenario(name="minimal", robot=ROBOT, duration_s=10.0, goal=Goal(x_m=1.5, y_m=0.0),
+                         controller=ControllerConfig(params=ApfForceParams()))
     assert s.source == str(path)
     assert s.seed == 0
     assert s.start == Pose2()
     assert s.floor == Floor()
-    assert s.controller == ControllerConfig()
+    assert s.controller == ControllerConfig("apf_force", ApfForceParams())
+    assert ControllerConfig().params is None and controller_params(ControllerConfig()) == \
+        ApfForceParams()
     assert s.controller.kind == "apf_force"
     assert s.controller.params == ApfForceParams()
     assert s.obstacles == ()
@@ -927,7 +932,8 @@ def test_distance_vector_kind_parses_with_its_defaults() -> None:
     s = parse_scenario(doc(tables=DV))
     assert s.controller.kind == "distance_vector"
     assert s.controller.params == DistanceVectorParams()
-    assert s.controller == ControllerConfig("distance_vector")  # params None: the defaults
+    assert s.controller == ControllerConfig("distance_vector", DistanceVectorParams())
+    assert controller_params(ControllerConfig("distance_vector")) == DistanceVectorParams()
     p = s.controller.params
     assert (p.v_max_mps, p.omega_max_radps, p.docking_radius_m) == (1.0, 0.628, 1.0)
     assert (p.influence_m, p.stop_fraction, p.control_point_offset_m) == (3.0, 0.5, None)

@@ -27,6 +27,7 @@ from apf_mj.experiments.scenario import (
     parse_scenario,
     scenario_from_dict,
 )
+from apf_mj.experiments.scenario.controller import controller_params
 from apf_mj.sim.names import ROBOT_NAMES
 
 ROBOT = ROBOT_NAMES[0]
@@ -205,7 +206,7 @@ def test_required_key_without_default() -> None:
     table = {key: (default, text) for key, default, text in describe_keys()}
     assert table["controller.gain_per_s"][0] == "(required)"
     with pytest.raises(TypeError):
-        ControllerConfig(kind)  # no defaults to fill in
+        controller_params(ControllerConfig(kind))  # no defaults to fill in
 
 
 def test_kind_without_params() -> None:
@@ -350,7 +351,11 @@ def test_import_path_from_python(user_laws: None) -> None:
     # a scenario built in Python with an import path kind can be replaced too
     t = Scenario(name="p", robot=ROBOT, duration_s=5.0, goal=Goal(1.0, 0.0),
                  controller=ControllerConfig(GAIN_LAW))
-    assert t.controller.params == GainParams()
+    assert t.controller.params is None  # a plain record: the loader fills it
+    assert controller_params(t.controller) == GainParams()
+    assert t.replace([]).controller.params == GainParams()
+    assert t.to_dict() == t.replace([]).to_dict()  # to_dict writes the kind's defaults
+    assert t.to_dict()["controller"]["gain"] == 2.0
     assert t.replace(["controller.gain=7"]).controller.params == GainParams(gain=7.0)
 
 
@@ -470,5 +475,32 @@ def test_scenario_and_controllers_import_no_cycle() -> None:
         "assert 'apf_mj.experiments.scenario' not in sys.modules, 'controllers import scenario'\n"
         "apf_mj.control.registry.controller_kinds()\n"
         "assert 'apf_mj.experiments.scenario' not in sys.modules\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_scenario_and_a_default_controller_config_import_no_law() -> None:
+    code = (
+        "import sys, apf_mj.experiments.scenario as sc\n"
+        "c = sc.ControllerConfig()\n"
+        f"s = sc.Scenario(name='n', robot={ROBOT!r}, duration_s=1.0, goal=sc.Goal(1.0, 0.0))\n"
+        "assert c.params is None and s.controller == c\n"
+        "laws = [m for m in sys.modules if m.startswith('apf_mj.control.controllers')]\n"
+        "assert not laws, laws\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_looking_up_one_builtin_imports_only_its_law() -> None:
+    code = (
+        "import sys, apf_mj.control.registry as r\n"
+        "kinds = r.controller_kinds()\n"
+        "assert kinds[:4] == ('apf_force', 'distance_vector', 'apf_robust', 'dwa'), kinds\n"
+        "assert not [m for m in sys.modules if m.startswith('apf_mj.control.controllers')]\n"
+        "spec = r.controller_spec('dwa')\n"
+        "assert spec.source == 'built-in' and spec.params.__name__ == 'DwaParams'\n"
+        "laws = sorted(m for m in sys.modules if m.startswith('apf_mj.control.controllers'))\n"
+        "assert laws == ['apf_mj.control.controllers', 'apf_mj.control.controllers.dwa',\n"
+        "                'apf_mj.control.controllers.stop'], laws\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

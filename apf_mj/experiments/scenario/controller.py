@@ -1,6 +1,5 @@
 """The ``[controller]`` table: ``kind`` looked up in :mod:`apf_mj.control.registry`, ``map`` (for
-any
-kind), the table's other keys filling that kind's parameter dataclass.
+any kind), the table's other keys filling that kind's parameter dataclass.
 
 A parameter field declared with :func:`apf_mj.control.keys.key` carries its description and range; a
 plain field is accepted too: its type from the annotation (float, int, bool, str, a tuple of
@@ -10,7 +9,6 @@ those, ``X | None``), any finite value, its dataclass default (none: a required 
 from __future__ import annotations
 
 import dataclasses
-import importlib
 from collections.abc import Iterator, Mapping
 from typing import Any, get_args, get_origin
 
@@ -30,7 +28,8 @@ from apf_mj.experiments.scenario.spec import (
 )
 
 __all__ = [
-    "ParamsError", "param_fields", "kind_names", "known_kinds", "kinds_text", "parse_controller"
+    "ParamsError", "param_fields", "kind_names", "known_kinds", "kinds_text", "controller_params",
+    "parse_controller"
 ]
 
 _SCALARS = (float, int, bool, str)
@@ -77,11 +76,16 @@ def param_fields(cls: type) -> Fields:
 
 
 def kind_names() -> tuple[str, ...]:
-    """Every registered kind, the built-ins first (also where one was registered before the
-    registry first loaded them), then the others in registration order."""
-    names = registry.controller_kinds()
-    builtin = importlib.import_module("apf_mj.control.controllers").BUILTIN
-    return (*(n for n in builtin if n in names), *(n for n in names if n not in builtin))
+    """Every registered kind, the built-ins first, then the others in registration order."""
+    return registry.controller_kinds()
+
+
+def controller_params(config: ControllerConfig) -> Any:
+    """``config.params``, or where None the defaults of its kind (from the registry; a
+    :class:`TypeError` for a kind whose parameters have no defaults)."""
+    if config.params is not None:
+        return config.params
+    return registry.controller_spec(config.kind).default_params()
 
 
 def known_kinds() -> Iterator[tuple[str, type | None, Fields]]:

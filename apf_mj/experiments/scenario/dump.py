@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+from apf_mj.experiments.scenario.controller import controller_params
 from apf_mj.experiments.scenario.geometry import SHAPE_KEYS
 from apf_mj.experiments.scenario.schema import ControllerConfig, Obstacle
 from apf_mj.experiments.scenario.spec import key_fields
@@ -14,9 +15,11 @@ __all__ = ["dump_table", "dump_value"]
 
 def dump_value(value: Any) -> Any:
     """A value as TOML writes it: tables as dicts, tuples as lists, the controller flat, an
-    obstacle with its shape's keys only."""
+    obstacle with its shape's keys only (a controller's ``params=None`` as its kind's
+    defaults)."""
     if isinstance(value, ControllerConfig):
-        params = {} if value.params is None else dump_table(value.params)
+        filled = controller_params(value)
+        params = {} if filled is None else dump_table(filled)
         return {"kind": value.kind, "map": value.map, **params}
     if isinstance(value, Obstacle):  # only its shape's keys
         table = dump_table(value)

@@ -10,7 +10,6 @@ from dataclasses import MISSING, dataclass, field
 from typing import Any
 
 from apf_mj.control.keys import key as _key
-from apf_mj.control.registry import controller_spec
 from apf_mj.experiments.scenario.geometry import OBSTACLE_SHAPES, Footprint, footprint
 from apf_mj.experiments.scenario.spec import NOT_A_KEY
 from apf_mj.sim.motion import PATH_MODES, PathWalker
@@ -263,7 +262,9 @@ class ControllerConfig:
     :mod:`apf_mj.control.registry`) and ``params``, an instance of that kind's parameter dataclass
     (None for a controller without parameters), and ``map``, what the controller is told of
     the obstacles (for every kind). The table's other keys fill ``params``; ``params=None``
-    gives the kind's defaults.
+    stands for the kind's defaults. A plain record: the loader fills ``params`` from the
+    registry (:func:`apf_mj.experiments.scenario.controller.controller_params`), building one
+    imports no law.
     """
 
     kind: str = _key(
@@ -282,10 +283,6 @@ class ControllerConfig:
         "--controller.",
         choices=MAP_SOURCES,
     )
-
-    def __post_init__(self) -> None:
-        if self.params is None:
-            object.__setattr__(self, "params", controller_spec(self.kind).default_params())
 
 
 @dataclass(frozen=True)
