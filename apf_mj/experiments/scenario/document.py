@@ -143,6 +143,7 @@ def build_scenario(
         raise ScenarioError(source, "", "a table of scenario keys", got(data))
     raw: dict[str, Any] = copy.deepcopy(dict(data))
     applied = [*applied, *(apply_override(raw, text, source) for text in overrides)]
+    raw.setdefault("controller", {})  # parsed when absent too: the loader fills the parameters
     special = {ControllerConfig: functools.partial(parse_controller, allow_import=allow_import),
                Obstacle: parse_obstacle}
     try:
