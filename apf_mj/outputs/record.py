@@ -78,8 +78,14 @@ def influence_distance_m(params) -> float:
 
 def record_from_run(result) -> RunRecord:
     """A record of an ``apf-mj run`` (:class:`apf_mj.experiments.runner.RunResult`)."""
+    from apf_mj.experiments.scenario.controller import controller_params
+
     s = result.scenario
-    safe = influence_distance_m(s.controller.params)
+    try:
+        params = controller_params(s.controller)  # a Scenario built in Python: the defaults
+    except Exception:  # a kind whose parameters have no defaults: no influence circles
+        params = None
+    safe = influence_distance_m(params)
     built = result.world.obstacle_radius_m
     radii = np.array([o.radius_m if o.shape == "circle" else built[i]
                       for i, o in enumerate(s.obstacles)], dtype=float)
