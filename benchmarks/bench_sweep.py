@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 from apf_mj.experiments.scenario import load_scenario
-from apf_mj.experiments.sweep.api import _sweep
+from apf_mj.experiments.sweep.api import sweep_rows
 from apf_mj.io import write_json_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -32,7 +32,7 @@ def measure(base, grid, seeds, workers: int, backend: str) -> dict:
     """One sweep's figures."""
     stats: dict = {}
     start = time.perf_counter()
-    rows = _sweep(base, grid, seeds, None, workers=workers, backend=backend, stats=stats)
+    rows = sweep_rows(base, grid, seeds, None, workers=workers, backend=backend, stats=stats)
     wall = time.perf_counter() - start
     errors = [r["error"] for r in rows if r["error"]]
     if errors:
@@ -87,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
             logging_level=logging.WARNING,
         )
     # warm-up: imports, the first compilation, Ray's workers (not counted)
-    _sweep(base, None, [0], None, workers=1, backend=args.backend)
+    sweep_rows(base, None, [0], None, workers=1, backend=args.backend)
     one = measure(base, grid, seeds, 1, args.backend)
     many = measure(base, grid, seeds, args.workers, args.backend)
     ratio = many["runs_per_s"] / one["runs_per_s"]

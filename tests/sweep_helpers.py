@@ -42,7 +42,8 @@ def run_cli(argv: list[str]) -> int:
 
 
 def summary_row(ci: int, cell: dict, seed: int, err: float, passed: bool, **extra) -> dict:
-    """A row as :func:`apf_mj.experiments.sweep.api._sweep` returns it, with a minimal summary."""
+    """A row as :func:`apf_mj.experiments.sweep.api.sweep_rows` returns it, with a minimal
+    summary."""
     summary = {
         "final_goal_error_m": err,
         "min_clearance_m": extra.pop("clear", 0.1),

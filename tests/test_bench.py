@@ -7,11 +7,12 @@ from pathlib import Path
 
 import pytest
 
+from apf_mj.cli.tools import bench_command
 from apf_mj.control import registry
 from apf_mj.control.registry import register_controller
 from apf_mj.experiments.scenario import load_scenario
 from apf_mj.sim import driver as loop
-from apf_mj.tools.loop_cost import bench_command, bench_loop, default_scenario
+from apf_mj.tools.loop_cost import bench_loop, default_scenario
 
 ENV1 = Path(__file__).resolve().parent.parent / "scenarios" / "paper_b_env1.toml"
 

@@ -12,11 +12,12 @@ import numpy as np
 import pytest
 from helpers import ControllerFault, FaultyController, mcap_message_count
 
+from apf_mj.cli.run import run_command
 from apf_mj.control import registry
 from apf_mj.control.factory import make_controller
 from apf_mj.control.interface import Command
 from apf_mj.control.registry import register_controller
-from apf_mj.experiments.runner import run_command, run_scenario
+from apf_mj.experiments.runner import run_scenario
 from apf_mj.experiments.scenario import ScenarioError, load_scenario, parse_scenario
 from apf_mj.outputs.artefacts import ArtefactOptions
 from apf_mj.sim.scene import WorldCache

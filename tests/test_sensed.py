@@ -9,8 +9,8 @@ from pathlib import Path
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
+from apf_mj.cli.run import run_command
 from apf_mj.control.interface import Command
-from apf_mj.experiments.runner import run_command
 from apf_mj.experiments.scenario import load_scenario
 from apf_mj.sim.config import loop_config
 from apf_mj.sim.driver import run_loop

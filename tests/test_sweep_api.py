@@ -38,6 +38,8 @@ def loads(monkeypatch):
         return load_scenario(path, overrides)
 
     monkeypatch.setattr(api, "load_scenario", fake)
+    # apf_mj.cli.sweep imports it from the package when the command runs
+    monkeypatch.setattr(apf_mj.experiments.scenario, "load_scenario", fake)
     return calls
 
 
@@ -180,8 +182,8 @@ def _sibling_imports(path: Path) -> set[str]:
 
 def test_the_modules_import_no_cli_and_no_cycle():
     modules = {p.stem: _sibling_imports(p) for p in PACKAGE.glob("*.py")}
-    assert set(modules) >= {"__init__", "api", "grid", "local", "ray_backend", "store", "table",
-                            "figure", "task"}
+    assert set(modules) >= {"__init__", "api", "execute", "grid", "local", "ray_backend", "store",
+                            "table", "task"}
     graph: dict[str, set[str]] = {}
     for name, imports in modules.items():
         assert "apf_mj.cli" not in imports, name

@@ -13,7 +13,7 @@ from sweep_helpers import ENV1, GRID, SEEDS, SHORT, physical, run_cli
 from apf_mj.experiments import sweep as sw
 from apf_mj.experiments.runner import run_scenario
 from apf_mj.experiments.scenario import load_scenario
-from apf_mj.experiments.sweep.api import _as_frame, _sweep
+from apf_mj.experiments.sweep.api import _as_frame, sweep_rows
 from apf_mj.io import json_ready
 from apf_mj.sim.scene import WorldCache
 
@@ -28,7 +28,7 @@ def local_rows(base, tmp_path_factory):
     """The reference sweep: 2 cells x 2 seeds on 2 local worker processes."""
     out = tmp_path_factory.mktemp("sweep") / "ref"
     stats: dict = {}
-    rows = _sweep(base, GRID, SEEDS, out, workers=2, stats=stats)
+    rows = sweep_rows(base, GRID, SEEDS, out, workers=2, stats=stats)
     return rows, out, stats
 
 
@@ -82,7 +82,7 @@ def test_results_file_holds_one_line_per_run_and_the_definition(local_rows):
 
 def test_one_worker_gives_the_same_rows(local_rows, base):
     rows, _, _ = local_rows
-    one = _sweep(base, GRID, SEEDS, None, workers=1)
+    one = sweep_rows(base, GRID, SEEDS, None, workers=1)
     assert [physical(r["summary"]) for r in one] == [physical(r["summary"]) for r in rows]
     assert len({r["worker"]["pid"] for r in one}) == 1
 
@@ -91,7 +91,7 @@ def test_ray_backend_gives_the_same_rows(local_rows, base):
     pytest.importorskip("ray", reason="ray is not installed (pip install 'apf-mj[ray]')")
     rows, _, _ = local_rows
     stats: dict = {}
-    ray_rows = _sweep(base, GRID, SEEDS, None, workers=2, backend="ray", stats=stats)
+    ray_rows = sweep_rows(base, GRID, SEEDS, None, workers=2, backend="ray", stats=stats)
     assert stats["runs_done"] == 4
     assert [(r["cell_index"], r["seed"]) for r in ray_rows] == [
         (r["cell_index"], r["seed"]) for r in rows
@@ -107,7 +107,7 @@ def test_resume_skips_finished_runs_and_redoes_a_truncated_line(local_rows, base
     for name in (sw.RESULTS_FILE, sw.DEFINITION_FILE):
         (out / name).write_bytes((ref / name).read_bytes())
     stats: dict = {}
-    again = _sweep(base, GRID, SEEDS, out, workers=2, stats=stats)
+    again = sweep_rows(base, GRID, SEEDS, out, workers=2, stats=stats)
     assert stats["runs_done"] == 0 and stats["runs_skipped"] == 4
     assert [physical(r["summary"]) for r in again] == [physical(r["summary"]) for r in rows]
     # a crash while writing leaves a partial last line: it is redone, the file repaired
@@ -116,7 +116,7 @@ def test_resume_skips_finished_runs_and_redoes_a_truncated_line(local_rows, base
     results.write_bytes(data[: len(data) - len(data.splitlines()[-1]) // 2 - 1])
     stats = {}
     progress: list[tuple] = []
-    repaired = _sweep(base, GRID, SEEDS, out, workers=2, stats=stats,
+    repaired = sweep_rows(base, GRID, SEEDS, out, workers=2, stats=stats,
                       progress=lambda *a: progress.append(a))
     assert stats["runs_done"] == 1 and stats["runs_skipped"] == 3
     assert progress == [(3, 4, None), (4, 4, 0.0)]
@@ -129,7 +129,7 @@ def test_a_failing_run_and_a_crashed_worker_are_rows_and_the_rest_completes(base
     out = tmp_path / "faults"
     grid = {"controller.k_att": [0.5, 2.0]}
     faults = {(0, 1): "raise", (1, 0): "crash", (1, 2): "segfault"}
-    rows = _sweep(base, grid, [0, 1, 2], out, workers=2, faults=faults)
+    rows = sweep_rows(base, grid, [0, 1, 2], out, workers=2, faults=faults)
     by_run = {(r["cell_index"], r["seed"]): r for r in rows}
     assert len(rows) == 6
     failed = by_run[(0, 1)]
@@ -148,7 +148,7 @@ def test_a_failing_run_and_a_crashed_worker_are_rows_and_the_rest_completes(base
     # a resume redoes the runs whose worker died (without the fault now) and keeps the run that
     # raised: it would raise again
     stats: dict = {}
-    again = _sweep(base, grid, [0, 1, 2], out, workers=2, stats=stats)
+    again = sweep_rows(base, grid, [0, 1, 2], out, workers=2, stats=stats)
     assert stats["runs_done"] == 2
     by_run = {(r["cell_index"], r["seed"]): r for r in again}
     assert by_run[(1, 0)]["error"] is None and by_run[(1, 2)]["error"] is None
@@ -158,7 +158,8 @@ def test_a_failing_run_and_a_crashed_worker_are_rows_and_the_rest_completes(base
 
 def test_ray_crashed_actor_is_a_row_and_the_rest_completes(base):
     pytest.importorskip("ray", reason="ray is not installed (pip install 'apf-mj[ray]')")
-    rows = _sweep(base, None, [0, 1, 2], None, workers=2, backend="ray", faults={(0, 1): "crash"})
+    rows = sweep_rows(base, None, [0, 1, 2], None, workers=2, backend="ray",
+                      faults={(0, 1): "crash"})
     assert rows[1]["error"].startswith(sw.CRASH_ERROR)
     assert rows[0]["error"] is None and rows[2]["error"] is None
 

@@ -17,6 +17,7 @@ import mujoco.viewer
 import numpy as np
 import pytest
 
+from apf_mj.cli.tools import view_command
 from apf_mj.experiments.scenario import load_scenario
 from apf_mj.sim.scene import WorldCache
 from apf_mj.tools import viewer as vw
@@ -297,7 +298,7 @@ class _KeyPut:
 
 def _view(**kwargs):
     kwargs.setdefault("ignore_late_signals", False)
-    return vw.view_command(ENV1, ["duration_s=2"], speed=100.0, **kwargs)
+    return view_command(ENV1, ["duration_s=2"], speed=100.0, **kwargs)
 
 
 @main_thread_only

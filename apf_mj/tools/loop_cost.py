@@ -1,26 +1,27 @@
 """The closed loop against MuJoCo's own stepping of the same world, side by side (``apf-mj
-bench``): medians of interleaved repeats and their ratios; compare ratios, not absolute figures.
+bench``, :mod:`apf_mj.cli.tools`): medians of interleaved repeats and their ratios; compare
+ratios, not absolute figures.
 """
 
 from __future__ import annotations
 
 import statistics
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from apf_mj.control.factory import build_controller
-from apf_mj.experiments.scenario import Scenario, load_scenario
+from apf_mj.experiments.scenario import Scenario
 from apf_mj.sim import driver as loop
 from apf_mj.sim.actuators import RPM_TO_RADPS
 from apf_mj.sim.config import loop_config
 from apf_mj.sim.scene import WorldCache, configure, set_start_pose
 from apf_mj.sim.simulation import Simulation
 
-__all__ = ["bench_loop", "bench_command", "default_scenario", "python_drive", "forest"]
+__all__ = ["bench_loop", "default_scenario", "python_drive", "forest"]
 
 
 def default_scenario() -> str:
@@ -127,59 +128,3 @@ def bench_loop(scenarios: Sequence[Scenario], repeats: int = 5,
             "failure": row["failure"],
         })
     return out
-
-
-def bench_command(
-    scenario_path: str | None, repeats: int, json_path: str | None,
-    echo: Callable[[str], None], controllers: Sequence[str] = (), lidar: bool = True,
-    posts: int = 360,
-) -> int:
-    """``apf-mj bench``: the scenario's own controller; with ``lidar`` the same with the lidar
-    on (360 beams at 5 Hz); with ``posts`` the same world in a forest of that many posts in all;
-    and each of ``controllers`` (registered names or ``module:Class``) on the first world.
-    Figures to ``echo`` (and JSON); exit status."""
-    from apf_mj.io import write_json_atomic
-
-    path = scenario_path or default_scenario()
-    base = load_scenario(path)
-    scenarios, labels = [base], [base.controller.kind]
-    if lidar:
-        scenarios.append(base.replace(["sensors.lidar.enabled=true"]))
-        labels.append(f"{base.controller.kind}, lidar on")
-    if posts:
-        scenarios.append(forest(base, posts))
-        labels.append(f"{base.controller.kind}, {posts} posts")
-    for c in controllers:
-        scenarios.append(load_scenario(path, controller=c))
-        labels.append(c)
-    figures = bench_loop(scenarios, repeats, labels)
-    first = figures[0]
-    echo(f"{first['scenario']}: {first['sim_time_s']:.1f} s simulated, {first['physics_steps']} "
-         f"steps of {first['physics_dt_s'] * 1e3:g} ms, {first['repeats']} repeats (medians), "
-         f"loop {'compiled' if first['compiled'] else 'interpreted (extension not built)'}")
-    echo(f"  {'controller':<40} {'raw ms':>8} {'loop ms':>8} {'loop/raw':>9} {'us/tick':>8} "
-         f"{'rtf':>6}")
-    for f in figures:
-        note = "" if f["failure"] is None else f"  ({f['failure']['code']})"
-        echo(f"  {f['label']:<40} {f['raw_wall_s_median'] * 1e3:8.1f} "
-             f"{f['loop_wall_s_median'] * 1e3:8.1f} {f['loop_over_raw']:9.3f} "
-             f"{f['overhead_us_per_tick']:8.1f} {f['loop_real_time_factor']:6.0f}{note}")
-    echo(f"  Simulation.step called from Python costs {first['python_driver_us_per_tick']:.2f} "
-         "us a tick more than the compiled driver")
-    result: dict = {"rows": figures}
-    by_label = {f["label"]: f for f in figures}
-    if lidar:
-        on = by_label[labels[1]]
-        share = (on["loop_wall_s_median"] - first["loop_wall_s_median"]) / on["loop_wall_s_median"]
-        result["lidar_share_of_loop"] = share
-        echo(f"  the lidar costs {100 * share:.1f} % of the loop's time "
-             f"({on['ticks']} ticks, a scan every {round(0.2 / first['ctrl_dt_s'])} ticks)")
-    if posts:
-        woods = by_label[f"{base.controller.kind}, {posts} posts"]
-        ratio = woods["loop_real_time_factor"] / first["loop_real_time_factor"]
-        result["posts_real_time_ratio"] = ratio
-        echo(f"  with {posts} posts the loop runs at {ratio:.2f} of its real-time factor with "
-             f"the scenario's {len(base.obstacles)} obstacles")
-    if json_path:
-        write_json_atomic(json_path, result)
-    return 0

@@ -1,5 +1,5 @@
-"""``apf-mj view``: the closed loop live in MuJoCo's passive viewer, with keys to tune the gains;
-see docs/viewer.md.
+"""The closed loop live in MuJoCo's passive viewer, with keys to tune the gains (``apf-mj
+view``, :mod:`apf_mj.cli.tools`); see docs/viewer.md.
 """
 
 from __future__ import annotations
@@ -41,7 +41,8 @@ from apf_mj.tools.viewer_state import (
 __all__ = [
     "KEY_BACKSPACE", "KEY_DOWN", "KEY_LEFT", "KEY_MINUS", "KEY_PLUS", "KEY_R", "KEY_RIGHT",
     "KEY_SPACE", "KEY_T", "KEY_UP", "LiveSession", "StopRequest", "Tunable", "ViewerHandle",
-    "ViewerState", "display_problem", "signals_as_stop", "tunables_for", "view_command"
+    "ViewerState", "display_problem", "live_view", "signals_as_stop", "tunables_for",
+    "why_no_window"
 ]
 
 _TRAIL_WIDTH_M = 0.006
@@ -183,7 +184,7 @@ class LiveSession:
 
     :meth:`run` returns only once the text thread is stopped and the viewer asked to close
     (:meth:`close`); waiting for the render thread is the caller's, who started it
-    (:func:`view_command`).
+    (:func:`live_view`).
     """
 
     def __init__(
@@ -488,46 +489,30 @@ def _open_display() -> str | None:
     return None
 
 
-def view_command(scenario_path: str, overrides: list[str], seed: int | None = None,
-                 speed: float = 1.0, controller: str | None = None,
-                 warn: Callable[[str], None] = lambda line: None, strict: bool = False,
-                 ignore_late_signals: bool = True) -> int:
-    """``apf-mj view``: validate, check for a display, open the viewer and run until closed.
+def why_no_window() -> str | None:
+    """Why no viewer window can be opened here (no display, no GLFW, a display that does not
+    answer), or None."""
+    return display_problem() or _open_display()
 
-    Returns 0 when the window was closed, 130 after Ctrl-C (SIGINT) or SIGTERM; either way only
-    once the viewer's render thread has closed its window (see the module's "Shutdown").
+
+def live_view(scenario: Scenario, world: Any, speed: float = 1.0,
+              warn: Callable[[str], None] = lambda line: None,
+              ignore_late_signals: bool = True) -> str:
+    """Open the viewer on ``world`` (built for ``scenario``) and run the closed loop live until
+    the window is closed: ``"closed"``, or ``"interrupted"`` after Ctrl-C (SIGINT) or SIGTERM;
+    either way only once the viewer's render thread has closed its window (see the module's
+    "Shutdown").
+
     After a signal, SIGINT and SIGTERM stay ignored (``SIG_IGN``), so that a second Ctrl-C
     cannot end the exiting process by KeyboardInterrupt or by the signal;
     ``ignore_late_signals=False`` (a caller that goes on) puts the previous handlers back.
+    Raises :class:`~apf_mj.errors.UsageError` when the viewer cannot be opened.
     """
-    from apf_mj.errors import UsageError
-    from apf_mj.experiments.runner import check_warnings, unit_warnings
-    from apf_mj.experiments.scenario import load_scenario
-    from apf_mj.sim.scene import WorldCache
-    from apf_mj.sim.start import check_start
-
-    sets = list(overrides)
-    if seed is not None:
-        sets.append(f"seed={seed}")
-    scenario = load_scenario(scenario_path, sets, controller=controller)
-    for note in scenario.notes:
-        warn(note)
-    problem = display_problem() or _open_display()
-    if problem is not None:
-        raise UsageError(
-            f"apf-mj view: needs a display ({problem}); use apf-mj run --video for headless runs"
-        )
     import mujoco
     import mujoco.viewer
 
-    world = WorldCache().get(
-        scenario.robot,
-        scenario.obstacles,
-        (scenario.goal.x_m, scenario.goal.y_m),
-        scenario.goal.tolerance_m,
-    )
-    check_start(scenario, world)
-    check_warnings(unit_warnings(scenario, world.handles), strict, warn)
+    from apf_mj.errors import UsageError
+
     data = mujoco.MjData(world.model)
     keys: queue.SimpleQueue[int] = queue.SimpleQueue()
     state = ViewerState(scenario)
@@ -546,7 +531,7 @@ def view_command(scenario_path: str, overrides: list[str], seed: int | None = No
                 )
             )
         except RuntimeError as err:  # macOS without mjpython
-            raise UsageError(f"apf-mj view: cannot open the viewer: {err}") from None
+            raise UsageError(f"cannot open the viewer: {err}") from None
         try:
             _frame_world(viewer.handle, scenario)
             session = LiveSession(state, world, data, viewer.handle, keys, speed=speed, stop=stop)
@@ -554,8 +539,8 @@ def view_command(scenario_path: str, overrides: list[str], seed: int | None = No
         finally:
             if not viewer.close():
                 spare_running_window()
-                warn(f"apf-mj view: the viewer did not close its window in {RENDER_JOIN_S:g} s")
-    return 130 if outcome == "interrupted" or stop.requested else 0
+                warn(f"the viewer did not close its window in {RENDER_JOIN_S:g} s")
+    return "interrupted" if outcome == "interrupted" or stop.requested else "closed"
 
 
 def _frame_world(viewer: Any, scenario: Scenario) -> None:

@@ -5,11 +5,11 @@ BARN way, with a leaderboard and stills of the worst failures."""
 
 from __future__ import annotations
 
-from apf_mj.experiments.benchmark.api import benchmark, benchmark_command, command_line
+from apf_mj.experiments.benchmark.api import benchmark, command_line
 from apf_mj.experiments.benchmark.plan import DEFINITION_FILE, MAPS
 from apf_mj.experiments.benchmark.report import LEADERBOARD_FILE, LEADERBOARD_PLOT, STILLS_DIR
 from apf_mj.experiments.benchmark.score import OUTCOMES, barn_score, leaderboard_rows, outcome
 
 __all__ = ["DEFINITION_FILE", "LEADERBOARD_FILE", "LEADERBOARD_PLOT", "MAPS", "OUTCOMES",
-           "STILLS_DIR", "barn_score", "benchmark", "benchmark_command", "command_line",
+           "STILLS_DIR", "barn_score", "benchmark", "command_line",
            "leaderboard_rows", "outcome"]

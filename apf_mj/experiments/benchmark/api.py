@@ -1,5 +1,5 @@
-"""The benchmark itself: :func:`benchmark` (Python) and :func:`benchmark_command`
-(``apf-mj benchmark``).
+"""The benchmark itself: :func:`benchmark` (Python; ``apf-mj benchmark`` is
+:func:`apf_mj.cli.benchmark.benchmark_command`).
 
 Every world x controller x seed is one run, executed by the sweeps' machinery
 (:func:`apf_mj.experiments.sweep.execute.run_tasks`: local workers or Ray, one line of
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 import shlex
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -30,21 +30,19 @@ from apf_mj.experiments.benchmark.plan import (
     run_key,
 )
 from apf_mj.experiments.benchmark.report import (
-    LEADERBOARD_FILE,
     LEADERBOARD_PLOT,
     plot_leaderboard,
     worst_failures,
     write_leaderboard,
     write_stills,
 )
-from apf_mj.experiments.benchmark.score import leaderboard_rows, ranked_controllers
+from apf_mj.experiments.benchmark.score import leaderboard_rows
 from apf_mj.experiments.sweep.api import BACKENDS
 from apf_mj.experiments.sweep.execute import ProgressFn, check_backend, run_tasks
 from apf_mj.experiments.sweep.grid import check_seeds
-from apf_mj.experiments.sweep.store import RESULTS_FILE
 from apf_mj.io import prepare_output_dir
 
-__all__ = ["benchmark", "benchmark_command", "command_line"]
+__all__ = ["benchmark", "command_line"]
 
 
 def _row(run: BenchRun, out_dir: Path, map_source: str, result: Mapping[str, Any]
@@ -153,31 +151,3 @@ def benchmark(
                       failures)
     write_stills(staging, failures)  # last: the table stands even if a rerun goes wrong
     return rows
-
-
-def benchmark_command(
-    families: str, controllers: str, worlds: int, seeds: Sequence[int], out: str, *,
-    workers: int | None = None, backend: str = "local", ray_address: str | None = None,
-    map_source: str = "known", stills: int = 6, first: int = 0,
-    echo: Callable[[str], None] = print,
-    progress: tuple[ProgressFn, Callable[[], None]] | None = None,
-) -> int:
-    """``apf-mj benchmark``: run (resuming), write the files, print the ranking. Exit status 0
-    when every run completed (whatever its outcome), 1 when a run raised or its worker
-    crashed; invalid input raises (exit status 2 through the CLI)."""
-    update, close = progress if progress is not None else (None, lambda: None)
-    try:
-        rows = benchmark(families, controllers, worlds, seeds, out, workers, backend,
-                         ray_address, update, map_source, stills, first)
-    finally:
-        close()
-    ranking = ranked_controllers(leaderboard_rows(rows))
-    width = max([len("controller")] + [len(c) for c, _, _ in ranking])
-    echo(f"{'controller':<{width}} {'score':>6} {'success':>8}")
-    for controller, score, success in ranking:
-        echo(f"{controller:<{width}} {score:6.3f} {100 * success:7.0f}%")
-    errors = sum(1 for r in rows if r["error"] is not None)
-    out_dir = Path(out)
-    echo(f"{len(rows)} runs, {errors} errors -> {out_dir / RESULTS_FILE}, "
-         f"{out_dir / LEADERBOARD_FILE}, {out_dir / LEADERBOARD_PLOT}")
-    return 1 if errors else 0

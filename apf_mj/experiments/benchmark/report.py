@@ -73,15 +73,20 @@ def still_name(row: Mapping[str, Any]) -> str:
 
 def write_stills(out_dir: Path, failures: Sequence[Mapping[str, Any]]) -> list[Path]:
     """Rerun each failure with its plots (``failures/<name>/plots.png`` and summary.json)."""
-    from apf_mj.experiments.runner import run_command
-    from apf_mj.outputs.artefacts import ArtefactOptions
+    from apf_mj.experiments.runner import run_into
+    from apf_mj.experiments.scenario import load_scenario
+    from apf_mj.outputs.artefacts import ArtefactOptions, write_artefacts
+    from apf_mj.outputs.record import record_from_run
 
     written = []
     for row in failures:
         folder = out_dir / STILLS_DIR / still_name(row)
-        run_command(str(out_dir / row["world_file"]), str(folder), row["seed"], _overrides(row),
-                    ArtefactOptions(mcap=False, plots=True, video=False),
-                    controller=row["controller"])
+        scenario = load_scenario(str(out_dir / row["world_file"]),
+                                 [*_overrides(row), f"seed={row['seed']}"],
+                                 controller=row["controller"])
+        folder, result = run_into(folder, scenario)
+        write_artefacts(folder, record_from_run(result),
+                        ArtefactOptions(mcap=False, plots=True, video=False))
         written.append(folder / "plots.png")
     return written
 

@@ -9,7 +9,7 @@ import types
 from typing import Any
 
 from apf_mj.errors import SweepError
-from apf_mj.experiments.sweep.api import BACKENDS, SUMMARY_COLUMNS, ProgressFn, sweep, sweep_command
+from apf_mj.experiments.sweep.api import BACKENDS, SUMMARY_COLUMNS, ProgressFn, sweep
 from apf_mj.experiments.sweep.grid import parse_grid_arg, parse_seeds
 from apf_mj.experiments.sweep.store import DEFINITION_FILE, RESULTS_FILE
 from apf_mj.experiments.sweep.table import cell_stats, format_table
@@ -19,7 +19,7 @@ from apf_mj.outputs.sweep_figure import PLOT_FILE, plot_sweep
 __all__ = [
     "BACKENDS", "CRASH_ERROR", "DEFINITION_FILE", "PLOT_FILE", "ProgressFn", "RESULTS_FILE",
     "SUMMARY_COLUMNS", "SweepError", "cell_stats", "format_table", "parse_grid_arg", "parse_seeds",
-    "plot_sweep", "sweep", "sweep_command"
+    "plot_sweep", "sweep"
 ]
 
 

@@ -1,5 +1,5 @@
-"""The sweep itself: :func:`sweep` (Python) and :func:`sweep_command` (``apf-mj sweep``, once the
-command line's arguments are parsed by :mod:`apf_mj.cli`).
+"""The sweep itself: :func:`sweep` (Python) and :func:`sweep_rows` (its rows, as ``apf-mj
+sweep``, :mod:`apf_mj.cli.sweep`, runs it).
 
 Everything is validated before the first run (grid values, cells, start poses, seeds, worker
 count, backend, Ray address, output folder); then every (cell, seed) not yet in the output
@@ -11,25 +11,19 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from apf_mj.errors import SweepError, UsageError
-from apf_mj.experiments.runner import check_warnings
+from apf_mj.errors import SweepError
 from apf_mj.experiments.scenario import Scenario, load_scenario
 from apf_mj.experiments.sweep.execute import ProgressFn, check_backend, run_tasks
-from apf_mj.experiments.sweep.grid import check_seeds, grid_warnings, make_cells, normalise_grid
-from apf_mj.experiments.sweep.store import (
-    RESULTS_FILE,
-    definition,
-    row_key,
-)
-from apf_mj.experiments.sweep.table import TABLE_FOOTER, cell_stats, format_table
+from apf_mj.experiments.sweep.grid import check_seeds, make_cells, normalise_grid
+from apf_mj.experiments.sweep.store import definition, row_key
 from apf_mj.outputs.sweep_figure import PLOT_FILE, plot_sweep
 from apf_mj.sim.summary import SWEEP_COLUMNS
 
-__all__ = ["BACKENDS", "ProgressFn", "SUMMARY_COLUMNS", "sweep", "sweep_command"]
+__all__ = ["BACKENDS", "ProgressFn", "SUMMARY_COLUMNS", "sweep", "sweep_rows"]
 
 #: Executors a sweep can run on.
 BACKENDS: tuple[str, ...] = ("local", "ray")
@@ -84,12 +78,12 @@ def sweep(
             "controller: expected a scenario file to load with it, got a Scenario (which "
             "has its controller already)"
         )
-    rows = _sweep(scenario, grid, seeds, out, workers, backend, ray_address, progress,
-                  controller=controller)
+    rows = sweep_rows(scenario, grid, seeds, out, workers, backend, ray_address, progress,
+                       controller=controller)
     return _as_frame(rows)
 
 
-def _sweep(
+def sweep_rows(
     scenario: str | os.PathLike[str] | Scenario,
     grid: Mapping[str, Sequence[Any]] | None = None,
     seeds: Iterable[int] = range(10),
@@ -182,61 +176,3 @@ def _as_frame(rows: list[dict[str, Any]]) -> Any:
     except ImportError:
         return flat
     return pandas.DataFrame(flat)
-
-
-def sweep_command(
-    scenario: str,
-    grid: Mapping[str, Sequence[Any]],
-    seeds: Sequence[int],
-    out: str,
-    *,
-    overrides: Sequence[str] = (),
-    workers: int | None = None,
-    backend: str = "local",
-    ray_address: str | None = None,
-    controller: str | None = None,
-    echo: Callable[[str], None] = print,
-    warn: Callable[[str], None] = lambda line: None,
-    progress: tuple[ProgressFn, Callable[[], None]] | None = None,
-    strict: bool = False,
-) -> int:
-    """``apf-mj sweep``: validate, run (resuming), write the files, hand the table to ``echo``.
-
-    ``scenario`` is the file, loaded with ``overrides`` (``--set``) and ``controller``; the
-    other arguments are :func:`sweep`'s. Exit status: 0 when every run completed (whether or not
-    it reached its goal), 1 when a run raised or its worker crashed; invalid input raises a
-    :class:`~apf_mj.errors.UsageError` or a :class:`~apf_mj.errors.ScenarioError` (exit status
-    2 through the CLI).
-    """
-    base = load_scenario(scenario, overrides, controller=controller)
-    for note in base.notes:
-        warn(note)
-    check_warnings(grid_warnings(base, normalise_grid(grid)), strict, warn)
-    update, close = progress if progress is not None else (None, lambda: None)
-    try:
-        rows = _sweep(
-            base,
-            grid,
-            seeds,
-            out,
-            workers,
-            backend,
-            ray_address,
-            update,
-            scenario_path=scenario,
-            controller=controller,
-        )
-    except SweepError as err:
-        raise UsageError(f"apf-mj sweep: {err}") from None
-    finally:
-        close()
-    echo(format_table(cell_stats(rows)))
-    echo(TABLE_FOOTER)
-    out_dir = Path(out)
-    errors = sum(1 for r in rows if r["error"] is not None)
-    passed = sum(1 for r in rows if r["summary"] is not None and r["summary"].get("passed"))
-    echo(
-        f"{len(rows)} runs, {passed} passed, {errors} errors -> {out_dir / RESULTS_FILE}, "
-        f"{out_dir / PLOT_FILE}"
-    )
-    return 1 if errors else 0
