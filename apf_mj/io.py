@@ -20,21 +20,23 @@ __all__ = [
 
 
 
-def prepare_output_dir(path: str | os.PathLike[str], option: str = "--out") -> Path:
-    """Check that ``path`` can hold outputs, creating it; raise :class:`OutputError` if not.
+def prepare_output_dir(path: str | os.PathLike[str], param: str = "out") -> Path:
+    """Check that ``path`` can hold outputs, creating it; raise :class:`OutputError` (about
+    the argument ``param``) if not.
 
     Called before any simulation time is spent so a bad folder fails fast.
     """
     out = Path(path)
     if out.exists() and not out.is_dir():
-        raise OutputError(f"{option}: expected a folder, got the file {str(out)!r}")
+        raise OutputError.about(param, "expected a folder, got the file {got!r}", got=str(out))
     try:
         out.mkdir(parents=True, exist_ok=True)
         probe = tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-", delete=True)
         probe.close()
     except OSError as error:
-        raise OutputError(
-            f"{option}: expected a writable folder, got {str(out)!r} ({error.strerror})"
+        raise OutputError.about(
+            param, "expected a writable folder, got {got!r} ({why})", got=str(out),
+            why=error.strerror
         ) from None
     return out
 

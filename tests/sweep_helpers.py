@@ -37,7 +37,7 @@ def run_cli(argv: list[str]) -> int:
     try:
         return cli._cmd_sweep(sweep_parser().parse_args(argv), echo=print)
     except (UsageError, ScenarioError, OutputError) as error:
-        print(f"error: {cli.one_line(str(error))}", file=sys.stderr)
+        print(f"error: {cli.one_line(cli.worded(error))}", file=sys.stderr)
         return cli.EXIT_USAGE
 
 

@@ -118,7 +118,7 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, ar
 
 
 def test_library_errors():
-    with pytest.raises(UsageError, match="--worlds"):
+    with pytest.raises(UsageError, match="^worlds: expected an integer >= 1, got 0$"):
         benchmark("forest", "apf_robust", worlds=0, out="/nonexistent/never")
     with pytest.raises(ScenarioError, match="controller.kind"):
         benchmark("forest", "nope", worlds=1, out="/nonexistent/never")

@@ -24,7 +24,7 @@ def test_prepare_creates_and_rejects(tmp_path):
     assert prepare_output_dir(tmp_path / "a" / "b").is_dir()
     f = tmp_path / "f"
     f.write_text("x")
-    with pytest.raises(OutputError, match="--out"):
+    with pytest.raises(OutputError, match="^out: expected a folder"):
         prepare_output_dir(f)
     if os.geteuid() != 0:  # root may write anywhere
         ro = tmp_path / "ro"

@@ -79,13 +79,13 @@ def test_library_input_errors(base):
         sw.sweep(base, {"controller.k_att": []})
     with pytest.raises(sw.SweepError, match="seeds"):
         sw.sweep(base, None, seeds=[])
-    with pytest.raises(sw.SweepError, match="workers"):
+    with pytest.raises(sw.SweepError, match="^workers: expected an integer >= 1, got 0$"):
         sw.sweep(base, None, seeds=[0], workers=0)
-    with pytest.raises(sw.SweepError, match="--backend"):
+    with pytest.raises(sw.SweepError, match="^backend: expected one of local, ray"):
         sw.sweep(base, None, seeds=[0], backend="slurm")
     with pytest.raises(sw.SweepError, match="TOML-like"):
         sw.sweep(base, {"controller.k_att": [object()]}, seeds=[0])
-    with pytest.raises(ScenarioError, match=r"\(--grid controller.k_rep=0.0\)"):
+    with pytest.raises(ScenarioError, match=r"\(grid: controller.k_rep=0.0\)"):
         sw.sweep(base, {"controller.k_rep": [0.05, 0.0]}, seeds=[0])
     with pytest.raises(TypeError):
         sw.sweep(base, None, seeds=[0], batch=4)  # batches are gone

@@ -4,6 +4,8 @@ the scenario before any run."""
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from sweep_helpers import ENV1, SHORT
 
@@ -51,11 +53,11 @@ def test_grid_ranges_are_evenly_spaced_and_inclusive():
         ("k=1:2:2.5", "COUNT"),
         ("k=a:2:3", "START:STOP:COUNT"),
         ("k=1:1:3", "START != STOP"),
-        ("seed=1,2", "--seeds"),
+        ("seed=1,2", "(seeds)"),
     ],
 )
 def test_bad_grid_arguments_are_one_clear_error(text, needle):
-    with pytest.raises(SweepError, match="--grid") as info:
+    with pytest.raises(SweepError, match=f"^grid: {re.escape(text)}: ") as info:
         g.parse_grid_arg(text)
     assert needle in str(info.value)
     assert "\n" not in str(info.value)
@@ -72,7 +74,7 @@ def test_seed_ranges_and_lists():
 
 @pytest.mark.parametrize("text", ["", "5-3", "a", "1-x", "-1", str(2**32), "1,,2"])
 def test_bad_seeds_are_one_clear_error(text):
-    with pytest.raises(SweepError, match="--seeds"):
+    with pytest.raises(SweepError, match="^seeds"):
         g.parse_seeds(text)
 
 
@@ -122,10 +124,11 @@ def test_a_grid_error_names_the_grid_value(base):
     with pytest.raises(ScenarioError) as info:
         g.make_cells(base, {"controller.k_rep": [0.05, 0.0]})
     text = str(info.value)
-    assert "(--grid controller.k_rep=0.0)" in text and "controller.k_rep: expected" in text
+    assert "(grid: controller.k_rep=0.0)" in text and "controller.k_rep: expected" in text
+    assert "(--grid controller.k_rep=0.0)" in info.value.worded({"grid": "--grid"})
 
 
 def test_a_start_inside_an_obstacle_is_refused_before_any_run(base):
     with pytest.raises(ScenarioError, match="start") as info:
         g.make_cells(base, {"obstacles.0.x_m": [0.5, 0.05]})
-    assert "--grid obstacles.0.x_m=0.05" in str(info.value)
+    assert "grid: obstacles.0.x_m=0.05" in str(info.value)

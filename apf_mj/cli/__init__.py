@@ -27,6 +27,7 @@ from apf_mj.cli.options import (
     artefact_options,
     progress_bar,
     seed_arg,
+    worded,
 )
 from apf_mj.cli.run import keys_markdown
 from apf_mj.cli.sweep import add_sweep_parser, cmd_sweep
@@ -34,7 +35,7 @@ from apf_mj.errors import UsageError, one_line
 
 __all__ = ["EXIT_FAILED", "EXIT_OK", "EXIT_USAGE", "Progress", "add_sweep_parser",
            "artefact_options", "build_parser", "keys_markdown", "main", "one_line",
-           "progress_bar", "seed_arg"]
+           "progress_bar", "seed_arg", "worded"]
 
 #: The names the tests and older callers use.
 _Parser = Parser
@@ -86,7 +87,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
         return _handler(args.command)(args)
     except (UsageError, ScenarioError, OutputError) as error:
-        print(f"error: {one_line(str(error))}", file=sys.stderr)
+        print(f"error: {one_line(worded(error))}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

@@ -15,7 +15,9 @@ from apf_mj.cli.options import (
     add_quiet_option,
     positive_int_arg,
     seeds_arg,
+    worded,
 )
+from apf_mj.errors import UsageError
 
 if TYPE_CHECKING:
     from apf_mj.experiments.sweep.execute import ProgressFn
@@ -89,6 +91,8 @@ def benchmark_command(
     try:
         rows = benchmark(families, controllers, worlds, seeds, out, workers, backend,
                          ray_address, update, map_source, stills, first)
+    except UsageError as err:
+        raise UsageError(f"apf-mj benchmark: {worded(err)}") from None
     finally:
         close()
     ranking = ranked_controllers(leaderboard_rows(rows))

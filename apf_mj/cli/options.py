@@ -10,18 +10,42 @@ import sys
 import time
 from collections.abc import Callable
 
-from apf_mj.errors import UsageError
+from apf_mj.errors import ApfError, UsageError
 
 __all__ = [
-    "EXIT_FAILED", "EXIT_OK", "EXIT_USAGE", "DefaultsFormatter", "Parser", "Progress",
+    "EXIT_FAILED", "EXIT_OK", "EXIT_USAGE", "FLAGS", "DefaultsFormatter", "Parser", "Progress",
     "add_artefact_options", "add_controller_option", "add_pool_options", "add_quiet_option",
     "add_strict_option", "artefact_options", "check_warnings", "finite_float",
-    "positive_int_arg", "progress_bar", "seed_arg", "seeds_arg", "warn",
+    "positive_int_arg", "progress_bar", "seed_arg", "seeds_arg", "warn", "worded",
 ]
 
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_USAGE = 2
+
+#: The command line's name of each Python argument that the library's errors name
+#: (:meth:`apf_mj.errors.ApfError.worded`).
+FLAGS: dict[str, str] = {
+    "backend": "--backend",
+    "controller": "--controller",
+    "controllers": "--controllers",
+    "families": "FAMILIES",
+    "first": "--first",
+    "grid": "--grid",
+    "map_source": "--map",
+    "out": "--out",
+    "ray_address": "--ray-address",
+    "seeds": "--seeds",
+    "stills": "--stills",
+    "workers": "--workers",
+    "worlds": "--worlds",
+}
+
+
+def worded(error: ApfError) -> str:
+    """``error``'s message as the command line says it: the arguments it names are written as
+    their flags (:data:`FLAGS`): ``"--workers: expected ..."`` for ``"workers: expected ..."``."""
+    return error.worded(FLAGS)
 
 
 class DefaultsFormatter(argparse.HelpFormatter):
@@ -88,7 +112,7 @@ def seeds_arg(text: str) -> list[int]:
     try:
         return parse_seeds(text)
     except UsageError as err:
-        raise argparse.ArgumentTypeError(str(err)) from None
+        raise argparse.ArgumentTypeError(worded(err)) from None
 
 
 def positive_int_arg(text: str) -> int:

@@ -16,6 +16,7 @@ from apf_mj.cli.options import (
     check_warnings,
     seeds_arg,
     warn,
+    worded,
 )
 from apf_mj.errors import SweepError, UsageError
 
@@ -32,7 +33,7 @@ def _grid_arg(text: str) -> tuple[str, list]:
     try:
         return parse_grid_arg(text)
     except UsageError as err:
-        raise argparse.ArgumentTypeError(str(err)) from None
+        raise argparse.ArgumentTypeError(worded(err)) from None
 
 
 def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
@@ -129,7 +130,7 @@ def sweep_command(
             controller=controller,
         )
     except SweepError as err:
-        raise UsageError(f"apf-mj sweep: {err}") from None
+        raise UsageError(f"apf-mj sweep: {worded(err)}") from None
     finally:
         close()
     echo(format_table(cell_stats(rows)))

@@ -15,7 +15,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from apf_mj.errors import SweepError, UsageError
+from apf_mj.errors import UsageError
 from apf_mj.experiments.benchmark.plan import (
     DEFINITION_FILE,
     BenchRun,
@@ -37,8 +37,7 @@ from apf_mj.experiments.benchmark.report import (
     write_stills,
 )
 from apf_mj.experiments.benchmark.score import leaderboard_rows
-from apf_mj.experiments.sweep.api import BACKENDS
-from apf_mj.experiments.sweep.execute import ProgressFn, check_backend, run_tasks
+from apf_mj.experiments.sweep.execute import ProgressFn, check_backend, check_pool, run_tasks
 from apf_mj.experiments.sweep.grid import check_seeds
 from apf_mj.io import prepare_output_dir
 
@@ -106,42 +105,29 @@ def benchmark(
     fams = parse_families(families if isinstance(families, str) else ",".join(families))
     ctrls = parse_controllers(controllers if isinstance(controllers, str)
                               else ",".join(controllers))
-    if isinstance(worlds, bool) or not isinstance(worlds, int) or worlds < 1:
-        raise UsageError(f"apf-mj benchmark: --worlds: expected an integer >= 1, got {worlds!r}")
-    if isinstance(first, bool) or not isinstance(first, int) or first < 0:
-        raise UsageError(f"apf-mj benchmark: --first: expected an integer >= 0, got {first!r}")
-    if isinstance(stills, bool) or not isinstance(stills, int) or stills < 0:
-        raise UsageError(f"apf-mj benchmark: --stills: expected an integer >= 0, got {stills!r}")
-    try:
-        seed_list = check_seeds(seeds)
-        if backend not in BACKENDS:
-            raise SweepError(f"--backend: expected one of {', '.join(BACKENDS)}, got "
-                             f"{backend!r}")
-        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
-                                    or workers < 1):
-            raise SweepError(f"--workers: expected an integer >= 1, got {workers!r}")
-        check_map(map_source)
-        found, digest = collect_worlds(fams, worlds, first)
-        if not found:
-            raise UsageError(f"apf-mj benchmark: --first {first}: expected worlds from there "
-                             f"on, got none (a folder holds fewer files)")
-        check_controllers(ctrls, found[0][1])
-        spec = definition(fams, ctrls, worlds, seed_list, map_source, digest, first)
-        check_backend(Path(out), spec, backend, ray_address, DEFINITION_FILE)
-    except SweepError as err:
-        raise UsageError(f"apf-mj benchmark: {err}") from None
+    for name, value, least in (("worlds", worlds, 1), ("first", first, 0), ("stills", stills, 0)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < least:
+            raise UsageError.about(name, "expected an integer >= {least}, got {got!r}",
+                                   least=least, got=value)
+    seed_list = check_seeds(seeds)
+    check_pool(workers, backend)
+    check_map(map_source)
+    found, digest = collect_worlds(fams, worlds, first)
+    if not found:
+        raise UsageError.about("first", "expected worlds from there on, got none (a folder "
+                               "holds fewer files)", value=first)
+    check_controllers(ctrls, found[0][1])
+    spec = definition(fams, ctrls, worlds, seed_list, map_source, digest, first)
+    check_backend(Path(out), spec, backend, ray_address, DEFINITION_FILE)
     staging = prepare_output_dir(out)
     runs, scenarios = plan_runs(found, ctrls, seed_list, staging, map_source)
-    try:
-        finished, _ = run_tasks(
-            scenarios, [run_key(r) for r in runs],
-            lambda i, result: _row(runs[i], staging, map_source, result),
-            out_dir=staging, definition=spec, workers=workers, backend=backend,
-            ray_address=ray_address, progress=progress, key_of=row_key_of,
-            file=DEFINITION_FILE,
-        )
-    except SweepError as err:
-        raise UsageError(f"apf-mj benchmark: {err}") from None
+    finished, _ = run_tasks(
+        scenarios, [run_key(r) for r in runs],
+        lambda i, result: _row(runs[i], staging, map_source, result),
+        out_dir=staging, definition=spec, workers=workers, backend=backend,
+        ray_address=ray_address, progress=progress, key_of=row_key_of,
+        file=DEFINITION_FILE,
+    )
     rows = [finished[i] for i in range(len(runs))]
     table = leaderboard_rows(rows)
     failures = worst_failures(rows, stills)

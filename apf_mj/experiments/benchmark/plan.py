@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from apf_mj.errors import UsageError
+from apf_mj.errors import ScenarioError, UsageError
 from apf_mj.experiments.scenario import Scenario, load_scenario, scenario_from_dict
 from apf_mj.experiments.sweep.grid import canonical
 from apf_mj.experiments.worlds import (
@@ -56,21 +56,23 @@ def parse_families(text: str) -> list[str]:
     without repeats."""
     items = [t.strip() for t in str(text).split(",")]
     if not str(text).strip() or not all(items):
-        raise UsageError(f"apf-mj benchmark: FAMILIES: expected family names "
-                         f"({', '.join(FAMILIES)}) or folders of scenario files separated by "
-                         f"commas, got {text!r}")
+        raise UsageError.about("families", "expected family names ({names}) or folders of "
+                               "scenario files separated by commas, got {got!r}",
+                               names=", ".join(FAMILIES), got=text)
     for item in items:
         if item not in FAMILIES and not Path(item).is_dir():
             why = " (a file)" if Path(item).exists() else " (no such folder)"
-            raise UsageError(f"apf-mj benchmark: FAMILIES: {item!r}: expected one of "
-                             f"{', '.join(FAMILIES)} or a folder of scenario files{why}")
+            raise UsageError.about("families", "{item!r}: expected one of {names} or a folder "
+                                   "of scenario files{why}", item=item,
+                                   names=", ".join(FAMILIES), why=why)
     unique = list(dict.fromkeys(items))
     names: dict[str, str] = {}
     for item in unique:
         name = _family_name(item)
         if name in names:
-            raise UsageError(f"apf-mj benchmark: FAMILIES: {item!r}: expected families of "
-                             f"distinct names, got a second {name!r} (as {names[name]!r})")
+            raise UsageError.about("families", "{item!r}: expected families of distinct "
+                                   "names, got a second {name!r} (as {first!r})", item=item,
+                                   name=name, first=names[name])
         names[name] = item
     return unique
 
@@ -79,8 +81,8 @@ def parse_controllers(text: str) -> list[str]:
     """``a,b,...``: registered names or import paths, in order, without repeats."""
     items = [t.strip() for t in str(text).split(",")]
     if not str(text).strip() or not all(items):
-        raise UsageError(f"apf-mj benchmark: --controllers: expected controllers separated by "
-                         f"commas (registered names or module:Class), got {text!r}")
+        raise UsageError.about("controllers", "expected controllers separated by commas "
+                               "(registered names or module:Class), got {got!r}", got=text)
     return list(dict.fromkeys(_absolute(c) for c in items))
 
 
@@ -99,10 +101,9 @@ def _worlds(family: str, count: int, first: int) -> list[GeneratedWorld]:
     try:
         worlds = folder_worlds(family)
     except ValueError as err:  # the message names the folder or the file
-        raise UsageError(f"apf-mj benchmark: {err}") from None
+        raise UsageError(str(err)) from None
     if not worlds:
-        raise UsageError(f"apf-mj benchmark: {family}: expected scenario files (*.toml) in the "
-                         f"folder, got none")
+        raise UsageError(f"{family}: expected scenario files (*.toml) in the folder, got none")
     return worlds[first:first + count]
 
 
@@ -129,7 +130,10 @@ def check_controllers(controllers: Sequence[str], world: GeneratedWorld) -> None
     that is not), checked on ``world`` before anything is written."""
     for controller in controllers:
         data = {**world.scenario, "controller": {"kind": controller}}
-        scenario_from_dict(data, f"--controllers {controller}", allow_import=True)
+        try:
+            scenario_from_dict(data, "controllers", allow_import=True)
+        except ScenarioError as err:
+            raise err.blamed_on("controllers", controller) from None
 
 
 def plan_runs(
@@ -155,8 +159,8 @@ def plan_runs(
 def check_map(map_source: str) -> None:
     """``map_source`` is one of :data:`MAPS`."""
     if map_source not in MAPS:
-        raise UsageError(f"apf-mj benchmark: --map: expected one of {', '.join(MAPS)}, got "
-                         f"{map_source!r}")
+        raise UsageError.about("map_source", "expected one of {maps}, got {got!r}",
+                               maps=", ".join(MAPS), got=map_source)
 
 
 def definition(families: Sequence[str], controllers: Sequence[str], count: int,

@@ -17,7 +17,13 @@ from typing import Any
 
 from apf_mj.errors import SweepError
 from apf_mj.experiments.scenario import Scenario, load_scenario
-from apf_mj.experiments.sweep.execute import ProgressFn, check_backend, run_tasks
+from apf_mj.experiments.sweep.execute import (
+    BACKENDS,
+    ProgressFn,
+    check_backend,
+    check_pool,
+    run_tasks,
+)
 from apf_mj.experiments.sweep.grid import check_seeds, make_cells, normalise_grid
 from apf_mj.experiments.sweep.store import definition, row_key
 from apf_mj.outputs.sweep_figure import PLOT_FILE, plot_sweep
@@ -25,8 +31,6 @@ from apf_mj.sim.summary import SWEEP_COLUMNS
 
 __all__ = ["BACKENDS", "ProgressFn", "SUMMARY_COLUMNS", "sweep", "sweep_rows"]
 
-#: Executors a sweep can run on.
-BACKENDS: tuple[str, ...] = ("local", "ray")
 #: Summary keys that :func:`sweep` flattens into DataFrame columns (the full summary is kept too).
 SUMMARY_COLUMNS: tuple[str, ...] = SWEEP_COLUMNS
 
@@ -74,8 +78,8 @@ def sweep(
     :class:`~apf_mj.errors.SweepError` for other invalid input, before any run.
     """
     if controller is not None and isinstance(scenario, Scenario):
-        raise SweepError(
-            "controller: expected a scenario file to load with it, got a Scenario (which "
+        raise SweepError.about(
+            "controller", "expected a scenario file to load with it, got a Scenario (which "
             "has its controller already)"
         )
     rows = sweep_rows(scenario, grid, seeds, out, workers, backend, ray_address, progress,
@@ -116,18 +120,14 @@ def sweep_rows(
         base = load_scenario(scenario, (), controller=controller)
     clean_grid = normalise_grid(grid)
     seed_list = check_seeds(seeds)
-    if workers is not None and (
-        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
-    ):
-        raise SweepError(f"--workers: expected an integer >= 1, got {workers!r}")
-    if backend not in BACKENDS:
-        raise SweepError(f"--backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
+    check_pool(workers, backend)
     if backend == "ray" and controller is not None and ".py:" in controller:
-        raise SweepError(f"--controller {controller}: expected a registered name or an "
-                         "importable module:Class with --backend ray (Ray's workers import "
-                         "controllers by module name), got a file path; use --backend local")
+        raise SweepError.about(
+            "controller", "expected a registered name or an importable module:Class with "
+            "{backend} ray (Ray's workers import controllers by module name), got a file path; "
+            "use {backend} local", value=controller)
     if ray_address is not None and backend != "ray":
-        raise SweepError("--ray-address: expected --backend ray with it, got --backend local")
+        raise SweepError.about("ray_address", "expected {backend} ray with it, got {backend} local")
     cells, cell_scenarios = make_cells(base, clean_grid)
     spec = definition(base, clean_grid, seed_list, scenario_path, controller)
     out_dir = Path(out) if out is not None else None

@@ -13,6 +13,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from apf_mj.errors import SweepError
 from apf_mj.experiments.scenario import Scenario
 from apf_mj.experiments.sweep.local import LocalPool
 from apf_mj.experiments.sweep.ray_backend import RayPool, check_ray_address, ray_module
@@ -25,11 +26,25 @@ from apf_mj.experiments.sweep.store import (
 )
 from apf_mj.experiments.sweep.task import Task
 
-__all__ = ["ProgressFn", "check_backend", "run_tasks"]
+__all__ = ["BACKENDS", "ProgressFn", "check_backend", "check_pool", "run_tasks"]
+
+#: Executors a sweep or a benchmark can run on.
+BACKENDS: tuple[str, ...] = ("local", "ray")
 
 ProgressFn = Callable[[int, int, "float | None"], None]
 """``progress(done, total, eta_s)``: runs finished (resumed ones included), all runs, and the
 estimated seconds left (None until a run of this session has finished)."""
+
+
+def check_pool(workers: int | None, backend: str) -> None:
+    """``workers`` is None or an integer >= 1 and ``backend`` one of :data:`BACKENDS`."""
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise SweepError.about("workers", "expected an integer >= 1, got {got!r}", got=workers)
+    if backend not in BACKENDS:
+        raise SweepError.about("backend", "expected one of {choices}, got {got!r}",
+                               choices=", ".join(BACKENDS), got=backend)
 
 
 def check_backend(out_dir: Path | None, definition: dict[str, Any], backend: str,

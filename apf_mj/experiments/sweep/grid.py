@@ -1,7 +1,8 @@
 """Grid and seed parsing, and the grid's cells: each a dict of dotted overrides with its
 validated :class:`~apf_mj.experiments.scenario.Scenario`.
 
-``--grid KEY=V1,V2,...`` values are read as TOML values like ``--set`` reads them;
+Grid arguments ``KEY=V1,V2,...`` (``apf-mj sweep --grid``) are read as TOML values like
+scenario overrides;
 ``KEY=START:STOP:COUNT`` is an inclusive, evenly spaced range. Every value and every cell is
 applied with :meth:`Scenario.replace <apf_mj.experiments.scenario.Scenario.replace>` before any
 run, and
@@ -80,24 +81,24 @@ def _number(text: str) -> int | float | None:
 
 
 def _linspace(key: str, text: str) -> list[Any]:
-    where = f"--grid {key}={text}"
+    where = f"{key}={text}"
     start_text, stop_text, count_text = (p.strip() for p in text.split(":"))
     start, stop = _number(start_text), _number(stop_text)
     if start is None or stop is None or not (math.isfinite(start) and math.isfinite(stop)):
-        raise SweepError(
-            f"{where}: expected START:STOP:COUNT with finite numbers START and "
-            f"STOP, got {start_text!r} and {stop_text!r}"
+        raise SweepError.about(
+            "grid", "expected START:STOP:COUNT with finite numbers START and STOP, got "
+            "{start!r} and {stop!r}", value=where, start=start_text, stop=stop_text
         )
     count = _toml_value(count_text)
     if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= _MAX_RANGE_COUNT:
-        raise SweepError(
-            f"{where}: expected a COUNT that is an integer from 1 to "
-            f"{_MAX_RANGE_COUNT}, got {count_text!r}"
+        raise SweepError.about(
+            "grid", "expected a COUNT that is an integer from 1 to {most}, got {got!r}",
+            value=where, most=_MAX_RANGE_COUNT, got=count_text
         )
     if count > 1 and start == stop:
-        raise SweepError(
-            f"{where}: expected START != STOP for COUNT > 1 (the values would "
-            f"repeat), got {start_text!r} twice"
+        raise SweepError.about(
+            "grid", "expected START != STOP for COUNT > 1 (the values would repeat), got "
+            "{got!r} twice", value=where, got=start_text
         )
     if count == 1:
         return [start]
@@ -111,9 +112,10 @@ def _linspace(key: str, text: str) -> list[Any]:
 
 
 def parse_grid_arg(text: str) -> tuple[str, list[Any]]:
-    """One ``--grid`` argument: ``KEY=V1,V2,...`` or ``KEY=START:STOP:COUNT``.
+    """One grid argument (``apf-mj sweep --grid``): ``KEY=V1,V2,...`` or
+    ``KEY=START:STOP:COUNT``.
 
-    Values of a list are read as TOML values like ``--set`` reads them (``2``, ``1.5``,
+    Values of a list are read as TOML values like scenario overrides (``2``, ``1.5``,
     ``true``, ``"text"``, ``[0, 1]``), falling back to the bare text; commas inside brackets,
     braces and quotes do not split. A range is ``COUNT`` evenly spaced numbers from ``START`` to
     ``STOP`` inclusive (integers when ``START``, ``STOP`` and the step are integers). Raises
@@ -123,40 +125,48 @@ def parse_grid_arg(text: str) -> tuple[str, list[Any]]:
     key = key.strip()
     values_text = values_text.strip()
     if not sep or not key:
-        raise SweepError(f"--grid {text}: expected KEY=V1,V2,... or KEY=START:STOP:COUNT")
+        raise SweepError.about("grid", "expected KEY=V1,V2,... or KEY=START:STOP:COUNT",
+                               value=text)
     if not values_text:
-        raise SweepError(f"--grid {text}: expected at least one value after '=', got none")
+        raise SweepError.about("grid", "expected at least one value after '=', got none",
+                               value=text)
     items = _split_values(values_text)
     if len(items) == 1 and items[0].count(":") == 2 and not any(c in items[0] for c in "[{\"'"):
         values = _linspace(key, items[0])
     else:
         if any(not item for item in items):
-            raise SweepError(
-                f"--grid {text}: expected non-empty values separated by commas, got an empty value"
+            raise SweepError.about(
+                "grid", "expected non-empty values separated by commas, got an empty value",
+                value=text
             )
         values = [_toml_value(item) for item in items]
-    _check_values(key, values, f"--grid {text}")
+    _check_values(key, values, text)
     return key, values
 
 
 def _check_values(key: str, values: Sequence[Any], where: str) -> None:
+    """The values of the grid key ``key``; ``where``: the text the errors quote."""
     if not key or not isinstance(key, str):
-        raise SweepError(f"{where}: expected a dotted scenario key, got {key!r}")
+        raise SweepError.about("grid", "expected a dotted scenario key, got {got!r}",
+                               value=where, got=key)
     if key.strip() == "seed":
-        raise SweepError(f"{where}: the seed is swept with seeds (--seeds), not in the grid")
+        raise SweepError.about("grid", "the seed is swept with seeds ({seeds}), not in the grid",
+                               value=where)
     if len(values) == 0:
-        raise SweepError(f"{where}: expected a non-empty list of values, got none")
+        raise SweepError.about("grid", "expected a non-empty list of values, got none",
+                               value=where)
     seen: list[str] = []
     for value in values:
         try:
             canon = canonical(value)
         except (TypeError, ValueError):
-            raise SweepError(
-                f"{where}: expected TOML-like values (numbers, booleans, strings, arrays, "
-                f"tables), got {value!r}"
+            raise SweepError.about(
+                "grid", "expected TOML-like values (numbers, booleans, strings, arrays, "
+                "tables), got {got!r}", value=where, got=value
             ) from None
         if canon in seen:
-            raise SweepError(f"{where}: expected distinct values, got {value!r} twice")
+            raise SweepError.about("grid", "expected distinct values, got {got!r} twice",
+                                   value=where, got=value)
         seen.append(canon)
 
 
@@ -169,21 +179,24 @@ def parse_seeds(text: str) -> list[int]:
     seeds: set[int] = set()
     items = [p.strip() for p in str(text).split(",")]
     if not str(text).strip():
-        raise SweepError("--seeds: expected seeds such as 0-9, 3, 0,2,5 or 0-4,10, got ''")
+        raise SweepError.about("seeds", "expected seeds such as 0-9, 3, 0,2,5 or 0-4,10, got ''")
     for item in items:
         lo_text, dash, hi_text = item.partition("-")
         try:
             lo = int(lo_text.strip())
             hi = int(hi_text.strip()) if dash else lo
         except ValueError:
-            raise SweepError(
-                f"--seeds {text}: expected integers or ranges a-b such as 0-9, got {item!r}"
+            raise SweepError.about(
+                "seeds", "expected integers or ranges a-b such as 0-9, got {got!r}", value=text,
+                got=item
             ) from None
         if not (0 <= lo <= SEED_MAX and 0 <= hi <= SEED_MAX):
-            raise SweepError(f"--seeds {text}: expected seeds in [0, {SEED_MAX}], got {item!r}")
+            raise SweepError.about("seeds", "expected seeds in [0, {most}], got {got!r}",
+                                   value=text, most=SEED_MAX, got=item)
         if hi < lo:
-            raise SweepError(
-                f"--seeds {text}: expected a range a-b with a <= b, got the empty range {item!r}"
+            raise SweepError.about(
+                "seeds", "expected a range a-b with a <= b, got the empty range {got!r}",
+                value=text, got=item
             )
         seeds.update(range(lo, hi + 1))
     return sorted(seeds)
@@ -197,10 +210,11 @@ def check_seeds(seeds: Iterable[int]) -> list[int]:
         if hasattr(seed, "item"):
             seed = seed.item()
         if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= SEED_MAX:
-            raise SweepError(f"seeds: expected integers in [0, {SEED_MAX}], got {seed!r}")
+            raise SweepError.about("seeds", "expected integers in [0, {most}], got {got!r}",
+                                   most=SEED_MAX, got=seed)
         out.add(seed)
     if not out:
-        raise SweepError("seeds: expected at least one seed, got none")
+        raise SweepError.about("seeds", "expected at least one seed, got none")
     return sorted(out)
 
 
@@ -238,22 +252,20 @@ def toml_text(value: Any) -> str:
             + ", ".join(f"{json.dumps(str(k))} = {toml_text(v)}" for k, v in value.items())
             + "}"
         )
-    raise SweepError(
-        f"grid: expected TOML-like values (numbers, booleans, strings, arrays, "
-        f"tables), got {value!r}"
+    raise SweepError.about(
+        "grid", "expected TOML-like values (numbers, booleans, strings, arrays, tables), got "
+        "{got!r}", got=value
     )
 
 
 def cell_overrides(cell: Mapping[str, Any]) -> list[str]:
-    """A cell as ``--set`` overrides: ``["key=<TOML text>", ...]``."""
+    """A cell as scenario overrides: ``["key=<TOML text>", ...]``."""
     return [f"{key}={toml_text(value)}" for key, value in cell.items()]
 
 
-def _relabel(err: ScenarioError, base: Scenario, label: str) -> ScenarioError:
-    """The error of an override, named after the --grid value that caused it."""
-    new = ScenarioError(f"{base.source} ({label})", err.key, err.expected, err.got, err.line)
-    new.related = err.related
-    return new
+def _relabel(err: ScenarioError, base: Scenario, cell: Mapping[str, Any]) -> ScenarioError:
+    """The error of an override, blamed on the grid values that caused it."""
+    return err.blamed_on("grid", " ".join(cell_overrides(cell)), base.source)
 
 
 @dataclass(frozen=True)
@@ -296,7 +308,7 @@ def _check_starts(base: Scenario, cells: Sequence[dict], scenarios: Sequence[Sce
         except ScenarioError as err:
             if not cell:
                 raise
-            raise _relabel(err, base, "--grid " + " ".join(cell_overrides(cell))) from None
+            raise _relabel(err, base, cell) from None
 
 
 def grid_warnings(base: Scenario, grid: dict[str, list[Any]]) -> list[str]:
@@ -333,16 +345,18 @@ def normalise_grid(grid: Mapping[str, Sequence[Any]] | None) -> dict[str, list[A
     if grid is None:
         return {}
     if not isinstance(grid, Mapping):
-        raise SweepError(f"grid: expected a dict of key -> list of values, got {grid!r}")
+        raise SweepError.about("grid", "expected a dict of key -> list of values, got {got!r}",
+                               got=grid)
     out: dict[str, list[Any]] = {}
     for key, values in grid.items():
         if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
-            raise SweepError(f"grid: {key}: expected a list of values, got {values!r}")
+            raise SweepError.about("grid", "expected a list of values, got {got!r}", value=key,
+                                   got=values)
         values = [v.item() if hasattr(v, "item") else v for v in values]
-        _check_values(str(key), values, f"grid: {key}")
+        _check_values(str(key), values, str(key))
         clean = str(key).strip()
         if clean in out:
-            raise SweepError(f"grid: {clean}: expected each key once, got it twice")
+            raise SweepError.about("grid", "expected each key once, got it twice", value=clean)
         out[clean] = values
     return out
 
@@ -351,19 +365,17 @@ def make_cells(base: Scenario, grid: dict[str, list[Any]]) -> tuple[list[dict], 
     """Every cell of the grid (last key fastest) and its validated scenario."""
     for key, values in grid.items():
         for value in values:
-            label = f"--grid {key}={toml_text(value)}"
             try:
                 base.replace(cell_overrides({key: value}))
             except ScenarioError as err:
-                raise _relabel(err, base, label) from None
+                raise _relabel(err, base, {key: value}) from None
     cells = [dict(zip(grid, combo, strict=True)) for combo in itertools.product(*grid.values())]
     scenarios = []
     for cell in cells:
         try:
             scenarios.append(base.replace(cell_overrides(cell)))
         except ScenarioError as err:
-            label = "--grid " + " ".join(cell_overrides(cell))
-            raise _relabel(err, base, label) from None
+            raise _relabel(err, base, cell) from None
     _check_starts(base, cells, scenarios)
     return cells, scenarios
 

@@ -26,9 +26,9 @@ def ray_module() -> Any:
     try:
         import ray
     except ImportError:
-        raise SweepError(
-            "--backend ray: expected Ray to be installed (pip install "
-            "'apf-mj[ray]'), got no module named 'ray'"
+        raise SweepError.about(
+            "backend", "expected Ray to be installed (pip install 'apf-mj[ray]'), got no module "
+            "named 'ray'", value="ray"
         ) from None
     return ray
 
@@ -40,8 +40,8 @@ def check_ray_address(address: str) -> None:
     target = address.split("://", 1)[1] if "://" in address else address
     host, sep, port_text = target.rpartition(":")
     if not sep or not host or not port_text.isdigit():
-        raise SweepError(
-            f"--ray-address: expected HOST:PORT, ray://HOST:PORT or auto, got {address!r}"
+        raise SweepError.about(
+            "ray_address", "expected HOST:PORT, ray://HOST:PORT or auto, got {got!r}", got=address
         )
     try:
         with socket.create_connection(
@@ -50,9 +50,9 @@ def check_ray_address(address: str) -> None:
             pass
     except OSError as err:
         reason = err.strerror or type(err).__name__
-        raise SweepError(
-            f"--ray-address: expected a reachable Ray cluster, got no answer at "
-            f"{address} ({reason})"
+        raise SweepError.about(
+            "ray_address", "expected a reachable Ray cluster, got no answer at {address} "
+            "({reason})", address=address, reason=reason
         ) from None
 
 
@@ -82,9 +82,10 @@ class RayPool:
                 try:
                     ray.init(address=address, log_to_driver=False, logging_level=logging.WARNING)
                 except Exception as err:  # noqa: BLE001 - Ray raises several kinds
-                    raise SweepError(
-                        f"--ray-address: expected a Ray cluster at {address}, got "
-                        f"{type(err).__name__}: {str(err).splitlines()[0]}"
+                    raise SweepError.about(
+                        "ray_address", "expected a Ray cluster at {address}, got {kind}: {text}",
+                        address=address, kind=type(err).__name__,
+                        text=str(err).splitlines()[0]
                     ) from None
             else:
                 ray.init(

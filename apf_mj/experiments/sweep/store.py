@@ -62,29 +62,30 @@ def check_definition(out: Path, definition: dict[str, Any],
     else the sweep's scenario, grid, seeds and controller. ``file`` is the definition's name.
     """
     if out.exists() and not out.is_dir():
-        raise SweepError(f"--out: expected a folder, got the file {str(out)!r}")
+        raise SweepError.about("out", "expected a folder, got the file {got!r}", got=str(out))
     path = out / file
     what = "sweep" if file == DEFINITION_FILE else Path(file).stem
     if not path.exists():
         if (out / RESULTS_FILE).exists():
-            raise SweepError(
-                f"--out {out}: {RESULTS_FILE} exists without {file}; "
-                f"expected a folder of one {what} (use another --out)"
+            raise SweepError.about(
+                "out", "{results} exists without {file}; expected a folder of one {what} (use "
+                "another {out})", value=out, results=RESULTS_FILE, file=file, what=what
             )
         return
     try:
         old = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as err:
-        raise SweepError(
-            f"--out {out}: expected a readable {file}, got {type(err).__name__}"
+        raise SweepError.about(
+            "out", "expected a readable {file}, got {kind}", value=out, file=file,
+            kind=type(err).__name__
         ) from None
     new = json.loads(json.dumps(definition))
     for part in new.get("compared", _COMPARED):
         if not isinstance(old, dict) or old.get(part) != new.get(part):
-            raise SweepError(
-                f"--out {out}: {file} describes a different {what} (its {part!r} "
-                f"entry differs); expected the same {what} to resume, or use "
-                f"another --out"
+            raise SweepError.about(
+                "out", "{file} describes a different {what} (its {part!r} entry differs); "
+                "expected the same {what} to resume, or use another {out}", value=out,
+                file=file, what=what, part=part
             )
 
 
