@@ -37,12 +37,13 @@ def run_cli(argv: list[str]) -> int:
     try:
         return cli._cmd_sweep(sweep_parser().parse_args(argv), echo=print)
     except (UsageError, ScenarioError, OutputError) as error:
-        print(f"error: {cli.one_line(str(error))}", file=sys.stderr)
+        print(f"error: {cli.one_line(cli.worded(error))}", file=sys.stderr)
         return cli.EXIT_USAGE
 
 
 def summary_row(ci: int, cell: dict, seed: int, err: float, passed: bool, **extra) -> dict:
-    """A row as :func:`apf_mj.experiments.sweep.api._sweep` returns it, with a minimal summary."""
+    """A row as :func:`apf_mj.experiments.sweep.api.sweep_rows` returns it, with a minimal
+    summary."""
     summary = {
         "final_goal_error_m": err,
         "min_clearance_m": extra.pop("clear", 0.1),

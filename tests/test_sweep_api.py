@@ -38,6 +38,8 @@ def loads(monkeypatch):
         return load_scenario(path, overrides)
 
     monkeypatch.setattr(api, "load_scenario", fake)
+    # apf_mj.cli.sweep imports it from the package when the command runs
+    monkeypatch.setattr(apf_mj.experiments.scenario, "load_scenario", fake)
     return calls
 
 
@@ -77,13 +79,13 @@ def test_library_input_errors(base):
         sw.sweep(base, {"controller.k_att": []})
     with pytest.raises(sw.SweepError, match="seeds"):
         sw.sweep(base, None, seeds=[])
-    with pytest.raises(sw.SweepError, match="workers"):
+    with pytest.raises(sw.SweepError, match="^workers: expected an integer >= 1, got 0$"):
         sw.sweep(base, None, seeds=[0], workers=0)
-    with pytest.raises(sw.SweepError, match="--backend"):
+    with pytest.raises(sw.SweepError, match="^backend: expected one of local, ray"):
         sw.sweep(base, None, seeds=[0], backend="slurm")
     with pytest.raises(sw.SweepError, match="TOML-like"):
         sw.sweep(base, {"controller.k_att": [object()]}, seeds=[0])
-    with pytest.raises(ScenarioError, match=r"\(--grid controller.k_rep=0.0\)"):
+    with pytest.raises(ScenarioError, match=r"\(grid: controller.k_rep=0.0\)"):
         sw.sweep(base, {"controller.k_rep": [0.05, 0.0]}, seeds=[0])
     with pytest.raises(TypeError):
         sw.sweep(base, None, seeds=[0], batch=4)  # batches are gone
@@ -180,8 +182,8 @@ def _sibling_imports(path: Path) -> set[str]:
 
 def test_the_modules_import_no_cli_and_no_cycle():
     modules = {p.stem: _sibling_imports(p) for p in PACKAGE.glob("*.py")}
-    assert set(modules) >= {"__init__", "api", "grid", "local", "ray_backend", "store", "table",
-                            "task"}
+    assert set(modules) >= {"__init__", "api", "execute", "grid", "local", "ray_backend", "store",
+                            "table", "task"}
     graph: dict[str, set[str]] = {}
     for name, imports in modules.items():
         assert "apf_mj.cli" not in imports, name
