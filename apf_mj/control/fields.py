@@ -1,3 +1,4 @@
+# cython: annotation_typing=False, allow_none_for_extension_args=False
 """Potential fields: paper B's attraction, Khatib repulsion and vortex, paper A's FIRAS vectors.
 
 One loop over obstacles (:func:`obstacle_sum`) serves every repulsive law; the derivations,
@@ -5,7 +6,7 @@ units and singularity handling are in ``docs/laws.md``. Obstacles are circles gi
 equal-length buffers of floats (``array('d')`` or numpy): centres ``xs``, ``ys`` and radii
 ``rs`` (metres). :class:`ObstacleArrays` holds them for a controller and follows the map of an
 :class:`~apf_mj.control.interface.Observation`. Compiled by Cython where the extension is built (the
-same text runs interpreted otherwise).
+same text runs interpreted otherwise; types in ``fields.pxd``).
 """
 
 from __future__ import annotations
@@ -15,14 +16,14 @@ from array import array
 from collections.abc import Sequence
 
 import cython
-from cython.cimports.libc.math import fabs, hypot
+from cython.cimports.libc.math import fabs, hypot, isfinite
 
 __all__ = [
     "MIN_DISTANCE_M", "CROSS_EPS_M2", "KHATIB", "FIRAS", "ObstacleArrays", "obstacle_sum",
     "shape_surface", "attractive_force", "attractive_potential", "repulsive_force",
     "repulsive_potential", "vortex_force", "firas_potential", "repulsive_distance_vector",
     "khatib_distance",
-    "check_gain", "check_positive", "check_distance"
+    "is_finite", "check_gain", "check_positive", "check_distance"
 ]
 
 #: Smallest obstacle-surface distance used in the repulsive terms, in metres. Closer (or inside
@@ -37,6 +38,11 @@ CROSS_EPS_M2: float = 1e-9
 #: squared potential) and paper A's FIRAS length ``1/2 eta (1/rho - 1/rho_0)^2``.
 KHATIB: int = 0
 FIRAS: int = 1
+
+
+def is_finite(x: float) -> bool:
+    """True for a finite number (neither NaN nor infinite)."""
+    return isfinite(x)
 
 
 def check_positive(name: str, value: float) -> float:
@@ -65,7 +71,6 @@ def check_distance(name: str, value: float) -> float:
     return value
 
 
-@cython.cclass
 class ObstacleArrays:
     """Obstacles as float buffers (metres), rebuilt only when the map changes: centres ``xs``,
     ``ys``, circle radii ``rs``, and for boxes their half sizes ``hxs``, ``hys`` and the cosine and
@@ -90,7 +95,7 @@ class ObstacleArrays:
 
     def _fill(self, xs: list, ys: list, rs: list, hxs: list, hys: list, yaws: list) -> None:
         for v in (*xs, *ys, *rs, *hxs, *hys, *yaws):
-            if not (v - v == 0.0):  # NaN or infinite
+            if not is_finite(v):
                 raise ValueError(f"obstacles: centres and sizes must be finite, got {v!r}")
         self.xs = array("d", xs)
         self.ys = array("d", ys)
@@ -115,14 +120,13 @@ class ObstacleArrays:
         seen = self._seen
         if obstacles is seen:
             return
-        i: cython.Py_ssize_t
         if seen is not None and len(obstacles) == len(seen):
             # the same map but for a few moved obstacles: only those are written
             for i in range(len(obstacles)):
                 o = obstacles[i]
                 if o is not seen[i]:
                     x, y, r = o.x_m, o.y_m, o.radius_m
-                    if not ((x - x) + (y - y) + (r - r) == 0.0):
+                    if not (is_finite(x) and is_finite(y) and is_finite(r)):
                         raise ValueError(f"obstacles: centres and sizes must be finite, got "
                                          f"{(x, y, r)!r}")
                     self._xs[i] = x
@@ -142,7 +146,7 @@ class ObstacleArrays:
                    [o.half_x_m if b else -1.0 for o, b in zip(obstacles, box, strict=True)],
                    [o.half_y_m for o in obstacles], [o.yaw_rad for o in obstacles])
 
-    def _set_box(self, i: cython.Py_ssize_t, o) -> None:
+    def _set_box(self, i: int, o) -> None:
         box = o.shape == "box"
         self._hxs[i] = o.half_x_m if box else -1.0
         self._hys[i] = o.half_y_m
@@ -151,7 +155,7 @@ class ObstacleArrays:
         if box:
             self._rs[i] = 0.0
 
-    def move(self, index: cython.Py_ssize_t, x_m: cython.double, y_m: cython.double) -> None:
+    def move(self, index: int, x_m: float, y_m: float) -> None:
         """Obstacle ``index`` is now centred at ``(x_m, y_m)``."""
         self._xs[index] = x_m
         self._ys[index] = y_m
@@ -163,31 +167,24 @@ class ObstacleArrays:
         return len(self.xs)
 
 
-@cython.ccall
-@cython.exceptval(check=False)
-def shape_surface(cx: cython.double, cy: cython.double, r: cython.double, hx: cython.double,
-                  hy: cython.double, c: cython.double, s: cython.double, x: cython.double,
-                  y: cython.double) -> tuple[cython.double, cython.double, cython.double,
-                                             cython.double, cython.double]:
+def shape_surface(cx: float, cy: float, r: float, hx: float, hy: float, c: float, s: float,
+                  x: float, y: float) -> tuple[float, float, float, float, float]:
     """``(distance, ux, uy, rx, ry)`` of a circle (centre, radius ``r``, ``hx < 0``) or a box
     (centre, half sizes ``hx``, ``hy``, yaw cosine ``c`` and sine ``s``) seen from ``(x, y)``:
     the signed distance to its surface (negative inside), the unit vector from the surface to
     the point (0 at a circle's centre) and the reference point the vortex turns about (a
     circle's centre, a box's nearest boundary point)."""
-    dx: cython.double = x - cx
-    dy: cython.double = y - cy
-    d: cython.double
+    dx = x - cx
+    dy = y - cy
     if hx < 0.0:  # a circle
         d = hypot(dx, dy)
         if d > 0.0:
             return d - r, dx / d, dy / d, cx, cy
         return d - r, 0.0, 0.0, cx, cy
-    lx: cython.double = c * dx + s * dy  # the point in the box's frame
-    ly: cython.double = -s * dx + c * dy
-    qx: cython.double = min(hx, max(-hx, lx))
-    qy: cython.double = min(hy, max(-hy, ly))
-    nx: cython.double
-    ny: cython.double
+    lx = c * dx + s * dy  # the point in the box's frame
+    ly = -s * dx + c * dy
+    qx = min(hx, max(-hx, lx))
+    qy = min(hy, max(-hy, ly))
     if qx != lx or qy != ly:  # outside: the nearest boundary point
         nx = lx - qx
         ny = ly - qy
@@ -207,12 +204,8 @@ def shape_surface(cx: cython.double, cy: cython.double, r: cython.double, hx: cy
     return d, c * nx - s * ny, s * nx + c * ny, cx + c * qx - s * qy, cy + s * qx + c * qy
 
 
-@cython.cfunc
-@cython.inline
-@cython.exceptval(check=False)
-def surface(m: ObstacleArrays, i: cython.Py_ssize_t, x: cython.double, y: cython.double
-            ) -> tuple[cython.double, cython.double, cython.double, cython.double,
-                       cython.double]:
+def surface(m: ObstacleArrays, i: int, x: float, y: float
+            ) -> tuple[float, float, float, float, float]:
     """:func:`shape_surface` of obstacle ``i`` of ``m``."""
     return shape_surface(m._xs[i], m._ys[i], m._rs[i], m._hxs[i], m._hys[i], m._cs[i],
                          m._ss[i], x, y)
@@ -225,17 +218,14 @@ NEAR_FROM: int = 32
 NEAR_SLACK_M: float = 0.5
 
 
-@cython.cfunc
 @cython.boundscheck(False)
 @cython.wraparound(False)
-def near(m: ObstacleArrays, x: cython.double, y: cython.double,
-         reach_m: cython.double) -> cython.Py_ssize_t:
+def near(m: ObstacleArrays, x: float, y: float, reach_m: float) -> int:
     """The number of candidates for a sum within ``reach_m`` of ``(x, y)``, listed at the start
     of ``m._near`` (see :data:`NEAR_FROM`)."""
     if reach_m == m._near_reach and hypot(x - m._near_x, y - m._near_y) <= NEAR_SLACK_M:
         return m._near_n
-    i: cython.Py_ssize_t
-    k: cython.Py_ssize_t = 0
+    k = 0
     for i in range(len(m._xs)):
         if m._mobile[i] or surface(m, i, x, y)[0] <= reach_m + NEAR_SLACK_M:
             m._near[k] = i
@@ -247,15 +237,12 @@ def near(m: ObstacleArrays, x: cython.double, y: cython.double,
     return k
 
 
-@cython.ccall
 @cython.boundscheck(False)
 @cython.wraparound(False)
 def obstacle_sum(
-    x: cython.double, y: cython.double, m: ObstacleArrays,
-    law: cython.int, gain: cython.double, reach_m: cython.double,
-    gx: cython.double, gy: cython.double, has_goal: cython.bint, vortex: cython.bint,
-    shrink_m: cython.double = 0.0,
-) -> tuple[cython.double, cython.double, cython.double]:
+    x: float, y: float, m: ObstacleArrays, law: int, gain: float, reach_m: float, gx: float,
+    gy: float, has_goal: bool, vortex: bool, shrink_m: float = 0.0,
+) -> tuple[float, float, float]:
     """Sum over the obstacles of ``m`` within ``reach_m`` of their surface:
     ``(sx, sy, potential)``.
 
@@ -269,25 +256,15 @@ def obstacle_sum(
     (``+x`` without one). The potential is paper B's squared Eq. 4 (continued linearly below
     :data:`MIN_DISTANCE_M`) or the FIRAS length.
     """
-    sx: cython.double = 0.0
-    sy: cython.double = 0.0
-    pot: cython.double = 0.0
-    inv_reach: cython.double = 1.0 / reach_m
-    inv_min: cython.double = 1.0 / MIN_DISTANCE_M
-    n: cython.Py_ssize_t = len(m._xs)
-    use_near: cython.bint = n >= NEAR_FROM
+    sx = 0.0
+    sy = 0.0
+    pot = 0.0
+    inv_reach = 1.0 / reach_m
+    inv_min = 1.0 / MIN_DISTANCE_M
+    n = len(m._xs)
+    use_near = n >= NEAR_FROM
     if use_near:
         n = near(m, x, y, reach_m + shrink_m)
-    k: cython.Py_ssize_t
-    i: cython.Py_ssize_t
-    dist: cython.double
-    b: cython.double
-    mag: cython.double
-    ux: cython.double
-    uy: cython.double
-    e: cython.double
-    cx: cython.double
-    cy: cython.double
     for k in range(n):
         i = m._near[k] if use_near else k
         dist, ux, uy, cx, cy = surface(m, i, x, y)

@@ -1,4 +1,4 @@
-# Declarations for Cython (the code is interface.py).
+# Types for Cython (the code is interface.py).
 cdef class Observation:
     cdef readonly double t_s, gyro_radps
     cdef readonly object pose_est, encoder_counts, target, obstacles, scan

@@ -1,18 +1,17 @@
+# cython: annotation_typing=False
 """What a controller sees and returns: :class:`Observation`, :class:`Command`, :class:`Task`.
 
 Every controller, the built-in ones included, is called the same way (docs/controllers.md):
 ``reset(task)`` once before a run, then ``step(obs) -> Command`` once per control tick. The
 observation holds only what the robot's own sensors and its map give (never ground truth).
 Compiled by Cython where the extension is built (``Observation`` and ``Command`` are then
-extension types the loop reads in C).
+extension types the loop reads in C; types in ``interface.pxd``).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar, NamedTuple
-
-import cython
+from typing import Any, NamedTuple
 
 __all__ = [
     "Pose", "Target", "MapObstacle", "Scan", "RobotInfo", "Task", "Observation", "Command",
@@ -187,7 +186,6 @@ _COMMAND_FIELDS = ("v_mps", "omega_radps", "left_radps", "right_radps", "mode", 
                    "events", "done")
 
 
-@cython.cclass
 class Observation:
     """What the controller gets every control tick (fields are read-only).
 
@@ -217,7 +215,6 @@ class Observation:
         return Observation, tuple(getattr(self, f) for f in _OBSERVATION_FIELDS)
 
 
-@cython.cclass
 class Command:
     """A controller's answer: ``Command(v_mps=..., omega_radps=...)`` or
     ``Command(left_radps=..., right_radps=...)`` (fields are read-only).
@@ -266,7 +263,6 @@ def _repr(obj: Any, fields: tuple[str, ...]) -> str:
     return f"{type(obj).__name__}(" + ", ".join(f"{f}={getattr(obj, f)!r}" for f in fields) + ")"
 
 
-@cython.cclass
 class Controller:
     """Base class of controllers (inheriting is optional: any object with ``step`` works, and
     so does a plain callable ``obs -> Command``).
@@ -276,7 +272,8 @@ class Controller:
     ``[controller]`` keys and builds the controller as ``Class(params)``.
     """
 
-    Params: ClassVar[type | None] = None
+    #: The parameter dataclass, or None for a controller without parameters.
+    Params = None
 
     def __init__(self, params: Any = None) -> None:
         if params is None and self.Params is not None:
@@ -284,12 +281,10 @@ class Controller:
         self.params = params
         self.task = None
 
-    @cython.annotation_typing(False)
     def reset(self, task: Task) -> None:
         """Forget everything from a previous run; ``task`` says what this run is."""
         self.task = task
 
-    @cython.annotation_typing(False)
     def step(self, obs: Observation) -> Command:
         """The command for this tick."""
         raise NotImplementedError

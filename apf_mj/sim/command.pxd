@@ -1,8 +1,7 @@
 # Types for Cython (the code is command.py).
 cimport cython
+from apf_mj.control cimport fields
 from apf_mj.control.interface cimport Command
-
-cpdef bint is_finite(double x)
 
 @cython.locals(f=double)
 cpdef double number(object value, str name)

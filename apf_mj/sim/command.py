@@ -15,21 +15,17 @@ from typing import Any
 
 import cython
 
+from apf_mj.control import fields
 from apf_mj.control.interface import Command
 from apf_mj.sim.actuators import quantize_units
 from apf_mj.sim.kinematics import twist_from_wheel_speeds, wheel_speeds
 from apf_mj.sim.trace import MODE_CODES
 
-__all__ = ["CommandAdapter", "CommandFault", "is_finite", "command_fault"]
+__all__ = ["CommandAdapter", "CommandFault", "command_fault"]
 
 
 class CommandFault(Exception):
     """A controller's bad answer: ends the run with ``controller_error``."""
-
-
-def is_finite(x: float) -> bool:
-    """True for a finite number (neither NaN nor infinite)."""
-    return x - x == 0.0  # NaN - NaN and inf - inf are NaN
 
 
 def command_fault(cmd: Any) -> str:
@@ -48,7 +44,7 @@ def number(value: Any, name: str) -> float:
     """A command's number: a finite float as it is, anything else converted or refused."""
     if type(value) is float:
         f = value
-        if is_finite(f):
+        if fields.is_finite(f):
             return f
     return _as_float(value, name)
 
