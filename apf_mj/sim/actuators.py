@@ -1,6 +1,7 @@
+# cython: annotation_typing=False
 """The Dynamixel XL430-W250-T velocity servo as the simulator models it: command quantisation and
 clamping, its documented parameters and their sources (docs/robot.md), read-back of the model's
-actuator.
+actuator. Compiled by Cython where the extension is built (types in ``actuators.pxd``).
 """
 
 from __future__ import annotations
@@ -9,9 +10,10 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-import cython
 import mujoco
 from cython.cimports.libc.math import fabs, floor
+
+from apf_mj.control import fields
 
 __all__ = [
     "VELOCITY_UNIT_RPM", "VELOCITY_LIMIT_UNITS", "STALL_TORQUE_NM", "NO_LOAD_SPEED_RPM",
@@ -57,25 +59,20 @@ class ServoCommand(NamedTuple):
     """The same speed in rev/min."""
 
 
-@cython.ccall
-def quantize_units(radps: cython.double, unit_radps: cython.double,
-                   limit_units: cython.int) -> cython.int:
+def quantize_units(radps: float, unit_radps: float, limit_units: int) -> int:
     """The Goal Velocity register value for a wheel-speed command (rad/s): the nearest unit
     (ties away from zero, as a register write of ``round(rpm/0.229)`` would), clamped to
     ``+-limit_units``. Non-finite input is a stop command."""
-    if not (radps - radps == 0.0):  # NaN or infinite
+    if not fields.is_finite(radps):
         return 0
-    scaled: cython.double = radps / unit_radps
-    units: cython.int = cython.cast(cython.int, floor(fabs(scaled) + 0.5)) \
-        if fabs(scaled) < 1e9 else limit_units
+    scaled = radps / unit_radps
+    units = int(floor(fabs(scaled) + 0.5)) if fabs(scaled) < 1e9 else limit_units
     if units > limit_units:
         units = limit_units
     return -units if scaled < 0.0 else units
 
 
-@cython.ccall
-def present_rpm(radps: cython.double, unit_radps: cython.double,
-                unit_rpm: cython.double) -> cython.double:
+def present_rpm(radps: float, unit_radps: float, unit_rpm: float) -> float:
     """A measured wheel speed as the Present Velocity register reports it (rev/min)."""
     return floor(radps / unit_radps + 0.5) * unit_rpm
 

@@ -1,13 +1,13 @@
+# cython: annotation_typing=False
 """Differential-drive kinematics (paper A's Eq. 7, docs/laws.md): wheel speeds from a twist with
 scaling to the servos' limit, its inverse, angle wrapping. Compiled by Cython where the
-extension is built.
+extension is built (types in ``kinematics.pxd``).
 """
 
 from __future__ import annotations
 
 import math
 
-import cython
 from cython.cimports.libc.math import copysign, fabs, remainder
 
 __all__ = ["wheel_speeds", "twist_from_wheel_speeds", "wrap_angle"]
@@ -22,14 +22,13 @@ def _check_geometry(wheel_radius_m: float, half_track_m: float) -> None:
         raise ValueError(f"half_track_m: expected a finite value > 0 m, got {half_track_m!r}")
 
 
-@cython.ccall
 def wheel_speeds(
-    v_mps: cython.double,
-    omega_radps: cython.double,
-    wheel_radius_m: cython.double,
-    half_track_m: cython.double,
-    max_wheel_radps: cython.double = math.inf,
-) -> tuple[cython.double, cython.double]:
+    v_mps: float,
+    omega_radps: float,
+    wheel_radius_m: float,
+    half_track_m: float,
+    max_wheel_radps: float = math.inf,
+) -> tuple[float, float]:
     """Wheel speeds ``(left_radps, right_radps)`` for a twist (paper A, Eq. 7).
 
     If either wheel would exceed ``max_wheel_radps`` in magnitude, *both* are scaled by the same
@@ -39,11 +38,10 @@ def wheel_speeds(
     if not (wheel_radius_m > 0.0 and half_track_m > 0.0 and max_wheel_radps > 0.0):
         _check_geometry(wheel_radius_m, half_track_m)
         raise ValueError(f"max_wheel_radps: expected a value > 0 rad/s, got {max_wheel_radps!r}")
-    right: cython.double = (v_mps + half_track_m * omega_radps) / wheel_radius_m
-    left: cython.double = (v_mps - half_track_m * omega_radps) / wheel_radius_m
-    fastest: cython.double = max(fabs(left), fabs(right))
-    scale: cython.double
-    overflow: cython.bint = False
+    right = (v_mps + half_track_m * omega_radps) / wheel_radius_m
+    left = (v_mps - half_track_m * omega_radps) / wheel_radius_m
+    fastest = max(fabs(left), fabs(right))
+    overflow = False
     if not (fastest < math.inf) and fabs(v_mps) < math.inf and fabs(omega_radps) < math.inf:
         # a twist so large that Eq. 7 overflows: the same direction, scaled down first
         scale = max(fabs(v_mps), fabs(omega_radps))
@@ -63,11 +61,9 @@ def wheel_speeds(
     return left, right
 
 
-@cython.ccall
 def twist_from_wheel_speeds(
-    left_radps: cython.double, right_radps: cython.double, wheel_radius_m: cython.double,
-    half_track_m: cython.double,
-) -> tuple[cython.double, cython.double]:
+    left_radps: float, right_radps: float, wheel_radius_m: float, half_track_m: float,
+) -> tuple[float, float]:
     """Twist ``(v_mps, omega_radps)`` from wheel speeds, the inverse of paper A's Eq. 7."""
     _check_geometry(wheel_radius_m, half_track_m)
     v = 0.5 * wheel_radius_m * (right_radps + left_radps)
@@ -75,10 +71,9 @@ def twist_from_wheel_speeds(
     return v, omega
 
 
-@cython.ccall
-def wrap_angle(angle_rad: cython.double) -> cython.double:
+def wrap_angle(angle_rad: float) -> float:
     """The angle equivalent to ``angle_rad`` in ``(-pi, pi]`` radians (exact, via remainder)."""
-    wrapped: cython.double = remainder(angle_rad, _TAU)
+    wrapped = remainder(angle_rad, _TAU)
     if wrapped <= -math.pi:
         wrapped += _TAU
     return wrapped

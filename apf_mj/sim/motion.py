@@ -1,3 +1,4 @@
+# cython: annotation_typing=False
 """Moving obstacles: a point that walks a polyline at constant speed.
 
 A moving obstacle starts at its ``(x_m, y_m)``, stands still until ``start_time_s``, then walks
@@ -5,6 +6,7 @@ through the points of its ``path`` in order at ``speed_mps``. At the end of the 
 (``"stop"``), jumps back and walks it again from the start (``"loop"``, the path is closed by a
 segment back to the start point) or walks it backwards and forwards (``"reverse"``). Positions
 are a pure function of time, so a run is reproducible and a renderer can recompute them.
+Compiled by Cython where the extension is built (types in ``motion.pxd``).
 """
 
 from __future__ import annotations
@@ -12,14 +14,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-import cython
-
 __all__ = ["PATH_MODES", "PathWalker"]
 
 PATH_MODES: tuple[str, ...] = ("stop", "loop", "reverse")
 
 
-@cython.cclass
 class PathWalker:
     """Position along a polyline at time ``t`` for a constant walking speed."""
 
@@ -75,10 +74,6 @@ class PathWalker:
         x, y, _, _ = self.state(t_s)
         return x, y
 
-    @cython.locals(s=cython.double, walked=cython.double, seg=cython.double,
-                   f=cython.double, dx=cython.double, dy=cython.double, x=cython.double,
-                   y=cython.double, k=cython.double, sign=cython.double, i=cython.Py_ssize_t,
-                   n=cython.Py_ssize_t, cum=list, xs=list, ys=list)
     def state(self, t_s: float) -> tuple[float, float, float, float]:
         """Centre and velocity ``(x_m, y_m, vx_mps, vy_mps)`` at time ``t_s`` (the velocity
         of the segment walked then; zero before the start and once stopped)."""

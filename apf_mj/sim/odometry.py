@@ -1,27 +1,22 @@
+# cython: annotation_typing=False
 """Dead reckoning by paper B's Eq. 9 (derivation in docs/laws.md), heading from the gyro or the
-encoders. Compiled by Cython where the extension is built.
+encoders. Compiled by Cython where the extension is built (types in ``odometry.pxd``).
 """
 
 from __future__ import annotations
 
 import math
 
-import cython
 from cython.cimports.libc.math import cos, sin
 
+from apf_mj.sim.sensors import encoders
 from apf_mj.sim.sensors.encoders import COUNTS_PER_REV
-
-if cython.compiled:  # a C call into the compiled encoders module
-    from cython.cimports.apf_mj.sim.sensors.encoders import count_delta
-else:
-    from apf_mj.sim.sensors.encoders import count_delta
 
 __all__ = ["HEADING_SOURCES", "Odometry"]
 
 HEADING_SOURCES: tuple[str, ...] = ("gyro", "encoders")
 
 
-@cython.cclass
 class Odometry:
     """Pose estimate ``(x_m, y_m, heading_rad)`` from encoder counts and gyro readings."""
 
@@ -55,16 +50,13 @@ class Odometry:
         self.x_m, self.y_m, self.heading_rad = float(x_m), float(y_m), float(heading_rad)
         self._last_left, self._last_right = int(left_counts), int(right_counts)
 
-    @cython.locals(dd_l=cython.double, dd_r=cython.double, dtheta=cython.double,
-                   ds=cython.double, mid=cython.double)
     def update(
-        self, left_counts: cython.longlong, right_counts: cython.longlong,
-        gyro_rate_radps: cython.double, dt_s: cython.double,
-    ) -> tuple[cython.double, cython.double]:
+        self, left_counts: int, right_counts: int, gyro_rate_radps: float, dt_s: float,
+    ) -> tuple[float, float]:
         """Advance by one tick; returns the wheel travel ``(dd_left_m, dd_right_m)``."""
         bits = self._bits
-        dd_l = count_delta(left_counts, self._last_left, bits) * self._metres_per_count
-        dd_r = count_delta(right_counts, self._last_right, bits) * self._metres_per_count
+        dd_l = encoders.count_delta(left_counts, self._last_left, bits) * self._metres_per_count
+        dd_r = encoders.count_delta(right_counts, self._last_right, bits) * self._metres_per_count
         self._last_left = left_counts
         self._last_right = right_counts
         if self._use_gyro:

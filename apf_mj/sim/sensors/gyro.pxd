@@ -1,4 +1,4 @@
-# Declarations for Cython (the code is gyro.py).
+# Types for Cython (the code is gyro.py).
 cdef class Gyro:
     cdef public double noise_std_radps, bias_radps
     cdef object _rng

@@ -1,9 +1,9 @@
+# cython: annotation_typing=False
 """Yaw-rate gyroscope: the true rate averaged over the tick, plus a constant bias and seeded
-white noise. Compiled by Cython where the extension is built."""
+white noise. Compiled by Cython where the extension is built (types in ``gyro.pxd``)."""
 
 from __future__ import annotations
 
-import cython
 import numpy as np
 
 __all__ = ["Gyro"]
@@ -12,7 +12,6 @@ __all__ = ["Gyro"]
 _BLOCK = 4096
 
 
-@cython.cclass
 class Gyro:
     """Yaw-rate gyroscope with constant bias and white noise (rad/s), seeded by ``rng``."""
 
@@ -20,7 +19,7 @@ class Gyro:
         self.noise_std_radps = float(noise_std_radps)
         self.bias_radps = float(bias_radps)
         self._rng = rng
-        self._buffer: list[float] = []
+        self._buffer = []
         self._index = 0
 
     def read(self, true_rate_radps: float) -> float:
