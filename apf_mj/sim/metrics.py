@@ -1,7 +1,9 @@
+# cython: annotation_typing=False, boundscheck=False, wraparound=False
+# cython: allow_none_for_extension_args=False
 """Ground-truth measures of a run: pose, clearance, collisions, goal error, drift.
 
 Only this module (and logging) reads MuJoCo's true state; the controller never does.
-Compiled by Cython where the extension is built.
+Compiled by Cython where the extension is built (types in ``metrics.pxd``).
 """
 
 from __future__ import annotations
@@ -9,19 +11,13 @@ from __future__ import annotations
 import math
 from array import array
 
-import cython
 import mujoco
 import numpy as np
 
+from apf_mj.control import fields
+from apf_mj.control.fields import NEAR_FROM, ObstacleArrays
 from apf_mj.sim.kinematics import wrap_angle
 from apf_mj.sim.robot import RobotHandles
-
-if cython.compiled:
-    from cython.cimports.apf_mj.control.fields import ObstacleArrays, near, surface
-else:
-    from apf_mj.control.fields import ObstacleArrays, near, surface
-
-from apf_mj.control.fields import NEAR_FROM
 
 #: In a world of :data:`~apf_mj.control.fields.NEAR_FROM` obstacles or more, the footprint
 #: clearance is measured up to this (a larger one reads as this).
@@ -46,33 +42,26 @@ def true_pose(data: mujoco.MjData, handles: RobotHandles) -> tuple[float, float,
     )
 
 
-@cython.ccall
-@cython.boundscheck(False)
-@cython.wraparound(False)
-def footprint_clearance(x_m: cython.double, y_m: cython.double, footprint_radius_m: cython.double,
-                        m: ObstacleArrays) -> cython.double:
+def footprint_clearance(x_m: float, y_m: float, footprint_radius_m: float,
+                        m: ObstacleArrays) -> float:
     """Smallest gap between the footprint circle at (x, y) and any obstacle of ``m`` (m):
     negative when they overlap, ``inf`` without obstacles. From
     :data:`~apf_mj.control.fields.NEAR_FROM` obstacles on, gaps above :data:`NEAR_CLEARANCE_M` read
     as that (only nearer obstacles are measured every tick)."""
-    best: cython.double = math.inf
-    gap: cython.double
-    i: cython.Py_ssize_t
-    k: cython.Py_ssize_t
-    n: cython.Py_ssize_t = len(m._xs)
-    use_near: cython.bint = n >= NEAR_FROM
+    best = math.inf
+    n = len(m._xs)
+    use_near = n >= NEAR_FROM
     if use_near:  # a forest: only the obstacles within NEAR_CLEARANCE_M are measured
-        n = near(m, x_m, y_m, NEAR_CLEARANCE_M + footprint_radius_m)
+        n = fields.near(m, x_m, y_m, NEAR_CLEARANCE_M + footprint_radius_m)
         best = NEAR_CLEARANCE_M + footprint_radius_m
     for k in range(n):
         i = m._near[k] if use_near else k
-        gap = surface(m, i, x_m, y_m)[0]
+        gap = fields.surface(m, i, x_m, y_m)[0]
         if gap < best:
             best = gap
     return best - footprint_radius_m
 
 
-@cython.cclass
 class ContactMonitor:
     """Counts robot-obstacle contacts that MuJoCo reports, as distinct events.
 
@@ -104,26 +93,20 @@ class ContactMonitor:
         self.collisions = 0
         self.first_collision_time_s = None
 
-    @cython.boundscheck(False)
-    @cython.wraparound(False)
-    def check(self, data: mujoco.MjData, time_s: cython.double) -> cython.bint:
+    def check(self, data: mujoco.MjData, time_s: float) -> bool:
         """Look at the current contacts; returns True when a new collision began."""
-        robot: cython.int[:] = self._robot
-        index: cython.int[:] = self._obstacle_index
-        touching: cython.int[:] = self._touching
-        now: cython.int[:] = self._now
-        last: cython.double[:] = self._last_contact_s
-        n: cython.Py_ssize_t = len(now)
-        i: cython.Py_ssize_t
-        k: cython.Py_ssize_t
-        g1: cython.int
-        g2: cython.int
-        new: cython.int = 0
+        robot = self._robot
+        index = self._obstacle_index
+        touching = self._touching
+        now = self._now
+        last = self._last_contact_s
+        n = len(now)
+        new = 0
         for i in range(n):
             now[i] = 0
-        ncon: cython.Py_ssize_t = data.ncon
+        ncon = data.ncon
         if ncon and n:
-            geom: cython.int[:, :] = data.contact.geom
+            geom = data.contact.geom
             for k in range(ncon):
                 g1 = geom[k, 0]
                 g2 = geom[k, 1]
@@ -145,7 +128,6 @@ class ContactMonitor:
         return False
 
 
-@cython.cclass
 class ExactClearance:
     """The smallest signed distance over a run between the robot's collision geoms and the
     obstacles' geoms, as MuJoCo computes it (``mj_geomDistance``).
@@ -163,14 +145,8 @@ class ExactClearance:
         self._gxpos = data.geom_xpos
         self.best_m = math.inf
 
-    @cython.boundscheck(False)
-    @cython.wraparound(False)
-    @cython.locals(i=cython.Py_ssize_t, k=cython.Py_ssize_t, g=cython.Py_ssize_t,
-                   gap=cython.double, d=cython.double, best=cython.double,
-                   fresh=cython.bint, gx=cython.double[:, :], robot=cython.longlong[:],
-                   rb=cython.double[:])
-    def update(self, data: mujoco.MjData, truth: ObstacleArrays, x_m: cython.double,
-               y_m: cython.double, footprint_radius_m: cython.double) -> None:
+    def update(self, data: mujoco.MjData, truth: ObstacleArrays, x_m: float, y_m: float,
+               footprint_radius_m: float) -> None:
         """Measure the pairs that could beat the best distance so far, the footprint circle
         being at ``(x_m, y_m)``."""
         best = self.best_m
@@ -180,14 +156,14 @@ class ExactClearance:
         robot = self._robot
         rb = self._rbound
         for i in range(len(truth._xs)):
-            gap = surface(truth, i, x_m, y_m)[0] - footprint_radius_m
+            gap = fields.surface(truth, i, x_m, y_m)[0] - footprint_radius_m
             if gap >= best:
                 continue
             og = self._obstacles[i]
             for k in range(len(robot)):
                 g = robot[k]
                 # the geom's bounding sphere, from where it was a physics step ago (1 cm slack)
-                if surface(truth, i, gx[g, 0], gx[g, 1])[0] - rb[k] - 0.01 >= best:
+                if fields.surface(truth, i, gx[g, 0], gx[g, 1])[0] - rb[k] - 0.01 >= best:
                     continue
                 if not fresh:  # the geoms where qpos puts them now (mj_step left them a step
                     mujoco.mj_kinematics(self._model, data)  # behind); the next step redoes it

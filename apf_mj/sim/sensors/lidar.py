@@ -1,3 +1,4 @@
+# cython: annotation_typing=False, boundscheck=False, wraparound=False
 """A 2D lidar: beams in the plane of the robot's ``lidar`` site, cast by MuJoCo.
 
 Each scan casts every beam with ``mj_multiRay`` from the site against the obstacles' geoms
@@ -6,7 +7,7 @@ range below ``range_min_m``, beyond ``range_max_m`` or dropped out is ``inf``; t
 white noise of standard deviation ``noise_std_m + noise_range_fraction * range`` from the run's
 seeded generator (a stream of its own). Scans are taken every ``rate_hz`` (rounded to whole
 control ticks) and stamped with the time they were taken. Compiled by Cython where the extension
-is built.
+is built (types in ``lidar.pxd``).
 """
 
 from __future__ import annotations
@@ -14,17 +15,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import cython
 import mujoco
 import numpy as np
 
+from apf_mj.control import fields
+from apf_mj.control.fields import ObstacleArrays
 from apf_mj.control.interface import Scan
 from apf_mj.sim.scene import OBSTACLE_GEOM_GROUP
-
-if cython.compiled:
-    from cython.cimports.apf_mj.control.fields import ObstacleArrays, surface
-else:
-    from apf_mj.control.fields import ObstacleArrays, surface
 
 __all__ = ["LidarSpec", "Lidar"]
 
@@ -101,19 +98,6 @@ class Lidar:
         self._used += n
         return self._noise[k:k + n], self._uniform[k:k + n]
 
-    @cython.boundscheck(False)
-    @cython.wraparound(False)
-    @cython.locals(i=cython.Py_ssize_t, j=cython.Py_ssize_t, k=cython.Py_ssize_t,
-                   n=cython.Py_ssize_t, m=cython.Py_ssize_t, r=cython.double,
-                   lo=cython.double, hi=cython.double, s0=cython.double, s1=cython.double,
-                   drop=cython.double, dist=cython.double[:], out=cython.double[:],
-                   noise=cython.double[:], keep=cython.double[:], vec=cython.double[:],
-                   xm=cython.double[:], ca=cython.double[:], sa=cython.double[:],
-                   ox=cython.double[:], oy=cython.double[:],
-                   px=cython.double, py=cython.double, yaw=cython.double, dx=cython.double,
-                   dy=cython.double, d=cython.double, half=cython.double, b=cython.double,
-                   step=cython.double, beam=cython.int[:], want=cython.int[:],
-                   cast=cython.double[:], got=cython.double[:], all_beams=cython.bint)
     def scan(self, data: mujoco.MjData, t_s: float, truth: ObstacleArrays | None = None
              ) -> Scan:
         """One scan of the current state. ``truth`` (the obstacles as they are, optional) lets
@@ -142,7 +126,7 @@ class Lidar:
                 dx = ox[j] - px
                 dy = oy[j] - py
                 d = math.hypot(dx, dy)
-                if surface(truth, j, px, py)[0] > hi:
+                if fields.surface(truth, j, px, py)[0] > hi:
                     continue
                 if truth._hxs[j] < 0.0:  # a circle: its bearing +- its angular radius
                     r = truth._rs[j] + 0.01
@@ -152,7 +136,7 @@ class Lidar:
                     half = math.asin(r / d) + step
                     b = math.atan2(dy, dx) - yaw - half
                 else:  # a box: the span of its corners' bearings about its centre's
-                    if surface(truth, j, px, py)[0] <= 0.01:
+                    if fields.surface(truth, j, px, py)[0] <= 0.01:
                         all_beams = True
                         break
                     b, half = _box_span(truth, j, px, py, math.atan2(dy, dx))
@@ -203,7 +187,7 @@ class Lidar:
                 out[i] = min(hi, max(lo, r))
         self.scans += 1
         self.beams_cast += m
-        return tuple.__new__(Scan, (t_s, self.angles_rad, ranges, lo, hi, *self._mount))
+        return Scan(t_s, self.angles_rad, ranges, lo, hi, *self._mount)
 
 
 def _box_span(m: ObstacleArrays, j: int, px: float, py: float, centre: float) -> tuple:
