@@ -1,3 +1,4 @@
+# cython: annotation_typing=False, allow_none_for_extension_args=False
 """A numerical navigation function: the geodesic distance to a target over a grid of free space.
 
 The obstacles of a map, grown by the robot's footprint radius, are rasterised on a grid (each
@@ -7,7 +8,7 @@ raised near obstacles; Dijkstra's algorithm (:mod:`scipy.sparse.csgraph`) from t
 every cell its distance and its next cell towards the target. Such a function has no local
 minima (Barraquand, Langlois and Latombe, 1992); ``apf_robust`` follows a point ahead along its
 descent (``docs/laws.md``, "The robust field"). :func:`clearance_grid` is also the benchmark's path
-check. Compiled by Cython where the extension is built.
+check. Compiled by Cython where the extension is built (types in ``navfield.pxd``).
 """
 
 from __future__ import annotations
@@ -19,10 +20,7 @@ from typing import Any
 import cython
 import numpy as np
 
-if cython.compiled:
-    from cython.cimports.apf_mj.control.fields import shape_surface
-else:
-    from apf_mj.control.fields import shape_surface
+from apf_mj.control import fields
 from apf_mj.control.fields import ObstacleArrays
 
 __all__ = ["GridFrame", "NavigationField", "clearance_grid", "grid_frame", "grid_graph"]
@@ -72,13 +70,6 @@ def grid_frame(points: Sequence[tuple[float, float]], margin_m: float, cell_m: f
 
 @cython.boundscheck(False)
 @cython.wraparound(False)
-@cython.locals(i=cython.Py_ssize_t, r=cython.Py_ssize_t, c=cython.Py_ssize_t,
-               r0=cython.Py_ssize_t, r1=cython.Py_ssize_t, c0=cython.Py_ssize_t,
-               c1=cython.Py_ssize_t, d=cython.double, ext=cython.double, px=cython.double,
-               py=cython.double, x0=cython.double, y0=cython.double, h=cython.double,
-               cap=cython.double, out=cython.double[:, :], ny=cython.Py_ssize_t,
-               nx=cython.Py_ssize_t, ox=cython.double, oy=cython.double, rad=cython.double,
-               hx=cython.double, hy=cython.double, cs=cython.double, sn=cython.double)
 def clearance_grid(m: ObstacleArrays, frame: GridFrame, cap_m: float) -> np.ndarray:
     """Each cell centre's signed distance to the nearest obstacle surface of ``m`` (m, negative
     inside one), capped at ``cap_m``: shape ``(ny, nx)``. Only the cells within ``cap_m`` of an
@@ -103,7 +94,7 @@ def clearance_grid(m: ObstacleArrays, frame: GridFrame, cap_m: float) -> np.ndar
             py = y0 + r * h
             for c in range(c0, c1 + 1):
                 px = x0 + c * h
-                d = shape_surface(ox, oy, rad, hx, hy, cs, sn, px, py)[0]
+                d = fields.shape_surface(ox, oy, rad, hx, hy, cs, sn, px, py)[0]
                 if d < out[r, c]:
                     out[r, c] = d
     return grid

@@ -1,4 +1,4 @@
-# Declarations for Cython (the code is perception.py).
+# Types for Cython (the code is perception.py).
 cdef class SensedMap:
     cdef public double spacing_m
     cdef public tuple points

@@ -1,20 +1,18 @@
+# cython: annotation_typing=False
 """Obstacles from a range scan, for controllers that sense their map instead of knowing it.
 
 :func:`scan_points` turns a scan's hits into point obstacles in the world frame (seen from the
 pose estimate), thinned so that no two are closer than a spacing; :class:`SensedMap` keeps the
 last scan's points between scans and joins them to the known map, returning the same tuple
 object while nothing changes (so a controller's :class:`~apf_mj.control.fields.ObstacleArrays` is
-not
-rebuilt every tick). The built-in laws use both (docs/controllers.md, "Sensed maps");
+not rebuilt every tick). The built-in laws use both (docs/controllers.md, "Sensed maps");
 :class:`ScanMemory` keeps hits for a while, for ``apf_robust``'s plan over a sensed map.
-Compiled by Cython where the extension is built.
+Compiled by Cython where the extension is built (types in ``perception.pxd``).
 """
 
 from __future__ import annotations
 
 import math
-
-import cython
 
 from apf_mj.control.interface import MapObstacle, Pose, Scan
 
@@ -43,7 +41,6 @@ def thin_points(points, spacing_m: float) -> tuple[MapObstacle, ...]:
     return tuple(out)
 
 
-@cython.cclass
 class SensedMap:
     """The known map plus the points of the last scan (see the module notes)."""
 

@@ -1,4 +1,4 @@
-# Declarations for Cython (the code is stop.py).
+# Types for Cython (the code is stop.py).
 cdef class GoalStop:
     cdef public double stop_fraction, stop_radius_m
     cdef double _active

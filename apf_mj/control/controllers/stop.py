@@ -1,15 +1,15 @@
+# cython: annotation_typing=False
 """The built-in laws' stop rule: stop for good near the goal, pass waypoints without stopping.
 
 Once the estimated distance to the goal is below ``stop_fraction * goal.tolerance_m`` the robot
 stops (mode ``"arrived"``, ``done``, one ``"goal reached"`` event) and stays stopped. A waypoint
-is never stopped at; a new target starts afresh. Compiled by Cython where the extension is built.
+is never stopped at; a new target starts afresh. Compiled by Cython where the extension is built
+(types in ``stop.pxd``).
 """
 
 from __future__ import annotations
 
 import math
-
-import cython
 
 from apf_mj.control.interface import Command, Target, Task
 
@@ -19,7 +19,6 @@ EVENT_GOAL_REACHED = "goal reached"
 _GOAL_EVENTS = (EVENT_GOAL_REACHED,)
 
 
-@cython.cclass
 class GoalStop:
     """The stop rule of one controller (see the module notes)."""
 
@@ -40,7 +39,7 @@ class GoalStop:
         self.target_index = -1
         self.arrived = False
 
-    def new_target(self, target: Target) -> cython.bint:
+    def new_target(self, target: Target) -> bool:
         """True when ``target`` differs from last tick's (the controller starts afresh)."""
         if target.index == self.target_index:
             return False
@@ -49,7 +48,7 @@ class GoalStop:
         self.arrived = False
         return True
 
-    def arrives(self, distance_m: cython.double) -> cython.bint:
+    def arrives(self, distance_m: float) -> bool:
         """True from the tick the estimated goal distance falls below the stop radius on."""
         if self.arrived:
             return True
