@@ -1,10 +1,11 @@
+# cython: annotation_typing=False, allow_none_for_extension_args=False
 """Paper B's controller: attraction plus Khatib repulsion, vortex escape from local minima.
 
 ``F = F_att + F_rep`` at the estimated pose (``apf_mj.control.fields``); heading ``atan2(F)``, speed
 ``min(max_speed, speed_gain |F|) max(0, cos e)``, yaw rate ``heading_gain e`` clipped. A stall
 (too little progress over a window) switches the vortex on until progress resumes. The
 derivation and the escape's rules are in ``docs/laws.md``. Compiled by Cython where the
-extension is built.
+extension is built (types in ``apf_force.pxd``).
 """
 
 from __future__ import annotations
@@ -13,24 +14,14 @@ import math
 from array import array
 from dataclasses import dataclass
 
-import cython
 from cython.cimports.libc.math import atan2, cos, hypot, remainder
 
-from apf_mj.control.controllers.stop import EVENT_GOAL_REACHED
-from apf_mj.control.fields import KHATIB, check_distance, check_positive
-from apf_mj.control.interface import Task
+from apf_mj.control import fields
+from apf_mj.control.controllers.stop import EVENT_GOAL_REACHED, GoalStop
+from apf_mj.control.fields import KHATIB, ObstacleArrays, check_distance, check_positive
+from apf_mj.control.interface import Command, Controller, Observation, Task
 from apf_mj.control.keys import key
-
-if cython.compiled:  # a C call into the compiled fields module
-    from cython.cimports.apf_mj.control.controllers.stop import GoalStop
-    from cython.cimports.apf_mj.control.fields import ObstacleArrays, obstacle_sum
-    from cython.cimports.apf_mj.control.interface import Command, Controller, Observation
-    from cython.cimports.apf_mj.control.perception import SensedMap
-else:
-    from apf_mj.control.controllers.stop import GoalStop
-    from apf_mj.control.fields import ObstacleArrays, obstacle_sum
-    from apf_mj.control.interface import Command, Controller, Observation
-    from apf_mj.control.perception import SensedMap
+from apf_mj.control.perception import SensedMap
 
 __all__ = ["ApfForceParams", "ApfForceController", "STALL_EXPECTED_FRACTION", "MIN_FORCE",
            "EVENT_STALL_DETECTED", "EVENT_ESCAPE_ENGAGED", "EVENT_ESCAPE_ENDED",
@@ -89,7 +80,6 @@ class ApfForceParams:
         "apart.", ge=0, le=1)
 
 
-@cython.cclass
 class ApfForceController(Controller):
     """Paper B's artificial-potential-field controller with vortex escape (``apf_force``)."""
 
@@ -141,14 +131,6 @@ class ApfForceController(Controller):
         """``"drive"``, ``"escape"`` or ``"arrived"``."""
         return "arrived" if self._stop.arrived else self._mode
 
-    @cython.locals(x=cython.double, y=cython.double, heading=cython.double, gx=cython.double,
-                   gy=cython.double, dgx=cython.double, dgy=cython.double, dg=cython.double,
-                   fx=cython.double, fy=cython.double, f=cython.double, e=cython.double,
-                   speed=cython.double, c=cython.double, v=cython.double, omega=cython.double,
-                   k_att=cython.double, t=cython.double, progress=cython.double,
-                   v_att=cython.double, threshold=cython.double, head=cython.Py_ssize_t,
-                   n=cython.Py_ssize_t, count=cython.Py_ssize_t, history=cython.double[:],
-                   stop=GoalStop)
     def step(self, obs: Observation) -> Command:
         """One control tick from the estimated pose."""
         target = obs.target
@@ -216,18 +198,14 @@ class ApfForceController(Controller):
         omega = max(-self._max_yaw, min(self._max_yaw, self._heading_gain * e))
         return Command(v_mps=v, omega_radps=omega, mode=mode, force_xy=(fx, fy), events=events)
 
-    @cython.cfunc
-    @cython.locals(m=ObstacleArrays, rx=cython.double, ry=cython.double, vx=cython.double,
-                   vy=cython.double)
-    def _field(self, x: cython.double, y: cython.double, gx: cython.double, gy: cython.double,
-               escape: cython.bint) -> tuple:
+    def _field(self, x: float, y: float, gx: float, gy: float, escape: bool) -> tuple:
         """Repulsion at ``(x, y)``, plus the vortex while escaping."""
         m = self._map
-        rx, ry, _ = obstacle_sum(x, y, m, KHATIB, self._k_rep, self._safe,
-                                 gx, gy, True, False)
+        rx, ry, _ = fields.obstacle_sum(x, y, m, KHATIB, self._k_rep, self._safe,
+                                        gx, gy, True, False)
         if escape:
-            vx, vy, _ = obstacle_sum(x, y, m, KHATIB, self._k_rep, self._safe,
-                                     gx, gy, True, True)
+            vx, vy, _ = fields.obstacle_sum(x, y, m, KHATIB, self._k_rep, self._safe,
+                                            gx, gy, True, True)
             rx += vx
             ry += vy
         return rx, ry

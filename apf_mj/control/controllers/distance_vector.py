@@ -1,33 +1,26 @@
+# cython: annotation_typing=False, allow_none_for_extension_args=False
 """Paper A's controller: steer a point ahead of the axle by the resultant distance vector.
 
 ``d_res = d_g + d_rep`` (goal vector plus FIRAS vectors at P, ``d`` ahead of the axle);
 ``v = v_max`` outside the docking radius ``k_r`` and ``v_max |d_res| / k_r`` inside;
 ``omega = omega_max sin(atan2(d_res) - theta)`` (Eqs. 7-13). Derivation and the choice of where
-the law is evaluated are in ``docs/laws.md``. Compiled by Cython where the extension is built.
+the law is evaluated are in ``docs/laws.md``. Compiled by Cython where the extension is built
+(types in ``distance_vector.pxd``).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import cython
 from cython.cimports.libc.math import atan2, cos, hypot, sin
 
+from apf_mj.control import fields
 from apf_mj.control.controllers.apf_force import MIN_FORCE
-from apf_mj.control.fields import FIRAS, check_distance, check_gain, check_positive
-from apf_mj.control.interface import Task
+from apf_mj.control.controllers.stop import GoalStop
+from apf_mj.control.fields import FIRAS, ObstacleArrays, check_distance, check_gain, check_positive
+from apf_mj.control.interface import Command, Controller, Observation, Task
 from apf_mj.control.keys import key
-
-if cython.compiled:  # a C call into the compiled fields module
-    from cython.cimports.apf_mj.control.controllers.stop import GoalStop
-    from cython.cimports.apf_mj.control.fields import ObstacleArrays, obstacle_sum
-    from cython.cimports.apf_mj.control.interface import Command, Controller, Observation
-    from cython.cimports.apf_mj.control.perception import SensedMap
-else:
-    from apf_mj.control.controllers.stop import GoalStop
-    from apf_mj.control.fields import ObstacleArrays, obstacle_sum
-    from apf_mj.control.interface import Command, Controller, Observation
-    from apf_mj.control.perception import SensedMap
+from apf_mj.control.perception import SensedMap
 
 __all__ = ["DistanceVectorParams", "DistanceVectorController"]
 
@@ -101,7 +94,6 @@ def _offset(d: float) -> float:
     return d
 
 
-@cython.cclass
 class DistanceVectorController(Controller):
     """Paper A's distance-vector controller (``distance_vector``)."""
 
@@ -141,10 +133,6 @@ class DistanceVectorController(Controller):
         """``d``, the offset of P ahead of the base origin, metres."""
         return self._d
 
-    @cython.locals(x=cython.double, y=cython.double, heading=cython.double, dgx=cython.double,
-                   dgy=cython.double, dg=cython.double, px=cython.double, py=cython.double,
-                   resx=cython.double, resy=cython.double, res=cython.double, v=cython.double,
-                   omega=cython.double, d=cython.double, stop=GoalStop, m=ObstacleArrays)
     def step(self, obs: Observation) -> Command:
         """One control tick from the estimated pose; ``force_xy`` is ``d_res`` (metres)."""
         target = obs.target
@@ -162,8 +150,8 @@ class DistanceVectorController(Controller):
         px = x + d * cos(heading)
         py = y + d * sin(heading)
         m = self._map
-        resx, resy, _ = obstacle_sum(px, py, m, FIRAS, self._eta, self._rho0,
-                                     target.x_m, target.y_m, True, False)
+        resx, resy, _ = fields.obstacle_sum(px, py, m, FIRAS, self._eta, self._rho0,
+                                            target.x_m, target.y_m, True, False)
         resx += dgx
         resy += dgy
         if stop.arrives(dg):

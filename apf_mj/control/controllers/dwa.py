@@ -1,3 +1,5 @@
+# cython: annotation_typing=False, boundscheck=False, wraparound=False, cdivision=True
+# cython: allow_none_for_extension_args=False
 """Fox, Burgard and Thrun's dynamic window approach (1997), within the servos' limits.
 
 Every tick the velocities ``(v, omega)`` reachable within one control period from the last
@@ -10,7 +12,7 @@ admissible sample maximising ``G = alpha heading + beta dist + gamma velocity`` 
 normalised over the window) is commanded. None admissible, or stuck at rest short of the
 target: the robot brakes and turns in place (mode ``"recover"``). The law, its terms and its
 defaults are in docs/controllers.md ("The dynamic window approach"). Compiled by Cython where
-the extension is built.
+the extension is built (types in ``dwa.pxd``).
 """
 
 from __future__ import annotations
@@ -19,24 +21,14 @@ import math
 from array import array
 from dataclasses import dataclass
 
-import cython
 from cython.cimports.libc.math import atan2, cos, fabs, hypot, remainder, sin
 
-from apf_mj.control.controllers.stop import EVENT_GOAL_REACHED
-from apf_mj.control.fields import NEAR_FROM, check_gain, check_positive
-from apf_mj.control.interface import Task
+from apf_mj.control import fields
+from apf_mj.control.controllers.stop import EVENT_GOAL_REACHED, GoalStop
+from apf_mj.control.fields import NEAR_FROM, ObstacleArrays, check_gain, check_positive
+from apf_mj.control.interface import Command, Controller, Observation, Task
 from apf_mj.control.keys import key
-
-if cython.compiled:  # C calls into the compiled fields, stop and perception modules
-    from cython.cimports.apf_mj.control.controllers.stop import GoalStop
-    from cython.cimports.apf_mj.control.fields import ObstacleArrays, near, surface
-    from cython.cimports.apf_mj.control.interface import Command, Controller, Observation
-    from cython.cimports.apf_mj.control.perception import SensedMap
-else:
-    from apf_mj.control.controllers.stop import GoalStop
-    from apf_mj.control.fields import ObstacleArrays, near, surface
-    from apf_mj.control.interface import Command, Controller, Observation
-    from apf_mj.control.perception import SensedMap
+from apf_mj.control.perception import SensedMap
 
 __all__ = ["DwaParams", "DwaController", "SENSED_SPACING_RADII", "STILL_FRACTION",
            "EVENT_BLOCKED", "EVENT_STUCK", "EVENT_RECOVERY_ENDED", "EVENT_GOAL_REACHED"]
@@ -56,9 +48,9 @@ _ENDED = (EVENT_RECOVERY_ENDED,)
 _TAU = 2.0 * math.pi
 _INF = math.inf
 #: ``_recovery``: driving, blocked (no admissible sample), stuck (at rest short of the target)
-_DRIVE = cython.declare(cython.int, 0)
-_BLOCK = cython.declare(cython.int, 1)
-_STICK = cython.declare(cython.int, 2)
+_DRIVE = 0
+_BLOCK = 1
+_STICK = 2
 
 
 @dataclass(frozen=True)
@@ -129,7 +121,6 @@ class DwaParams:
                              "> 0, got all 0")
 
 
-@cython.annotation_typing(False)
 def _count(name: str, value: int, low: int, high: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
         raise ValueError(f"{name}: expected an integer >= {low} and <= {high}, got {value!r}")
@@ -148,7 +139,6 @@ def _non_negative(name: str, value: float) -> float:
     return value
 
 
-@cython.cclass
 class DwaController(Controller):
     """Fox, Burgard and Thrun's dynamic window approach with the servos' limits (``dwa``)."""
 
@@ -239,9 +229,6 @@ class DwaController(Controller):
         """The last command ``(v_mps, omega_radps)``: the dynamic window's centre next tick."""
         return self._v, self._w
 
-    @cython.locals(stop=GoalStop, x=cython.double, y=cython.double, th=cython.double,
-                   tx=cython.double, ty=cython.double, still=cython.bint, v0=cython.double,
-                   w0=cython.double)
     def step(self, obs: Observation) -> Command:
         """One control tick from the estimated pose (``force_xy`` is None)."""
         target = obs.target
@@ -285,12 +272,7 @@ class DwaController(Controller):
             return Command(v_mps=self._v, omega_radps=self._w, mode="drive", events=events)
         return self._recover(x, y, th, tx, ty, _BLOCK, () if self._recovery else _BLOCKED)
 
-    @cython.cfunc
-    @cython.locals(v=cython.double, w=cython.double, dv=cython.double, dw=cython.double,
-                   wl=cython.double, e=cython.double, turn=cython.double,
-                   still=cython.double, ch=cython.double, sh=cython.double)
-    def _recover(self, x: cython.double, y: cython.double, th: cython.double,
-                 tx: cython.double, ty: cython.double, kind: cython.int,
+    def _recover(self, x: float, y: float, th: float, tx: float, ty: float, kind: int,
                  events: tuple) -> Command:
         """Brake as hard as allowed and turn towards the recovery side (the target's side, kept
         for the target), or the other if only that one will do; else brake the turn too.
@@ -324,8 +306,6 @@ class DwaController(Controller):
         self._turned += fabs(w) * self._dt
         return Command(v_mps=v, omega_radps=w, mode="recover", events=events)
 
-    @cython.cfunc
-    @cython.locals(n=cython.Py_ssize_t, i=cython.Py_ssize_t, seen=tuple)
     def _follow(self, obstacles: tuple):
         """Take this tick's map: the arrays, and the obstacles' velocities beside them."""
         self._map.follow(obstacles)
@@ -349,21 +329,13 @@ class DwaController(Controller):
                     self._vx[i] = o.vx_mps
                     self._vy[i] = o.vy_mps
         for i in range(n):
-            if not (self._vx[i] - self._vx[i] + self._vy[i] - self._vy[i] == 0.0):
+            if not (fields.is_finite(self._vx[i]) and fields.is_finite(self._vy[i])):
                 raise ValueError(f"obstacles: velocities must be finite, got "
                                  f"{(self._vx[i], self._vy[i])!r}")
         self._seen = obstacles
         return None
 
-    @cython.cfunc
-    @cython.boundscheck(False)
-    @cython.wraparound(False)
-    @cython.locals(m=ObstacleArrays, n=cython.Py_ssize_t, q=cython.Py_ssize_t,
-                   i=cython.Py_ssize_t, k=cython.Py_ssize_t, j=cython.Py_ssize_t,
-                   use_near=cython.bint, d=cython.double, speed=cython.double,
-                   limit=cython.double, vobs=cython.double)
-    def _candidates(self, fx: cython.double, fy: cython.double,
-                    s_max: cython.double) -> cython.Py_ssize_t:
+    def _candidates(self, fx: float, fy: float, s_max: float) -> int:
         """The obstacles that may come within ``_care`` of an arc whose footprint moves at most
         ``s_max``, sorted by their surface distance from the footprint's centre ``(fx, fy)``
         now (``_cand_i``, ``_cand_d``); their number. Sets the clearance now ``_c0``, its
@@ -372,13 +344,13 @@ class DwaController(Controller):
         n = len(m._xs)
         use_near = n >= self._near_from
         if use_near:
-            n = near(m, fx, fy, self._reach)
+            n = fields.near(m, fx, fy, self._reach)
         limit = s_max + self._r_eff + self._care
         k = 0
         vobs = 0.0
         for q in range(n):
             i = m._near[q] if use_near else q
-            d = surface(m, i, fx, fy)[0]
+            d = fields.surface(m, i, fx, fy)[0]
             speed = hypot(self._vx[i], self._vy[i])
             if d - speed * self._horizon > limit:
                 continue
@@ -401,21 +373,8 @@ class DwaController(Controller):
         self._floor = min(0.0, self._c0)
         return k
 
-    @cython.cfunc
-    @cython.boundscheck(False)
-    @cython.wraparound(False)
-    @cython.cdivision(True)
-    @cython.locals(m=ObstacleArrays, npts=cython.Py_ssize_t, p=cython.Py_ssize_t,
-                   q=cython.Py_ssize_t, i=cython.Py_ssize_t, ncand=cython.Py_ssize_t,
-                   off=cython.double, r_eff=cython.double, step_t=cython.double,
-                   half=cython.double, chord=cython.double, cd=cython.double,
-                   sd=cython.double, ux=cython.double, uy=cython.double, hx=cython.double,
-                   hy=cython.double, bx=cython.double, by=cython.double, px=cython.double,
-                   py=cython.double, t=cython.double, disp=cython.double, vobs=cython.double,
-                   d=cython.double, tmp=cython.double)
-    def _arc(self, x: cython.double, y: cython.double, ch: cython.double, sh: cython.double,
-             v: cython.double, w: cython.double, thr: cython.double,
-             best: cython.double) -> cython.double:
+    def _arc(self, x: float, y: float, ch: float, sh: float, v: float, w: float, thr: float,
+             best: float) -> float:
         """The smallest clearance (inflated footprint to the candidates, moving ones where
         they will be) at the points of the arc ``(v, w)`` from ``(x, y)`` heading ``(ch, sh)``
         (cosine, sine), if below ``best`` (else ``best``); early once it is ``<= thr``."""
@@ -459,26 +418,20 @@ class DwaController(Controller):
                 if self._cand_d[q] - disp - vobs * t - r_eff >= best:
                     break
                 i = self._cand_i[q]
-                d = surface(m, i, px - self._vx[i] * t, py - self._vy[i] * t)[0] - r_eff
+                d = fields.surface(m, i, px - self._vx[i] * t, py - self._vy[i] * t)[0] - r_eff
                 if d < best:
                     best = d
             if best <= thr:
                 return best
         return best
 
-    @cython.cfunc
-    @cython.locals(need=cython.double, thr=cython.double)
-    def _admissible(self, x: cython.double, y: cython.double, th: cython.double,
-                    v: cython.double, w: cython.double) -> cython.bint:
+    def _admissible(self, x: float, y: float, th: float, v: float, w: float) -> bool:
         """Whether ``(v, w)`` is admissible from ``(x, y, th)`` (candidates listed there)."""
         need = max(v * v / (2.0 * self._a_v), w * w * self._lever / (2.0 * self._a_w))
         thr = self._floor + need
         return self._arc(x, y, cos(th), sin(th), v, w, thr, thr + 1e-9) > thr
 
-    @cython.cfunc
-    @cython.locals(v=cython.double, thr=cython.double)
-    def _clear_ahead(self, x: cython.double, y: cython.double,
-                     th: cython.double) -> cython.bint:
+    def _clear_ahead(self, x: float, y: float, th: float) -> bool:
         """Whether driving straight on at the top speed would come no closer to the obstacles
         than the robot is now (or than the cap)."""
         v = self._v_max
@@ -487,26 +440,7 @@ class DwaController(Controller):
         thr = min(self._c0, self._cap) - 1e-9
         return self._arc(x, y, cos(th), sin(th), v, 0.0, thr, thr + 1e-9) > thr
 
-    @cython.cfunc
-    @cython.boundscheck(False)
-    @cython.wraparound(False)
-    @cython.cdivision(True)
-    @cython.locals(nv=cython.Py_ssize_t, nw=cython.Py_ssize_t, j=cython.Py_ssize_t,
-                   k=cython.Py_ssize_t, i=cython.Py_ssize_t, n=cython.Py_ssize_t,
-                   pick=cython.Py_ssize_t, dv=cython.double, dw=cython.double,
-                   v_lo=cython.double, v_hi=cython.double, w_lo=cython.double,
-                   w_hi=cython.double, lo=cython.double, hi=cython.double, wl=cython.double,
-                   v=cython.double, w=cython.double, off=cython.double, cap=cython.double,
-                   floor=cython.double, need=cython.double, thr=cython.double,
-                   best=cython.double, ex=cython.double, ey=cython.double,
-                   hx=cython.double, hy=cython.double, sum_h=cython.double,
-                   sum_d=cython.double, sum_vel=cython.double, g=cython.double,
-                   g_best=cython.double, two_av=cython.double, two_aw=cython.double,
-                   lever=cython.double, pi=cython.double, tau=cython.double,
-                   half=cython.double, chord=cython.double, ch=cython.double,
-                   sh=cython.double, sn=cython.double, cs=cython.double, tmp=cython.double)
-    def _search(self, x: cython.double, y: cython.double, th: cython.double,
-                tx: cython.double, ty: cython.double) -> cython.bint:
+    def _search(self, x: float, y: float, th: float, tx: float, ty: float) -> bool:
         """Sample the dynamic window from pose ``(x, y, th)`` towards ``(tx, ty)``; the best
         admissible sample becomes ``_v``, ``_w`` (False: none is admissible)."""
         pi = math.pi
