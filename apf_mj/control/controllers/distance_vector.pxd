@@ -3,7 +3,7 @@ cimport cython
 from apf_mj.control cimport fields
 from apf_mj.control.controllers.stop cimport GoalStop
 from apf_mj.control.fields cimport ObstacleArrays
-from apf_mj.control.interface cimport Controller, Observation
+from apf_mj.control.interface cimport Command, Controller, Observation
 from apf_mj.control.perception cimport SensedMap
 
 
