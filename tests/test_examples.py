@@ -95,3 +95,12 @@ def test_a_sweep_over_one_of_its_own_parameters(user_dir):
     assert {r["cell"]["controller.push_gain"] for r in rows} == {0.1, 0.3}
     assert all(r["error"] is None and r["summary"]["controller"] == "pure_pursuit.py:PurePursuit"
                for r in rows)
+
+
+def test_stepping_a_simulation_by_hand_from_outside_the_repository(tmp_path):
+    shutil.copy(EXAMPLES / "step_by_hand.py", tmp_path / "step_by_hand.py")
+    out = _run([sys.executable, "step_by_hand.py", str(ENV4), "--seed", "1"], tmp_path)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert lines[-1].startswith("PASS: goal error") and len(lines) >= 5
+    assert lines[0].startswith("t =  10.0 s  odometry (")

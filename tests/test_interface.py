@@ -243,3 +243,11 @@ def test_robot_info_derived_limits():
     assert info.wheel_separation_m == pytest.approx(0.163)
     assert info.max_speed_mps == pytest.approx(6.0 * 0.034)
     assert info.max_yaw_rate_radps == pytest.approx(6.0 * 0.034 / 0.0815)
+
+
+def test_the_old_name_of_the_top_wheel_speed_warns_and_gives_the_same_value():
+    from apf_mj.control.interface import RobotInfo
+
+    robot = RobotInfo(0.034, 0.08, 0.1, 0.0, 0.0, 5.9)
+    with pytest.warns(DeprecationWarning, match="top_wheel_radps"):
+        assert robot.max_wheel_radps == robot.top_wheel_radps == 5.9

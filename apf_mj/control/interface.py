@@ -11,6 +11,7 @@ extension types the loop reads in C; types in ``interface.pxd``).
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Any, NamedTuple
 
 __all__ = [
@@ -56,8 +57,8 @@ class MapObstacle(NamedTuple):
     y_m: float
     """The centre."""
     radius_m: float
-    """A circle's radius as the scenario gives it (0 for paper B's point obstacles, whose posts
-    in the simulation are 5 mm thick); 0 for a box."""
+    """A circle's radius as the scenario gives it (0 for paper B's point obstacles, built in the
+    simulation as posts of 1 cm radius, ``POINT_OBSTACLE_RADIUS_M``); 0 for a box."""
     vx_mps: float = 0.0
     vy_mps: float = 0.0
     moving: bool = False
@@ -151,6 +152,13 @@ class RobotInfo(NamedTuple):
     def wheel_separation_m(self) -> float:
         """Distance between the wheel contact points."""
         return 2.0 * self.half_track_m
+
+    @property
+    def max_wheel_radps(self) -> float:
+        """Deprecated: the old name of :attr:`top_wheel_radps` (the same value)."""
+        warnings.warn("RobotInfo.max_wheel_radps is deprecated: use top_wheel_radps (the same "
+                      "value)", DeprecationWarning, stacklevel=2)
+        return self.top_wheel_radps
 
     @property
     def max_speed_mps(self) -> float:

@@ -186,7 +186,8 @@ def run_measures(handles: RobotHandles, data: mujoco.MjData, rows: np.ndarray,
                  odometry_pose: tuple[float, float, float], min_clear: float,
                  monitor: ContactMonitor, arrived_at: float | None, failure: dict | None,
                  wall_time_s: float) -> dict:
-    """The run's measures in ``summary.json`` (see :func:`apf_mj.run_loop`) from its trace rows."""
+    """The run's measures in ``summary.json`` (see :func:`apf_mj.sim.driver.run_loop`) from its
+    trace rows."""
     tx, ty, tyaw = true_pose(data, handles)
     ox, oy, oheading = odometry_pose
     sim_time = float(data.time)

@@ -1,5 +1,6 @@
 # Types for Cython (the code is monitors.py).
 cimport cython
+from apf_mj.control cimport fields
 from apf_mj.control.fields cimport ObstacleArrays
 from apf_mj.sim.metrics cimport ExactClearance
 

@@ -19,6 +19,7 @@ from typing import Any, Protocol
 import mujoco
 from cython.cimports.libc.math import cos, sin
 
+from apf_mj.control import fields
 from apf_mj.sim.metrics import ExactClearance, footprint_clearance
 
 __all__ = ["Monitor", "FloorMonitor", "StuckMonitor", "WarningMonitor", "ClearanceMonitor",
@@ -48,7 +49,7 @@ class FloorMonitor:
 
     def check(self, x, y, z):
         """None while the robot is on the floor, else the failure ``left_floor``."""
-        if abs(z) < 1.0 and (x + y) - (x + y) == 0.0:  # finite: x - x is NaN for NaN and inf
+        if abs(z) < 1.0 and fields.is_finite(x + y):
             return None
         return failure("left_floor", "the robot left the floor (or diverged)")
 
