@@ -3,31 +3,51 @@
 An error about an argument of a Python function names the argument (``"workers: expected an
 integer >= 1, got 0"``) and keeps its name as ``param``; the command line writes the same
 message with its own names for the arguments, its flags (:meth:`ApfError.worded`), so that
-each check has one text and the library never names a flag.
+each check has one text and the library never names a flag. Other library text that names
+arguments (a scenario's notes, part of a message) is a :class:`Worded` string, worded the same
+way.
 """
 
 from __future__ import annotations
 
 import string
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 __all__ = [
     "ApfError", "ScenarioError", "UsageError", "SweepError", "OutputError", "ControllerSpecError",
-    "one_line"
+    "Argument", "Worded", "one_line", "wording"
 ]
 
 
-class _Wording(string.Formatter):
-    """``{name}`` fields: the given values, else argument names as ``names`` writes them."""
+@dataclass(frozen=True)
+class Argument:
+    """A field of a message that quotes an argument: ``param: value`` in Python, ``--flag
+    value`` on the command line (``param`` alone, or its flag, without a value)."""
 
-    def __init__(self, names: Mapping[str, str] | None) -> None:
+    param: str
+    value: Any = None
+
+
+class _Wording(string.Formatter):
+    """``{name}`` fields: the given values (an :class:`Argument` as ``names`` writes it), else
+    argument names as ``names`` writes them, else the library's ``phrases``, else the name."""
+
+    def __init__(self, names: Mapping[str, str] | None,
+                 phrases: Mapping[str, str] | None = None) -> None:
         self.names = names
+        self.phrases = phrases or {}
 
     def get_value(self, key: Any, args: Any, kwargs: Mapping[str, Any]) -> Any:
         if key in kwargs:
-            return kwargs[key]
-        return key if self.names is None else self.names.get(key, key)
+            value = kwargs[key]
+            if isinstance(value, Argument):
+                return _argument(value.param, value.value, self.names)
+            return value
+        if self.names is not None and key in self.names:
+            return self.names[key]
+        return self.phrases.get(key, key)
 
 
 def _argument(param: str, value: Any, names: Mapping[str, str] | None) -> str:
@@ -71,6 +91,48 @@ class ApfError(Exception):
             return str(self)
         value, detail, fields = self._wording
         return _word(self.param, value, detail, fields, names)
+
+
+class Worded(str):
+    """Library text that names arguments (a :attr:`Scenario.notes` line, part of a message):
+    as a ``str`` the Python wording, :meth:`worded` the command line's.
+
+    ``template`` is a :meth:`str.format` template whose fields are ``fields`` (an
+    :class:`Argument` quotes an argument), else argument names, else ``phrases``: what the
+    library says of something the command line may say its own way (``names`` then gives
+    the command line's words for it).
+    """
+
+    _template: str
+    _phrases: dict[str, str]
+    _fields: dict[str, Any]
+
+    def __new__(cls, template: str, /, phrases: Mapping[str, str] | None = None,
+                **fields: Any) -> Worded:
+        phrases = dict(phrases or {})
+        self = super().__new__(cls, _Wording(None, phrases).vformat(template, (), fields))
+        self._template, self._phrases, self._fields = template, phrases, fields
+        return self
+
+    def worded(self, names: Mapping[str, str]) -> str:
+        """The text with arguments and phrases written as ``names`` writes them."""
+        return _Wording(names, self._phrases).vformat(self._template, (), self._fields)
+
+    def __reduce__(self) -> Any:
+        return _worded, (type(self), self._template, self._phrases, self._fields)
+
+
+def _worded(cls: type[Worded], template: str, phrases: dict[str, str],
+            fields: dict[str, Any]) -> Worded:
+    return cls(template, phrases, **fields)
+
+
+def wording(text: Any, names: Mapping[str, str]) -> str:
+    """``text`` as ``names`` words it: a :class:`Worded` string or an :class:`ApfError` through
+    their ``worded``, anything else as ``str`` gives it."""
+    if isinstance(text, (Worded, ApfError)):
+        return text.worded(names)
+    return str(text)
 
 
 class UsageError(ApfError):
@@ -142,18 +204,19 @@ class ScenarioError(ApfError):
         return argument if file is None else f"{file} ({argument})"
 
     def worded(self, names: Mapping[str, str]) -> str:
-        """The message with the argument it is blamed on written as ``names`` writes it."""
-        return self._message(self._source(names, self.blame))
+        """The message with the argument it is blamed on (and any argument its ``expected``
+        names, a :class:`Worded` string) written as ``names`` writes it."""
+        return self._message(self._source(names, self.blame), wording(self.expected, names))
 
-    def _message(self, source: str) -> str:
+    def _message(self, source: str, expected: str) -> str:
         where = source if self.line is None else f"{source}:{self.line}"
         head = f"{where}: {self.key}" if self.key else where
-        return one_line(f"{head}: expected {self.expected}, got {self.got}")
+        return one_line(f"{head}: expected {expected}, got {self.got}")
 
     @property
     def message(self) -> str:
         """The one-line message."""
-        return self._message(self.source)
+        return self._message(self.source, self.expected)
 
     def __str__(self) -> str:
         return self.message

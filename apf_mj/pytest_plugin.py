@@ -91,12 +91,13 @@ class ScenarioFile(pytest.File):
     """A scenario TOML file; yields one :class:`ScenarioItem` per seed."""
 
     def collect(self):
+        from apf_mj.cli.options import worded  # the messages as the command line words them
         from apf_mj.experiments.scenario import ScenarioError, load_scenario
 
         try:
             scenario = load_scenario(self.path)
         except ScenarioError as error:
-            raise self.CollectError(str(error)) from None
+            raise self.CollectError(worded(error)) from None
         seeds = scenario.expect.seeds or (scenario.seed,)
         maps = scenario.expect.maps or (scenario.controller.map,)
         for map_kind in maps:
@@ -104,7 +105,7 @@ class ScenarioFile(pytest.File):
                 variant = scenario.replace(_MAP_OVERRIDES[map_kind]) \
                     if map_kind != scenario.controller.map else scenario
             except ScenarioError as error:
-                raise self.CollectError(str(error)) from None
+                raise self.CollectError(worded(error)) from None
             prefix = "" if len(maps) == 1 else f"{map_kind}_"
             for seed in seeds:
                 yield ScenarioItem.from_parent(self, name=f"{prefix}seed_{seed}",

@@ -639,7 +639,8 @@ def test_replace_revalidates_and_keeps_source() -> None:
     assert s.replace([]) == s
     with pytest.raises(ScenarioError) as info:
         s.replace(["controller.k_rep=-1"])
-    assert str(info.value).startswith("full.toml (--set controller.k_rep=-1): controller.k_rep: ")
+    assert str(info.value).startswith(
+        "full.toml (overrides: controller.k_rep=-1): controller.k_rep: ")
     with pytest.raises(TypeError):
         s.replace("seed=1")
 
@@ -679,7 +680,7 @@ def test_bad_override_names_override_and_key(tmp_path: Path, override: str, key:
     with pytest.raises(ScenarioError) as info:
         load_scenario(path, ["seed=1", override, "sensors.gyro_bias_radps=0"])
     message = str(info.value)
-    assert message.startswith(f"{path} (--set {override}): {key}")
+    assert message.startswith(f"{path} (overrides: {override}): {key}")
     assert ": expected " in message
     assert "\n" not in message
 
@@ -688,7 +689,7 @@ def test_bad_override_names_override_and_key(tmp_path: Path, override: str, key:
 def test_malformed_override(override: str) -> None:
     with pytest.raises(ScenarioError) as info:
         parse_scenario(MINIMAL, "m.toml", [override])
-    assert str(info.value).startswith(f"m.toml (--set {override}): ")
+    assert str(info.value).startswith(f"m.toml (overrides: {override}): ")
     assert "expected" in str(info.value)
 
 
@@ -703,7 +704,7 @@ def test_override_unknown_key_message_equals_file_message(tmp_path: Path) -> Non
         parse_scenario(doc(tables="[controller]\nk_atr = 1\n"), "f.toml")
     with pytest.raises(ScenarioError) as from_override:
         parse_scenario(MINIMAL, "f.toml", ["controller.k_atr=1"])
-    prefix = "f.toml (--set controller.k_atr=1)"
+    prefix = "f.toml (overrides: controller.k_atr=1)"
     assert str(from_override.value) == prefix + str(from_file.value).removeprefix("f.toml")
 
 
@@ -849,10 +850,12 @@ def test_overrides_make_an_obstacle_move_and_blame_the_override() -> None:
     assert s.obstacles[0].path == ((1.0, 1.0), (2.0, 2.0)) and s.obstacles[0].moving
     with pytest.raises(ScenarioError) as info:
         base.replace(["obstacles.0.path=[[1, 1]]"])
-    assert str(info.value).startswith("f.toml (--set obstacles.0.path=[[1, 1]]): obstacles[0].")
+    assert str(info.value).startswith(
+        "f.toml (overrides: obstacles.0.path=[[1, 1]]): obstacles[0].")
     with pytest.raises(ScenarioError) as info:
         base.replace(["waypoints.0={x_m = 5, y_m = 5}"])
-    assert str(info.value).startswith("f.toml (--set waypoints.0={x_m = 5, y_m = 5}): waypoints[0]")
+    assert str(info.value).startswith(
+        "f.toml (overrides: waypoints.0={x_m = 5, y_m = 5}): waypoints[0]")
 
 
 BOUNDARY_MOVING = [
@@ -961,7 +964,8 @@ def test_replace_switches_the_kind_to_its_defaults() -> None:
     with pytest.raises(ScenarioError) as info:
         parse_scenario(FULL, "full.toml", ["controller.kind=distance_vector"])
     message = str(info.value)
-    assert message.startswith("full.toml (--set controller.kind=distance_vector): controller.k_att")
+    assert message.startswith(
+        "full.toml (overrides: controller.kind=distance_vector): controller.k_att")
     assert "of kind 'distance_vector'" in message and "a key of kind 'apf_force'" in message
 
 

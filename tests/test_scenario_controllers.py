@@ -179,7 +179,7 @@ def test_set_of_a_registered_kinds_key(tmp_path: Path) -> None:
     with pytest.raises(ScenarioError) as info:
         load_scenario(path, ["controller.gain=abc"])
     assert str(info.value) == (
-        f"{path} (--set controller.gain=abc): controller.gain: expected a finite number, "
+        f"{path} (overrides: controller.gain=abc): controller.gain: expected a finite number, "
         "got 'abc'"
     )
     # from a built-in kind: the kind first, then its keys (the old kind's are dropped)
@@ -316,12 +316,12 @@ def test_entry_point_that_fails_to_import(monkeypatch: pytest.MonkeyPatch) -> No
 
 
 # -------------------------------------------------------------------------------------------
-# Import paths: only from the command line (--controller) or Python
+# Import paths: only from a controller argument (--controller) or with allow_import
 # -------------------------------------------------------------------------------------------
 
 REFUSED = (
     f"expected a registered controller kind ({BUILTINS}); an import "
-    "path is accepted only from the command line (--controller) or from Python, "
+    "path is accepted only from a controller argument or with allow_import=True, "
     f"got {GAIN_LAW!r}"
 )
 
@@ -334,7 +334,7 @@ def test_import_path_in_a_file_is_refused(tmp_path: Path, user_laws: None) -> No
     base = write(tmp_path, BASE, "base.toml")
     with pytest.raises(ScenarioError) as info:
         load_scenario(base, [f"controller.kind={GAIN_LAW}"])
-    assert str(info.value) == f"{base} (--set controller.kind={GAIN_LAW}): controller.kind: " \
+    assert str(info.value) == f"{base} (overrides: controller.kind={GAIN_LAW}): controller.kind: " \
         + REFUSED
     with pytest.raises(ScenarioError):
         scenario_from_dict({**parse_scenario(BASE).to_dict(), "controller": {"kind": GAIN_LAW}})
@@ -369,7 +369,7 @@ def test_controller_option_replaces_the_table_and_notes_it(
     assert s.controller == ControllerConfig(GAIN_LAW, GainParams(gain=4.0))
     assert s.seed == 3 and s.source == str(path)
     assert s.notes == (
-        f"{path}: --controller {GAIN_LAW} replaces controller.kind 'apf_force'; its keys "
+        f"{path}: controller: {GAIN_LAW} replaces controller.kind 'apf_force'; its keys "
         "k_att, k_rep are dropped",
     )
     assert "notes" not in s.to_dict() and s.to_dict()["controller"]["kind"] == GAIN_LAW
@@ -388,7 +388,7 @@ def test_controller_option_notes(tmp_path: Path) -> None:
     s = load_scenario(one, controller="apf_force")
     assert s.controller.params == ApfForceParams()
     assert s.notes == (
-        f"{one}: --controller apf_force replaces controller.kind 'distance_vector'; its key "
+        f"{one}: controller: apf_force replaces controller.kind 'distance_vector'; its key "
         "eta is dropped",
     )
     only_kind = write(tmp_path, controller("apf_force"), "kind.toml")
@@ -421,7 +421,7 @@ def test_controller_option_errors_name_the_option(
     path = write(tmp_path, BASE)
     with pytest.raises(ScenarioError) as info:
         load_scenario(path, ["seed=1"], controller=option)
-    assert str(info.value) == f"{path} (--controller {option}): controller.kind: expected " \
+    assert str(info.value) == f"{path} (controller: {option}): controller.kind: expected " \
         f"{expected}, got {got}"
     assert info.value.key == "controller.kind"
 
@@ -438,17 +438,17 @@ def test_controller_option_blames_the_override_that_caused_it(
     with pytest.raises(ScenarioError) as info:
         load_scenario(path, ["controller.kind=scenario_user_laws:Nope"], controller="apf_force")
     assert str(info.value).startswith(
-        f"{path} (--set controller.kind=scenario_user_laws:Nope): controller.kind: expected "
+        f"{path} (overrides: controller.kind=scenario_user_laws:Nope): controller.kind: expected "
     )
     with pytest.raises(ScenarioError) as info:
         load_scenario(path, ["controller.gain=x"], controller=GAIN_LAW)
-    assert str(info.value).startswith(f"{path} (--set controller.gain=x): controller.gain: ")
+    assert str(info.value).startswith(f"{path} (overrides: controller.gain=x): controller.gain: ")
     # a required key the new controller lacks is the option's doing
     register("t_option_required", BareLaw, _Required)
     with pytest.raises(ScenarioError) as info:
         load_scenario(path, controller="t_option_required")
     assert str(info.value) == (
-        f"{path} (--controller t_option_required): controller.gain: expected a finite number "
+        f"{path} (controller: t_option_required): controller.gain: expected a finite number "
         "(required), got nothing"
     )
     assert load_scenario(path, ["controller.gain=1"], controller="t_option_required")

@@ -92,7 +92,7 @@ def test_a_sensed_map_with_the_lidar_reaches_the_loop():
     ],
 )
 def test_lidar_and_map_errors_are_one_line(override, message):
-    assert _error(BASE, [override]) == f"f.toml (--set {override}): {message}"
+    assert _error(BASE, [override]) == f"f.toml (overrides: {override}): {message}"
 
 
 def test_a_sensed_map_needs_the_lidar():
@@ -101,7 +101,7 @@ def test_a_sensed_map_needs_the_lidar():
         "map is what the lidar sees), got 'sensed'"
     )
     message = _error(SENSED, ["sensors.lidar.enabled=false"])
-    assert message.startswith("f.toml (--set sensors.lidar.enabled=false): controller.map: ")
+    assert message.startswith("f.toml (overrides: sensors.lidar.enabled=false): controller.map: ")
 
 
 @pytest.mark.parametrize("kind", ["apf_force", "distance_vector"])

@@ -175,7 +175,7 @@ def test_start_goal_and_waypoints_must_lie_outside_boxes_and_walls():
 
 def test_a_shape_override_on_a_file_names_the_override():
     message = _error(POST, overrides=["obstacles.0.shape=box"])
-    assert message.startswith('f.toml (--set obstacles.0.shape=box): obstacles[0].radius_m: '
+    assert message.startswith('f.toml (overrides: obstacles.0.shape=box): obstacles[0].radius_m: '
                               'expected no radius_m for shape "box"')
 
 

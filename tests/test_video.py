@@ -118,7 +118,7 @@ def test_unknown_camera_fails_before_writing(record, tmp_path):
     ],
 )
 def test_check_video_request_rejects_bad_sizes(empty_world, width, height, fragment):
-    with pytest.raises(OutputError, match="--video-size") as err:
+    with pytest.raises(OutputError, match="^video_size: ") as err:
         check_video_request(empty_world.model, width, height, 30)
     assert fragment in str(err.value)
     assert f"{width}x{height}" in str(err.value)
@@ -126,7 +126,7 @@ def test_check_video_request_rejects_bad_sizes(empty_world, width, height, fragm
 
 @pytest.mark.parametrize("fps", [0, -1, 121, math.nan, math.inf])
 def test_check_video_request_rejects_bad_frame_rates(empty_world, fps):
-    with pytest.raises(OutputError, match="--video-fps"):
+    with pytest.raises(OutputError, match="^video_fps: "):
         check_video_request(empty_world.model, 1280, 720, fps)
 
 
@@ -138,7 +138,7 @@ def test_check_video_request_accepts_the_buffer_size(empty_world):
 def test_parse_video_size():
     assert parse_video_size("1280x720") == (1280, 720)
     assert parse_video_size(" 640X360 ") == (640, 360)
-    with pytest.raises(OutputError, match="--video-size: expected WIDTHxHEIGHT"):
+    with pytest.raises(OutputError, match="^video_size: expected WIDTHxHEIGHT"):
         parse_video_size("720p")
 
 

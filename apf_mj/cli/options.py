@@ -10,12 +10,12 @@ import sys
 import time
 from collections.abc import Callable
 
-from apf_mj.errors import ApfError, UsageError
+from apf_mj.errors import ApfError, UsageError, Worded, wording
 
 __all__ = [
-    "EXIT_FAILED", "EXIT_OK", "EXIT_USAGE", "FLAGS", "DefaultsFormatter", "Parser", "Progress",
-    "add_artefact_options", "add_controller_option", "add_pool_options", "add_quiet_option",
-    "add_strict_option", "artefact_options", "check_warnings", "finite_float",
+    "EXIT_FAILED", "EXIT_OK", "EXIT_USAGE", "FLAGS", "PHRASES", "DefaultsFormatter", "Parser",
+    "Progress", "add_artefact_options", "add_controller_option", "add_pool_options",
+    "add_quiet_option", "add_strict_option", "artefact_options", "check_warnings", "finite_float",
     "positive_int_arg", "progress_bar", "seed_arg", "seeds_arg", "warn", "worded",
 ]
 
@@ -34,18 +34,31 @@ FLAGS: dict[str, str] = {
     "grid": "--grid",
     "map_source": "--map",
     "out": "--out",
+    "overrides": "--set",
     "ray_address": "--ray-address",
     "seeds": "--seeds",
     "stills": "--stills",
+    "video_fps": "--video-fps",
+    "video_size": "--video-size",
     "workers": "--workers",
     "worlds": "--worlds",
 }
 
+#: The command line's words for the phrases of the library's text that are not argument names
+#: (:class:`apf_mj.errors.Worded`).
+PHRASES: dict[str, str] = {
+    "import_path_from": "from the command line (--controller) or from Python",
+}
 
-def worded(error: ApfError) -> str:
-    """``error``'s message as the command line says it: the arguments it names are written as
-    their flags (:data:`FLAGS`): ``"--workers: expected ..."`` for ``"workers: expected ..."``."""
-    return error.worded(FLAGS)
+_NAMES = {**FLAGS, **PHRASES}
+
+
+def worded(error: ApfError | Worded | str) -> str:
+    """``error``'s message (or a note, :attr:`Scenario.notes`) as the command line says it: the
+    arguments it names are written as their flags (:data:`FLAGS`, :data:`PHRASES`):
+    ``"--workers: expected ..."`` for ``"workers: expected ..."``, ``"env.toml (--set k=v): ..."``
+    for ``"env.toml (overrides: k=v): ..."``."""
+    return wording(error, _NAMES)
 
 
 class DefaultsFormatter(argparse.HelpFormatter):

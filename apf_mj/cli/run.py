@@ -22,6 +22,7 @@ from apf_mj.cli.options import (
     progress_bar,
     seed_arg,
     warn,
+    worded,
 )
 from apf_mj.errors import UsageError
 
@@ -134,7 +135,7 @@ def run_command(
     else:
         scenario = load_scenario(scenario_path, sets, controller=controller)
     for note in getattr(scenario, "notes", ()):
-        warn(note)
+        warn(worded(note))
     cache = WorldCache()
     world = cache.get(scenario.robot, scenario.obstacles, (scenario.goal.x_m, scenario.goal.y_m),
                       scenario.goal.tolerance_m)

@@ -113,7 +113,7 @@ def sweep_command(
 
     base = load_scenario(scenario, overrides, controller=controller)
     for note in base.notes:
-        warn(note)
+        warn(worded(note))
     check_warnings(grid_warnings(base, normalise_grid(grid)), strict, warn)
     update, close = progress if progress is not None else (None, lambda: None)
     try:

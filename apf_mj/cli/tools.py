@@ -15,6 +15,7 @@ from apf_mj.cli.options import (
     positive_int_arg,
     seed_arg,
     warn,
+    worded,
 )
 from apf_mj.errors import UsageError
 
@@ -89,7 +90,7 @@ def view_command(scenario_path: str, overrides: list[str], seed: int | None = No
         sets.append(f"seed={seed}")
     scenario = load_scenario(scenario_path, sets, controller=controller)
     for note in scenario.notes:
-        warn(note)
+        warn(worded(note))
     problem = viewer.why_no_window()
     if problem is not None:
         raise UsageError(

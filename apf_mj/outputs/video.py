@@ -68,23 +68,19 @@ _COL = {name: i for i, name in enumerate(TRACE_COLUMNS)}
 _SIZE_RE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
 
 
-def parse_video_size(text: str, option: str = "--video-size") -> tuple[int, int]:
-    """``"1280x720"`` as ``(1280, 720)``; raise :class:`OutputError` naming ``option`` if not."""
+def parse_video_size(text: str) -> tuple[int, int]:
+    """``"1280x720"`` as ``(1280, 720)``; raise :class:`OutputError` about ``video_size`` if
+    not."""
     match = _SIZE_RE.match(text)
     if match is None:
-        raise OutputError(f"{option}: expected WIDTHxHEIGHT such as 1280x720, got {text!r}")
+        raise OutputError.about("video_size", "expected WIDTHxHEIGHT such as 1280x720, got "
+                                "{got!r}", got=text)
     return int(match.group(1)), int(match.group(2))
 
 
-def check_video_request(
-    model: mujoco.MjModel,
-    width: int,
-    height: int,
-    fps: float,
-    size_option: str = "--video-size",
-    fps_option: str = "--video-fps",
-) -> None:
-    """Raise :class:`OutputError` (one clear message) unless the video can be rendered.
+def check_video_request(model: mujoco.MjModel, width: int, height: int, fps: float) -> None:
+    """Raise :class:`OutputError` (one clear message, about ``video_size`` or ``video_fps``)
+    unless the video can be rendered.
 
     The size must be positive and even (yuv420p halves the chroma planes) and fit the model's
     offscreen buffer (``<visual><global offwidth offheight>``); ``fps`` must be in
@@ -93,18 +89,20 @@ def check_video_request(
     max_w, max_h = int(model.vis.global_.offwidth), int(model.vis.global_.offheight)
     got = f"{width}x{height}"
     if width <= 0 or height <= 0:
-        raise OutputError(f"{size_option}: expected a positive WIDTHxHEIGHT, got {got}")
+        raise OutputError.about("video_size", "expected a positive WIDTHxHEIGHT, got {got}",
+                                got=got)
     if width > max_w or height > max_h:
-        raise OutputError(
-            f"{size_option}: expected at most {max_w}x{max_h} (the model's offscreen buffer), "
-            f"got {got}"
+        raise OutputError.about(
+            "video_size", "expected at most {most} (the model's offscreen buffer), got {got}",
+            most=f"{max_w}x{max_h}", got=got,
         )
     if width % 2 or height % 2:
-        raise OutputError(
-            f"{size_option}: expected an even width and height (H.264 yuv420p), got {got}"
+        raise OutputError.about(
+            "video_size", "expected an even width and height (H.264 yuv420p), got {got}", got=got
         )
     if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 0 < fps <= MAX_FPS):
-        raise OutputError(f"{fps_option}: expected a frame rate in (0, {MAX_FPS:g}], got {fps}")
+        raise OutputError.about("video_fps", "expected a frame rate in (0, {most:g}], got {got}",
+                                most=MAX_FPS, got=fps)
 
 
 def temporary_sibling(target: Path) -> Path:

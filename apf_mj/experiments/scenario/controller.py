@@ -14,7 +14,7 @@ from typing import Any, get_args, get_origin
 
 from apf_mj.control import registry
 from apf_mj.control.keys import KeySpec
-from apf_mj.errors import ControllerSpecError, ScenarioError
+from apf_mj.errors import ControllerSpecError, ScenarioError, Worded
 from apf_mj.experiments.scenario.parse import check_keys, parse_scalar, parse_table
 from apf_mj.experiments.scenario.schema import DEFAULT_KIND, ControllerConfig
 from apf_mj.experiments.scenario.spec import (
@@ -34,9 +34,9 @@ __all__ = [
 
 _SCALARS = (float, int, bool, str)
 _PARAM_TYPES = "parameters of type float, int, bool, str, a tuple of those or X | None"
-_IMPORT_ONLY = (
-    "an import path is accepted only from the command line (--controller) or from Python"
-)
+#: Where an import path is accepted: a phrase the command line says its own way.
+_IMPORT_ONLY = "an import path is accepted only {import_path_from}"
+_IMPORT_FROM = {"import_path_from": "from a controller argument or with allow_import=True"}
 
 Fields = list[tuple[dataclasses.Field[Any], KeySpec]]
 
@@ -117,7 +117,8 @@ def _kind(
             raise ScenarioError(
                 source,
                 kind_path,
-                f"a registered controller kind ({kinds_text(kinds)}); {_IMPORT_ONLY}",
+                Worded("a registered controller kind ({kinds}); " + _IMPORT_ONLY, _IMPORT_FROM,
+                       kinds=kinds_text(kinds)),
                 got(kind),
             )
     elif not isinstance(kind, str) or kind not in kinds:

@@ -135,7 +135,8 @@ def build_scenario(
 ) -> Scenario:
     """Apply ``overrides`` to ``data``, validate it and build the scenario.
 
-    ``applied`` are changes already made to ``data`` (``--controller``), blamed like overrides.
+    ``applied`` are changes already made to ``data`` (:func:`load_scenario`'s ``controller``),
+    blamed like overrides.
     """
     if isinstance(overrides, str):
         raise TypeError("overrides must be a sequence of 'dotted.key=value' strings, not a str")
@@ -150,10 +151,11 @@ def build_scenario(
         scenario: Scenario = parse_table(Scenario, raw, (), source, special=special)
         scenario.check(source)
     except ScenarioError as err:
-        label = attribute(err, applied)
-        if label is None:
+        change = attribute(err, applied)
+        if change is None:
             raise
-        raise ScenarioError(label, err.key, err.expected, err.got) from None
+        raise ScenarioError(source, err.key, err.expected, err.got).blamed_on(
+            change.param, change.value, source) from None
     return dataclasses.replace(scenario, source=source, notes=notes, allow_import=allow_import)
 
 

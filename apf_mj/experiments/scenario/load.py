@@ -15,7 +15,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
-from apf_mj.errors import ScenarioError
+from apf_mj.errors import Argument, ScenarioError, Worded
 from apf_mj.experiments.scenario.document import Scenario, build_scenario
 from apf_mj.experiments.scenario.overrides import Applied
 from apf_mj.experiments.scenario.schema import DEFAULT_KIND
@@ -75,7 +75,7 @@ def _read_file(path: str | os.PathLike[str], source: str) -> str:
         ) from None
 
 
-def _replace_controller(data: dict[str, Any], controller: str, source: str) -> tuple[str, ...]:
+def _replace_controller(data: dict[str, Any], controller: str, source: str) -> tuple[Worded, ...]:
     """Replace the file's ``[controller]`` table by ``{"kind": controller}``; the note saying
     which of its keys are dropped (none when it had only ``kind``)."""
     table = data.get("controller")
@@ -93,8 +93,9 @@ def _replace_controller(data: dict[str, Any], controller: str, source: str) -> t
     verb = "is" if len(dropped) == 1 else "are"
     old = table.get("kind", DEFAULT_KIND)
     return (
-        f"{source}: --controller {controller} replaces controller.kind {got(old)}; "
-        f"{its} {', '.join(dropped)} {verb} dropped",
+        Worded("{file}: {controller} replaces controller.kind {old}; {its} {keys} {verb} dropped",
+               file=source, controller=Argument("controller", controller), old=got(old),
+               its=its, keys=", ".join(dropped), verb=verb),
     )
 
 
@@ -103,9 +104,12 @@ def load_scenario(
 ) -> Scenario:
     """Read, validate and return the scenario file at ``path``, with ``overrides`` applied.
 
-    ``controller`` (the command line's ``--controller``: a registered name or an import path
-    ``module:Class``) replaces the file's ``[controller]`` table by ``{kind = controller}``
-    before the overrides; the keys it drops are told in :attr:`Scenario.notes`.
+    ``controller`` (a registered name or an import path ``module:Class``; the command line's
+    ``--controller``) replaces the file's ``[controller]`` table by ``{kind = controller}``
+    before the overrides; the keys it drops are told in :attr:`Scenario.notes`
+    (``"env.toml: controller: X replaces controller.kind 'apf_force'; its key k_att is
+    dropped"``). An error caused by an override or by ``controller`` is blamed on it: its
+    source is ``"env.toml (overrides: k=v)"`` or ``"env.toml (controller: X)"``.
     """
     source = os.fspath(path)
     data = _read_toml(_read_file(path, source), source)
@@ -114,8 +118,7 @@ def load_scenario(
     if not isinstance(controller, str):
         raise TypeError(f"controller must be a str, got {controller!r}")
     notes = _replace_controller(data, controller, source)
-    applied = [Applied(label=f"{source} (--controller {controller})", key="controller",
-                       created=None)]
+    applied = [Applied(param="controller", value=controller, key="controller", created=None)]
     return build_scenario(data, source, overrides, allow_import=True, applied=applied, notes=notes)
 
 

@@ -1,8 +1,10 @@
-"""Dotted overrides ``--set dotted.key=value``, applied to the raw data before validation.
+"""Dotted overrides ``dotted.key=value`` (the ``overrides`` of :func:`load_scenario`, the command
+line's ``--set``), applied to the raw data before validation.
 
 The value is read as a TOML value and, when that fails, taken as a bare string; items of an
 array of tables are addressed by index (one past the last appends an item). An error caused by
-an override names it in its source (:func:`attribute`).
+an override is blamed on it (:func:`attribute`, :meth:`ScenarioError.blamed_on`): its source is
+``file (overrides: dotted.key=value)``, which the command line writes ``file (--set ...)``.
 """
 
 from __future__ import annotations
@@ -21,14 +23,21 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 from apf_mj.errors import ScenarioError
 from apf_mj.experiments.scenario.spec import fmt_path, got
 
-__all__ = ["Applied", "override_value", "apply_override", "attribute"]
+__all__ = ["OVERRIDES", "Applied", "override_value", "apply_override", "attribute"]
+
+
+#: The argument that overrides are given as (``load_scenario(path, overrides)``).
+OVERRIDES = "overrides"
 
 
 @dataclass(frozen=True)
 class Applied:
-    """One override as applied: its label (for messages), the key it set, what it created."""
+    """One change made to the raw data: the argument that asked for it (``param``, ``"overrides"``
+    or ``"controller"``) and the text it was given (``value``), the key it set, what it
+    created."""
 
-    label: str
+    param: str
+    value: str
     key: str
     created: str | None
 
@@ -46,15 +55,19 @@ def _is_index(part: str) -> bool:
     return re.fullmatch(r"[0-9]+", part) is not None
 
 
+def _error(source: str, text: str, key: str, expected: str, got_: str) -> ScenarioError:
+    """The error of the override ``text``, read with ``source``."""
+    return ScenarioError(source, key, expected, got_).blamed_on(OVERRIDES, text, source)
+
+
 def apply_override(data: dict[str, Any], text: str, source: str) -> Applied:
     """Apply one ``dotted.key=value`` override to the raw ``data`` in place."""
-    label = f"{source} (--set {text})"
     key_text, sep, value_text = text.partition("=")
     parts = [p.strip() for p in key_text.split(".")]
     if not sep or not key_text.strip():
-        raise ScenarioError(label, "", "an override dotted.key=value", got(text))
+        raise _error(source, text, "", "an override dotted.key=value", got(text))
     if not all(parts):
-        raise ScenarioError(label, key_text.strip(), "a dotted key without empty parts", got(text))
+        raise _error(source, text, key_text.strip(), "a dotted key without empty parts", got(text))
     value = override_value(value_text.strip())
     cur: Any = data
     path: list[str | int] = []
@@ -63,8 +76,9 @@ def apply_override(data: dict[str, Any], text: str, source: str) -> Applied:
         last = i == len(parts) - 1
         if isinstance(cur, list):
             if not _is_index(part) or int(part) > len(cur):
-                raise ScenarioError(
-                    label,
+                raise _error(
+                    source,
+                    text,
                     fmt_path(tuple(path)),
                     f"an item index from 0 to {len(cur)} ({len(cur)} appends an item)",
                     got(part),
@@ -87,13 +101,14 @@ def apply_override(data: dict[str, Any], text: str, source: str) -> Applied:
                     created = created or fmt_path(tuple(path))
                 cur = cur[part]
         else:
-            raise ScenarioError(
-                label,
+            raise _error(
+                source,
+                text,
                 fmt_path(tuple(path)),
                 f"a table or array to set {key_text.strip()} in",
                 got(cur),
             )
-    return Applied(label=label, key=fmt_path(tuple(path)), created=created)
+    return Applied(param=OVERRIDES, value=text, key=fmt_path(tuple(path)), created=created)
 
 
 def _under(key: str, prefix: str) -> bool:
@@ -102,11 +117,11 @@ def _under(key: str, prefix: str) -> bool:
     )
 
 
-def attribute(err: ScenarioError, applied: Sequence[Applied]) -> str | None:
-    """The label of the (last) override that an error is about, if any."""
+def attribute(err: ScenarioError, applied: Sequence[Applied]) -> Applied | None:
+    """The (last) change that an error is about, if any."""
     keys = [k for k in (err.key, *err.related) if k]
     for a in reversed(applied):
         for k in keys:
             if _under(k, a.key) or _under(a.key, k) or (a.created and _under(k, a.created)):
-                return a.label
+                return a
     return None
