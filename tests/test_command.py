@@ -7,8 +7,9 @@ import math
 
 import pytest
 
+from apf_mj.control.fields import is_finite
 from apf_mj.control.interface import Command
-from apf_mj.sim.command import CommandAdapter, CommandFault, is_finite
+from apf_mj.sim.command import CommandAdapter, CommandFault
 from apf_mj.sim.kinematics import twist_from_wheel_speeds, wheel_speeds
 from apf_mj.sim.trace import MODE_CODES
 
