@@ -1,6 +1,7 @@
 # Types for Cython (the code is command.py).
 cimport cython
 from apf_mj.control cimport fields
+from apf_mj.sim cimport actuators, kinematics
 from apf_mj.control.interface cimport Command
 
 @cython.locals(f=double)

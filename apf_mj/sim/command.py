@@ -17,8 +17,7 @@ import cython
 
 from apf_mj.control import fields
 from apf_mj.control.interface import Command
-from apf_mj.sim.actuators import quantize_units
-from apf_mj.sim.kinematics import twist_from_wheel_speeds, wheel_speeds
+from apf_mj.sim import actuators, kinematics
 from apf_mj.sim.trace import MODE_CODES
 
 __all__ = ["CommandAdapter", "CommandFault", "command_fault"]
@@ -93,20 +92,20 @@ class CommandAdapter:
                 and c.right_radps is None:
             v = number(c.v_mps, "v_mps")
             omega = number(c.omega_radps, "omega_radps")
-            left, right = wheel_speeds(v, omega, self.wheel_radius_m, self.half_track_m,
-                                       self.top_wheel_radps)
+            left, right = kinematics.wheel_speeds(v, omega, self.wheel_radius_m,
+                                                  self.half_track_m, self.top_wheel_radps)
         elif c.left_radps is not None and c.right_radps is not None and c.v_mps is None \
                 and c.omega_radps is None:
             left = number(c.left_radps, "left_radps")
             right = number(c.right_radps, "right_radps")
-            v, omega = twist_from_wheel_speeds(left, right, self.wheel_radius_m,
-                                               self.half_track_m)
+            v, omega = kinematics.twist_from_wheel_speeds(left, right, self.wheel_radius_m,
+                                                          self.half_track_m)
         else:
             raise CommandFault(command_fault(cmd))
         self.v_mps = v
         self.omega_radps = omega
-        self.units_left = quantize_units(left, self.unit_radps, self.limit_units)
-        self.units_right = quantize_units(right, self.unit_radps, self.limit_units)
+        self.units_left = actuators.quantize_units(left, self.unit_radps, self.limit_units)
+        self.units_right = actuators.quantize_units(right, self.unit_radps, self.limit_units)
         force = c.force_xy
         if force is None:
             self.force_x = math.nan

@@ -2,6 +2,7 @@
 cimport cython
 from apf_mj.control cimport fields
 from apf_mj.control.fields cimport ObstacleArrays
+from apf_mj.sim cimport metrics
 from apf_mj.sim.metrics cimport ExactClearance
 
 cdef class FloorMonitor:

@@ -20,7 +20,8 @@ import mujoco
 from cython.cimports.libc.math import cos, sin
 
 from apf_mj.control import fields
-from apf_mj.sim.metrics import ExactClearance, footprint_clearance
+from apf_mj.sim import metrics
+from apf_mj.sim.metrics import ExactClearance
 
 __all__ = ["Monitor", "FloorMonitor", "StuckMonitor", "WarningMonitor", "ClearanceMonitor",
            "failure"]
@@ -119,7 +120,7 @@ class ClearanceMonitor:
         """The footprint clearance at the pose ``(x, y, yaw)`` of tick ``row``."""
         fpx = x + self.offset_m * cos(yaw)
         fpy = y + self.offset_m * sin(yaw)
-        clear = footprint_clearance(fpx, fpy, self.radius_m, self.truth)
+        clear = metrics.footprint_clearance(fpx, fpy, self.radius_m, self.truth)
         if clear < self.min_footprint_m:
             self.min_footprint_m = clear
         # only when the footprint says an obstacle could come nearer
@@ -131,7 +132,7 @@ class ClearanceMonitor:
         """After a physics step near an obstacle: the exact clearance where it could be less."""
         fpx = x + self.offset_m * cos(yaw)
         fpy = y + self.offset_m * sin(yaw)
-        if footprint_clearance(fpx, fpy, self.radius_m, self.truth) < self.exact.best_m:
+        if metrics.footprint_clearance(fpx, fpy, self.radius_m, self.truth) < self.exact.best_m:
             self.exact.update(data, self.truth, fpx, fpy, self.radius_m)
 
     @property

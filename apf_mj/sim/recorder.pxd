@@ -15,6 +15,6 @@ cdef class TraceRecorder:
 
     cpdef begin(self, Py_ssize_t row)
     cpdef put(self, int column, double value)
-    @cython.locals(row=Py_ssize_t, i=Py_ssize_t, q=double[:], m=double[:, :])
-    cpdef state(self, object qpos, object mocap_pos)
+    @cython.locals(row=Py_ssize_t, i=Py_ssize_t)
+    cpdef state(self, double[:] qpos, double[:, :] mocap_pos)
     cpdef event(self, double t_s, str text)

@@ -69,14 +69,12 @@ class TraceRecorder:
     def state(self, qpos: object, mocap_pos: object) -> None:
         """Write the current row's ``qpos`` and ``mocap_pos`` and close the row."""
         row = self.row
-        q = qpos
-        m = mocap_pos
         for i in range(self.nq):
-            self.qrows[row, i] = q[i]
+            self.qrows[row, i] = qpos[i]
         for i in range(self.nmocap):
-            self.mrows[row, i, 0] = m[i, 0]
-            self.mrows[row, i, 1] = m[i, 1]
-            self.mrows[row, i, 2] = m[i, 2]
+            self.mrows[row, i, 0] = mocap_pos[i, 0]
+            self.mrows[row, i, 1] = mocap_pos[i, 1]
+            self.mrows[row, i, 2] = mocap_pos[i, 2]
         self.count = row + 1
 
     def event(self, t_s: float, text: str) -> None:

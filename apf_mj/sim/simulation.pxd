@@ -2,12 +2,17 @@
 cimport cython
 from apf_mj.control.fields cimport ObstacleArrays
 from apf_mj.control.interface cimport Observation
+from apf_mj.sim cimport actuators
 from apf_mj.sim.command cimport CommandAdapter
 from apf_mj.sim.metrics cimport ContactMonitor
 from apf_mj.sim.monitors cimport ClearanceMonitor, FloorMonitor, StuckMonitor, WarningMonitor
 from apf_mj.sim.odometry cimport Odometry
 from apf_mj.sim.recorder cimport TraceRecorder
 from apf_mj.sim.sensors.suite cimport Sensors
+
+cdef object _pose(double x, double y, double heading)
+cdef object _moved(Py_ssize_t obstacle_index, double x, double y, double vx, double vy,
+                   double radius)
 
 cdef class Step:
     cdef readonly object observation, failure

@@ -24,7 +24,7 @@ from cython.cimports.libc.math import atan2, hypot
 from apf_mj.control.factory import build_controller
 from apf_mj.control.fields import ObstacleArrays
 from apf_mj.control.interface import MapObstacle, Observation, Pose, RobotInfo, Task
-from apf_mj.sim.actuators import present_rpm
+from apf_mj.sim import actuators
 from apf_mj.sim.command import CommandAdapter, CommandFault
 from apf_mj.sim.config import fine_margin_m, loop_config, route_targets
 from apf_mj.sim.metrics import ContactMonitor, run_measures
@@ -291,8 +291,9 @@ class Simulation:
         self.ctrl[self.left_actuator] = adapter.units_left * self.unit_radps
         self.ctrl[self.right_actuator] = adapter.units_right * self.unit_radps
         t = self.row * self.ctrl_dt
-        for text in self.tick_events + adapter.events:
-            self.recorder.event(t, text)
+        if self.tick_events or adapter.events:
+            for text in self.tick_events + adapter.events:
+                self.recorder.event(t, text)
         self.clear = self.clearance.tick(self.data, self.x, self.y, self.yaw, self.row)
         self._record(t)
         if self._judge(t):
@@ -327,10 +328,10 @@ class Simulation:
         r.put(r.omega_cmd_radps, adapter.omega_radps)
         r.put(r.left_cmd_rpm, adapter.units_left * self.unit_rpm)
         r.put(r.right_cmd_rpm, adapter.units_right * self.unit_rpm)
-        r.put(r.left_rpm, present_rpm(self.qvel[self.left_dof], self.unit_radps,
-                                      self.unit_rpm))
-        r.put(r.right_rpm, present_rpm(self.qvel[self.right_dof], self.unit_radps,
-                                       self.unit_rpm))
+        r.put(r.left_rpm, actuators.present_rpm(self.qvel[self.left_dof], self.unit_radps,
+                                                self.unit_rpm))
+        r.put(r.right_rpm, actuators.present_rpm(self.qvel[self.right_dof], self.unit_radps,
+                                                 self.unit_rpm))
         r.put(r.left_counts, sensors.left_counts)
         r.put(r.right_counts, sensors.right_counts)
         r.put(r.gyro_radps, sensors.gyro_radps)

@@ -1,4 +1,7 @@
 # Types for Cython (the code is suite.py).
+cimport cython
+from apf_mj.sim cimport kinematics
+from apf_mj.sim.sensors cimport encoders
 from apf_mj.sim.sensors.gyro cimport Gyro
 
 cdef class Sensors:
@@ -13,6 +16,7 @@ cdef class Sensors:
     cdef double[:] qpos
 
     cpdef start(self, object data, double yaw)
+    @cython.locals(rate=double)
     cpdef read(self, object data, Py_ssize_t row, double yaw, double t_s, object truth)
     cpdef object take_scan(self, object data, Py_ssize_t row, double t_s, object truth)
     cdef _encoders(self, object data)

@@ -16,8 +16,8 @@ from collections import deque
 
 from numpy.random import PCG64, Generator
 
-from apf_mj.sim.kinematics import wrap_angle
-from apf_mj.sim.sensors.encoders import encoder_counts
+from apf_mj.sim import kinematics
+from apf_mj.sim.sensors import encoders
 from apf_mj.sim.sensors.gyro import Gyro
 from apf_mj.sim.sensors.lidar import Lidar
 
@@ -66,7 +66,8 @@ class Sensors:
         """Tick ``row``'s readings at true yaw ``yaw``; ``truth`` (the obstacles as they are)
         lets the lidar cast only the beams that can hit."""
         self._encoders(data)
-        self.gyro_radps = self.gyro.read(wrap_angle(yaw - self.yaw_prev) / self.ctrl_dt_s)
+        rate = kinematics.wrap_angle(yaw - self.yaw_prev) / self.ctrl_dt_s
+        self.gyro_radps = self.gyro.read(rate)
         self.yaw_prev = yaw
         if self.delay_ticks:
             self._delay()
@@ -79,9 +80,10 @@ class Sensors:
         return None
 
     def _encoders(self, data):
-        self.left_counts = encoder_counts(self.qpos[self.left_qpos], self.bits, self.offset_left)
-        self.right_counts = encoder_counts(self.qpos[self.right_qpos], self.bits,
-                                           self.offset_right)
+        self.left_counts = encoders.encoder_counts(self.qpos[self.left_qpos], self.bits,
+                                                   self.offset_left)
+        self.right_counts = encoders.encoder_counts(self.qpos[self.right_qpos], self.bits,
+                                                    self.offset_right)
 
     def _delay(self):
         """Hand on the reading of ``delay_ticks`` ago (the oldest there is at first)."""
