@@ -58,10 +58,15 @@ _LAZY = {
 
 
 def __getattr__(name: str) -> Any:
+    """A public name, imported on its first use and then kept as a plain attribute of the
+    package (so ``apf_mj.Command(...)`` in a controller's step costs no import machinery)."""
     if name == "sweep":
         # the package itself: calling it runs apf_mj.experiments.sweep.sweep(...)
-        return importlib.import_module("apf_mj.experiments.sweep")
-    if name in _LAZY:
+        value = importlib.import_module("apf_mj.experiments.sweep")
+    elif name in _LAZY:
         module, attr = _LAZY[name]
-        return getattr(importlib.import_module(module), attr)
-    raise AttributeError(f"module 'apf_mj' has no attribute {name!r}")
+        value = getattr(importlib.import_module(module), attr)
+    else:
+        raise AttributeError(f"module 'apf_mj' has no attribute {name!r}")
+    globals()[name] = value
+    return value
