@@ -18,6 +18,9 @@ cdef class Step:
     cdef readonly object observation, failure
     cdef readonly bint done
 
+@cython.locals(step=Step)
+cdef Step _step(object observation, bint done, object failure)
+
 cdef class Simulation:
     cdef readonly object world, model, config, scenario, controller, data, task, failure
     cdef readonly tuple monitors
@@ -42,7 +45,9 @@ cdef class Simulation:
     cdef double[:] qvel
     cdef double[:] ctrl
     cdef double[:, :] mocap
-    cdef double goal_x, goal_y, x, y, yaw, unit_radps, unit_rpm, fine_margin, clear
+    cdef double goal_x, goal_y, x, y, yaw, unit_radps, unit_rpm, fine_margin, clear, settle_s
+    cdef double target_x, target_y, target_tolerance
+    cdef object mj_step
     cdef double _wall_start
 
     @cython.locals(a=Py_ssize_t, q=double[:], qw=double, qx=double, qy=double, qz=double)
@@ -51,6 +56,7 @@ cdef class Simulation:
                obs=Observation, sensors=Sensors, odometry=Odometry)
     cdef object _observe(self)
     cdef _move_walkers(self, double t)
+    cdef _aim(self, object target)
     cdef _advance_route(self, double ex, double ey)
     @cython.locals(t=double, adapter=CommandAdapter)
     cpdef Step step(self, object command)

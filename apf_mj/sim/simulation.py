@@ -52,6 +52,15 @@ class Step:
         return f"Step(observation={self.observation!r}, done={self.done}, failure={self.failure})"
 
 
+def _step(observation, done, failure):
+    """A :class:`Step` made without its constructor's argument handling (every tick)."""
+    step = Step.__new__(Step)
+    step.observation = observation
+    step.done = done
+    step.failure = failure
+    return step
+
+
 def robot_info(world):
     """The robot's geometry and limits as a controller is told them."""
     h = world.handles
@@ -152,7 +161,7 @@ class Simulation:
         self.targets = route_targets(config)
         self.target_i = 0
         self.last_target = len(self.targets) - 1
-        self.target = self.targets[0]
+        self._aim(self.targets[0])
         self.goal_x = self.targets[-1].x_m
         self.goal_y = self.targets[-1].y_m
         movers = []
@@ -209,6 +218,8 @@ class Simulation:
         self.stuck = StuckMonitor(config.stuck_timeout_s)
         self.stuck.reset(config.start[0], config.start[1], 0.0)
         self.warnings = WarningMonitor(data)
+        self.mj_step = mujoco.mj_step
+        self.settle_s = config.settle_s
         self.fine_margin = fine_margin_m(world, [w for _, _, w in self.movers], self.ctrl_dt)
         self.recorder = TraceRecorder(self.n_ticks + 1, self.model.nq, self.model.nmocap)
         self.tick_events = ()
@@ -268,14 +279,21 @@ class Simulation:
         if self.known:
             self.obstacles_now = tuple(current)
 
+    def _aim(self, target):
+        """Steer for ``target`` (its coordinates kept as numbers for the route's test)."""
+        self.target = target
+        self.target_x = target.x_m
+        self.target_y = target.y_m
+        self.target_tolerance = target.tolerance_m
+
     def _advance_route(self, ex, ey):
         """Past each waypoint the odometry says is reached, on to the next target."""
         events = ()
         while self.target_i < self.last_target and hypot(
-                self.target.x_m - ex, self.target.y_m - ey) < self.target.tolerance_m:
+                self.target_x - ex, self.target_y - ey) < self.target_tolerance:
             events += (f"waypoint {self.target_i} reached",)
             self.target_i += 1
-            self.target = self.targets[self.target_i]
+            self._aim(self.targets[self.target_i])
         self.tick_events = events
 
     def step(self, command):
@@ -286,7 +304,7 @@ class Simulation:
             self.adapter.apply(command)
         except CommandFault as fault:
             self.controller_failed(str(fault))
-            return Step(None, True, self.failure)
+            return _step(None, True, self.failure)
         adapter = self.adapter
         self.ctrl[self.left_actuator] = adapter.units_left * self.unit_radps
         self.ctrl[self.right_actuator] = adapter.units_right * self.unit_radps
@@ -302,13 +320,13 @@ class Simulation:
                 self.failure = self.warnings.check(self.row)
         if self.failure is not None or self.done:
             self._finish()
-            return Step(None, True, self.failure)
+            return _step(None, True, self.failure)
         self.row += 1
         obs = self._observe()
         if obs is None:
             self._finish()
-            return Step(None, True, self.failure)
-        return Step(obs, False, None)
+            return _step(None, True, self.failure)
+        return _step(obs, False, None)
 
     def _record(self, t):
         """This tick's trace row, written column by name."""
@@ -356,7 +374,7 @@ class Simulation:
         wl = self.qvel[self.left_dof]
         wr = self.qvel[self.right_dof]
         if self.arrived and ((abs(wl) < 0.01 and abs(wr) < 0.01)
-                             or t - self.arrived_at >= self.config.settle_s):
+                             or t - self.arrived_at >= self.settle_s):
             self.done = True
         elif self.row == self.n_ticks:
             self.done = True
@@ -370,7 +388,7 @@ class Simulation:
                 self.mocap[mocap, 0] = state[0]
                 self.mocap[mocap, 1] = state[1]
                 self.ahead[index] = state
-            mujoco.mj_step(self.model, self.data, self.nsub)
+            self.mj_step(self.model, self.data, self.nsub)
             return
         for k in range(self.nsub):
             t_k = t + (k + 1) * self.dt_phys
@@ -380,7 +398,7 @@ class Simulation:
                 self.mocap[mocap, 1] = state[1]
                 if k == self.nsub - 1:
                     self.ahead[index] = state
-            mujoco.mj_step(self.model, self.data)
+            self.mj_step(self.model, self.data)
             if self.contacts.check(self.data, t_k):
                 self.recorder.event(float(self.data.time), "collision")
             x, y, yaw = self._true_pose()
