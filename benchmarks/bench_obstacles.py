@@ -5,13 +5,12 @@
 
 Paper B's environment 4 with N extra point obstacles scattered 3-6 m round the middle of the
 course (:func:`apf_mj.tools.loop_cost.forest`: the path and the physics barely change, and what
-grows is the
-field, the clearance and the collision geometry); prints, for each N, raw stepping's and the
+grows is the field, the clearance and the collision geometry); prints, for each N, raw stepping's
+and the
 closed loop's real-time factors, their ratio and the loop's cost per tick over raw stepping
 (medians; every N and raw stepping measured interleaved). The field is always summed by the
 compiled law; from :data:`apf_mj.control.fields.NEAR_FROM` obstacles in all on, its sums visit only
-the
-candidates near the robot.
+the candidates near the robot.
 """
 
 from __future__ import annotations

@@ -7,8 +7,7 @@
 For every shipped scenario (``scenarios/paper_*.toml``): (a) raw ``mj_step`` of its compiled
 world over the run's physics steps (replaying the closed loop's wheel commands, one call per
 control tick), (b) the closed loop without artefacts (:func:`apf_mj.tools.loop_cost.bench_loop`,
-every
-scenario and raw stepping measured interleaved) and the whole run with its MCAP log written;
+every scenario and raw stepping measured interleaved) and the whole run with its MCAP log written;
 then (c) a sweep's runs per second with 1 and with N workers (in a fresh process) and (d) video
 frames per second against a bare ``mujoco.Renderer`` loop at the same size. Prints medians and
 ratios; ``--json FILE`` keeps them. Timings on a shared machine are noisy: read the ratios.

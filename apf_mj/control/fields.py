@@ -78,8 +78,7 @@ class ObstacleArrays:
 
     :meth:`follow` takes an observation's ``obstacles`` (a tuple of
     :class:`~apf_mj.control.interface.MapObstacle`): the same tuple object as last time costs
-    nothing;
-    one in which a few obstacles moved rewrites those; another refills the buffers.
+    nothing; one in which a few obstacles moved rewrites those; another refills the buffers.
     ``ObstacleArrays(centres, radii)`` takes ``(N, 2)`` centres and ``(N,)`` radii of circles
     instead; :meth:`move` moves one obstacle.
     """

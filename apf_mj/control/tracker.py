@@ -7,8 +7,8 @@ displacements over their times). A cluster is a mover once it has moved faster t
 ``min_speed_mps`` in two scans running, if it is no wider than ``max_width_m`` (a person, not
 a wall), has ``min_points`` hits at least (a lone hit on a wall seen at a grazing angle jumps
 from scan to scan) and lies well inside the range (a wall cut off by the range limit seems to
-slide). A
-mover is reported as a circle round the cluster, its centre pushed back from the sensor by a
+slide). A mover is reported as a circle round the cluster, its centre pushed back from the sensor by
+a
 quarter of the cluster's width (a scan sees a person's near side); the other hits are static
 points. ``docs/laws.md`` ("The robust field") says how ``apf_robust`` uses them.
 """

@@ -2,8 +2,7 @@
 
 Every element of the robot models that Python code looks up is named here, so a renamed element
 breaks in one obvious spot. Robot models live in ``apf_mj/models/<robot>/robot.xml`` (with
-``scene.xml``, which includes
-it, and a README of its sources); every robot uses
+``scene.xml``, which includes it, and a README of its sources); every robot uses
 the same element names so that the simulator, sensors and metrics work for any of them.
 """
 

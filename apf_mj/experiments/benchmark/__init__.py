@@ -1,7 +1,6 @@
 """Benchmarks of navigation laws over generated worlds (``docs/benchmark.md``): every world of
 the chosen families (:mod:`apf_mj.experiments.worlds`) times every controller times every seed,
-scored the
-BARN way, with a leaderboard and stills of the worst failures."""
+scored the BARN way, with a leaderboard and stills of the worst failures."""
 
 from __future__ import annotations
 

@@ -3,8 +3,8 @@
 
 Every world x controller x seed is one run, executed by the sweeps' machinery
 (:func:`apf_mj.experiments.sweep.execute.run_tasks`: local workers or Ray, one line of
-``results.jsonl`` per
-run as it finishes, a killed benchmark resumed); then the leaderboard is written.
+``results.jsonl`` per run as it finishes, a killed benchmark resumed); then the leaderboard is
+written.
 """
 
 from __future__ import annotations

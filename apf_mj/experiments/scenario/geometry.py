@@ -5,8 +5,7 @@ A ``circle`` is a post (``radius_m``); a ``box`` is a rectangle of full sizes ``
 segment from ``x_m, y_m`` to ``x2_m, y2_m`` (as long as the segment, ``thickness_m`` across).
 :func:`footprint` reduces any of them to a circle or a box (:class:`Footprint`); it reads only
 attributes, so it works on :class:`apf_mj.experiments.scenario.Obstacle` and on any look-alike (a
-circle
-where ``shape`` is absent). No heavy imports: the schema and the scene both use it.
+circle where ``shape`` is absent). No heavy imports: the schema and the scene both use it.
 """
 
 from __future__ import annotations

@@ -59,8 +59,7 @@ def sweep(
     """Run ``scenario`` for every cell of ``grid`` and every seed; return the rows.
 
     ``scenario`` is a scenario file or a :class:`~apf_mj.experiments.scenario.Scenario`. ``grid``
-    maps
-    dotted scenario keys (as ``--set`` takes them, e.g. ``"controller.k_att"``) to lists of
+    maps dotted scenario keys (as ``--set`` takes them, e.g. ``"controller.k_att"``) to lists of
     values; None or ``{}`` sweeps the seeds only. ``out`` is a folder for ``results.jsonl``,
     ``sweep.json`` and ``sweep.png`` (None: no files); a folder holding part of the same sweep
     is resumed. ``workers`` defaults to ``os.cpu_count()`` (on a Ray cluster, its CPUs).

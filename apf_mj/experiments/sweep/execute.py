@@ -80,8 +80,7 @@ def run_tasks(
     ``to_row(i, result)`` the row written for run i's result (:func:`~apf_mj.experiments.sweep.task.
     execute`). ``definition`` is written to ``out_dir / file``. ``faults`` maps run indices to
     test faults (:class:`~apf_mj.experiments.sweep.task.Task`). ``stats``: ``runs_done`` (executed
-    now),
-    ``runs_skipped``, ``wall_s`` and ``workers``.
+    now), ``runs_skipped``, ``wall_s`` and ``workers``.
     """
     index_of = {key: i for i, key in enumerate(keys)}
     pool: LocalPool | RayPool

@@ -2,11 +2,10 @@
 validated :class:`~apf_mj.experiments.scenario.Scenario`.
 
 Grid arguments ``KEY=V1,V2,...`` (``apf-mj sweep --grid``) are read as TOML values like
-scenario overrides;
-``KEY=START:STOP:COUNT`` is an inclusive, evenly spaced range. Every value and every cell is
+scenario overrides; ``KEY=START:STOP:COUNT`` is an inclusive, evenly spaced range. Every value and
+every cell is
 applied with :meth:`Scenario.replace <apf_mj.experiments.scenario.Scenario.replace>` before any
-run, and
-the start of every cell is checked against its obstacles.
+run, and the start of every cell is checked against its obstacles.
 """
 
 from __future__ import annotations

@@ -2,8 +2,7 @@
 
 A worker keeps one :class:`~apf_mj.sim.scene.WorldCache` and runs its tasks one at a time with
 :func:`apf_mj.experiments.runner.run_scenario`; each task gives one result dict. A run that raises
-gives the
-exception's text and where it was raised; a worker that dies gives :func:`crash_row`.
+gives the exception's text and where it was raised; a worker that dies gives :func:`crash_row`.
 """
 
 from __future__ import annotations

@@ -4,8 +4,7 @@
 The footprint circle (the robot model's radius, plus a margin of a quarter of it) must go from
 the start through the waypoints in turn to the goal past the static obstacles
 (:class:`~apf_mj.experiments.worlds.freespace.FreeSpace`); the footprint at the start pose (centred
-its
-offset ahead of the base) must be clear too; with moving obstacles, some start delay must keep
+its offset ahead of the base) must be clear too; with moving obstacles, some start delay must keep
 the robot clear of them on that path at its top speed (:mod:`apf_mj.experiments.worlds.walkers`).
 Otherwise :class:`NoPathError` says why.
 """
