@@ -35,7 +35,7 @@ OBSTACLE_BOX: int = 1
 _OBSTACLE_RGBA = [0.8, 0.25, 0.2, 1.0]
 _MOVING_RGBA = [0.2, 0.35, 0.85, 1.0]
 
-# Arena appearance (as in apf_mj/models/scene.xml, the same arena around the robot alone).
+# Arena appearance (as in apf_mj/models/<robot>/scene.xml: the same arena around the robot).
 _FLOOR_RGB1 = (0.55, 0.45, 0.4)
 _FLOOR_RGB2 = (0.5, 0.4, 0.35)
 
@@ -230,7 +230,7 @@ def map_obstacles(world: World, radii: Sequence[float] | None = None) -> tuple[M
 
 
 def _add_arena(root: mjcf.RootElement) -> None:
-    """Floor, lights, sky and a headlight, as in apf_mj/models/scene.xml."""
+    """Floor, lights, sky and a headlight, as in apf_mj/models/<robot>/scene.xml."""
     root.visual.headlight.diffuse = [0.6, 0.6, 0.6]
     root.visual.headlight.ambient = [0.3, 0.3, 0.3]
     root.visual.headlight.specular = [0.0, 0.0, 0.0]
