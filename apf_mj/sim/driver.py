@@ -11,7 +11,9 @@ extension is built.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import cython
 
@@ -32,7 +34,8 @@ class LoopResult:
     measures: dict
 
 
-def run_simulation(sim, controller=None, on_tick=None):
+def run_simulation(sim: Simulation, controller: Any = None,
+                   on_tick: Callable[[Simulation], None] | None = None) -> Simulation:
     """Run ``sim`` from its start to its end with ``controller`` (default: ``sim.controller``),
     anything with ``step(obs) -> Command`` (and optionally ``reset(task)``) or a callable
     ``obs -> Command``. ``on_tick(sim)`` is called after every tick (the viewer's hook)."""
@@ -65,7 +68,8 @@ def run_simulation(sim, controller=None, on_tick=None):
     return sim
 
 
-def run_loop(world, config, controller, data=None, on_tick=None):
+def run_loop(world: Any, config: Any, controller: Any, data: Any = None,
+             on_tick: Callable[[Simulation], None] | None = None) -> LoopResult:
     """One run of ``controller`` in ``world`` with the settings ``config``: its trace and its
     measures (:func:`~apf_mj.sim.metrics.run_measures`)."""
     sim = Simulation.from_world(world, config, controller, data)

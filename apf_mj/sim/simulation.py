@@ -17,6 +17,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 from cython.cimports.libc.math import atan2, hypot
@@ -35,6 +37,15 @@ from apf_mj.sim.scene import WorldCache, configure, map_obstacles, set_start_pos
 from apf_mj.sim.sensors.suite import Sensors
 from apf_mj.sim.start import check_start
 from apf_mj.sim.summary import summarise
+
+if TYPE_CHECKING:
+    from apf_mj.control.interface import Command
+    from apf_mj.experiments.scenario import Scenario
+    from apf_mj.sim.config import LoopConfig
+    from apf_mj.sim.monitors import Monitor
+    from apf_mj.sim.scene import World
+    from apf_mj.sim.summary import Summary
+    from apf_mj.sim.trace import Trace
 
 __all__ = ["Simulation", "Step", "robot_info"]
 
@@ -90,7 +101,8 @@ class Simulation:
     from a compiled world and a :class:`~apf_mj.sim.config.LoopConfig` instead.
     """
 
-    def __init__(self, scenario, controller=None, cache=None, monitors=()):
+    def __init__(self, scenario: Scenario, controller: Any = None,
+                 cache: WorldCache | None = None, monitors: Sequence[Monitor] = ()) -> None:
         cache = cache if cache is not None else WorldCache()
         world = cache.get(scenario.robot, scenario.obstacles,
                           (scenario.goal.x_m, scenario.goal.y_m), scenario.goal.tolerance_m)
@@ -100,7 +112,9 @@ class Simulation:
                     controller is not None, monitors, None)
 
     @staticmethod
-    def from_world(world, config, controller=None, data=None, monitors=()):
+    def from_world(world: World, config: LoopConfig, controller: Any = None,
+                   data: mujoco.MjData | None = None,
+                   monitors: Sequence[Monitor] = ()) -> Simulation:
         """A simulation of ``world`` with the settings ``config`` (no scenario: no summary);
         ``data`` (an ``MjData`` of the world's model) is stepped in place when given."""
         sim = Simulation.__new__(Simulation)
@@ -125,7 +139,7 @@ class Simulation:
 
     # --- the run ---
 
-    def reset(self, seed=None):
+    def reset(self, seed: int | None = None) -> Observation | None:
         """Start the run anew (with ``seed``, when given, in place of the scenario's) and return
         the first observation."""
         self._wall_start = time.perf_counter()
@@ -296,7 +310,7 @@ class Simulation:
             self._aim(self.targets[self.target_i])
         self.tick_events = events
 
-    def step(self, command):
+    def step(self, command: Command) -> Step:
         """Apply ``command`` for one control tick; the :class:`Step` that follows."""
         if self.done:
             raise RuntimeError("the run is over: reset() starts it anew")
@@ -406,13 +420,13 @@ class Simulation:
 
     # --- ends from outside ---
 
-    def controller_failed(self, what):
+    def controller_failed(self, what: str) -> None:
         """End the run with ``controller_error``: the controller ``what`` (e.g. "raised ...")."""
         tick = self.recorder.count
         self._end("controller_error",
                   f"the controller {what} at tick {tick} (t = {tick * self.ctrl_dt:.2f} s)")
 
-    def interrupt(self):
+    def interrupt(self) -> None:
         """End the run as ``interrupted`` (Ctrl-C or SIGTERM)."""
         self._end("interrupted", "the run was interrupted (Ctrl-C or SIGTERM)")
 
@@ -440,38 +454,38 @@ class Simulation:
     # --- what the run shows ---
 
     @property
-    def t_s(self):
+    def t_s(self) -> float:
         """Simulated time of the current tick (s)."""
         return self.row * self.ctrl_dt
 
     @property
-    def truth(self):
+    def truth(self) -> Pose:
         """The robot's true pose now, for judging and drawing only (never a controller's)."""
         x, y, yaw = self._true_pose()
         return Pose(x, y, yaw)
 
     @property
-    def trace(self):
+    def trace(self) -> Trace:
         """The trace of the ticks so far (:class:`~apf_mj.sim.trace.Trace`)."""
         if self._result is not None:
             return self._result[0]
         return self.recorder.trace(self.adapter.mode_names())
 
     @property
-    def measures(self):
+    def measures(self) -> dict:
         """The ground-truth measures of the finished run (a dict; see ``run_measures``)."""
         if self._result is None:
             raise RuntimeError("the run is not over: step it until done")
         return self._result[1]
 
-    def summary(self):
+    def summary(self) -> Summary:
         """The finished run's :class:`~apf_mj.sim.summary.Summary` (needs a scenario)."""
         if self.scenario is None:
             raise RuntimeError("a Simulation made from_world has no scenario to summarise")
         return summarise(self.scenario, self.world, self.trace, self.measures,
                          self.controller_name())
 
-    def controller_name(self):
+    def controller_name(self) -> str | None:
         """What ran: the scenario's kind, or the class of a controller given from Python."""
         if not self.controller_given:
             return self.scenario.controller.kind if self.scenario is not None else None
