@@ -48,7 +48,8 @@ def build_parser() -> argparse.ArgumentParser:
     from apf_mj.cli.run import add_drive_parser, add_keys_parser, add_run_parser
     from apf_mj.cli.tools import add_bench_parser, add_view_parser
 
-    parser = Parser(prog="apf-mj", description=__doc__.splitlines()[0])
+    parser = Parser(prog="apf-mj", description="The apf-mj command line: run, drive, sweep, "
+                    "benchmark, view, bench and keys.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     add_run_parser(sub)
     add_drive_parser(sub)

@@ -56,7 +56,8 @@ class Scenario:
     """
 
     name: str = _key(_REQUIRED, "Name of the scenario, used in reports.", nonempty=True)
-    robot: str = _key(_REQUIRED, "Robot model, apf_mj/models/<robot>.xml.", choices=ROBOT_NAMES)
+    robot: str = _key(_REQUIRED, "Robot model, apf_mj/models/<robot>/robot.xml.",
+                      choices=ROBOT_NAMES)
     duration_s: float = _key(
         _REQUIRED, "Simulated time after which the run ends, not reached.", gt=0, le=3600
     )
