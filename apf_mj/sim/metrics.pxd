@@ -3,6 +3,8 @@ cimport cython
 from apf_mj.control cimport fields
 from apf_mj.control.fields cimport ObstacleArrays
 
+cpdef double yaw_from_quat(double w, double x, double y, double z)
+
 @cython.locals(best=double, gap=double, i=Py_ssize_t, k=Py_ssize_t, n=Py_ssize_t,
                use_near=bint)
 cpdef double footprint_clearance(double x_m, double y_m, double footprint_radius_m,

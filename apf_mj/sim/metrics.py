@@ -13,6 +13,7 @@ from array import array
 
 import mujoco
 import numpy as np
+from cython.cimports.libc.math import atan2
 
 from apf_mj.control import fields
 from apf_mj.control.fields import NEAR_FROM, ObstacleArrays
@@ -29,7 +30,7 @@ __all__ = ["true_pose", "yaw_from_quat", "ContactMonitor", "ExactClearance",
 
 def yaw_from_quat(w: float, x: float, y: float, z: float) -> float:
     """Yaw (rotation about world z, counter-clockwise) of a unit quaternion."""
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 def true_pose(data: mujoco.MjData, handles: RobotHandles) -> tuple[float, float, float]:

@@ -2,7 +2,7 @@
 cimport cython
 from apf_mj.control.fields cimport ObstacleArrays
 from apf_mj.control.interface cimport Observation
-from apf_mj.sim cimport actuators
+from apf_mj.sim cimport actuators, metrics
 from apf_mj.sim.command cimport CommandAdapter
 from apf_mj.sim.metrics cimport ContactMonitor
 from apf_mj.sim.monitors cimport ClearanceMonitor, FloorMonitor, StuckMonitor, WarningMonitor
@@ -50,9 +50,9 @@ cdef class Simulation:
     cdef object mj_step
     cdef double _wall_start
 
-    @cython.locals(a=Py_ssize_t, q=double[:], qw=double, qx=double, qy=double, qz=double)
+    @cython.locals(a=Py_ssize_t, q=double[:])
     cdef (double, double, double) _true_pose(self)
-    @cython.locals(row=Py_ssize_t, t=double, x=double, y=double, yaw=double, a=Py_ssize_t,
+    @cython.locals(row=Py_ssize_t, t=double, x=double, y=double, yaw=double,
                obs=Observation, sensors=Sensors, odometry=Odometry)
     cdef object _observe(self)
     cdef _move_walkers(self, double t)

@@ -21,12 +21,12 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import mujoco
-from cython.cimports.libc.math import atan2, hypot
+from cython.cimports.libc.math import hypot
 
 from apf_mj.control.factory import build_controller
 from apf_mj.control.fields import ObstacleArrays
 from apf_mj.control.interface import MapObstacle, Observation, Pose, RobotInfo, Task
-from apf_mj.sim import actuators
+from apf_mj.sim import actuators, metrics
 from apf_mj.sim.command import CommandAdapter, CommandFault
 from apf_mj.sim.config import fine_margin_m, loop_config, route_targets
 from apf_mj.sim.metrics import ContactMonitor, run_measures
@@ -242,11 +242,7 @@ class Simulation:
     def _true_pose(self):
         a = self.qpos_adr
         q = self.qpos
-        qw = q[a + 3]
-        qx = q[a + 4]
-        qy = q[a + 5]
-        qz = q[a + 6]
-        return q[a], q[a + 1], atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        return q[a], q[a + 1], metrics.yaw_from_quat(q[a + 3], q[a + 4], q[a + 5], q[a + 6])
 
     def _observe(self):
         """This tick's observation (None when the robot has left the floor: the run ends)."""
@@ -254,13 +250,10 @@ class Simulation:
         t = row * self.ctrl_dt
         if self.movers:
             self._move_walkers(t)
-        a = self.qpos_adr
-        x = self.qpos[a]
-        y = self.qpos[a + 1]
-        self.failure = self.floor.check(x, y, self.qpos[a + 2])
+        x, y, yaw = self._true_pose()
+        self.failure = self.floor.check(x, y, self.qpos[self.qpos_adr + 2])
         if self.failure is not None:
             return None
-        x, y, yaw = self._true_pose()
         self.x = x
         self.y = y
         self.yaw = yaw
