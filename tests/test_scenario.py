@@ -223,7 +223,8 @@ def test_full_file_loads_and_round_trips(tmp_path: Path) -> None:
 def test_to_dict_of_minimal_is_resolved_and_round_trips() -> None:
     s = parse_scenario(MINIMAL, "m.toml")
     d = s.to_dict()
-    assert d["sim"] == {"physics_dt_s": 0.005, "ctrl_dt_s": 0.02, "stuck_timeout_s": 30.0}
+    assert d["sim"] == {"physics_dt_s": 0.005, "ctrl_dt_s": 0.02, "stuck_timeout_s": 30.0,
+                        "step_timeout_s": 10.0}
     assert d["expect"] == {"seeds": [], "maps": []}  # unset optional keys are left out
     assert d["controller"]["k_rep"] == 0.05
     assert scenario_from_dict(d) == s

@@ -18,6 +18,7 @@ from apf_mj.sim.robot import RobotHandles
 from apf_mj.sim.scene import World, WorldCache
 from apf_mj.sim.simulation import Simulation
 from apf_mj.sim.trace import Trace
+from apf_mj.sim.watchdog import Heartbeat
 
 __all__ = ["RunResult", "run_into", "run_scenarios", "unit_warnings", "run_scenario"]
 
@@ -55,13 +56,14 @@ def unit_warnings(scenario: Scenario, handles: RobotHandles) -> list[str]:
 
 
 def run_scenario(scenario: Scenario, cache: WorldCache | None = None,
-                 controller: Any = None) -> RunResult:
+                 controller: Any = None, heartbeat: Heartbeat | None = None) -> RunResult:
     """Run ``scenario`` once and measure it against ground truth.
 
     ``controller`` (an object with ``step(obs)``, or a callable) replaces the scenario's
-    ``controller.kind``; it is reset at the start of the run.
+    ``controller.kind``; it is reset at the start of the run. ``heartbeat`` is the shared
+    memory a parent process watches for a hung controller (:mod:`apf_mj.sim.watchdog`).
     """
-    sim = run_simulation(Simulation(scenario, controller, cache))
+    sim = run_simulation(Simulation(scenario, controller, cache), heartbeat=heartbeat)
     return RunResult(sim.scenario, sim.world, sim.trace, sim.summary().to_dict())
 
 

@@ -162,7 +162,8 @@ def plot_sweep(
         ax.set_title("success rate")
         ax2 = fig.add_subplot(1, 2, 2)
         seeds = [r["seed"] for r in rows]
-        errors = [r["summary"]["final_goal_error_m"] if r["summary"] else np.nan for r in rows]
+        errors = [np.nan if (r["summary"] or {}).get("final_goal_error_m") is None
+                  else r["summary"]["final_goal_error_m"] for r in rows]
         colors = [
             "tab:green" if r["summary"] and r["summary"].get("passed") else "tab:red" for r in rows
         ]

@@ -53,6 +53,11 @@ class LoopConfig:
     """The robot's 2D lidar, or None for none (the robot model must have a ``lidar`` site)."""
     sensor_delay_ticks: int = 0
     """How many ticks old the encoder and gyro readings a controller gets are (0: this tick's)."""
+    step_timeout_s: float = 10.0
+    """A single controller call longer than this ends the run as ``controller_timeout``."""
+    wall_timeout_s: float | None = None
+    """The run's wall-clock budget (:func:`~apf_mj.sim.watchdog.wall_budget_s`; None: 60 s plus
+    ten times ``duration_s``); past it the run ends as ``controller_timeout``."""
     map_radii_m: tuple[float, ...] | None = None
     """The obstacle radii the controller is told (the scenario's: 0 for paper B's points, built
     as posts of :data:`~apf_mj.sim.names.POINT_OBSTACLE_RADIUS_M`); None: the world's geoms'."""
@@ -96,6 +101,8 @@ def loop_config(scenario: Any) -> LoopConfig:
         ) if lidar.enabled else None,
         map_radii_m=tuple(o.radius_m for o in s.obstacles),
         stuck_timeout_s=s.sim.stuck_timeout_s,
+        step_timeout_s=s.sim.step_timeout_s,
+        wall_timeout_s=s.sim.wall_timeout_s,
     )
 
 

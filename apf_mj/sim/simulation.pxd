@@ -24,6 +24,7 @@ cdef Step _step(object observation, bint done, object failure)
 cdef class Simulation:
     cdef readonly object world, model, config, scenario, controller, data, task, failure
     cdef readonly tuple monitors
+    cdef public object controller_exception
     cdef readonly bint controller_given, done, arrived, known
     cdef readonly Py_ssize_t row, nsub, n_ticks, target_i, last_target
     cdef readonly double dt_phys, ctrl_dt, arrived_at

@@ -128,6 +128,7 @@ class Simulation:
         self.scenario = scenario
         self.controller = controller
         self.controller_given = given
+        self.controller_exception = None
         self.monitors = tuple(monitors)
         self._data = data
         self.data = None
@@ -413,20 +414,25 @@ class Simulation:
 
     # --- ends from outside ---
 
-    def controller_failed(self, what: str) -> None:
-        """End the run with ``controller_error``: the controller ``what`` (e.g. "raised ...")."""
+    def controller_failed(self, what: str, code: str = "controller_error",
+                          traceback: str | None = None) -> None:
+        """End the run with ``code``: ``controller_error`` (the controller ``what``, e.g.
+        "raised ...", at this tick) or ``controller_timeout`` (from the watchdog).
+        ``traceback``, the last frames of a controller's exception, is kept in the failure."""
         tick = self.recorder.count
-        self._end("controller_error",
-                  f"the controller {what} at tick {tick} (t = {tick * self.ctrl_dt:.2f} s)")
+        self._end(code, f"the controller {what} at tick {tick} (t = {tick * self.ctrl_dt:.2f} s)",
+                  traceback)
 
     def interrupt(self) -> None:
         """End the run as ``interrupted`` (Ctrl-C or SIGTERM)."""
         self._end("interrupted", "the run was interrupted (Ctrl-C or SIGTERM)")
 
-    def _end(self, code, text):
+    def _end(self, code, text, traceback=None):
         if self._result is not None:
             return
         self.failure = {"code": code, "text": text}
+        if traceback:
+            self.failure["traceback"] = traceback
         self._finish()
 
     def _finish(self):

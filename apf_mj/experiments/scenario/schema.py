@@ -309,6 +309,20 @@ class SimConfig:
         gt=0,
         le=3600,
     )
+    step_timeout_s: float = _key(
+        10.0,
+        "Wall-clock seconds one controller call may take; a longer one ends the run as failed "
+        "('controller_timeout', naming the tick).",
+        gt=0,
+        le=86400,
+    )
+    wall_timeout_s: float | None = _key(
+        None,
+        "Wall-clock seconds the whole run may take; past them it ends as failed "
+        "('controller_timeout'). Unset: 60 s plus ten times duration_s.",
+        gt=0,
+        le=864000,
+    )
 
     @property
     def substeps(self) -> int:

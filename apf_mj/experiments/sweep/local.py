@@ -2,7 +2,10 @@
 
 One run in flight per worker, so a crash is attributed to exactly the run that caused it, and
 the overhead per run is one round trip (well under 1 % of a run). A worker that dies (``os._exit``,
-a segfault) gives a crash row for its run and a fresh worker takes its place. Each worker keeps
+a segfault) gives a crash row for its run and a fresh worker takes its place; so does one whose
+run's heartbeat (:class:`~apf_mj.sim.watchdog.Heartbeat`) stops for longer than the run's
+``sim.step_timeout_s`` plus :data:`~apf_mj.sim.watchdog.HARD_GRACE_S` (a controller hung in
+native code), whose row is the failure ``controller_timeout``. Each worker keeps
 one :class:`~apf_mj.sim.scene.WorldCache`.
 """
 
@@ -18,17 +21,22 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
-from apf_mj.experiments.sweep.task import Task, crash_row, execute
+from apf_mj.experiments.sweep.task import Task, crash_row, execute, hung_row
 from apf_mj.sim.scene import WorldCache
+from apf_mj.sim.watchdog import Heartbeat
 
 __all__ = ["LocalPool"]
 
 #: How often an idle local worker checks that the sweep's process is still there, s.
 _PARENT_CHECK_S = 1.0
 
+#: How often the pool looks at its busy workers' heartbeats, s.
+_HEARTBEAT_CHECK_S = 0.5
 
-def _worker_main(conn: multiprocessing.connection.Connection) -> None:
-    """A local worker: one WorldCache, tasks in and rows out over ``conn`` until ``None``."""
+
+def _worker_main(conn: multiprocessing.connection.Connection, heartbeat: Heartbeat) -> None:
+    """A local worker: one WorldCache, tasks in and rows out over ``conn`` until ``None``;
+    its runs' watchdog beats in ``heartbeat``."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     parent = os.getppid()
@@ -47,7 +55,7 @@ def _worker_main(conn: multiprocessing.connection.Connection) -> None:
             return
         if task is None:
             return
-        conn.send(execute(task, cache, worlds))
+        conn.send(execute(task, cache, worlds, heartbeat))
 
 
 def _worker_context(method: str | None) -> multiprocessing.context.BaseContext:
@@ -76,6 +84,7 @@ class _Lane:
 
     process: multiprocessing.process.BaseProcess
     conn: multiprocessing.connection.Connection
+    heartbeat: Heartbeat
     task: Task | None = None
     started: float = 0.0
 
@@ -89,12 +98,14 @@ class LocalPool:
 
     def _spawn(self) -> _Lane:
         parent, child = self._ctx.Pipe(duplex=True)
+        heartbeat = Heartbeat()
         process = self._ctx.Process(
-            target=_worker_main, args=(child,), daemon=True, name="apf-mj-sweep-worker"
+            target=_worker_main, args=(child, heartbeat), daemon=True,
+            name="apf-mj-sweep-worker"
         )
         process.start()
         child.close()
-        return _Lane(process, parent)
+        return _Lane(process, parent, heartbeat)
 
     @staticmethod
     def _close(lane: _Lane, kill: bool = False) -> None:
@@ -126,7 +137,7 @@ class LocalPool:
                 busy = [lane for lane in lanes if lane.task is not None]
                 waitables: list[Any] = [lane.conn for lane in busy]
                 waitables += [lane.process.sentinel for lane in busy]
-                ready = multiprocessing.connection.wait(waitables)
+                ready = multiprocessing.connection.wait(waitables, _HEARTBEAT_CHECK_S)
                 for i, lane in enumerate(lanes):
                     if lane.task is None:
                         continue
@@ -135,16 +146,22 @@ class LocalPool:
                         if row is None:  # the worker died with this task
                             lane.process.join(timeout=5)
                             code = lane.process.exitcode
-                            on_row(crash_row(lane.task, lane.started, f"exit code {code}"))
-                            lane.task = None
-                            self._close(lane, kill=True)
-                            if not pending:
-                                continue
-                            lane = lanes[i] = self._spawn()
-                        else:
-                            lane.task = None
-                            on_row(row)
-                        self._assign(lane, pending)
+                            row = crash_row(lane.task, lane.started, f"exit code {code}")
+                    elif lane.heartbeat.stalled_s() > 0:  # hung where its watchdog cannot act
+                        row = hung_row(lane.task, lane.started, lane.heartbeat.tick)
+                    else:
+                        continue
+                    if row["worker"] is None:  # the worker is dead or hung: a fresh one
+                        lane.task = None
+                        self._close(lane, kill=True)
+                        on_row(row)
+                        if not pending:
+                            continue
+                        lane = lanes[i] = self._spawn()
+                    else:
+                        lane.task = None
+                        on_row(row)
+                    self._assign(lane, pending)
         finally:
             for lane in lanes:
                 if lane.conn.closed:

@@ -18,8 +18,9 @@ from typing import Any
 from apf_mj.experiments.scenario import Scenario
 from apf_mj.io import json_ready
 from apf_mj.sim.scene import WorldCache
+from apf_mj.sim.watchdog import Heartbeat, hung_summary
 
-__all__ = ["CRASH_ERROR", "Task", "crash_row", "error_text", "execute"]
+__all__ = ["CRASH_ERROR", "Task", "crash_row", "error_text", "execute", "hung_row"]
 
 #: Error text of a run whose worker process died.
 CRASH_ERROR = "worker crashed"
@@ -46,10 +47,12 @@ def error_text(exc: BaseException) -> str:
     return text
 
 
-def execute(task: Task, cache: WorldCache, worlds: set[int]) -> dict[str, Any]:
+def execute(task: Task, cache: WorldCache, worlds: set[int],
+            heartbeat: Heartbeat | None = None) -> dict[str, Any]:
     """Run one task with the worker's cache; never raises (errors become the row's text).
 
-    ``worlds`` holds the ids of the worlds this worker has used (its compilations).
+    ``worlds`` holds the ids of the worlds this worker has used (its compilations);
+    ``heartbeat`` is the shared memory the pool watches for a hung controller.
     """
     from apf_mj.experiments.runner import run_scenario
 
@@ -69,7 +72,7 @@ def execute(task: Task, cache: WorldCache, worlds: set[int]) -> dict[str, Any]:
         s = task.scenario
         world = cache.get(s.robot, s.obstacles, (s.goal.x_m, s.goal.y_m), s.goal.tolerance_m)
         worlds.add(id(world))
-        summary = json_ready(run_scenario(s, cache).summary)
+        summary = json_ready(run_scenario(s, cache, heartbeat=heartbeat).summary)
     except Exception as exc:  # a failing run is a row, not the end of the sweep
         error = error_text(exc)
     return {
@@ -78,6 +81,18 @@ def execute(task: Task, cache: WorldCache, worlds: set[int]) -> dict[str, Any]:
         "error": error,
         "wall_time_s": time.perf_counter() - start,
         "worker": {"pid": os.getpid(), "worlds_compiled": len(worlds)},
+    }
+
+
+def hung_row(task: Task, started: float, tick: int) -> dict[str, Any]:
+    """The result of a task whose worker was killed because its controller hung where the
+    watchdog could not stop it (``tick``: where the heartbeat stopped)."""
+    return {
+        "index": task.index,
+        "summary": json_ready(hung_summary(task.scenario, tick, time.perf_counter() - started)),
+        "error": None,
+        "wall_time_s": time.perf_counter() - started,
+        "worker": None,
     }
 
 
