@@ -32,6 +32,18 @@ def test_the_stuck_monitor_waits_its_timeout_and_forgives_motion_and_arrival():
     assert m.check(0.02, 0.0, 3.4, False) is None and m.check(0.02, 0.0, 3.5, False)
 
 
+def test_still_within_the_goals_tolerance_is_rest_not_stuck():
+    m = StuckMonitor(2.0, 1.0, 0.0, 0.1)
+    m.reset(0.95, 0.0, 0.0)
+    assert m.check(0.95, 0.0, 1.9, False) is None and not m.at_rest
+    assert m.check(0.95, 0.0, 2.0, False) is None and m.at_rest  # 0.05 m of 0.1 m: at rest
+    far = StuckMonitor(2.0, 1.0, 0.0, 0.1)
+    far.reset(0.85, 0.0, 0.0)
+    got = far.check(0.85, 0.0, 2.0, False)
+    assert got["code"] == "stuck" and not far.at_rest
+    assert "(at 0.850, 0.000), 0.150 m from its goal (tolerance 0.1 m)" in got["text"]
+
+
 def test_the_warning_monitor_checks_every_tenth_tick_and_names_the_warning():
     model = mujoco.MjModel.from_xml_string("<mujoco><worldbody/></mujoco>")
     data = mujoco.MjData(model)

@@ -38,13 +38,18 @@ class LoopConfig:
     start: tuple[float, float, float] = (0.0, 0.0, 0.0)
     goal_xy: tuple[float, float] | None = None
     goal_tolerance_m: float = 0.1
+    goal_must_stop: bool = True
+    """True: the goal is reached once the robot is at rest within the tolerance (its controller's
+    ``done``, or its true position still there for ``stuck_timeout_s``); False: as soon as the
+    true position is within it, once every waypoint is passed, which ends the run."""
     waypoints: tuple[tuple[float, float, float], ...] = ()
     """``(x_m, y_m, tolerance_m)`` of each waypoint before the goal, in order."""
     settle_s: float = 1.0
     """After the controller reports ``done``, the run goes on until the wheels stop, at most
     this long."""
     stuck_timeout_s: float = math.inf
-    """The run fails ('stuck') once the robot has not moved 1 cm for this long before arriving."""
+    """The run fails ('stuck') once the robot has not moved 1 cm for this long before arriving,
+    outside the goal's tolerance; inside it the robot is at rest there, and the run ends reached."""
     moving: tuple[tuple[int, PathWalker], ...] = ()
     """Moving obstacles: (obstacle index, its walker). The world must hold them as mocap bodies."""
     known_map: bool = True
@@ -85,6 +90,7 @@ def loop_config(scenario: Any) -> LoopConfig:
         start=(s.start.x_m, s.start.y_m, s.start.heading_rad),
         goal_xy=(s.goal.x_m, s.goal.y_m),
         goal_tolerance_m=s.goal.tolerance_m,
+        goal_must_stop=s.goal.must_stop,
         waypoints=tuple(s.route),
         moving=moving_obstacles(s),
         known_map=s.controller.map == "known",

@@ -9,8 +9,10 @@ cdef class FloorMonitor:
     cpdef object check(self, double x, double y, double z)
 
 cdef class StuckMonitor:
-    cdef public double timeout_s, still_x, still_y, still_t
+    cdef public double timeout_s, still_x, still_y, still_t, goal_x, goal_y, tolerance_m
+    cdef public bint at_rest
     cpdef reset(self, double x, double y, double t)
+    @cython.locals(error=double)
     cpdef object check(self, double x, double y, double t, bint arrived)
 
 cdef class WarningMonitor:

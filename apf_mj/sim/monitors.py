@@ -2,8 +2,9 @@
 """The monitors of a run: each watches one thing and says whether the run ends, and why.
 
 A run ends with a failure ``{"code", "text"}`` when the robot leaves the floor or diverges
-(:class:`FloorMonitor`), has not moved 1 cm for ``stuck_timeout_s`` before arriving
-(:class:`StuckMonitor`) or MuJoCo warns (:class:`WarningMonitor`). :class:`ClearanceMonitor`
+(:class:`FloorMonitor`), has not moved 1 cm for ``stuck_timeout_s`` before arriving, outside the
+goal's tolerance (:class:`StuckMonitor`; still inside it, the robot is at rest at its goal) or
+MuJoCo warns (:class:`WarningMonitor`). :class:`ClearanceMonitor`
 measures the true clearance (the footprint circle every tick, the exact distance between the
 geoms where an obstacle could come nearer) and :class:`~apf_mj.sim.metrics.ContactMonitor` counts
 collisions; neither ends a run. A monitor of one's own is any object with ``check(sim)``
@@ -56,10 +57,21 @@ class FloorMonitor:
 
 
 class StuckMonitor:
-    """Ends the run when the robot has not moved 1 cm for ``timeout_s`` before arriving."""
+    """The true position's stillness: still is no 1 cm of motion for ``timeout_s`` before
+    arriving (the controller's ``done``).
 
-    def __init__(self, timeout_s):
+    Still outside the goal's tolerance (``tolerance_m`` around ``(goal_x, goal_y)``; a negative
+    tolerance: no goal) is the failure ``stuck``; still inside it is rest at the goal:
+    :attr:`at_rest` turns true, and the run ends as reached, whether or not the controller said
+    ``done``.
+    """
+
+    def __init__(self, timeout_s, goal_x=0.0, goal_y=0.0, tolerance_m=-1.0):
         self.timeout_s = timeout_s
+        self.goal_x = goal_x
+        self.goal_y = goal_y
+        self.tolerance_m = tolerance_m
+        self.at_rest = False
         self.reset(0.0, 0.0, 0.0)
 
     def reset(self, x, y, t):
@@ -69,12 +81,21 @@ class StuckMonitor:
         self.still_t = t
 
     def check(self, x, y, t, arrived):
-        """None while the robot moves (or has arrived), else the failure ``stuck``."""
+        """None while the robot moves (or has arrived, or is at rest within the goal's
+        tolerance: :attr:`at_rest`), else the failure ``stuck``."""
         if (x - self.still_x) ** 2 + (y - self.still_y) ** 2 > 1e-4:
             self.reset(x, y, t)
         elif not arrived and t - self.still_t >= self.timeout_s:
+            if self.tolerance_m < 0:
+                return failure("stuck", f"the robot has not moved 1 cm in {self.timeout_s:g} s "
+                                        f"(at {x:.3f}, {y:.3f})")
+            error = math.hypot(x - self.goal_x, y - self.goal_y)
+            if error <= self.tolerance_m:
+                self.at_rest = True
+                return None
             return failure("stuck", f"the robot has not moved 1 cm in {self.timeout_s:g} s (at "
-                                    f"{x:.3f}, {y:.3f}), short of its goal")
+                                    f"{x:.3f}, {y:.3f}), {error:.3f} m from its goal "
+                                    f"(tolerance {self.tolerance_m:g} m)")
         return None
 
 

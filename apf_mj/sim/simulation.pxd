@@ -47,6 +47,8 @@ cdef class Simulation:
     cdef double[:, :] mocap
     cdef double goal_x, goal_y, x, y, yaw, unit_radps, unit_rpm, fine_margin, clear, settle_s
     cdef double target_x, target_y, target_tolerance
+    cdef double goal_tolerance
+    cdef bint must_stop
     cdef object mj_step
     cdef double _wall_start
 

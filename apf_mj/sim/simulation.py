@@ -229,7 +229,10 @@ class Simulation:
                                           self.truth_obstacles, h.footprint_radius_m,
                                           h.footprint_offset_m)
         self.floor = FloorMonitor()
-        self.stuck = StuckMonitor(config.stuck_timeout_s)
+        self.goal_tolerance = config.goal_tolerance_m if config.goal_xy is not None else -1.0
+        self.must_stop = config.goal_must_stop
+        self.stuck = StuckMonitor(config.stuck_timeout_s, self.goal_x, self.goal_y,
+                                  self.goal_tolerance)
         self.stuck.reset(config.start[0], config.start[1], 0.0)
         self.warnings = WarningMonitor(data)
         self.mj_step = mujoco.mj_step
@@ -368,7 +371,8 @@ class Simulation:
         r.state(self.qpos, self.mocap)
 
     def _judge(self, t):
-        """After the tick's row: arrival, the stop rules, the end of time. True: step on."""
+        """After the tick's row: arrival, the stop rules, the goal by the truth, the end of
+        time. True: step on."""
         if self.adapter.done and not self.arrived:
             self.arrived = True
             self.arrived_at = t
@@ -377,6 +381,15 @@ class Simulation:
             if self.failure is None:
                 self.failure = monitor.check(self)
         if self.failure is not None:
+            return False
+        if self.stuck.at_rest:  # still within the tolerance: reached, done said or not
+            self.recorder.event(t, "at rest within the goal's tolerance")
+            self.done = True
+            return False
+        if not self.must_stop and self.target_i == self.last_target and hypot(
+                self.goal_x - self.x, self.goal_y - self.y) <= self.goal_tolerance:
+            self.recorder.event(t, "within the goal's tolerance (goal.must_stop = false)")
+            self.done = True
             return False
         wl = self.qvel[self.left_dof]
         wr = self.qvel[self.right_dof]

@@ -76,6 +76,14 @@ class Goal:
         gt=0,
         le=10,
     )
+    must_stop: bool = _key(
+        True,
+        "true: the goal is reached once the robot is at rest within the tolerance (its "
+        "controller said done, or its true position has not moved 1 cm there in "
+        "sim.stuck_timeout_s), or is within it when duration_s runs out; false: as soon as the "
+        "true position is within the tolerance, once every waypoint is passed, which ends the "
+        "run (the BARN challenge's rule).",
+    )
 
 
 @dataclass(frozen=True)
@@ -305,7 +313,8 @@ class SimConfig:
     stuck_timeout_s: float = _key(
         30.0,
         "A run ends as failed ('stuck') once the robot's true position has not moved 1 cm in "
-        "this long before it arrives.",
+        "this long before it arrives, outside the goal's tolerance; inside it, the robot is at "
+        "rest there and the run ends with the goal reached.",
         gt=0,
         le=3600,
     )
