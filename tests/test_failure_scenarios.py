@@ -22,8 +22,9 @@ FAILURES = Path(__file__).resolve().parents[1] / "scenarios" / "failures"
 def test_the_paper_law_fails_as_before(name, law, code):
     s = load_scenario(FAILURES / f"{name}.toml", controller=law)
     summary = run_scenario(s).summary
-    if code == "collision":
+    if code == "collision":  # whatever else went wrong (far_goal_castor's law is stuck too)
         assert summary["collisions"] > 0 and summary["min_clearance_m"] < 0
+        assert summary["failure"]["code"] == "collision" and not summary["reached"]
     else:  # never reaches the waypoint, circling it without contact
         assert not summary["reached"] and summary["collisions"] == 0
         assert summary["failure"]["code"] == "timeout"

@@ -16,7 +16,8 @@ import numpy as np
 
 from apf_mj.sim.trace import Trace
 
-__all__ = ["Summary", "SUMMARY_KEYS", "SWEEP_COLUMNS", "summarise", "verdict_failure"]
+__all__ = ["Summary", "SUMMARY_KEYS", "SWEEP_COLUMNS", "OUTSIDE_TOLERANCE_CODES", "summarise",
+           "verdict_failure"]
 
 
 #: Marks the fields that are also a sweep's columns (:data:`SWEEP_COLUMNS`).
@@ -28,7 +29,8 @@ class Summary:
     """A run's verdict and figures, measured from ground truth (see the module)."""
 
     reached: bool = field(metadata=_COLUMN)
-    """The true final position is within the goal's tolerance and no failure ended the run."""
+    """The true final position is within the goal's tolerance and the run has no failure (so
+    no contact either); the same as ``passed``."""
     final_goal_error_m: float = field(metadata=_COLUMN)
     """True distance from the robot's base to the goal at the end."""
     min_clearance_m: float | None = field(metadata=_COLUMN)
@@ -58,8 +60,9 @@ class Summary:
     passed: bool
     """Reached, no collision, no failure: ``apf-mj run`` exits 0."""
     failure: dict | None
-    """None, or ``{"code", "text"}``: ``collision``, ``timeout``, ``stopped_outside_tolerance``,
-    ``stuck``, ``left_floor``, ``physics_warning``, ``controller_error`` or ``interrupted``."""
+    """None, or ``{"code", "text"}``: ``collision`` (any contact, whatever else went wrong),
+    ``timeout``, ``stopped_outside_tolerance`` or ``stuck`` (these three only outside the goal's
+    tolerance), ``left_floor``, ``physics_warning``, ``controller_error`` or ``interrupted``."""
     real_time_factor: float
     """Simulated time over wall-clock time."""
     final_true_pose: list
@@ -124,16 +127,25 @@ def _time_within(trace: Trace, gx: float, gy: float, tolerance_m: float) -> floa
     return float(trace["t_s"][last_out[-1] + 1]) if len(last_out) else float(trace["t_s"][0])
 
 
+#: Failures that say the robot is not at its goal: given only outside the goal's tolerance.
+OUTSIDE_TOLERANCE_CODES: tuple[str, ...] = ("stuck", "stopped_outside_tolerance", "timeout")
+
+
 def verdict_failure(measures: dict, goal_error_m: float, tolerance_m: float,
                     duration_s: float) -> dict | None:
-    """The run's failure: the loop's own, else a collision, a stop outside the tolerance or a
-    timeout; None for a pass."""
+    """The run's failure, from the truth; None for a pass.
+
+    In order: the loop's own failure (dropped if it is one of
+    :data:`OUTSIDE_TOLERANCE_CODES` and the true position is within the tolerance); else,
+    outside the tolerance, ``stopped_outside_tolerance`` (the controller said done) or
+    ``timeout``; then any contact makes the run a ``collision``, whatever else went wrong (the
+    text names it), except an ``interrupted`` run, which was not finished.
+    """
     failure = measures["failure"]
-    if failure is None and measures["collisions"]:
-        failure = {"code": "collision",
-                   "text": f"{measures['collisions']} robot-obstacle contact(s), first at "
-                           f"{measures['first_collision_time_s']:.2f} s"}
-    if failure is None and goal_error_m > tolerance_m:
+    inside = goal_error_m <= tolerance_m
+    if failure is not None and inside and failure.get("code") in OUTSIDE_TOLERANCE_CODES:
+        failure = None
+    if failure is None and not inside:
         if measures["arrived"]:
             failure = {"code": "stopped_outside_tolerance",
                        "text": f"the controller stopped {goal_error_m:.3f} m from the goal "
@@ -141,7 +153,16 @@ def verdict_failure(measures: dict, goal_error_m: float, tolerance_m: float,
                                "drift, or a stop short of the goal)"}
         else:
             failure = {"code": "timeout",
-                       "text": f"goal not reached within duration_s = {duration_s} s"}
+                       "text": f"goal not reached within duration_s = {duration_s} s: the "
+                               f"robot ended {goal_error_m:.3f} m from it (tolerance "
+                               f"{tolerance_m} m)"}
+    collisions = measures["collisions"]
+    if collisions and (failure is None or failure.get("code") != "interrupted"):
+        text = (f"{collisions} robot-obstacle contact(s), first at "
+                f"{measures['first_collision_time_s']:.2f} s")
+        if failure is not None:
+            text += f"; the run then ended as {failure.get('code')}: {failure.get('text')}"
+        failure = {"code": "collision", "text": text}
     return failure
 
 
@@ -152,8 +173,8 @@ def summarise(scenario: Any, world: Any, trace: Trace, measures: dict,
     tx, ty, _ = m["true_pose"]
     gx, gy, tolerance = scenario.goal.x_m, scenario.goal.y_m, scenario.goal.tolerance_m
     goal_error = math.hypot(gx - tx, gy - ty)
-    reached = goal_error <= tolerance and m["failure"] is None
     failure = verdict_failure(m, goal_error, tolerance, scenario.duration_s)
+    reached = goal_error <= tolerance and failure is None
     time_to_goal = m["arrival_time_s"]
     if time_to_goal is None:  # a controller that never says done: when it got there for good
         time_to_goal = _time_within(trace, gx, gy, tolerance)
