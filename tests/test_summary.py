@@ -96,10 +96,16 @@ class Ahead:
 
 def _codes_in(path: Path) -> set[str]:
     """The failure codes ``path`` can give: the first argument of a call to ``failure(...)`` or
-    ``_end(...)``, a ``code=`` keyword, and a dict literal's ``"code"`` value."""
+    ``_end(...)``, a ``code=`` keyword, a parameter ``code``'s default, and a dict literal's
+    ``"code"`` value."""
     codes = set()
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.Call):
+        if isinstance(node, ast.arguments):
+            named = node.args[len(node.args) - len(node.defaults):]
+            codes.update(d.value for a, d in zip(named, node.defaults, strict=True)
+                         if a.arg == "code" and isinstance(d, ast.Constant)
+                         and isinstance(d.value, str))
+        elif isinstance(node, ast.Call):
             func = node.func
             name = func.id if isinstance(func, ast.Name) else getattr(func, "attr", "")
             if name in ("failure", "_end", "_failure") and node.args and isinstance(
@@ -131,7 +137,8 @@ def test_the_codes_are_collected_from_every_kind_of_source():
     """The scan finds a monitor's ``failure(...)``, the simulation's ``_end(...)`` and the
     verdict's dict literals (so a new code written either way is in the tests below)."""
     assert {"stuck", "left_floor", "physics_warning"} <= LOOP_CODES  # monitors.failure(...)
-    assert {"controller_error", "interrupted"} <= LOOP_CODES  # Simulation._end(...)
+    assert {"controller_error", "interrupted"} <= LOOP_CODES  # Simulation._end(...), defaults
+    assert "controller_timeout" in LOOP_CODES  # code= keywords
     assert {"collision", "timeout", "stopped_outside_tolerance"} <= VERDICT_CODES  # dicts
     assert set(OUTSIDE_TOLERANCE_CODES) <= ALL_CODES
 

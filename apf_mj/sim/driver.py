@@ -98,7 +98,7 @@ def run_simulation(sim: Simulation, controller: Any = None,
             dog.busy = False
         while not sim.done:
             if dog.verdict is not None:
-                sim.controller_failed(dog.verdict, "controller_timeout")
+                sim.controller_failed(dog.verdict, code="controller_timeout")
                 break
             dog.calls += 1
             dog.busy = True
@@ -115,10 +115,10 @@ def run_simulation(sim: Simulation, controller: Any = None,
             if on_tick is not None:
                 on_tick(sim)
         if dog.verdict is not None and not sim.done:
-            sim.controller_failed(dog.verdict, "controller_timeout")
+            sim.controller_failed(dog.verdict, code="controller_timeout")
     except ControllerTimeout:
         dog.busy = False
-        sim.controller_failed(dog.verdict or "overran its limit", "controller_timeout")
+        sim.controller_failed(dog.verdict or "overran its limit", code="controller_timeout")
     except KeyboardInterrupt:
         dog.busy = False
         sim.interrupt()
