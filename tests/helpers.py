@@ -253,3 +253,35 @@ def mcap_message_count(path: Path) -> int:
 
     with open(path, "rb") as f:
         return sum(1 for _ in make_reader(f).iter_messages())
+
+
+# --- the controller registry: the built-ins only, or with an extra kind "installed" -----------
+
+#: An extra controller kind as an installed package would add it (tests/user_laws); its name
+#: and parameters are chosen to collide with the built-ins' messages and keys.
+EXTRA_KIND = "extra-law.v2"
+EXTRA_ENTRY_POINT = "scenario_user_laws:InstalledLaw"
+
+
+def builtin_registry(monkeypatch) -> None:
+    """A fresh process registry of the built-in kinds only: installed entry points are not read,
+    so tests that spell out the list of kinds hold whatever is installed."""
+    from apf_mj.control import registry
+
+    monkeypatch.setattr(registry, "entry_points", lambda group: ())
+    monkeypatch.setattr(registry, "REGISTRY", registry.ControllerRegistry())
+
+
+def install_extra_kind(monkeypatch) -> str:
+    """A fresh process registry that finds :data:`EXTRA_KIND` among the installed entry points
+    (as after ``pip install`` of a package declaring it); returns its name."""
+    from importlib.metadata import EntryPoint
+
+    from apf_mj.control import registry
+
+    monkeypatch.syspath_prepend(str(Path(__file__).parent / "user_laws"))
+    point = EntryPoint(EXTRA_KIND, EXTRA_ENTRY_POINT, registry.ENTRY_POINT_GROUP)
+    monkeypatch.setattr(registry, "entry_points",
+                        lambda group: (point,) if group == registry.ENTRY_POINT_GROUP else ())
+    monkeypatch.setattr(registry, "REGISTRY", registry.ControllerRegistry())
+    return EXTRA_KIND

@@ -102,7 +102,21 @@ def test_scenario_keys_doc_is_current(capsys):
     from apf_mj.cli import keys_markdown
 
     doc = Path("docs/scenario-keys.md").read_text(encoding="utf-8")
-    assert doc.endswith(keys_markdown()), "regenerate with: apf-mj keys > docs/scenario-keys.md"
+    assert doc.endswith(keys_markdown(builtin=True)), (
+        "regenerate with: apf-mj keys --builtin > docs/scenario-keys.md")
+
+
+def test_keys_command_lists_registered_kinds_unless_builtin(capsys, monkeypatch):
+    from helpers import install_extra_kind
+
+    from apf_mj.cli import keys_markdown
+
+    extra = install_extra_kind(monkeypatch)
+    assert main(["keys"]) == 0
+    assert f'(kind = "{extra}"' in capsys.readouterr().out
+    assert main(["keys", "--builtin"]) == 0
+    out = capsys.readouterr().out
+    assert out == keys_markdown(builtin=True) and extra not in out
 
 
 @pytest.mark.parametrize(

@@ -439,3 +439,31 @@ def test_the_real_entry_points_are_read_from_the_group(fresh):
     names = fresh.names()
     assert names[:len(BUILTINS)] == BUILTINS
     assert len(set(names)) == len(names)
+
+
+#: The suite's tests that spell out the list of kinds or a kind's keys (each isolates itself from
+#: the installed entry points through helpers.builtin_registry, or lists only the built-ins).
+KIND_SENSITIVE = ("tests/test_cli.py::test_scenario_keys_doc_is_current",
+                  "tests/test_scenario_controllers.py", "tests/test_scenario.py")
+KIND_SENSITIVE_K = "keys_doc or kind or describe or import_path or controller_option or params"
+
+
+def test_the_suites_kind_checks_pass_with_an_extra_kind_installed(pytester, monkeypatch):
+    """As after ``pip install`` of a package adding a controller through the entry point (one
+    whose name and keys collide with the built-ins'): the suite's own checks still pass."""
+    from pathlib import Path
+
+    from helpers import install_extra_kind
+
+    from apf_mj.cli import keys_markdown
+
+    extra = install_extra_kind(monkeypatch)
+    assert extra in controller_kinds() and f'"{extra}"' in keys_markdown()  # really installed
+    assert f'"{extra}"' not in keys_markdown(builtin=True)
+    root = Path(__file__).resolve().parent.parent
+    monkeypatch.chdir(root)
+    result = pytester.runpytest_inprocess(
+        "-q", "-p", "no:cacheprovider", f"--rootdir={root}", "-k", KIND_SENSITIVE_K,
+        *(str(root / path) for path in KIND_SENSITIVE))
+    outcomes = result.parseoutcomes()
+    assert outcomes.get("passed", 0) >= 30 and "failed" not in outcomes, result.outlines[-20:]

@@ -15,8 +15,8 @@ from pathlib import Path
 from typing import Any, get_args, get_origin, get_type_hints
 
 import pytest
+from helpers import builtin_registry
 
-from apf_mj.control import registry
 from apf_mj.control.controllers import ApfForceParams, DistanceVectorParams
 from apf_mj.control.registry import controller_kinds, controller_spec
 from apf_mj.experiments.scenario import (
@@ -106,8 +106,8 @@ seeds = [0, 1, 2]
 
 @pytest.fixture
 def builtin_kinds(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A registry of the built-in kinds only (whatever other tests registered)."""
-    monkeypatch.setattr(registry, "REGISTRY", registry.ControllerRegistry())
+    """A registry of the built-in kinds only (whatever other tests registered or is installed)."""
+    builtin_registry(monkeypatch)
 
 
 def write(tmp_path: Path, text: str, name: str = "scenario.toml") -> Path:

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from helpers import builtin_registry
 
 from apf_mj.control import registry
 from apf_mj.control.controllers import BUILTIN, ApfForceParams, DistanceVectorParams
@@ -52,8 +53,9 @@ def write(tmp_path: Path, text: str, name: str = "s.toml") -> Path:
 
 @pytest.fixture(autouse=True)
 def fresh_registry(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Each test registers into a registry of its own (the built-ins plus what it adds)."""
-    monkeypatch.setattr(registry, "REGISTRY", registry.ControllerRegistry())
+    """Each test registers into a registry of its own (the built-ins plus what it adds; the
+    installed entry points are not read)."""
+    builtin_registry(monkeypatch)
 
 
 @pytest.fixture

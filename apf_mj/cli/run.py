@@ -84,7 +84,10 @@ def add_drive_parser(sub) -> None:
 
 def add_keys_parser(sub) -> None:
     """Add ``apf-mj keys`` to the ``apf-mj`` sub-parsers."""
-    sub.add_parser("keys", help="print every scenario key with its default, as Markdown")
+    keys = sub.add_parser("keys", help="print every scenario key with its default, as Markdown")
+    keys.add_argument("--builtin", action="store_true",
+                      help="only the built-in controller kinds' keys (docs/scenario-keys.md), "
+                           "not those of installed or registered ones")
 
 
 def verdict_line(result: RunResult) -> str:
@@ -211,17 +214,19 @@ def cmd_drive(args: argparse.Namespace) -> int:
     return EXIT_FAILED if s["failure"] else EXIT_OK
 
 
-def keys_markdown() -> str:
-    """Every scenario key, its default and its description, as a Markdown table."""
+def keys_markdown(builtin: bool = False) -> str:
+    """Every scenario key, its default and its description, as a Markdown table; ``builtin``:
+    only the built-in controller kinds (what docs/scenario-keys.md holds)."""
+    from apf_mj.control.builtins import BUILTIN_LAWS
     from apf_mj.experiments.scenario import describe_keys
 
     lines = ["| key | default | meaning |", "|---|---|---|"]
-    for key, default, text in describe_keys():
+    for key, default, text in describe_keys(BUILTIN_LAWS if builtin else None):
         lines.append(f"| `{key}` | `{default}` | {text.replace('|', '/')} |")
     return "\n".join(lines) + "\n"
 
 
 def cmd_keys(args: argparse.Namespace) -> int:
     """``apf-mj keys``: the keys' table on stdout."""
-    sys.stdout.write(keys_markdown())
+    sys.stdout.write(keys_markdown(builtin=args.builtin))
     return EXIT_OK

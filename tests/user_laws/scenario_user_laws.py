@@ -49,3 +49,22 @@ class BareLaw:
     def __init__(self) -> None:
         self.params: Any = None
 
+
+
+@dataclass(frozen=True)
+class InstalledParams:
+    """Keys that the built-ins have too, one of them required (tests/helpers.py's extra kind)."""
+
+    k_att: float  # apf_force's key, required here
+    gain: float = 2.0
+    eta: float = 7.0
+    stop_fraction: float = 0.9
+
+
+class InstalledLaw:
+    """A law an installed package adds through the entry point ``apf_mj.controllers``."""
+
+    Params = InstalledParams
+
+    def __init__(self, params: InstalledParams) -> None:
+        self.params = params

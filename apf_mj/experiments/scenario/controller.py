@@ -9,7 +9,7 @@ those, ``X | None``), any finite value, its dataclass default (none: a required 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from typing import Any, get_args, get_origin
 
 from apf_mj.control import registry
@@ -88,10 +88,12 @@ def controller_params(config: ControllerConfig) -> Any:
     return registry.controller_spec(config.kind).default_params()
 
 
-def known_kinds() -> Iterator[tuple[str, type | None, Fields]]:
-    """Every registered kind whose parameters can be read: its name, parameter dataclass (None
-    without parameters) and keys, built-ins first."""
-    for name in kind_names():
+def known_kinds(
+    kinds: Iterable[str] | None = None,
+) -> Iterator[tuple[str, type | None, Fields]]:
+    """Every registered kind (or each of ``kinds``) whose parameters can be read: its name,
+    parameter dataclass (None without parameters) and keys, built-ins first."""
+    for name in kind_names() if kinds is None else kinds:
         try:
             params = registry.controller_spec(name).params
             fields = [] if params is None else param_fields(params)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from collections.abc import Iterable
 from dataclasses import MISSING
 from typing import Any, get_args, get_origin
 
@@ -40,7 +41,7 @@ def _doc(cls: type, f: dataclasses.Field[Any], spec: KeySpec) -> str:
     return spec.doc or f"Parameter {f.name} of {cls.__qualname__}."
 
 
-def _describe(cls: type, prefix: str, rows: list[Row]) -> None:
+def _describe(cls: type, prefix: str, rows: list[Row], kinds: tuple[str, ...] | None) -> None:
     types_of = hints(cls)
     for f, spec in key_fields(cls):
         key = f"{prefix}.{f.name}" if prefix else f.name
@@ -48,21 +49,21 @@ def _describe(cls: type, prefix: str, rows: list[Row]) -> None:
         hint, _ = unwrap_optional(types_of[f.name])
         if hint is ControllerConfig:
             rows.append((key, _default_text(f), doc))
-            _describe_controller(key, rows)
+            _describe_controller(key, rows, kinds)
         elif dataclasses.is_dataclass(hint):
             rows.append((key, _default_text(f), doc))
-            _describe(hint, key, rows)  # type: ignore[arg-type]
+            _describe(hint, key, rows, kinds)  # type: ignore[arg-type]
         elif get_origin(hint) is tuple and dataclasses.is_dataclass(get_args(hint)[0]):
             rows.append((key, _default_text(f), f"{doc} Expected: {what(hint, spec)}."))
-            _describe(get_args(hint)[0], key + "[]", rows)
+            _describe(get_args(hint)[0], key + "[]", rows, kinds)
         else:
             rows.append((key, _default_text(f), f"{doc} Expected: {what(hint, spec)}."))
 
 
-def _describe_controller(prefix: str, rows: list[Row]) -> None:
+def _describe_controller(prefix: str, rows: list[Row], kinds: tuple[str, ...] | None) -> None:
     own = {f.name: (f, s) for f, s in key_fields(ControllerConfig)}
     kind_field, kind_spec = own["kind"]
-    expected = kinds_text(kind_names())
+    expected = kinds_text(kind_names() if kinds is None else kinds)
     rows.append(
         (f"{prefix}.kind", _default_text(kind_field), f"{kind_spec.doc} Expected: {expected}.")
     )
@@ -71,11 +72,11 @@ def _describe_controller(prefix: str, rows: list[Row]) -> None:
                  f"{map_spec.doc} Expected: {what(str, map_spec)}."))
     # a key shared by several kinds is listed once (dotted keys are unique)
     entries: dict[str, list[tuple[str, str, str]]] = {}
-    for kind, params, _ in known_kinds():
+    for kind, params, _ in known_kinds(kinds):
         if params is None:
             continue
         kind_rows: list[Row] = []
-        _describe(params, prefix, kind_rows)
+        _describe(params, prefix, kind_rows, kinds)
         for key, default, text in kind_rows:
             entries.setdefault(key, []).append((kind, default, text))
     for key, per_kind in entries.items():
@@ -88,7 +89,7 @@ def _describe_controller(prefix: str, rows: list[Row]) -> None:
             rows.append((key, "(per kind)", text))
 
 
-def describe_keys() -> list[Row]:
+def describe_keys(kinds: Iterable[str] | None = None) -> list[Row]:
     """Every scenario key as ``(dotted key, default, description)``, in schema order.
 
     Defaults are written as in TOML (``0.1``, ``"gyro"``, ``true``, ``[]``), or ``(required)``,
@@ -97,7 +98,11 @@ def describe_keys() -> list[Row]:
     parameters can be read (built-ins first), each description starting with
     ``(kind = "<kind>")``; a key several kinds share is listed once. Descriptions end with the
     accepted values.
+
+    ``kinds``: the controller kinds to list and describe (default: every registered one, the
+    installed entry points included); ``describe_keys(BUILTIN_LAWS)`` is what
+    docs/scenario-keys.md holds, whatever else is installed.
     """
     rows: list[Row] = []
-    _describe(Scenario, "", rows)
+    _describe(Scenario, "", rows, None if kinds is None else tuple(kinds))
     return rows
