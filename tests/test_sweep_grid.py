@@ -128,6 +128,24 @@ def test_a_grid_error_names_the_grid_value(base):
     assert "(--grid controller.k_rep=0.0)" in info.value.worded({"grid": "--grid"})
 
 
+def test_values_valid_only_together_make_valid_cells(base):
+    # a sensed map alone needs the lidar; with it in the same cell it is valid
+    grid = {"sensors.lidar.enabled": [True], "controller.map": ["known", "sensed"]}
+    cells, scenarios = g.make_cells(base, grid)
+    assert [(s.sensors.lidar.enabled, s.controller.map) for s in scenarios] == [
+        (True, "known"), (True, "sensed")]
+    assert cells[1] == {"sensors.lidar.enabled": True, "controller.map": "sensed"}
+
+
+def test_an_invalid_cell_is_refused_naming_the_cell(base):
+    grid = {"sensors.lidar.enabled": [True, False], "controller.map": ["sensed"]}
+    with pytest.raises(ScenarioError) as info:
+        g.make_cells(base, grid)
+    text = str(info.value)
+    assert "(grid: sensors.lidar.enabled=false controller.map=\"sensed\")" in text
+    assert "controller.map: expected 'known' unless sensors.lidar.enabled = true" in text
+
+
 def test_a_start_inside_an_obstacle_is_refused_before_any_run(base):
     with pytest.raises(ScenarioError, match="start") as info:
         g.make_cells(base, {"obstacles.0.x_m": [0.5, 0.05]})

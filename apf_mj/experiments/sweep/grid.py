@@ -2,10 +2,10 @@
 validated :class:`~apf_mj.experiments.scenario.Scenario`.
 
 Grid arguments ``KEY=V1,V2,...`` (``apf-mj sweep --grid``) are read as TOML values like
-scenario overrides; ``KEY=START:STOP:COUNT`` is an inclusive, evenly spaced range. Every value and
-every cell is
-applied with :meth:`Scenario.replace <apf_mj.experiments.scenario.Scenario.replace>` before any
-run, and the start of every cell is checked against its obstacles.
+scenario overrides; ``KEY=START:STOP:COUNT`` is an inclusive, evenly spaced range. Every cell is
+applied whole with :meth:`Scenario.replace <apf_mj.experiments.scenario.Scenario.replace>` before
+any run (a value is never judged alone, as values of several keys may only be valid together),
+and the start of every cell is checked against its obstacles.
 """
 
 from __future__ import annotations
@@ -361,13 +361,12 @@ def normalise_grid(grid: Mapping[str, Sequence[Any]] | None) -> dict[str, list[A
 
 
 def make_cells(base: Scenario, grid: dict[str, list[Any]]) -> tuple[list[dict], list[Scenario]]:
-    """Every cell of the grid (last key fastest) and its validated scenario."""
-    for key, values in grid.items():
-        for value in values:
-            try:
-                base.replace(cell_overrides({key: value}))
-            except ScenarioError as err:
-                raise _relabel(err, base, {key: value}) from None
+    """Every cell of the grid (last key fastest) and its validated scenario.
+
+    Cells are validated whole, never a value alone: ``sensors.lidar.enabled=true`` with
+    ``controller.map=sensed`` is valid although the second alone is not. The first invalid cell
+    is a :class:`ScenarioError` blamed on that cell's values (``grid: k1=v1 k2=v2``).
+    """
     cells = [dict(zip(grid, combo, strict=True)) for combo in itertools.product(*grid.values())]
     scenarios = []
     for cell in cells:
