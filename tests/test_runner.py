@@ -274,6 +274,40 @@ def test_a_controller_object_replaces_the_scenarios():
     assert still.summary["final_goal_error_m"] == pytest.approx(math.hypot(1.0, 0.5), abs=1e-3)
 
 
+def test_the_summary_records_the_controller_object_that_ran_and_redoes_it():
+    from apf_mj.control.controllers import ApfForceController, ApfForceParams
+    from apf_mj.experiments.scenario import scenario_from_dict
+
+    s = parse_scenario(MINIMAL, "minimal.toml", ["duration_s=2", "controller.k_att=1.5"])
+    ran = run_scenario(s, controller=ApfForceController(ApfForceParams(k_att=3.0, k_rep=0.2)))
+    table = ran.summary["scenario"]["controller"]
+    path = "apf_mj.control.controllers.apf_force:ApfForceController"
+    assert ran.summary["controller"] == path
+    assert table["kind"] == path and table["map"] == "known"
+    assert table["k_att"] == 3.0 and table["k_rep"] == 0.2  # the object's, not the file's 1.5
+    written = s.replace(["controller.k_att=3.0", "controller.k_rep=0.2"]).to_dict()["controller"]
+    assert table == {**written, "kind": path}  # every parameter, as the file would write them
+    # the recorded scenario redoes the run
+    again = run_scenario(scenario_from_dict(ran.summary["scenario"], allow_import=True))
+    assert again.summary["final_true_pose"] == ran.summary["final_true_pose"]
+    assert again.summary["scenario"]["controller"] == table
+    # the scenario's own controller: its file's table, as before
+    own = run_scenario(s)
+    assert own.summary["scenario"]["controller"]["kind"] == "apf_force"
+    assert own.summary["scenario"]["controller"]["k_att"] == 1.5
+
+
+def test_a_controller_object_without_parameters_records_its_class_only():
+    s = parse_scenario(MINIMAL, "minimal.toml", ["duration_s=0.2"])
+
+    class Still:
+        def step(self, obs):
+            return Command(v_mps=0.0, omega_radps=0.0)
+
+    table = run_scenario(s, controller=Still()).summary["scenario"]["controller"]
+    assert table == {"kind": f"{__name__}:{Still.__qualname__}", "map": "known"}
+
+
 def test_make_controller_builds_the_scenarios_kind():
     s = load_scenario(SCENARIOS / "paper_b_env4.toml")
     a, b = make_controller(s), make_controller(s)

@@ -26,6 +26,7 @@ from cython.cimports.libc.math import hypot
 from apf_mj.control.factory import build_controller
 from apf_mj.control.fields import ObstacleArrays
 from apf_mj.control.interface import MapObstacle, Observation, Pose, RobotInfo, Task
+from apf_mj.control.record import controller_path
 from apf_mj.sim import actuators, metrics
 from apf_mj.sim.command import CommandAdapter, CommandFault
 from apf_mj.sim.config import fine_margin_m, loop_config, route_targets
@@ -476,14 +477,11 @@ class Simulation:
         if self.scenario is None:
             raise RuntimeError("a Simulation made from_world has no scenario to summarise")
         return summarise(self.scenario, self.world, self.trace, self.measures,
-                         self.controller_name())
+                         self.controller_name(),
+                         self.controller if self.controller_given else None)
 
     def controller_name(self) -> str | None:
         """What ran: the scenario's kind, or the class of a controller given from Python."""
         if not self.controller_given:
             return self.scenario.controller.kind if self.scenario is not None else None
-        c = self.controller
-        cls = c if isinstance(c, type) else type(c)
-        if getattr(c, "step", None) is None and callable(c):
-            cls = c
-        return f"{getattr(cls, '__module__', '?')}:{getattr(cls, '__qualname__', repr(cls))}"
+        return controller_path(self.controller)

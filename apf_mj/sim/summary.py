@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from apf_mj.control.record import controller_table
 from apf_mj.sim.trace import Trace
 
 __all__ = ["Summary", "SUMMARY_KEYS", "SWEEP_COLUMNS", "summarise", "verdict_failure"]
@@ -54,7 +55,9 @@ class Summary:
     wall_time_s: float
     """Wall-clock time of the run (without compiling the world)."""
     scenario: dict
-    """The scenario as run (its file's tables, every default filled in)."""
+    """The scenario as run (its file's tables, every default filled in); for a controller given
+    as an object, ``controller`` is that object's table: its class's ``module:qualname`` and the
+    parameters it exposes (:mod:`apf_mj.control.record`)."""
     passed: bool
     """Reached, no collision, no failure: ``apf-mj run`` exits 0."""
     failure: dict | None
@@ -145,9 +148,18 @@ def verdict_failure(measures: dict, goal_error_m: float, tolerance_m: float,
     return failure
 
 
+def _scenario_as_run(scenario: Any, given: Any) -> dict:
+    """``scenario.to_dict()``, its ``controller`` the table of ``given`` where one was given."""
+    table = scenario.to_dict()
+    if given is not None:
+        table["controller"] = controller_table(given, scenario.controller.map)
+    return table
+
+
 def summarise(scenario: Any, world: Any, trace: Trace, measures: dict,
-              controller: str | None = None) -> Summary:
-    """The :class:`Summary` of a finished run of ``scenario`` in ``world``."""
+              controller: str | None = None, given: Any = None) -> Summary:
+    """The :class:`Summary` of a finished run of ``scenario`` in ``world``; ``given``: the
+    controller object that ran in place of the scenario's own (None: the scenario's)."""
     m = measures
     tx, ty, _ = m["true_pose"]
     gx, gy, tolerance = scenario.goal.x_m, scenario.goal.y_m, scenario.goal.tolerance_m
@@ -170,7 +182,7 @@ def summarise(scenario: Any, world: Any, trace: Trace, measures: dict,
         max_wheel_rpm=m["max_wheel_rpm"],
         sim_time_s=m["sim_time_s"],
         wall_time_s=m["wall_time_s"],
-        scenario=scenario.to_dict(),
+        scenario=_scenario_as_run(scenario, given),
         passed=failure is None,
         failure=failure,
         real_time_factor=m["real_time_factor"],
