@@ -317,6 +317,46 @@ def test_entry_point_that_fails_to_import(monkeypatch: pytest.MonkeyPatch) -> No
     assert "\n" not in message
 
 
+class LidarLaw:
+    """A user's law that reads obs.scan and says so."""
+
+    sensors = ("lidar",)
+
+
+NEEDS_LIDAR = ("sensors.lidar.enabled: expected true, as controller.kind 't_lidar' needs the "
+               "lidar (its sensors = ('lidar',)); set sensors.lidar.enabled = true, got false")
+
+
+def test_a_kind_that_needs_the_lidar_is_refused_without_it(tmp_path: Path) -> None:
+    kind = register("t_lidar", LidarLaw)
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(controller(kind), "f.toml")
+    assert str(info.value) == f"f.toml: {NEEDS_LIDAR}"
+    with_lidar = parse_scenario(controller(kind) + "[sensors.lidar]\nenabled = true\n")
+    assert with_lidar.sensors.lidar.enabled
+    # blamed on what brought it in: the controller argument, an override
+    path = write(tmp_path, BASE)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path, controller=kind)
+    assert str(info.value) == f"{path} (controller: {kind}): {NEEDS_LIDAR}"
+    with pytest.raises(ScenarioError) as info:
+        with_lidar.replace(["sensors.lidar.enabled=false"])
+    assert str(info.value).startswith(
+        "<string> (overrides: sensors.lidar.enabled=false): sensors.lidar.enabled: expected true")
+
+
+def test_a_kind_with_a_bad_sensors_declaration_is_refused() -> None:
+    class Typo:
+        sensors = "lidar"
+
+    kind = register("t_typo", Typo)
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(controller(kind), "f.toml")
+    assert str(info.value) == (
+        "f.toml: controller.kind: expected a controller that declares sensors as a tuple of "
+        "'encoders', 'gyro', 'lidar' (such as sensors = ('lidar',)), got sensors = 'lidar'")
+
+
 # -------------------------------------------------------------------------------------------
 # Import paths: only from a controller argument (--controller) or with allow_import
 # -------------------------------------------------------------------------------------------

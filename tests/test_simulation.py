@@ -160,3 +160,25 @@ def test_the_summary_reads_like_summary_json():
     s = by_hand(record, make_controller(record.scenario))
     assert s["reached"] is s.reached and s.get("nope", 7) == 7 and "failure" in s
     assert set(summary) == set(SUMMARY_KEYS) == set(s.keys())
+
+
+class ReadsTheScan:
+    """A controller object that needs the lidar."""
+
+    sensors = ("lidar",)
+
+    def step(self, obs):  # pragma: no cover - refused before it runs
+        return Command(v_mps=0.0, omega_radps=0.0)
+
+
+def test_a_controller_object_that_needs_a_missing_sensor_is_refused_before_the_run():
+    scenario = load_scenario(ENV4, ["duration_s=0.2"])
+    with pytest.raises(apf_mj.ScenarioError) as info:
+        Simulation(scenario, controller=ReadsTheScan())
+    assert str(info.value) == (
+        f"{ENV4}: sensors.lidar.enabled: expected true, as the controller "
+        f"{__name__}:ReadsTheScan needs the lidar (its sensors = ('lidar',)); set "
+        "sensors.lidar.enabled = true, got false")
+    with_lidar = scenario.replace(["sensors.lidar.enabled=true"])
+    summary = run_scenario(with_lidar, controller=ReadsTheScan()).summary
+    assert summary["sim_time_s"] == pytest.approx(0.2)

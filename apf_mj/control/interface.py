@@ -277,11 +277,17 @@ class Controller:
 
     A controller with parameters declares them as a dataclass, either ``params=`` at
     registration or a nested ``Params`` class; the testbed fills it from the scenario's
-    ``[controller]`` keys and builds the controller as ``Class(params)``.
+    ``[controller]`` keys and builds the controller as ``Class(params)``. A controller that
+    needs a sensor the scenario may leave out declares it in ``sensors`` (``("lidar",)`` for
+    one that reads ``obs.scan``): a scenario without it is refused before the run, naming the
+    key to set (:mod:`apf_mj.control.needs`).
     """
 
     #: The parameter dataclass, or None for a controller without parameters.
     Params = None
+    #: The sensors this controller needs, of ``"encoders"``, ``"gyro"`` and ``"lidar"`` (only
+    #: the lidar can be missing): a class attribute such as ``sensors = ("lidar",)``.
+    sensors = ()
 
     def __init__(self, params: Any = None) -> None:
         if params is None and self.Params is not None:

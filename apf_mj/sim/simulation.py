@@ -36,7 +36,7 @@ from apf_mj.sim.odometry import Odometry
 from apf_mj.sim.recorder import TraceRecorder
 from apf_mj.sim.scene import WorldCache, configure, map_obstacles, set_start_pose
 from apf_mj.sim.sensors.suite import Sensors
-from apf_mj.sim.start import check_start
+from apf_mj.sim.start import check_controller_sensors, check_start
 from apf_mj.sim.summary import summarise
 
 if TYPE_CHECKING:
@@ -108,9 +108,10 @@ class Simulation:
         world = cache.get(scenario.robot, scenario.obstacles,
                           (scenario.goal.x_m, scenario.goal.y_m), scenario.goal.tolerance_m)
         check_start(scenario, world)
-        self._setup(world, loop_config(scenario), scenario,
-                    build_controller(scenario) if controller is None else controller,
-                    controller is not None, monitors, None)
+        built = build_controller(scenario) if controller is None else controller
+        check_controller_sensors(scenario, built)
+        self._setup(world, loop_config(scenario), scenario, built, controller is not None,
+                    monitors, None)
 
     @staticmethod
     def from_world(world: World, config: LoopConfig, controller: Any = None,

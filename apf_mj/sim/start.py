@@ -1,13 +1,18 @@
-"""The start pose checked against the world: a footprint that overlaps an obstacle is refused."""
+"""A run's scenario checked before it starts: a start footprint that overlaps an obstacle is
+refused (:func:`check_start`), and so is a controller that needs a sensor the scenario lacks
+(:func:`check_controller_sensors`)."""
 
 from __future__ import annotations
 
 import math
 from typing import Any
 
+from apf_mj.control.needs import declared_sensors
+from apf_mj.control.record import controller_path
 from apf_mj.errors import ScenarioError
+from apf_mj.experiments.scenario.checks import check_needed_sensors
 
-__all__ = ["check_start"]
+__all__ = ["check_controller_sensors", "check_start"]
 
 
 def check_start(scenario: Any, world: Any) -> None:
@@ -37,3 +42,13 @@ def check_start(scenario: Any, world: Any) -> None:
                 f"a start whose robot footprint (radius {r:.3f} m) clears obstacles[{i}]",
                 f"an overlap of {-gap:.3f} m",
             )
+
+
+def check_controller_sensors(scenario: Any, controller: Any) -> None:
+    """Reject a scenario that lacks a sensor ``controller`` (the object that is to run)
+    declares in its ``sensors`` (:mod:`apf_mj.control.needs`): a :class:`ScenarioError` naming
+    the key to set (a declaration that is no tuple of sensor names: a
+    :class:`~apf_mj.errors.ControllerSpecError`)."""
+    who = f"the controller {controller_path(controller)}"
+    needed = declared_sensors(controller, who)
+    check_needed_sensors(scenario.sensors, needed, who, scenario.source)

@@ -12,15 +12,21 @@ from apf_mj.experiments.scenario.schema import (
     ControllerConfig,
     LidarConfig,
     Obstacle,
+    SensorConfig,
     SimConfig,
 )
 from apf_mj.experiments.scenario.shapes import check_shape, describe_obstacle, point_inside
 from apf_mj.experiments.scenario.spec import got, num
 
-__all__ = ["MULTIPLE_RTOL", "check_motion", "check_obstacles", "check_rates", "check_sensors"]
+__all__ = ["MULTIPLE_RTOL", "SENSOR_KEYS", "check_motion", "check_needed_sensors",
+           "check_obstacles", "check_rates", "check_sensors"]
 
 #: Relative tolerance of the "ctrl_dt_s is an integer multiple of physics_dt_s" check.
 MULTIPLE_RTOL = 1e-9
+
+#: The sensors a scenario can leave out, each with the key that fits it (the encoders and the
+#: gyro are always fitted).
+SENSOR_KEYS: dict[str, str] = {"lidar": "sensors.lidar.enabled"}
 
 
 def check_motion(ob: Obstacle, key: str, source: str) -> None:
@@ -115,3 +121,19 @@ def check_sensors(lidar: LidarConfig, controller: ControllerConfig, source: str)
         )
         err.related = ("sensors.lidar.enabled",)
         raise err
+
+
+def check_needed_sensors(sensors: SensorConfig, needed: Sequence[str], who: str,
+                         source: str) -> None:
+    """Each sensor in ``needed`` (a controller's declared ``sensors``) is fitted; ``who``
+    names the controller (``controller.kind 'lidar_law'``)."""
+    fitted = {"lidar": sensors.lidar.enabled}
+    for name in needed:
+        key = SENSOR_KEYS.get(name)
+        if key is not None and not fitted[name]:
+            err = ScenarioError(
+                source, key,
+                f"true, as {who} needs the {name} (its sensors = {tuple(needed)!r}); set "
+                f"{key} = true", "false")
+            err.related = ("controller.kind",)
+            raise err

@@ -14,7 +14,9 @@ from typing import Any, get_args, get_origin
 
 from apf_mj.control import registry
 from apf_mj.control.keys import KeySpec
+from apf_mj.control.needs import EXPECTED, declared_sensors
 from apf_mj.errors import ControllerSpecError, ScenarioError, Worded
+from apf_mj.experiments.scenario.checks import check_needed_sensors
 from apf_mj.experiments.scenario.parse import check_keys, parse_scalar, parse_table
 from apf_mj.experiments.scenario.schema import DEFAULT_KIND, ControllerConfig
 from apf_mj.experiments.scenario.spec import (
@@ -29,7 +31,7 @@ from apf_mj.experiments.scenario.spec import (
 
 __all__ = [
     "ParamsError", "param_fields", "kind_names", "known_kinds", "kinds_text", "controller_params",
-    "parse_controller"
+    "parse_controller", "check_kind_sensors"
 ]
 
 _SCALARS = (float, int, bool, str)
@@ -187,3 +189,17 @@ def parse_controller(
             f"{type(err).__name__}: {err}".replace("\n", " "),
         ) from None
     return ControllerConfig(spec.name, params, source_map)
+
+
+def check_kind_sensors(scenario: Any, source: str) -> None:
+    """The sensors that ``scenario``'s ``controller.kind`` declares it needs (its class's
+    ``sensors``, :mod:`apf_mj.control.needs`) are fitted in the scenario."""
+    kind = scenario.controller.kind
+    try:
+        needed = declared_sensors(registry.controller_spec(kind).factory, "controller.kind")
+    except ControllerSpecError as err:
+        declared = ("sensors = " + got(err.declared) if hasattr(err, "declared")
+                    else str(err).removeprefix("controller.kind: "))
+        raise ScenarioError(source, "controller.kind", f"a controller that declares {EXPECTED}",
+                            declared) from None
+    check_needed_sensors(scenario.sensors, needed, f"controller.kind {kind!r}", source)

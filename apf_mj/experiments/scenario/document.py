@@ -19,7 +19,7 @@ from apf_mj.control.keys import key as _key
 from apf_mj.control.registry import controller_kinds, is_import_path
 from apf_mj.errors import ScenarioError
 from apf_mj.experiments.scenario.checks import check_obstacles, check_rates, check_sensors
-from apf_mj.experiments.scenario.controller import parse_controller
+from apf_mj.experiments.scenario.controller import check_kind_sensors, parse_controller
 from apf_mj.experiments.scenario.dump import dump_table
 from apf_mj.experiments.scenario.geometry import OBSTACLE_SHAPES
 from apf_mj.experiments.scenario.overrides import Applied, apply_override, attribute, override_value
@@ -151,6 +151,7 @@ def build_scenario(
     try:
         scenario: Scenario = parse_table(Scenario, raw, (), source, special=special)
         scenario.check(source)
+        check_kind_sensors(scenario, source)
     except ScenarioError as err:
         change = attribute(err, applied)
         if change is None:
