@@ -165,3 +165,60 @@ def test_control_characters_in_what_the_user_typed_keep_the_message_one_line(tmp
     for line in capsys.readouterr().err.strip().split("\n"):
         assert line.startswith("error: ")
     assert not out.exists()
+
+
+TINY = """name = "tiny"
+robot = "ddmr_xl430"
+duration_s = 6.0
+[goal]
+x_m = 0.3
+y_m = 0.0
+"""
+
+PLAIN_FUNCTION = """import math
+from apf_mj import Command
+
+
+def ahead(obs):
+    x, y, _ = obs.pose_est
+    if math.hypot(obs.target.x_m - x, obs.target.y_m - y) < 0.05:
+        return Command(v_mps=0.0, omega_radps=0.0, done=True)
+    return Command(v_mps=0.15, omega_radps=0.0)
+
+
+class LidarLaw:
+    sensors = ("lidar",)
+
+    def step(self, obs):
+        return ahead(obs)
+"""
+
+
+def test_a_plain_function_runs_from_the_controller_option(tmp_path, capsys):
+    scenario = tmp_path / "tiny.toml"
+    scenario.write_text(TINY)
+    (tmp_path / "fn_law.py").write_text(PLAIN_FUNCTION)
+    out = tmp_path / "out"
+    law = f"{tmp_path / 'fn_law.py'}:ahead"
+    code = main(["run", str(scenario), "--controller", law, "--out", str(out), "--no-mcap",
+                 "--no-plot"])
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["failure"] is None and summary["reached"] and code == 0
+    assert summary["controller"] == law and summary["scenario"]["controller"]["kind"] == law
+    assert capsys.readouterr().out.startswith("PASS tiny")
+
+
+def test_a_controller_that_needs_the_lidar_is_refused_without_it(tmp_path, capsys):
+    scenario = tmp_path / "tiny.toml"
+    scenario.write_text(TINY)
+    (tmp_path / "lidar_law.py").write_text(PLAIN_FUNCTION)
+    out = tmp_path / "out"
+    law = f"{tmp_path / 'lidar_law.py'}:LidarLaw"
+    code = main(["run", str(scenario), "--controller", law, "--out", str(out)])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and not out.exists()
+    assert len(err.splitlines()) == 1 and err.endswith(
+        "sensors.lidar.enabled: expected true, as controller.kind " + repr(law) + " needs the "
+        "lidar (its sensors = ('lidar',)); set sensors.lidar.enabled = true, got false")
+    assert main(["run", str(scenario), "--controller", law, "--out", str(out), "--no-mcap",
+                 "--no-plot", "--set", "sensors.lidar.enabled=true"]) == 0

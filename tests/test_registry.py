@@ -467,3 +467,21 @@ def test_the_suites_kind_checks_pass_with_an_extra_kind_installed(pytester, monk
         *(str(root / path) for path in KIND_SENSITIVE))
     outcomes = result.parseoutcomes()
     assert outcomes.get("passed", 0) >= 30 and "failed" not in outcomes, result.outlines[-20:]
+
+
+def test_a_plain_function_is_the_controller_not_a_factory():
+    def law(obs):
+        return Command(v_mps=0.1, omega_radps=0.0)
+
+    def with_default(obs, gain=2.0):  # pragma: no cover - never stepped
+        return None
+
+    def factory():
+        return Plain()
+
+    assert registry.is_step_function(law) and registry.is_step_function(with_default)
+    assert not registry.is_step_function(factory) and not registry.is_step_function(Plain)
+    assert not registry.is_step_function(lambda a, b: None)
+    fresh = ControllerRegistry()
+    assert fresh.register("fn_law", law).build() is law
+    assert isinstance(fresh.register("fn_factory", factory).build(), Plain)

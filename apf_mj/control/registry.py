@@ -9,7 +9,9 @@ Python, never from a scenario file).
 
 A controller's parameters are a dataclass (units in the field names): ``params=`` at
 registration, else a nested ``Params`` dataclass on the class. The scenario's ``[controller]``
-keys fill it and the controller is built as ``factory(params)`` (``factory()`` without one).
+keys fill it and the controller is built as ``factory(params)`` (``factory()`` without one). A
+plain function ``obs -> Command`` (one required argument, no parameters) is no factory but the
+controller itself: ``--controller law.py:fn`` runs ``fn`` every tick.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import importlib.util
+import inspect
 import re
 import sys
 from collections.abc import Callable, Iterator
@@ -30,7 +33,7 @@ from apf_mj.errors import ControllerSpecError
 
 __all__ = [
     "ENTRY_POINT_GROUP", "ControllerSpec", "ControllerRegistry", "REGISTRY", "register_controller",
-    "controller_spec", "controller_kinds", "is_import_path"
+    "controller_spec", "controller_kinds", "is_import_path", "is_step_function"
 ]
 
 #: Entry-point group through which installed packages register controllers.
@@ -57,10 +60,30 @@ class ControllerSpec:
         return None if self.params is None else self.params()
 
     def build(self, params: Any = None) -> Any:
-        """A new controller from ``params`` (the defaults when None)."""
+        """A new controller from ``params`` (the defaults when None); a plain function
+        ``obs -> Command`` without parameters (:func:`is_step_function`) is the controller
+        itself."""
         if self.params is None:
-            return self.factory()
+            return self.factory if is_step_function(self.factory) else self.factory()
         return self.factory(self.default_params() if params is None else params)
+
+
+def is_step_function(factory: Any) -> bool:
+    """True for a plain callable ``obs -> Command`` given where a class or factory is
+    expected: not a class, and callable with one positional argument but not without one."""
+    if isinstance(factory, type) or not callable(factory):
+        return False
+    try:
+        signature = inspect.signature(factory)
+    except (TypeError, ValueError):  # a builtin without a signature: a factory as before
+        return False
+    for args in ((), (None,)):
+        try:
+            signature.bind(*args)
+        except TypeError:
+            continue
+        return len(args) == 1
+    return False
 
 
 def is_import_path(text: str) -> bool:
