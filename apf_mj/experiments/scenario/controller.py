@@ -9,12 +9,14 @@ those, ``X | None``), any finite value, its dataclass default (none: a required 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from typing import Any, get_args, get_origin
 
 from apf_mj.control import registry
 from apf_mj.control.keys import KeySpec
+from apf_mj.control.needs import EXPECTED, declared_sensors
 from apf_mj.errors import ControllerSpecError, ScenarioError, Worded
+from apf_mj.experiments.scenario.checks import check_needed_sensors
 from apf_mj.experiments.scenario.parse import check_keys, parse_scalar, parse_table
 from apf_mj.experiments.scenario.schema import DEFAULT_KIND, ControllerConfig
 from apf_mj.experiments.scenario.spec import (
@@ -29,7 +31,7 @@ from apf_mj.experiments.scenario.spec import (
 
 __all__ = [
     "ParamsError", "param_fields", "kind_names", "known_kinds", "kinds_text", "controller_params",
-    "parse_controller"
+    "parse_controller", "check_kind_sensors"
 ]
 
 _SCALARS = (float, int, bool, str)
@@ -88,10 +90,12 @@ def controller_params(config: ControllerConfig) -> Any:
     return registry.controller_spec(config.kind).default_params()
 
 
-def known_kinds() -> Iterator[tuple[str, type | None, Fields]]:
-    """Every registered kind whose parameters can be read: its name, parameter dataclass (None
-    without parameters) and keys, built-ins first."""
-    for name in kind_names():
+def known_kinds(
+    kinds: Iterable[str] | None = None,
+) -> Iterator[tuple[str, type | None, Fields]]:
+    """Every registered kind (or each of ``kinds``) whose parameters can be read: its name,
+    parameter dataclass (None without parameters) and keys, built-ins first."""
+    for name in kind_names() if kinds is None else kinds:
         try:
             params = registry.controller_spec(name).params
             fields = [] if params is None else param_fields(params)
@@ -185,3 +189,17 @@ def parse_controller(
             f"{type(err).__name__}: {err}".replace("\n", " "),
         ) from None
     return ControllerConfig(spec.name, params, source_map)
+
+
+def check_kind_sensors(scenario: Any, source: str) -> None:
+    """The sensors that ``scenario``'s ``controller.kind`` declares it needs (its class's
+    ``sensors``, :mod:`apf_mj.control.needs`) are fitted in the scenario."""
+    kind = scenario.controller.kind
+    try:
+        needed = declared_sensors(registry.controller_spec(kind).factory, "controller.kind")
+    except ControllerSpecError as err:
+        declared = ("sensors = " + got(err.declared) if hasattr(err, "declared")
+                    else str(err).removeprefix("controller.kind: "))
+        raise ScenarioError(source, "controller.kind", f"a controller that declares {EXPECTED}",
+                            declared) from None
+    check_needed_sensors(scenario.sensors, needed, f"controller.kind {kind!r}", source)
