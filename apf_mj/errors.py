@@ -1,4 +1,5 @@
-"""The user errors of apf-mj, in one place: each is one line for the user, exit status 2.
+"""The user errors of apf-mj, in one place: each is one line for the user, exit status 2
+(:class:`OutputWriteError`, an output the machine could not write, exit status 74).
 
 An error about an argument of a Python function names the argument (``"workers: expected an
 integer >= 1, got 0"``) and keeps its name as ``param``; the command line writes the same
@@ -17,7 +18,8 @@ from typing import Any
 
 __all__ = [
     "ApfError", "ScenarioError", "UsageError", "SweepError", "OutputError", "ControllerSpecError",
-    "Argument", "Worded", "one_line", "wording"
+    "FolderInUseError", "OutputWriteError", "ResumeWarning", "Argument", "Worded", "one_line",
+    "wording"
 ]
 
 
@@ -149,6 +151,48 @@ class SweepError(UsageError, ValueError):
 
 class OutputError(ApfError):
     """An output folder or file that cannot be written."""
+
+
+class FolderInUseError(OutputError):
+    """An output folder that another apf-mj command (another process) is writing; ``pid`` is
+    that process's id, or None where it could not be read."""
+
+    pid: int | None = None
+
+
+class OutputWriteError(ApfError):
+    """An output that could not be written while a command ran: a full disk, a folder made
+    read-only or removed meanwhile. Not a user mistake: exit status 74 (sysexits' EX_IOERR).
+
+    ``str`` is one line naming the file and the cause (``"cannot write out/run.mcap: No space
+    left on device"``), then ``note`` where there is one (what was kept); ``path``, ``errno``
+    (None where the cause is not an ``OSError``) and ``cause`` (the system's words) are kept.
+    """
+
+    def __init__(self, path: object, cause: BaseException | str, note: str | None = None
+                 ) -> None:
+        self.path = str(path)
+        self.errno: int | None = getattr(cause, "errno", None)
+        if isinstance(cause, OSError) and cause.strerror:
+            self.cause = cause.strerror
+        else:
+            lines = str(cause).strip().splitlines()
+            self.cause = lines[0] if lines else type(cause).__name__
+        self.note = note
+        message = f"cannot write {self.path}: {self.cause}"
+        super().__init__(one_line(message if note is None else f"{message} ({note})"))
+
+    def noted(self, note: str) -> OutputWriteError:
+        """The same error with ``note`` (what the command kept, how to resume) added."""
+        new = OutputWriteError(self.path, self.cause, note)
+        new.errno = self.errno
+        return new
+
+
+class ResumeWarning(UserWarning):
+    """Rows of a results file that resuming could not use (corrupt, partial or not of the row
+    schema): they are dropped, and their runs are run again (``warnings.warn``; the command
+    line prints it as one line)."""
 
 
 class ControllerSpecError(ApfError):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import errno
+import io
 import json
 import math
 import os
@@ -11,7 +13,10 @@ import numpy as np
 import pytest
 
 from apf_mj.io import (
+    GuardedStream,
     OutputError,
+    OutputWriteError,
+    atomic_file,
     json_ready,
     prepare_output_dir,
     temporary_file,
@@ -60,3 +65,42 @@ def test_outputs_get_the_permissions_of_a_plainly_created_file(tmp_path):
     finally:
         os.umask(old)
     assert os.umask(old) == old  # the umask was put back
+
+
+def test_a_write_the_system_refuses_is_one_error_naming_the_file(tmp_path):
+    target = tmp_path / "s.json"
+    target.write_text("old")
+    with pytest.raises(OutputWriteError) as caught:
+        with atomic_file(target) as handle:
+            handle.write(b"new, half")
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+    assert str(caught.value) == f"cannot write {target}: No space left on device"
+    assert caught.value.errno == errno.ENOSPC and caught.value.path == str(target)
+    assert target.read_text() == "old" and [p.name for p in tmp_path.iterdir()] == ["s.json"]
+    gone = tmp_path / "gone" / "summary.json"  # a folder removed meanwhile
+    with pytest.raises(OutputWriteError, match=f"^cannot write {gone}: No such file or directory$"):
+        write_text_atomic(gone, "x")
+    noted = caught.value.noted("summary.json is written")
+    assert str(noted) == f"cannot write {target}: No space left on device (summary.json is written)"
+    assert noted.errno == errno.ENOSPC
+
+
+def test_a_guarded_stream_keeps_the_first_error_and_the_position():
+    class Full(io.BytesIO):
+        def write(self, data):
+            if self.tell() + len(data) > 10:
+                raise OSError(errno.ENOSPC, "full")
+            return super().write(data)
+
+    raw = Full()
+    with pytest.raises(OSError, match="full"):
+        with GuardedStream(raw) as stream:
+            assert stream.write(b"12345678") == 8
+            assert stream.write(b"abcdef") == 6  # refused, kept quiet
+            assert stream.write(b"xy") == 2 and stream.tell() == 16
+            assert stream.seek(0, os.SEEK_END) == 16 and stream.seek(4) == 4
+            stream.flush()
+            raise RuntimeError("the writer's own words for it")
+    assert raw.getvalue() == b"12345678"
+    with GuardedStream(io.BytesIO()) as stream:  # no error: nothing raised
+        stream.write(b"ok")

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import errno
 import json
+import logging
 import math
+import os
 from collections import defaultdict
 from collections.abc import Callable
 from pathlib import Path
@@ -18,6 +22,7 @@ from mcap.records import Schema
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 
+from apf_mj.errors import OutputWriteError
 from apf_mj.io import json_ready
 from apf_mj.outputs import mcap_log
 from apf_mj.outputs.mcap_log import (
@@ -405,7 +410,7 @@ def test_a_failed_write_leaves_the_old_file(
             raise OSError("disk full")
 
     monkeypatch.setattr(mcap_log, "_open_writer", _FailingClose)
-    with pytest.raises(OSError, match="disk full"):
+    with pytest.raises(OutputWriteError, match=f"^cannot write {target}: disk full$"):
         write_mcap(target, record)
     monkeypatch.undo()
     bad = dataclasses.replace(record, summary={**record.summary, "bad": object()})
@@ -417,6 +422,44 @@ def test_a_failed_write_leaves_the_old_file(
     assert [p.name for p in tmp_path.iterdir()] == ["run.mcap"]
     assert write_mcap(target, record)["/tf"] == 200
     assert target.read_bytes()[:5] == b"\x89MCAP"
+
+
+def test_a_full_disk_is_one_error_naming_the_file_and_no_line_per_message(
+    run_record: RunRecord, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    """The SDK logged a line for every message after a failed write (hundreds for a short run)
+    and then raised a RuntimeError; now the disk's own error is raised once, naming the file."""
+    target = tmp_path / "run.mcap"
+    real_atomic = mcap_log.atomic_file
+
+    class _Disk:
+        """A file on a disk that is full after ``room`` bytes."""
+
+        def __init__(self, handle: Any, room: int) -> None:
+            self._handle, self._room = handle, room
+
+        def __getattr__(self, name: str) -> Any:
+            return getattr(self._handle, name)
+
+        def write(self, data: bytes) -> int:
+            if len(data) > self._room:
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+            self._room -= len(data)
+            return self._handle.write(data)
+
+    @contextlib.contextmanager
+    def nearly_full(path, mode="wb"):
+        with real_atomic(path, mode) as handle:
+            yield _Disk(handle, 2000)
+
+    monkeypatch.setattr(mcap_log, "atomic_file", nearly_full)
+    with caplog.at_level(logging.DEBUG), pytest.raises(OutputWriteError) as caught:
+        write_mcap(target, run_record)
+    assert str(caught.value) == f"cannot write {target}: No space left on device"
+    assert caught.value.errno == errno.ENOSPC
+    assert [r.getMessage() for r in caplog.records if r.name.startswith("foxglove")] == []
+    assert list(tmp_path.iterdir()) == []  # no part of a file left
 
 
 def test_the_same_record_gives_the_same_bytes(run_record: RunRecord, tmp_path: Path) -> None:

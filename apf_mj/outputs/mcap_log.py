@@ -23,7 +23,7 @@ from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap_protobuf.schema import build_file_descriptor_set
 
-from apf_mj.io import atomic_file, json_ready
+from apf_mj.io import GuardedStream, atomic_file, json_ready
 from apf_mj.outputs.mcap_robot import (
     BASE_FRAME,
     FLOOR_Z_M,
@@ -120,14 +120,14 @@ def write_mcap(
     """Write ``record`` as an MCAP file at ``path``; return the message count per topic.
 
     The file is written to a temporary file in the same folder and renamed onto ``path`` when it
-    is complete, so ``path`` never holds a partial file. ``path_rate_hz`` is how often the path
+    is complete (a full disk: an OutputWriteError). ``path_rate_hz`` is how often the path
     topics are published (plus once at the last tick); ``path_step_m`` is the smallest distance
     between two points of a drawn path (published positions are always points).
     """
     if not path_rate_hz > 0:
         raise ValueError(f"path_rate_hz must be > 0, got {path_rate_hz!r}")
-    with atomic_file(path) as stream:
-        return _write(stream, record, path_rate_hz, path_step_m)
+    with atomic_file(path) as stream, GuardedStream(stream) as guarded:  # no log line per message
+        return _write(guarded, record, path_rate_hz, path_step_m)
 
 
 # --------------------------------------------------------------------------------------------

@@ -11,6 +11,7 @@ from typing import Any
 
 from apf_mj.experiments.sweep.grid import canonical
 from apf_mj.experiments.sweep.table import cell_stats, value_text
+from apf_mj.io import atomic_file
 
 __all__ = ["PLOT_FILE", "plot_sweep"]
 
@@ -180,6 +181,5 @@ def plot_sweep(
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png")
     target = Path(path)
-    tmp = target.with_name(f".{target.name}.tmp")
-    tmp.write_bytes(buffer.getvalue())
-    os.replace(tmp, target)
+    with atomic_file(target) as handle:  # a full disk: OutputWriteError naming the figure
+        handle.write(buffer.getvalue())
