@@ -10,6 +10,7 @@ import sys
 import pytest
 from sweep_helpers import ENV1, GRID, SEEDS, SHORT, physical, run_cli
 
+from apf_mj.errors import ResumeWarning
 from apf_mj.experiments import sweep as sw
 from apf_mj.experiments.runner import run_scenario
 from apf_mj.experiments.scenario import load_scenario
@@ -116,8 +117,9 @@ def test_resume_skips_finished_runs_and_redoes_a_truncated_line(local_rows, base
     results.write_bytes(data[: len(data) - len(data.splitlines()[-1]) // 2 - 1])
     stats = {}
     progress: list[tuple] = []
-    repaired = sweep_rows(base, GRID, SEEDS, out, workers=2, stats=stats,
-                      progress=lambda *a: progress.append(a))
+    with pytest.warns(ResumeWarning, match="1 line dropped: 1 corrupt or cut short"):
+        repaired = sweep_rows(base, GRID, SEEDS, out, workers=2, stats=stats,
+                              progress=lambda *a: progress.append(a))
     assert stats["runs_done"] == 1 and stats["runs_skipped"] == 3
     assert progress == [(3, 4, None), (4, 4, 0.0)]
     lines = results.read_text().splitlines()

@@ -2,28 +2,35 @@
 ``sweep.json`` (the sweep's definition), and resuming a sweep from them.
 
 Each line is appended with one ``write`` call and ``fsync``, so a crash leaves at most a partial
-last line. Resuming keeps every (cell, seed) already in the file with a summary or an error
+last line, and a write the system refuses (a full disk) leaves none. Resuming keeps every
+(cell, seed) already in the file with a whole summary (every contract key) or an error's text
 (failures are deterministic and final) except the runs whose worker crashed, and drops partial,
-corrupt or repeated lines. A folder whose definition differs is refused rather than mixed.
+corrupt, repeated lines and rows not of the row schema, saying how many and why
+(:class:`~apf_mj.errors.ResumeWarning`). A folder whose definition differs is refused rather
+than mixed.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import warnings
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
-from apf_mj.errors import SweepError
+from apf_mj.errors import ResumeWarning, SweepError
 from apf_mj.experiments.scenario import Scenario
 from apf_mj.experiments.sweep.grid import canonical
 from apf_mj.experiments.sweep.task import CRASH_ERROR
-from apf_mj.io import json_ready, prepare_output_dir, write_json_atomic, write_text_atomic
+from apf_mj.io import json_ready, prepare_output_dir, write_json_atomic, write_text_atomic, writing
+from apf_mj.sim.summary import SUMMARY_KEYS
 
 __all__ = [
-    "DEFINITION_FILE", "RESULTS_FILE", "RowWriter", "check_definition", "definition",
-    "open_results", "read_rows", "row_key", "sweep_key"
+    "DEFINITION_FILE", "DROP_REASONS", "RESULTS_FILE", "RowWriter", "RowsRead",
+    "check_definition", "definition", "dropped_text", "open_results", "read_rows", "row_key",
+    "row_problem", "sweep_key"
 ]
 
 #: Result rows, one JSON line per run.
@@ -32,6 +39,7 @@ RESULTS_FILE = "results.jsonl"
 DEFINITION_FILE = "sweep.json"
 #: Parts of the definition that must match for a sweep to resume into a folder.
 _COMPARED = ("scenario", "grid", "seeds", "controller")
+_SUMMARY_KEYS = frozenset(SUMMARY_KEYS)
 
 
 def definition(
@@ -102,40 +110,81 @@ def sweep_key(row: Mapping[str, Any]) -> tuple[str, int]:
     return row_key(row["cell"], row["seed"])
 
 
+class RowsRead(NamedTuple):
+    """What :func:`read_rows` found in a results file."""
+
+    rows: list[dict[str, Any]]
+    """The valid rows, in file order, the first of each run only."""
+    dirty: bool
+    """Whether the file needs rewriting (a line dropped, or a last line without its newline)."""
+    dropped: dict[str, int]
+    """The lines dropped, counted by reason (:data:`DROP_REASONS`' texts)."""
+
+
+#: Why a line of a results file is dropped on resume (its run is run again, except a repeat).
+DROP_REASONS: dict[str, str] = {
+    "corrupt": "corrupt or cut short",
+    "no_key": "without its run's identity",
+    "schema": "not of the row schema (a summary without every contract key, or no error text)",
+    "repeated": "repeating a run",
+}
+
+
+def row_problem(row: Any) -> str | None:
+    """Why ``row`` (a results line as JSON) does not hold a finished run, or None: a finished
+    run has a summary with every key of :data:`~apf_mj.sim.summary.SUMMARY_KEYS` and no error,
+    or no summary (``null``) and an error's text."""
+    summary, error = row.get("summary"), row.get("error")
+    if summary is None:
+        return None if isinstance(error, str) and error.strip() else "schema"
+    if error is not None or not isinstance(summary, dict) or not _SUMMARY_KEYS <= summary.keys():
+        return "schema"
+    return None
+
+
 def read_rows(path: Path, key_of: Callable[[Mapping[str, Any]], tuple[str, int]] = sweep_key
-              ) -> tuple[list[dict[str, Any]], bool]:
-    """Valid rows of a results file and whether the file needs rewriting (partial lines);
-    ``key_of`` gives a row's identity (raising for a row that has none)."""
+              ) -> RowsRead:
+    """The valid rows of a results file, whether it needs rewriting and the lines dropped by
+    reason (:class:`RowsRead`); ``key_of`` gives a row's identity (raising ``KeyError`` or
+    ``TypeError`` for a row that has none). A line is dropped if it is not a JSON object, has no
+    identity, does not hold a finished run (:func:`row_problem`) or repeats a run already read."""
     if not path.exists():
-        return [], False
+        return RowsRead([], False, {})
     data = path.read_bytes()
     rows: list[dict[str, Any]] = []
     seen: set[tuple[str, int]] = set()
-    dirty = bool(data) and not data.endswith(b"\n")
+    dropped: dict[str, int] = {}
     for line in data.split(b"\n"):
         if not line.strip():
             continue
         try:
             row = json.loads(line)
         except ValueError:
-            dirty = True
-            continue
-        try:
-            key = key_of(row)
-        except (KeyError, TypeError):
-            key = None
-        ok = key is not None and (
-            isinstance(row.get("summary"), dict) or isinstance(row.get("error"), str)
-        )
-        if not ok:
-            dirty = True
-            continue
-        if key in seen:
-            dirty = True
+            row = None
+        problem = "corrupt" if not isinstance(row, dict) else None
+        key = None
+        if problem is None:
+            try:
+                key = key_of(row)
+            except (KeyError, TypeError):
+                problem = "no_key"
+        if problem is None:
+            problem = row_problem(row) or ("repeated" if key in seen else None)
+        if problem is not None:
+            dropped[problem] = dropped.get(problem, 0) + 1
             continue
         seen.add(key)
         rows.append(row)
-    return rows, dirty
+    dirty = bool(dropped) or (bool(data) and not data.endswith(b"\n"))
+    return RowsRead(rows, dirty, dropped)
+
+
+def dropped_text(path: Path, dropped: Mapping[str, int]) -> str:
+    """One line saying how many lines of ``path`` were dropped and why."""
+    count = sum(dropped.values())
+    why = ", ".join(f"{n} {DROP_REASONS.get(reason, reason)}" for reason, n in dropped.items())
+    return f"{path}: {count} line{'s' if count != 1 else ''} dropped: {why}; the runs missing " \
+        "are run again"
 
 
 def _line(row: Mapping[str, Any]) -> bytes:
@@ -143,18 +192,32 @@ def _line(row: Mapping[str, Any]) -> bytes:
 
 
 class RowWriter:
-    """Appends one line per row: one ``write`` call, then ``fsync``."""
+    """Appends one line per row: one ``write`` call, then ``fsync``.
+
+    A write the system refuses (a full disk, a folder made read-only) raises
+    :class:`~apf_mj.errors.OutputWriteError` naming the file, after cutting off whatever part of
+    the line was written, so the file keeps only whole lines.
+    """
 
     def __init__(self, path: Path) -> None:
-        self._fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        self.path = path
+        with writing(path):
+            self._fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
 
     def write(self, row: Mapping[str, Any]) -> None:
         """Append ``row`` as one line and flush it to disk."""
         data = _line(row)
-        written = os.write(self._fd, data)
-        while written < len(data):  # a short write (disk nearly full): finish the line
-            written += os.write(self._fd, data[written:])
-        os.fsync(self._fd)
+        with writing(self.path):
+            start = os.lseek(self._fd, 0, os.SEEK_END)
+            try:
+                written = os.write(self._fd, data)
+                while written < len(data):  # a short write (disk nearly full): finish the line
+                    written += os.write(self._fd, data[written:])
+                os.fsync(self._fd)
+            except OSError:
+                with contextlib.suppress(OSError):  # no part of the line stays
+                    os.ftruncate(self._fd, start)
+                raise
 
     def close(self) -> None:
         """Close the file."""
@@ -177,7 +240,9 @@ def open_results(
     """
     out_dir = prepare_output_dir(out)
     results = out_dir / RESULTS_FILE
-    old_rows, dirty = read_rows(results, key_of)
+    old_rows, dirty, dropped = read_rows(results, key_of)
+    if dropped:
+        warnings.warn(dropped_text(results, dropped), ResumeWarning, stacklevel=2)
     kept = [r for r in old_rows if not str(r.get("error") or "").startswith(CRASH_ERROR)]
     if len(kept) != len(old_rows):
         old_rows, dirty = kept, True
