@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -66,17 +67,24 @@ def run_scenario(scenario: Scenario, cache: WorldCache | None = None,
 
 
 def run_into(out: str | os.PathLike[str], scenario: Scenario,
-             cache: WorldCache | None = None) -> tuple[Path, RunResult]:
-    """Run ``scenario`` into the folder ``out``: the folder is checked (and made) first, then
-    the run writes ``model.xml`` and ``summary.json``, each atomically. Returns the folder and
-    the result (the artefacts are the caller's: :func:`apf_mj.outputs.artefacts.write_artefacts`).
+             cache: WorldCache | None = None, *, locked: bool = False
+             ) -> tuple[Path, RunResult]:
+    """Run ``scenario`` into the folder ``out``: the folder is checked (and made) and locked
+    first (:func:`apf_mj.lock.output_lock`: a folder another command is writing raises
+    :class:`~apf_mj.errors.FolderInUseError`), then the run writes ``summary.json`` and
+    ``model.xml``, each atomically (:class:`~apf_mj.errors.OutputWriteError` if the system
+    cannot). Returns the folder and the result. The artefacts are the caller's
+    (:func:`apf_mj.outputs.artefacts.write_artefacts`): to keep the folder for them too, hold it
+    with ``output_lock`` around both and pass ``locked=True`` (the folder is then neither checked
+    nor locked again).
     """
-    from apf_mj.io import prepare_output_dir, write_json_atomic, write_text_atomic
+    from apf_mj.io import write_json_atomic, write_text_atomic
+    from apf_mj.lock import output_lock
 
-    out_dir = prepare_output_dir(out)
-    result = run_scenario(scenario, cache)
-    write_text_atomic(out_dir / "model.xml", result.world.to_xml())
-    write_json_atomic(out_dir / "summary.json", result.summary)
+    with contextlib.nullcontext(Path(out)) if locked else output_lock(out) as out_dir:
+        result = run_scenario(scenario, cache)
+        write_json_atomic(out_dir / "summary.json", result.summary)  # first: the verdict
+        write_text_atomic(out_dir / "model.xml", result.world.to_xml())
     return out_dir, result
 
 

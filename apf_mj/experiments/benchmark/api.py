@@ -39,7 +39,8 @@ from apf_mj.experiments.benchmark.report import (
 from apf_mj.experiments.benchmark.score import leaderboard_rows
 from apf_mj.experiments.sweep.execute import ProgressFn, check_backend, check_pool, run_tasks
 from apf_mj.experiments.sweep.grid import check_seeds
-from apf_mj.io import prepare_output_dir
+from apf_mj.experiments.sweep.store import check_definition
+from apf_mj.lock import output_lock
 
 __all__ = ["benchmark", "command_line"]
 
@@ -100,7 +101,10 @@ def benchmark(
     the worst failures are rerun with their plots; ``first``: the index of each family's first
     world (worlds not seen before: say 1000). A folder holding part of the same benchmark
     is resumed. Raises :class:`~apf_mj.errors.UsageError` (or a
-    :class:`~apf_mj.experiments.scenario.ScenarioError`) for invalid input before any run.
+    :class:`~apf_mj.experiments.scenario.ScenarioError`) for invalid input before any run,
+    :class:`~apf_mj.errors.FolderInUseError` for a folder another process is writing (the
+    folder is locked while the benchmark writes it) and :class:`~apf_mj.errors.OutputWriteError`
+    for an output the system cannot write (the rows written before it kept for a resume).
     """
     fams = parse_families(families if isinstance(families, str) else ",".join(families))
     ctrls = parse_controllers(controllers if isinstance(controllers, str)
@@ -119,21 +123,22 @@ def benchmark(
     check_controllers(ctrls, found[0][1])
     spec = definition(fams, ctrls, worlds, seed_list, map_source, digest, first)
     check_backend(Path(out), spec, backend, ray_address, DEFINITION_FILE)
-    staging = prepare_output_dir(out)
-    runs, scenarios = plan_runs(found, ctrls, seed_list, staging, map_source)
-    finished, _ = run_tasks(
-        scenarios, [run_key(r) for r in runs],
-        lambda i, result: _row(runs[i], staging, map_source, result),
-        out_dir=staging, definition=spec, workers=workers, backend=backend,
-        ray_address=ray_address, progress=progress, key_of=row_key_of,
-        file=DEFINITION_FILE,
-    )
-    rows = [finished[i] for i in range(len(runs))]
-    table = leaderboard_rows(rows)
-    failures = worst_failures(rows, stills)
-    plot_leaderboard(table, staging / LEADERBOARD_PLOT)
-    write_leaderboard(staging, rows, table,
-                      command_line(fams, ctrls, worlds, seed_list, out, map_source, first),
-                      failures)
-    write_stills(staging, failures)  # last: the table stands even if a rerun goes wrong
+    with output_lock(out) as staging:  # one writer per folder, from the worlds to the stills
+        check_definition(staging, spec, DEFINITION_FILE)  # again, now that it is ours
+        runs, scenarios = plan_runs(found, ctrls, seed_list, staging, map_source)
+        finished, _ = run_tasks(
+            scenarios, [run_key(r) for r in runs],
+            lambda i, result: _row(runs[i], staging, map_source, result),
+            out_dir=staging, definition=spec, workers=workers, backend=backend,
+            ray_address=ray_address, progress=progress, key_of=row_key_of,
+            file=DEFINITION_FILE,
+        )
+        rows = [finished[i] for i in range(len(runs))]
+        table = leaderboard_rows(rows)
+        failures = worst_failures(rows, stills)
+        plot_leaderboard(table, staging / LEADERBOARD_PLOT)
+        write_leaderboard(staging, rows, table,
+                          command_line(fams, ctrls, worlds, seed_list, out, map_source, first),
+                          failures)
+        write_stills(staging, failures)  # last: the table stands even if a rerun goes wrong
     return rows

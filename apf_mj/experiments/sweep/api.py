@@ -9,6 +9,7 @@ finishes, and the rows are returned sorted by (cell index, seed).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import os
 from collections.abc import Iterable, Mapping, Sequence
@@ -25,7 +26,8 @@ from apf_mj.experiments.sweep.execute import (
     run_tasks,
 )
 from apf_mj.experiments.sweep.grid import check_seeds, make_cells, normalise_grid
-from apf_mj.experiments.sweep.store import definition, row_key
+from apf_mj.experiments.sweep.store import check_definition, definition, row_key
+from apf_mj.lock import output_lock
 from apf_mj.outputs.sweep_figure import PLOT_FILE, plot_sweep
 from apf_mj.sim.summary import SWEEP_COLUMNS
 
@@ -65,6 +67,11 @@ def sweep(
     is resumed. ``workers`` defaults to ``os.cpu_count()`` (on a Ray cluster, its CPUs).
     ``backend`` is ``"local"`` (worker processes) or ``"ray"`` (a local Ray instance, or the
     cluster at ``ray_address``). ``progress(done, total, eta_s)`` is called as runs finish.
+    The folder is locked while the sweep writes it (:func:`apf_mj.lock.output_lock`: a folder
+    another process is writing raises :class:`~apf_mj.errors.FolderInUseError`); rows a resume
+    cannot use are dropped and run again, with a :class:`~apf_mj.errors.ResumeWarning`; an
+    output the system cannot write (a full disk) raises
+    :class:`~apf_mj.errors.OutputWriteError`, the rows written before it kept for a resume.
     ``controller`` (``MODULE:CLASS`` or a registered name, as ``apf-mj sweep --controller``
     takes it) is the controller the scenario file is loaded with; it needs a scenario file, and
     is recorded in ``sweep.json``.
@@ -133,21 +140,26 @@ def sweep_rows(
     check_backend(out_dir, spec, backend, ray_address)
 
     runs = [(ci, seed) for ci in range(len(cells)) for seed in seed_list]
-    finished, run_stats = run_tasks(
-        [dataclasses.replace(cell_scenarios[ci], seed=seed) for ci, seed in runs],
-        [row_key(cells[ci], seed) for ci, seed in runs],
-        lambda i, result: _file_row(cells[runs[i][0]], runs[i][1], result),
-        out_dir=out_dir, definition=spec, workers=workers, backend=backend,
-        ray_address=ray_address, progress=progress,
-        faults={i: (faults or {})[run] for i, run in enumerate(runs) if run in (faults or {})},
-        start_method=start_method,
-    )
-    rows = []
-    for i, (ci, seed) in enumerate(runs):
-        row = dict(finished[i])
-        rows.append({"cell_index": ci, **row, "cell": dict(cells[ci]), "seed": seed})
-    if out_dir is not None:
-        plot_sweep(rows, clean_grid, out_dir / PLOT_FILE, title=base.name)
+    # one writer per folder, from the rows' file to the figure
+    with output_lock(out_dir) if out_dir is not None else contextlib.nullcontext():
+        if out_dir is not None:
+            check_definition(out_dir, spec)  # again, now that no other sweep can write it
+        finished, run_stats = run_tasks(
+            [dataclasses.replace(cell_scenarios[ci], seed=seed) for ci, seed in runs],
+            [row_key(cells[ci], seed) for ci, seed in runs],
+            lambda i, result: _file_row(cells[runs[i][0]], runs[i][1], result),
+            out_dir=out_dir, definition=spec, workers=workers, backend=backend,
+            ray_address=ray_address, progress=progress,
+            faults={i: (faults or {})[run] for i, run in enumerate(runs)
+                    if run in (faults or {})},
+            start_method=start_method,
+        )
+        rows = []
+        for i, (ci, seed) in enumerate(runs):
+            row = dict(finished[i])
+            rows.append({"cell_index": ci, **row, "cell": dict(cells[ci]), "seed": seed})
+        if out_dir is not None:
+            plot_sweep(rows, clean_grid, out_dir / PLOT_FILE, title=base.name)
     if stats is not None:
         stats.update(run_stats)
     return rows
