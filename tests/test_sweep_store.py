@@ -194,3 +194,26 @@ def test_resuming_keeps_finished_and_failed_runs_and_redoes_crashed_ones(base, t
     lines = (out / store.RESULTS_FILE).read_text().splitlines()
     assert [json.loads(line)["seed"] for line in lines] == [0, 1]
 
+
+def test_a_row_with_an_empty_summary_is_redone_and_told_in_one_line(tmp_path, capsys):
+    """Such a row was trusted, and every rerun then died with a KeyError building the table."""
+    from apf_mj.cli import main
+
+    out = tmp_path / "sweep"
+    argv = ["sweep", ENV1, "--set", "duration_s=1", "--seeds", "0-1", "--workers", "1",
+            "--quiet", "--out", str(out)]
+    assert main(argv) == 0
+    results = out / store.RESULTS_FILE
+    good, other = results.read_text().splitlines()
+    emptied = json.dumps({**json.loads(other), "summary": {}})
+    results.write_text(f"{good}\n{emptied}\n{good[:40]}")  # and a line cut short
+    capsys.readouterr()
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    assert captured.err.splitlines() == [
+        f"warning: {results}: 2 lines dropped: 1 not of the row schema (a summary without every "
+        "contract key, or no error text), 1 corrupt or cut short; the runs missing are run again"]
+    assert "2 runs, " in captured.out and "success" in captured.out  # the table
+    rows = [json.loads(line) for line in results.read_text().splitlines()]
+    assert [r["seed"] for r in rows] == [0, 1]
+    assert all(set(r["summary"]) == set(SUMMARY_KEYS) for r in rows)

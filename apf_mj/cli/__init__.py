@@ -3,7 +3,10 @@ and ``keys``.
 
 Exit status: 0 success (goal reached without collision, or a drive that completed), 1 a run
 that did not reach its goal or collided or diverged, 2 invalid input (one message on stderr
-naming the file or option, the key and what was expected; nothing is written).
+naming the file or option, the key and what was expected; nothing is written) or an output
+folder another command is writing, 74 an output the system could not write (a full disk, a
+folder made read-only or removed meanwhile: one line naming the file and the cause; what was
+complete is kept), 130 interrupted (Ctrl-C or SIGTERM; the outputs are written).
 
 Every command and its wording live here, one module per group: :mod:`~apf_mj.cli.run` (``run``,
 ``drive``, ``keys``), :mod:`~apf_mj.cli.sweep`, :mod:`~apf_mj.cli.benchmark`,
@@ -13,6 +16,7 @@ Every command and its wording live here, one module per group: :mod:`~apf_mj.cli
 from __future__ import annotations
 
 import argparse
+import errno
 import signal
 import sys
 import threading
@@ -20,6 +24,8 @@ from collections.abc import Sequence
 
 from apf_mj.cli.options import (
     EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_IO,
     EXIT_OK,
     EXIT_USAGE,
     Parser,
@@ -31,9 +37,10 @@ from apf_mj.cli.options import (
 )
 from apf_mj.cli.run import keys_markdown
 from apf_mj.cli.sweep import add_sweep_parser, cmd_sweep
-from apf_mj.errors import UsageError, one_line
+from apf_mj.errors import OutputWriteError, UsageError, one_line
 
-__all__ = ["EXIT_FAILED", "EXIT_OK", "EXIT_USAGE", "Progress", "add_sweep_parser",
+__all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_IO", "EXIT_OK", "EXIT_USAGE", "Progress",
+           "add_sweep_parser",
            "artefact_options", "build_parser", "keys_markdown", "main", "one_line",
            "progress_bar", "seed_arg", "worded"]
 
@@ -71,6 +78,11 @@ def _handler(command: str):
     }[command]
 
 
+#: The causes of an ``OSError`` that are the machine's, not the program's: exit status 74.
+_IO_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO, errno.EFBIG,
+                        errno.EACCES, errno.EPERM, errno.ENOENT, errno.ESTALE})
+
+
 def _sigterm_as_interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
@@ -90,6 +102,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (UsageError, ScenarioError, OutputError) as error:
         print(f"error: {one_line(worded(error))}", file=sys.stderr)
         return EXIT_USAGE
+    except OutputWriteError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_IO
+    except OSError as error:
+        if error.errno not in _IO_ERRNOS:
+            raise
+        # an output written outside the atomic writers (a folder made on the way)
+        where = f"{error.filename}: " if error.filename is not None else ""
+        print(f"error: {one_line(where + (error.strerror or str(error)))}", file=sys.stderr)
+        return EXIT_IO
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED

@@ -14,10 +14,12 @@ from apf_mj.cli.options import (
     add_pool_options,
     add_quiet_option,
     positive_int_arg,
+    resume_warnings,
     seeds_arg,
+    warn,
     worded,
 )
-from apf_mj.errors import UsageError
+from apf_mj.errors import OutputWriteError, UsageError
 
 if TYPE_CHECKING:
     from apf_mj.experiments.sweep.execute import ProgressFn
@@ -66,7 +68,7 @@ def cmd_benchmark(args: argparse.Namespace, echo=print) -> int:
             args.families, args.controllers, args.worlds, args.seeds, args.out,
             workers=args.workers, backend=args.backend, ray_address=args.ray_address,
             map_source=args.map_source, stills=args.stills, first=args.first, echo=echo,
-            progress=(progress.update, progress.close),
+            warn=warn, progress=(progress.update, progress.close),
         )
     except KeyboardInterrupt:
         print("interrupted: the same command resumes it", file=sys.stderr)
@@ -78,21 +80,28 @@ def benchmark_command(
     workers: int | None = None, backend: str = "local", ray_address: str | None = None,
     map_source: str = "known", stills: int = 6, first: int = 0,
     echo: Callable[[str], None] = print,
+    warn: Callable[[str], None] = lambda line: None,
     progress: tuple[ProgressFn, Callable[[], None]] | None = None,
 ) -> int:
     """``apf-mj benchmark``: run (resuming), write the files, print the ranking. Exit status 0
     when every run completed (whatever its outcome), 1 when a run raised or its worker
-    crashed; invalid input raises (exit status 2 through the CLI)."""
+    crashed; invalid input and a folder another command writes raise (exit status 2 through
+    the CLI), an output the system cannot write raises
+    :class:`~apf_mj.errors.OutputWriteError` (74). Rows of the folder a resume drops are told to
+    ``warn`` in one line."""
     from apf_mj.experiments.benchmark import LEADERBOARD_FILE, LEADERBOARD_PLOT, benchmark
     from apf_mj.experiments.benchmark.score import leaderboard_rows, ranked_controllers
     from apf_mj.experiments.sweep.store import RESULTS_FILE
 
     update, close = progress if progress is not None else (None, lambda: None)
     try:
-        rows = benchmark(families, controllers, worlds, seeds, out, workers, backend,
-                         ray_address, update, map_source, stills, first)
+        with resume_warnings(warn):
+            rows = benchmark(families, controllers, worlds, seeds, out, workers, backend,
+                             ray_address, update, map_source, stills, first)
     except UsageError as err:
         raise UsageError(f"apf-mj benchmark: {worded(err)}") from None
+    except OutputWriteError as err:
+        raise err.noted("the finished runs are kept; the same command resumes") from err
     finally:
         close()
     ranking = ranked_controllers(leaderboard_rows(rows))

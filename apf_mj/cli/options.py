@@ -5,23 +5,30 @@ progress display and the exit codes."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
 import time
-from collections.abc import Callable
+import warnings
+from collections.abc import Callable, Iterator
 
-from apf_mj.errors import ApfError, UsageError, Worded, wording
+from apf_mj.errors import ApfError, ResumeWarning, UsageError, Worded, one_line, wording
 
 __all__ = [
-    "EXIT_FAILED", "EXIT_OK", "EXIT_USAGE", "FLAGS", "PHRASES", "DefaultsFormatter", "Parser",
-    "Progress", "add_artefact_options", "add_controller_option", "add_pool_options",
-    "add_quiet_option", "add_strict_option", "artefact_options", "check_warnings", "finite_float",
-    "positive_int_arg", "progress_bar", "seed_arg", "seeds_arg", "warn", "worded",
+    "EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_IO", "EXIT_OK", "EXIT_USAGE", "FLAGS", "PHRASES",
+    "DefaultsFormatter", "Parser", "Progress", "add_artefact_options", "add_controller_option",
+    "add_pool_options", "add_quiet_option", "add_strict_option", "artefact_options",
+    "check_warnings", "finite_float", "positive_int_arg", "progress_bar", "resume_warnings",
+    "seed_arg", "seeds_arg", "warn", "worded",
 ]
 
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_USAGE = 2
+#: An output the system could not write (a full disk, a folder made read-only or removed
+#: meanwhile): sysexits' EX_IOERR. What was complete is kept; a sweep or benchmark resumes.
+EXIT_IO = 74
+EXIT_INTERRUPTED = 130
 
 #: The command line's name of each Python argument that the library's errors name
 #: (:meth:`apf_mj.errors.ApfError.worded`).
@@ -203,6 +210,25 @@ def add_pool_options(p: argparse.ArgumentParser) -> None:
 def warn(line: str) -> None:
     """A warning line on stderr."""
     print(line, file=sys.stderr)
+
+
+@contextlib.contextmanager
+def resume_warnings(warn: Callable[[str], None]) -> Iterator[None]:
+    """While the block runs, each :class:`~apf_mj.errors.ResumeWarning` the library gives (rows
+    a resume dropped) goes to ``warn`` as one line ``warning: ...``, when it is given; other
+    warnings are shown as Python shows them."""
+    with warnings.catch_warnings():  # restores the filters and showwarning afterwards
+        warnings.simplefilter("always", ResumeWarning)
+        shown = warnings.showwarning
+
+        def show(message, category, filename, lineno, file=None, line=None) -> None:
+            if issubclass(category, ResumeWarning):
+                warn(f"warning: {one_line(str(message))}")
+            else:
+                shown(message, category, filename, lineno, file, line)
+
+        warnings.showwarning = show
+        yield
 
 
 def check_warnings(warnings: list[str], strict: bool, warn: Callable[[str], None]) -> None:

@@ -24,7 +24,7 @@ from apf_mj.cli.options import (
     warn,
     worded,
 )
-from apf_mj.errors import UsageError
+from apf_mj.errors import OutputWriteError, UsageError
 
 if TYPE_CHECKING:
     from apf_mj.experiments.runner import RunResult
@@ -116,10 +116,15 @@ def run_command(
     strict: bool = False,
 ) -> int:
     """``apf-mj run``: validate, run, write ``summary.json``, ``model.xml`` and the requested
-    artefacts (MCAP log, plots, video); returns the exit status. ``controller`` (a registered
-    name or ``module:Class``) replaces the scenario's controller."""
+    artefacts (MCAP log, plots, video), then hand the verdict to ``echo``; returns the exit
+    status. ``controller`` (a registered name or ``module:Class``) replaces the scenario's
+    controller. The folder is locked from the run's start to the last artefact
+    (:class:`~apf_mj.errors.FolderInUseError` if another command holds it); an output the system
+    cannot write raises :class:`~apf_mj.errors.OutputWriteError` (exit status 74), without the
+    verdict."""
     from apf_mj.experiments import runner
     from apf_mj.experiments.scenario import load_scenario
+    from apf_mj.lock import output_lock
     from apf_mj.outputs.artefacts import ArtefactOptions, check_artefacts, write_artefacts
     from apf_mj.outputs.record import record_from_run
     from apf_mj.sim.scene import WorldCache
@@ -142,13 +147,17 @@ def run_command(
     check_start(scenario, world)
     check_warnings(runner.unit_warnings(scenario, world.handles), strict, warn)
     check_artefacts(world.model, artefacts)
-    out_dir, result = runner.run_into(out, scenario, cache)
-    echo(verdict_line(result))
-    try:
-        write_artefacts(out_dir, record_from_run(result), artefacts, progress)
-    except KeyboardInterrupt:
-        warn("interrupted while writing artefacts")
-        return 130
+    with output_lock(out) as out_dir:  # the folder is this command's until its last artefact
+        out_dir, result = runner.run_into(out_dir, scenario, cache, locked=True)
+        try:
+            write_artefacts(out_dir, record_from_run(result), artefacts, progress)
+        except KeyboardInterrupt:
+            echo(verdict_line(result))
+            warn("interrupted while writing artefacts")
+            return 130
+        except OutputWriteError as error:
+            raise error.noted("summary.json and model.xml are written") from error
+    echo(verdict_line(result))  # once the outputs are safe
     if (result.summary["failure"] or {}).get("code") == "interrupted":
         return 130
     return 0 if result.passed else 1
@@ -180,7 +189,8 @@ def _check_drive(args: argparse.Namespace) -> None:
 
 def cmd_drive(args: argparse.Namespace) -> int:
     """``apf-mj drive``: check, drive, write ``summary.json`` and the artefacts, print a line."""
-    from apf_mj.io import prepare_output_dir, write_json_atomic
+    from apf_mj.io import write_json_atomic
+    from apf_mj.lock import output_lock
     from apf_mj.outputs.artefacts import check_artefacts, write_artefacts
     from apf_mj.outputs.record import record_from_drive
     from apf_mj.sim.scene import build_world
@@ -189,16 +199,16 @@ def cmd_drive(args: argparse.Namespace) -> int:
     _check_drive(args)
     options = artefact_options(args)
     check_artefacts(build_world(args.robot).model, options)
-    out = prepare_output_dir(args.out)
-    result = drive(
-        args.robot, args.rpm[0], args.rpm[1], args.duration_s, friction=args.floor_friction,
-        seed=args.seed, heading_source=args.heading_source, physics_dt_s=args.physics_dt_s,
-        ctrl_dt_s=args.ctrl_dt_s, gyro_noise_std_radps=args.gyro_noise_std_radps,
-        gyro_bias_radps=args.gyro_bias_radps,
-    )
-    s = result.summary
-    write_json_atomic(out / "summary.json", s)
-    write_artefacts(out, record_from_drive(result), options, progress_bar)
+    with output_lock(args.out) as out:
+        result = drive(
+            args.robot, args.rpm[0], args.rpm[1], args.duration_s, friction=args.floor_friction,
+            seed=args.seed, heading_source=args.heading_source, physics_dt_s=args.physics_dt_s,
+            ctrl_dt_s=args.ctrl_dt_s, gyro_noise_std_radps=args.gyro_noise_std_radps,
+            gyro_bias_radps=args.gyro_bias_radps,
+        )
+        s = result.summary
+        write_json_atomic(out / "summary.json", s)
+        write_artefacts(out, record_from_drive(result), options, progress_bar)
     tx, ty, tth = s["true_pose"]
     ox, oy, oth = s["odometry_pose"]
     slip = "n/a" if s["slip_ratio"] is None else f"{s['slip_ratio']:.3f}"

@@ -14,11 +14,12 @@ from apf_mj.cli.options import (
     add_quiet_option,
     add_strict_option,
     check_warnings,
+    resume_warnings,
     seeds_arg,
     warn,
     worded,
 )
-from apf_mj.errors import SweepError, UsageError
+from apf_mj.errors import OutputWriteError, SweepError, UsageError
 
 if TYPE_CHECKING:
     from apf_mj.experiments.sweep.execute import ProgressFn
@@ -102,7 +103,10 @@ def sweep_command(
     other arguments are :func:`apf_mj.experiments.sweep.sweep`'s. Exit status: 0 when every run
     completed (whether or not it reached its goal), 1 when a run raised or its worker crashed;
     invalid input raises a :class:`~apf_mj.errors.UsageError` or a
-    :class:`~apf_mj.errors.ScenarioError` (exit status 2 through the CLI).
+    :class:`~apf_mj.errors.ScenarioError`, a folder another command writes a
+    :class:`~apf_mj.errors.FolderInUseError` (exit status 2 through the CLI), an output the
+    system cannot write an :class:`~apf_mj.errors.OutputWriteError` (74). Rows of the folder a
+    resume drops are told to ``warn`` in one line.
     """
     from apf_mj.experiments.scenario import load_scenario
     from apf_mj.experiments.sweep.api import sweep_rows
@@ -117,20 +121,23 @@ def sweep_command(
     check_warnings(grid_warnings(base, normalise_grid(grid)), strict, warn)
     update, close = progress if progress is not None else (None, lambda: None)
     try:
-        rows = sweep_rows(
-            base,
-            grid,
-            seeds,
-            out,
-            workers,
-            backend,
-            ray_address,
-            update,
-            scenario_path=scenario,
-            controller=controller,
-        )
+        with resume_warnings(warn):
+            rows = sweep_rows(
+                base,
+                grid,
+                seeds,
+                out,
+                workers,
+                backend,
+                ray_address,
+                update,
+                scenario_path=scenario,
+                controller=controller,
+            )
     except SweepError as err:
         raise UsageError(f"apf-mj sweep: {worded(err)}") from None
+    except OutputWriteError as err:
+        raise err.noted("the finished runs are kept; the same command resumes") from err
     finally:
         close()
     echo(format_table(cell_stats(rows)))
