@@ -183,3 +183,27 @@ def test_a_sweep_killed_with_kill_9_resumes_though_its_workers_live_on(tmp_path,
     for pid in workers:  # the orphans end by themselves once they see their parent gone
         _wait_for(lambda pid=pid: not Path(f"/proc/{pid}").exists()
                   or "Z" in Path(f"/proc/{pid}/stat").read_text().split(")")[-1][:3], 10.0)
+
+
+def test_every_api_that_writes_a_folder_refuses_one_in_use_writing_nothing(tmp_path):
+    from apf_mj.experiments.benchmark import benchmark
+    from apf_mj.experiments.runner import run_into
+    from apf_mj.experiments.scenario import load_scenario
+    from apf_mj.experiments.sweep import sweep
+
+    family = tmp_path / "tiny"
+    family.mkdir()
+    (family / "env1.toml").write_text(
+        Path(ENV1).read_text().replace("duration_s = 120.0", "duration_s = 1.0"))
+    out = tmp_path / "held"
+    scenario = load_scenario(ENV1, ["duration_s=1"])
+    with output_lock(out):
+        for write in (
+            lambda: run_into(out, scenario),
+            lambda: sweep(scenario, seeds=[0], out=out, workers=1),
+            lambda: benchmark(str(family), "apf_force", worlds=1, seeds=[0], out=out,
+                              workers=1, stills=0),
+        ):
+            with pytest.raises(FolderInUseError, match=f"pid {os.getpid()}"):
+                write()
+            assert [p.name for p in out.iterdir()] == [LOCK_FILE]
