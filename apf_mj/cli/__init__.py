@@ -40,9 +40,8 @@ from apf_mj.cli.sweep import add_sweep_parser, cmd_sweep
 from apf_mj.errors import OutputWriteError, UsageError, one_line
 
 __all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_IO", "EXIT_OK", "EXIT_USAGE", "Progress",
-           "add_sweep_parser",
-           "artefact_options", "build_parser", "keys_markdown", "main", "one_line",
-           "progress_bar", "seed_arg", "worded"]
+           "add_sweep_parser", "artefact_options", "build_parser", "keys_markdown", "main",
+           "one_line", "progress_bar", "seed_arg", "worded"]
 
 #: The names the tests and older callers use.
 _Parser = Parser

@@ -118,7 +118,7 @@ class RowsRead(NamedTuple):
     dirty: bool
     """Whether the file needs rewriting (a line dropped, or a last line without its newline)."""
     dropped: dict[str, int]
-    """The lines dropped, counted by reason (:data:`DROP_REASONS`' texts)."""
+    """The lines dropped, counted by reason (a key of :data:`DROP_REASONS`)."""
 
 
 #: Why a line of a results file is dropped on resume (its run is run again, except a repeat).
