@@ -10,6 +10,7 @@ way.
 
 from __future__ import annotations
 
+import reprlib
 import string
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -17,8 +18,33 @@ from typing import Any
 
 __all__ = [
     "ApfError", "ScenarioError", "UsageError", "SweepError", "OutputError", "ControllerSpecError",
-    "Argument", "Worded", "one_line", "wording"
+    "Argument", "Worded", "one_line", "short_repr", "wording"
 ]
+
+#: Longest text of an argument quoted in a message (an override, a grid value, a path).
+MAX_QUOTED_CHARS = 300
+#: Longest dotted key quoted in a message.
+MAX_KEY_CHARS = 120
+
+
+def short_repr(value: Any, limit: int = MAX_QUOTED_CHARS) -> str:
+    """``repr(value)`` of at most ``limit`` characters, bounded in time too: a value nested
+    deep, a long string or a huge list is never written out in full (``reprlib``, no unbounded
+    recursion), and a value whose ``repr`` fails is named by its type."""
+    r = reprlib.Repr()
+    r.maxlevel = 6
+    r.maxdict = r.maxlist = r.maxtuple = r.maxset = r.maxfrozenset = r.maxdeque = 40
+    r.maxarray = 40
+    r.maxstring = r.maxother = r.maxlong = 2 * limit
+    try:
+        text = r.repr(value)
+    except Exception:  # a repr that raises, an int too long to write
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _shorten(text: str, limit: int) -> str:
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 @dataclass(frozen=True)
@@ -49,10 +75,17 @@ class _Wording(string.Formatter):
             return self.names[key]
         return self.phrases.get(key, key)
 
+    def convert_field(self, value: Any, conversion: str | None) -> Any:
+        if conversion == "r":  # a value the user gave: quoted, shortened
+            return short_repr(value)
+        return super().convert_field(value, conversion)
+
 
 def _argument(param: str, value: Any, names: Mapping[str, str] | None) -> str:
     """The argument a message is about: ``param`` (``param: value``) in Python, its flag
     (``--flag value``) on the command line."""
+    if value is not None:
+        value = _shorten(str(value), MAX_QUOTED_CHARS)
     if names is None:
         return param if value is None else f"{param}: {value}"
     flag = names.get(param, param)
@@ -210,7 +243,7 @@ class ScenarioError(ApfError):
 
     def _message(self, source: str, expected: str) -> str:
         where = source if self.line is None else f"{source}:{self.line}"
-        head = f"{where}: {self.key}" if self.key else where
+        head = f"{where}: {_shorten(self.key, MAX_KEY_CHARS)}" if self.key else where
         return one_line(f"{head}: expected {expected}, got {self.got}")
 
     @property

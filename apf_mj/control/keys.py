@@ -31,6 +31,7 @@ class KeySpec:
     min_items: int | None = None
     max_items: int | None = None
     unique: bool = False
+    max_chars: int | None = None
 
 
 def key(
@@ -46,6 +47,7 @@ def key(
     min_items: int | None = None,
     max_items: int | None = None,
     unique: bool = False,
+    max_chars: int | None = None,
 ) -> Any:
     """Declare a scenario key: a dataclass field carrying its description and constraints.
 
@@ -53,7 +55,8 @@ def key(
     (and the items of number arrays, the coordinates of point arrays), ``choices`` lists accepted
     strings, ``min_items``/``max_items`` bound array lengths (an array with ``min_items`` is left
     out of :meth:`Scenario.to_dict` while empty, since it cannot be written empty), ``unique``
-    forbids repeated array items.
+    forbids repeated array items, ``max_chars`` bounds a string's length (the scenario's own
+    bound applies where it is not given).
     """
     spec = KeySpec(
         doc=doc,
@@ -66,6 +69,7 @@ def key(
         min_items=min_items,
         max_items=max_items,
         unique=unique,
+        max_chars=max_chars,
     )
     return field(default=default, metadata={SPEC_METADATA: spec})
 

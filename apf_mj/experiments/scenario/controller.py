@@ -15,6 +15,7 @@ from typing import Any, get_args, get_origin
 from apf_mj.control import registry
 from apf_mj.control.keys import KeySpec
 from apf_mj.errors import ControllerSpecError, ScenarioError, Worded
+from apf_mj.experiments.scenario.limits import MAX_STRING_CHARS
 from apf_mj.experiments.scenario.parse import check_keys, parse_scalar, parse_table
 from apf_mj.experiments.scenario.schema import DEFAULT_KIND, ControllerConfig
 from apf_mj.experiments.scenario.spec import (
@@ -112,6 +113,10 @@ def _kind(
     """``controller.kind`` checked against the registry; returns its spec."""
     kind = raw.get("kind", DEFAULT_KIND)
     kinds = kind_names()
+    if isinstance(kind, str) and len(kind) > MAX_STRING_CHARS:  # before any lookup or import
+        raise ScenarioError(source, kind_path,
+                            f"a controller kind of at most {MAX_STRING_CHARS} characters",
+                            f"a string of {len(kind)} characters")
     if isinstance(kind, str) and registry.is_import_path(kind):
         if not allow_import:
             raise ScenarioError(

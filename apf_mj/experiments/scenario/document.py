@@ -22,6 +22,7 @@ from apf_mj.experiments.scenario.checks import check_obstacles, check_rates, che
 from apf_mj.experiments.scenario.controller import parse_controller
 from apf_mj.experiments.scenario.dump import dump_table
 from apf_mj.experiments.scenario.geometry import OBSTACLE_SHAPES
+from apf_mj.experiments.scenario.limits import MAX_NAME_CHARS, LimitError, check_nesting
 from apf_mj.experiments.scenario.overrides import Applied, apply_override, attribute, override_value
 from apf_mj.experiments.scenario.parse import parse_table
 from apf_mj.experiments.scenario.schema import (
@@ -55,7 +56,8 @@ class Scenario:
     not take part in ``==``.
     """
 
-    name: str = _key(_REQUIRED, "Name of the scenario, used in reports.", nonempty=True)
+    name: str = _key(_REQUIRED, "Name of the scenario, used in reports.", nonempty=True,
+                     max_chars=MAX_NAME_CHARS)
     robot: str = _key(_REQUIRED, "Robot model, apf_mj/models/<robot>/robot.xml.",
                       choices=ROBOT_NAMES)
     duration_s: float = _key(
@@ -143,6 +145,10 @@ def build_scenario(
         raise TypeError("overrides must be a sequence of 'dotted.key=value' strings, not a str")
     if not isinstance(data, Mapping):
         raise ScenarioError(source, "", "a table of scenario keys", got(data))
+    try:
+        check_nesting(data)  # before anything walks it recursively
+    except LimitError as err:
+        raise err.scenario_error(source) from None
     raw: dict[str, Any] = copy.deepcopy(dict(data))
     applied = [*applied, *(apply_override(raw, text, source) for text in overrides)]
     raw.setdefault("controller", {})  # parsed when absent too: the loader fills the parameters
@@ -158,6 +164,14 @@ def build_scenario(
         raise ScenarioError(source, err.key, err.expected, err.got).blamed_on(
             change.param, change.value, source) from None
     return dataclasses.replace(scenario, source=source, notes=notes, allow_import=allow_import)
+
+
+def _peek(text: str) -> Any:
+    """An override's value, or None where it is beyond the limits (its override says so)."""
+    try:
+        return override_value(text.strip())
+    except LimitError:
+        return None
 
 
 def replace_scenario(scenario: Scenario, overrides: Sequence[str]) -> Scenario:
@@ -179,7 +193,7 @@ def replace_scenario(scenario: Scenario, overrides: Sequence[str]) -> Scenario:
                 continue
             if key == "controller.kind" and not kind_seen:
                 kind_seen = True
-                kind = override_value(value.strip())
+                kind = _peek(value)
                 if kind != scenario.controller.kind and isinstance(kind, str) and (
                     kind in controller_kinds() or is_import_path(kind)
                 ):
@@ -187,7 +201,7 @@ def replace_scenario(scenario: Scenario, overrides: Sequence[str]) -> Scenario:
                                           "map": scenario.controller.map}
             match = re.fullmatch(r"obstacles\.([0-9]+)\.shape", key)
             if match and int(match.group(1)) in shapes:
-                index, shape = int(match.group(1)), override_value(value.strip())
+                index, shape = int(match.group(1)), _peek(value)
                 old = shapes[index]
                 if shape != old and shape in OBSTACLE_SHAPES:
                     item = data["obstacles"][index]

@@ -7,7 +7,6 @@ import os
 import re
 import sys
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 if sys.version_info >= (3, 11):
@@ -16,12 +15,13 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 from apf_mj.errors import Argument, ScenarioError, Worded
+from apf_mj.experiments.scenario import limits
 from apf_mj.experiments.scenario.document import Scenario, build_scenario
 from apf_mj.experiments.scenario.overrides import Applied
 from apf_mj.experiments.scenario.schema import DEFAULT_KIND
 from apf_mj.experiments.scenario.spec import got
 
-__all__ = ["load_scenario", "parse_scenario", "scenario_from_dict"]
+__all__ = ["load_scenario", "parse_scenario", "read_scenario_file", "scenario_from_dict"]
 
 
 def _toml_error(err: tomllib.TOMLDecodeError, text: str, source: str) -> ScenarioError:
@@ -39,7 +39,7 @@ def _toml_error(err: tomllib.TOMLDecodeError, text: str, source: str) -> Scenari
 def _read_toml(text: str, source: str) -> dict[str, Any]:
     text = text.removeprefix("\ufeff")  # tolerate a byte order mark
     try:
-        return tomllib.loads(text)
+        return limits.loads(text, source)
     except tomllib.TOMLDecodeError as err:
         raise _toml_error(err, text, source) from None
 
@@ -55,17 +55,7 @@ def parse_scenario(
 
 
 def _read_file(path: str | os.PathLike[str], source: str) -> str:
-    file = Path(path)
-    if file.is_dir():
-        raise ScenarioError(source, "", "a scenario file", "a directory")
-    try:
-        data = file.read_bytes()
-    except FileNotFoundError:
-        raise ScenarioError(source, "", "an existing scenario file", "no such file") from None
-    except OSError as err:
-        raise ScenarioError(
-            source, "", "a readable scenario file", f"{type(err).__name__}: {err.strerror}"
-        ) from None
+    data = limits.read_limited(path, source)
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as err:
@@ -73,6 +63,14 @@ def _read_file(path: str | os.PathLike[str], source: str) -> str:
         raise ScenarioError(
             source, "", "UTF-8 text", f"byte 0x{data[err.start]:02x}", line=line
         ) from None
+
+
+def read_scenario_file(path: str | os.PathLike[str], source: str | None = None) -> dict[str, Any]:
+    """The TOML table of the scenario file at ``path``, read within the limits of
+    :mod:`.limits` (size, nesting) but not validated; a one-line :class:`ScenarioError` naming
+    ``source`` (the path by default) where it cannot be read."""
+    source = os.fspath(path) if source is None else source
+    return _read_toml(_read_file(path, source), source)
 
 
 def _replace_controller(data: dict[str, Any], controller: str, source: str) -> tuple[Worded, ...]:
@@ -112,7 +110,7 @@ def load_scenario(
     source is ``"env.toml (overrides: k=v)"`` or ``"env.toml (controller: X)"``.
     """
     source = os.fspath(path)
-    data = _read_toml(_read_file(path, source), source)
+    data = read_scenario_file(path, source)
     if controller is None:
         return build_scenario(data, source, overrides)
     if not isinstance(controller, str):

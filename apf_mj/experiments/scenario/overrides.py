@@ -10,17 +10,18 @@ an override is blamed on it (:func:`attribute`, :meth:`ScenarioError.blamed_on`)
 from __future__ import annotations
 
 import re
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
-
 from apf_mj.errors import ScenarioError
+from apf_mj.experiments.scenario.limits import (
+    MAX_DEPTH,
+    LimitError,
+    check_nesting,
+    short_key,
+    toml_value,
+)
 from apf_mj.experiments.scenario.spec import fmt_path, got
 
 __all__ = ["OVERRIDES", "Applied", "override_value", "apply_override", "attribute"]
@@ -43,12 +44,12 @@ class Applied:
 
 
 def override_value(text: str) -> Any:
-    """The value of an override: TOML (``2``, ``"a"``, ``[0, 1]``), else the bare text."""
-    try:
-        doc = tomllib.loads("v = " + text)
-    except tomllib.TOMLDecodeError:
-        return text
-    return doc["v"] if set(doc) == {"v"} else text
+    """The value of an override: TOML (``2``, ``"a"``, ``[0, 1]``), else the bare text.
+
+    :class:`~apf_mj.experiments.scenario.limits.LimitError` for a value beyond the limits of
+    a file (nested too deep, too long).
+    """
+    return toml_value(text)
 
 
 def _is_index(part: str) -> bool:
@@ -67,8 +68,17 @@ def apply_override(data: dict[str, Any], text: str, source: str) -> Applied:
     if not sep or not key_text.strip():
         raise _error(source, text, "", "an override dotted.key=value", got(text))
     if not all(parts):
-        raise _error(source, text, key_text.strip(), "a dotted key without empty parts", got(text))
-    value = override_value(value_text.strip())
+        raise _error(source, text, short_key(key_text.strip()), "a dotted key without empty parts",
+                     got(text))
+    if len(parts) > MAX_DEPTH:  # the key's tables nest as deep as its parts
+        raise _error(source, text, short_key(key_text.strip()),
+                     f"a dotted key of at most {MAX_DEPTH} parts", f"{len(parts)} parts")
+    try:
+        value = override_value(value_text.strip())
+        check_nesting(value, tuple(parts))
+    except LimitError as err:
+        raise _error(source, text, err.key or short_key(key_text.strip()), err.expected,
+                     err.got) from None
     cur: Any = data
     path: list[str | int] = []
     created: str | None = None

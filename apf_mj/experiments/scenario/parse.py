@@ -10,6 +10,7 @@ from typing import Any, get_args, get_origin
 
 from apf_mj.control.keys import KeySpec
 from apf_mj.errors import ScenarioError
+from apf_mj.experiments.scenario.limits import MAX_ITEMS, MAX_STRING_CHARS, short_key
 from apf_mj.experiments.scenario.spec import (
     PathT,
     fixed_length,
@@ -26,6 +27,9 @@ from apf_mj.experiments.scenario.spec import (
 )
 
 __all__ = ["Special", "parse_table", "parse_value", "parse_scalar", "check_keys"]
+
+#: Longest unknown key compared with the accepted ones for a "did you mean".
+_MAX_NEAR_CHARS = 100
 
 #: Parsers of particular table types (``{ControllerConfig: ...}``): ``(raw, path, source)``.
 Special = Mapping[Any, Callable[[Any, PathT, str], Any]]
@@ -44,6 +48,11 @@ def parse_scalar(hint: Any, spec: KeySpec, value: Any, path: PathT, source: str)
     if hint is str:
         if not isinstance(value, str):
             raise fail()
+        most = MAX_STRING_CHARS if spec.max_chars is None else spec.max_chars
+        if len(value) > most:  # before anything reads it
+            bounded = dataclasses.replace(spec, max_chars=most)
+            raise ScenarioError(source, fmt_path(path), what(hint, bounded),
+                                f"a string of {len(value)} characters")
         if spec.nonempty and not value.strip():
             raise fail()
         if spec.choices and value not in spec.choices:
@@ -72,13 +81,14 @@ def check_keys(raw: Mapping[Any, Any], accepted: Sequence[str], path: PathT, sou
     for k in raw:
         if k in accepted:
             continue
-        near = difflib.get_close_matches(k, accepted, n=1) if isinstance(k, str) else []
+        near = (difflib.get_close_matches(k, accepted, n=1)
+                if isinstance(k, str) and len(k) <= _MAX_NEAR_CHARS else [])
         hint = f" (did you mean {near[0]!r}?)" if near else ""
         raise ScenarioError(
             source,
-            fmt_path((*path, str(k))),
+            short_key(fmt_path((*path, str(k)))),
             "one of the keys " + ", ".join(accepted),
-            f"unknown key {k!r}{hint}",
+            f"unknown key {got(k)}{hint}",
         )
 
 
@@ -150,11 +160,13 @@ def _parse_array(
 ) -> tuple[Any, ...]:
     item = get_args(hint)[0]
     size = fixed_length(hint)
-    if not isinstance(value, (list, tuple)) or (
-        spec.max_items is not None and len(value) > spec.max_items
-    ) or (size is not None and len(value) != size):
+    if not isinstance(value, (list, tuple)) or (size is not None and len(value) != size):
         got_text = f"{len(value)} items" if isinstance(value, (list, tuple)) else got(value)
         raise ScenarioError(source, fmt_path(path), what(hint, spec), got_text)
+    most = spec.max_items if spec.max_items is not None else MAX_ITEMS  # before any item
+    if size is None and len(value) > most:
+        bounded = dataclasses.replace(spec, max_items=most)
+        raise ScenarioError(source, fmt_path(path), what(hint, bounded), f"{len(value)} items")
     if spec.min_items is not None and len(value) < spec.min_items:
         noun = "point" if is_point(item) else "item"
         count = "one" if spec.min_items == 1 else str(spec.min_items)

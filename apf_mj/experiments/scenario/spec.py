@@ -12,6 +12,7 @@ from types import MappingProxyType
 from typing import Any, Union, get_args, get_origin, get_type_hints
 
 from apf_mj.control.keys import KeySpec, key_spec
+from apf_mj.errors import short_repr
 
 __all__ = [
     "NOT_A_KEY", "PathT", "fmt_path", "got", "num", "key_fields", "has_default", "default_of",
@@ -40,8 +41,7 @@ def fmt_path(path: PathT) -> str:
 
 def got(value: Any) -> str:
     """A value as the ``got`` of a message (its ``repr``, shortened)."""
-    text = repr(value)
-    return text if len(text) <= MAX_REPR else text[: MAX_REPR - 3] + "..."
+    return short_repr(value, MAX_REPR)
 
 
 def num(x: float) -> str:
@@ -161,7 +161,8 @@ def what(hint: Any, spec: KeySpec) -> str:
     if hint is bool:
         return "true or false"
     if hint is str:
-        return "a non-empty string" if spec.nonempty else "a string"
+        text = "a non-empty string" if spec.nonempty else "a string"
+        return text if spec.max_chars is None else f"{text} of at most {spec.max_chars} characters"
     base = {float: "a finite number", int: "an integer"}[hint]
     bounds = range_text(spec)
     return f"{base} {bounds}" if bounds else base
