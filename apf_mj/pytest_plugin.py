@@ -4,16 +4,10 @@ docs/sweeps.md.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Any
 
 import pytest
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 __all__ = ["ScenarioFile", "ScenarioItem", "ExpectationFailure", "check_expectations"]
 
@@ -41,9 +35,12 @@ def pytest_report_header(config: pytest.Config) -> str:
 def pytest_collect_file(parent: pytest.Collector, file_path: Path):
     if file_path.suffix != ".toml":
         return None
+    from apf_mj.experiments.scenario import ScenarioError
+    from apf_mj.experiments.scenario.load import read_scenario_file
+
     try:
-        raw = tomllib.loads(file_path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        raw: Any = read_scenario_file(file_path)  # within the limits on input
+    except ScenarioError:
         raw = None
     if raw is not None and not (isinstance(raw.get("expect"), dict) and "robot" in raw):
         return None

@@ -106,7 +106,7 @@ def sweep_command(
     """
     from apf_mj.experiments.scenario import load_scenario
     from apf_mj.experiments.sweep.api import sweep_rows
-    from apf_mj.experiments.sweep.grid import grid_warnings, normalise_grid
+    from apf_mj.experiments.sweep.grid import check_runs, grid_warnings, normalise_grid
     from apf_mj.experiments.sweep.store import RESULTS_FILE
     from apf_mj.experiments.sweep.table import TABLE_FOOTER, cell_stats, format_table
     from apf_mj.outputs.sweep_figure import PLOT_FILE
@@ -114,7 +114,9 @@ def sweep_command(
     base = load_scenario(scenario, overrides, controller=controller)
     for note in base.notes:
         warn(worded(note))
-    check_warnings(grid_warnings(base, normalise_grid(grid)), strict, warn)
+    clean_grid = normalise_grid(grid)
+    check_runs(clean_grid, seeds)  # before a value is validated
+    check_warnings(grid_warnings(base, clean_grid), strict, warn)
     update, close = progress if progress is not None else (None, lambda: None)
     try:
         rows = sweep_rows(

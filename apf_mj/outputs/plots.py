@@ -39,7 +39,8 @@ _MAX_POINTS = 2000
 _FIG_SIZE_IN = (1800 / 110, 1400 / 110)
 """Figure size in inches: 1800 x 1400 px at the default dpi."""
 _MAX_TITLE_CHARS = 200
-"""Longest failure line in the title."""
+"""Longest failure line and longest name in the title (a scenario's name is at most 200
+characters already: a record made by hand is bounded all the same)."""
 _SCAN_ROW = 1.6
 """Height of the lidar's row (a run with scans), in time panel rows; the figure grows by it."""
 
@@ -393,6 +394,9 @@ def _fmt(value: object, unit: str, digits: int = 3) -> str:
 def _title(record: RunRecord) -> str:
     """Title lines: the verdict and goal measures, the run's other measures, any failure."""
     s = record.summary
+    name = str(record.name)
+    if len(name) > _MAX_TITLE_CHARS:
+        name = name[: _MAX_TITLE_CHARS - 1] + "…"
     failure = s.get("failure")
     if "reached" in s:
         verdict = "REACHED" if s["reached"] else "NOT REACHED"
@@ -401,7 +405,7 @@ def _title(record: RunRecord) -> str:
         if tol is not None:
             goal += f" (tol {tol:g} m)"
         parts = [
-            record.name,
+            name,
             verdict,
             f"goal error {goal}",
             f"min clearance {_fmt(s.get('min_clearance_m'), 'm')}",
@@ -413,7 +417,7 @@ def _title(record: RunRecord) -> str:
         drive = "open-loop drive"
         if cmd is not None:
             drive += f" at {float(cmd[0]):.1f} / {float(cmd[1]):.1f} rpm (left / right)"
-        parts = [record.name, drive, "no goal"]
+        parts = [name, drive, "no goal"]
     line1 = "   |   ".join(parts)
     scenario = s.get("scenario")
     seed = scenario.get("seed") if isinstance(scenario, dict) else s.get("seed")

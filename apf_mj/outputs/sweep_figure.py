@@ -11,11 +11,26 @@ from typing import Any
 
 from apf_mj.experiments.sweep.grid import canonical
 from apf_mj.experiments.sweep.table import cell_stats, value_text
+from apf_mj.io import atomic_file
 
 __all__ = ["PLOT_FILE", "plot_sweep"]
 
 #: The sweep's figure.
 PLOT_FILE = "sweep.png"
+
+
+#: Longest tick label (a grid value) and title head (the scenario's name) drawn.
+_MAX_LABEL_CHARS = 40
+_MAX_TITLE_CHARS = 200
+
+
+def _short(text: str, limit: int) -> str:
+    return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def _label(value: Any) -> str:
+    """A grid value as a tick label: :func:`value_text`, shortened."""
+    return _short(value_text(value), _MAX_LABEL_CHARS)
 
 
 def _is_number(value: Any) -> bool:
@@ -61,7 +76,7 @@ def plot_sweep(
         if r["summary"] is not None:
             tolerance = r["summary"]["scenario"]["goal"]["tolerance_m"]
             break
-    head = f"{title}: " if title else ""
+    head = f"{_short(title, _MAX_TITLE_CHARS)}: " if title else ""
     fig = Figure(
         figsize=(8.0, 5.6) if len(swept) >= 2 else (8.0, 4.8), dpi=110, layout="constrained"
     )
@@ -94,8 +109,8 @@ def plot_sweep(
                     color="white" if r < 0.25 or r > 0.8 else "black",
                 )
         image = ax.imshow(rate, cmap="RdYlGn", vmin=0.0, vmax=1.0, origin="lower", aspect="auto")
-        ax.set_xticks(range(len(xs)), [value_text(v) for v in xs])
-        ax.set_yticks(range(len(ys)), [value_text(v) for v in ys])
+        ax.set_xticks(range(len(xs)), [_label(v) for v in xs])
+        ax.set_yticks(range(len(ys)), [_label(v) for v in ys])
         ax.set_xlabel(kx)
         ax.set_ylabel(ky)
         cbar = fig.colorbar(image, ax=ax)
@@ -124,7 +139,7 @@ def plot_sweep(
         ax.set_ylabel("success rate (passed / runs)", color="tab:green")
         ax.set_xlabel(key)
         if not numeric or len(values) <= 12:
-            ax.set_xticks(xs, [value_text(v) for v in values])
+            ax.set_xticks(xs, [_label(v) for v in values])
         ax.grid(alpha=0.3)
         ax2 = ax.twinx()
         ax2.plot(xs, goal, "s--", color="tab:blue", label="median final goal error")
@@ -179,7 +194,5 @@ def plot_sweep(
         fig.suptitle(f"{head}{n_seeds} seeds")
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png")
-    target = Path(path)
-    tmp = target.with_name(f".{target.name}.tmp")
-    tmp.write_bytes(buffer.getvalue())
-    os.replace(tmp, target)
+    with atomic_file(Path(path)) as handle:  # removed again if interrupted
+        handle.write(buffer.getvalue())

@@ -24,7 +24,7 @@ from apf_mj.experiments.sweep.execute import (
     check_pool,
     run_tasks,
 )
-from apf_mj.experiments.sweep.grid import check_seeds, make_cells, normalise_grid
+from apf_mj.experiments.sweep.grid import check_runs, check_seeds, make_cells, normalise_grid
 from apf_mj.experiments.sweep.store import definition, row_key
 from apf_mj.outputs.sweep_figure import PLOT_FILE, plot_sweep
 from apf_mj.sim.summary import SWEEP_COLUMNS
@@ -119,6 +119,7 @@ def sweep_rows(
         base = load_scenario(scenario, (), controller=controller)
     clean_grid = normalise_grid(grid)
     seed_list = check_seeds(seeds)
+    check_runs(clean_grid, seed_list)
     check_pool(workers, backend)
     if backend == "ray" and controller is not None and ".py:" in controller:
         raise SweepError.about(

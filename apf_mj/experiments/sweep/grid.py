@@ -13,38 +13,41 @@ from __future__ import annotations
 import itertools
 import json
 import math
-import sys
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
-
 from apf_mj.errors import ScenarioError, SweepError
 from apf_mj.experiments.scenario import Scenario
+from apf_mj.experiments.scenario.limits import LimitError, check_nesting, toml_value
 from apf_mj.io import json_ready
 
 __all__ = [
-    "SEED_MAX", "canonical", "cell_overrides", "check_seeds", "make_cells", "normalise_grid",
-    "parse_grid_arg", "parse_seeds", "toml_text"
+    "SEED_MAX", "MAX_CELLS", "MAX_SEEDS", "MAX_RUNS", "canonical", "cell_overrides",
+    "check_runs", "check_seeds", "make_cells", "normalise_grid", "parse_grid_arg", "parse_seeds",
+    "toml_text"
 ]
 
 #: The largest noise seed.
 SEED_MAX = 2**32 - 1
-_MAX_RANGE_COUNT = 100_000
+#: Most cells of a grid, and most values of a grid key: each is validated before any run (about
+#: 1 ms each).
+MAX_CELLS = 10_000
+_MAX_RANGE_COUNT = MAX_CELLS
+#: Most seeds of a sweep or a benchmark.
+MAX_SEEDS = 1_000_000
+#: Most runs of a sweep (cells times seeds; each is planned, in memory, before the first).
+MAX_RUNS = 1_000_000
 
 
-def _toml_value(text: str) -> Any:
+def _toml_value(text: str, where: str) -> Any:
     """A value as ``--set`` reads it: TOML, else the bare text (as apf_mj.experiments.scenario
-    does)."""
+    does); ``where``: the grid argument the error of a value beyond the limits quotes."""
     try:
-        doc = tomllib.loads("v = " + text)
-    except tomllib.TOMLDecodeError:
-        return text
-    return doc["v"] if set(doc) == {"v"} else text
+        return toml_value(text)
+    except LimitError as err:
+        raise SweepError.about("grid", "expected {expected}, got {got}", value=where,
+                               expected=err.expected, got=err.got) from None
 
 
 def _split_values(text: str) -> list[str]:
@@ -72,8 +75,8 @@ def _split_values(text: str) -> list[str]:
     return [p.strip() for p in parts]
 
 
-def _number(text: str) -> int | float | None:
-    value = _toml_value(text)
+def _number(text: str, where: str) -> int | float | None:
+    value = _toml_value(text, where)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return None
     return value
@@ -82,13 +85,13 @@ def _number(text: str) -> int | float | None:
 def _linspace(key: str, text: str) -> list[Any]:
     where = f"{key}={text}"
     start_text, stop_text, count_text = (p.strip() for p in text.split(":"))
-    start, stop = _number(start_text), _number(stop_text)
+    start, stop = _number(start_text, where), _number(stop_text, where)
     if start is None or stop is None or not (math.isfinite(start) and math.isfinite(stop)):
         raise SweepError.about(
             "grid", "expected START:STOP:COUNT with finite numbers START and STOP, got "
             "{start!r} and {stop!r}", value=where, start=start_text, stop=stop_text
         )
-    count = _toml_value(count_text)
+    count = _toml_value(count_text, where)
     if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= _MAX_RANGE_COUNT:
         raise SweepError.about(
             "grid", "expected a COUNT that is an integer from 1 to {most}, got {got!r}",
@@ -138,7 +141,7 @@ def parse_grid_arg(text: str) -> tuple[str, list[Any]]:
                 "grid", "expected non-empty values separated by commas, got an empty value",
                 value=text
             )
-        values = [_toml_value(item) for item in items]
+        values = [_toml_value(item, text) for item in items]
     _check_values(key, values, text)
     return key, values
 
@@ -154,8 +157,17 @@ def _check_values(key: str, values: Sequence[Any], where: str) -> None:
     if len(values) == 0:
         raise SweepError.about("grid", "expected a non-empty list of values, got none",
                                value=where)
-    seen: list[str] = []
+    if len(values) > MAX_CELLS:
+        raise SweepError.about("grid", "expected at most {most} values, got {count}",
+                               value=where, most=MAX_CELLS, count=len(values))
+    seen: set[str] = set()
+    parts = tuple(p.strip() for p in key.split("."))
     for value in values:
+        try:
+            check_nesting(value, parts)  # before anything walks it recursively
+        except LimitError as err:
+            raise SweepError.about("grid", "expected {expected}, got {got}", value=where,
+                                   expected=err.expected, got=err.got) from None
         try:
             canon = canonical(value)
         except (TypeError, ValueError):
@@ -166,7 +178,7 @@ def _check_values(key: str, values: Sequence[Any], where: str) -> None:
         if canon in seen:
             raise SweepError.about("grid", "expected distinct values, got {got!r} twice",
                                    value=where, got=value)
-        seen.append(canon)
+        seen.add(canon)
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -177,6 +189,7 @@ def parse_seeds(text: str) -> list[int]:
     """
     seeds: set[int] = set()
     items = [p.strip() for p in str(text).split(",")]
+    count = 0
     if not str(text).strip():
         raise SweepError.about("seeds", "expected seeds such as 0-9, 3, 0,2,5 or 0-4,10, got ''")
     for item in items:
@@ -197,6 +210,10 @@ def parse_seeds(text: str) -> list[int]:
                 "seeds", "expected a range a-b with a <= b, got the empty range {got!r}",
                 value=text, got=item
             )
+        count += hi - lo + 1
+        if count > MAX_SEEDS:  # before the seeds are made
+            raise SweepError.about("seeds", "expected at most {most} seeds, got more",
+                                   value=text, most=MAX_SEEDS)
         seeds.update(range(lo, hi + 1))
     return sorted(seeds)
 
@@ -212,6 +229,9 @@ def check_seeds(seeds: Iterable[int]) -> list[int]:
             raise SweepError.about("seeds", "expected integers in [0, {most}], got {got!r}",
                                    most=SEED_MAX, got=seed)
         out.add(seed)
+        if len(out) > MAX_SEEDS:  # a range of a billion is not walked to its end
+            raise SweepError.about("seeds", "expected at most {most} seeds, got more",
+                                   most=MAX_SEEDS)
     if not out:
         raise SweepError.about("seeds", "expected at least one seed, got none")
     return sorted(out)
@@ -360,8 +380,22 @@ def normalise_grid(grid: Mapping[str, Sequence[Any]] | None) -> dict[str, list[A
     return out
 
 
+def check_runs(grid: Mapping[str, Sequence[Any]], seeds: Sequence[int]) -> None:
+    """A grid of at most :data:`MAX_CELLS` cells and at most :data:`MAX_RUNS` runs with
+    ``seeds``, checked before any cell is made."""
+    cells = math.prod(len(values) for values in grid.values())
+    if cells > MAX_CELLS:
+        raise SweepError.about("grid", "expected at most {most} cells, got {count}",
+                               most=MAX_CELLS, count=cells)
+    if cells * len(seeds) > MAX_RUNS:
+        raise SweepError.about("seeds", "expected at most {most} runs (cells times seeds), got "
+                               "{count}", most=MAX_RUNS, count=cells * len(seeds))
+
+
 def make_cells(base: Scenario, grid: dict[str, list[Any]]) -> tuple[list[dict], list[Scenario]]:
-    """Every cell of the grid (last key fastest) and its validated scenario."""
+    """Every cell of the grid (last key fastest) and its validated scenario (at most
+    :data:`MAX_CELLS`)."""
+    check_runs(grid, ())
     for key, values in grid.items():
         for value in values:
             try:

@@ -9,17 +9,12 @@ names its family, index, robot and difficulty figures; it loads with
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 
 import tomli_w
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
-
-from apf_mj.experiments.scenario import load_scenario
+from apf_mj.experiments.scenario import scenario_from_dict
+from apf_mj.experiments.scenario.load import read_scenario_file
 from apf_mj.experiments.worlds.assess import DIFFICULTY_KEYS, difficulty
 from apf_mj.experiments.worlds.freespace import NoPathError
 from apf_mj.experiments.worlds.generate import GeneratedWorld
@@ -67,12 +62,12 @@ def folder_worlds(folder: str | os.PathLike[str]) -> list[GeneratedWorld]:
     family = base.resolve().name
     worlds = []
     for index, file in enumerate(files):
-        scenario = load_scenario(file)
+        data = read_scenario_file(file)  # within the limits on input, read once
+        scenario = scenario_from_dict(data, os.fspath(file))
         try:
             figures = difficulty(scenario, walkers=False)
         except NoPathError as err:
             raise NoPathError(f"{file}: {err}") from None
-        data = tomllib.loads(file.read_text(encoding="utf-8").removeprefix("\ufeff"))
         data.pop("controller", None)
         worlds.append(GeneratedWorld(family, index, file.stem, scenario.robot, data, figures))
     return worlds
