@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from types import MappingProxyType
 from typing import Any
 
@@ -24,6 +24,7 @@ from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap_protobuf.schema import build_file_descriptor_set
 
 from apf_mj.io import atomic_file, json_ready
+from apf_mj.outputs.interrupts import Held, held_interrupts
 from apf_mj.outputs.mcap_robot import (
     BASE_FRAME,
     FLOOR_Z_M,
@@ -126,8 +127,8 @@ def write_mcap(
     """
     if not path_rate_hz > 0:
         raise ValueError(f"path_rate_hz must be > 0, got {path_rate_hz!r}")
-    with atomic_file(path) as stream:
-        return _write(stream, record, path_rate_hz, path_step_m)
+    with atomic_file(path) as stream, held_interrupts() as held:  # delivered between writes
+        return _write(stream, record, path_rate_hz, path_step_m, held)
 
 
 # --------------------------------------------------------------------------------------------
@@ -183,9 +184,8 @@ def _open_writer(stream: Any, context: foxglove.Context) -> foxglove.mcap.MCAPWr
     return foxglove.open_mcap(stream, context=context, writer_options=options)
 
 
-def _write(
-    stream: Any, record: RunRecord, path_rate_hz: float, path_step_m: float
-) -> dict[str, int]:
+def _write(stream: Any, record: RunRecord, path_rate_hz: float, path_step_m: float,
+           held: Held) -> dict[str, int]:
     trace = record.trace
     n = len(trace)
     data = trace.data
@@ -198,6 +198,12 @@ def _write(
     summary_value = json_ready(
         {k: v for k, v in record.summary.items() if k not in WALL_CLOCK_KEYS})
     summary = json.dumps(summary_value, separators=(",", ":"), allow_nan=False).encode()
+    # per-tick payloads, one list per topic, written interleaved in time order below; made
+    # before the writer, while an interrupt still ends the work at once
+    groups = [g for g in PLOT_FIELDS if g != "goal" or record.goal_xy is not None]
+    tf_bytes = tf_payloads(record, ns, moving)
+    telemetry_bytes = _telemetry_payloads(data, groups, trace.modes)
+    held.hold()  # from here the Rust writer calls Python's write: interrupts wait for check()
 
     context = foxglove.Context()
     writer = _open_writer(stream, context)
@@ -210,20 +216,11 @@ def _write(
         },
     )
     ch = _Channels(context)
-
-    # per-tick payloads, one list per topic, written interleaved in time order below
     per_tick: list[tuple[str, int, list[bytes]]] = [
-        ("/tf", ch.protobuf("/tf", FrameTransforms), tf_payloads(record, ns, moving))
+        ("/tf", ch.protobuf("/tf", FrameTransforms), tf_bytes),
+        (TELEMETRY_TOPIC, ch.json(TELEMETRY_TOPIC, TOPIC_SCHEMAS[TELEMETRY_TOPIC],
+                                  _telemetry_schema(groups, trace.modes)), telemetry_bytes),
     ]
-    groups = [g for g in PLOT_FIELDS if g != "goal" or record.goal_xy is not None]
-    per_tick.append(
-        (
-            TELEMETRY_TOPIC,
-            ch.json(TELEMETRY_TOPIC, TOPIC_SCHEMAS[TELEMETRY_TOPIC],
-                    _telemetry_schema(groups, trace.modes)),
-            _telemetry_payloads(data, groups, trace.modes),
-        )
-    )
 
     scene_channel = ch.protobuf("/scene", SceneUpdate)
     scene = _SceneWriter(record, moving)
@@ -241,12 +238,14 @@ def _write(
 
     scene_channel.log(scene.payload(), log_time=0)
     counts["/scene"] += 1
-    ((_, tf_channel, tf_bytes), (_, telemetry_channel, telemetry_bytes)) = per_tick
-    logged = _log_ticks(
-        tick_ns, (tf_channel, tf_bytes), (telemetry_channel, telemetry_bytes),
-        (events_channel, events), published,
-        ((true_channel, true_path), (odom_channel, odom_path)),
-    )
+    ((_, tf_channel, _), (_, telemetry_channel, _)) = per_tick
+    try:
+        logged = _log_ticks(tick_ns, (tf_channel, tf_bytes), (telemetry_channel, telemetry_bytes),
+                            (events_channel, events), published,
+                            ((true_channel, true_path), (odom_channel, odom_path)), held.check)
+    except BaseException:  # an interrupt: the file is removed, closed first all the same
+        writer.close()
+        raise
     for topic, _, payloads in per_tick:
         counts[topic] = len(payloads)
     counts["/path/true"] = counts["/path/odometry"] = len(published)
@@ -272,11 +271,12 @@ def _log_ticks(
     telemetry: tuple[foxglove.Channel, list[bytes]],
     events: tuple[foxglove.Channel, list[tuple[int, bytes]]],
     published: Sequence[int],
-    paths: Sequence[tuple[foxglove.Channel, PathWriter]],
+    paths: Sequence[tuple[foxglove.Channel, PathWriter]], check: Callable[[], None],
 ) -> int:
     """Log the per-tick topics in time order: at each tick the events due by then, its frames
     and telemetry, then the paths where it is a published tick; returns how many events were
-    logged (the rest come after the last tick).
+    logged (the rest come after the last tick); ``check()`` between stretches delivers a held
+    interrupt.
 
     The ticks run in stretches between the ticks where an event or a path comes, each a plain
     loop of two writes a tick, and every payload is bytes already: straight to the channels'
@@ -292,6 +292,7 @@ def _log_ticks(
     path_set = set(published)
     start = logged = 0
     for stop in sorted({*due, *(i + 1 for i in published), len(tick_ns)}):
+        check()
         while logged < len(due) and due[logged] <= start:
             log_event(events[1][logged][1], events[1][logged][0], None)
             logged += 1
