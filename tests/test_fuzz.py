@@ -7,16 +7,25 @@ from __future__ import annotations
 
 import math
 import string
+import time
 
 import pytest
 from helpers import FAULTS, faulty_output
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from apf_mj.cli import main
 from apf_mj.control.interface import Command
 from apf_mj.experiments.runner import run_scenario
 from apf_mj.experiments.scenario import ScenarioError, load_scenario, parse_scenario
+from apf_mj.experiments.scenario.limits import (
+    MAX_DEPTH,
+    MAX_FILE_BYTES,
+    MAX_ITEMS,
+    MAX_NAME_CHARS,
+    MAX_STRING_CHARS,
+)
+from apf_mj.experiments.scenario.schema import MAX_OBSTACLES, MAX_PATH_POINTS
 from apf_mj.experiments.sweep.grid import toml_text
 from apf_mj.sim.scene import WorldCache
 
@@ -188,6 +197,130 @@ def test_not_a_scenario_file(tmp_path, capsys, make):
     err = capsys.readouterr().err
     assert str(path) in err and err.strip().count("\n") == 0
     assert not (tmp_path / "o").exists()
+
+
+# --- deep and huge input: every limit holds, in a moment, with one line ---
+
+#: Sizes near each limit and far beyond it.
+def _around(limit: int, far: int):
+    return st.one_of(st.integers(max(1, limit - 3), limit + 3), st.integers(1, far))
+
+
+@st.composite
+def hostile_docs(draw) -> tuple[str, int, bytes]:
+    """``(kind, size, file)``: BASE with one deep or huge part; ``size`` is the part's depth
+    (levels of tables and arrays, the root 1) or length."""
+    kind = draw(st.sampled_from(["tables", "arrays", "inline", "dotted", "name", "kind", "key",
+                                 "seeds", "obstacles", "path", "bytes"]))
+    doc = {k: (dict(v) if isinstance(v, dict) else [dict(o) for o in v] if isinstance(v, list)
+               else v) for k, v in BASE.items()}
+    head = ""
+    tail = ""
+    if kind in ("tables", "arrays", "inline", "dotted"):
+        n = draw(_around(MAX_DEPTH, 3000))
+        if kind == "tables":  # [t.t.t] holds x: n tables under the root
+            tail, size = "[" + ".".join(["t"] * n) + "]\nx = 1\n", n + 1
+        elif kind == "arrays":
+            head, size = "x = " + "[" * n + "]" * n + "\n", n + 1
+        elif kind == "inline":
+            head, size = "x = " + "{a = " * n + "1" + "}" * n + "\n", n + 1
+        else:  # t.t.t = 1: n - 1 tables under the root
+            head, size = ".".join(["t"] * n) + " = 1\n", n
+    elif kind == "name":
+        size = draw(_around(MAX_NAME_CHARS, 300_000))
+        doc["name"] = "n" * size
+    elif kind == "kind":
+        size = draw(_around(MAX_STRING_CHARS, 300_000))
+        doc["controller"] = {"kind": "m" * (size - 2) + ":C"}
+    elif kind == "key":
+        size = draw(_around(MAX_STRING_CHARS, 300_000))
+        doc["k" * size] = 1
+    elif kind == "seeds":
+        size = draw(_around(MAX_ITEMS, 20_000))
+        doc["expect"] = {"seeds": list(range(size))}
+    elif kind == "obstacles":
+        size = draw(_around(MAX_OBSTACLES, 3000))
+        doc["obstacles"] = [{"x_m": 5.0 + 0.01 * i, "y_m": 5.0, "radius_m": 0.001}
+                            for i in range(size)]
+    elif kind == "path":
+        size = draw(_around(MAX_PATH_POINTS, 3000))
+        doc["obstacles"] = [{"x_m": 3.0, "y_m": 3.0, "radius_m": 0.05, "speed_mps": 0.1,
+                             "path": [[3.0 + 0.001 * i, 3.0] for i in range(size)]}]
+    text = head + _toml(doc) + tail
+    if kind == "bytes":  # padded to near the file limit or far beyond it
+        size = draw(_around(MAX_FILE_BYTES, 8 * MAX_FILE_BYTES))
+        pad = max(0, size - len(text.encode()) - 3)
+        text += "#" + "c" * pad + "\n"
+        size = len(text.encode())
+    return kind, size, text.encode()
+
+
+def _too_big(kind: str, size: int) -> str | None:
+    """The words of the error a part of ``size`` must give, or None within the limits."""
+    if kind in ("tables", "arrays", "inline", "dotted"):
+        return f"nested at most {MAX_DEPTH} levels deep" if size > MAX_DEPTH else None
+    limits = {"name": (MAX_NAME_CHARS, "name: expected a non-empty string of at most"),
+              "kind": (MAX_STRING_CHARS, "controller.kind: expected a controller kind of"),
+              "seeds": (MAX_ITEMS, "expect.seeds: expected an array of distinct integers"),
+              "obstacles": (MAX_OBSTACLES, "obstacles: expected an array of tables"),
+              "path": (MAX_PATH_POINTS, "obstacles[0].path: expected an array of"),
+              "bytes": (MAX_FILE_BYTES, "expected a scenario file of at most")}
+    if kind not in limits:
+        return None
+    most, words = limits[kind]
+    return words if size > most else None
+
+
+@settings(max_examples=120, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
+                                 HealthCheck.data_too_large])
+@given(hostile=hostile_docs())
+def test_deep_and_huge_files_load_or_fail_with_one_line_in_a_moment(tmp_path, hostile):
+    kind, size, data = hostile
+    path = tmp_path / "s.toml"
+    path.write_bytes(data)
+    start = time.perf_counter()
+    try:
+        load_scenario(path)
+        error = None
+    except ScenarioError as err:
+        error = str(err)
+    elapsed = time.perf_counter() - start
+    assert elapsed < 5, (kind, size, elapsed)
+    words = _too_big(kind, size)
+    event(f"{kind} {'beyond' if words else 'within'} the limit")
+    if error is None:
+        assert words is None and kind not in ("tables", "arrays", "inline", "dotted", "key")
+        return
+    assert error.startswith(str(path)) and "\n" not in error and len(error) < 1500
+    if words is not None:
+        assert words in error, (kind, size, error)
+    else:
+        assert "nested at most" not in error and "at most 1048576 bytes" not in error
+
+
+_deep_values = st.builds(lambda n, brace: "{a=" * n + "1" + "}" * n if brace else "[" * n + "]" * n,
+                         st.integers(1, 3000), st.booleans())
+
+
+@settings(max_examples=25, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(key=st.sampled_from(["name", "controller.k_att", "start.x_m", "sensors", "x"])
+       .flatmap(lambda k: st.builds(lambda n: k + ".a" * n, st.integers(0, 60))),
+       value=st.one_of(_deep_values, st.integers(1, 300_000).map(lambda n: '"' + "v" * n + '"')))
+def test_the_cli_refuses_deep_and_huge_overrides_with_one_line(tmp_path_factory, capsys, key,
+                                                                 value):
+    out = tmp_path_factory.mktemp("fuzz") / "out"
+    argv = ["run", "scenarios/paper_b_env1.toml", "--out", str(out), "--no-plot", "--no-mcap",
+            "--set", "duration_s=0.2", "--set", f"{key}={value}"]
+    start = time.perf_counter()
+    code = main(argv)
+    err = capsys.readouterr().err
+    assert time.perf_counter() - start < 5
+    assert "Traceback" not in err and code in (0, 1, 2)
+    if code == 2:
+        assert err.count("\n") == 1 and err.startswith("error: ") and len(err) < 1500
+        assert not out.exists()
 
 
 # --- faulty controllers ---
