@@ -35,8 +35,8 @@ __all__ = [
     "loads", "toml_value", "short_key"
 ]
 
-#: Largest scenario file read, in bytes (1 MiB; the shipped scenarios are under 2 KiB, a file
-#: of 1000 obstacles with 10-point paths about 250 KiB).
+#: Largest scenario file read, in bytes (1 MiB; the shipped scenarios are under 2 KiB, 1000
+#: obstacles take about 50 KiB, 1000 moving ones with 10-point paths about 480 KiB).
 MAX_FILE_BYTES = 1 << 20
 #: Deepest nesting of tables and arrays: the root table is level 1, ``obstacles`` 2, an
 #: obstacle 3, its ``path`` 4 and a point of it 5.
