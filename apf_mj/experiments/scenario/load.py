@@ -15,8 +15,8 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 from apf_mj.errors import Argument, ScenarioError, Worded
-from apf_mj.experiments.scenario import limits
 from apf_mj.experiments.scenario.document import Scenario, build_scenario
+from apf_mj.experiments.scenario.limits import loads, read_limited
 from apf_mj.experiments.scenario.overrides import Applied
 from apf_mj.experiments.scenario.schema import DEFAULT_KIND
 from apf_mj.experiments.scenario.spec import got
@@ -39,7 +39,7 @@ def _toml_error(err: tomllib.TOMLDecodeError, text: str, source: str) -> Scenari
 def _read_toml(text: str, source: str) -> dict[str, Any]:
     text = text.removeprefix("\ufeff")  # tolerate a byte order mark
     try:
-        return limits.loads(text, source)
+        return loads(text, source)
     except tomllib.TOMLDecodeError as err:
         raise _toml_error(err, text, source) from None
 
@@ -55,7 +55,7 @@ def parse_scenario(
 
 
 def _read_file(path: str | os.PathLike[str], source: str) -> str:
-    data = limits.read_limited(path, source)
+    data = read_limited(path, source)
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as err:
@@ -66,9 +66,9 @@ def _read_file(path: str | os.PathLike[str], source: str) -> str:
 
 
 def read_scenario_file(path: str | os.PathLike[str], source: str | None = None) -> dict[str, Any]:
-    """The TOML table of the scenario file at ``path``, read within the limits of
-    :mod:`.limits` (size, nesting) but not validated; a one-line :class:`ScenarioError` naming
-    ``source`` (the path by default) where it cannot be read."""
+    """The TOML table of the scenario file at ``path``, read within the limits on input
+    (:mod:`apf_mj.experiments.scenario.limits`: size, nesting) but not validated; a one-line
+    :class:`ScenarioError` naming ``source`` (the path by default) where it cannot be read."""
     source = os.fspath(path) if source is None else source
     return _read_toml(_read_file(path, source), source)
 
