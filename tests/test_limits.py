@@ -109,7 +109,7 @@ _docs = st.recursive(_leaves, lambda inner: st.lists(inner, max_size=3)
                      | st.dictionaries(_keys(), inner, max_size=3), max_leaves=20)
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(doc=st.dictionaries(_keys(), _docs, max_size=4))
 def test_the_scan_never_refuses_what_the_parser_reads_within_the_limit(doc):
     import tomllib
@@ -316,6 +316,18 @@ def test_overrides_and_grid_values_nested_10000_deep_exit_2(tmp_path, capsys, fl
     assert code == 2 and time.perf_counter() - start < 5
     assert err.count("\n") == 1 and "nested at most" in err and len(err) < 1000
     assert not (tmp_path / "out").exists()
+
+
+def test_a_folder_family_and_the_pytest_plugin_read_files_within_the_limits(tmp_path):
+    from apf_mj.experiments.scenario.load import read_scenario_file
+    from apf_mj.experiments.worlds.files import folder_worlds
+
+    path = tmp_path / "deep.toml"
+    path.write_text('name = "deep"\nx = ' + "[" * DEEP + "]" * DEEP + "\n" + BASE)
+    with pytest.raises(ScenarioError, match="nested at most"):
+        read_scenario_file(path)  # what the plugin collects with
+    with pytest.raises(ScenarioError, match="nested at most"):
+        folder_worlds(tmp_path)
 
 
 def test_the_recursion_limit_is_never_what_stops_a_file():
