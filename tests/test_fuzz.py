@@ -296,7 +296,7 @@ def test_deep_and_huge_files_load_or_fail_with_one_line_in_a_moment(tmp_path, ho
     if words is not None:
         assert words in error, (kind, size, error)
     else:
-        assert "nested at most" not in error and "at most 1048576 bytes" not in error
+        assert "nested at most" not in error and f"at most {MAX_FILE_BYTES} bytes" not in error
 
 
 _deep_values = st.builds(lambda n, brace: "{a=" * n + "1" + "}" * n if brace else "[" * n + "]" * n,

@@ -279,7 +279,7 @@ def test_a_file_with_a_50_mb_name_exits_2_with_one_line(tmp_path, capsys):
         handle.write("n" * (50 << 20))
         handle.write('"\n' + BASE)
     err = _run_exits_2_in_a_moment(tmp_path, capsys, path)
-    assert "at most 1048576 bytes" in err
+    assert f"at most {MAX_FILE_BYTES} bytes" in err
 
 
 def test_a_name_below_the_file_limit_is_refused_as_a_name(tmp_path, capsys):

@@ -96,7 +96,7 @@ def read_limited(path: str | os.PathLike[str], source: str) -> bytes:
         ) from None
     if stat.S_ISDIR(info.st_mode):
         raise ScenarioError(source, "", "a scenario file", "a directory")
-    expected = f"a scenario file of at most {MAX_FILE_BYTES} bytes (1 MiB)"
+    expected = f"a scenario file of at most {MAX_FILE_BYTES} bytes ({_size_text(MAX_FILE_BYTES)})"
     if info.st_size > MAX_FILE_BYTES:
         raise ScenarioError(source, "", expected, f"a file of {_size_text(info.st_size)}")
     try:
