@@ -10,15 +10,19 @@ way.
 
 from __future__ import annotations
 
+import difflib
 import string
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 __all__ = [
     "ApfError", "ScenarioError", "UsageError", "SweepError", "OutputError", "ControllerSpecError",
-    "Argument", "Worded", "one_line", "wording"
+    "Argument", "Worded", "did_you_mean", "one_line", "wording"
 ]
+
+#: Longer words get no suggestion (difflib's cost grows with the word's length).
+_SUGGEST_MAX_CHARS = 100
 
 
 @dataclass(frozen=True)
@@ -153,6 +157,16 @@ class OutputError(ApfError):
 
 class ControllerSpecError(ApfError):
     """A controller that cannot be found, imported or built (registry, ``module:Class``)."""
+
+
+def did_you_mean(word: Any, choices: Iterable[str]) -> str:
+    """`` (did you mean 'x'?)`` for the choice nearest ``word``
+    (:func:`difflib.get_close_matches`), ``""`` where none is near or ``word`` is not a short
+    string: what a message about an unknown key, kind or name appends to its ``got``."""
+    if not isinstance(word, str) or not word or len(word) > _SUGGEST_MAX_CHARS:
+        return ""
+    near = difflib.get_close_matches(word, [c for c in choices if isinstance(c, str)], n=1)
+    return f" (did you mean {near[0]!r}?)" if near else ""
 
 
 def one_line(text: str) -> str:

@@ -106,6 +106,8 @@ def test_a_users_controller_and_folder_enter_the_table(tmp_path):
 @pytest.mark.parametrize(("args", "needle"), [
     (["mazes", "--controllers", "apf_robust"], "FAMILIES: 'mazes': expected one of forest"),
     (["forest", "--controllers", "apf_rob"], "--controllers apf_rob: controller.kind"),
+    (["forst", "--controllers", "apf_robust"], "(no such folder) (did you mean 'forest'?)"),
+    (["forest", "--controllers", "apf_robus"], "got 'apf_robus' (did you mean 'apf_robust'?)"),
     (["forest", "--controllers", "apf_robust,"], "--controllers: expected controllers"),
     (["forest", "--controllers", "apf_robust", "--seeds", "3-1"], "--seeds"),
 ])

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from apf_mj.errors import ScenarioError, one_line
+from apf_mj.errors import ScenarioError, did_you_mean, one_line
 from apf_mj.experiments.scenario import parse_scenario
 
 
@@ -21,3 +21,12 @@ def test_a_key_with_a_newline_in_a_file_gives_a_one_line_message():
     message = str(info.value)
     assert "\n" not in message
     assert message.startswith("f.toml: start.headi\\ng_rad: expected one of the keys")
+
+
+def test_did_you_mean_names_the_nearest_choice_or_nothing():
+    assert did_you_mean("apf_forc", ["apf_force", "dwa"]) == " (did you mean 'apf_force'?)"
+    assert did_you_mean("folow_gap", ["apf_force", "follow_gap"]) == \
+        " (did you mean 'follow_gap'?)"
+    assert did_you_mean("zzzzzz", ["apf_force", "dwa"]) == ""
+    assert did_you_mean(3, ["apf_force"]) == "" and did_you_mean("", ["a"]) == ""
+    assert did_you_mean("apf_forc" * 1000, ["apf_force"]) == ""  # no suggestion for a huge word

@@ -235,6 +235,9 @@ def test_unknown_names_list_the_known_ones(fresh, no_entry_points):
     assert known in message and "got 'nope'" in message
     with pytest.raises(ControllerSpecError, match="^--controller: "):
         fresh.get("nope", where="--controller")
+    with pytest.raises(ControllerSpecError) as err:
+        fresh.get("mien")
+    assert one_line(err).endswith("got 'mien' (did you mean 'mine'?)")
 
 
 # --- the process's registry ---

@@ -402,6 +402,8 @@ def test_controller_option_notes(tmp_path: Path) -> None:
     ("option", "expected", "got"),
     [
         ("pid", f"{BUILTINS} or an import path module:Class", "'pid'"),
+        ("apf_robst", f"{BUILTINS} or an import path module:Class",
+         "'apf_robst' (did you mean 'apf_robust'?)"),
         (
             "no_such_module_for_apf_mj_tests:Law",
             "an importable controller (module:Class)",

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from apf_mj.control.builtins import BUILTIN_LAWS
-from apf_mj.errors import ControllerSpecError
+from apf_mj.errors import ControllerSpecError, did_you_mean
 
 __all__ = [
     "ENTRY_POINT_GROUP", "ControllerSpec", "ControllerRegistry", "REGISTRY", "register_controller",
@@ -199,8 +199,9 @@ class ControllerRegistry:
             self._specs[name] = ControllerSpec(name, factory, _params_of(factory, None, where),
                                                _describe(factory), source)
             return self._specs[name]
-        raise ControllerSpecError(
-            f"{where}: expected one of {', '.join(map(repr, self.names()))}, got {name!r}")
+        names = self.names()
+        raise ControllerSpecError(f"{where}: expected one of {', '.join(map(repr, names))}, "
+                                  f"got {name!r}{did_you_mean(name, names)}")
 
     def names(self) -> tuple[str, ...]:
         """Every known name: built-ins first, then the registered ones in registration order,

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from apf_mj.errors import ScenarioError, UsageError
+from apf_mj.errors import ScenarioError, UsageError, did_you_mean
 from apf_mj.experiments.scenario import Scenario, load_scenario, scenario_from_dict
 from apf_mj.experiments.sweep.grid import canonical
 from apf_mj.experiments.worlds import (
@@ -61,7 +61,8 @@ def parse_families(text: str) -> list[str]:
                                names=", ".join(FAMILIES), got=text)
     for item in items:
         if item not in FAMILIES and not Path(item).is_dir():
-            why = " (a file)" if Path(item).exists() else " (no such folder)"
+            why = " (a file)" if Path(item).exists() else \
+                f" (no such folder){did_you_mean(item, FAMILIES)}"
             raise UsageError.about("families", "{item!r}: expected one of {names} or a folder "
                                    "of scenario files{why}", item=item,
                                    names=", ".join(FAMILIES), why=why)

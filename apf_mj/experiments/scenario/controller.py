@@ -14,7 +14,7 @@ from typing import Any, get_args, get_origin
 
 from apf_mj.control import registry
 from apf_mj.control.keys import KeySpec
-from apf_mj.errors import ControllerSpecError, ScenarioError, Worded
+from apf_mj.errors import ControllerSpecError, ScenarioError, Worded, did_you_mean
 from apf_mj.experiments.scenario.parse import check_keys, parse_scalar, parse_table
 from apf_mj.experiments.scenario.schema import DEFAULT_KIND, ControllerConfig
 from apf_mj.experiments.scenario.spec import (
@@ -122,7 +122,8 @@ def _kind(
                 got(kind),
             )
     elif not isinstance(kind, str) or kind not in kinds:
-        raise ScenarioError(source, kind_path, kinds_text(kinds, allow_import), got(kind))
+        raise ScenarioError(source, kind_path, kinds_text(kinds, allow_import),
+                            got(kind) + did_you_mean(kind, kinds))
     try:
         return registry.controller_spec(kind, kind_path)
     except ControllerSpecError as err:

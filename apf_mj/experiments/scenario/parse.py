@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, get_args, get_origin
 
 from apf_mj.control.keys import KeySpec
-from apf_mj.errors import ScenarioError
+from apf_mj.errors import ScenarioError, did_you_mean
 from apf_mj.experiments.scenario.spec import (
     PathT,
     fixed_length,
@@ -72,13 +71,11 @@ def check_keys(raw: Mapping[Any, Any], accepted: Sequence[str], path: PathT, sou
     for k in raw:
         if k in accepted:
             continue
-        near = difflib.get_close_matches(k, accepted, n=1) if isinstance(k, str) else []
-        hint = f" (did you mean {near[0]!r}?)" if near else ""
         raise ScenarioError(
             source,
             fmt_path((*path, str(k))),
             "one of the keys " + ", ".join(accepted),
-            f"unknown key {k!r}{hint}",
+            f"unknown key {k!r}{did_you_mean(k, accepted)}",
         )
 
 
