@@ -151,3 +151,20 @@ def test_control_characters_in_what_the_user_typed_keep_the_message_one_line(tmp
     for line in capsys.readouterr().err.strip().split("\n"):
         assert line.startswith("error: ")
     assert not out.exists()
+
+
+def test_version_prints_the_installed_distribution_s_version(capsys, monkeypatch):
+    import importlib.metadata
+
+    import apf_mj.cli
+
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0
+    assert capsys.readouterr().out == f"apf-mj {importlib.metadata.version('apf-mj')}\n"
+
+    def missing(name):
+        raise importlib.metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(importlib.metadata, "version", missing)
+    assert apf_mj.cli.version() == "unknown"  # sources that were never installed

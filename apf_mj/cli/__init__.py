@@ -35,7 +35,7 @@ from apf_mj.errors import UsageError, one_line
 
 __all__ = ["EXIT_FAILED", "EXIT_OK", "EXIT_USAGE", "Progress", "add_sweep_parser",
            "artefact_options", "build_parser", "keys_markdown", "main", "one_line",
-           "progress_bar", "seed_arg", "worded"]
+           "progress_bar", "seed_arg", "version", "worded"]
 
 #: The names the tests and older callers use.
 _Parser = Parser
@@ -50,6 +50,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = Parser(prog="apf-mj", description="The apf-mj command line: run, drive, sweep, "
                     "benchmark, view, bench and keys.")
+    parser.add_argument("--version", action="version", version=f"apf-mj {version()}",
+                        help="print the installed version and exit")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     add_run_parser(sub)
     add_drive_parser(sub)
@@ -59,6 +61,18 @@ def build_parser() -> argparse.ArgumentParser:
     add_view_parser(sub)
     add_bench_parser(sub)
     return parser
+
+
+def version() -> str:
+    """The installed distribution's version (:func:`importlib.metadata.version`), or
+    ``"unknown"`` for sources that were never installed."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    try:
+        return installed("apf-mj")
+    except PackageNotFoundError:
+        return "unknown"
 
 
 def _handler(command: str):
