@@ -12,7 +12,7 @@ from apf_mj.control import registry
 from apf_mj.control.registry import register_controller
 from apf_mj.experiments.scenario import load_scenario
 from apf_mj.sim import driver as loop
-from apf_mj.tools.loop_cost import bench_loop, default_scenario
+from apf_mj.tools.loop_cost import bench_loop, default_scenario, lidar_share
 
 ENV1 = Path(__file__).resolve().parent.parent / "scenarios" / "paper_b_env1.toml"
 
@@ -67,13 +67,56 @@ def test_bench_command_prints_and_writes_the_figures(tmp_path: Path) -> None:
     assert "raw ms" in printed and "loop ms" in printed and "loop/raw" in printed
     assert "compiled" in lines[0] or "interpreted" in lines[0]
     assert any(line.strip().startswith("apf_force") for line in lines)
-    assert "the lidar costs" in printed and "with 40 posts the loop runs at" in printed
+    assert "with 40 posts the loop runs at" in printed
     result = json.loads(out.read_text())
     plain, lidar, woods = result["rows"]
     assert plain["repeats"] == 1 and plain["ticks"] == 50 and not plain["lidar"]
     assert lidar["lidar"] and lidar["label"] == "apf_force, lidar on"
     assert woods["obstacles"] == 40 and woods["label"] == "apf_force, 40 posts"
-    assert 0.0 < result["posts_real_time_ratio"] and -1.0 < result["lidar_share_of_loop"] < 1.0
+    assert 0.0 < result["posts_real_time_ratio"]
+    share = result["lidar_share_of_loop"]
+    if share is None:  # the lidar's run was not slower: timing noise, said instead of a figure
+        assert "the lidar's cost: not computed: " in printed and result["lidar_share_why"]
+    else:
+        assert 0.0 < share < 1.0 and "the lidar costs" in printed
+
+
+def test_bench_command_says_why_a_figure_cannot_be_computed(tmp_path: Path) -> None:
+    """The lidar already on: no run without it, so no lidar cost (it printed -40 %); posts
+    no more than the scenario's obstacles: no forest to compare."""
+    scenario = tmp_path / "lidar.toml"
+    text = ENV1.read_text().replace("duration_s = 120.0", "duration_s = 0.5")
+    scenario.write_text(text + "\n[sensors.lidar]\nenabled = true\n")
+    lines: list[str] = []
+    out = tmp_path / "bench.json"
+    assert bench_command(str(scenario), 1, str(out), lines.append, posts=1) == 0
+    printed = "\n".join(lines)
+    assert "%" not in printed
+    assert "the lidar's cost: not computed: the scenario's lidar is already on" in printed
+    assert "the cost of 1 posts: not computed: the scenario already has 1 obstacles" in printed
+    result = json.loads(out.read_text())
+    assert len(result["rows"]) == 1 and result["rows"][0]["lidar"]
+    assert result["lidar_share_of_loop"] is None and "already on" in result["lidar_share_why"]
+    assert result["posts_real_time_ratio"] is None and result["posts_why"]
+
+
+def _row(lidar: bool, loop_s: float, ticks: int = 100) -> dict:
+    return {"lidar": lidar, "loop_wall_s_median": loop_s, "ticks": ticks}
+
+
+def test_lidar_share_is_a_share_of_the_time_a_tick_or_why_not() -> None:
+    assert lidar_share(_row(False, 1.0), _row(True, 1.25)) == (pytest.approx(0.2), None)
+    # per tick: a run with the lidar that ends sooner is compared tick for tick
+    assert lidar_share(_row(False, 1.0), _row(True, 0.625, 50)) == (pytest.approx(0.2), None)
+    for plain, on, needle in [
+        (_row(True, 1.0), _row(True, 1.4), "already on"),
+        (_row(False, 1.0), _row(True, 0.6), "timing noise"),
+        (_row(False, 1.0), _row(True, 1.0), "timing noise"),
+        (_row(False, 1.0), _row(True, 1.0, 0), "before its first tick"),
+        (_row(False, 1.0), _row(False, 1.2), "no lidar"),
+    ]:
+        share, why = lidar_share(plain, on)
+        assert share is None and needle in why
 
 
 def test_bench_command_with_more_controllers_writes_a_list(tmp_path: Path, monkeypatch) -> None:

@@ -130,15 +130,17 @@ def bench_command(
     Figures to ``echo`` (and JSON); exit status."""
     from apf_mj.experiments.scenario import load_scenario
     from apf_mj.io import write_json_atomic
-    from apf_mj.tools.loop_cost import bench_loop, default_scenario, forest
+    from apf_mj.tools.loop_cost import bench_loop, default_scenario, forest, lidar_share
 
     path = scenario_path or default_scenario()
     base = load_scenario(path)
+    lidar_already_on = base.sensors.lidar.enabled
     scenarios, labels = [base], [base.controller.kind]
-    if lidar:
+    if lidar and not lidar_already_on:
         scenarios.append(base.replace(["sensors.lidar.enabled=true"]))
         labels.append(f"{base.controller.kind}, lidar on")
-    if posts:
+    add_posts = posts > len(base.obstacles)
+    if add_posts:
         scenarios.append(forest(base, posts))
         labels.append(f"{base.controller.kind}, {posts} posts")
     for c in controllers:
@@ -156,17 +158,35 @@ def bench_command(
         echo(f"  {f['label']:<40} {f['raw_wall_s_median'] * 1e3:8.1f} "
              f"{f['loop_wall_s_median'] * 1e3:8.1f} {f['loop_over_raw']:9.3f} "
              f"{f['overhead_us_per_tick']:8.1f} {f['loop_real_time_factor']:6.0f}{note}")
-    echo(f"  Simulation.step called from Python costs {first['python_driver_us_per_tick']:.2f} "
-         "us a tick more than the compiled driver")
+    extra = first["python_driver_us_per_tick"]
+    if extra is not None and extra > 0:
+        echo(f"  Simulation.step called from Python costs {extra:.2f} us a tick more than the "
+             "compiled driver")
+    elif extra is not None:
+        echo("  Simulation.step called from Python: no cost over the compiled driver to "
+             f"report ({extra:.2f} us a tick: timing noise; more --repeats may tell)")
     result: dict = {"rows": figures}
     by_label = {f["label"]: f for f in figures}
     if lidar:
-        on = by_label[labels[1]]
-        share = (on["loop_wall_s_median"] - first["loop_wall_s_median"]) / on["loop_wall_s_median"]
+        if lidar_already_on:
+            share, why = None, "the scenario's lidar is already on (sensors.lidar.enabled), " \
+                "so there is no run without it"
+        else:
+            share, why = lidar_share(first, by_label[labels[1]])
         result["lidar_share_of_loop"] = share
-        echo(f"  the lidar costs {100 * share:.1f} % of the loop's time "
-             f"({on['ticks']} ticks, a scan every {round(0.2 / first['ctrl_dt_s'])} ticks)")
-    if posts:
+        if share is None:
+            result["lidar_share_why"] = why
+            echo(f"  the lidar's cost: not computed: {why}")
+        else:
+            on = by_label[labels[1]]
+            echo(f"  the lidar costs {100 * share:.1f} % of the loop's time "
+                 f"({on['ticks']} ticks, a scan every {round(0.2 / first['ctrl_dt_s'])} ticks)")
+    if posts and not add_posts:
+        why = f"the scenario already has {len(base.obstacles)} obstacles (--posts {posts})"
+        result["posts_real_time_ratio"] = None
+        result["posts_why"] = why
+        echo(f"  the cost of {posts} posts: not computed: {why}")
+    elif posts:
         woods = by_label[f"{base.controller.kind}, {posts} posts"]
         ratio = woods["loop_real_time_factor"] / first["loop_real_time_factor"]
         result["posts_real_time_ratio"] = ratio

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import statistics
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import mujoco
@@ -21,7 +21,7 @@ from apf_mj.sim.config import loop_config
 from apf_mj.sim.scene import WorldCache, configure, set_start_pose
 from apf_mj.sim.simulation import Simulation
 
-__all__ = ["bench_loop", "default_scenario", "python_drive", "forest"]
+__all__ = ["bench_loop", "default_scenario", "lidar_share", "python_drive", "forest"]
 
 
 def default_scenario() -> str:
@@ -128,3 +128,25 @@ def bench_loop(scenarios: Sequence[Scenario], repeats: int = 5,
             "failure": row["failure"],
         })
     return out
+
+
+def _per_tick_s(row: Mapping) -> float:
+    return row["loop_wall_s_median"] / row["ticks"]
+
+
+def lidar_share(plain: Mapping, lidar_on: Mapping) -> tuple[float | None, str | None]:
+    """The lidar's share of the loop's time a tick, from two rows of :func:`bench_loop` (the
+    same world without and with the lidar): ``(share, None)``, or ``(None, why)`` where the
+    figure cannot be computed (the first row's lidar is on too, a run without ticks, or the
+    run with the lidar faster than the one without: timing noise)."""
+    if plain["lidar"]:
+        return None, "the scenario's lidar is already on, so there is no run without it"
+    if not lidar_on["lidar"]:
+        return None, "the second run has no lidar"
+    if plain["ticks"] < 1 or lidar_on["ticks"] < 1:
+        return None, "a run ended before its first tick"
+    without, with_lidar = _per_tick_s(plain), _per_tick_s(lidar_on)
+    if with_lidar <= without:
+        return None, (f"the run with the lidar was not slower ({with_lidar * 1e6:.1f} against "
+                      f"{without * 1e6:.1f} us a tick): timing noise; more repeats may tell")
+    return (with_lidar - without) / with_lidar, None
