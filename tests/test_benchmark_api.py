@@ -103,6 +103,81 @@ def test_a_users_controller_and_folder_enter_the_table(tmp_path):
     assert "pure_pursuit.py:PurePursuit" in (tmp_path / "o" / "leaderboard.md").read_text()
 
 
+ROOM = """\
+name = "room"
+robot = "ddmr_xl430"
+duration_s = 1.0
+
+[goal]
+x_m = 2.0
+y_m = 0.0
+
+[controller]
+kind = "apf_force"
+max_speed_mps = 0.05
+
+[[obstacles]]
+x_m = 1.0
+y_m = 0.5
+radius_m = 0.1
+"""
+
+
+def test_controller_parameters_from_the_file_and_from_params(tmp_path):
+    """A folder family keeps its file's [controller] keys for the kind it names; ``params``
+    set a controller's parameters (after the file's), recorded in the rows, the definition,
+    the command line and the reruns; other parameters make another benchmark."""
+    from apf_mj.experiments.benchmark.report import rerun_command
+
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    (folder / "room.toml").write_text(ROOM)
+    out = tmp_path / "o"
+    args = dict(worlds=1, seeds=[0], out=out, workers=1, stills=0)
+    params = ["apf_force.k_att=2", "apf_robust.max_speed_mps=0.07"]
+    rows = benchmark(str(folder), "apf_force,apf_robust", params=params, **args)
+    ran = {r["controller"]: r["summary"]["scenario"]["controller"] for r in rows}
+    assert ran["apf_force"]["max_speed_mps"] == 0.05 and ran["apf_force"]["k_att"] == 2
+    assert ran["apf_robust"]["max_speed_mps"] == 0.07
+    by = {r["controller"]: r for r in rows}
+    assert by["apf_force"]["params"] == ["controller.k_att=2"]
+    assert rerun_command(by["apf_robust"], "x").endswith(
+        "--set controller.max_speed_mps=0.07 --out x")
+    spec = json.loads((out / "benchmark.json").read_text())
+    assert spec["params"] == {"apf_force": {"k_att": 2}, "apf_robust": {"max_speed_mps": 0.07}}
+    board = (out / "leaderboard.md").read_text()
+    assert "--set apf_force.k_att=2 --set apf_robust.max_speed_mps=0.07" in board
+    with pytest.raises(UsageError, match="its 'params' entry differs"):
+        benchmark(str(folder), "apf_force,apf_robust", params=["apf_force.k_att=3"], **args)
+    # the same benchmark resumes (nothing to run)
+    again = benchmark(str(folder), "apf_force,apf_robust", params=params[::-1], **args)
+    assert [r["summary"] for r in again] == [r["summary"] for r in rows]
+
+
+@pytest.mark.parametrize(("params", "needle"), [
+    (["apf_robust.max_sped_mps=1"], "--set apf_robust.max_sped_mps=1: controller.max_sped_mps: "
+     "expected one of the keys"),
+    (["apf_robust.max_sped_mps=1"], "(did you mean 'max_speed_mps'?)"),
+    (["apf_robust.max_speed_mps=-1"], "--set apf_robust.max_speed_mps=-1: "
+     "controller.max_speed_mps: expected a finite number > 0, got -1"),
+    (["apf_robst.max_speed_mps=1"], "--set apf_robst.max_speed_mps=1: expected NAME.key=value "
+     "with NAME one of the --controllers (apf_robust), got 'apf_robst' (did you mean "
+     "'apf_robust'?)"),
+    (["max_speed_mps=1"], "--set max_speed_mps=1: expected NAME.key=value"),
+    (["apf_robust.map=sensed"], "the benchmark sets the kind (--controllers) and the map (--map)"),
+    (["apf_robust.max_speed_mps=1", "apf_robust.max_speed_mps=2"], "got 'max_speed_mps' of "
+     "'apf_robust' twice"),
+])
+def test_bad_controller_parameters_exit_2_with_one_line(tmp_path, capsys, params, needle):
+    out = tmp_path / "out"
+    sets = [w for p in params for w in ("--set", p)]
+    assert main(["benchmark", "forest", "--controllers", "apf_robust", *sets, "--worlds", "1",
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
 @pytest.mark.parametrize(("args", "needle"), [
     (["mazes", "--controllers", "apf_robust"], "FAMILIES: 'mazes': expected one of forest"),
     (["forest", "--controllers", "apf_rob"], "--controllers apf_rob: controller.kind"),

@@ -96,6 +96,9 @@ def _benchmark_calls(tmp: Path):
         lambda: benchmark(str(tmp / "one"), "apf_robust", worlds=1, first=5, out=never),
         lambda: benchmark(str(tmp / "none"), "apf_robust", worlds=1, out=never),
         lambda: benchmark("forest", "apf_robust", worlds=1, out=tmp / "one" / "a.toml"),
+        lambda: benchmark("forest", "apf_robust", worlds=1, out=never, params=["k=1"]),
+        lambda: benchmark("forest", "apf_robust", worlds=1, out=never, params=["apf_robust.x=1"]),
+        lambda: benchmark("forest", "apf_robust", worlds=1, out=never, params=["apf_robust.map=1"]),
     ]
 
 

@@ -66,7 +66,8 @@ def test_a_folder_of_scenario_files_is_a_family(tmp_path):
                                                             ("mine", 1, "b_room")]
     for w in worlds:
         assert w.robot == "ddmr_xl430"
-        assert "controller" not in w.scenario
+        # the file's parameters are kept for the kind it names (a benchmark runs it with them)
+        assert w.scenario["controller"] == {"kind": "apf_force", "max_speed_mps": 0.05}
         loaded = load_scenario(folder / f"{w.name}.toml")
         assert w.difficulty == difficulty(loaded)
         assert scenario_from_dict(w.scenario).obstacles == loaded.obstacles
@@ -118,3 +119,16 @@ def test_a_users_head_on_walker_is_kept(tmp_path):
     assert world.name == "head_on_walker" and world.difficulty["shortest_path_m"] > 19.0
     with pytest.raises(NoPathError, match="start delay"):
         difficulty(load_scenario(src))
+
+
+def test_a_folder_world_keeps_its_controller_parameters_without_the_map(tmp_path):
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    base = ROOM.format(name="a", post_y=0.5)
+    # no kind: the default kind's parameters, written with it; the map is the benchmark's
+    (folder / "a.toml").write_text(base.replace('kind = "apf_force"\n', 'map = "known"\n'))
+    # only a kind: no parameters, no table
+    (folder / "b.toml").write_text(base.replace("max_speed_mps = 0.05\n", ""))
+    a, b = folder_worlds(folder)
+    assert a.scenario["controller"] == {"kind": "apf_force", "max_speed_mps": 0.05}
+    assert "controller" not in b.scenario

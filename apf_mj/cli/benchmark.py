@@ -41,6 +41,10 @@ def add_benchmark_parser(subparsers) -> None:
                    "folders of scenario files, separated by commas")
     p.add_argument("--controllers", required=True, metavar="A,B,...",
                    help="registered names or import paths module:Class, separated by commas")
+    p.add_argument("--set", dest="params", action="append", default=[],
+                   metavar="NAME.KEY=VALUE",
+                   help="a parameter of the controller NAME (one of --controllers), e.g. "
+                   "apf_force.k_att=2; repeatable")
     p.add_argument("--worlds", type=positive_int_arg, default=25,
                    help="worlds per family (a folder: at most this many of its files)")
     p.add_argument("--first", type=int, default=0, metavar="INDEX",
@@ -65,7 +69,8 @@ def cmd_benchmark(args: argparse.Namespace, echo=print) -> int:
         return benchmark_command(
             args.families, args.controllers, args.worlds, args.seeds, args.out,
             workers=args.workers, backend=args.backend, ray_address=args.ray_address,
-            map_source=args.map_source, stills=args.stills, first=args.first, echo=echo,
+            map_source=args.map_source, stills=args.stills, first=args.first,
+            params=args.params, echo=echo,
             progress=(progress.update, progress.close),
         )
     except KeyboardInterrupt:
@@ -77,7 +82,7 @@ def benchmark_command(
     families: str, controllers: str, worlds: int, seeds: Sequence[int], out: str, *,
     workers: int | None = None, backend: str = "local", ray_address: str | None = None,
     map_source: str = "known", stills: int = 6, first: int = 0,
-    echo: Callable[[str], None] = print,
+    params: Sequence[str] = (), echo: Callable[[str], None] = print,
     progress: tuple[ProgressFn, Callable[[], None]] | None = None,
 ) -> int:
     """``apf-mj benchmark``: run (resuming), write the files, print the ranking. Exit status 0
@@ -90,7 +95,7 @@ def benchmark_command(
     update, close = progress if progress is not None else (None, lambda: None)
     try:
         rows = benchmark(families, controllers, worlds, seeds, out, workers, backend,
-                         ray_address, update, map_source, stills, first)
+                         ray_address, update, map_source, stills, first, params)
     except UsageError as err:
         raise UsageError(f"apf-mj benchmark: {worded(err)}") from None
     finally:

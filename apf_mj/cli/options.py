@@ -35,6 +35,7 @@ FLAGS: dict[str, str] = {
     "map_source": "--map",
     "out": "--out",
     "overrides": "--set",
+    "params": "--set",
     "ray_address": "--ray-address",
     "seeds": "--seeds",
     "stills": "--stills",

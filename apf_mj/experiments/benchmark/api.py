@@ -19,12 +19,15 @@ from apf_mj.errors import UsageError
 from apf_mj.experiments.benchmark.plan import (
     DEFINITION_FILE,
     BenchRun,
+    Param,
     check_controllers,
     check_map,
     collect_worlds,
     definition,
+    params_of,
     parse_controllers,
     parse_families,
+    parse_params,
     plan_runs,
     row_key_of,
     run_key,
@@ -44,9 +47,9 @@ from apf_mj.io import prepare_output_dir
 __all__ = ["benchmark", "command_line"]
 
 
-def _row(run: BenchRun, out_dir: Path, map_source: str, result: Mapping[str, Any]
-         ) -> dict[str, Any]:
-    return {
+def _row(run: BenchRun, out_dir: Path, map_source: str, result: Mapping[str, Any],
+         params: Sequence[Param]) -> dict[str, Any]:
+    row = {
         "family": run.family,
         "world": run.world,
         "controller": run.controller,
@@ -59,11 +62,15 @@ def _row(run: BenchRun, out_dir: Path, map_source: str, result: Mapping[str, Any
         "error": result["error"],
         "wall_time_s": result["wall_time_s"],
     }
+    overrides = params_of(params, run.controller)
+    if overrides:  # the controller's parameters, as the scenario overrides that set them
+        row["params"] = overrides
+    return row
 
 
 def command_line(families: Sequence[str], controllers: Sequence[str], worlds: int,
                  seeds: Sequence[int], out: str | os.PathLike[str], map_source: str,
-                 first: int = 0) -> str:
+                 first: int = 0, params: Sequence[Param] = ()) -> str:
     """The ``apf-mj benchmark`` command of these arguments."""
     words = ["apf-mj", "benchmark", ",".join(families), "--controllers", ",".join(controllers),
              "--worlds", str(worlds), "--seeds", ",".join(str(s) for s in seeds),
@@ -72,6 +79,8 @@ def command_line(families: Sequence[str], controllers: Sequence[str], worlds: in
         words += ["--map", map_source]
     if first:
         words += ["--first", str(first)]
+    for p in params:
+        words += ["--set", p.text]
     return shlex.join(words)
 
 
@@ -88,6 +97,7 @@ def benchmark(
     map_source: str = "known",
     stills: int = 6,
     first: int = 0,
+    params: Sequence[str] = (),
 ) -> list[dict[str, Any]]:
     """Run every world of ``families`` with every controller and seed; write ``results.jsonl``,
     ``benchmark.json``, ``leaderboard.md``, ``leaderboard.png`` and ``failures/`` into ``out``;
@@ -98,13 +108,18 @@ def benchmark(
     ``module:Class``); ``worlds`` per family (a folder gives at most that many of its files);
     ``map_source``: ``"known"`` or ``"sensed"`` (the lidar on, no map); ``stills``: how many of
     the worst failures are rerun with their plots; ``first``: the index of each family's first
-    world (worlds not seen before: say 1000). A folder holding part of the same benchmark
-    is resumed. Raises :class:`~apf_mj.errors.UsageError` (or a
+    world (worlds not seen before: say 1000); ``params``: ``NAME.key=value`` texts, each a
+    parameter of the controller NAME (one of ``controllers``), its value read as an override's
+    (``["apf_force.k_att=2"]``), checked as a scenario file's ``[controller]`` keys are. A
+    folder family's file keeps its own ``[controller]`` keys for the kind it names, and
+    ``params`` come after them. A folder holding part of the same benchmark is resumed.
+    Raises :class:`~apf_mj.errors.UsageError` (or a
     :class:`~apf_mj.experiments.scenario.ScenarioError`) for invalid input before any run.
     """
     fams = parse_families(families if isinstance(families, str) else ",".join(families))
     ctrls = parse_controllers(controllers if isinstance(controllers, str)
                               else ",".join(controllers))
+    sets = parse_params(params, ctrls)
     for name, value, least in (("worlds", worlds, 1), ("first", first, 0), ("stills", stills, 0)):
         if isinstance(value, bool) or not isinstance(value, int) or value < least:
             raise UsageError.about(name, "expected an integer >= {least}, got {got!r}",
@@ -116,14 +131,14 @@ def benchmark(
     if not found:
         raise UsageError.about("first", "expected worlds from there on, got none (a folder "
                                "holds fewer files)", value=first)
-    check_controllers(ctrls, found[0][1])
-    spec = definition(fams, ctrls, worlds, seed_list, map_source, digest, first)
+    check_controllers(ctrls, found[0][1], sets)
+    spec = definition(fams, ctrls, worlds, seed_list, map_source, digest, first, sets)
     check_backend(Path(out), spec, backend, ray_address, DEFINITION_FILE)
     staging = prepare_output_dir(out)
-    runs, scenarios = plan_runs(found, ctrls, seed_list, staging, map_source)
+    runs, scenarios = plan_runs(found, ctrls, seed_list, staging, map_source, sets)
     finished, _ = run_tasks(
         scenarios, [run_key(r) for r in runs],
-        lambda i, result: _row(runs[i], staging, map_source, result),
+        lambda i, result: _row(runs[i], staging, map_source, result, sets),
         out_dir=staging, definition=spec, workers=workers, backend=backend,
         ray_address=ray_address, progress=progress, key_of=row_key_of,
         file=DEFINITION_FILE,
@@ -133,7 +148,8 @@ def benchmark(
     failures = worst_failures(rows, stills)
     plot_leaderboard(table, staging / LEADERBOARD_PLOT)
     write_leaderboard(staging, rows, table,
-                      command_line(fams, ctrls, worlds, seed_list, out, map_source, first),
+                      command_line(fams, ctrls, worlds, seed_list, out, map_source, first,
+                                   sets),
                       failures)
     write_stills(staging, failures)  # last: the table stands even if a rerun goes wrong
     return rows

@@ -6,13 +6,15 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from apf_mj.errors import ScenarioError, UsageError, did_you_mean
-from apf_mj.experiments.scenario import Scenario, load_scenario, scenario_from_dict
+from apf_mj.experiments.scenario import Scenario, load_scenario
+from apf_mj.experiments.scenario.document import build_scenario
+from apf_mj.experiments.scenario.overrides import override_value
 from apf_mj.experiments.sweep.grid import canonical
 from apf_mj.experiments.worlds import (
     FAMILIES,
@@ -23,9 +25,10 @@ from apf_mj.experiments.worlds import (
 )
 from apf_mj.io import json_ready
 
-__all__ = ["DEFINITION_FILE", "MAPS", "SENSED_OVERRIDES", "WORLDS_DIR", "BenchRun",
-           "check_controllers", "check_map", "collect_worlds", "definition",
-           "parse_controllers", "parse_families", "plan_runs", "row_key_of", "run_key"]
+__all__ = ["DEFINITION_FILE", "MAPS", "SENSED_OVERRIDES", "WORLDS_DIR", "BenchRun", "Param",
+           "check_controllers", "check_map", "collect_worlds", "definition", "params_of",
+           "parse_controllers", "parse_families", "parse_params", "plan_runs", "row_key_of",
+           "run_key"]
 
 #: The benchmark's definition, checked when it resumes into a folder.
 DEFINITION_FILE = "benchmark.json"
@@ -87,6 +90,72 @@ def parse_controllers(text: str) -> list[str]:
     return list(dict.fromkeys(_absolute(c) for c in items))
 
 
+@dataclass(frozen=True)
+class Param:
+    """One parameter of one of a benchmark's controllers: ``NAME.key=value``."""
+
+    controller: str
+    """The controller, as :func:`parse_controllers` gives it."""
+    key: str
+    value: str
+    """The value's text, read as an override's (TOML, else the bare text)."""
+
+    @property
+    def override(self) -> str:
+        """The scenario override that sets it: ``controller.key=value``."""
+        return f"controller.{self.key}={self.value}"
+
+    @property
+    def text(self) -> str:
+        """``NAME.key=value``."""
+        return f"{self.controller}.{self.key}={self.value}"
+
+
+#: The ``[controller]`` keys that a benchmark sets itself (its controllers and its map).
+_OWN_KEYS = ("kind", "map")
+
+
+def parse_params(params: Sequence[str], controllers: Sequence[str]) -> list[Param]:
+    """``NAME.key=value`` texts, each a parameter of the controller NAME (one of
+    ``controllers``, as :func:`parse_controllers` gives them; a file path may be relative),
+    in order; each key once per controller. Only the form is checked here, the keys and
+    values by :func:`check_controllers`."""
+    if isinstance(params, str):
+        raise UsageError.about("params", "expected a list of NAME.key=value texts, got the "
+                               "str {got!r}", got=params)
+    found: list[Param] = []
+    for text in params:
+        if not isinstance(text, str):
+            raise UsageError.about("params", "expected a NAME.key=value text, got {got!r}",
+                                   got=text)
+        head, sep, value = text.partition("=")
+        name, dot, key = head.strip().rpartition(".")
+        if not sep or not dot or not name or not key.strip():
+            raise UsageError.about("params", "expected NAME.key=value with NAME one of the "
+                                   "{controllers} ({names}), got {got!r}", value=text,
+                                   names=", ".join(controllers), got=text)
+        controller, key = _absolute(name.strip()), key.strip()
+        if controller not in controllers:
+            raise UsageError.about("params", "expected NAME.key=value with NAME one of the "
+                                   "{controllers} ({names}), got {got!r}{hint}", value=text,
+                                   names=", ".join(controllers), got=name.strip(),
+                                   hint=did_you_mean(name.strip(), controllers))
+        if key in _OWN_KEYS:
+            raise UsageError.about("params", "expected a parameter of {name!r}, got {key!r}: "
+                                   "the benchmark sets the kind ({controllers}) and the map "
+                                   "({map_source})", value=text, name=controller, key=key)
+        if any(p.controller == controller and p.key == key for p in found):
+            raise UsageError.about("params", "expected each parameter once, got {key!r} of "
+                                   "{name!r} twice", value=text, key=key, name=controller)
+        found.append(Param(controller, key, value.strip()))
+    return found
+
+
+def params_of(params: Sequence[Param], controller: str) -> list[str]:
+    """The scenario overrides of ``controller``'s parameters (``controller.key=value``)."""
+    return [p.override for p in params if p.controller == controller]
+
+
 def _absolute(controller: str) -> str:
     """A ``path/to/file.py:Class`` controller with its path made absolute (so that the rerun
     commands work from the output folder); other names as they are."""
@@ -126,29 +195,52 @@ def collect_worlds(families: Sequence[str], count: int, first: int = 0
     return worlds, digest.hexdigest()
 
 
-def check_controllers(controllers: Sequence[str], world: GeneratedWorld) -> None:
-    """Each controller is one a scenario accepts (a :class:`ScenarioError` names the first
-    that is not), checked on ``world`` before anything is written."""
+def _benchmark_table(world: GeneratedWorld, controller: str) -> dict[str, Any]:
+    """The ``[controller]`` table a run of ``controller`` on ``world`` starts from: the world's
+    own where it names that kind (a folder family's file), else ``{kind = controller}``."""
+    table = world.scenario.get("controller")
+    if isinstance(table, Mapping) and table.get("kind") == controller:
+        return dict(table)
+    return {"kind": controller}
+
+
+def check_controllers(controllers: Sequence[str], world: GeneratedWorld,
+                      params: Sequence[Param] = ()) -> None:
+    """Each controller is one a scenario accepts, with its ``params`` (a :class:`ScenarioError`
+    names the first that is not, blamed on the controller or on the parameter), checked on
+    ``world`` before anything is written."""
     for controller in controllers:
-        data = {**world.scenario, "controller": {"kind": controller}}
+        data = {**world.scenario, "controller": _benchmark_table(world, controller)}
+        mine = [p for p in params if p.controller == controller]
         try:
-            scenario_from_dict(data, "controllers", allow_import=True)
+            build_scenario(data, "controllers", (), allow_import=True)
         except ScenarioError as err:
             raise err.blamed_on("controllers", controller) from None
+        if not mine:
+            continue
+        try:
+            build_scenario(data, "params", [p.override for p in mine], allow_import=True)
+        except ScenarioError as err:
+            blame = err.blame[2] if err.blame is not None else None
+            param = next((p for p in mine if p.override == blame), mine[-1])
+            raise err.blamed_on("params", param.text) from None
 
 
 def plan_runs(
     worlds: Sequence[tuple[str, GeneratedWorld]], controllers: Sequence[str],
     seeds: Sequence[int], out_dir: Path, map_source: str = "known",
+    params: Sequence[Param] = (),
 ) -> tuple[list[BenchRun], list[Scenario]]:
     """Write every world into ``out_dir/worlds/<family>/`` and list the runs and their
-    scenarios (world-major: family, world, controller, seed)."""
-    overrides = SENSED_OVERRIDES if map_source == "sensed" else ()
+    scenarios (world-major: family, world, controller, seed); each controller with its
+    ``params`` (after a folder family's own ``[controller]`` keys for its kind)."""
+    sensed = SENSED_OVERRIDES if map_source == "sensed" else ()
     runs: list[BenchRun] = []
     scenarios: list[Scenario] = []
     for name, world in worlds:
         path = os.fspath(write_world(world, out_dir / WORLDS_DIR / name))
         for controller in controllers:
+            overrides = [*sensed, *params_of(params, controller)]
             base = load_scenario(path, overrides, controller=controller)
             for seed in seeds:
                 runs.append(BenchRun(name, world.name, controller, seed, world.robot, path,
@@ -165,10 +257,11 @@ def check_map(map_source: str) -> None:
 
 
 def definition(families: Sequence[str], controllers: Sequence[str], count: int,
-               seeds: Sequence[int], map_source: str, digest: str, first: int = 0
-               ) -> dict[str, Any]:
-    """The benchmark's definition as ``benchmark.json`` holds it."""
-    return {
+               seeds: Sequence[int], map_source: str, digest: str, first: int = 0,
+               params: Sequence[Param] = ()) -> dict[str, Any]:
+    """The benchmark's definition as ``benchmark.json`` holds it (``params`` as ``{controller:
+    {key: value}}``, left out where there are none)."""
+    spec = {
         "version": 1,
         "kind": "benchmark",
         "families": [_family_name(f) for f in families],
@@ -179,8 +272,14 @@ def definition(families: Sequence[str], controllers: Sequence[str], count: int,
         "map": map_source,
         "worlds_digest": digest,
         "compared": ["kind", "families", "controllers", "worlds", "first_world", "seeds",
-                     "map", "worlds_digest"],
+                     "map", "worlds_digest", "params"],
     }
+    if params:
+        table: dict[str, dict[str, Any]] = {}
+        for p in params:
+            table.setdefault(p.controller, {})[p.key] = json_ready(override_value(p.value))
+        spec["params"] = table
+    return spec
 
 
 def run_key(run: BenchRun) -> tuple[str, int]:

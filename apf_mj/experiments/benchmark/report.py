@@ -37,7 +37,10 @@ def rerun_command(row: Mapping[str, Any], out: str) -> str:
 
 
 def _overrides(row: Mapping[str, Any]) -> list[str]:
-    return list(SENSED_OVERRIDES) if row.get("map") == "sensed" else []
+    """The scenario overrides of ``row``'s run: the sensed map's, then its controller's
+    parameters."""
+    sensed = list(SENSED_OVERRIDES) if row.get("map") == "sensed" else []
+    return [*sensed, *row.get("params", ())]
 
 
 def worst_failures(rows: Sequence[Mapping[str, Any]], count: int) -> list[Mapping[str, Any]]:

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import tomli_w
 
@@ -20,6 +22,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 from apf_mj.experiments.scenario import load_scenario
+from apf_mj.experiments.scenario.schema import DEFAULT_KIND
 from apf_mj.experiments.worlds.assess import DIFFICULTY_KEYS, difficulty
 from apf_mj.experiments.worlds.freespace import NoPathError
 from apf_mj.experiments.worlds.generate import GeneratedWorld
@@ -47,13 +50,28 @@ def write_world(world: GeneratedWorld, folder: str | os.PathLike[str]) -> Path:
     return path
 
 
+def _controller_table(data: Mapping[str, Any]) -> dict[str, Any] | None:
+    """A file's ``[controller]`` table as a benchmark keeps it: ``kind`` (written out) and the
+    parameters the file sets, without ``map``; None where it sets no parameter."""
+    table = data.get("controller")
+    if not isinstance(table, Mapping):
+        return None
+    params = {k: v for k, v in table.items() if k not in ("kind", "map")}
+    if not params:
+        return None
+    return {"kind": table.get("kind", DEFAULT_KIND), **params}
+
+
 def folder_worlds(folder: str | os.PathLike[str]) -> list[GeneratedWorld]:
     """The scenario files ``*.toml`` of ``folder`` as a family named after the folder, in file
     name order (index 0, 1, ...), each with the path check's difficulty figures.
 
-    A world's ``scenario`` is the file's own table without its ``[controller]`` (the benchmark
-    sets the controller). Raises ``ValueError`` for a folder that is missing or holds no
-    scenario file, :class:`apf_mj.experiments.scenario.ScenarioError` for an invalid file and
+    A world's ``scenario`` is the file's own table; its ``[controller]`` table is kept where it
+    holds parameters, with its ``kind`` written out (a benchmark runs that kind with them and
+    any other kind with its defaults) and without ``map`` (the benchmark sets the map).
+
+    Raises ``ValueError`` for a folder that is missing or holds no scenario file,
+    :class:`apf_mj.experiments.scenario.ScenarioError` for an invalid file and
     :class:`~apf_mj.experiments.worlds.freespace.NoPathError` (naming the file) for one without a
     collision-free path among its static obstacles (its moving ones are the user's to judge:
     the timing rule that filters generated worlds is not applied).
@@ -73,6 +91,9 @@ def folder_worlds(folder: str | os.PathLike[str]) -> list[GeneratedWorld]:
         except NoPathError as err:
             raise NoPathError(f"{file}: {err}") from None
         data = tomllib.loads(file.read_text(encoding="utf-8").removeprefix("\ufeff"))
+        table = _controller_table(data)
         data.pop("controller", None)
+        if table is not None:
+            data["controller"] = table
         worlds.append(GeneratedWorld(family, index, file.stem, scenario.robot, data, figures))
     return worlds

@@ -45,9 +45,10 @@ _BUILDERS: Mapping[str, _Builder] = MappingProxyType({
 
 @dataclass(frozen=True)
 class GeneratedWorld:
-    """One world of a family: its scenario as a TOML-shaped dict (no ``[controller]`` table)
-    and its difficulty figures (``narrowest_gap_m``, ``shortest_path_m``, ``path_ratio``,
-    ``optimal_time_s``)."""
+    """One world of a family: its scenario as a TOML-shaped dict (no ``[controller]`` table,
+    but for a folder family's file that sets parameters: :func:`~apf_mj.experiments.worlds.
+    files.folder_worlds`) and its difficulty figures (``narrowest_gap_m``, ``shortest_path_m``,
+    ``path_ratio``, ``optimal_time_s``)."""
 
     family: str
     index: int
