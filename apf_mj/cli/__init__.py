@@ -1,5 +1,5 @@
-"""The ``apf-mj`` command line: ``run``, ``drive``, ``sweep``, ``benchmark``, ``view``, ``bench``
-and ``keys``.
+"""The ``apf-mj`` command line: ``run``, ``drive``, ``sweep``, ``benchmark``, ``view``, ``bench``,
+``keys`` and ``scenarios``.
 
 Exit status: 0 success (goal reached without collision, or a drive that completed), 1 a run
 that did not reach its goal or collided or diverged, 2 invalid input (one message on stderr
@@ -7,7 +7,8 @@ naming the file or option, the key and what was expected; nothing is written).
 
 Every command and its wording live here, one module per group: :mod:`~apf_mj.cli.run` (``run``,
 ``drive``, ``keys``), :mod:`~apf_mj.cli.sweep`, :mod:`~apf_mj.cli.benchmark`,
-:mod:`~apf_mj.cli.tools` (``view``, ``bench``) and :mod:`~apf_mj.cli.options` (what they share).
+:mod:`~apf_mj.cli.tools` (``view``, ``bench``), :mod:`~apf_mj.cli.scenarios` (``scenarios``) and
+:mod:`~apf_mj.cli.options` (what they share).
 """
 
 from __future__ import annotations
@@ -46,10 +47,11 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``apf-mj``."""
     from apf_mj.cli.benchmark import add_benchmark_parser
     from apf_mj.cli.run import add_drive_parser, add_keys_parser, add_run_parser
+    from apf_mj.cli.scenarios import add_scenarios_parser
     from apf_mj.cli.tools import add_bench_parser, add_view_parser
 
     parser = Parser(prog="apf-mj", description="The apf-mj command line: run, drive, sweep, "
-                    "benchmark, view, bench and keys.")
+                    "benchmark, view, bench, keys and scenarios.")
     parser.add_argument("--version", action="version", version=f"apf-mj {version()}",
                         help="print the installed version and exit")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
@@ -60,6 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_benchmark_parser(sub)
     add_view_parser(sub)
     add_bench_parser(sub)
+    add_scenarios_parser(sub)
     return parser
 
 
@@ -76,12 +79,12 @@ def version() -> str:
 
 
 def _handler(command: str):
-    from apf_mj.cli import benchmark, run, tools
+    from apf_mj.cli import benchmark, run, scenarios, tools
 
     return {
         "run": run.cmd_run, "drive": run.cmd_drive, "bench": tools.cmd_bench,
         "keys": run.cmd_keys, "sweep": cmd_sweep, "view": tools.cmd_view,
-        "benchmark": benchmark.cmd_benchmark,
+        "benchmark": benchmark.cmd_benchmark, "scenarios": scenarios.cmd_scenarios,
     }[command]
 
 

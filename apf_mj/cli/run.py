@@ -37,7 +37,7 @@ __all__ = ["add_drive_parser", "add_keys_parser", "add_run_parser", "cmd_drive",
 def add_run_parser(sub) -> None:
     """Add ``apf-mj run`` to the ``apf-mj`` sub-parsers."""
     run = sub.add_parser("run", help="run a scenario's closed loop and write its summary")
-    run.add_argument("scenario", help="scenario file (TOML)")
+    run.add_argument("scenario", help="scenario file (TOML) or shipped name (apf-mj scenarios)")
     run.add_argument("--out", required=True, help="output folder")
     run.add_argument("--seed", type=seed_arg, default=None, help="noise seed (overrides the file)")
     run.add_argument("--set", dest="overrides", action="append", default=[],

@@ -45,7 +45,7 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
         description="Run a scenario for every grid cell and seed; write results.jsonl (resumed "
         "when run again), sweep.json and sweep.png, and print a table per cell.",
     )
-    p.add_argument("scenario", help="scenario file (TOML)")
+    p.add_argument("scenario", help="scenario file (TOML) or shipped name (apf-mj scenarios)")
     p.add_argument("--grid", action="append", default=[], type=_grid_arg,
                    metavar="KEY=V1,V2,...|KEY=START:STOP:COUNT",
                    help="a swept key with its values, or COUNT values from START to STOP; "

@@ -42,7 +42,7 @@ def add_view_parser(sub) -> None:
         "Up/Down raise/lower the selected gain, Left/Right select it, Space pauses, "
         "Backspace or R restarts, T toggles the trails.",
     )
-    p.add_argument("scenario", help="scenario file (TOML)")
+    p.add_argument("scenario", help="scenario file (TOML) or shipped name (apf-mj scenarios)")
     p.add_argument("--set", dest="overrides", action="append", default=[],
                    metavar="KEY=VALUE", help="override a scenario key (dotted), repeatable")
     p.add_argument("--seed", type=seed_arg, default=None, help="noise seed (overrides the file)")
@@ -55,7 +55,8 @@ def add_view_parser(sub) -> None:
 def add_bench_parser(sub) -> None:
     """Add ``apf-mj bench`` to the ``apf-mj`` sub-parsers."""
     bench = sub.add_parser("bench", help="closed loop against raw mj_step, side by side")
-    bench.add_argument("--scenario", default=None, help="scenario file (default: paper B env 4)")
+    bench.add_argument("--scenario", default=None,
+                       help="scenario file or shipped name (default: paper_b_env4)")
     bench.add_argument("--repeats", type=positive_int_arg, default=5,
                        help="timed runs of each, interleaved (medians are reported)")
     bench.add_argument("--json", default=None, help="also write the figures to this file")

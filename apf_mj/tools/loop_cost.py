@@ -8,13 +8,13 @@ from __future__ import annotations
 import statistics
 import time
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from apf_mj.control.factory import build_controller
 from apf_mj.experiments.scenario import Scenario
+from apf_mj.experiments.scenario.shipped import SCENARIOS_DIR
 from apf_mj.sim import driver as loop
 from apf_mj.sim.actuators import RPM_TO_RADPS
 from apf_mj.sim.config import loop_config
@@ -25,8 +25,8 @@ __all__ = ["bench_loop", "default_scenario", "lidar_share", "python_drive", "for
 
 
 def default_scenario() -> str:
-    """Paper B's environment 4 (the repository's ``scenarios/paper_b_env4.toml``)."""
-    return str(Path(__file__).resolve().parents[2] / "scenarios" / "paper_b_env4.toml")
+    """Paper B's environment 4, shipped (``apf_mj/scenarios/paper_b_env4.toml``)."""
+    return str(SCENARIOS_DIR / "paper_b_env4.toml")
 
 
 def _raw_replay(world, config, ctrl_radps: np.ndarray) -> float:

@@ -19,6 +19,7 @@ from apf_mj.errors import Argument, ScenarioError, Worded
 from apf_mj.experiments.scenario.document import Scenario, build_scenario
 from apf_mj.experiments.scenario.overrides import Applied
 from apf_mj.experiments.scenario.schema import DEFAULT_KIND
+from apf_mj.experiments.scenario.shipped import not_shipped, resolve_scenario_path
 from apf_mj.experiments.scenario.spec import got
 
 __all__ = ["load_scenario", "parse_scenario", "scenario_from_dict"]
@@ -61,7 +62,8 @@ def _read_file(path: str | os.PathLike[str], source: str) -> str:
     try:
         data = file.read_bytes()
     except FileNotFoundError:
-        raise ScenarioError(source, "", "an existing scenario file", "no such file") from None
+        raise ScenarioError(source, "", "an existing scenario file", "no such file"
+                            + not_shipped(source)) from None
     except OSError as err:
         raise ScenarioError(
             source, "", "a readable scenario file", f"{type(err).__name__}: {err.strerror}"
@@ -110,7 +112,11 @@ def load_scenario(
     (``"env.toml: controller: X replaces controller.kind 'apf_force'; its key k_att is
     dropped"``). An error caused by an override or by ``controller`` is blamed on it: its
     source is ``"env.toml (overrides: k=v)"`` or ``"env.toml (controller: X)"``.
+
+    ``path`` may also be the name of a shipped scenario (``"paper_b_env4"``, ``"failures/gnron"``:
+    :func:`~apf_mj.experiments.scenario.shipped.shipped_scenarios`) where no such file exists.
     """
+    path = resolve_scenario_path(path)
     source = os.fspath(path)
     data = _read_toml(_read_file(path, source), source)
     if controller is None:
