@@ -222,3 +222,20 @@ def test_a_controller_that_needs_the_lidar_is_refused_without_it(tmp_path, capsy
         "lidar (its sensors = ('lidar',)); set sensors.lidar.enabled = true, got false")
     assert main(["run", str(scenario), "--controller", law, "--out", str(out), "--no-mcap",
                  "--no-plot", "--set", "sensors.lidar.enabled=true"]) == 0
+
+
+def test_version_prints_the_installed_distribution_s_version(capsys, monkeypatch):
+    import importlib.metadata
+
+    import apf_mj.cli
+
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0
+    assert capsys.readouterr().out == f"apf-mj {importlib.metadata.version('apf-mj')}\n"
+
+    def missing(name):
+        raise importlib.metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(importlib.metadata, "version", missing)
+    assert apf_mj.cli.version() == "unknown"  # sources that were never installed

@@ -7,26 +7,26 @@ from __future__ import annotations
 
 import statistics
 import time
-from collections.abc import Sequence
-from pathlib import Path
+from collections.abc import Mapping, Sequence
 
 import mujoco
 import numpy as np
 
 from apf_mj.control.factory import build_controller
 from apf_mj.experiments.scenario import Scenario
+from apf_mj.experiments.scenario.shipped import SCENARIOS_DIR
 from apf_mj.sim import driver as loop
 from apf_mj.sim.actuators import RPM_TO_RADPS
 from apf_mj.sim.config import loop_config
 from apf_mj.sim.scene import WorldCache, configure, set_start_pose
 from apf_mj.sim.simulation import Simulation
 
-__all__ = ["bench_loop", "default_scenario", "python_drive", "forest"]
+__all__ = ["bench_loop", "default_scenario", "lidar_share", "python_drive", "forest"]
 
 
 def default_scenario() -> str:
-    """Paper B's environment 4 (the repository's ``scenarios/paper_b_env4.toml``)."""
-    return str(Path(__file__).resolve().parents[2] / "scenarios" / "paper_b_env4.toml")
+    """Paper B's environment 4, shipped (``apf_mj/scenarios/paper_b_env4.toml``)."""
+    return str(SCENARIOS_DIR / "paper_b_env4.toml")
 
 
 def _raw_replay(world, config, ctrl_radps: np.ndarray) -> float:
@@ -128,3 +128,25 @@ def bench_loop(scenarios: Sequence[Scenario], repeats: int = 5,
             "failure": row["failure"],
         })
     return out
+
+
+def _per_tick_s(row: Mapping) -> float:
+    return row["loop_wall_s_median"] / row["ticks"]
+
+
+def lidar_share(plain: Mapping, lidar_on: Mapping) -> tuple[float | None, str | None]:
+    """The lidar's share of the loop's time a tick, from two rows of :func:`bench_loop` (the
+    same world without and with the lidar): ``(share, None)``, or ``(None, why)`` where the
+    figure cannot be computed (the first row's lidar is on too, a run without ticks, or the
+    run with the lidar faster than the one without: timing noise)."""
+    if plain["lidar"]:
+        return None, "the scenario's lidar is already on, so there is no run without it"
+    if not lidar_on["lidar"]:
+        return None, "the second run has no lidar"
+    if plain["ticks"] < 1 or lidar_on["ticks"] < 1:
+        return None, "a run ended before its first tick"
+    without, with_lidar = _per_tick_s(plain), _per_tick_s(lidar_on)
+    if with_lidar <= without:
+        return None, (f"the run with the lidar was not slower ({with_lidar * 1e6:.1f} against "
+                      f"{without * 1e6:.1f} us a tick): timing noise; more repeats may tell")
+    return (with_lidar - without) / with_lidar, None

@@ -19,6 +19,7 @@ from apf_mj.experiments.scenario.document import Scenario, build_scenario
 from apf_mj.experiments.scenario.limits import loads, read_limited
 from apf_mj.experiments.scenario.overrides import Applied
 from apf_mj.experiments.scenario.schema import DEFAULT_KIND
+from apf_mj.experiments.scenario.shipped import not_shipped, resolve_scenario_path
 from apf_mj.experiments.scenario.spec import got
 
 __all__ = ["load_scenario", "parse_scenario", "read_scenario_file", "scenario_from_dict"]
@@ -55,6 +56,9 @@ def parse_scenario(
 
 
 def _read_file(path: str | os.PathLike[str], source: str) -> str:
+    if not os.path.lexists(path):
+        raise ScenarioError(source, "", "an existing scenario file", "no such file"
+                            + not_shipped(source))
     data = read_limited(path, source)
     try:
         return data.decode("utf-8")
@@ -108,7 +112,11 @@ def load_scenario(
     (``"env.toml: controller: X replaces controller.kind 'apf_force'; its key k_att is
     dropped"``). An error caused by an override or by ``controller`` is blamed on it: its
     source is ``"env.toml (overrides: k=v)"`` or ``"env.toml (controller: X)"``.
+
+    ``path`` may also be the name of a shipped scenario (``"paper_b_env4"``, ``"failures/gnron"``:
+    :func:`~apf_mj.experiments.scenario.shipped.shipped_scenarios`) where no such file exists.
     """
+    path = resolve_scenario_path(path)
     source = os.fspath(path)
     data = read_scenario_file(path, source)
     if controller is None:

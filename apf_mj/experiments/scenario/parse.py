@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, get_args, get_origin
 
 from apf_mj.control.keys import KeySpec
-from apf_mj.errors import ScenarioError
+from apf_mj.errors import ScenarioError, did_you_mean
 from apf_mj.experiments.scenario.limits import MAX_ITEMS, MAX_STRING_CHARS, short_key
 from apf_mj.experiments.scenario.spec import (
     PathT,
@@ -27,9 +26,6 @@ from apf_mj.experiments.scenario.spec import (
 )
 
 __all__ = ["Special", "parse_table", "parse_value", "parse_scalar", "check_keys"]
-
-#: Longest unknown key compared with the accepted ones for a "did you mean".
-_MAX_NEAR_CHARS = 100
 
 #: Parsers of particular table types (``{ControllerConfig: ...}``): ``(raw, path, source)``.
 Special = Mapping[Any, Callable[[Any, PathT, str], Any]]
@@ -81,14 +77,11 @@ def check_keys(raw: Mapping[Any, Any], accepted: Sequence[str], path: PathT, sou
     for k in raw:
         if k in accepted:
             continue
-        near = (difflib.get_close_matches(k, accepted, n=1)
-                if isinstance(k, str) and len(k) <= _MAX_NEAR_CHARS else [])
-        hint = f" (did you mean {near[0]!r}?)" if near else ""
         raise ScenarioError(
             source,
             short_key(fmt_path((*path, str(k)))),
             "one of the keys " + ", ".join(accepted),
-            f"unknown key {got(k)}{hint}",
+            f"unknown key {got(k)}{did_you_mean(k, accepted)}",
         )
 
 
