@@ -67,3 +67,22 @@ class HoldsTheGil:
 def crawl_function(obs):
     time.sleep(0.5)
     return _AHEAD
+
+
+def _deep_fault(n):
+    if n == 0:
+        raise ValueError("a fault three calls down")
+    return _deep_fault(n - 1)
+
+
+class RaisesDeep:
+    """Raises from a helper a few calls down at tick 1."""
+
+    def reset(self, task):
+        self.n = 0
+
+    def step(self, obs):
+        self.n += 1
+        if self.n == 2:
+            _deep_fault(4)
+        return _AHEAD

@@ -136,3 +136,48 @@ def test_limits_must_be_positive(sets):
 
     with pytest.raises(ScenarioError, match="timeout_s"):
         load_scenario(ENV1, sets)
+
+
+def test_apf_mj_run_with_a_controller_holding_the_gil_ends_with_its_summary(
+        tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(watchdog, "HARD_GRACE_S", 1.0)
+    out = tmp_path / "run"
+    began = time.perf_counter()
+    code = cli.main(["run", ENV1, "--out", str(out), "--seed", "0", "--set", "duration_s=5",
+                     "--set", "sim.step_timeout_s=0.5", "--controller",
+                     f"{STUBBORN}:HoldsTheGil"])
+    assert time.perf_counter() - began < 0.5 + 1 + 5
+    captured = capsys.readouterr()
+    assert code == 1, captured.err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["failure"]["code"] == "controller_timeout"
+    assert "at tick 1 " in summary["failure"]["text"]
+    assert (out / "model.xml").exists() and not (out / "run.mcap").exists()
+    assert "controller_timeout" in captured.out and "no artefacts" in captured.err
+
+
+def test_a_watched_run_gives_the_same_result_as_one_in_process():
+    from apf_mj.experiments.runner import run_watched
+
+    scenario = load_scenario(ENV1, ["duration_s=3"])
+    here, there = run_scenario(scenario), run_watched(scenario)
+    assert len(here.trace) == len(there.trace) and (here.trace.data == there.trace.data).all()
+    same = {k: v for k, v in here.summary.items() if k not in ("wall_time_s", "real_time_factor")}
+    assert same == {k: there.summary[k] for k in same}
+
+
+@pytest.mark.parametrize("debug", [False, True])
+def test_a_controller_exception_names_its_line_and_keeps_its_frames(tmp_path, capsys, debug):
+    out = tmp_path / "run"
+    code = cli.main(["run", ENV1, "--out", str(out), "--set", "duration_s=2", "--no-mcap",
+                     "--no-plot", "--controller", f"{STUBBORN}:RaisesDeep"]
+                    + (["--debug"] if debug else []))
+    assert code == 1
+    failure = json.loads((out / "summary.json").read_text())["failure"]
+    assert failure["code"] == "controller_error"
+    assert "ValueError: a fault three calls down (at stubborn_controllers.py:" in failure["text"]
+    assert "in _deep_fault) at tick 1 " in failure["text"]
+    assert failure["traceback"].count("File ") == 3  # the last three frames
+    err = capsys.readouterr().err
+    assert "_deep_fault(n - 1)" in err
+    assert ("in step" in err) == debug and ("--debug: the whole traceback" in err) != debug

@@ -43,6 +43,8 @@ def add_run_parser(sub) -> None:
     run.add_argument("--set", dest="overrides", action="append", default=[],
                      metavar="KEY=VALUE", help="override a scenario key (dotted), repeatable")
     add_controller_option(run)
+    run.add_argument("--debug", action="store_true",
+                     help="on a controller's exception, print its whole traceback")
     add_strict_option(run)
     add_quiet_option(run)
     add_artefact_options(run)
@@ -90,19 +92,25 @@ def add_keys_parser(sub) -> None:
                            "not those of installed or registered ones")
 
 
+def _figure(value: float | None, spec: str, unit: str = "") -> str:
+    return "n/a" if value is None else f"{value:{spec}}{unit}"
+
+
 def verdict_line(result: RunResult) -> str:
-    """The one-line verdict ``apf-mj run`` prints."""
+    """The one-line verdict ``apf-mj run`` prints (``n/a`` for a figure the run has not got:
+    a run whose worker was killed)."""
     s = result.summary
-    clear = s["min_clearance_m"]
-    clear_text = "n/a" if clear is None else f"{clear:.3f} m"
     head = "PASS" if result.passed else "FAIL"
     why = "" if result.passed else f" ({s['failure']['code']}: {s['failure']['text']})"
     ttg = s["time_to_goal_s"]
     return (
         f"{head} {result.scenario.name} seed {result.scenario.seed}: goal error "
-        f"{s['final_goal_error_m']:.3f} m (tol {result.scenario.goal.tolerance_m} m), "
-        f"clearance {clear_text}, collisions {s['collisions']}, "
-        f"time {'-' if ttg is None else f'{ttg:.1f} s'}, rtf {s['real_time_factor']:.0f}x{why}"
+        f"{_figure(s['final_goal_error_m'], '.3f', ' m')} "
+        f"(tol {result.scenario.goal.tolerance_m} m), "
+        f"clearance {_figure(s['min_clearance_m'], '.3f', ' m')}, "
+        f"collisions {s['collisions']}, "
+        f"time {'-' if ttg is None else f'{ttg:.1f} s'}, "
+        f"rtf {_figure(s['real_time_factor'], '.0f', 'x')}{why}"
     )
 
 
@@ -117,6 +125,7 @@ def run_command(
     warn: Callable[[str], None] = lambda line: None,
     controller: str | None = None,
     strict: bool = False,
+    debug: bool = False,
 ) -> int:
     """``apf-mj run``: validate, run, write ``summary.json``, ``model.xml`` and the requested
     artefacts (MCAP log, plots, video), then hand the verdict to ``echo``; returns the exit
@@ -151,9 +160,13 @@ def run_command(
     check_warnings(runner.unit_warnings(scenario, world.handles), strict, warn)
     check_artefacts(world.model, artefacts)
     with output_lock(out) as out_dir:  # the folder is this command's until its last artefact
-        out_dir, result = runner.run_into(out_dir, scenario, cache, locked=True)
+        out_dir, result = runner.run_into(out_dir, scenario, cache, locked=True, watched=True)
         try:
-            write_artefacts(out_dir, record_from_run(result), artefacts, progress)
+            if result.complete:
+                write_artefacts(out_dir, record_from_run(result), artefacts, progress)
+            else:  # the worker was killed with the run (a controller hung in native code)
+                warn("no artefacts: the run's trace died with its worker; summary.json and "
+                     "model.xml are written")
         except KeyboardInterrupt:
             echo(verdict_line(result))
             warn("interrupted while writing artefacts")
@@ -161,9 +174,23 @@ def run_command(
         except OutputWriteError as error:
             raise error.noted("summary.json and model.xml are written") from error
     echo(verdict_line(result))  # once the outputs are safe
+    _controller_frames(result, debug, warn)
     if (result.summary["failure"] or {}).get("code") == "interrupted":
         return 130
     return 0 if result.passed else 1
+
+
+def _controller_frames(result: RunResult, debug: bool, warn: Callable[[str], None]) -> None:
+    """The traceback of a controller's exception on stderr: its last frames, or with
+    ``debug`` the whole of it."""
+    frames = (result.summary["failure"] or {}).get("traceback")
+    if not frames:
+        return
+    if debug and result.controller_traceback:
+        warn("the controller's exception:\n" + result.controller_traceback.rstrip())
+    else:
+        warn("the controller's exception, its last frames (--debug: the whole traceback):\n"
+             + frames.rstrip())
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -171,7 +198,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     return run_command(args.scenario, args.out, args.seed, args.overrides,
                        artefact_options(args),
                        functools.partial(progress_bar, quiet=args.quiet), echo=print,
-                       warn=warn, controller=args.controller, strict=args.strict)
+                       warn=warn, controller=args.controller, strict=args.strict,
+                       debug=args.debug)
 
 
 def _check_drive(args: argparse.Namespace) -> None:

@@ -127,10 +127,8 @@ def write_mcap(
     """
     if not path_rate_hz > 0:
         raise ValueError(f"path_rate_hz must be > 0, got {path_rate_hz!r}")
-    # a full disk: one error, no log line per message; a signal: delivered between writes
-    with atomic_file(path) as stream, GuardedStream(stream) as guarded, \
-            held_interrupts() as held:
-        return _write(guarded, record, path_rate_hz, path_step_m, held)
+    with atomic_file(path) as f, GuardedStream(f) as guarded, held_interrupts() as held:
+        return _write(guarded, record, path_rate_hz, path_step_m, held)  # one error; signals held
 
 
 # --------------------------------------------------------------------------------------------

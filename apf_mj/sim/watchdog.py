@@ -27,7 +27,7 @@ import time
 from typing import Any
 
 __all__ = ["ControllerTimeout", "Heartbeat", "POLL_S", "Watchdog", "HARD_GRACE_S",
-           "hung_summary", "wall_budget_s"]
+           "hard_budget_s", "hung_summary", "wall_budget_s"]
 
 #: How often the watchdog thread looks at the run, s (also the heartbeat's period).
 POLL_S = 0.1
@@ -192,23 +192,37 @@ class Watchdog:
             raise ControllerTimeout(self.verdict)
 
 
-def hung_summary(scenario: Any, tick: int, wall_time_s: float) -> dict[str, Any]:
+def hung_summary(scenario: Any, tick: int | None, wall_time_s: float) -> dict[str, Any]:
     """The ``summary.json`` content of a run whose worker was killed because its controller hung
     where the watchdog could not stop it (native code holding the GIL): the failure
-    ``controller_timeout`` naming the tick, and no figures (null), since the run's state died
-    with the worker."""
+    ``controller_timeout`` naming the tick (None: not known, a Ray worker), and no figures
+    (null), since the run's state died with the worker."""
     from apf_mj.sim.summary import SUMMARY_KEYS
 
     s = scenario.sim
-    t = tick * s.substeps * s.physics_dt_s
+    if tick is None:
+        where = "the controller hung"
+        silence = (f"no result within the run's wall-clock budget of "
+                   f"{wall_budget_s(scenario.duration_s, s.wall_timeout_s):g} s plus "
+                   f"sim.step_timeout_s = {s.step_timeout_s:g} s and {HARD_GRACE_S:g} s")
+    else:
+        where = (f"the controller hung at tick {tick} "
+                 f"(t = {tick * s.substeps * s.physics_dt_s:.2f} s)")
+        silence = (f"no sign of life for sim.step_timeout_s = {s.step_timeout_s:g} s plus "
+                   f"{HARD_GRACE_S:g} s")
     out: dict[str, Any] = dict.fromkeys(SUMMARY_KEYS)
     out.update(
         reached=False, passed=False, collisions=0, wall_time_s=wall_time_s, events=[],
-        scenario=scenario.to_dict(), controller=scenario.controller.kind,
-        mujoco_warnings=0,
+        scenario=scenario.to_dict(), controller=scenario.controller.kind, mujoco_warnings=0,
         failure={"code": "controller_timeout",
-                 "text": f"the controller hung at tick {tick} (t = {t:.2f} s) where the watchdog "
-                         f"could not stop it (native code): no sign of life for "
-                         f"sim.step_timeout_s = {s.step_timeout_s:g} s plus {HARD_GRACE_S:g} s, "
-                         f"so its process was killed; the run's figures died with it"})
+                 "text": f"{where} where the watchdog could not stop it (native code): "
+                         f"{silence}, so its process was killed; the run's figures died with "
+                         f"it"})
     return out
+
+
+def hard_budget_s(scenario: Any) -> float:
+    """How long a parent that cannot see a run's heartbeat (a Ray worker) waits for its result
+    before it kills the worker: the wall-clock budget, one step's limit and the grace."""
+    s = scenario.sim
+    return wall_budget_s(scenario.duration_s, s.wall_timeout_s) + s.step_timeout_s + HARD_GRACE_S

@@ -13,12 +13,15 @@ from collections.abc import Callable, Iterable
 from typing import Any
 
 from apf_mj.errors import SweepError
-from apf_mj.experiments.sweep.task import Task, crash_row, execute
+from apf_mj.experiments.sweep.task import Task, crash_row, execute, hung_row
 from apf_mj.sim.scene import WorldCache
+from apf_mj.sim.watchdog import hard_budget_s
 
 __all__ = ["RayPool", "check_ray_address", "ray_module"]
 
 _RAY_CONNECT_TIMEOUT_S = 3.0
+#: How often the pool looks for a run past its hard budget, s.
+_CHECK_S = 1.0
 
 
 def ray_module() -> Any:
@@ -126,7 +129,15 @@ class RayPool:
             for slot in range(len(actors)):
                 assign(slot)
             while in_flight:
-                done, _ = ray.wait(list(in_flight), num_returns=1)
+                done, _ = ray.wait(list(in_flight), num_returns=1, timeout=_CHECK_S)
+                now = time.perf_counter()
+                for ref, (slot, task, started) in list(in_flight.items()):
+                    if ref not in done and now - started > hard_budget_s(task.scenario):
+                        del in_flight[ref]  # hung where its watchdog cannot act: a fresh actor
+                        on_row(hung_row(task, started, None))
+                        ray.kill(actors[slot])
+                        actors[slot] = actor_cls.remote()
+                        assign(slot)
                 for ref in done:
                     slot, task, started = in_flight.pop(ref)
                     try:

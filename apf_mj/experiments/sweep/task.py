@@ -84,9 +84,9 @@ def execute(task: Task, cache: WorldCache, worlds: set[int],
     }
 
 
-def hung_row(task: Task, started: float, tick: int) -> dict[str, Any]:
+def hung_row(task: Task, started: float, tick: int | None) -> dict[str, Any]:
     """The result of a task whose worker was killed because its controller hung where the
-    watchdog could not stop it (``tick``: where the heartbeat stopped)."""
+    watchdog could not stop it (``tick``: where the heartbeat stopped; None: not known)."""
     return {
         "index": task.index,
         "summary": json_ready(hung_summary(task.scenario, tick, time.perf_counter() - started)),
