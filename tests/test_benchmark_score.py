@@ -61,3 +61,16 @@ def test_leaderboard_rows_and_ranks():
     ranking = ranked_controllers(list(table.values()))
     assert [c for c, _, _ in ranking] == ["a", "b"]
     assert ranking[0][1] == pytest.approx((0.25 * 2 + 0.5) / 3)
+
+
+def test_worst_failures_leave_out_runs_that_cannot_be_rerun_safely():
+    from apf_mj.experiments.benchmark.report import worst_failures
+
+    rows = [row(reached=False, code="timeout"), row(reached=False, code="controller_timeout"),
+            row(summary=False), row(reached=False, code="controller_error")]
+    for i, r in enumerate(rows):
+        r["seed"] = i
+        if r["summary"]:
+            r["summary"].update(min_clearance_m=0.1, final_goal_error_m=1.0)
+    picked = worst_failures(rows, 10)
+    assert sorted(r["seed"] for r in picked) == [0, 3]  # no hung run, no run without summary

@@ -381,4 +381,6 @@ def test_run_command_with_a_controller_name_replaces_the_files(tmp_path):
     assert summary["failure"]["code"] == "controller_error" and summary["controller"] == \
         "test_runner_late"
     assert mcap_message_count(out / "run.mcap") > 0
-    assert len(notes) == 1 and "dropped" in notes[0]
+    assert len(notes) == 2 and "dropped" in notes[0]
+    assert notes[1].startswith("the controller's exception, its last frames")
+    assert 'raise ControllerFault("deliberate fault")' in notes[1]

@@ -47,7 +47,8 @@ def worst_failures(rows: Sequence[Mapping[str, Any]], count: int) -> list[Mappin
     """Up to ``count`` failed runs, the worst first: collisions (deepest first), then other
     failures, then timeouts (farthest from the goal first), taken in turn from each
     controller so that every controller's worst shows. Runs without a summary (they raised,
-    or their worker died) are left out: rerunning them in this process could end it too."""
+    or their worker died) and runs whose controller timed out are left out: rerunning them in
+    this process could end it too, or hang it."""
     def severity(row: Mapping[str, Any]) -> tuple:
         s = row.get("summary") or {}
         clear = s.get("min_clearance_m")
@@ -56,7 +57,8 @@ def worst_failures(rows: Sequence[Mapping[str, Any]], count: int) -> list[Mappin
                 -(err or 0.0), row["world"], row["seed"])
 
     by_controller: dict[str, list[Mapping[str, Any]]] = {}
-    failed = (r for r in rows if outcome(r) != "success" and r.get("summary") is not None)
+    failed = (r for r in rows if outcome(r) != "success" and r.get("summary") is not None
+              and (r["summary"].get("failure") or {}).get("code") != "controller_timeout")
     for row in sorted(failed, key=severity):  # a run that raised or crashed is not rerun
         by_controller.setdefault(row["controller"], []).append(row)
     picked: list[Mapping[str, Any]] = []
