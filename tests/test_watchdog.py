@@ -110,7 +110,7 @@ def test_a_sweep_where_seed_0_hangs_finishes_with_every_row_and_its_table(tmp_pa
     codes = {r["seed"]: (r["summary"]["failure"] or {}).get("code") for r in runs}
     assert codes[0] == "controller_timeout"
     assert all(codes[s] != "controller_timeout" for s in (1, 2, 3))
-    assert (out / "table.md").exists() or "success" in text
+    assert "success" in text and "4 runs, 0 passed, 0 errors, 1 controller_timeout" in text
 
 
 def test_a_controller_holding_the_gil_is_killed_with_its_worker(tmp_path, monkeypatch):
@@ -125,6 +125,7 @@ def test_a_controller_holding_the_gil_is_killed_with_its_worker(tmp_path, monkey
     assert hung["failure"]["code"] == "controller_timeout"
     assert "tick 1 " in hung["failure"]["text"] and "killed" in hung["failure"]["text"]
     assert hung["passed"] is False and hung["final_goal_error_m"] is None
+    assert hung["collisions"] is None and hung["mujoco_warnings"] is None  # nothing measured
     assert by_seed[0]["error"] is None
     assert by_seed[1]["summary"]["failure"] is None or \
         by_seed[1]["summary"]["failure"]["code"] != "controller_timeout"

@@ -96,6 +96,12 @@ def _figure(value: float | None, spec: str, unit: str = "") -> str:
     return "n/a" if value is None else f"{value:{spec}}{unit}"
 
 
+def _rtf(value: float | None) -> str:
+    if value is None:
+        return "n/a"
+    return f"{value:.0f}x" if value >= 10 else f"{value:.2g}x"  # a slow run: 0.33x, not 0x
+
+
 def verdict_line(result: RunResult) -> str:
     """The one-line verdict ``apf-mj run`` prints (``n/a`` for a figure the run has not got:
     a run whose worker was killed)."""
@@ -108,9 +114,9 @@ def verdict_line(result: RunResult) -> str:
         f"{_figure(s['final_goal_error_m'], '.3f', ' m')} "
         f"(tol {result.scenario.goal.tolerance_m} m), "
         f"clearance {_figure(s['min_clearance_m'], '.3f', ' m')}, "
-        f"collisions {s['collisions']}, "
+        f"collisions {'n/a' if s['collisions'] is None else s['collisions']}, "
         f"time {'-' if ttg is None else f'{ttg:.1f} s'}, "
-        f"rtf {_figure(s['real_time_factor'], '.0f', 'x')}{why}"
+        f"rtf {_rtf(s['real_time_factor'])}{why}"
     )
 
 

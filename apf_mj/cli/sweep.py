@@ -147,8 +147,11 @@ def sweep_command(
     out_dir = Path(out)
     errors = sum(1 for r in rows if r["error"] is not None)
     passed = sum(1 for r in rows if r["summary"] is not None and r["summary"].get("passed"))
+    hung = sum(1 for r in rows if ((r["summary"] or {}).get("failure") or {}).get("code")
+               == "controller_timeout")
+    timed_out = f", {hung} controller_timeout (see their failure text)" if hung else ""
     echo(
-        f"{len(rows)} runs, {passed} passed, {errors} errors -> {out_dir / RESULTS_FILE}, "
-        f"{out_dir / PLOT_FILE}"
+        f"{len(rows)} runs, {passed} passed, {errors} errors{timed_out} -> "
+        f"{out_dir / RESULTS_FILE}, {out_dir / PLOT_FILE}"
     )
     return 1 if errors else 0

@@ -169,7 +169,8 @@ class Watchdog:
                     self.verdict = (f"took longer than sim.step_timeout_s = "
                                     f"{self.step_timeout_s:g} s over one step")
                 elif now - began > self.wall_timeout_s:
-                    self.verdict = f"ran past the run's wall-clock budget ({self._wall_text()})"
+                    self.verdict = (f"was stopped as the run passed its wall-clock budget "
+                                    f"({self._wall_text()})")
             if self.verdict is not None and self.busy and now - last_shot >= 1.0:
                 last_shot = now  # again each second, in case the controller swallows it
                 self._interrupt()
@@ -212,8 +213,8 @@ def hung_summary(scenario: Any, tick: int | None, wall_time_s: float) -> dict[st
                    f"{HARD_GRACE_S:g} s")
     out: dict[str, Any] = dict.fromkeys(SUMMARY_KEYS)
     out.update(
-        reached=False, passed=False, collisions=0, wall_time_s=wall_time_s, events=[],
-        scenario=scenario.to_dict(), controller=scenario.controller.kind, mujoco_warnings=0,
+        reached=False, passed=False, wall_time_s=wall_time_s, events=[],
+        scenario=scenario.to_dict(), controller=scenario.controller.kind,
         failure={"code": "controller_timeout",
                  "text": f"{where} where the watchdog could not stop it (native code): "
                          f"{silence}, so its process was killed; the run's figures died with "
