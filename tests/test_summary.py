@@ -165,7 +165,9 @@ def test_every_code_is_documented(code):
 SCENARIO = parse_scenario(AHEAD, "grid.toml")
 GOAL = (SCENARIO.goal.x_m, SCENARIO.goal.y_m)
 TOLERANCE = SCENARIO.goal.tolerance_m
-WORLD = SimpleNamespace(handles=SimpleNamespace(footprint_radius_m=0.1, footprint_offset_m=0.0))
+WORLD = SimpleNamespace(handles=SimpleNamespace(footprint_radius_m=0.1, footprint_offset_m=0.0,
+                                               top_wheel_radps=6.0,
+                                               servo=SimpleNamespace(unit_radps=0.024)))
 
 
 def _loop_failure(code: str | None, x: float, y: float) -> dict | None:

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from apf_mj.control.record import controller_table
+from apf_mj.sim.smoothness import smoothness
 from apf_mj.sim.trace import Trace
 
 __all__ = ["Summary", "SUMMARY_KEYS", "SWEEP_COLUMNS", "OUTSIDE_TOLERANCE_CODES", "summarise",
@@ -52,6 +53,17 @@ class Summary:
     """The odometry's final heading less the true one, wrapped to (-pi, pi]."""
     max_wheel_rpm: float = field(metadata=_COLUMN)
     """Fastest wheel speed the servos reported (rev/min)."""
+    omega_cmd_variation_radps_per_s: float | None = field(metadata=_COLUMN)
+    """How much the commanded omega varied per second: the sum of ``|omega[k+1] - omega[k]|``
+    over the ticks divided by the run's duration (rad/s per s; 0 for a constant command,
+    ``2 a / ctrl_dt_s`` for one that alternates between ``+a`` and ``-a`` every tick); None
+    without a tick (:mod:`apf_mj.sim.smoothness`)."""
+    v_cmd_variation_mps_per_s: float | None = field(metadata=_COLUMN)
+    """The same for the commanded v (m/s per s)."""
+    wheel_limit_share: float | None = field(metadata=_COLUMN)
+    """Share of the run's time during which a wheel was commanded at the robot's top wheel
+    speed (``RobotHandles.top_wheel_radps``, as the servo's register quantises it) or beyond;
+    None without a tick."""
     sim_time_s: float = field(metadata=_COLUMN)
     """Simulated time at the end."""
     wall_time_s: float
@@ -192,6 +204,8 @@ def summarise(scenario: Any, world: Any, trace: Trace, measures: dict,
     time_to_goal = m["arrival_time_s"]
     if time_to_goal is None:  # a controller that never says done: when it got there for good
         time_to_goal = _time_within(trace, gx, gy, tolerance)
+    h = world.handles
+    smooth = smoothness(trace, h.top_wheel_radps, h.servo.unit_radps)
     return Summary(
         reached=reached,
         final_goal_error_m=goal_error,
@@ -203,6 +217,9 @@ def summarise(scenario: Any, world: Any, trace: Trace, measures: dict,
         odometry_error_m=m["odometry_error_m"],
         heading_error_rad=m["heading_error_rad"],
         max_wheel_rpm=m["max_wheel_rpm"],
+        omega_cmd_variation_radps_per_s=smooth.omega_cmd_variation_radps_per_s,
+        v_cmd_variation_mps_per_s=smooth.v_cmd_variation_mps_per_s,
+        wheel_limit_share=smooth.wheel_limit_share,
         sim_time_s=m["sim_time_s"],
         wall_time_s=m["wall_time_s"],
         scenario=_scenario_as_run(scenario, given),
@@ -211,8 +228,8 @@ def summarise(scenario: Any, world: Any, trace: Trace, measures: dict,
         real_time_factor=m["real_time_factor"],
         final_true_pose=m["true_pose"],
         final_odometry_pose=m["odometry_pose"],
-        footprint_radius_m=world.handles.footprint_radius_m,
-        footprint_offset_m=world.handles.footprint_offset_m,
+        footprint_radius_m=h.footprint_radius_m,
+        footprint_offset_m=h.footprint_offset_m,
         mujoco_warnings=m["mujoco_warnings"],
         events=[{"t_s": t, "event": text} for t, text in trace.events],
         controller=controller or scenario.controller.kind,
