@@ -95,7 +95,7 @@ def benchmark_command(
     :class:`~apf_mj.errors.OutputWriteError` (74). Rows of the folder a resume drops are told to
     ``warn`` in one line."""
     from apf_mj.experiments.benchmark import LEADERBOARD_FILE, LEADERBOARD_PLOT, benchmark
-    from apf_mj.experiments.benchmark.score import leaderboard_rows, ranked_controllers
+    from apf_mj.experiments.benchmark.score import fmt, leaderboard_rows, ranked_controllers
     from apf_mj.experiments.sweep.store import RESULTS_FILE
 
     update, close = progress if progress is not None else (None, lambda: None)
@@ -110,10 +110,12 @@ def benchmark_command(
     finally:
         close()
     ranking = ranked_controllers(leaderboard_rows(rows))
-    width = max([len("controller")] + [len(c) for c, _, _ in ranking])
-    echo(f"{'controller':<{width}} {'score':>6} {'success':>8}")
-    for controller, score, success in ranking:
-        echo(f"{controller:<{width}} {score:6.3f} {100 * success:7.0f}%")
+    width = max([len("controller")] + [len(c) for c, _, _, _ in ranking])
+    echo(f"{'controller':<{width}} {'score':>6} {'success':>8} {'omega TV':>9}")
+    for controller, score, success, variation in ranking:
+        echo(f"{controller:<{width}} {score:6.3f} {100 * success:7.0f}% {fmt(variation):>9}")
+    echo("omega TV: the commanded turn rate's total variation per second (rad/s per s), the "
+         "mean over runs")
     errors = sum(1 for r in rows if r["error"] is not None)
     out_dir = Path(out)
     echo(f"{len(rows)} runs, {errors} errors -> {out_dir / RESULTS_FILE}, "

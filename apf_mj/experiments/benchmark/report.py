@@ -97,29 +97,33 @@ def write_stills(out_dir: Path, failures: Sequence[Mapping[str, Any]]) -> list[P
 
 
 def plot_leaderboard(table: Sequence[Mapping[str, Any]], path: Path) -> Path:
-    """Bars of each controller's score and success rate per family."""
+    """Bars of each controller's score, success rate and omega variation per family."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     families = list(dict.fromkeys(e["family"] for e in table))
     controllers = list(dict.fromkeys(e["controller"] for e in table))
     cell = {(e["family"], e["controller"]): e for e in table}
-    fig = Figure(figsize=(4.0 + 1.6 * len(families), 4.2), layout="constrained")
+    fig = Figure(figsize=(5.5 + 2.4 * len(families), 4.2), layout="constrained")
     FigureCanvasAgg(fig)
-    axes = fig.subplots(1, 2)
+    axes = fig.subplots(1, 3)
     width = 0.8 / max(1, len(controllers))
-    for ax, key, label in ((axes[0], "score", "BARN score (max 0.5)"),
-                           (axes[1], "success", "success rate")):
+    for ax, key, label, top in (
+            (axes[0], "score", "BARN score (max 0.5)", 0.5),
+            (axes[1], "success", "success rate", 1.0),
+            (axes[2], "omega_cmd_variation_radps_per_s",
+             "ω variation (rad/s per s; lower: smoother)", None)):
         for k, controller in enumerate(controllers):
             xs = [i + (k - (len(controllers) - 1) / 2) * width for i in range(len(families))]
-            ys = [cell[(f, controller)][key] if (f, controller) in cell else 0.0
+            ys = [cell[(f, controller)].get(key) if (f, controller) in cell else None
                   for f in families]
-            ax.bar(xs, ys, width, label=controller.rpartition("/")[2])  # a file: its name
+            ax.bar(xs, [0.0 if y is None else y for y in ys], width,
+                   label=controller.rpartition("/")[2])  # a file: its name
         ax.set_xticks(range(len(families)), families)
         ax.set_ylabel(label)
-        ax.set_ylim(0, 0.5 if key == "score" else 1.0)
+        ax.set_ylim(0, top)
         ax.grid(axis="y", alpha=0.3)
-    axes[1].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+    axes[2].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
     fig.suptitle("apf-mj benchmark")
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp.png")
@@ -128,15 +132,21 @@ def plot_leaderboard(table: Sequence[Mapping[str, Any]], path: Path) -> Path:
     return path
 
 
+def _percent(share: float | None) -> str:
+    return "-" if share is None else f"{100 * share:.0f} %"
+
+
 def _family_table(table: Sequence[Mapping[str, Any]], family: str) -> list[str]:
     lines = [f"### {family}", "",
              "| rank | controller | runs | success | collision | timeout | other | "
-             "mean time (s) | score |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "mean time (s) | score | ω variation (rad/s per s) | at wheel limit |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for e in sorted((e for e in table if e["family"] == family), key=lambda e: e["rank"]):
         shares = " | ".join(f"{100 * e[o]:.0f} %" for o in OUTCOMES)
         lines.append(f"| {e['rank']} | `{e['controller']}` | {e['runs']} | {shares} | "
-                     f"{fmt(e['mean_time_s'], 1)} | **{fmt(e['score'], 3)}** |")
+                     f"{fmt(e['mean_time_s'], 1)} | **{fmt(e['score'], 3)}** | "
+                     f"{fmt(e.get('omega_cmd_variation_radps_per_s'), 2)} | "
+                     f"{_percent(e.get('wheel_limit_share'))} |")
     return lines + [""]
 
 
@@ -163,10 +173,17 @@ def write_leaderboard(out_dir: Path, rows: Sequence[Mapping[str, Any]],
              "A run succeeds when it reaches the goal without a collision. Score: "
              "success x OT / clip(T, 2 OT, 8 OT), with T the time to the goal and OT the "
              "world's shortest collision-free path at the robot's top speed (at most 0.5); "
-             "the mean over runs.", "", "## Overall", "",
-             "| rank | controller | score | success |", "|---|---|---|---|"]
-    for rank, (controller, score, success) in enumerate(ranked_controllers(table), 1):
-        lines.append(f"| {rank} | `{controller}` | **{score:.3f}** | {100 * success:.0f} % |")
+             "the mean over runs. ω variation: how much the commanded turn rate changed per "
+             "second (the sum of its changes from tick to tick over the run's duration; a law "
+             "that chatters between left and right turns scores high), the mean over runs; at "
+             "wheel limit: the mean share of the time a wheel was commanded at the robot's top "
+             "speed.", "", "## Overall", "",
+             "| rank | controller | score | success | ω variation (rad/s per s) |",
+             "|---|---|---|---|---|"]
+    for rank, (controller, score, success, variation) in enumerate(ranked_controllers(table),
+                                                                  1):
+        lines.append(f"| {rank} | `{controller}` | **{score:.3f}** | {100 * success:.0f} % | "
+                     f"{fmt(variation, 2)} |")
     lines += ["", "## Per family", ""]
     for family in dict.fromkeys(e["family"] for e in table):
         lines += _family_table(table, family)
