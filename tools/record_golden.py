@@ -29,7 +29,8 @@ PARAMS = {"pure_pursuit:PurePursuit": ("controller.cruise_mps=0.08", "controller
 #: Summary keys that are figures of the run (wall time and the echo of the scenario are not).
 FIGURES = ("reached", "final_goal_error_m", "min_clearance_m", "min_footprint_clearance_m",
            "collisions", "time_to_goal_s", "path_length_m", "odometry_error_m",
-           "heading_error_rad", "max_wheel_rpm", "sim_time_s", "passed", "failure",
+           "heading_error_rad", "max_wheel_rpm", "omega_cmd_variation_radps_per_s",
+           "v_cmd_variation_mps_per_s", "wheel_limit_share", "sim_time_s", "passed", "failure",
            "final_true_pose", "final_odometry_pose", "events")
 
 
