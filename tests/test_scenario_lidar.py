@@ -47,6 +47,7 @@ def test_defaults_are_the_lds01_and_the_known_map():
     lidar = s.sensors.lidar
     assert (lidar.enabled, lidar.beams, lidar.range_min_m, lidar.range_max_m, lidar.rate_hz) == \
         (False, 360, 0.12, 3.5, 5.0)
+    assert lidar.fov_deg == 360.0  # a full turn
     assert (lidar.noise_std_m, lidar.noise_range_fraction, lidar.dropout_fraction) == \
         (0.01, 0.01, 0.0)
     assert s.controller.map == "known"
@@ -63,6 +64,8 @@ def test_a_sensed_map_with_the_lidar_reaches_the_loop():
     assert not config.known_map
     assert config.lidar is not None and config.lidar.beams == 180
     assert config.lidar.range_max_m == 3.5 and config.lidar.dropout_fraction == 0.0
+    assert config.lidar.fov_deg == 360.0
+    assert loop_config(s.replace(["sensors.lidar.fov_deg=270"])).lidar.fov_deg == 270.0
 
 
 @pytest.mark.parametrize(
@@ -74,6 +77,10 @@ def test_a_sensed_map_with_the_lidar_reaches_the_loop():
          "sensors.lidar.beams: expected an integer >= 1 and <= 4096, got 4097"),
         ("sensors.lidar.beams=360.0",
          "sensors.lidar.beams: expected an integer >= 1 and <= 4096, got 360.0"),
+        ("sensors.lidar.fov_deg=0",
+         "sensors.lidar.fov_deg: expected a finite number > 0 and <= 360, got 0"),
+        ("sensors.lidar.fov_deg=361",
+         "sensors.lidar.fov_deg: expected a finite number > 0 and <= 360, got 361"),
         ("sensors.lidar.rate_hz=0",
          "sensors.lidar.rate_hz: expected a finite number > 0 and <= 1000, got 0"),
         ("sensors.lidar.dropout_fraction=1.0",
@@ -84,7 +91,7 @@ def test_a_sensed_map_with_the_lidar_reaches_the_loop():
          "sensors.lidar.range_min_m: expected a range < sensors.lidar.range_max_m = 3.5, "
          "got 3.5"),
         ("sensors.lidar.enable=true",
-         "sensors.lidar.enable: expected one of the keys enabled, beams, range_min_m, "
+         "sensors.lidar.enable: expected one of the keys enabled, beams, fov_deg, range_min_m, "
          "range_max_m, rate_hz, noise_std_m, noise_range_fraction, dropout_fraction, got "
          "unknown key 'enable' (did you mean 'enabled'?)"),
         ("controller.map=seen",
@@ -125,6 +132,7 @@ def test_the_keys_are_described():
     assert "Expected: one of 'known', 'sensed'." in table["controller.map"][1]
     assert table["sensors.lidar"][0] == "(table)"
     assert table["sensors.lidar.beams"][0] == "360"
+    assert table["sensors.lidar.fov_deg"][0] == "360.0"
     assert "LDS-01" in table["sensors.lidar"][1]
     assert table["obstacles[].shape"][0] == '"circle"'
     assert table["obstacles[].size_x_m"][0] == "(unset)"

@@ -35,6 +35,7 @@ def test_the_shipped_scenarios_raise_no_warning(path):
 @pytest.mark.parametrize(("override", "key", "word"), [
     ("start.heading_rad=45", "start.heading_rad", "degrees"),
     ("start.heading_rad=-7", "start.heading_rad", "degrees"),
+    ("sensors.lidar.fov_deg=4.71", "sensors.lidar.fov_deg", "radians"),
     ("controller.max_speed_mps=8", "controller.max_speed_mps", "top speed"),
     ("controller.max_yaw_rate_radps=90", "controller.max_yaw_rate_radps", "yaw rate"),
     ("controller.safe_distance_m=200", "controller.safe_distance_m", "arena"),
@@ -50,7 +51,8 @@ def test_each_rule_names_the_key(override, key, word):
 def test_values_just_inside_every_rule_are_quiet():
     assert _warnings(f"start.heading_rad={2 * math.pi - 1e-6}", "controller.max_speed_mps=0.2",
                      "controller.max_yaw_rate_radps=2.4", "controller.safe_distance_m=9",
-                     "goal.tolerance_m=0.001", "obstacles.0.radius_m=0") == []
+                     "goal.tolerance_m=0.001", "obstacles.0.radius_m=0",
+                     "sensors.lidar.fov_deg=6.3") == []
 
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:

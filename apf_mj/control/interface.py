@@ -102,7 +102,14 @@ class Scan(NamedTuple):
     beam dropped out) at beam angles (rad, counter-clockwise in the sensor's frame), taken at
     ``t_s``. The sensor sits at ``mount_x_m``, ``mount_y_m`` ahead of and left of the base origin,
     turned by ``mount_yaw_rad``; a hit at range r, angle a is, in the robot's frame,
-    ``mount + r (cos(mount_yaw + a), sin(mount_yaw + a))``."""
+    ``mount + r (cos(mount_yaw + a), sin(mount_yaw + a))``.
+
+    ``angles_rad`` holds every beam's angle, in beam order, evenly spaced as ROS's ``LaserScan``
+    has them (``angle_min_rad``, ``angle_max_rad`` and ``angle_increment_rad`` say so in its
+    words): the simulated lidar's full turn (``sensors.lidar.fov_deg = 360``) is ``0, 2 pi / n,
+    ..., 2 pi (n - 1) / n``, its last beam next to its first (``full_turn``); a field of view
+    short of a turn is ``-fov/2`` to ``+fov/2``, both ends included, ``0`` straight ahead, and
+    nothing is seen outside it (``fov_rad``)."""
 
     t_s: float
     angles_rad: Any
@@ -112,6 +119,35 @@ class Scan(NamedTuple):
     mount_x_m: float = 0.0
     mount_y_m: float = 0.0
     mount_yaw_rad: float = 0.0
+
+    @property
+    def angle_min_rad(self) -> float:
+        """The first beam's angle (0 without beams)."""
+        return float(self.angles_rad[0]) if len(self.angles_rad) else 0.0
+
+    @property
+    def angle_max_rad(self) -> float:
+        """The last beam's angle (0 without beams)."""
+        return float(self.angles_rad[-1]) if len(self.angles_rad) else 0.0
+
+    @property
+    def angle_increment_rad(self) -> float:
+        """The angle from one beam to the next (0 with fewer than two beams)."""
+        n = len(self.angles_rad)
+        return (self.angle_max_rad - self.angle_min_rad) / (n - 1) if n > 1 else 0.0
+
+    @property
+    def full_turn(self) -> bool:
+        """Whether the beams go round the whole turn, the last one a step short of the first
+        (so the first and last beams are neighbours)."""
+        n = len(self.angles_rad)
+        return n > 1 and abs(n * self.angle_increment_rad - 2.0 * math.pi) <= 1e-6
+
+    @property
+    def fov_rad(self) -> float:
+        """The field of view: a whole turn (``2 pi``) where ``full_turn``, else the span from
+        the first beam to the last (0 for one beam)."""
+        return 2.0 * math.pi if self.full_turn else self.angle_max_rad - self.angle_min_rad
 
     def hits_xy(self, pose: Pose) -> list[tuple[float, float]]:
         """The finite hits in the world frame, seen from ``pose`` (the robot's estimate)."""

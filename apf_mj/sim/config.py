@@ -100,7 +100,8 @@ def loop_config(scenario: Any) -> LoopConfig:
         moving=moving_obstacles(s),
         known_map=s.controller.map == "known",
         lidar=LidarSpec(
-            beams=lidar.beams, range_min_m=lidar.range_min_m, range_max_m=lidar.range_max_m,
+            beams=lidar.beams, fov_deg=lidar.fov_deg, range_min_m=lidar.range_min_m,
+            range_max_m=lidar.range_max_m,
             rate_hz=lidar.rate_hz, noise_std_m=lidar.noise_std_m,
             noise_range_fraction=lidar.noise_range_fraction,
             dropout_fraction=lidar.dropout_fraction,

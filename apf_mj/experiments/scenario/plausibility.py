@@ -66,6 +66,9 @@ def plausibility_warnings(scenario: Scenario, max_speed_mps: float | None = None
         if name.endswith("_rad") and abs(value) > _TWO_PI:
             out.append(f"{where}: {key}: {value:g} rad is more than a full turn; degrees? "
                        f"({value:g} deg is {math.radians(value):.4g} rad)")
+        elif name.endswith("_deg") and 0.0 < abs(value) <= _TWO_PI:
+            out.append(f"{where}: {key}: {value:g} deg is a sliver of a turn; radians? "
+                       f"({value:g} rad is {math.degrees(value):.4g} deg)")
         elif key.startswith("controller.") and name.endswith("_mps") and max_speed_mps \
                 and value > 1.001 * max_speed_mps:
             out.append(f"{where}: {key}: {value:g} m/s is faster than the robot's top speed "

@@ -346,8 +346,13 @@ class LidarConfig:
 
     enabled: bool = _key(False, "Whether the robot carries the lidar (the scans are simulated).")
     beams: int = _key(
-        360, "Beams per scan, evenly spaced over a full turn (360: one per degree).", ge=1,
-        le=4096,
+        360, "Beams per scan, evenly spaced over the field of view (fov_deg; 360 beams over a "
+        "full turn: one per degree).", ge=1, le=4096,
+    )
+    fov_deg: float = _key(
+        360.0, "Field of view, centred on the lidar's forward axis (the site's x): 360 is a full "
+        "turn, beam i at i * 360 / beams degrees; less spreads the beams from -fov_deg/2 to "
+        "+fov_deg/2, both ends included (270: a Jackal's front lidar).", gt=0, le=360,
     )
     range_min_m: float = _key(
         0.12, "Shortest range the lidar measures; a nearer hit reads as no hit.", ge=0, le=100

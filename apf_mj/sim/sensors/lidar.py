@@ -8,6 +8,16 @@ white noise of standard deviation ``noise_std_m + noise_range_fraction * range``
 seeded generator (a stream of its own). Scans are taken every ``rate_hz`` (rounded to whole
 control ticks) and stamped with the time they were taken. Compiled by Cython where the extension
 is built (types in ``lidar.pxd``).
+
+The beams' angles (:func:`beam_angles`) are counter-clockwise about the site's z axis from its
+x axis (the robot's forward direction as mounted), as ROS's ``LaserScan`` counts them:
+
+- a full turn (``fov_deg = 360``, the default): beam ``i`` at ``i * 360 / beams`` degrees, from
+  0 up to one step short of a turn (``angle_min = 0``, ``angle_increment = 2 pi / beams``, no
+  beam twice at +-180);
+- a field of view ``fov_deg < 360``: ``beams`` evenly from ``-fov/2`` to ``+fov/2``, both ends
+  included (``angle_min = -fov/2``, ``angle_max = +fov/2``, ``angle_increment = fov / (beams -
+  1)``; an odd count has a beam straight ahead; one beam looks straight ahead).
 """
 
 from __future__ import annotations
@@ -23,7 +33,7 @@ from apf_mj.control.fields import ObstacleArrays
 from apf_mj.control.interface import Scan
 from apf_mj.sim.scene import OBSTACLE_GEOM_GROUP
 
-__all__ = ["LidarSpec", "Lidar"]
+__all__ = ["LidarSpec", "Lidar", "beam_angles"]
 
 #: Noise is drawn for this many scans at a time.
 _SCANS_PER_DRAW = 64
@@ -34,12 +44,33 @@ class LidarSpec:
     """What a lidar is (the scenario's ``[sensors.lidar]``)."""
 
     beams: int = 360
+    fov_deg: float = 360.0
     range_min_m: float = 0.12
     range_max_m: float = 3.5
     rate_hz: float = 5.0
     noise_std_m: float = 0.01
     noise_range_fraction: float = 0.01
     dropout_fraction: float = 0.0
+
+
+def beam_angles(beams: int, fov_deg: float = 360.0) -> np.ndarray:
+    """The angles (rad) of ``beams`` beams over a field of view of ``fov_deg`` degrees (see the
+    module notes): a full turn from 0, or ``-fov/2`` to ``+fov/2`` both ends included."""
+    n = int(beams)
+    if not n >= 1:
+        raise ValueError(f"beams: expected an integer >= 1, got {beams!r}")
+    if not 0.0 < fov_deg <= 360.0:
+        raise ValueError(f"fov_deg: expected a number > 0 and <= 360, got {fov_deg!r}")
+    if fov_deg >= 360.0:
+        return np.arange(n) * (2.0 * math.pi / n)
+    if n == 1:
+        return np.zeros(1)
+    half = 0.5 * math.radians(fov_deg)
+    # symmetric about 0 (the middle beam of an odd count exactly ahead), the ends exact
+    angles = (np.arange(n) - 0.5 * (n - 1)) * (2.0 * half / (n - 1))
+    angles[0] = -half
+    angles[-1] = half
+    return angles
 
 
 class Lidar:
@@ -57,7 +88,13 @@ class Lidar:
         self._rng = rng
         self.period_ticks = max(1, round(1.0 / (spec.rate_hz * ctrl_dt_s)))
         n = int(spec.beams)
-        self.angles_rad = np.arange(n) * (2.0 * math.pi / n)
+        self.angles_rad = beam_angles(n, spec.fov_deg)
+        self._full = spec.fov_deg >= 360.0
+        self._a0 = float(self.angles_rad[0])
+        if self._full:
+            self._step = 2.0 * math.pi / n
+        else:
+            self._step = math.radians(spec.fov_deg) / (n - 1) if n > 1 else 0.0
         self.angles_rad.flags.writeable = False
         self._cos = np.cos(self.angles_rad)
         self._sin = np.sin(self.angles_rad)
@@ -102,14 +139,17 @@ class Lidar:
              ) -> Scan:
         """One scan of the current state. ``truth`` (the obstacles as they are, optional) lets
         it cast only the beams that can meet an obstacle within range (a circle's bearing
-        +- its angular radius, a box's corners' bearings, a beam more on either side): the
-        others cannot return anything, so the scan is the same."""
+        +- its angular radius, a box's corners' bearings, a beam more on either side; with a
+        field of view short of a turn, the beams of that span inside it): the others cannot
+        return anything, so the scan is the same."""
         spec = self.spec
         n = len(self._dist)
         hi = spec.range_max_m
         xm = self._xmat  # the site's rotation, row-major 3x3 (a view into data)
         want = self._want
-        all_beams = truth is None or abs(xm[8]) < 0.99  # tilted: no shortcut
+        full = self._full
+        # tilted: no shortcut; one beam of a field of view has no spacing to step by
+        all_beams = truth is None or abs(xm[8]) < 0.99 or self._step <= 0.0
         if all_beams:
             for i in range(n):
                 want[i] = 1
@@ -121,7 +161,8 @@ class Lidar:
             px = self._xpos[0]
             py = self._xpos[1]
             yaw = math.atan2(xm[3], xm[0])
-            step = 2.0 * math.pi / n
+            step = self._step
+            a0 = self._a0
             for j in range(len(ox)):
                 dx = ox[j] - px
                 dy = oy[j] - py
@@ -142,10 +183,24 @@ class Lidar:
                     b, half = _box_span(truth, j, px, py, math.atan2(dy, dx))
                     half += step
                     b -= yaw + half
-                k = int(math.floor(b / step))
-                while k * step <= b + 2.0 * half:
-                    want[k % n] = 1
-                    k += 1
+                if full:  # beam k at k * step, round the turn
+                    k = int(math.floor(b / step))
+                    while k * step <= b + 2.0 * half:
+                        want[k % n] = 1
+                        k += 1
+                    continue
+                if half >= math.pi:  # the span is the whole turn
+                    all_beams = True
+                    break
+                # beam k at a0 + k * step, a0 = -fov/2: the span's centre in [-pi, pi], and
+                # its parts a turn either side (a span across +-pi)
+                c = math.remainder(b + half, 2.0 * math.pi)
+                for w in range(-1, 2):
+                    k = max(0, int(math.floor((c - half + w * 2.0 * math.pi - a0) / step)))
+                    k1 = min(n - 1, int(math.floor((c + half + w * 2.0 * math.pi - a0) / step)))
+                    while k <= k1:
+                        want[k] = 1
+                        k += 1
             if all_beams:
                 for i in range(n):
                     want[i] = 1
