@@ -40,3 +40,15 @@ def test_hits_are_placed_from_the_pose_estimate():
 def test_bad_sizes_are_refused():
     with pytest.raises(ValueError, match="cell_m"):
         ScanMemory(0.0, 1.0)
+
+
+def test_a_field_of_views_hits_lie_along_its_own_beams():
+    from apf_mj.control.perception import scan_points
+    from apf_mj.sim.sensors.lidar import beam_angles
+
+    # 270 degrees, 5 beams: -135, -67.5, 0, 67.5, 135 degrees from the robot's heading
+    fov = Scan(0.0, beam_angles(5, 270.0), [1.0, math.inf, 2.0, math.inf, 1.0], 0.1, 3.5)
+    points = scan_points(fov, Pose(1.0, 0.0, math.pi / 2), 0.0)
+    c = math.sqrt(0.5)
+    assert [(p.x_m, p.y_m) for p in points] == [
+        pytest.approx((1.0 + c, -c)), pytest.approx((1.0, 2.0)), pytest.approx((1.0 - c, -c))]

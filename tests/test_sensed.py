@@ -4,13 +4,16 @@ by the lidar; the run writes /scan and reaches its goal without contact."""
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
+import pytest
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 from apf_mj.cli.run import run_command
 from apf_mj.control.interface import Command
+from apf_mj.experiments.runner import run_scenario
 from apf_mj.experiments.scenario import load_scenario
 from apf_mj.sim.config import loop_config
 from apf_mj.sim.driver import run_loop
@@ -18,6 +21,7 @@ from apf_mj.sim.scene import WorldCache
 
 ROOT = Path(__file__).resolve().parent.parent
 CORRIDOR = ROOT / "scenarios" / "corridor_box.toml"
+ENV4 = ROOT / "scenarios" / "paper_b_env4.toml"
 SENSED = ["sensors.lidar.enabled=true", "controller.map=sensed"]
 
 
@@ -58,3 +62,15 @@ def test_the_controller_gets_no_obstacles_only_scans():
     with_scan = [o for o in observations if o.scan is not None]
     assert [round(o.t_s, 6) for o in with_scan] == [0.0, 0.2, 0.4, 0.6, 0.8, 1.0]
     assert any(r < float("inf") for r in with_scan[0].scan.ranges_m)  # the corridor's walls
+
+
+@pytest.mark.parametrize("kind", ["apf_robust", "dwa"])
+def test_a_270_degree_lidar_is_enough_to_turn_round_and_reach_the_goal(kind):
+    # facing away from the goal: the posts on its way are behind, outside the view, at first
+    overrides = SENSED + ["sensors.lidar.fov_deg=270", "start.heading_rad=3.14159"]
+    result = run_scenario(load_scenario(ENV4, overrides, controller=kind))
+    summary = result.summary
+    assert summary["reached"] and summary["collisions"] == 0 and summary["failure"] is None
+    assert summary["min_clearance_m"] > 0.02
+    scan = result.trace.scans[0]
+    assert not scan.full_turn and scan.fov_rad == pytest.approx(1.5 * math.pi)

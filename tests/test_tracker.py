@@ -68,3 +68,19 @@ def test_a_still_person_and_a_wide_wall_stay_static():
 def test_bad_sizes_are_refused():
     with pytest.raises(ValueError, match="ScanTracker"):
         ScanTracker(join_m=0.0)
+
+
+@pytest.mark.parametrize(("fov", "clusters"), [(360.0, 1), (270.0, 2)])
+def test_only_a_full_turn_joins_its_last_beams_to_its_first(fov, clusters):
+    from apf_mj.sim.sensors.lidar import beam_angles
+
+    # hits on the first and last three beams only, 0.1 m off: a full turn's ends are one
+    # object seen across beam 0; a 270 degree view's ends, 0.14 m apart at +-135 degrees, are
+    # two (a view does not wrap round)
+    angles = beam_angles(271 if fov < 360 else 360, fov)
+    ranges = [math.inf] * len(angles)
+    for i in (0, 1, 2, -3, -2, -1):
+        ranges[i] = 0.1
+    scan = Scan(0.0, angles, ranges, 0.05, 3.5)
+    assert scan.full_turn is (fov == 360.0)
+    assert len(ScanTracker(join_m=0.2)._cluster(scan, Pose(0.0, 0.0, 0.0))) == clusters

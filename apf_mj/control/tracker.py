@@ -1,16 +1,16 @@
 """Moving obstacles told apart in a sequence of scans, for controllers with a sensed map.
 
 Each scan's hits (seen from the pose estimate) are joined into clusters of neighbouring beams
-whose hits lie within ``join_m`` of each other; each cluster is matched to the nearest cluster
-of the previous scan within ``gate_m``, which gives its velocity (the mean of the last two
-displacements over their times). A cluster is a mover once it has moved faster than
-``min_speed_mps`` in two scans running, if it is no wider than ``max_width_m`` (a person, not
-a wall), has ``min_points`` hits at least (a lone hit on a wall seen at a grazing angle jumps
-from scan to scan) and lies well inside the range (a wall cut off by the range limit seems to
-slide). A mover is reported as a circle round the cluster, its centre pushed back from the sensor by
-a
-quarter of the cluster's width (a scan sees a person's near side); the other hits are static
-points. ``docs/laws.md`` ("The robust field") says how ``apf_robust`` uses them.
+whose hits lie within ``join_m`` of each other (a full turn's last beam neighbours its first;
+the two ends of a field of view short of a turn are not neighbours); each cluster is matched to
+the nearest cluster of the previous scan within ``gate_m``, which gives its velocity (the mean
+of the last two displacements over their times). A cluster is a mover once it has moved faster
+than ``min_speed_mps`` in two scans running, if it is no wider than ``max_width_m`` (a person,
+not a wall), has ``min_points`` hits at least (a lone hit on a wall seen at a grazing angle
+jumps from scan to scan) and lies well inside the range (a wall cut off by the range limit seems
+to slide). A mover is reported as a circle round the cluster, its centre pushed back from the
+sensor by a quarter of the cluster's width (a scan sees a person's near side); the other hits
+are static points. ``docs/laws.md`` ("The robust field") says how ``apf_robust`` uses them.
 """
 
 from __future__ import annotations
@@ -84,8 +84,8 @@ class ScanTracker:
             last = p
         if points:
             clusters.append(Cluster(points, far))
-        if len(clusters) > 1 and clusters[0].points and clusters[-1].points and math.dist(
-                clusters[0].points[0], clusters[-1].points[-1]) <= self.join_m:
+        if len(clusters) > 1 and scan.full_turn and clusters[0].points and clusters[-1].points \
+                and math.dist(clusters[0].points[0], clusters[-1].points[-1]) <= self.join_m:
             merged = clusters.pop()  # the scan wraps round: its last and first beams join
             clusters[0] = Cluster(merged.points + clusters[0].points,
                                   merged.far or clusters[0].far)
