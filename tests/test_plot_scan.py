@@ -189,3 +189,32 @@ def _rgb(colour: str) -> tuple[float, float, float]:
     from matplotlib.colors import to_rgb
 
     return to_rgb(colour)
+
+
+def test_a_field_of_view_is_drawn_as_a_wedge_and_spans_the_range_image(tmp_path: Path) -> None:
+    from matplotlib.patches import Wedge
+
+    from apf_mj.experiments.runner import run_scenario
+    from apf_mj.experiments.scenario import load_scenario
+    from apf_mj.outputs.record import record_from_run
+
+    scenario = load_scenario(
+        ROOT / "scenarios" / "corridor_box.toml",
+        ["sensors.lidar.enabled=true", "sensors.lidar.fov_deg=270", "sensors.lidar.beams=271",
+         "controller.map=sensed", "duration_s=3"],
+    )
+    record = record_from_run(run_scenario(scenario))
+    fig = _figure(record)
+    wedges = [p for p in _by_title(fig, SCAN_TITLE).patches if isinstance(p, Wedge)]
+    assert len(wedges) == len(pick_scans(record)) >= 2
+    tr = record.trace
+    for wedge, (k, _) in zip(wedges, pick_scans(record), strict=True):
+        heading = math.degrees(tr["heading_rad"][scan_rows(tr["t_s"], tr.scans)[k]])
+        assert wedge.theta2 - wedge.theta1 == pytest.approx(270.0)
+        assert wedge.theta1 == pytest.approx(heading - 135.0)  # the first beam, to the right
+    ranges = _by_title(fig, "lidar ranges over time")
+    assert "271 beams over 270 deg" in ranges.get_title()
+    (image,) = [a for a in ranges.get_children() if isinstance(a, AxesImage)]
+    assert image.get_extent()[2:] == pytest.approx((-135.5, 135.5))  # one degree a beam
+    assert ranges.get_ylim() == pytest.approx((-135.5, 135.5))
+    write_plots(tmp_path / "fov.png", record, dpi=55)

@@ -111,3 +111,31 @@ def test_the_video_with_scans_renders(lidar_record: RunRecord, tmp_path: Path) -
         reader.close()
     assert abs(len(frames) - 7) <= 1
     assert frames[-1].shape == (H, W, 3) and frames[-1].std() > 10
+
+
+def test_a_field_of_views_marks_lie_inside_it() -> None:
+    from apf_mj.experiments.runner import run_scenario
+    from apf_mj.experiments.scenario import load_scenario
+
+    scenario = load_scenario(
+        ROOT / "scenarios" / "corridor_box.toml",
+        ["sensors.lidar.enabled=true", "sensors.lidar.fov_deg=90", "sensors.lidar.beams=91",
+         "controller.map=sensed", "duration_s=0.5"],
+    )
+    tr = run_scenario(scenario).trace
+    overlay = ScanOverlay(tr, z_m=0.075, dash_m=0.01)
+    row = len(tr) - 1
+    k = overlay.latest(row)
+    scan = tr.scans[k]
+    r = scan_rows(tr["t_s"], tr.scans)[k]
+    x, y, heading = tr["x_m"][r], tr["y_m"][r], tr["heading_rad"][r]
+    c, s = math.cos(heading), math.sin(heading)
+    sensor = np.array([x + c * scan.mount_x_m - s * scan.mount_y_m,
+                       y + s * scan.mount_x_m + c * scan.mount_y_m])
+    _, dash_to, _, ray_to = overlay.segments(row)
+    marks = np.vstack([dash_to, ray_to])[:, :2] - sensor
+    assert len(dash_to) > 10  # the box and the walls ahead
+    bearing = np.remainder(np.arctan2(marks[:, 1], marks[:, 0]) - heading + np.pi, 2 * np.pi)
+    assert np.all(np.abs(bearing - np.pi) <= math.radians(45.0) + 1e-6)
+    # the walls are seen out to the view's edges
+    assert np.abs(bearing - np.pi).max() > math.radians(30.0)

@@ -2,7 +2,10 @@
 
 The ``lidar`` frame is the robot's ``lidar`` site, fixed to the base frame (one transform at
 the start, which Foxglove holds for the whole run); every scan the run took is one message on
-``/scan`` at the time it was taken, its ranges as the sensor reported them (``inf``: no return).
+``/scan`` at the time it was taken, its ranges as the sensor reported them (``inf``: no return),
+``start_angle`` and ``end_angle`` its first and last beams' angles (Foxglove spreads the ranges
+evenly between them, both included): ``0`` and ``2 pi (n - 1) / n`` for a full turn,
+``-fov/2`` and ``+fov/2`` for a field of view short of one (``sensors.lidar.fov_deg``).
 """
 
 from __future__ import annotations

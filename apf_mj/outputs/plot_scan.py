@@ -4,10 +4,12 @@ trace holds scans.
 - :func:`draw_scan_snapshots`: a few scans in the world frame (the first, the one taken where
   the robot was nearest an obstacle, the last), each seen from the robot's true pose at its
   time, so the panel shows what the sensor saw (not what the odometry believed): the hits
-  coloured by scan, the robot's footprint and the sensor's range at those poses, the obstacles'
-  outlines and the true path.
+  coloured by scan, the robot's footprint and the sensor's range at those poses (a circle, or
+  the wedge of its field of view where that is short of a turn), the obstacles' outlines and
+  the true path.
 - :func:`draw_scan_ranges`: every scan's ranges as an image over time and beam bearing (in the
-  robot's frame, 0 ahead, positive to the left), white where a beam had no return.
+  robot's frame, 0 ahead, positive to the left), white where a beam had no return; the bearing
+  axis spans the beams, a full turn or the field of view.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import math
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
-from matplotlib.patches import Circle, Patch
+from matplotlib.patches import Circle, Patch, Wedge
 
 from apf_mj.outputs.plot_plane import C_TRUE, LABEL_FONT, LEGEND_FONT, TICK_FONT, TITLE_FONT
 from apf_mj.outputs.plot_plane import draw_obstacles as _draw_obstacles
@@ -98,9 +100,7 @@ def draw_scan_snapshots(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
         ax.plot([cx, cx + foot_r * c], [cy, cy + foot_r * s], color=colour, lw=1.3, zorder=8)
         ax.plot([ox], [oy], "+", color=colour, ms=6, mew=1.2, zorder=8)
         if math.isfinite(scan.range_max_m):
-            ring = Circle((ox, oy), scan.range_max_m, fill=False, ec=colour, lw=0.8, ls=":",
-                          alpha=0.45, zorder=2)
-            ax.add_patch(ring)
+            ax.add_patch(_range_outline(scan, ox, oy, heading, colour))
         legend.append(Line2D([], [], color=colour, marker="o", ms=4, ls="none",
                              label=f"t = {scan.t_s:.1f} s ({why}): {len(hits)} "
                              + ("hit" if len(hits) == 1 else "hits")))
@@ -108,7 +108,10 @@ def draw_scan_snapshots(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
         ys.extend([hits[:, 1], np.array([cy - foot_r, cy + foot_r])])
     legend.append(Line2D([], [], color="gray", marker="o", mfc="none", ms=7, ls="none",
                          label="robot footprint (true pose), + sensor"))
-    legend.append(Line2D([], [], color="gray", ls=":", lw=0.8, label="sensor's range max"))
+    full = all(scans[k].full_turn for k, _ in picked)
+    legend.append(Line2D([], [], color="gray", ls=":", lw=0.8,
+                         label="sensor's range max" if full else
+                         "sensor's range max and field of view"))
     if len(record.world.obstacle_xy):
         legend.append(Patch(fc=_C_OBSTACLE_FILL, ec=_C_OBSTACLE_EDGE, label="obstacle"))
     legend.append(Line2D([], [], color=C_TRUE, lw=1.0, alpha=0.45, label="true path"))
@@ -122,6 +125,16 @@ def draw_scan_snapshots(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
     ax.grid(True, lw=0.4, alpha=0.5)
     ax.legend(handles=legend, fontsize=LEGEND_FONT, loc="upper center", ncol=3, framealpha=0.85,
               handlelength=1.6, borderpad=0.3, labelspacing=0.25, columnspacing=0.8)
+
+
+def _range_outline(scan, ox: float, oy: float, heading_rad: float, colour: str) -> Patch:
+    """The sensor's reach at ``(ox, oy)``: a circle of its longest range for a full turn, the
+    wedge of its field of view otherwise (from its first beam's bearing to its last's)."""
+    style = {"fill": False, "ec": colour, "lw": 0.8, "ls": ":", "alpha": 0.45, "zorder": 2}
+    if scan.full_turn or len(scan.angles_rad) < 2:
+        return Circle((ox, oy), scan.range_max_m, **style)
+    start = math.degrees(heading_rad + scan.mount_yaw_rad + scan.angle_min_rad)
+    return Wedge((ox, oy), scan.range_max_m, start, start + math.degrees(scan.fov_rad), **style)
 
 
 def _limits_below_legend(ax: Axes, xs: list[np.ndarray], ys: list[np.ndarray]) -> None:
@@ -188,8 +201,16 @@ def draw_scan_ranges(ax: Axes, record: RunRecord) -> None:
     bar = fig.colorbar(im, cax=cax)  # type: ignore[union-attr]
     bar.set_label("range (m); white: no return", fontsize=LABEL_FONT, labelpad=2)
     bar.ax.tick_params(labelsize=TICK_FONT)
-    ax.set_yticks([-180, -90, 0, 90, 180])
-    ax.set_title(f"lidar ranges over time: {len(scans)} scans of {n_beams} beams "
+    if first.full_turn or n_beams < 2:
+        ax.set_yticks([-180, -90, 0, 90, 180])
+        view = ""
+    else:  # the field of view: its ends and the multiples of 45 degrees within it
+        ends = [float(b[0]), float(b[-1])]
+        inner = [t for t in range(-180, 181, 45) if ends[0] + 10.0 < t < ends[1] - 10.0]
+        ax.set_yticks([ends[0], *inner, ends[1]], [f"{ends[0]:.0f}", *map(str, inner),
+                                                   f"{ends[1]:.0f}"])
+        view = f" over {math.degrees(first.fov_rad):.0f} deg"
+    ax.set_title(f"lidar ranges over time: {len(scans)} scans of {n_beams} beams{view} "
                  "(the left-hand panel's scans marked)", fontsize=TITLE_FONT, pad=3, y=1.0)
     ax.set_ylabel("beam bearing (deg): 0 ahead, 90 left", fontsize=LABEL_FONT, labelpad=2)
     ax.set_xlabel("time (s)", fontsize=LABEL_FONT, labelpad=1)
