@@ -5,7 +5,8 @@ time (``apf_mj.run_simulation`` drives it with a controller); the controller int
 (``Controller``, ``Observation``, ``Command``, ``Task``) and ``apf_mj.register_controller``;
 ``apf_mj.sweep`` and ``apf_mj.experiments.benchmark.benchmark`` (over the worlds of
 ``apf_mj.generate_world``) are the entry points; see the README. Submodules are imported on
-first use, so ``import apf_mj`` is cheap."""
+first use, so ``import apf_mj`` is cheap. A robot's wheel motor is an ``apf_mj.Motor``
+(``docs/motors.md``); ``apf_mj.register_motor`` adds one's own."""
 
 from __future__ import annotations
 
@@ -28,6 +29,7 @@ __all__ = [
     "RobotInfo", "register_controller", "controller_kinds", "controller_spec", "Scenario",
     "ScenarioError", "RunResult", "generate_world", "GeneratedWorld", "FAMILIES", "Simulation",
     "Step", "Summary", "run_simulation", "make_controller", "LoopConfig", "Monitor",
+    "Motor", "register_motor", "motor_names",
 ]
 
 _LAZY = {
@@ -51,6 +53,9 @@ _LAZY = {
     "generate_world": ("apf_mj.experiments.worlds", "generate_world"),
     "GeneratedWorld": ("apf_mj.experiments.worlds", "GeneratedWorld"),
     "FAMILIES": ("apf_mj.experiments.worlds", "FAMILIES"),
+    "Motor": ("apf_mj.sim.motors", "Motor"),
+    "register_motor": ("apf_mj.sim.motors", "register_motor"),
+    "motor_names": ("apf_mj.sim.motors", "motor_names"),
     **{name: ("apf_mj.control.interface", name) for name in (
         "Observation", "Command", "Controller", "Task", "Pose", "Target", "MapObstacle",
         "Scan", "RobotInfo")},

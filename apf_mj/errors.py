@@ -21,7 +21,7 @@ from typing import Any
 __all__ = [
     "ApfError", "ScenarioError", "UsageError", "SweepError", "OutputError", "ControllerSpecError",
     "FolderInUseError", "OutputWriteError", "ResumeWarning", "Argument", "Worded", "did_you_mean",
-    "one_line", "short_repr", "wording"
+    "one_line", "short_repr", "wording", "MotorError"
 ]
 
 #: Longest text of an argument quoted in a message (an override, a grid value, a path).
@@ -185,6 +185,13 @@ class SweepError(UsageError, ValueError):
     Also a :class:`ValueError`, as invalid arguments of :func:`apf_mj.experiments.sweep.sweep`
     always were.
     """
+
+
+class MotorError(UsageError):
+    """A wheel motor that cannot be found or is ill-described (:mod:`apf_mj.sim.motors`): an
+    unknown motor named in a robot file (``"my_robot.xml: text 'motor': expected the name of
+    a motor (one of ...), got 'xm43' (did you mean 'xm430_w210_12v'?)"``), a robot's actuator
+    that is not the motor it names, invalid figures given to ``Motor`` or ``register_motor``."""
 
 
 class OutputError(ApfError):

@@ -15,7 +15,7 @@ __all__ = [
     "MODELS_DIR", "ROBOT_NAMES", "ROBOT_FILE", "SCENE_FILE", "BASE_BODY", "BASE_FREEJOINT",
     "BASE_SITE",
     "GYRO_SENSOR", "LEFT_WHEEL_JOINT", "RIGHT_WHEEL_JOINT", "LEFT_WHEEL_GEOM", "RIGHT_WHEEL_GEOM",
-    "LEFT_ACTUATOR", "RIGHT_ACTUATOR", "SERVO_UNIT_NUMERIC", "SERVO_LIMIT_NUMERIC",
+    "LEFT_ACTUATOR", "RIGHT_ACTUATOR", "SERVO_UNIT_NUMERIC", "SERVO_LIMIT_NUMERIC", "MOTOR_TEXT",
     "CONTROL_POINT_SITE", "LIDAR_SITE", "FLOOR_GEOM", "GOAL_SITE", "OBSTACLE_PREFIX",
     "POINT_OBSTACLE_RADIUS_M", "robot_model_path", "scene_model_path"
 ]
@@ -45,6 +45,9 @@ RIGHT_ACTUATOR = "right_servo"
 #: Custom numerics of a robot model: its servo's velocity unit (rev/min) and Velocity Limit.
 SERVO_UNIT_NUMERIC = "servo_velocity_unit_rpm"
 SERVO_LIMIT_NUMERIC = "servo_velocity_limit_units"
+#: Custom text of a robot model: the name of its wheel motor (apf_mj.sim.motors; absent: the
+#: XL430), ``<custom><text name="motor" data="xm430_w210_12v"/></custom>``.
+MOTOR_TEXT = "motor"
 #: The point P that paper A's controller steers, a site on the base (absent: the axle centre).
 CONTROL_POINT_SITE = "control_point"
 #: Where a robot's 2D lidar scans from (optional: robots without it have no lidar).

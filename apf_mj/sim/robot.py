@@ -12,13 +12,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from apf_mj.sim import names
-from apf_mj.sim.actuators import (
-    VELOCITY_LIMIT_UNITS,
-    VELOCITY_UNIT_RPM,
-    VelocityServo,
-    servo_parameters,
-)
+from apf_mj.sim import motors, names
+from apf_mj.sim.actuators import VelocityServo, servo_parameters
+from apf_mj.sim.motors import Motor
 
 __all__ = ["RobotHandles", "robot_handles", "footprint_radius_m", "footprint_offset_m"]
 
@@ -73,7 +69,8 @@ class RobotHandles:
     limit). (v, omega) commands are scaled to this, so that a turn is never lost to
     saturation."""
     servo: VelocityServo
-    """The servo's command path (unit and Velocity Limit from the model's custom numerics)."""
+    """The servo's command path (unit and Velocity Limit from the model's custom numerics, else
+    from its motor)."""
     control_point_offset_m: float = 0.0
     """Paper A's d: how far ahead of the axle the ``control_point`` site is (0 without one)."""
     lidar_site: int = -1
@@ -82,6 +79,11 @@ class RobotHandles:
     """The lidar's (x, y, yaw) in the base frame."""
     lidar_height_m: float = 0.0
     """The lidar's height above the floor at rest (its beams' plane)."""
+    motor: Motor = motors.SHIPPED[motors.DEFAULT_MOTOR]
+    """The wheels' motor (:mod:`apf_mj.sim.motors`): the one the model's ``motor`` text names,
+    else the XL430; its encoder counts per revolution are the encoders'."""
+    motor_name: str = motors.DEFAULT_MOTOR
+    """Its name in the registry."""
 
     @property
     def wheel_separation_m(self) -> float:
@@ -200,8 +202,14 @@ def _no_load_radps(model: mujoco.MjModel, *actuators: int) -> float:
     return min(speeds)
 
 
-def robot_handles(model: mujoco.MjModel, prefix: str = "") -> RobotHandles:
-    """Look up the robot's elements (named as in :mod:`apf_mj.sim.names`, plus ``prefix``)."""
+def robot_handles(model: mujoco.MjModel, prefix: str = "",
+                  source: str = "the robot model") -> RobotHandles:
+    """Look up the robot's elements (named as in :mod:`apf_mj.sim.names`, plus ``prefix``).
+
+    The motor is the one the model names (:func:`apf_mj.sim.motors.model_motor`; ``source``,
+    the file, is what an error about an unknown name names). The command's unit and limit are
+    the model's ``servo_velocity_*`` numerics where it has them (a register set otherwise),
+    else the motor's."""
     base = _id(model, _BODY, prefix + names.BASE_BODY)
     free = _id(model, _JOINT, prefix + names.BASE_FREEJOINT)
     left_j = _id(model, _JOINT, prefix + names.LEFT_WHEEL_JOINT)
@@ -227,9 +235,10 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "") -> RobotHandles:
         and (model.geom_contype[g] or model.geom_conaffinity[g])
     )
     offset = footprint_offset_m(model, geoms, base)
+    motor_name, motor = motors.model_motor(model, prefix, source)
     servo = VelocityServo(
-        _numeric(model, prefix + names.SERVO_UNIT_NUMERIC, VELOCITY_UNIT_RPM),
-        int(round(_numeric(model, prefix + names.SERVO_LIMIT_NUMERIC, VELOCITY_LIMIT_UNITS))),
+        _numeric(model, prefix + names.SERVO_UNIT_NUMERIC, motor.unit_rpm),
+        int(round(_numeric(model, prefix + names.SERVO_LIMIT_NUMERIC, motor.limit_units))),
     )
     lidar = mujoco.mj_name2id(model, _SITE, prefix + names.LIDAR_SITE)
     data = mujoco.MjData(model)
@@ -261,4 +270,6 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "") -> RobotHandles:
         lidar_site=lidar,
         lidar_mount=_site_mount(model, data, base, lidar),
         lidar_height_m=float(data.site_xpos[lidar][2]) if lidar >= 0 else 0.0,
+        motor=motor,
+        motor_name=motor_name,
     )

@@ -22,6 +22,7 @@ from dm_control import mjcf
 from apf_mj.control.interface import MapObstacle
 from apf_mj.experiments.scenario.geometry import Footprint, footprint
 from apf_mj.sim import names
+from apf_mj.sim.motors import check_model_motor
 from apf_mj.sim.robot import RobotHandles, robot_handles
 
 __all__ = [
@@ -171,7 +172,9 @@ def build_world(
     xml = root.to_xml_string()
     assets = root.get_assets()
     model = mujoco.MjModel.from_xml_string(xml, assets)
-    handles = robot_handles(model)
+    handles = robot_handles(model, source=str(names.robot_model_path(robot)))
+    check_model_motor(model, source=str(names.robot_model_path(robot)),
+                      command_limit_radps=handles.servo_limit_radps)
     obstacle_geoms = tuple(
         mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{names.OBSTACLE_PREFIX}{i}")
         for i in range(len(obstacles))

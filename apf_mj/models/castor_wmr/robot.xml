@@ -103,6 +103,8 @@
   </default>
 
   <custom>
+    <!-- the wheel drive (apf_mj/sim/motors.py, docs/motors.md): the actuators below are its servo -->
+    <text name="motor" data="castor_drive_24v"/>
     <!-- the drive's speed-register resolution and its velocity limit (195 rev/min) -->
     <numeric name="servo_velocity_unit_rpm" data="0.1"/>
     <numeric name="servo_velocity_limit_units" data="1950"/>

@@ -54,6 +54,8 @@
   </default>
 
   <custom>
+    <!-- the wheel motor (apf_mj/sim/motors.py, docs/motors.md): the actuators below are its servo -->
+    <text name="motor" data="xl430_w250_11v1"/>
     <!-- the XL430's Goal/Present Velocity unit and its Velocity Limit register default -->
     <numeric name="servo_velocity_unit_rpm" data="0.229"/>
     <numeric name="servo_velocity_limit_units" data="265"/>
