@@ -183,6 +183,9 @@ class RobotInfo(NamedTuple):
     top_wheel_radps: float
     """The fastest the servos really turn a wheel: the smaller of their velocity limit and the
     motor's no-load speed at the rated voltage (rad/s)."""
+    encoder_counts_per_rev: int = 4096
+    """The wheel encoders' counts per revolution (:attr:`Observation.encoder_counts`), the
+    motor's (4096 for the Dynamixels)."""
 
     @property
     def wheel_separation_m(self) -> float:
@@ -235,8 +238,9 @@ class Observation:
 
     ``t_s``: simulated time; ``pose_est``: the dead-reckoned :class:`Pose` (paper B's Eq. 9
     from the encoders and the gyro); ``encoder_counts``: the (left, right) encoder registers,
-    raw integers that wrap (4096 counts per revolution); ``gyro_radps``: the gyro's yaw-rate
-    reading, bias and noise included; ``target``: the current :class:`Target`; ``obstacles``:
+    raw integers that wrap (``task.robot.encoder_counts_per_rev`` per revolution: 4096 for the
+    Dynamixels); ``gyro_radps``: the gyro's yaw-rate reading, bias and noise included;
+    ``target``: the current :class:`Target`; ``obstacles``:
     the map the controller may know, a tuple of :class:`MapObstacle` where each is now (the
     same tuple object every tick while nothing moves); ``scan``: the newest :class:`Scan` on
     the ticks a new one exists, else None.

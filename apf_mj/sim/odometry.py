@@ -18,7 +18,8 @@ HEADING_SOURCES: tuple[str, ...] = ("gyro", "encoders")
 
 
 class Odometry:
-    """Pose estimate ``(x_m, y_m, heading_rad)`` from encoder counts and gyro readings."""
+    """Pose estimate ``(x_m, y_m, heading_rad)`` from encoder counts (``counts_per_rev`` per
+    wheel revolution: the robot's motor's) and gyro readings."""
 
     def __init__(
         self,
@@ -26,6 +27,7 @@ class Odometry:
         wheel_separation_m: float,
         heading_source: str = "gyro",
         encoder_bits: int = 32,
+        counts_per_rev: int = COUNTS_PER_REV,
     ) -> None:
         if heading_source not in HEADING_SOURCES:
             raise ValueError(
@@ -33,7 +35,7 @@ class Odometry:
             )
         self.heading_source = heading_source
         self._use_gyro = heading_source == "gyro"
-        self._metres_per_count = 2.0 * math.pi * wheel_radius_m / COUNTS_PER_REV
+        self._metres_per_count = 2.0 * math.pi * wheel_radius_m / counts_per_rev
         self._separation_m = wheel_separation_m
         self._bits = encoder_bits
         self.x_m = 0.0

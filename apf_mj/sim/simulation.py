@@ -77,7 +77,8 @@ def robot_info(world):
     """The robot's geometry and limits as a controller is told them."""
     h = world.handles
     return RobotInfo(h.wheel_radius_m, h.half_track_m, h.footprint_radius_m,
-                     h.footprint_offset_m, h.control_point_offset_m, h.top_wheel_radps)
+                     h.footprint_offset_m, h.control_point_offset_m, h.top_wheel_radps,
+                     h.motor.counts_per_rev)
 
 
 def _pose(x, y, heading):
@@ -220,7 +221,7 @@ class Simulation:
         x, y, yaw = self._true_pose()
         self.sensors.start(data, yaw)
         self.odometry = Odometry(h.wheel_radius_m, h.wheel_separation_m, config.heading_source,
-                                 config.encoder_bits)
+                                 config.encoder_bits, h.motor.counts_per_rev)
         self.odometry.reset(*config.start, self.sensors.left_counts, self.sensors.right_counts,
                             self.sensors.gyro_radps)
         self.adapter = CommandAdapter(h.wheel_radius_m, h.half_track_m, h.top_wheel_radps,

@@ -49,14 +49,15 @@ class DriveResult:
 
 
 def encoder_path_length_m(left_counts: np.ndarray, right_counts: np.ndarray, bits: int,
-                          wheel_radius_m: float) -> float:
-    """Base-centre path length implied by encoder registers sampled each tick (wrap-safe)."""
+                          wheel_radius_m: float, counts_per_rev: int = COUNTS_PER_REV) -> float:
+    """Base-centre path length implied by encoder registers sampled each tick (wrap-safe),
+    ``counts_per_rev`` per wheel revolution (the robot's motor's)."""
     left = [int(c) for c in left_counts]
     right = [int(c) for c in right_counts]
     travel = sum(abs(0.5 * (count_delta(left[i], left[i - 1], bits)
                             + count_delta(right[i], right[i - 1], bits)))
                  for i in range(1, len(left)))
-    return travel * 2.0 * math.pi * wheel_radius_m / COUNTS_PER_REV
+    return travel * 2.0 * math.pi * wheel_radius_m / counts_per_rev
 
 
 def drive(
@@ -87,7 +88,7 @@ def drive(
     m = loop.measures
     tr = loop.trace
     s_enc = encoder_path_length_m(tr["left_counts"], tr["right_counts"], encoder_bits,
-                                  h.wheel_radius_m)
+                                  h.wheel_radius_m, h.motor.counts_per_rev)
     slip = (s_enc - m["path_length_m"]) / s_enc if s_enc >= 1e-3 else None
     cmd_l, cmd_r = h.servo.command(policy.left_radps), h.servo.command(policy.right_radps)
     summary = {

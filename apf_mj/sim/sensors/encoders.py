@@ -1,5 +1,6 @@
 # cython: annotation_typing=False
-"""Wheel encoders: integer counts in a signed register that wraps (XL430: 4096 per revolution).
+"""Wheel encoders: integer counts in a signed register that wraps (XL430: 4096 per revolution;
+a robot's motor gives its own, :attr:`apf_mj.sim.motors.Motor.counts_per_rev`).
 
 Compiled by Cython where the extension is built (types in ``encoders.pxd``).
 """
@@ -12,9 +13,9 @@ from cython.cimports.libc.math import floor
 
 __all__ = ["COUNTS_PER_REV", "wrap_counts", "count_delta", "encoder_counts"]
 
-#: Encoder resolution of the XL430 (counts per wheel revolution).
+#: Encoder resolution of the XL430 (counts per wheel revolution), the default.
 COUNTS_PER_REV: int = 4096
-_COUNTS_PER_RAD: float = COUNTS_PER_REV / (2.0 * math.pi)
+_TWO_PI: float = 2.0 * math.pi
 
 
 def wrap_counts(counts: int, bits: int) -> int:
@@ -33,8 +34,10 @@ def count_delta(new: int, old: int, bits: int) -> int:
     return wrap_counts(new - old, bits)
 
 
-def encoder_counts(angle_rad: float, bits: int, offset_counts: int = 0) -> int:
-    """The register value of an encoder whose wheel has turned ``angle_rad`` since zero: the
-    floor of the angle in counts (the last edge passed) plus the register's value at zero."""
-    edges = int(floor(angle_rad * _COUNTS_PER_RAD))
+def encoder_counts(angle_rad: float, bits: int, offset_counts: int = 0,
+                   counts_per_rev: int = COUNTS_PER_REV) -> int:
+    """The register value of an encoder of ``counts_per_rev`` counts per revolution whose wheel
+    has turned ``angle_rad`` since zero: the floor of the angle in counts (the last edge
+    passed) plus the register's value at zero."""
+    edges = int(floor(angle_rad * (counts_per_rev / _TWO_PI)))
     return wrap_counts(edges + offset_counts, bits)

@@ -6,7 +6,7 @@ from apf_mj.sim.sensors.gyro cimport Gyro
 
 cdef class Sensors:
     cdef public Gyro gyro
-    cdef public int bits
+    cdef public int bits, counts_per_rev
     cdef public long long offset_left, offset_right, left_counts, right_counts
     cdef public Py_ssize_t left_qpos, right_qpos, gyro_adr
     cdef public double ctrl_dt_s, gyro_radps, yaw_prev

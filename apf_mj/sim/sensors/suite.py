@@ -31,6 +31,7 @@ class Sensors:
         self.gyro = Gyro(config.gyro_noise_std_radps, config.gyro_bias_radps,
                          Generator(PCG64(config.seed)))
         self.bits = config.encoder_bits
+        self.counts_per_rev = handles.motor.counts_per_rev
         self.offset_left, self.offset_right = config.encoder_offset_counts
         self.left_qpos = handles.left_qpos
         self.right_qpos = handles.right_qpos
@@ -81,9 +82,9 @@ class Sensors:
 
     def _encoders(self, data):
         self.left_counts = encoders.encoder_counts(self.qpos[self.left_qpos], self.bits,
-                                                   self.offset_left)
+                                                   self.offset_left, self.counts_per_rev)
         self.right_counts = encoders.encoder_counts(self.qpos[self.right_qpos], self.bits,
-                                                    self.offset_right)
+                                                    self.offset_right, self.counts_per_rev)
 
     def _delay(self):
         """Hand on the reading of ``delay_ticks`` ago (the oldest there is at first)."""
