@@ -31,9 +31,10 @@ import importlib
 import math
 import numbers
 import re
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from importlib.metadata import entry_points
+from types import MappingProxyType
 
 import mujoco
 
@@ -198,8 +199,8 @@ def servo_gains(motor: Motor) -> ServoParameters:
 _XL430_PAGE = "https://emanual.robotis.com/docs/en/dxl/x/xl430-w250/"
 _XM430_PAGE = "https://emanual.robotis.com/docs/en/dxl/x/xm430-w210/"
 
-#: The motors that ship, by name (``docs/motors.md`` has their figures and sources).
-SHIPPED: dict[str, Motor] = {
+#: The motors that ship, by name (``docs/motors.md`` has their figures and sources); read-only.
+SHIPPED: Mapping[str, Motor] = MappingProxyType({
     "xl430_w250_11v1": Motor(
         stall_torque_nm=actuators.STALL_TORQUE_NM,
         no_load_speed_radps=actuators.NO_LOAD_SPEED_RPM * RPM_TO_RADPS,
@@ -293,7 +294,7 @@ SHIPPED: dict[str, Motor] = {
             "speeds): apf_mj/models/castor_wmr/robot.xml's header gives the reasoning",
         ),
     ),
-}
+})
 
 
 # --- the registry ------------------------------------------------------------------------------
