@@ -20,8 +20,8 @@ from typing import Any
 
 __all__ = [
     "ApfError", "ScenarioError", "UsageError", "SweepError", "OutputError", "ControllerSpecError",
-    "FolderInUseError", "OutputWriteError", "ResumeWarning", "Argument", "Worded", "did_you_mean",
-    "one_line", "short_repr", "wording"
+    "RobotModelError", "FolderInUseError", "OutputWriteError", "ResumeWarning", "Argument",
+    "Worded", "did_you_mean", "one_line", "short_repr", "wording"
 ]
 
 #: Longest text of an argument quoted in a message (an override, a grid value, a path).
@@ -235,6 +235,31 @@ class ResumeWarning(UserWarning):
 
 class ControllerSpecError(ApfError):
     """A controller that cannot be found, imported or built (registry, ``module:Class``)."""
+
+
+class RobotModelError(UsageError):
+    """A robot's MJCF file that breaks the robot contract (``docs/robots.md``): missing, not
+    valid MJCF, or lacking an element the testbed reads.
+
+    One line naming the file, the element and what was expected: ``"my_robot.xml: joint
+    'left_wheel': expected a hinge joint named 'left_wheel' (the left wheel), got none"``.
+    The parts are kept: ``file`` (the path as given), ``element`` (``"joint 'left_wheel'"``;
+    ``""`` for the file as a whole), ``expected``, ``got`` and ``inside`` (False where the
+    file itself is missing).
+    """
+
+    def __init__(self, file: str, element: str, expected: str, got: str, *,
+                 inside: bool = True) -> None:
+        self.file, self.element, self.expected, self.got = str(file), element, expected, got
+        self.inside = inside
+        head = f"{self.file}: {element}" if element else self.file
+        super().__init__(one_line(f"{head}: expected {expected}, got {got}"))
+
+    def scenario_error(self, source: str, key: str = "robot") -> ScenarioError:
+        """The same fault as a scenario's: ``"env.toml: robot: expected <what> in <file>, got
+        <what>"``."""
+        expected = f"{self.expected} in {self.file}" if self.inside else self.expected
+        return ScenarioError(source, key, expected, self.got)
 
 
 def did_you_mean(word: Any, choices: Iterable[str]) -> str:

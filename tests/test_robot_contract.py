@@ -1,0 +1,100 @@
+"""The robot contract: a robot file that lacks a part, or has it wrong, is one line naming the
+file, the element and what was expected; through the command line, exit status 2 and nothing
+written."""
+
+from __future__ import annotations
+
+import pytest
+from robot_files import GYRO, LEFT_ACTUATOR, LEFT_WHEEL_JOINT, write_robot
+
+from apf_mj.errors import RobotModelError
+from apf_mj.sim import names
+from apf_mj.sim.robot_contract import CONTRACT, OPTIONAL, check_robot_file
+from apf_mj.sim.robots import resolve_robot
+
+
+def _fault(path, shown="bad.xml") -> str:
+    with pytest.raises(RobotModelError) as info:
+        check_robot_file(str(path), shown)
+    message = str(info.value)
+    assert "\n" not in message and message.startswith(f"{shown}: ")
+    return message
+
+
+@pytest.mark.parametrize("robot", names.ROBOT_NAMES)
+def test_the_built_in_robots_keep_the_contract(robot):
+    model = check_robot_file(resolve_robot(robot).path)
+    assert model.nu == 2
+
+
+def test_the_contract_names_every_element_the_testbed_reads():
+    required = {(p.kind, p.name) for p in CONTRACT}
+    assert required == {
+        ("body", names.BASE_BODY), ("joint", names.BASE_FREEJOINT),
+        ("joint", names.LEFT_WHEEL_JOINT), ("joint", names.RIGHT_WHEEL_JOINT),
+        ("geom", names.LEFT_WHEEL_GEOM), ("geom", names.RIGHT_WHEEL_GEOM),
+        ("actuator", names.LEFT_ACTUATOR), ("actuator", names.RIGHT_ACTUATOR),
+        ("sensor", names.GYRO_SENSOR)}
+    assert {(p.kind, p.name) for p in OPTIONAL} == {
+        ("site", names.LIDAR_SITE), ("site", names.CONTROL_POINT_SITE),
+        ("numeric", names.SERVO_UNIT_NUMERIC), ("numeric", names.SERVO_LIMIT_NUMERIC)}
+
+
+@pytest.mark.parametrize(("old", "element", "what"), [
+    (LEFT_WHEEL_JOINT, "joint 'left_wheel'", "a hinge joint named 'left_wheel' (the left wheel"),
+    ('<joint name="right_wheel" class="wheel"/>', "joint 'right_wheel'",
+     "a hinge joint named 'right_wheel' (the right wheel"),
+    (LEFT_ACTUATOR, "actuator 'left_servo'",
+     "an actuator named 'left_servo' driving joint 'left_wheel' as a velocity servo"),
+    (GYRO, "sensor 'gyro'", "a gyro sensor named 'gyro' on a site of body 'base'"),
+    ('<freejoint name="base_freejoint"/>', "joint 'base_freejoint'",
+     "a free joint named 'base_freejoint' on body 'base'"),
+    ('<geom name="left_wheel_tire" class="wheel"/>', "geom 'left_wheel_tire'",
+     "a collidable sphere, ellipsoid, cylinder or capsule geom named 'left_wheel_tire' on the "
+     "body of joint 'left_wheel'"),
+])
+def test_a_missing_element_is_one_line_naming_it(tmp_path, old, element, what):
+    path = write_robot(tmp_path / "bad.xml", (old, ""))
+    message = _fault(path)
+    assert message.startswith(f"bad.xml: {element}: expected {what}")
+    assert message.endswith(", got none")
+
+
+@pytest.mark.parametrize(("old", "new", "element", "got"), [
+    (LEFT_WHEEL_JOINT, '<joint name="left_wheel" class="wheel" type="slide"/>',
+     "joint 'left_wheel'", "a slide joint"),
+    (LEFT_ACTUATOR, '<motor name="left_servo" joint="left_wheel"/>', "actuator 'left_servo'",
+     "an actuator without velocity feedback (a torque motor?)"),
+    (LEFT_ACTUATOR, '<general name="left_servo" class="servo" joint="right_wheel"/>',
+     "actuator 'left_servo'", "an actuator driving joint 'right_wheel'"),
+    (GYRO, '<accelerometer name="gyro" site="imu"/>', "sensor 'gyro'", "an accelerometer sensor"),
+    ('<geom name="left_wheel_tire" class="wheel"/>',
+     '<geom name="left_wheel_tire" class="wheel" type="box" size="0.03 0.03 0.03"/>',
+     "geom 'left_wheel_tire'", "a box geom"),
+    ('<numeric name="servo_velocity_limit_units" data="265"/>',
+     '<numeric name="servo_velocity_limit_units" data="26.5"/>',
+     "numeric 'servo_velocity_limit_units'", "26.5"),
+    ('<site name="lidar"', '<geom name="floor" type="sphere" size="0.01"/><site name="lidar"',
+     "geom 'floor'", "one"),
+])
+def test_an_element_of_the_wrong_kind_is_one_line_saying_what_it_is(tmp_path, old, new, element,
+                                                                    got):
+    message = _fault(write_robot(tmp_path / "bad.xml", (old, new)))
+    assert message.startswith(f"bad.xml: {element}: expected ")
+    assert message.endswith(f", got {got}")
+
+
+def test_a_file_that_is_not_mjcf_gives_mujoco_s_error_on_one_line(tmp_path):
+    path = tmp_path / "bad.xml"
+    path.write_text("<mujoco><worldbody><bod/></worldbody></mujoco>", encoding="utf-8")
+    assert _fault(path) == ("bad.xml: expected valid MJCF, got MuJoCo's error: XML Error: "
+                            "Schema violation: unrecognized element; Element 'bod', line 1")
+    path.write_text("<mujoco", encoding="utf-8")
+    assert _fault(path).startswith("bad.xml: expected valid MJCF, got MuJoCo's error: ")
+
+
+def test_a_mesh_the_file_names_must_exist_beside_it(tmp_path):
+    path = write_robot(tmp_path / "bad.xml", ("<asset>", '<asset><mesh name="m" file="m.stl"/>'))
+    message = _fault(path)
+    assert message.startswith("bad.xml: expected valid MJCF, got MuJoCo's error: ")
+    assert "m.stl" in message
