@@ -3,6 +3,7 @@
 ``apf_mj.load_scenario`` and ``apf_mj.run_scenario``; ``apf_mj.Simulation``, stepped a tick at a
 time (``apf_mj.run_simulation`` drives it with a controller); the controller interface
 (``Controller``, ``Observation``, ``Command``, ``Task``) and ``apf_mj.register_controller``;
+robots of one's own by file (a scenario's ``robot = "my_robot.xml"``) or ``apf_mj.register_robot``;
 ``apf_mj.sweep`` and ``apf_mj.experiments.benchmark.benchmark`` (over the worlds of
 ``apf_mj.generate_world``) are the entry points; see the README. Submodules are imported on
 first use, so ``import apf_mj`` is cheap."""
@@ -25,7 +26,8 @@ __version__ = "0.1.0"
 __all__ = [
     "__version__", "load_scenario", "run_scenario", "run_scenarios", "sweep", "drive",
     "Observation", "Command", "Controller", "Task", "Pose", "Target", "MapObstacle", "Scan",
-    "RobotInfo", "register_controller", "controller_kinds", "controller_spec", "Scenario",
+    "RobotInfo", "register_controller", "controller_kinds", "controller_spec", "register_robot",
+    "robot_names", "RobotModel", "Scenario",
     "ScenarioError", "RunResult", "generate_world", "GeneratedWorld", "FAMILIES", "Simulation",
     "Step", "Summary", "run_simulation", "make_controller", "LoopConfig", "Monitor",
 ]
@@ -48,6 +50,9 @@ _LAZY = {
     "register_controller": ("apf_mj.control.registry", "register_controller"),
     "controller_kinds": ("apf_mj.control.registry", "controller_kinds"),
     "controller_spec": ("apf_mj.control.registry", "controller_spec"),
+    "register_robot": ("apf_mj.sim.robots", "register_robot"),
+    "robot_names": ("apf_mj.sim.robots", "robot_names"),
+    "RobotModel": ("apf_mj.sim.robots", "RobotModel"),
     "generate_world": ("apf_mj.experiments.worlds", "generate_world"),
     "GeneratedWorld": ("apf_mj.experiments.worlds", "GeneratedWorld"),
     "FAMILIES": ("apf_mj.experiments.worlds", "FAMILIES"),

@@ -5,8 +5,9 @@ written."""
 from __future__ import annotations
 
 import pytest
-from robot_files import GYRO, LEFT_ACTUATOR, LEFT_WHEEL_JOINT, write_robot
+from robot_files import GYRO, LEFT_ACTUATOR, LEFT_WHEEL_JOINT, write_robot, write_scenario
 
+from apf_mj.cli import main
 from apf_mj.errors import RobotModelError
 from apf_mj.sim import names
 from apf_mj.sim.robot_contract import CONTRACT, OPTIONAL, check_robot_file
@@ -98,3 +99,48 @@ def test_a_mesh_the_file_names_must_exist_beside_it(tmp_path):
     message = _fault(path)
     assert message.startswith("bad.xml: expected valid MJCF, got MuJoCo's error: ")
     assert "m.stl" in message
+
+
+@pytest.mark.parametrize(("old", "element"), [
+    (LEFT_WHEEL_JOINT, "joint 'left_wheel'"),
+    (LEFT_ACTUATOR, "actuator 'left_servo'"),
+    (GYRO, "sensor 'gyro'"),
+])
+def test_apf_mj_run_exits_2_naming_the_element_and_writes_nothing(tmp_path, capsys, old,
+                                                                  element):
+    write_robot(tmp_path / "models" / "bad.xml", (old, ""))
+    scenario = write_scenario(tmp_path / "env.toml", "models/bad.xml")
+    out = tmp_path / "out"
+    assert main(["run", str(scenario), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert err.startswith(f"error: {scenario}: robot: expected ")
+    assert f"named {element.split()[1]}" in err and err.endswith(
+        " in models/bad.xml, got none")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(("old", "element"), [
+    (LEFT_WHEEL_JOINT, "joint 'left_wheel'"),
+    (LEFT_ACTUATOR, "actuator 'left_servo'"),
+    (GYRO, "sensor 'gyro'"),
+])
+def test_apf_mj_drive_exits_2_naming_the_element_and_writes_nothing(tmp_path, capsys,
+                                                                    monkeypatch, old, element):
+    write_robot(tmp_path / "bad.xml", (old, ""))
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "out"
+    assert main(["drive", "--robot", "bad.xml", "--rpm", "10", "10", "--duration-s", "0.1",
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"error: bad.xml: {element}: expected ") and err.endswith("got none")
+    assert len(err.splitlines()) == 1 and not out.exists()
+
+
+def test_a_missing_robot_file_names_the_path_it_looked_for(tmp_path, capsys):
+    scenario = write_scenario(tmp_path / "env.toml", "models/none.xml")
+    assert main(["run", str(scenario), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (f"error: {scenario}: robot: expected an existing MJCF file, got no such "
+                   f"file: {tmp_path / 'models' / 'none.xml'}")
+    assert not (tmp_path / "out").exists()

@@ -719,7 +719,7 @@ def _schema_keys(cls: type, prefix: str) -> list[str]:
     keys = []
     hints = get_type_hints(cls)
     for f in dataclasses.fields(cls):
-        if f.name in ("source", "notes", "allow_import"):
+        if f.name in ("source", "notes", "allow_import", "resolved_robot"):
             continue
         key = f"{prefix}.{f.name}" if prefix else f.name
         hint = hints[f.name]

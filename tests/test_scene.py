@@ -7,6 +7,7 @@ from types import SimpleNamespace
 import mujoco
 import pytest
 
+from apf_mj.errors import UsageError
 from apf_mj.sim import names
 from apf_mj.sim.scene import WorldCache, build_world, configure, set_start_pose
 
@@ -67,7 +68,8 @@ def test_cache_keys_on_what_needs_a_recompilation():
 
 
 def test_unknown_robot():
-    with pytest.raises(KeyError, match="tank"):
+    with pytest.raises(UsageError, match="robot: expected one of 'ddmr_xl430', 'castor_wmr' "
+                       "or an MJCF file .*, got 'tank'"):
         build_world("tank")
 
 

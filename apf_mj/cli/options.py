@@ -44,6 +44,7 @@ FLAGS: dict[str, str] = {
     "overrides": "--set",
     "params": "--set",
     "ray_address": "--ray-address",
+    "robot": "--robot",
     "seeds": "--seeds",
     "stills": "--stills",
     "video_fps": "--video-fps",

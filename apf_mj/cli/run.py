@@ -55,8 +55,10 @@ def add_drive_parser(sub) -> None:
     from apf_mj.sim import names
 
     drive = sub.add_parser("drive", help="open-loop drive test at fixed wheel speeds")
-    drive.add_argument("--robot", default=names.ROBOT_NAMES[0], choices=names.ROBOT_NAMES,
-                       help="robot model")
+    drive.add_argument("--robot", default=names.ROBOT_NAMES[0], metavar="NAME|PATH",
+                       help="robot: a built-in or registered name (" + ", ".join(
+                           names.ROBOT_NAMES) + ", ...) or an MJCF robot file "
+                       "(docs/robots.md)"),
     drive.add_argument("--rpm", nargs=2, required=True, metavar=("LEFT", "RIGHT"),
                        type=finite_float("a number (rev/min)"),
                        help="wheel speed commands, rev/min")
@@ -154,8 +156,8 @@ def run_command(
     for note in getattr(scenario, "notes", ()):
         warn(worded(note))
     cache = WorldCache()
-    world = cache.get(scenario.robot, scenario.obstacles, (scenario.goal.x_m, scenario.goal.y_m),
-                      scenario.goal.tolerance_m)
+    world = cache.get(scenario.robot_model, scenario.obstacles,
+                      (scenario.goal.x_m, scenario.goal.y_m), scenario.goal.tolerance_m)
     check_start(scenario, world)
     check_warnings(runner.unit_warnings(scenario, world.handles), strict, warn)
     check_artefacts(world.model, artefacts)
@@ -224,15 +226,18 @@ def cmd_drive(args: argparse.Namespace) -> int:
     from apf_mj.lock import output_lock
     from apf_mj.outputs.artefacts import check_artefacts, write_artefacts
     from apf_mj.outputs.record import record_from_drive
+    from apf_mj.sim.robots import resolve_robot
     from apf_mj.sim.scene import build_world
     from apf_mj.tools.drive import drive
 
     _check_drive(args)
     options = artefact_options(args)
-    check_artefacts(build_world(args.robot).model, options)
+    robot = resolve_robot(args.robot)
+    world = build_world(robot)  # a robot file's faults: one line, before anything is written
+    check_artefacts(world.model, options)
     with output_lock(args.out) as out:
         result = drive(
-            args.robot, args.rpm[0], args.rpm[1], args.duration_s, friction=args.floor_friction,
+            robot, args.rpm[0], args.rpm[1], args.duration_s, friction=args.floor_friction,
             seed=args.seed, heading_source=args.heading_source, physics_dt_s=args.physics_dt_s,
             ctrl_dt_s=args.ctrl_dt_s, gyro_noise_std_radps=args.gyro_noise_std_radps,
             gyro_bias_radps=args.gyro_bias_radps,

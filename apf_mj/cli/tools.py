@@ -98,7 +98,7 @@ def view_command(scenario_path: str, overrides: list[str], seed: int | None = No
             f"apf-mj view: needs a display ({problem}); use apf-mj run --video for headless runs"
         )
     world = WorldCache().get(
-        scenario.robot,
+        scenario.robot_model,
         scenario.obstacles,
         (scenario.goal.x_m, scenario.goal.y_m),
         scenario.goal.tolerance_m,

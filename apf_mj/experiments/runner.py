@@ -114,7 +114,7 @@ def run_watched(scenario: Scenario, cache: WorldCache | None = None) -> RunResul
         return run_scenario(scenario, cache)
     cache = cache if cache is not None else WorldCache()
     s = scenario
-    world = cache.get(s.robot, s.obstacles, (s.goal.x_m, s.goal.y_m), s.goal.tolerance_m)
+    world = cache.get(s.robot_model, s.obstacles, (s.goal.x_m, s.goal.y_m), s.goal.tolerance_m)
     ctx = multiprocessing.get_context("fork")
     heartbeat = Heartbeat()
     mine, theirs = ctx.Pipe(duplex=False)

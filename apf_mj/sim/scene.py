@@ -10,9 +10,13 @@ physics time step and the start pose are set on the compiled model and data per 
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Protocol
 
 import mujoco
@@ -23,6 +27,8 @@ from apf_mj.control.interface import MapObstacle
 from apf_mj.experiments.scenario.geometry import Footprint, footprint
 from apf_mj.sim import names
 from apf_mj.sim.robot import RobotHandles, robot_handles
+from apf_mj.sim.robot_contract import check_robot_model, compile_robot_file, read_robot_mjcf
+from apf_mj.sim.robots import RobotModel, resolve_robot
 
 __all__ = [
     "OBSTACLE_CIRCLE", "OBSTACLE_BOX", "ObstacleLike", "World", "WorldCache", "build_world",
@@ -74,6 +80,8 @@ class World:
     """A compiled world: its MJCF, MuJoCo model, robot handles and obstacle geometry."""
 
     robot: str
+    """The robot's name (:attr:`~apf_mj.sim.robots.RobotModel.name`: a registered name, or
+    the absolute path of its file)."""
     mjcf_root: mjcf.RootElement
     model: mujoco.MjModel
     handles: RobotHandles
@@ -95,6 +103,10 @@ class World:
     obstacle_yaw_rad: np.ndarray = field(default_factory=lambda: np.zeros(0))
     """Per obstacle, a box's rotation about z (0 for a circle), shape (N,)."""
     xml: str = field(repr=False, default="")
+    assets: dict[str, bytes] = field(repr=False, default_factory=dict)
+    """The files ``xml`` names (a robot's meshes and textures), by their names in ``xml``."""
+    asset_files: dict[str, str] = field(repr=False, default_factory=dict)
+    """Of those, the ones read from a file: their name in ``xml`` to the file's absolute path."""
 
     def obstacle_footprint(self, index: int) -> Footprint:
         """Obstacle ``index``'s outline at the start (centre, half sizes, yaw, radius)."""
@@ -104,10 +116,14 @@ class World:
                          float(self.obstacle_radius_m[index]))
 
     def to_xml(self) -> str:
-        """The compiled world as one self-contained MJCF text, with the model's current friction
-        and time step (as :func:`configure` set them), which opens in ``python -m mujoco.viewer``.
+        """The compiled world as one MJCF text, with the model's current friction and time step
+        (as :func:`configure` set them), which opens in ``python -m mujoco.viewer``; a robot's
+        mesh and texture files are named by their absolute paths (self-contained otherwise).
         """
-        spec = mujoco.MjSpec.from_string(self.xml)
+        spec = mujoco.MjSpec.from_string(self.xml, assets=self.assets)
+        for element in (*spec.meshes, *spec.textures, *spec.hfields, *spec.skins):
+            if element.file in self.asset_files:
+                element.file = self.asset_files[element.file]
         spec.option.timestep = float(self.model.opt.timestep)
         for geom in spec.geoms:
             gid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, geom.name)
@@ -117,10 +133,16 @@ class World:
 
 
 def build_world(
-    robot: str, obstacles: Sequence[ObstacleLike] = (), goal_xy: tuple[float, float] | None = None,
-    goal_tolerance_m: float = 0.1,
+    robot: str | os.PathLike[str] | RobotModel, obstacles: Sequence[ObstacleLike] = (),
+    goal_xy: tuple[float, float] | None = None, goal_tolerance_m: float = 0.1,
 ) -> World:
     """Compose and compile the world of ``robot`` with ``obstacles``.
+
+    ``robot`` is a robot's name (a built-in or registered one), an MJCF file (relative to the
+    current folder) or a resolved :class:`~apf_mj.sim.robots.RobotModel`; a file other than
+    a built-in's is held to the robot contract first (:mod:`apf_mj.sim.robot_contract`: a
+    :class:`~apf_mj.errors.RobotModelError` naming what is missing). Its assets (meshes,
+    textures) are read relative to it.
 
     Static obstacles are geoms of the world body (a body each would cost every physics step:
     a forest of 360 posts ran four times slower); moving ones (a non-empty ``path``) are mocap
@@ -134,10 +156,13 @@ def build_world(
     same), while MuJoCo skips the static geoms it need not revisit, so that 360 posts cost
     about 1.2x four posts' stepping instead of 1.4x (``docs/architecture.md``).
     """
-    if robot not in names.ROBOT_NAMES:
-        raise KeyError(f"unknown robot {robot!r}; known: {', '.join(names.ROBOT_NAMES)}")
-    root = mjcf.from_path(str(names.robot_model_path(robot)))
-    root.model = f"{robot}_world"
+    model_of = resolve_robot(robot)
+    if model_of.builtin:
+        root = mjcf.from_path(model_of.path)
+    else:
+        check_robot_model(compile_robot_file(model_of.path, model_of.shown), model_of.shown)
+        root = read_robot_mjcf(model_of.path, model_of.shown)
+    root.model = f"{model_of.label}_world"
     root.option.flag.sleep = "enable"
     _add_arena(root)
     shapes = [footprint(o) for o in obstacles]
@@ -177,7 +202,7 @@ def build_world(
         for i in range(len(obstacles))
     )
     return World(
-        robot=robot,
+        robot=model_of.name,
         mjcf_root=root,
         model=model,
         handles=handles,
@@ -195,7 +220,39 @@ def build_world(
         floor_geom=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, names.FLOOR_GEOM),
         goal_site=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, names.GOAL_SITE),
         xml=xml,
+        assets=dict(assets),
+        asset_files=_asset_files(model_of.path, assets),
     )
+
+
+_SHA1 = re.compile(r"-([0-9a-f]{40})(?:\.[^.]*)?$")
+
+
+def _asset_files(robot_file: str, assets: dict[str, bytes]) -> dict[str, str]:
+    """Each asset of ``assets`` (PyMJCF's names: ``<stem>-<sha1 of contents><ext>``) that is
+    one of the robot file's mesh, height-field, skin or texture files, to that file's absolute
+    path."""
+    if not assets:
+        return {}
+    spec = mujoco.MjSpec.from_file(robot_file)
+    folder = Path(spec.modelfiledir or Path(robot_file).parent)
+    by_hash: dict[str, str] = {}
+    for directory, elements in ((spec.meshdir, (*spec.meshes, *spec.hfields, *spec.skins)),
+                                (spec.texturedir, spec.textures)):
+        for element in elements:
+            if not element.file:
+                continue
+            path = folder / (directory or "") / element.file
+            try:
+                by_hash[hashlib.sha1(path.read_bytes()).hexdigest()] = os.path.abspath(path)
+            except OSError:
+                continue
+    out = {}
+    for name in assets:
+        match = _SHA1.search(name)
+        if match and match.group(1) in by_hash:
+            out[name] = by_hash[match.group(1)]
+    return out
 
 
 def _mocap_index(model: mujoco.MjModel, index: int) -> int:
@@ -298,9 +355,11 @@ class WorldCache:
         self._worlds: dict[tuple, World] = {}
         self._max_size = max_size
 
-    def get(self, robot: str, obstacles: Sequence[ObstacleLike],
+    def get(self, robot: str | os.PathLike[str] | RobotModel, obstacles: Sequence[ObstacleLike],
             goal_xy: tuple[float, float], goal_tolerance_m: float) -> World:
-        """The world for these inputs, compiled once."""
+        """The world for these inputs, compiled once; ``robot`` as :func:`build_world` takes
+        it (a scenario's :attr:`~apf_mj.experiments.scenario.Scenario.robot_model`)."""
+        robot = resolve_robot(robot)
         key = (
             robot,
             tuple((footprint(o), o.radius_m, o.height_m, _is_moving(o)) for o in obstacles),

@@ -105,7 +105,7 @@ class Simulation:
     def __init__(self, scenario: Scenario, controller: Any = None,
                  cache: WorldCache | None = None, monitors: Sequence[Monitor] = ()) -> None:
         cache = cache if cache is not None else WorldCache()
-        world = cache.get(scenario.robot, scenario.obstacles,
+        world = cache.get(scenario.robot_model, scenario.obstacles,
                           (scenario.goal.x_m, scenario.goal.y_m), scenario.goal.tolerance_m)
         check_start(scenario, world)
         built = build_controller(scenario) if controller is None else controller

@@ -12,6 +12,7 @@ claim less than 1 mm of travel (a spin in place).
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,6 +21,7 @@ from apf_mj.control.interface import Command, Observation
 from apf_mj.sim.actuators import RPM_TO_RADPS
 from apf_mj.sim.config import LoopConfig
 from apf_mj.sim.driver import LoopResult, run_loop
+from apf_mj.sim.robots import RobotModel
 from apf_mj.sim.scene import World, build_world
 from apf_mj.sim.sensors.encoders import COUNTS_PER_REV, count_delta
 
@@ -60,7 +62,7 @@ def encoder_path_length_m(left_counts: np.ndarray, right_counts: np.ndarray, bit
 
 
 def drive(
-    robot: str,
+    robot: str | os.PathLike[str] | RobotModel,
     left_rpm: float,
     right_rpm: float,
     duration_s: float,
@@ -73,7 +75,9 @@ def drive(
     gyro_bias_radps: float = 0.0,
     encoder_bits: int = 32,
 ) -> DriveResult:
-    """Drive ``robot`` from the origin (heading 0) at fixed wheel speeds for ``duration_s``."""
+    """Drive ``robot`` (a name, an MJCF robot file or a resolved model: as
+    :func:`~apf_mj.sim.scene.build_world` takes it) from the origin (heading 0) at fixed wheel
+    speeds for ``duration_s``; the summary's ``robot`` is its name (a file's absolute path)."""
     world = build_world(robot)
     h = world.handles
     policy = ConstantWheels(left_rpm * RPM_TO_RADPS, right_rpm * RPM_TO_RADPS)
@@ -91,7 +95,7 @@ def drive(
     slip = (s_enc - m["path_length_m"]) / s_enc if s_enc >= 1e-3 else None
     cmd_l, cmd_r = h.servo.command(policy.left_radps), h.servo.command(policy.right_radps)
     summary = {
-        "robot": robot,
+        "robot": world.robot,
         "command_rpm": [left_rpm, right_rpm],
         "command_units": [cmd_l.units, cmd_r.units],
         "commanded_rpm": [cmd_l.rpm, cmd_r.rpm],

@@ -81,7 +81,7 @@ def bench_loop(scenarios: Sequence[Scenario], repeats: int = 5,
     cache = WorldCache()
     rows = []
     for s in scenarios:
-        world = cache.get(s.robot, s.obstacles, (s.goal.x_m, s.goal.y_m), s.goal.tolerance_m)
+        world = cache.get(s.robot_model, s.obstacles, (s.goal.x_m, s.goal.y_m), s.goal.tolerance_m)
         rows.append({"scenario": s, "world": world, "config": loop_config(s), "loop": [],
                      "raw": [], "python": [], "sim": 0.0, "ticks": 0})
     for _ in range(max(1, repeats)):

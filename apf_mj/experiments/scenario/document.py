@@ -25,6 +25,7 @@ from apf_mj.experiments.scenario.geometry import OBSTACLE_SHAPES
 from apf_mj.experiments.scenario.limits import MAX_NAME_CHARS, LimitError, check_nesting
 from apf_mj.experiments.scenario.overrides import Applied, apply_override, attribute, override_value
 from apf_mj.experiments.scenario.parse import parse_table
+from apf_mj.experiments.scenario.robot import check_robot, check_robot_lidar
 from apf_mj.experiments.scenario.schema import (
     MAX_OBSTACLES,
     MAX_WAYPOINTS,
@@ -42,6 +43,7 @@ from apf_mj.experiments.scenario.schema import (
 from apf_mj.experiments.scenario.shapes import common_keys, parse_obstacle
 from apf_mj.experiments.scenario.spec import NOT_A_KEY, got
 from apf_mj.sim.names import ROBOT_NAMES
+from apf_mj.sim.robots import RobotModel, resolve_robot
 
 __all__ = ["Scenario", "build_scenario", "replace_scenario"]
 
@@ -58,8 +60,10 @@ class Scenario:
 
     name: str = _key(_REQUIRED, "Name of the scenario, used in reports.", nonempty=True,
                      max_chars=MAX_NAME_CHARS)
-    robot: str = _key(_REQUIRED, "Robot model, apf_mj/models/<robot>/robot.xml.",
-                      choices=ROBOT_NAMES)
+    robot: str = _key(_REQUIRED, "The robot: a built-in ("
+                      + ", ".join(repr(n) for n in ROBOT_NAMES) + ", apf_mj/models/<robot>/"
+                      "robot.xml) or registered name, or an MJCF robot file (a path ending in "
+                      ".xml, relative to the scenario file; docs/robots.md).", nonempty=True)
     duration_s: float = _key(
         _REQUIRED, "Simulated time after which the run ends, not reached.", gt=0, le=3600
     )
@@ -87,6 +91,19 @@ class Scenario:
     notes: tuple[str, ...] = field(default=(), compare=False, metadata={NOT_A_KEY: True})
     #: Whether ``controller.kind`` may be an import path ``module:Class`` (kept by replace).
     allow_import: bool = field(default=False, compare=False, metadata={NOT_A_KEY: True})
+    #: ``robot`` resolved and checked when loaded (:attr:`robot_model`).
+    resolved_robot: RobotModel | None = field(default=None, compare=False, repr=False,
+                                              metadata={NOT_A_KEY: True})
+
+    @property
+    def robot_model(self) -> RobotModel:
+        """The robot resolved to its MJCF file (:class:`~apf_mj.sim.robots.RobotModel`): a
+        name's, or the file ``robot`` names relative to the scenario file. What a world is
+        built from (``WorldCache.get(scenario.robot_model, ...)``); ``robot`` stays as given
+        (``to_dict`` writes it so)."""
+        if self.resolved_robot is not None:
+            return self.resolved_robot
+        return resolve_robot(self.robot)
 
     def check(self, source: str) -> None:
         """The checks that involve more than one table (run once every table is valid)."""
@@ -135,11 +152,13 @@ def build_scenario(
     allow_import: bool = False,
     applied: Sequence[Applied] = (),
     notes: tuple[str, ...] = (),
+    known_robot: tuple[str, RobotModel] | None = None,
 ) -> Scenario:
     """Apply ``overrides`` to ``data``, validate it and build the scenario.
 
     ``applied`` are changes already made to ``data`` (:func:`load_scenario`'s ``controller``),
-    blamed like overrides.
+    blamed like overrides. ``known_robot``: a ``robot`` text already resolved and checked for
+    this ``source`` and its model (:meth:`Scenario.replace`: the file is not checked again).
     """
     if isinstance(overrides, str):
         raise TypeError("overrides must be a sequence of 'dotted.key=value' strings, not a str")
@@ -158,13 +177,20 @@ def build_scenario(
         scenario: Scenario = parse_table(Scenario, raw, (), source, special=special)
         scenario.check(source)
         check_kind_sensors(scenario, source)
+        if known_robot is not None and known_robot[0] == scenario.robot:
+            robot = known_robot[1]
+        else:
+            robot = check_robot(scenario.robot, source)  # last: it may compile the file
+        if scenario.sensors.lidar.enabled:
+            check_robot_lidar(robot, source)
     except ScenarioError as err:
         change = attribute(err, applied)
         if change is None:
             raise
         raise ScenarioError(source, err.key, err.expected, err.got).blamed_on(
             change.param, change.value, source) from None
-    return dataclasses.replace(scenario, source=source, notes=notes, allow_import=allow_import)
+    return dataclasses.replace(scenario, source=source, notes=notes, allow_import=allow_import,
+                               resolved_robot=robot)
 
 
 def _peek(text: str) -> Any:
@@ -210,6 +236,9 @@ def replace_scenario(scenario: Scenario, overrides: Sequence[str]) -> Scenario:
                                                 if k in item}
                     shapes[index] = shape
     allow = scenario.allow_import or is_import_path(scenario.controller.kind)
+    known = None if scenario.resolved_robot is None else (scenario.robot,
+                                                           scenario.resolved_robot)
     return build_scenario(
-        data, scenario.source, overrides, allow_import=allow, notes=scenario.notes
+        data, scenario.source, overrides, allow_import=allow, notes=scenario.notes,
+        known_robot=known,
     )

@@ -303,22 +303,17 @@ def _check_starts(base: Scenario, cells: Sequence[dict], scenarios: Sequence[Sce
     The footprint comes from the robot's own model (compiled alone: 5 ms, where the whole world
     takes 60 ms), which is the root of every world built for it.
     """
-    import mujoco
     import numpy as np
 
-    from apf_mj.sim import names
-    from apf_mj.sim.robot import robot_handles
     from apf_mj.sim.scene import obstacle_effective_radius_m
     from apf_mj.sim.start import check_start
 
-    handles: dict[str, Any] = {}
+    handles: dict[Any, Any] = {}
     for cell, scenario in zip(cells, scenarios, strict=True):
-        if scenario.robot not in handles:
-            model = mujoco.MjModel.from_xml_path(str(names.robot_model_path(scenario.robot)))
-            handles[scenario.robot] = robot_handles(model)
+        robot = _robot_handles(scenario, handles)
         obstacles = scenario.obstacles
         stand_in = _StartCheckWorld(
-            handles[scenario.robot],
+            robot,
             np.array([[o.x_m, o.y_m] for o in obstacles], dtype=float).reshape(-1, 2),
             np.array([obstacle_effective_radius_m(o.radius_m) for o in obstacles], dtype=float),
         )
@@ -334,11 +329,7 @@ def grid_warnings(base: Scenario, grid: dict[str, list[Any]]) -> list[str]:
     """The likely unit mistakes (:func:`apf_mj.experiments.runner.unit_warnings`) of the base
     scenario and
     of every grid value, each once; the robots are compiled alone."""
-    import mujoco
-
     from apf_mj.experiments.runner import unit_warnings
-    from apf_mj.sim import names
-    from apf_mj.sim.robot import robot_handles
 
     scenarios = [base]
     for key, values in grid.items():
@@ -347,15 +338,24 @@ def grid_warnings(base: Scenario, grid: dict[str, list[Any]]) -> list[str]:
                 scenarios.append(base.replace(cell_overrides({key: value})))
             except ScenarioError:
                 continue  # reported by make_cells
-    handles: dict[str, Any] = {}
+    handles: dict[Any, Any] = {}
     seen: dict[str, None] = {}
     for scenario in scenarios:
-        if scenario.robot not in handles:
-            model = mujoco.MjModel.from_xml_path(str(names.robot_model_path(scenario.robot)))
-            handles[scenario.robot] = robot_handles(model)
-        for line in unit_warnings(scenario, handles[scenario.robot]):
+        for line in unit_warnings(scenario, _robot_handles(scenario, handles)):
             seen.setdefault(line, None)
     return list(seen)
+
+
+def _robot_handles(scenario: Scenario, known: dict[Any, Any]) -> Any:
+    """The handles of ``scenario``'s robot, its model compiled alone once per robot into
+    ``known``."""
+    from apf_mj.sim.robot import robot_handles
+    from apf_mj.sim.robot_contract import compile_robot_file
+
+    robot = scenario.robot_model
+    if robot not in known:
+        known[robot] = robot_handles(compile_robot_file(robot.path, robot.shown))
+    return known[robot]
 
 
 def normalise_grid(grid: Mapping[str, Sequence[Any]] | None) -> dict[str, list[Any]]:

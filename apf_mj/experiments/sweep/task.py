@@ -70,7 +70,7 @@ def execute(task: Task, cache: WorldCache, worlds: set[int],
         if task.fault == "raise":
             raise RuntimeError("injected failure (test hook)")
         s = task.scenario
-        world = cache.get(s.robot, s.obstacles, (s.goal.x_m, s.goal.y_m), s.goal.tolerance_m)
+        world = cache.get(s.robot_model, s.obstacles, (s.goal.x_m, s.goal.y_m), s.goal.tolerance_m)
         worlds.add(id(world))
         summary = json_ready(run_scenario(s, cache, heartbeat=heartbeat).summary)
     except Exception as exc:  # a failing run is a row, not the end of the sweep

@@ -62,7 +62,7 @@ def assess(scenario: Scenario, *, turn_in_place: bool = False,
     ``walkers``: the moving obstacles must be cleared by some start delay (False: only the
     static path is checked, as for a user's own worlds). Raises :class:`NoPathError`.
     """
-    facts = robot_facts(scenario.robot)
+    facts = robot_facts(scenario.robot_model)
     static = [o.footprint for o in scenario.obstacles if not o.moving]
     points, labels = _route_points(scenario)
     space = FreeSpace(static, points, facts.grow_m, facts.cell_m)

@@ -14,8 +14,13 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import TYPE_CHECKING
 
-__all__ = ["ROBOT_CYCLE", "GOAL_TOLERANCE_M", "RobotFacts", "robot_facts"]
+if TYPE_CHECKING:
+    from apf_mj.sim.robots import RobotModel
+
+__all__ = ["ROBOT_CYCLE", "GOAL_TOLERANCE_M", "DEFAULT_GOAL_TOLERANCE_M", "RobotFacts",
+           "robot_facts"]
 
 #: World ``i`` of every family runs on ``ROBOT_CYCLE[i % 2]``.
 ROBOT_CYCLE: tuple[str, ...] = ("ddmr_xl430", "castor_wmr")
@@ -23,6 +28,9 @@ ROBOT_CYCLE: tuple[str, ...] = ("ddmr_xl430", "castor_wmr")
 #: The goal tolerance of each robot's worlds: paper B's 0.1 m for the XL430 robot, a quarter
 #: metre for paper A's 1 m castor robot (paper A's scenario uses 0.2 m).
 GOAL_TOLERANCE_M: Mapping[str, float] = MappingProxyType({"ddmr_xl430": 0.1, "castor_wmr": 0.25})
+#: The goal tolerance of a robot without an entry in :data:`GOAL_TOLERANCE_M` (a robot file, a
+#: registered robot): paper B's 0.1 m.
+DEFAULT_GOAL_TOLERANCE_M: float = 0.1
 
 #: Grid cell as a fraction of the footprint radius, and its bounds (m).
 _CELL_PER_RADIUS = 1.0 / 6.0
@@ -80,27 +88,27 @@ class RobotFacts:
         return max(0.3, round(self.lidar_height_m + 0.4, 1))
 
 
-def _tolerance(robot: str) -> float:
-    if robot not in GOAL_TOLERANCE_M:
-        raise ValueError(f"robot {robot!r}: expected a goal tolerance for generated worlds in "
-                         f"GOAL_TOLERANCE_M, got none")
-    return GOAL_TOLERANCE_M[robot]
+def robot_facts(robot: str | RobotModel) -> RobotFacts:
+    """The facts of ``robot`` (a robot's name or file, or a scenario's
+    :attr:`~apf_mj.experiments.scenario.Scenario.robot_model`), compiled once per robot."""
+    from apf_mj.sim.robots import resolve_robot
+
+    return _facts(resolve_robot(robot))
 
 
 @functools.cache
-def robot_facts(robot: str) -> RobotFacts:
-    """The facts of ``robot`` (one of :data:`apf_mj.sim.names.ROBOT_NAMES`), compiled once."""
+def _facts(robot: RobotModel) -> RobotFacts:
     from apf_mj.sim.scene import build_world
 
     handles = build_world(robot).handles
     top = handles.top_wheel_radps * handles.wheel_radius_m
     if not (math.isfinite(top) and top > 0):
-        raise ValueError(f"robot {robot!r}: no finite top speed in its model")
+        raise ValueError(f"robot {robot.name!r}: no finite top speed in its model")
     return RobotFacts(
-        name=robot,
+        name=robot.name,
         footprint_radius_m=float(handles.footprint_radius_m),
         footprint_offset_m=float(handles.footprint_offset_m),
         top_speed_mps=float(top),
-        goal_tolerance_m=_tolerance(robot),
+        goal_tolerance_m=GOAL_TOLERANCE_M.get(robot.name, DEFAULT_GOAL_TOLERANCE_M),
         lidar_height_m=float(handles.lidar_height_m),
     )
