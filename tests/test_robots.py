@@ -4,8 +4,10 @@
 from __future__ import annotations
 
 import json
+import re
 import struct
 import sys
+from pathlib import Path
 from types import SimpleNamespace
 
 import mujoco
@@ -20,6 +22,7 @@ from apf_mj.experiments.scenario import load_scenario, parse_scenario
 from apf_mj.sim import names, robot_contract, robots
 from apf_mj.sim.robots import ENTRY_POINT_GROUP, RobotModel, RobotRegistry, is_robot_file
 from apf_mj.sim.scene import WorldCache, build_world
+from apf_mj.tools.drive import drive
 
 #: Summary keys that depend on the machine, not on the simulation.
 TIMING = ("wall_time_s", "real_time_factor")
@@ -270,3 +273,19 @@ def test_a_lidar_needs_a_robot_with_a_lidar_site(tmp_path):
     assert str(info.value) == (
         f"{scenario} (overrides: sensors.lidar.enabled=true): sensors.lidar.enabled: expected "
         "false for a robot without a 'lidar' site (blind.xml; docs/robots.md), got true")
+
+
+def test_the_example_of_docs_robots_md_keeps_the_contract_and_drives(tmp_path, monkeypatch):
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "robots.md").read_text()
+    (example,) = re.findall(r"```xml\n(.*?)```", doc, flags=re.S)
+    (tmp_path / "my_robot.xml").write_text(example, encoding="utf-8")
+    monkeypatch.chdir(tmp_path)
+    world = build_world("my_robot.xml")
+    h = world.handles
+    assert (h.wheel_radius_m, h.half_track_m, h.lidar_height_m) == (0.05, 0.1, 0.13)
+    # the no-load speed, 1 N m over 0.1 N m s/rad, under the Velocity Limit (955 units of 0.1)
+    assert h.top_wheel_radps == pytest.approx(10.0)
+    straight = drive("my_robot.xml", 60.0, 60.0, 1.0).summary
+    assert straight["failure"] is None and 0.25 < straight["true_pose"][0] < 0.3142
+    spin = drive("my_robot.xml", -30.0, 30.0, 0.5).summary
+    assert spin["true_pose"][2] > 0.6 and abs(spin["true_pose"][0]) < 1e-3
