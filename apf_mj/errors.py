@@ -252,13 +252,15 @@ class RobotModelError(UsageError):
                  inside: bool = True) -> None:
         self.file, self.element, self.expected, self.got = str(file), element, expected, got
         self.inside = inside
-        head = f"{self.file}: {element}" if element else self.file
+        shown = _shorten(self.file, MAX_QUOTED_CHARS)
+        head = f"{shown}: {element}" if element else shown
         super().__init__(one_line(f"{head}: expected {expected}, got {got}"))
 
     def scenario_error(self, source: str, key: str = "robot") -> ScenarioError:
         """The same fault as a scenario's: ``"env.toml: robot: expected <what> in <file>, got
         <what>"``."""
-        expected = f"{self.expected} in {self.file}" if self.inside else self.expected
+        shown = _shorten(self.file, MAX_QUOTED_CHARS)
+        expected = f"{self.expected} in {shown}" if self.inside else self.expected
         return ScenarioError(source, key, expected, self.got)
 
 

@@ -8,7 +8,8 @@ import pytest
 from robot_files import GYRO, LEFT_ACTUATOR, LEFT_WHEEL_JOINT, write_robot, write_scenario
 
 from apf_mj.cli import main
-from apf_mj.errors import RobotModelError
+from apf_mj.errors import RobotModelError, ScenarioError
+from apf_mj.experiments.scenario import load_scenario
 from apf_mj.sim import names
 from apf_mj.sim.robot_contract import CONTRACT, OPTIONAL, check_robot_file
 from apf_mj.sim.robots import resolve_robot
@@ -144,3 +145,15 @@ def test_a_missing_robot_file_names_the_path_it_looked_for(tmp_path, capsys):
     assert err == (f"error: {scenario}: robot: expected an existing MJCF file, got no such "
                    f"file: {tmp_path / 'models' / 'none.xml'}")
     assert not (tmp_path / "out").exists()
+
+
+def test_a_folder_or_a_name_too_long_is_one_line_too(tmp_path):
+    (tmp_path / "models.xml").mkdir()
+    scenario = write_scenario(tmp_path / "env.toml", "models.xml")
+    with pytest.raises(ScenarioError, match=r"robot: expected an existing MJCF file, got a "
+                                            r"folder: .*models\.xml$"):
+        load_scenario(scenario)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(scenario, ["robot=" + "a" * 990 + ".xml"])
+    message = str(info.value)
+    assert "\n" not in message and len(message) < 1500 and "File name too long" in message

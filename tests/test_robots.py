@@ -19,6 +19,7 @@ from apf_mj.cli import main
 from apf_mj.errors import RobotModelError, ScenarioError, UsageError
 from apf_mj.experiments.runner import run_scenario
 from apf_mj.experiments.scenario import load_scenario, parse_scenario
+from apf_mj.experiments.sweep.api import sweep_rows
 from apf_mj.sim import names, robot_contract, robots
 from apf_mj.sim.robots import ENTRY_POINT_GROUP, RobotModel, RobotRegistry, is_robot_file
 from apf_mj.sim.scene import WorldCache, build_world
@@ -289,3 +290,12 @@ def test_the_example_of_docs_robots_md_keeps_the_contract_and_drives(tmp_path, m
     assert straight["failure"] is None and 0.25 < straight["true_pose"][0] < 0.3142
     spin = drive("my_robot.xml", -30.0, 30.0, 0.5).summary
     assert spin["true_pose"][2] > 0.6 and abs(spin["true_pose"][0]) < 1e-3
+
+
+def test_a_sweep_runs_a_robot_file_relative_to_its_scenario(tmp_path, monkeypatch):
+    write_robot(tmp_path / "models" / "my_bot.xml")
+    scenario = write_scenario(tmp_path / "env.toml", "models/my_bot.xml", duration_s=0.5)
+    monkeypatch.chdir(tmp_path / "models")
+    rows = sweep_rows(scenario, {"controller.k_att": [0.5, 2.0]}, seeds=[0], workers=1)
+    assert [r["summary"]["scenario"]["robot"] for r in rows] == ["models/my_bot.xml"] * 2
+    assert all(r["summary"]["path_length_m"] > 0.005 for r in rows)

@@ -40,6 +40,8 @@ ENTRY_POINT_GROUP = "apf_mj.robots"
 BUILT_IN = "built-in"
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
+#: Longest path quoted in a message.
+_MAX_PATH_CHARS = 300
 
 
 @dataclass(frozen=True)
@@ -90,11 +92,15 @@ def _file_model(path: str | os.PathLike[str], base_dir: str | os.PathLike[str] |
     if not file.is_absolute():
         file = Path(base_dir if base_dir is not None else os.getcwd()) / file
     file = Path(os.path.abspath(file))
-    if not file.is_file():
-        what = "a folder" if file.is_dir() else "no such file"
+    try:
+        what = None if file.is_file() else "a folder" if file.is_dir() else "no such file"
+    except OSError as err:  # a name too long
+        what = err.strerror or type(err).__name__
+    if what is not None:
         whose = "" if name is None else f" (robot {name!r}, {source})"
-        raise RobotModelError(given, "", f"an existing MJCF file{whose}", f"{what}: {file}",
-                              inside=False)
+        text = f"{what}: {file}"
+        text = text if len(text) <= _MAX_PATH_CHARS else text[: _MAX_PATH_CHARS - 3] + "..."
+        raise RobotModelError(given, "", f"an existing MJCF file{whose}", text, inside=False)
     return RobotModel(str(file) if name is None else name, str(file), source, given)
 
 
@@ -120,7 +126,11 @@ def _entry_point_file(value: str, name: str) -> Path:
     if isinstance(obj, ModuleType):
         return Path(getattr(obj, "__file__", None) or ".").parent / names.ROBOT_FILE
     if callable(obj):
-        obj = obj()
+        try:
+            obj = obj()
+        except Exception as err:
+            raise UsageError(f"{where}: calling it raised {type(err).__name__}: {err}") \
+                from None
     if not isinstance(obj, (str, os.PathLike)):
         raise UsageError(f"{where}: expected a path to an MJCF file, got {short_repr(obj)}")
     return folder / Path(obj).expanduser()
