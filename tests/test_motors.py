@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import apf_mj
-from apf_mj.errors import MotorError, UsageError
+from apf_mj.errors import MotorError, RobotModelError, UsageError
 from apf_mj.sim import actuators as act
 from apf_mj.sim import motors, names
 from apf_mj.sim.actuators import RPM_TO_RADPS
@@ -220,7 +220,7 @@ def _ddmr_naming(motor: str) -> mujoco.MjSpec:
 
 def test_an_unknown_motor_is_one_line_naming_the_file_and_the_element():
     model = _ddmr_naming("xm430_w21_12v").compile()
-    with pytest.raises(MotorError) as caught:
+    with pytest.raises(RobotModelError) as caught:
         robot_handles(model, source="my_robot.xml")
     text = str(caught.value)
     assert isinstance(caught.value, UsageError) and "\n" not in text
@@ -231,9 +231,9 @@ def test_an_unknown_motor_is_one_line_naming_the_file_and_the_element():
 
 def test_a_robot_file_is_held_to_the_motor_it_names():
     spec = _ddmr_naming("xm430_w210_12v")  # the XL430's actuators still
-    with pytest.raises(MotorError, match=r"^my_robot\.xml: actuator 'left_servo': expected motor "
-                                         r"'xm430_w210_12v''s servo .*: force range \(the stall "
-                                         r"torque\) 3, got 1\.4$"):
+    with pytest.raises(RobotModelError, match=r"^my_robot\.xml: actuator 'left_servo': expected "
+                                              r"motor 'xm430_w210_12v''s servo .*: force range "
+                                              r"\(the stall torque\) 3, got 1\.4$"):
         motors.check_model_motor(spec.compile(), source="my_robot.xml")
     motors.apply_motor(spec, "xm430_w210_12v")
     model = spec.compile()
@@ -389,3 +389,49 @@ def test_the_docs_give_every_shipped_motor_and_the_xm430s_actuator():
     want = motors.servo_gains(motors.get_motor("xm430_w210_12v"))
     for field in dataclasses.fields(act.ServoParameters):
         assert getattr(got, field.name) == pytest.approx(getattr(want, field.name), rel=1e-4)
+
+
+# --- through a robot file: the contract, a scenario, the command line -----------------------
+
+_MOTOR_TEXT = '<text name="motor" data="xl430_w250_11v1"/>'
+
+
+def _robot_file(path: Path, motor: str) -> Path:
+    text = names.robot_model_path("ddmr_xl430").read_text(encoding="utf-8")
+    assert _MOTOR_TEXT in text
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text.replace(_MOTOR_TEXT, f'<text name="motor" data="{motor}"/>'),
+                    encoding="utf-8")
+    return path
+
+
+def test_a_robot_file_naming_an_unknown_motor_or_another_motor_breaks_the_contract(tmp_path):
+    from apf_mj.sim.robot_contract import check_robot_file
+
+    path = _robot_file(tmp_path / "bad.xml", "xm430_w21_12v")
+    with pytest.raises(RobotModelError) as caught:
+        check_robot_file(str(path), "bad.xml")
+    assert str(caught.value).startswith("bad.xml: text 'motor': expected the name of a "
+                                        "registered motor")
+    assert str(caught.value).endswith("got 'xm430_w21_12v' (did you mean 'xm430_w210_12v'?)")
+    path = _robot_file(tmp_path / "other.xml", "xm430_w210_12v")  # the XL430's actuators
+    with pytest.raises(RobotModelError, match=r"^other\.xml: actuator 'left_servo': expected "
+                                              r"motor 'xm430_w210_12v''s servo"):
+        check_robot_file(str(path), "other.xml")
+
+
+def test_apf_mj_run_exits_2_on_an_unknown_motor_and_writes_nothing(tmp_path, capsys):
+    from apf_mj.cli import main
+
+    _robot_file(tmp_path / "models" / "bad.xml", "generic_dc_gear")
+    scenario = tmp_path / "env.toml"
+    scenario.write_text('name = "motor"\nrobot = "models/bad.xml"\nduration_s = 0.5\n'
+                        '[goal]\nx_m = 1.0\ny_m = 0.0\n[controller]\nkind = "apf_force"\n',
+                        encoding="utf-8")
+    out = tmp_path / "out"
+    assert main(["run", str(scenario), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and not out.exists()
+    assert err.startswith(f"error: {scenario}: robot: expected the name of a registered motor")
+    assert err.endswith("in models/bad.xml, got 'generic_dc_gear' (did you mean "
+                        "'generic_dc_geared'?)")

@@ -17,12 +17,14 @@ robot uses (``docs/motors.md``):
 
 A robot's MJCF file names its motor with ``<custom><text name="motor" data="NAME"/></custom>``
 (:data:`apf_mj.sim.names.MOTOR_TEXT`); without one it is the XL430 (:data:`DEFAULT_MOTOR`). A
-file that names its motor is held to it: its wheel actuators and joints must be that motor's
-within 1 % (:func:`check_model_motor`). :func:`apply_motor` writes a motor into an
-:class:`mujoco.MjSpec` (an importer's or a test's model). The registry (:data:`REGISTRY`) holds
-the shipped motors (:data:`SHIPPED`); :func:`register_motor` adds one's own, and an installed
-package adds its own through the entry-point group ``apf_mj.motors`` (each names a
-:class:`Motor`, ``module:ATTR``).
+file that names its motor is held to it by the robot contract
+(:mod:`apf_mj.sim.robot_contract`): the name registered, its wheel actuators and joints that
+motor's within 1 % (:func:`check_model_motor`); a fault is a
+:class:`~apf_mj.errors.RobotModelError` naming the file and the element. :func:`apply_motor`
+writes a motor into an :class:`mujoco.MjSpec` (an importer's or a test's model). The registry
+(:data:`REGISTRY`) holds the shipped motors (:data:`SHIPPED`); :func:`register_motor` adds
+one's own, and an installed package adds its own through the entry-point group
+``apf_mj.motors`` (each names a :class:`Motor`, ``module:ATTR``).
 """
 
 from __future__ import annotations
@@ -38,14 +40,14 @@ from types import MappingProxyType
 
 import mujoco
 
-from apf_mj.errors import MotorError, did_you_mean
+from apf_mj.errors import MotorError, RobotModelError, did_you_mean
 from apf_mj.sim import actuators, names
 from apf_mj.sim.actuators import RPM_TO_RADPS, ServoParameters, VelocityServo, servo_parameters
 
 __all__ = [
     "FIGURES_AT", "DEFAULT_MOTOR", "ENTRY_POINT_GROUP", "REL_TOL", "Motor", "SHIPPED",
     "MotorRegistry", "REGISTRY", "register_motor", "get_motor", "motor_names", "servo_gains",
-    "apply_motor", "model_motor_name", "model_motor", "check_model_motor",
+    "apply_motor", "model_motor_name", "unknown_motor", "model_motor", "check_model_motor",
 ]
 
 #: Where a motor's stall torque and no-load speed are given: at the output shaft (a servo's data
@@ -454,20 +456,43 @@ def model_motor_name(model: mujoco.MjModel, prefix: str = "") -> str | None:
                                                                           "replace").strip()
 
 
+def unknown_motor(name: str) -> str | None:
+    """What is wrong with a robot file's motor name (the ``got`` of its error), None for a
+    registered one: ``"'xm43' (did you mean 'xm430_w210_12v'?)"``."""
+    if name in REGISTRY:
+        return None
+    return f"{name!r}{did_you_mean(name, REGISTRY.names())}"
+
+
 def model_motor(model: mujoco.MjModel, prefix: str = "",
                 source: str = "the robot model") -> tuple[str, Motor]:
     """The name and :class:`Motor` of a compiled robot model (:data:`DEFAULT_MOTOR` where it
-    names none); an unknown name is one line naming ``source`` (the file) and the element:
-    ``"my_robot.xml: text 'motor': expected the name of a motor (one of ...), got 'xm43'
-    (did you mean 'xm430_w210_12v'?)"``."""
+    names none); an unknown name is a :class:`~apf_mj.errors.RobotModelError`, one line naming
+    ``source`` (the file) and the element: ``"my_robot.xml: text 'motor': expected the name of
+    a motor (one of ...), got 'xm43' (did you mean 'xm430_w210_12v'?)"``."""
     name = model_motor_name(model, prefix)
     if name is None:
         return DEFAULT_MOTOR, get_motor(DEFAULT_MOTOR)
-    return name, get_motor(name, f"{source}: text {prefix + names.MOTOR_TEXT!r}")
+    fault = unknown_motor(name)
+    if fault is not None:
+        known = ", ".join(map(repr, REGISTRY.names()))
+        raise RobotModelError(source, f"text {prefix + names.MOTOR_TEXT!r}",
+                              f"the name of a motor (one of {known})", fault)
+    return name, get_motor(name)
 
 
 def _differs(got: float, want: float) -> bool:
     return not math.isclose(got, want, rel_tol=REL_TOL, abs_tol=1e-12)
+
+
+def _command_limit_radps(model: mujoco.MjModel, prefix: str, motor: Motor) -> float:
+    """The command limit the robot runs with: its register numerics where it has them."""
+    values = []
+    for numeric, default in ((names.SERVO_UNIT_NUMERIC, motor.unit_rpm),
+                             (names.SERVO_LIMIT_NUMERIC, float(motor.limit_units))):
+        index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, prefix + numeric)
+        values.append(default if index < 0 else float(model.numeric_data[model.numeric_adr[index]]))
+    return values[0] * round(values[1]) * RPM_TO_RADPS
 
 
 def check_model_motor(model: mujoco.MjModel, prefix: str = "", source: str = "the robot model",
@@ -475,40 +500,45 @@ def check_model_motor(model: mujoco.MjModel, prefix: str = "", source: str = "th
     """Hold a compiled robot's wheel actuators and joints to the motor it names (nothing to
     hold where it names none): the actuator structure of :func:`servo_gains` and its figures
     within :data:`REL_TOL`, a ``ctrlrange`` that does not cut the command limit
-    (``command_limit_radps``, default the motor's). A :class:`~apf_mj.errors.MotorError` names
-    the file (``source``), the actuator and the first figure that differs."""
+    (``command_limit_radps``; default the robot's: its register numerics, else the motor's).
+    A :class:`~apf_mj.errors.RobotModelError` names the file (``source``), the actuator and
+    the first figure that differs."""
     if model_motor_name(model, prefix) is None:
         return
     name, motor = model_motor(model, prefix, source)
     want = servo_gains(motor)
-    limit = motor.limit_radps if command_limit_radps is None else command_limit_radps
+    limit = (_command_limit_radps(model, prefix, motor) if command_limit_radps is None
+             else command_limit_radps)
+    servo = f"motor {name!r}'s servo (apf_mj.sim.motors.apply_motor writes it)"
     for _, actuator_name in _wheels(prefix):
         aid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, actuator_name)
         if aid < 0 or int(model.actuator_trntype[aid]) != int(mujoco.mjtTrn.mjTRN_JOINT):
             continue  # the robot contract reports a missing actuator
-        got = servo_parameters(model, aid)
-        gain = float(model.actuator_gainprm[aid, 0])
-        wrong = []
+        element = f"actuator {actuator_name!r}"
         if (int(model.actuator_dyntype[aid]) != int(mujoco.mjtDyn.mjDYN_FILTEREXACT)
                 or int(model.actuator_gaintype[aid]) != int(mujoco.mjtGain.mjGAIN_FIXED)
                 or int(model.actuator_biastype[aid]) != int(mujoco.mjtBias.mjBIAS_AFFINE)):
-            wrong.append("a filterexact, fixed-gain, affine-bias velocity servo")
+            dyn = mujoco.mjtDyn(int(model.actuator_dyntype[aid])).name[7:].lower()
+            gain = mujoco.mjtGain(int(model.actuator_gaintype[aid])).name[8:].lower()
+            bias = mujoco.mjtBias(int(model.actuator_biastype[aid])).name[8:].lower()
+            got = f"dyntype {dyn}, gaintype {gain}, biastype {bias}"
+            raise RobotModelError(source, element, f"{servo}: dyntype filterexact, gaintype "
+                                  "fixed, biastype affine", got)
+        got = servo_parameters(model, aid)
         for what, g, w in (
                 ("force range (the stall torque)", got.stall_torque_nm, want.stall_torque_nm),
                 ("velocity gain -biasprm[2]", got.velocity_gain_nms, want.velocity_gain_nms),
                 ("joint damping (the back-EMF)", got.back_emf_damping_nms,
                  want.back_emf_damping_nms),
-                ("gainprm[0] (kv + damping)", gain,
+                ("gainprm[0] (kv + damping)", float(model.actuator_gainprm[aid, 0]),
                  want.velocity_gain_nms + want.back_emf_damping_nms),
                 ("joint armature (the reflected rotor inertia)", got.armature_kgm2,
                  want.armature_kgm2),
                 ("dynprm[0] (the loop's time constant)", got.time_constant_s,
                  want.time_constant_s)):
             if _differs(g, w):
-                wrong.append(f"{what} {w:.6g}, got {g:.6g}")
+                raise RobotModelError(source, element, f"{servo}: {what} {w:.6g}", f"{g:.6g}")
         if got.ctrl_limit_radps < limit * (1.0 - 1e-3):
-            wrong.append(f"a ctrlrange of at least +-{limit:.6g} rad/s (the command limit), got "
-                         f"+-{got.ctrl_limit_radps:.6g}")
-        if wrong:
-            raise MotorError(f"{source}: actuator {actuator_name!r}: expected motor {name!r}'s "
-                             f"servo (apf_mj.sim.motors.apply_motor): {wrong[0]}")
+            raise RobotModelError(source, element, f"{servo}: a ctrlrange of at least "
+                                  f"+-{limit:.6g} rad/s (the command limit)",
+                                  f"+-{got.ctrl_limit_radps:.6g}")
