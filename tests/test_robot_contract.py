@@ -40,7 +40,7 @@ def test_the_contract_names_every_element_the_testbed_reads():
     assert {(p.kind, p.name) for p in OPTIONAL} == {
         ("site", names.LIDAR_SITE), ("site", names.CONTROL_POINT_SITE),
         ("numeric", names.SERVO_UNIT_NUMERIC), ("numeric", names.SERVO_LIMIT_NUMERIC),
-        ("text", names.MOTOR_TEXT)}
+        ("text", names.MOTOR_TEXT), ("numeric", names.EFFECTIVE_TRACK_NUMERIC)}
 
 
 @pytest.mark.parametrize(("old", "element", "what"), [

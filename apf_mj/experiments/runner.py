@@ -59,7 +59,7 @@ def unit_warnings(scenario: Scenario, handles: RobotHandles) -> list[str]:
     """Values of ``scenario`` that are valid but almost surely a unit mistake, for the robot of
     ``handles`` (:func:`apf_mj.experiments.scenario.plausibility.plausibility_warnings`)."""
     speed = handles.top_wheel_radps * handles.wheel_radius_m
-    out = plausibility_warnings(scenario, speed, speed / handles.half_track_m)
+    out = plausibility_warnings(scenario, speed, speed / handles.effective_half_track_m)
     if scenario.sensors.lidar.enabled:
         low = [i for i, o in enumerate(scenario.obstacles)
                if o.height_m <= handles.lidar_height_m]

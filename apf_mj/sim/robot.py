@@ -15,6 +15,7 @@ import numpy as np
 from apf_mj.sim import motors, names
 from apf_mj.sim.actuators import VelocityServo, servo_parameters
 from apf_mj.sim.motors import Motor
+from apf_mj.sim.robot_contract import chained_wheels
 
 __all__ = ["RobotHandles", "robot_handles", "footprint_radius_m", "footprint_offset_m"]
 
@@ -84,11 +85,36 @@ class RobotHandles:
     else the XL430; its encoder counts per revolution are the encoders'."""
     motor_name: str = motors.DEFAULT_MOTOR
     """Its name in the registry."""
+    tyre_geoms: tuple[int, ...] = ()
+    """Every tyre: the driven wheels' (left, right), then a skid-steer's chained wheels' (the
+    run's floor friction is written into each)."""
+    chained_joints: tuple[int, ...] = ()
+    """A skid-steer's chained wheels (joints ``left_wheel_<suffix>``, ``right_wheel_<suffix>``,
+    each held by a joint equality to its side's driven wheel); empty: one wheel a side."""
+    effective_half_track_m: float = 0.0
+    """Half the track the robot turns with: half the model's ``effective_track_m`` numeric, a
+    skid-steer's effective track, or :attr:`half_track_m` without it (0 given: the same). Eq. 7
+    of the command adapter, the odometry's Eq. 9 and the controllers' ``RobotInfo.half_track_m``
+    use it."""
+
+    def __post_init__(self) -> None:
+        if not self.effective_half_track_m > 0.0:
+            object.__setattr__(self, "effective_half_track_m", self.half_track_m)
 
     @property
     def wheel_separation_m(self) -> float:
         """Distance between the wheels (paper B's 2L)."""
         return 2.0 * self.half_track_m
+
+    @property
+    def effective_track_m(self) -> float:
+        """The track the robot turns with (twice :attr:`effective_half_track_m`)."""
+        return 2.0 * self.effective_half_track_m
+
+    @property
+    def skid_steer(self) -> bool:
+        """True for a robot with more than one wheel a side (chained wheels)."""
+        return bool(self.chained_joints)
 
 
 def _geom_horizontal_reach(model: mujoco.MjModel, data: mujoco.MjData, geom: int,
@@ -246,6 +272,12 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "",
     rot = data.xmat[base].reshape(3, 3)
     left_y = (rot.T @ (data.geom_xpos[left_g] - data.xpos[base]))[1]
     right_y = (rot.T @ (data.geom_xpos[right_g] - data.xpos[base]))[1]
+    half_track = float(abs(left_y - right_y) / 2.0)
+    chained = tuple(j for _, j in chained_wheels(model, prefix))
+    tyres = (left_g, right_g, *(
+        int(mujoco.mj_name2id(model, _GEOM, names.tire_geom(mujoco.mj_id2name(model, _JOINT, j))))
+        for j in chained))
+    effective = 0.5 * _numeric(model, prefix + names.EFFECTIVE_TRACK_NUMERIC, 2.0 * half_track)
     return RobotHandles(
         prefix=prefix,
         base_body=base,
@@ -260,7 +292,7 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "",
         gyro_adr=int(model.sensor_adr[gyro]),
         robot_geoms=geoms,
         wheel_radius_m=float(model.geom_size[left_g, 0]),
-        half_track_m=float(abs(left_y - right_y) / 2.0),
+        half_track_m=half_track,
         footprint_radius_m=footprint_radius_m(model, geoms, base, offset),
         footprint_offset_m=offset,
         servo_limit_radps=servo.limit_radps,
@@ -272,4 +304,7 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "",
         lidar_height_m=float(data.site_xpos[lidar][2]) if lidar >= 0 else 0.0,
         motor=motor,
         motor_name=motor_name,
+        tyre_geoms=tuple(g for g in tyres if g >= 0),
+        chained_joints=chained,
+        effective_half_track_m=half_track if effective == half_track else effective,
     )

@@ -26,7 +26,7 @@ from apf_mj.errors import RobotModelError
 from apf_mj.sim import motors, names
 
 __all__ = ["Part", "CONTRACT", "OPTIONAL", "RESERVED", "check_robot_model", "check_robot_file",
-           "compile_robot_file", "read_robot_mjcf"]
+           "compile_robot_file", "read_robot_mjcf", "chained_wheels"]
 
 _OBJ = mujoco.mjtObj
 
@@ -84,6 +84,9 @@ OPTIONAL: tuple[Part, ...] = (
                                                "Limit in units; absent: the motor's)"),
     Part("text", names.MOTOR_TEXT, "the name of a registered motor (apf_mj.sim.motors, "
                                    "docs/motors.md; absent: the XL430)"),
+    Part("numeric", names.EFFECTIVE_TRACK_NUMERIC, "one finite number > 0 (the track the "
+                                                   "robot turns as if it had, m; absent: the "
+                                                   "wheels' spacing)"),
 )
 
 #: Names the testbed gives the elements it adds around a robot (a robot may not use them);
@@ -205,6 +208,7 @@ def check_robot_model(model: mujoco.MjModel, file: str) -> None:
         if fault is not None:
             raise RobotModelError(file, part.element, part.expected, fault)
     motors.check_model_motor(model, source=file)  # the wheels as the motor the file names
+    _check_chained_wheels(model, file, base)
     for kind, name in RESERVED:
         if mujoco.mj_name2id(model, _KINDS[kind], name) >= 0:
             raise _reserved(file, kind, name)
@@ -216,6 +220,101 @@ def check_robot_model(model: mujoco.MjModel, file: str) -> None:
                 raise RobotModelError(file, f"{kind} {name!r}", "no name beginning with "
                                       f"{names.OBSTACLE_PREFIX!r} (the testbed's obstacles)",
                                       "one")
+
+
+def chained_wheels(model: mujoco.MjModel, prefix: str = "") -> tuple[tuple[str, int], ...]:
+    """A skid-steer's chained wheels: ``(side, joint id)`` of each joint named
+    ``left_wheel_<suffix>`` or ``right_wheel_<suffix>``
+    (:func:`apf_mj.sim.names.chained_wheel_side`), in the model's order; empty for a robot with
+    one wheel per side."""
+    out = []
+    for j in range(model.njnt):
+        side = names.chained_wheel_side(_name(model, _OBJ.mjOBJ_JOINT, j), prefix)
+        if side is not None:
+            out.append((side, j))
+    return tuple(out)
+
+
+def _chain_fault(model: mujoco.MjModel, joint: int, driven: int) -> str | None:
+    """What is wrong with the equality that should chain ``joint`` to ``driven`` 1:1."""
+    found = None
+    for e in range(model.neq):
+        if int(model.eq_type[e]) != int(mujoco.mjtEq.mjEQ_JOINT):
+            continue
+        pair = {int(model.eq_obj1id[e]), int(model.eq_obj2id[e])}
+        if joint in pair:
+            found = e
+            if pair == {joint, driven}:
+                break
+    if found is None:
+        return "no joint equality holding it"
+    e = found
+    pair = {int(model.eq_obj1id[e]), int(model.eq_obj2id[e])}
+    eq = _name(model, _OBJ.mjOBJ_EQUALITY, e)
+    if pair != {joint, driven}:
+        other = (pair - {joint}).pop() if len(pair) > 1 else joint
+        return f"equality {eq!r} holding it to joint {_name(model, _OBJ.mjOBJ_JOINT, other)!r}"
+    coef = [float(c) for c in model.eq_data[e, :5]]
+    if coef != [0.0, 1.0, 0.0, 0.0, 0.0]:
+        return f"equality {eq!r} with polycoef {' '.join(f'{c:g}' for c in coef)}"
+    if not bool(model.eq_active0[e]):
+        return f"equality {eq!r} inactive"
+    return None
+
+
+def _check_chained_wheels(model: mujoco.MjModel, file: str, base: int) -> None:
+    """A skid-steer's other wheels per side (``left_wheel_<suffix>``): each a hinge in the
+    base's subtree with its tyre ``<joint>_tire`` (round, collidable, on the joint's body, of
+    the driven tyre's radius within 1 %), held 1:1 to the side's driven wheel by a joint
+    equality, and driven by no actuator of its own."""
+    for side, joint in chained_wheels(model):
+        jname = _name(model, _OBJ.mjOBJ_JOINT, joint)
+        driven_name = names.LEFT_WHEEL_JOINT if side == "left" else names.RIGHT_WHEEL_JOINT
+        driven = mujoco.mj_name2id(model, _OBJ.mjOBJ_JOINT, driven_name)
+        element = f"joint {jname!r}"
+        body = int(model.jnt_bodyid[joint])
+        if int(model.jnt_type[joint]) != int(mujoco.mjtJoint.mjJNT_HINGE) \
+                or body == base or not _in_subtree(model, body, base):
+            kind = _JOINT_TYPES.get(int(model.jnt_type[joint]), "another")
+            raise RobotModelError(file, element, f"a hinge joint (a wheel of the {side} side "
+                                  f"chained to {driven_name!r}, in the base's subtree)",
+                                  f"{kind} joint on body "
+                                  f"{_name(model, _OBJ.mjOBJ_BODY, body)!r}")
+        tyre_name = names.tire_geom(jname)
+        tyre = mujoco.mj_name2id(model, _OBJ.mjOBJ_GEOM, tyre_name)
+        driven_tyre = mujoco.mj_name2id(model, _OBJ.mjOBJ_GEOM, names.tire_geom(driven_name))
+        want = (f"a collidable sphere, ellipsoid, cylinder or capsule geom named {tyre_name!r} "
+                f"on the body of joint {jname!r}, of the radius of {names.tire_geom(driven_name)!r}"
+                " within 1 %")
+        if tyre < 0:
+            raise RobotModelError(file, f"geom {tyre_name!r}", want, "none")
+        radius = float(model.geom_size[tyre, 0])
+        driven_radius = float(model.geom_size[driven_tyre, 0])
+        if int(model.geom_type[tyre]) not in (int(t) for t in _TYRE_TYPES):
+            got = _a(mujoco.mjtGeom(int(model.geom_type[tyre])).name[7:].lower()) + " geom"
+        elif int(model.geom_bodyid[tyre]) != body:
+            got = f"a geom on body {_name(model, _OBJ.mjOBJ_BODY, int(model.geom_bodyid[tyre]))!r}"
+        elif not (model.geom_contype[tyre] or model.geom_conaffinity[tyre]):
+            got = "a geom that collides with nothing (contype and conaffinity 0)"
+        elif not math.isclose(radius, driven_radius, rel_tol=0.01):
+            got = f"radius {radius:g} (the driven tyre's {driven_radius:g})"
+        else:
+            got = None
+        if got is not None:
+            raise RobotModelError(file, f"geom {tyre_name!r}", want, got)
+        for a in range(model.nu):
+            if int(model.actuator_trntype[a]) == int(mujoco.mjtTrn.mjTRN_JOINT) \
+                    and int(model.actuator_trnid[a, 0]) == joint:
+                raise RobotModelError(file, element, f"a wheel driven through its chain to "
+                                      f"{driven_name!r}, by no actuator of its own (a side's "
+                                      "wheels share its one motor)",
+                                      f"actuator {_name(model, _OBJ.mjOBJ_ACTUATOR, a)!r}")
+        fault = _chain_fault(model, joint, driven)
+        if fault is not None:
+            raise RobotModelError(file, element, f"a joint equality chaining it 1:1 to "
+                                  f"{driven_name!r} (<joint joint1={jname!r} "
+                                  f"joint2={driven_name!r} polycoef=\"0 1 0 0 0\"/>, active)",
+                                  fault)
 
 
 def _mujoco_error(err: Exception) -> str:

@@ -316,14 +316,12 @@ def _add_arena(root: mjcf.RootElement) -> None:
 def configure(world: World, friction: float, physics_dt_s: float) -> None:
     """Set the per-run physical parameters on the compiled model (no recompilation).
 
-    ``friction`` is the sliding friction between the wheels and the floor: the wheel geoms have
-    contact priority, so their coefficient is the one MuJoCo uses; the floor gets the same value
-    for anything else that touches it.
+    ``friction`` is the sliding friction between the wheels and the floor: the tyre geoms
+    (``RobotHandles.tyre_geoms``) have contact priority, so their coefficient is the one MuJoCo
+    uses; the floor gets the same value for anything else that touches it.
     """
     model = world.model
-    h = world.handles
-    for name in (names.LEFT_WHEEL_GEOM, names.RIGHT_WHEEL_GEOM):
-        geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, h.prefix + name)
+    for geom in world.handles.tyre_geoms:  # every tyre: a skid-steer's chained wheels' too
         model.geom_friction[geom, 0] = friction
     model.geom_friction[world.floor_geom, 0] = friction
     model.opt.timestep = physics_dt_s

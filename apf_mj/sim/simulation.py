@@ -76,7 +76,8 @@ def _step(observation, done, failure):
 def robot_info(world):
     """The robot's geometry and limits as a controller is told them."""
     h = world.handles
-    return RobotInfo(h.wheel_radius_m, h.half_track_m, h.footprint_radius_m,
+    # the track it turns with: a skid-steer's effective track (the wheels' spacing otherwise)
+    return RobotInfo(h.wheel_radius_m, h.effective_half_track_m, h.footprint_radius_m,
                      h.footprint_offset_m, h.control_point_offset_m, h.top_wheel_radps,
                      h.motor.counts_per_rev)
 
@@ -220,11 +221,11 @@ class Simulation:
         self.sensors = Sensors(self.model, h, config, self.ctrl_dt, config.sensor_delay_ticks)
         x, y, yaw = self._true_pose()
         self.sensors.start(data, yaw)
-        self.odometry = Odometry(h.wheel_radius_m, h.wheel_separation_m, config.heading_source,
+        self.odometry = Odometry(h.wheel_radius_m, h.effective_track_m, config.heading_source,
                                  config.encoder_bits, h.motor.counts_per_rev)
         self.odometry.reset(*config.start, self.sensors.left_counts, self.sensors.right_counts,
                             self.sensors.gyro_radps)
-        self.adapter = CommandAdapter(h.wheel_radius_m, h.half_track_m, h.top_wheel_radps,
+        self.adapter = CommandAdapter(h.wheel_radius_m, h.effective_half_track_m, h.top_wheel_radps,
                                       h.servo.unit_radps, h.servo.limit_units)
         self.unit_radps = h.servo.unit_radps
         self.unit_rpm = h.servo.unit_rpm
