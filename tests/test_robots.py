@@ -242,14 +242,14 @@ def test_an_unknown_robot_name_lists_the_names_and_the_nearest(tmp_path, registr
     with pytest.raises(ScenarioError) as info:
         load_scenario(write_scenario(tmp_path / "env.toml", "ddmr_xl43"))
     assert str(info.value) == (
-        f"{tmp_path / 'env.toml'}: robot: expected one of 'ddmr_xl430', 'castor_wmr' or an "
-        "MJCF file (a path ending in .xml), got 'ddmr_xl43' (did you mean 'ddmr_xl430'?)")
+        f"{tmp_path / 'env.toml'}: robot: expected one of 'ddmr_xl430', 'castor_wmr', 'jackal' or "
+        "an MJCF file (a path ending in .xml), got 'ddmr_xl43' (did you mean 'ddmr_xl430'?)")
     out = tmp_path / "out"
     assert main(["drive", "--robot", "castor", "--rpm", "1", "1", "--duration-s", "0.1",
                  "--out", str(out)]) == 2
     assert capsys.readouterr().err.strip() == (
-        "error: --robot: expected one of 'ddmr_xl430', 'castor_wmr' or an MJCF file (a path "
-        "ending in .xml), got 'castor' (did you mean 'castor_wmr'?)")
+        "error: --robot: expected one of 'ddmr_xl430', 'castor_wmr', 'jackal' or an MJCF file (a "
+        "path ending in .xml), got 'castor' (did you mean 'castor_wmr'?)")
     assert not out.exists()
 
 

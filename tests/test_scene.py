@@ -68,8 +68,8 @@ def test_cache_keys_on_what_needs_a_recompilation():
 
 
 def test_unknown_robot():
-    with pytest.raises(UsageError, match="robot: expected one of 'ddmr_xl430', 'castor_wmr' "
-                       "or an MJCF file .*, got 'tank'"):
+    with pytest.raises(UsageError, match="robot: expected one of 'ddmr_xl430', 'castor_wmr', "
+                       "'jackal' or an MJCF file .*, got 'tank'"):
         build_world("tank")
 
 

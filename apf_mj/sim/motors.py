@@ -296,6 +296,35 @@ SHIPPED: Mapping[str, Motor] = MappingProxyType({
             "speeds): apf_mj/models/castor_wmr/robot.xml's header gives the reasoning",
         ),
     ),
+    "jackal_dc_geared_24v": Motor(
+        stall_torque_nm=18.0,
+        no_load_speed_radps=2.0 / 0.098,
+        voltage_v=24.0,
+        gear_ratio=20.5,
+        unit_rpm=0.01,
+        limit_units=19488,
+        counts_per_rev=1024 * 41 // 2,
+        time_constant_s=0.02,
+        velocity_gain_nms=10.0,
+        rotor_inertia_kgm2=6e-5,
+        description="the jackal's drive, one per side: a 24 V geared brushed DC motor with a "
+                    "velocity controller, 20.5:1 (estimates but the no-load speed)",
+        sources=(
+            "no-load speed at the wheels 2.0 / 0.098 = 20.41 rad/s: Clearpath's published top "
+            "speed of 2.0 m/s on its 0.098 m wheels (apf_mj/models/jackal/README.md)",
+            "stall torque 18 N m per side at the wheels: an estimate sized so that the "
+            "skid-steer spins in place on carpet (4.7 N m of tyre scrub per side at friction 1) "
+            "up to 5.3 rad/s, past jackal_control's 4.0 rad/s limit, and still turns at 1.5 m/s; "
+            "the robot file's header gives the reasoning",
+            "gear ratio 20.5:1 and rotor inertia 6e-5 kg m^2: a 24 V motor of 100-150 W "
+            "turning 420 rad/s with no load (estimates); encoder: 256 lines in quadrature on "
+            "the motor shaft, 1024 x 20.5 = 20992 counts per wheel revolution (an estimate)",
+            "command: float rad/s of the wheels (jackal_msgs/Drive), modelled as 0.01 rev/min "
+            "units with a limit of 19488 units = 20.408 rad/s, the top speed",
+            "loop: 20 ms first-order response; kv = 10 N m s/rad, so that armature / (kv + c) "
+            "= 0.0252 / 10.88 = 2.3 ms, as the other shipped motors: modelling choices",
+        ),
+    ),
 })
 
 
