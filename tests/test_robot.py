@@ -112,3 +112,37 @@ def test_a_missing_element_is_named():
     spec.delete(next(s for s in spec.sensors if s.name == names.GYRO_SENSOR))
     with pytest.raises(KeyError, match="gyro"):
         robot_handles(spec.compile())
+
+
+@pytest.mark.parametrize("robot", ["ddmr_xl430", "castor_wmr"])
+def test_a_robot_with_one_wheel_a_side_turns_with_its_wheels_spacing(robot):
+    """Without the effective_track_m numeric the effective track is the wheels' spacing, the
+    same float (the two-wheel robots' runs are bit for bit what they were)."""
+    model = mujoco.MjModel.from_xml_path(str(names.robot_model_path(robot)))
+    h = robot_handles(model)
+    assert not h.skid_steer and h.chained_joints == ()
+    assert h.effective_half_track_m == h.half_track_m
+    assert h.effective_track_m == h.wheel_separation_m
+    tyres = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in h.tyre_geoms}
+    assert tyres == {names.LEFT_WHEEL_GEOM, names.RIGHT_WHEEL_GEOM}
+
+
+def test_the_effective_track_numeric_is_read_and_used_by_the_loop(tmp_path):
+    from apf_mj.sim.config import LoopConfig
+    from apf_mj.sim.scene import build_world
+    from apf_mj.sim.simulation import Simulation
+
+    text = names.robot_model_path("ddmr_xl430").read_text(encoding="utf-8")
+    marker = '<numeric name="servo_velocity_unit_rpm"'
+    assert marker in text
+    path = tmp_path / "wide.xml"
+    path.write_text(text.replace(marker, '<numeric name="effective_track_m" data="0.2"/>\n    '
+                                 + marker), encoding="utf-8")
+    world = build_world(str(path))
+    h = world.handles
+    assert h.effective_half_track_m == pytest.approx(0.1) and h.half_track_m == pytest.approx(
+        0.0815)
+    sim = Simulation.from_world(world, LoopConfig(duration_s=0.1))
+    sim.reset()
+    assert sim.task.robot.half_track_m == pytest.approx(0.1)
+    assert sim.adapter.half_track_m == pytest.approx(0.1)

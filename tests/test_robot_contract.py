@@ -158,3 +158,58 @@ def test_a_folder_or_a_name_too_long_is_one_line_too(tmp_path):
         load_scenario(scenario, ["robot=" + "a" * 990 + ".xml"])
     message = str(info.value)
     assert "\n" not in message and len(message) < 1500 and "File name too long" in message
+
+
+# --- a skid-steer: the wheels chained to each side's driven wheel ---------------------------
+
+_JACKAL = names.robot_model_path("jackal").read_text(encoding="utf-8")
+_REAR_JOINT = '<joint name="left_wheel_rear" class="wheel"/>'
+_REAR_TYRE = '<geom name="left_wheel_rear_tire" class="wheel"/>'
+_LEFT_CHAIN = ('<joint name="left_chain" class="chain" joint1="left_wheel_rear" '
+               'joint2="left_wheel"\n           polycoef="0 1 0 0 0"/>')
+
+
+def _jackal_fault(tmp_path, old: str, new: str) -> str:
+    assert old in _JACKAL, old
+    path = tmp_path / "skid.xml"
+    path.write_text(_JACKAL.replace(old, new), encoding="utf-8")
+    return _fault(path, "skid.xml")
+
+
+_CHAIN = ("joint 'left_wheel_rear': expected a joint equality chaining it 1:1 to 'left_wheel' "
+          "(<joint joint1='left_wheel_rear' joint2='left_wheel' polycoef=\"0 1 0 0 0\"/>, "
+          "active), got ")
+_TYRE = ("geom 'left_wheel_rear_tire': expected a collidable sphere, ellipsoid, cylinder or "
+         "capsule geom named 'left_wheel_rear_tire' on the body of joint 'left_wheel_rear', of "
+         "the radius of 'left_wheel_tire' within 1 %, got ")
+
+
+@pytest.mark.parametrize(("old", "new", "message"), [
+    (_LEFT_CHAIN, "", _CHAIN + "no joint equality holding it"),
+    (_LEFT_CHAIN, _LEFT_CHAIN.replace("0 1 0 0 0", "0 2 0 0 0"),
+     _CHAIN + "equality 'left_chain' with polycoef 0 2 0 0 0"),
+    (_LEFT_CHAIN, _LEFT_CHAIN.replace('joint2="left_wheel"', 'joint2="right_wheel"'),
+     _CHAIN + "equality 'left_chain' holding it to joint 'right_wheel'"),
+    (_LEFT_CHAIN, _LEFT_CHAIN.replace('class="chain"', 'class="chain" active="false"'),
+     _CHAIN + "equality 'left_chain' inactive"),
+    ('<general name="right_servo" class="motor" joint="right_wheel"/>',
+     '<general name="right_servo" class="motor" joint="right_wheel"/>\n'
+     '    <general name="rear_servo" class="motor" joint="left_wheel_rear"/>',
+     "joint 'left_wheel_rear': expected a wheel driven through its chain to 'left_wheel', by no "
+     "actuator of its own (a side's wheels share its one motor), got actuator 'rear_servo'"),
+    (_REAR_TYRE, "", _TYRE + "none"),
+    (_REAR_TYRE, '<geom name="left_wheel_rear_tire" class="wheel" size="0.09 0.09 0.002"/>',
+     _TYRE + "radius 0.09 (the driven tyre's 0.098)"),
+    (_REAR_TYRE, '<geom name="left_wheel_rear_tire" class="wheel" type="box"/>',
+     _TYRE + "a box geom"),
+    (_REAR_JOINT, '<joint name="left_wheel_rear" type="slide"/>',
+     "joint 'left_wheel_rear': expected a hinge joint (a wheel of the left side chained to "
+     "'left_wheel', in the base's subtree), got a slide joint on body 'left_wheel_rear_link'"),
+    ('<numeric name="effective_track_m" data="0.559"/>',
+     '<numeric name="effective_track_m" data="-0.5"/>',
+     "numeric 'effective_track_m': expected one finite number > 0 (the track the robot turns "
+     "as if it had, m; absent: the wheels' spacing), got -0.5"),
+])
+def test_a_skid_steers_chained_wheel_that_breaks_the_contract_is_one_line(tmp_path, old, new,
+                                                                         message):
+    assert _jackal_fault(tmp_path, old, new) == f"skid.xml: {message}"
