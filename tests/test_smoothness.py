@@ -120,3 +120,16 @@ def test_figures_from_a_hand_made_trace():
     assert (one.omega_cmd_variation_radps_per_s, one.wheel_limit_share) == (0.0, 1.0)
     none = smoothness(_Trace(rows[:0]), top, unit)
     assert none.omega_cmd_variation_radps_per_s is none.wheel_limit_share is None
+
+
+def test_commands_too_large_to_sum_give_no_variation_and_no_warning():
+    import warnings
+
+    import numpy as np
+
+    from apf_mj.sim.smoothness import _variation
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert _variation(np.array([0.0, 1e308, -1e308, 1e308]), 1.0) is None
+        assert _variation(np.array([0.0, 1.0, -1.0]), 2.0) == 1.5

@@ -20,7 +20,8 @@ __all__ = ["Smoothness", "smoothness"]
 
 @dataclass(frozen=True)
 class Smoothness:
-    """A run's smoothness figures (each None for a run without a tick)."""
+    """A run's smoothness figures (each None for a run without a tick; a variation None also
+    where the commands were too large to sum, a faulty controller's)."""
 
     omega_cmd_variation_radps_per_s: float | None
     """Total variation of the commanded omega, ``sum |omega[k+1] - omega[k]|`` over the ticks,
@@ -30,6 +31,14 @@ class Smoothness:
     wheel_limit_share: float | None
     """Share of the ticks (so of the time) at which either wheel's command sent to the servo is
     at the robot's top wheel speed (its quantised register value, saturated included)."""
+
+
+def _variation(column: np.ndarray, duration_s: float) -> float | None:
+    """``sum |diff(column)| / duration_s``; None where the commands are too large to sum (a
+    faulty controller's 1e308 overflows)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = float(np.abs(np.diff(column)).sum())
+    return total / duration_s if np.isfinite(total) else None
 
 
 def smoothness(trace, top_wheel_radps: float, unit_radps: float) -> Smoothness:
@@ -51,8 +60,8 @@ def smoothness(trace, top_wheel_radps: float, unit_radps: float) -> Smoothness:
     t = trace["t_s"]
     duration_s = float(t[-1] - t[0])
     if duration_s > 0.0:
-        omega_tv = float(np.abs(np.diff(trace["omega_cmd_radps"])).sum()) / duration_s
-        v_tv = float(np.abs(np.diff(trace["v_cmd_mps"])).sum()) / duration_s
+        omega_tv = _variation(trace["omega_cmd_radps"], duration_s)
+        v_tv = _variation(trace["v_cmd_mps"], duration_s)
     else:
         omega_tv = v_tv = 0.0
     limit_rpm = (top_wheel_radps - 0.5 * unit_radps) / RPM_TO_RADPS
