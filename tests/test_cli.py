@@ -103,7 +103,7 @@ def test_scenario_keys_doc_is_current(capsys):
 
     doc = Path("docs/scenario-keys.md").read_text(encoding="utf-8")
     assert doc.endswith(keys_markdown(builtin=True)), (
-        "regenerate with: apf-mj keys --builtin > docs/scenario-keys.md")
+        "regenerate the table with: python tools/update_keys_doc.py")
 
 
 def test_keys_command_lists_registered_kinds_unless_builtin(capsys, monkeypatch):
