@@ -6,7 +6,8 @@ time (``apf_mj.run_simulation`` drives it with a controller); the controller int
 robots of one's own by file (a scenario's ``robot = "my_robot.xml"``) or ``apf_mj.register_robot``;
 ``apf_mj.sweep`` and ``apf_mj.experiments.benchmark.benchmark`` (over the worlds of
 ``apf_mj.generate_world``) are the entry points; see the README. Submodules are imported on
-first use, so ``import apf_mj`` is cheap."""
+first use, so ``import apf_mj`` is cheap. A robot's wheel motor is an ``apf_mj.Motor``
+(``docs/motors.md``); ``apf_mj.register_motor`` adds one's own."""
 
 from __future__ import annotations
 
@@ -30,6 +31,7 @@ __all__ = [
     "robot_names", "RobotModel", "Scenario",
     "ScenarioError", "RunResult", "generate_world", "GeneratedWorld", "FAMILIES", "Simulation",
     "Step", "Summary", "run_simulation", "make_controller", "LoopConfig", "Monitor",
+    "Motor", "register_motor", "motor_names",
 ]
 
 _LAZY = {
@@ -56,6 +58,9 @@ _LAZY = {
     "generate_world": ("apf_mj.experiments.worlds", "generate_world"),
     "GeneratedWorld": ("apf_mj.experiments.worlds", "GeneratedWorld"),
     "FAMILIES": ("apf_mj.experiments.worlds", "FAMILIES"),
+    "Motor": ("apf_mj.sim.motors", "Motor"),
+    "register_motor": ("apf_mj.sim.motors", "register_motor"),
+    "motor_names": ("apf_mj.sim.motors", "motor_names"),
     **{name: ("apf_mj.control.interface", name) for name in (
         "Observation", "Command", "Controller", "Task", "Pose", "Target", "MapObstacle",
         "Scan", "RobotInfo")},

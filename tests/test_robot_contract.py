@@ -39,7 +39,8 @@ def test_the_contract_names_every_element_the_testbed_reads():
         ("sensor", names.GYRO_SENSOR)}
     assert {(p.kind, p.name) for p in OPTIONAL} == {
         ("site", names.LIDAR_SITE), ("site", names.CONTROL_POINT_SITE),
-        ("numeric", names.SERVO_UNIT_NUMERIC), ("numeric", names.SERVO_LIMIT_NUMERIC)}
+        ("numeric", names.SERVO_UNIT_NUMERIC), ("numeric", names.SERVO_LIMIT_NUMERIC),
+        ("text", names.MOTOR_TEXT)}
 
 
 @pytest.mark.parametrize(("old", "element", "what"), [

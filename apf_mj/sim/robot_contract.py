@@ -23,7 +23,7 @@ import mujoco
 from dm_control import mjcf
 
 from apf_mj.errors import RobotModelError
-from apf_mj.sim import names
+from apf_mj.sim import motors, names
 
 __all__ = ["Part", "CONTRACT", "OPTIONAL", "RESERVED", "check_robot_model", "check_robot_file",
            "compile_robot_file", "read_robot_mjcf"]
@@ -79,9 +79,11 @@ OPTIONAL: tuple[Part, ...] = (
     Part("site", names.CONTROL_POINT_SITE, f"a site of body {names.BASE_BODY!r} (paper A's "
                                            "control point, ahead of the axle)"),
     Part("numeric", names.SERVO_UNIT_NUMERIC, "one finite number > 0 (the servo's velocity "
-                                              "unit, rev/min; absent: the XL430's 0.229)"),
+                                              "unit, rev/min; absent: the motor's)"),
     Part("numeric", names.SERVO_LIMIT_NUMERIC, "one whole number >= 1 (the servo's Velocity "
-                                               "Limit in units; absent: the XL430's 265)"),
+                                               "Limit in units; absent: the motor's)"),
+    Part("text", names.MOTOR_TEXT, "the name of a registered motor (apf_mj.sim.motors, "
+                                   "docs/motors.md; absent: the XL430)"),
 )
 
 #: Names the testbed gives the elements it adds around a robot (a robot may not use them);
@@ -93,7 +95,7 @@ RESERVED: tuple[tuple[str, str], ...] = (
 
 _KINDS = {"body": _OBJ.mjOBJ_BODY, "joint": _OBJ.mjOBJ_JOINT, "geom": _OBJ.mjOBJ_GEOM,
           "actuator": _OBJ.mjOBJ_ACTUATOR, "sensor": _OBJ.mjOBJ_SENSOR, "site": _OBJ.mjOBJ_SITE,
-          "numeric": _OBJ.mjOBJ_NUMERIC, "light": _OBJ.mjOBJ_LIGHT,
+          "numeric": _OBJ.mjOBJ_NUMERIC, "text": _OBJ.mjOBJ_TEXT, "light": _OBJ.mjOBJ_LIGHT,
           "texture": _OBJ.mjOBJ_TEXTURE, "material": _OBJ.mjOBJ_MATERIAL}
 _JOINT_TYPES = {int(mujoco.mjtJoint.mjJNT_FREE): "a free", int(mujoco.mjtJoint.mjJNT_BALL):
                 "a ball", int(mujoco.mjtJoint.mjJNT_SLIDE): "a slide",
@@ -182,13 +184,16 @@ def _fault(model: mujoco.MjModel, part: Part, index: int, base: int) -> str | No
         ok = math.isfinite(value) and (value >= 1 and value == round(value) if whole
                                        else value > 0)
         return None if ok else repr(value)
+    if part.kind == "text":
+        return motors.unknown_motor(motors.model_motor_name(model) or "")
     return None
 
 
 def check_robot_model(model: mujoco.MjModel, file: str) -> None:
     """Hold ``model`` (a robot compiled alone, or a world holding one) to the contract:
-    :data:`CONTRACT`, then :data:`OPTIONAL` where present, then :data:`RESERVED` (a robot file
-    holds none of them). The first fault is a :class:`RobotModelError` naming ``file``."""
+    :data:`CONTRACT`, then :data:`OPTIONAL` where present (a named motor's servo with it:
+    :func:`apf_mj.sim.motors.check_model_motor`), then :data:`RESERVED` (a robot file holds
+    none of them). The first fault is a :class:`RobotModelError` naming ``file``."""
     base = mujoco.mj_name2id(model, _OBJ.mjOBJ_BODY, names.BASE_BODY)
     for part in (*CONTRACT, *OPTIONAL):
         index = mujoco.mj_name2id(model, _KINDS[part.kind], part.name)
@@ -199,6 +204,7 @@ def check_robot_model(model: mujoco.MjModel, file: str) -> None:
         fault = _fault(model, part, index, base)
         if fault is not None:
             raise RobotModelError(file, part.element, part.expected, fault)
+    motors.check_model_motor(model, source=file)  # the wheels as the motor the file names
     for kind, name in RESERVED:
         if mujoco.mj_name2id(model, _KINDS[kind], name) >= 0:
             raise _reserved(file, kind, name)

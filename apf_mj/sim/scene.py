@@ -196,7 +196,7 @@ def build_world(
     xml = root.to_xml_string()
     assets = root.get_assets()
     model = mujoco.MjModel.from_xml_string(xml, assets)
-    handles = robot_handles(model)
+    handles = robot_handles(model, source=model_of.shown)
     obstacle_geoms = tuple(
         mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{names.OBSTACLE_PREFIX}{i}")
         for i in range(len(obstacles))
