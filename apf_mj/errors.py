@@ -126,9 +126,11 @@ class ApfError(Exception):
     def worded(self, names: Mapping[str, str]) -> str:
         """The message with each argument written as ``names`` writes it (a command line's
         flags, ``{"workers": "--workers"}``): ``"--workers: expected ..."``, ``"--grid
-        k=1:2:x: expected ..."``. The message itself where it names no argument."""
+        k=1:2:x: expected ..."``. A message that is a :class:`Worded` string, its
+        :meth:`Worded.worded`; the message itself where it names no argument."""
         if self.param is None:
-            return str(self)
+            message = self.args[0] if len(self.args) == 1 else None
+            return message.worded(names) if isinstance(message, Worded) else str(self)
         value, detail, fields = self._wording
         return _word(self.param, value, detail, fields, names)
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from apf_mj.errors import ScenarioError, did_you_mean, one_line
+from apf_mj.cli.options import worded
+from apf_mj.errors import Argument, ScenarioError, UsageError, Worded, did_you_mean, one_line
 from apf_mj.experiments.scenario import parse_scenario
 
 
@@ -30,3 +31,11 @@ def test_did_you_mean_names_the_nearest_choice_or_nothing():
     assert did_you_mean("zzzzzz", ["apf_force", "dwa"]) == ""
     assert did_you_mean(3, ["apf_force"]) == "" and did_you_mean("", ["a"]) == ""
     assert did_you_mean("apf_forc" * 1000, ["apf_force"]) == ""  # no suggestion for a huge word
+
+
+def test_an_error_whose_message_is_worded_is_worded_by_the_command_line():
+    error = UsageError(Worded("robot.urdf: no left wheel; pass {flag}=JOINT",
+                              flag=Argument("left_wheel")))
+    assert str(error) == "robot.urdf: no left wheel; pass left_wheel=JOINT"
+    assert worded(error) == "robot.urdf: no left wheel; pass --left-wheel=JOINT"
+    assert worded(UsageError("plain text")) == "plain text"
