@@ -1,0 +1,14 @@
+"""``apf-mj robot import``: a robot's URDF (as ``xacro`` leaves it) made into a robot file of
+the robot contract, through MuJoCo's own URDF compiler and MjSpec edits.
+
+:func:`import_urdf` (:mod:`.build`) is the whole of it; :mod:`.source` reads the URDF,
+:mod:`.meshes` resolves its ``package://`` meshes, :mod:`.layout` finds its wheels, casters,
+IMU and scan links, and :mod:`.motor` gives the wheels their servo. ``docs/robot-import.md``
+is the user's guide.
+"""
+
+from __future__ import annotations
+
+from apf_mj.tools.urdf.build import UrdfImport, import_urdf
+
+__all__ = ["UrdfImport", "import_urdf"]

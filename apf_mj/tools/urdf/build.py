@@ -1,0 +1,479 @@
+"""``import_urdf``: a URDF made into a robot file of the robot contract (``docs/robots.md``,
+:mod:`apf_mj.sim.robot_contract`), through MuJoCo's own URDF compiler and MjSpec edits.
+
+MuJoCo parses the URDF (:mod:`.source`); its meshes are resolved (:mod:`.meshes`); the parts are
+found at rest (:mod:`.layout`); then the spec is edited, not written from a template:
+
+- the root link becomes the body ``base``, with the free joint ``base_freejoint``, its origin
+  moved to the middle of the axle and its height to the wheels' radius (the floor at z = 0);
+- the drive joints become ``left_wheel`` and ``right_wheel`` (turned round where their axis
+  points right), each with a thin ellipsoid tyre on its mid-plane (``left_wheel_tire``,
+  ``right_wheel_tire``: one contact under the axle, as ``ddmr_xl430``'s) and a velocity servo
+  of the motor (``left_servo``, ``right_servo``: :mod:`.motor`); the wheels' own collision
+  geometry is kept as their look;
+- the casters' contacts are made frictionless (``condim`` 1, friction 0, contact priority);
+- the IMU link becomes the site ``imu`` with the ``gyro`` (at the base's origin where the URDF
+  has none), the scan link the site ``lidar`` (its heading kept, its roll and pitch dropped);
+- the servo's command unit and limit are the custom numerics, the time step and solver those of
+  the built-in robots, and every element is named.
+
+The links stay bodies (MuJoCo's ``fusestatic`` writes frames, which dm_control's PyMJCF, the
+world's composer, cannot read); a link without an ``<inertial>`` weighs nothing, as in the URDF.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from apf_mj.errors import UsageError, Worded, one_line
+from apf_mj.io import prepare_output_dir, write_text_atomic
+from apf_mj.sim import names
+from apf_mj.tools.urdf import layout
+from apf_mj.tools.urdf.meshes import MissingMesh, resolve_meshes
+from apf_mj.tools.urdf.motor import Motor, add_servo, motor_named
+from apf_mj.tools.urdf.source import UrdfSource, read_urdf
+
+__all__ = ["UrdfImport", "import_urdf"]
+
+_G = mujoco.mjtGeom
+_TYRE_HALF_WIDTH_M = 0.002
+_TYRE_FRICTION = [1.0, 0.005, 0.0001]
+_SOLREF = [0.005, 1.0]
+_SOLIMP = [0.95, 0.99, 0.001, 0.5, 2.0]
+_CASTER_SOLREF = [0.02, 1.0]
+_VISUAL_GROUP = 2
+#: Collision geoms of a link that has a look of its own: hidden in the viewer and the videos.
+_HIDDEN_GROUP = 3
+
+
+@dataclass(frozen=True)
+class UrdfImport:
+    """What :func:`import_urdf` wrote and read."""
+
+    out: Path
+    robot: str
+    """The model's name (the URDF's ``<robot name>``)."""
+    left_wheel: str
+    right_wheel: str
+    """The URDF joints driven as the wheels."""
+    wheel_radius_m: float
+    track_m: float
+    """The distance between the tyres' mid-planes."""
+    mass_kg: float
+    motor: str
+    casters: tuple[str, ...]
+    """The links whose contacts were made frictionless."""
+    imu_link: str | None
+    lidar_link: str | None
+    missing_meshes: tuple[MissingMesh, ...] = ()
+    warnings: tuple[str, ...] = field(default=())
+    """Lines for the user (:class:`~apf_mj.errors.Worded`: they may name arguments)."""
+
+
+def _mujoco_words(err: Exception) -> str:
+    return "; ".join(line.strip() for line in str(err).splitlines() if line.strip()) \
+        or type(err).__name__
+
+
+def _parse(source: UrdfSource) -> mujoco.MjSpec:
+    try:
+        spec = mujoco.MjSpec.from_string(source.text)
+    except Exception as err:  # MuJoCo's ValueError
+        raise source.error("MuJoCo's URDF compiler: {why}", why=_mujoco_words(err)) \
+            from None
+    spec.modelname = source.name
+    return spec
+
+
+def _root(spec: mujoco.MjSpec, source: UrdfSource) -> mujoco.MjsBody:
+    roots = list(spec.worldbody.bodies)
+    if len(roots) != 1:
+        raise source.error("expected one root link, got {roots}",
+                          roots=", ".join(b.name for b in roots) or "none")
+    root = roots[0]
+    kinds = [j.type for j in root.joints]
+    if any(k != mujoco.mjtJoint.mjJNT_FREE for k in kinds):
+        raise source.error("root link {link}: expected no joint to the world, or a "
+                          "floating one", link=repr(root.name))
+    return root
+
+
+#: What a link on a joint weighs where the URDF gives it neither an inertial nor a geom.
+_BARE_MASS_KG, _BARE_INERTIA_KGM2 = 1e-3, 1e-7
+
+
+def _weigh_bare_links(spec: mujoco.MjSpec) -> None:
+    """A URDF link without ``<inertial>`` weighs nothing, which MuJoCo refuses of a body on a
+    joint: one with no collision geom either is given :data:`_BARE_MASS_KG` (with some,
+    MuJoCo weighs them; a look weighs nothing)."""
+    for body in list(spec.bodies)[1:]:
+        if body.joints and not body.explicitinertial and not any(
+                _collides(g) for g in body.geoms):
+            body.explicitinertial = True
+            body.mass = _BARE_MASS_KG
+            body.inertia = [_BARE_INERTIA_KGM2] * 3
+
+
+def _compile(spec: mujoco.MjSpec, source: UrdfSource) -> mujoco.MjModel:
+    try:
+        return spec.copy().compile()
+    except Exception as err:
+        raise source.error("MuJoCo cannot compile it: {why}", why=_mujoco_words(err)) \
+            from None
+
+
+def _rest(spec: mujoco.MjSpec, source: UrdfSource, root: mujoco.MjsBody) -> layout.Rest:
+    model = _compile(spec, source)
+    return layout.Rest(model, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, root.name))
+
+
+def _collides(geom: mujoco.MjsGeom) -> bool:
+    return bool(geom.contype or geom.conaffinity)
+
+
+def _name_geoms(spec: mujoco.MjSpec) -> None:
+    """Name every geom ``<link>_collision`` or ``<link>_visual`` (numbered from the second)."""
+    taken = {g.name for g in spec.geoms if g.name}
+    for geom in spec.geoms:
+        if geom.name:
+            continue
+        stem = f"{geom.parent.name}_{'collision' if _collides(geom) else 'visual'}"
+        name, n = stem, 1
+        while name in taken:
+            n += 1
+            name = f"{stem}_{n}"
+        geom.name = name
+        taken.add(name)
+
+
+#: Names the contract gives (or the testbed reserves), by kind: a URDF element that has one
+#: and is not that element is renamed ``<name>_urdf``.
+_CONTRACT_NAMES = {
+    "body": {names.BASE_BODY},
+    "joint": {names.BASE_FREEJOINT, names.LEFT_WHEEL_JOINT, names.RIGHT_WHEEL_JOINT},
+    "geom": {names.LEFT_WHEEL_GEOM, names.RIGHT_WHEEL_GEOM, names.FLOOR_GEOM},
+    "site": {names.BASE_SITE, names.LIDAR_SITE, names.CONTROL_POINT_SITE, names.GOAL_SITE},
+}
+
+
+def _clear_names(spec: mujoco.MjSpec) -> None:
+    """Rename the URDF's elements that have a name of :data:`_CONTRACT_NAMES` (``<name>_urdf``)
+    or the obstacles' prefix (``urdf_<name>``); the importer then names its own."""
+    kinds = {"body": list(spec.bodies)[1:], "joint": spec.joints, "geom": spec.geoms,
+             "site": spec.sites}
+    for kind, elements in kinds.items():
+        for element in elements:
+            if element.name in _CONTRACT_NAMES[kind]:
+                element.name = f"{element.name}_urdf"
+            if element.name.startswith(names.OBSTACLE_PREFIX):
+                element.name = f"urdf_{element.name}"
+
+
+def _inertia_box(model: mujoco.MjModel, body: int) -> tuple[list[float], list[float],
+                                                            list[float]] | None:
+    """The uniform box of a body's mass and inertia: half sizes, position, orientation."""
+    mass = float(model.body_mass[body])
+    if mass <= 1e-9:
+        return None
+    i = model.body_inertia[body]
+    sides = [math.sqrt(max(6.0 * (i[(k + 1) % 3] + i[(k + 2) % 3] - i[k]) / mass, 1e-6))
+             for k in range(3)]
+    return ([0.5 * s for s in sides], model.body_ipos[body].tolist(),
+            model.body_iquat[body].tolist())
+
+
+def _stand_ins(spec: mujoco.MjSpec, rest: layout.Rest, missing: tuple[MissingMesh, ...],
+               wheel_bodies: set[str]) -> int:
+    """A link whose collision meshes were all missing collides as the box of its inertia (its
+    wheels excepted: they get a tyre). Returns how many links got one."""
+    count = 0
+    lost = {m.body for m in missing if m.collision} - wheel_bodies
+    for name in sorted(lost):
+        body = spec.body(name)
+        if any(_collides(g) for g in body.geoms):
+            continue  # it has other collision geometry
+        box = _inertia_box(rest.model, mujoco.mj_name2id(rest.model, mujoco.mjtObj.mjOBJ_BODY,
+                                                         name))
+        if box is None:
+            continue
+        size, pos, quat = box
+        body.add_geom(name=f"{name}_collision", type=_G.mjGEOM_BOX, size=size, pos=pos,
+                      quat=quat, rgba=[0.5, 0.5, 0.5, 1.0])
+        count += 1
+    return count
+
+
+def _quat_z_to(vector: np.ndarray) -> list[float]:
+    quat = np.zeros(4)
+    mujoco.mju_quatZ2Vec(quat, np.asarray(vector, dtype=float))
+    return quat.tolist()
+
+
+def _yaw_quat(rot: np.ndarray) -> list[float]:
+    yaw = math.atan2(float(rot[1, 0]), float(rot[0, 0]))
+    return [math.cos(yaw / 2.0), 0.0, 0.0, math.sin(yaw / 2.0)]
+
+
+def _rigid_bodies(body: mujoco.MjsBody) -> list[mujoco.MjsBody]:
+    """``body`` and the bodies fixed to it (its descendants through no joint)."""
+    out = [body]
+    for child in body.bodies:
+        if not child.joints:
+            out.extend(_rigid_bodies(child))
+    return out
+
+
+def _make_wheel(spec: mujoco.MjSpec, rest: layout.Rest, wheel: layout.Wheel,
+                body: mujoco.MjsBody, joint: mujoco.MjsJoint, names_: tuple[str, str, str],
+                motor: Motor) -> None:
+    """Make ``joint`` the wheel ``names_`` (joint, tyre, servo): its axis pointing left, its
+    servo, its tyre; the URDF's collision geometry of the wheel is kept as its look."""
+    joint_name, tyre_name, servo_name = names_
+    joint.name = joint_name
+    axis = np.asarray(joint.axis, dtype=float) * wheel.axis_sign
+    axis = axis / np.linalg.norm(axis)
+    joint.axis = axis
+    add_servo(spec, servo_name, joint, motor)
+    geoms = [g for b in _rigid_bodies(body) for g in b.geoms]
+    looks = [g for g in geoms if not _collides(g)]
+    for geom in [g for g in geoms if _collides(g)]:
+        if looks:
+            spec.delete(geom)
+        else:  # the tyre's shape as the URDF has it, drawn only
+            geom.contype = geom.conaffinity = 0
+            geom.group = _VISUAL_GROUP
+            geom.density = 0.0
+            geom.name = geom.name.replace("_collision", "_visual")
+    pos, rot = rest.frame(mujoco.mj_name2id(rest.model, mujoco.mjtObj.mjOBJ_BODY, wheel.body))
+    centre = rot.T @ (np.asarray(wheel.centre) - pos)
+    body.add_geom(
+        name=tyre_name, type=_G.mjGEOM_ELLIPSOID,
+        size=[wheel.radius_m, wheel.radius_m, _TYRE_HALF_WIDTH_M], pos=centre.tolist(),
+        quat=_quat_z_to(axis), priority=1, condim=3, friction=_TYRE_FRICTION, solref=_SOLREF,
+        solimp=_SOLIMP, density=0.0 if body.explicitinertial else 1000.0,
+        rgba=[0.1, 0.1, 0.1, 1.0], group=_HIDDEN_GROUP if looks else 0)
+
+
+def _contacts(spec: mujoco.MjSpec, casters: set[str], massless: set[str]) -> None:
+    """Contact settings of the robot's geoms: casters frictionless, the rest as the built-in
+    robots'; looks drawn in group 2, collision geoms hidden where their link has a look."""
+    looks = {g.parent.name for g in spec.geoms if not _collides(g)}
+    for geom in spec.geoms:
+        body = geom.parent.name
+        if body in massless:
+            geom.density = 0.0
+        if not _collides(geom):
+            geom.group = _VISUAL_GROUP
+            geom.density = 0.0
+            continue
+        geom.group = _HIDDEN_GROUP if body in looks else 0
+        if geom.name in casters:
+            geom.condim, geom.priority = 1, 1
+            geom.friction = [0.0, 0.0, 0.0]
+            geom.solref = _CASTER_SOLREF
+        else:
+            geom.condim = 3
+            geom.solref = _SOLREF
+        geom.solimp = _SOLIMP
+
+
+def _move_base(root: mujoco.MjsBody, origin: np.ndarray, height_m: float) -> None:
+    """Put the base's origin at ``origin`` (root frame), ``height_m`` above the floor."""
+    root.pos = [0.0, 0.0, height_m]
+    root.quat = [1.0, 0.0, 0.0, 0.0]
+    for child in (*root.bodies, *root.geoms, *root.sites, *root.cameras, *root.lights):
+        child.pos = np.asarray(child.pos) - origin
+    if root.explicitinertial:
+        root.ipos = np.asarray(root.ipos) - origin
+
+
+def _header(source: UrdfSource, result: dict, motor: Motor, stand_ins: int) -> str:
+    lines = [
+        f"{source.name}: imported by apf-mj robot import from {source.path.name}, through "
+        "MuJoCo's URDF compiler and MjSpec edits (apf_mj/tools/urdf).",
+        f"wheels: {result['left_wheel']} (left), {result['right_wheel']} (right); radius "
+        f"{result['wheel_radius_m']:.4f} m, track {result['track_m']:.4f} m (their collision "
+        "geometry); base origin on the axle, midway between the wheels.",
+        f"casters (frictionless contacts): {', '.join(result['casters']) or 'none'}.",
+        f"imu site: {result['imu_link'] or 'none in the URDF: the base origin'}; lidar site: "
+        f"{result['lidar_link'] or 'none'}.",
+        f"motor: {motor.description}.",
+    ]
+    if stand_ins:
+        lines.append(f"{stand_ins} link(s) whose collision meshes were not found collide as "
+                     "the box of their inertia.")
+    text = "\n  ".join(lines).replace("--", "- -")
+    return f"\n  {text}\n"
+
+
+def _mesh_path(mesh: Path, folder: Path) -> str:
+    """A mesh file as the robot file names it: relative to the file's folder where it lies
+    inside it (the folder can move as a whole), else by its absolute path."""
+    try:
+        return mesh.relative_to(folder).as_posix()
+    except ValueError:
+        return str(mesh)
+
+
+def _check_out(out: str | os.PathLike[str]) -> Path:
+    path = Path(os.fspath(out)).expanduser()
+    if path.suffix.lower() != ".xml":
+        raise UsageError.about("out", "expected a file name ending in .xml, got {got!r}",
+                               got=os.fspath(out))
+    if path.is_dir():
+        raise UsageError.about("out", "expected a file, got the folder {got!r}",
+                               got=os.fspath(out))
+    return path
+
+
+def _mesh_folder(mesh_dir: str | os.PathLike[str] | None) -> Path | None:
+    if mesh_dir is None:
+        return None
+    folder = Path(os.fspath(mesh_dir)).expanduser()
+    if not folder.is_dir():
+        raise UsageError.about("mesh_dir", "expected a folder, got {got!r}",
+                               got=os.fspath(mesh_dir))
+    return folder
+
+
+def _mesh_warning(source: UrdfSource, missing: tuple[MissingMesh, ...],
+                  mesh_dir: Path | None) -> str:
+    uris = sorted({m.uri for m in missing})
+    shown = ", ".join(uris[:3]) + (f" and {len(uris) - 3} more" if len(uris) > 3 else "")
+    hint = ("not found in {mesh_dir} " + one_line(repr(str(mesh_dir)))
+            if mesh_dir is not None else "not found (pass {mesh_dir}=DIR)")
+    return Worded("{urdf_file}: " + f"{len(uris)} mesh file(s) " + hint + ": {uris}; their "
+                  "links are drawn as their collision geometry, or collide as the box of "
+                  "their inertia where that was a mesh too", urdf_file=one_line(source.shown),
+                  uris=one_line(shown))
+
+
+def import_urdf(urdf: str | os.PathLike[str], out: str | os.PathLike[str], *,
+                left_wheel: str | None = None, right_wheel: str | None = None,
+                motor: str | None = None, lidar_link: str | None = None,
+                imu_link: str | None = None,
+                mesh_dir: str | os.PathLike[str] | None = None) -> UrdfImport:
+    """Import the URDF file ``urdf`` as the robot file ``out`` (``.../NAME.xml``; its folder is
+    made) and return what was read (see the module for what is done).
+
+    ``left_wheel``/``right_wheel``: the joints to drive (default: the continuous joint on each
+    side); ``motor``: a name of :data:`~apf_mj.tools.urdf.motor.MOTORS` (default: the XL430);
+    ``lidar_link``/``imu_link``: the links of the scan and the gyro (default: found by name);
+    ``mesh_dir``: where ``package://`` meshes are (:mod:`~apf_mj.tools.urdf.meshes`).
+    A :class:`~apf_mj.errors.UsageError` (one line naming the URDF and what to pass) where a
+    wheel is missing or a choice is ambiguous; nothing is written then.
+    """
+    from dm_control import mjcf
+
+    from apf_mj.sim.robot import robot_handles
+    from apf_mj.sim.robot_contract import check_robot_model
+
+    out_path = _check_out(out)
+    folder = _mesh_folder(mesh_dir)
+    the_motor = motor_named(motor)
+    source = read_urdf(urdf)
+    spec = _parse(source)
+    _weigh_bare_links(spec)
+    missing = resolve_meshes(spec, source.path.parent, folder)
+    _name_geoms(spec)
+    root = _root(spec, source)
+    rest = _rest(spec, source, root)
+    left, right = layout.find_wheels(source, rest, left_wheel, right_wheel)
+    wheels = (layout.measure_wheel(source, rest, left), layout.measure_wheel(source, rest, right))
+    stand_ins = _stand_ins(spec, rest, missing, {w.body for w in wheels})
+    if stand_ins:
+        rest = _rest(spec, source, root)
+    floor_z = float(np.mean([w.centre[2] - w.radius_m for w in wheels]))
+    gap = max(layout.CASTER_GAP_M, 0.05 * min(w.radius_m for w in wheels))
+    m = rest.model
+    wheel_ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, w.body) for w in wheels]
+    casters = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in rest.collision_geoms()
+               if not any(rest.below(int(m.geom_bodyid[g]), w) for w in wheel_ids)
+               and layout.lowest_z_m(rest, g) < floor_z + gap}
+    loose = layout.free_joints(rest, (left, right), casters)
+    imu = layout.find_link(source, rest, imu_link, layout.IMU_LINKS, layout.IMU_WORDS,
+                           "imu_link")
+    lidar = layout.find_link(source, rest, lidar_link, layout.LIDAR_LINKS, layout.LIDAR_WORDS,
+                             "lidar_link")
+    massless = {b.name for b in spec.bodies[1:] if not b.explicitinertial and not b.joints}
+
+    origin = 0.5 * (np.asarray(wheels[0].centre) + np.asarray(wheels[1].centre))
+    height = float(origin[2] - floor_z)
+    sites = {}
+    for link, site in ((imu, names.BASE_SITE), (lidar, names.LIDAR_SITE)):
+        if link is not None:
+            sites[site] = rest.frame(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, link))
+
+    # the edits, from here on the spec only
+    _contacts(spec, casters, massless)
+    wheel_parts = [(spec.body(w.body), spec.joint(w.joint)) for w in wheels]
+    _clear_names(spec)
+    root.name = names.BASE_BODY
+    free = next(iter(root.joints), None)
+    if free is None:
+        free = root.add_freejoint()
+    free.name = names.BASE_FREEJOINT
+    _move_base(root, origin, height)
+    sides = ((names.LEFT_WHEEL_JOINT, names.LEFT_WHEEL_GEOM, names.LEFT_ACTUATOR),
+             (names.RIGHT_WHEEL_JOINT, names.RIGHT_WHEEL_GEOM, names.RIGHT_ACTUATOR))
+    for wheel, (body, joint), side in zip(wheels, wheel_parts, sides, strict=True):
+        _make_wheel(spec, rest, wheel, body, joint, side, the_motor)
+    imu_pos = sites[names.BASE_SITE][0] - origin if imu is not None else np.zeros(3)
+    root.add_site(name=names.BASE_SITE, pos=imu_pos.tolist(), size=[0.005, 0.0, 0.0])
+    if lidar is not None:
+        pos, rot = sites[names.LIDAR_SITE]
+        root.add_site(name=names.LIDAR_SITE, pos=(pos - origin).tolist(),
+                      quat=_yaw_quat(rot), size=[0.005, 0.0, 0.0])
+    spec.add_sensor(name=names.GYRO_SENSOR, type=mujoco.mjtSensor.mjSENS_GYRO,
+                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname=names.BASE_SITE)
+    spec.add_numeric(name=names.SERVO_UNIT_NUMERIC, data=[the_motor.velocity_unit_rpm])
+    spec.add_numeric(name=names.SERVO_LIMIT_NUMERIC,
+                     data=[float(the_motor.velocity_limit_units)])
+    spec.option.timestep = 0.005
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = 10.0
+    spec.compiler.autolimits = True
+
+    model = _compile(spec, source)
+    handles = robot_handles(model)
+    check_robot_model(model, os.fspath(out))
+    caster_links = tuple(sorted({rest.body_name(int(m.geom_bodyid[mujoco.mj_name2id(
+        m, mujoco.mjtObj.mjOBJ_GEOM, g)])) for g in casters}))
+    base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, names.BASE_BODY)
+    found = dict(left_wheel=left, right_wheel=right, wheel_radius_m=handles.wheel_radius_m,
+                 track_m=handles.wheel_separation_m, casters=caster_links, imu_link=imu,
+                 lidar_link=lidar)
+    spec.comment = _header(source, found, the_motor, stand_ins)
+
+    target = Path(os.path.abspath(out_path))
+    spec.modelfiledir = str(target.parent)  # where the meshes' relative paths start
+    for mesh in spec.meshes:
+        mesh.file = _mesh_path(Path(mesh.file), target.parent)
+    xml = spec.to_xml()
+    try:
+        mjcf.from_xml_string(xml, model_dir=str(target.parent) if spec.meshes else None)
+    except Exception as err:  # what the world's composer would say
+        raise source.error("its import is MJCF dm_control cannot read: {why}",
+                          why=_mujoco_words(err)) from None
+    warnings = []
+    if missing:
+        warnings.append(_mesh_warning(source, missing, folder))
+    if loose:
+        warnings.append(Worded("{urdf_file}: {joints}: not driven and carrying no caster, "
+                               "{they} only as the robot's motion moves {them}",
+                               urdf_file=one_line(source.shown),
+                               joints=one_line(source.joint_list(tuple(loose))),
+                               they="they move" if len(loose) > 1 else "it moves",
+                               them="them" if len(loose) > 1 else "it"))
+    prepare_output_dir(target.parent, "out")
+    write_text_atomic(target, xml)
+    return UrdfImport(out=out_path, robot=source.name, mass_kg=float(model.body_subtreemass[base]),
+                      motor=the_motor.name, missing_meshes=missing, warnings=tuple(warnings),
+                      **found)
