@@ -27,7 +27,7 @@ BASE_MESH = "meshes/bases/burger_base.stl"
 
 
 def _box_stl(path: Path, half_mm: tuple[float, float, float]) -> None:
-    """A binary STL of a box (mm, as the TurtleBot3 meshes are)."""
+    """A binary STL of a box standing on its origin (mm, as the TurtleBot3 meshes are)."""
     faces = []
     for axis in range(3):
         a, b = [k for k in range(3) if k != axis]
@@ -36,8 +36,9 @@ def _box_stl(path: Path, half_mm: tuple[float, float, float]) -> None:
             for u, v in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
                 c = [0.0, 0.0, 0.0]
                 c[axis], c[a], c[b] = side, u, v
-                corners.append([c[k] * half_mm[k] for k in range(3)])
-            if (side > 0) != (axis == 1):
+                corners.append([c[k] * half_mm[k] + (half_mm[2] if k == 2 else 0.0)
+                                for k in range(3)])
+            if (side > 0) == (axis == 1):  # counter-clockwise seen from outside
                 corners.reverse()
             faces += [(corners[0], corners[1], corners[2]), (corners[0], corners[2], corners[3])]
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -274,3 +275,31 @@ def test_a_joint_that_is_neither_a_wheel_nor_a_casters_is_told(tmp_path):
     assert len(loose) == 1 and loose[0].endswith(
         "imu_joint: not driven and carrying no caster, it moves only as the robot's motion "
         "moves it")
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--motor", "xm430"], "--motor: expected one of xl430_w250, got 'xm430'"),
+    (["--mesh-dir", "no/such/folder"], "--mesh-dir: expected a folder, got 'no/such/folder'"),
+    (["--lidar-link", "lasr"], "--lidar-link: expected a link, got 'lasr'"),
+    (["--imu-link", "imu_lnk"], "--imu-link: expected a link, got 'imu_lnk' (did you mean "
+                                "'imu_link'?)"),
+])
+def test_a_bad_option_is_one_line_naming_its_flag(tmp_path, capsys, args, needle):
+    out = tmp_path / "robot.xml"
+    assert main(["robot", "import", str(URDF), "--out", str(out), *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and needle in err
+    assert not out.exists()
+
+
+def test_the_output_and_the_urdf_must_be_files(tmp_path, capsys):
+    assert main(["robot", "import", str(URDF), "--out", str(tmp_path / "robot.txt")]) == 2
+    assert "--out: expected a file name ending in .xml" in capsys.readouterr().err
+    assert main(["robot", "import", str(tmp_path / "none.urdf"), "--out",
+                 str(tmp_path / "robot.xml")]) == 2
+    assert "none.urdf: expected a URDF file, got no such file" in capsys.readouterr().err
+    (tmp_path / "not.urdf").write_text("<mujoco/>")
+    assert main(["robot", "import", str(tmp_path / "not.urdf"), "--out",
+                 str(tmp_path / "robot.xml")]) == 2
+    assert "a <robot> root element" in capsys.readouterr().err
+    assert list(tmp_path.glob("*.xml")) == []

@@ -111,10 +111,11 @@ _BARE_MASS_KG, _BARE_INERTIA_KGM2 = 1e-3, 1e-7
 def _weigh_bare_links(spec: mujoco.MjSpec) -> None:
     """A URDF link without ``<inertial>`` weighs nothing, which MuJoCo refuses of a body on a
     joint: one with no collision geom either is given :data:`_BARE_MASS_KG` (with some,
-    MuJoCo weighs them; a look weighs nothing)."""
+    MuJoCo weighs them; a look weighs nothing). The root, on a URDF's floating joint, is held
+    by the links fixed to it."""
     for body in list(spec.bodies)[1:]:
-        if body.joints and not body.explicitinertial and not any(
-                _collides(g) for g in body.geoms):
+        moves = [j for j in body.joints if j.type != mujoco.mjtJoint.mjJNT_FREE]
+        if moves and not body.explicitinertial and not any(_collides(g) for g in body.geoms):
             body.explicitinertial = True
             body.mass = _BARE_MASS_KG
             body.inertia = [_BARE_INERTIA_KGM2] * 3
@@ -346,12 +347,45 @@ def _mesh_warning(source: UrdfSource, missing: tuple[MissingMesh, ...],
                   mesh_dir: Path | None) -> str:
     uris = sorted({m.uri for m in missing})
     shown = ", ".join(uris[:3]) + (f" and {len(uris) - 3} more" if len(uris) > 3 else "")
-    hint = ("not found in {mesh_dir} " + one_line(repr(str(mesh_dir)))
-            if mesh_dir is not None else "not found (pass {mesh_dir}=DIR)")
+    hint = "not found in {mesh_dir} {folder}" if mesh_dir is not None else \
+        "not found (pass {mesh_dir}=DIR)"
     return Worded("{urdf_file}: " + f"{len(uris)} mesh file(s) " + hint + ": {uris}; their "
                   "links are drawn as their collision geometry, or collide as the box of "
                   "their inertia where that was a mesh too", urdf_file=one_line(source.shown),
-                  uris=one_line(shown))
+                  folder=one_line(repr(str(mesh_dir))), uris=one_line(shown))
+
+
+def _loose_warning(source: UrdfSource, loose: list[str]) -> str:
+    many = len(loose) > 1
+    return Worded("{urdf_file}: {joints}: not driven and carrying no caster, {they} only as "
+                  "the robot's motion moves {them}", urdf_file=one_line(source.shown),
+                  joints=one_line(source.joint_list(tuple(loose))),
+                  they="they move" if many else "it moves", them="them" if many else "it")
+
+
+def _casters(rest: layout.Rest, wheels: tuple[layout.Wheel, layout.Wheel]) -> set[str]:
+    """The collision geoms, the wheels' excepted, that reach the floor the wheels stand on."""
+    m = rest.model
+    floor_z = float(np.mean([w.centre[2] - w.radius_m for w in wheels]))
+    gap = max(layout.CASTER_GAP_M, 0.05 * min(w.radius_m for w in wheels))
+    wheel_ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, w.body) for w in wheels]
+    return {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in rest.collision_geoms()
+            if not any(rest.below(int(m.geom_bodyid[g]), w) for w in wheel_ids)
+            and layout.lowest_z_m(rest, g) < floor_z + gap}
+
+
+def _sensors_and_options(spec: mujoco.MjSpec, motor: Motor) -> None:
+    """The gyro on ``imu``, the servo's numerics, and the built-in robots' time step and
+    solver."""
+    spec.add_sensor(name=names.GYRO_SENSOR, type=mujoco.mjtSensor.mjSENS_GYRO,
+                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname=names.BASE_SITE)
+    spec.add_numeric(name=names.SERVO_UNIT_NUMERIC, data=[motor.velocity_unit_rpm])
+    spec.add_numeric(name=names.SERVO_LIMIT_NUMERIC, data=[float(motor.velocity_limit_units)])
+    spec.option.timestep = 0.005
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = 10.0
+    spec.compiler.autolimits = True
 
 
 def import_urdf(urdf: str | os.PathLike[str], out: str | os.PathLike[str], *,
@@ -389,13 +423,8 @@ def import_urdf(urdf: str | os.PathLike[str], out: str | os.PathLike[str], *,
     stand_ins = _stand_ins(spec, rest, missing, {w.body for w in wheels})
     if stand_ins:
         rest = _rest(spec, source, root)
-    floor_z = float(np.mean([w.centre[2] - w.radius_m for w in wheels]))
-    gap = max(layout.CASTER_GAP_M, 0.05 * min(w.radius_m for w in wheels))
     m = rest.model
-    wheel_ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, w.body) for w in wheels]
-    casters = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in rest.collision_geoms()
-               if not any(rest.below(int(m.geom_bodyid[g]), w) for w in wheel_ids)
-               and layout.lowest_z_m(rest, g) < floor_z + gap}
+    casters = _casters(rest, wheels)
     loose = layout.free_joints(rest, (left, right), casters)
     imu = layout.find_link(source, rest, imu_link, layout.IMU_LINKS, layout.IMU_WORDS,
                            "imu_link")
@@ -404,7 +433,7 @@ def import_urdf(urdf: str | os.PathLike[str], out: str | os.PathLike[str], *,
     massless = {b.name for b in spec.bodies[1:] if not b.explicitinertial and not b.joints}
 
     origin = 0.5 * (np.asarray(wheels[0].centre) + np.asarray(wheels[1].centre))
-    height = float(origin[2] - floor_z)
+    height = float(np.mean([w.radius_m for w in wheels]))  # the axle above the floor
     sites = {}
     for link, site in ((imu, names.BASE_SITE), (lidar, names.LIDAR_SITE)):
         if link is not None:
@@ -430,16 +459,7 @@ def import_urdf(urdf: str | os.PathLike[str], out: str | os.PathLike[str], *,
         pos, rot = sites[names.LIDAR_SITE]
         root.add_site(name=names.LIDAR_SITE, pos=(pos - origin).tolist(),
                       quat=_yaw_quat(rot), size=[0.005, 0.0, 0.0])
-    spec.add_sensor(name=names.GYRO_SENSOR, type=mujoco.mjtSensor.mjSENS_GYRO,
-                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname=names.BASE_SITE)
-    spec.add_numeric(name=names.SERVO_UNIT_NUMERIC, data=[the_motor.velocity_unit_rpm])
-    spec.add_numeric(name=names.SERVO_LIMIT_NUMERIC,
-                     data=[float(the_motor.velocity_limit_units)])
-    spec.option.timestep = 0.005
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    spec.option.impratio = 10.0
-    spec.compiler.autolimits = True
+    _sensors_and_options(spec, the_motor)
 
     model = _compile(spec, source)
     handles = robot_handles(model)
@@ -462,16 +482,8 @@ def import_urdf(urdf: str | os.PathLike[str], out: str | os.PathLike[str], *,
     except Exception as err:  # what the world's composer would say
         raise source.error("its import is MJCF dm_control cannot read: {why}",
                           why=_mujoco_words(err)) from None
-    warnings = []
-    if missing:
-        warnings.append(_mesh_warning(source, missing, folder))
-    if loose:
-        warnings.append(Worded("{urdf_file}: {joints}: not driven and carrying no caster, "
-                               "{they} only as the robot's motion moves {them}",
-                               urdf_file=one_line(source.shown),
-                               joints=one_line(source.joint_list(tuple(loose))),
-                               they="they move" if len(loose) > 1 else "it moves",
-                               them="them" if len(loose) > 1 else "it"))
+    warnings = ([_mesh_warning(source, missing, folder)] if missing else []) + \
+        ([_loose_warning(source, loose)] if loose else [])
     prepare_output_dir(target.parent, "out")
     write_text_atomic(target, xml)
     return UrdfImport(out=out_path, robot=source.name, mass_kg=float(model.body_subtreemass[base]),
