@@ -85,7 +85,7 @@ def test_the_import_is_a_robot_file_of_the_contract(imported):
     # the base's origin on the axle, its height the wheel radius (the floor at z = 0)
     assert model.body_pos[base] == pytest.approx([0.0, 0.0, RADIUS_M])
     # the servo is the XL430's (no motor given)
-    assert result.motor == "xl430_w250"
+    assert result.motor == "xl430_w250_11v1"
     assert h.servo.unit_rpm == pytest.approx(0.229) and h.servo.limit_units == 265
 
 
@@ -278,7 +278,7 @@ def test_a_joint_that_is_neither_a_wheel_nor_a_casters_is_told(tmp_path):
 
 
 @pytest.mark.parametrize("args, needle", [
-    (["--motor", "xm430"], "--motor: expected one of xl430_w250, got 'xm430'"),
+    (["--motor", "xm43O_w210_12v"], "got 'xm43O_w210_12v' (did you mean 'xm430_w210_12v'?)"),
     (["--mesh-dir", "no/such/folder"], "--mesh-dir: expected a folder, got 'no/such/folder'"),
     (["--lidar-link", "lasr"], "--lidar-link: expected a link, got 'lasr'"),
     (["--imu-link", "imu_lnk"], "--imu-link: expected a link, got 'imu_lnk' (did you mean "
@@ -303,3 +303,21 @@ def test_the_output_and_the_urdf_must_be_files(tmp_path, capsys):
                  str(tmp_path / "robot.xml")]) == 2
     assert "a <robot> root element" in capsys.readouterr().err
     assert list(tmp_path.glob("*.xml")) == []
+
+
+def test_a_motor_of_the_registry_drives_the_imported_wheels(tmp_path):
+    """``--motor`` takes any registered motor; the wheels get its servo (the registry's one
+    text of it, checked by the robot contract) and the file names it."""
+    import mujoco
+
+    from apf_mj.sim.motors import get_motor, model_motor_name, servo_gains
+    from apf_mj.tools.urdf import import_urdf
+
+    out = tmp_path / "tb3_xm.xml"
+    result = import_urdf(URDF, out, motor="XM430-W210-12V")
+    assert result.motor == "xm430_w210_12v"
+    model = mujoco.MjModel.from_xml_path(str(out))
+    assert model_motor_name(model) == "xm430_w210_12v"
+    gains = servo_gains(get_motor("xm430_w210_12v"))
+    servo = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "left_servo")
+    assert model.actuator_forcerange[servo][1] == pytest.approx(gains.stall_torque_nm)

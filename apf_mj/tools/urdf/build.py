@@ -33,10 +33,10 @@ import numpy as np
 
 from apf_mj.errors import UsageError, Worded, one_line
 from apf_mj.io import prepare_output_dir, write_text_atomic
-from apf_mj.sim import names
+from apf_mj.sim import motors, names
 from apf_mj.tools.urdf import layout
 from apf_mj.tools.urdf.meshes import MissingMesh, resolve_meshes
-from apf_mj.tools.urdf.motor import Motor, add_servo, motor_named
+from apf_mj.tools.urdf.motor import add_servo, motor_named
 from apf_mj.tools.urdf.source import UrdfSource, read_urdf
 
 __all__ = ["UrdfImport", "import_urdf"]
@@ -231,8 +231,8 @@ def _rigid_bodies(body: mujoco.MjsBody) -> list[mujoco.MjsBody]:
 
 
 def _make_wheel(spec: mujoco.MjSpec, rest: layout.Rest, wheel: layout.Wheel,
-                body: mujoco.MjsBody, joint: mujoco.MjsJoint, names_: tuple[str, str, str],
-                motor: Motor) -> None:
+                body: mujoco.MjsBody, joint: mujoco.MjsJoint, names_: tuple[str, str, str]
+                ) -> None:
     """Make ``joint`` the wheel ``names_`` (joint, tyre, servo): its axis pointing left, its
     servo, its tyre; the URDF's collision geometry of the wheel is kept as its look."""
     joint_name, tyre_name, servo_name = names_
@@ -240,7 +240,7 @@ def _make_wheel(spec: mujoco.MjSpec, rest: layout.Rest, wheel: layout.Wheel,
     axis = np.asarray(joint.axis, dtype=float) * wheel.axis_sign
     axis = axis / np.linalg.norm(axis)
     joint.axis = axis
-    add_servo(spec, servo_name, joint, motor)
+    add_servo(spec, servo_name, joint)
     geoms = [g for b in _rigid_bodies(body) for g in b.geoms]
     looks = [g for g in geoms if not _collides(g)]
     for geom in [g for g in geoms if _collides(g)]:
@@ -294,7 +294,7 @@ def _move_base(root: mujoco.MjsBody, origin: np.ndarray, height_m: float) -> Non
         root.ipos = np.asarray(root.ipos) - origin
 
 
-def _header(source: UrdfSource, result: dict, motor: Motor, stand_ins: int) -> str:
+def _header(source: UrdfSource, result: dict, motor: motors.Motor, stand_ins: int) -> str:
     lines = [
         f"{source.name}: imported by apf-mj robot import from {source.path.name}, through "
         "MuJoCo's URDF compiler and MjSpec edits (apf_mj/tools/urdf).",
@@ -374,13 +374,12 @@ def _casters(rest: layout.Rest, wheels: tuple[layout.Wheel, layout.Wheel]) -> se
             and layout.lowest_z_m(rest, g) < floor_z + gap}
 
 
-def _sensors_and_options(spec: mujoco.MjSpec, motor: Motor) -> None:
-    """The gyro on ``imu``, the servo's numerics, and the built-in robots' time step and
-    solver."""
+def _sensors_and_options(spec: mujoco.MjSpec, motor_name: str) -> None:
+    """The gyro on ``imu``, the wheels' servos of ``motor_name`` (with its ``motor`` text), and
+    the built-in robots' time step and solver."""
     spec.add_sensor(name=names.GYRO_SENSOR, type=mujoco.mjtSensor.mjSENS_GYRO,
                     objtype=mujoco.mjtObj.mjOBJ_SITE, objname=names.BASE_SITE)
-    spec.add_numeric(name=names.SERVO_UNIT_NUMERIC, data=[motor.velocity_unit_rpm])
-    spec.add_numeric(name=names.SERVO_LIMIT_NUMERIC, data=[float(motor.velocity_limit_units)])
+    motors.apply_motor(spec, motor_name)
     spec.option.timestep = 0.005
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
@@ -397,7 +396,7 @@ def import_urdf(urdf: str | os.PathLike[str], out: str | os.PathLike[str], *,
     made) and return what was read (see the module for what is done).
 
     ``left_wheel``/``right_wheel``: the joints to drive (default: the continuous joint on each
-    side); ``motor``: a name of :data:`~apf_mj.tools.urdf.motor.MOTORS` (default: the XL430);
+    side); ``motor``: a registered motor (:mod:`apf_mj.sim.motors`; default: the XL430);
     ``lidar_link``/``imu_link``: the links of the scan and the gyro (default: found by name);
     ``mesh_dir``: where ``package://`` meshes are (:mod:`~apf_mj.tools.urdf.meshes`).
     A :class:`~apf_mj.errors.UsageError` (one line naming the URDF and what to pass) where a
@@ -452,7 +451,7 @@ def import_urdf(urdf: str | os.PathLike[str], out: str | os.PathLike[str], *,
     sides = ((names.LEFT_WHEEL_JOINT, names.LEFT_WHEEL_GEOM, names.LEFT_ACTUATOR),
              (names.RIGHT_WHEEL_JOINT, names.RIGHT_WHEEL_GEOM, names.RIGHT_ACTUATOR))
     for wheel, (body, joint), side in zip(wheels, wheel_parts, sides, strict=True):
-        _make_wheel(spec, rest, wheel, body, joint, side, the_motor)
+        _make_wheel(spec, rest, wheel, body, joint, side)
     imu_pos = sites[names.BASE_SITE][0] - origin if imu is not None else np.zeros(3)
     root.add_site(name=names.BASE_SITE, pos=imu_pos.tolist(), size=[0.005, 0.0, 0.0])
     if lidar is not None:
@@ -470,7 +469,7 @@ def import_urdf(urdf: str | os.PathLike[str], out: str | os.PathLike[str], *,
     found = dict(left_wheel=left, right_wheel=right, wheel_radius_m=handles.wheel_radius_m,
                  track_m=handles.wheel_separation_m, casters=caster_links, imu_link=imu,
                  lidar_link=lidar)
-    spec.comment = _header(source, found, the_motor, stand_ins)
+    spec.comment = _header(source, found, motors.get_motor(the_motor), stand_ins)
 
     target = Path(os.path.abspath(out_path))
     spec.modelfiledir = str(target.parent)  # where the meshes' relative paths start
@@ -487,5 +486,5 @@ def import_urdf(urdf: str | os.PathLike[str], out: str | os.PathLike[str], *,
     prepare_output_dir(target.parent, "out")
     write_text_atomic(target, xml)
     return UrdfImport(out=out_path, robot=source.name, mass_kg=float(model.body_subtreemass[base]),
-                      motor=the_motor.name, missing_meshes=missing, warnings=tuple(warnings),
+                      motor=the_motor, missing_meshes=missing, warnings=tuple(warnings),
                       **found)
