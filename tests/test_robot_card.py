@@ -1,0 +1,93 @@
+"""The calibration card (apf_mj/tools/robot_card.py) and ``apf-mj robot check``
+(apf_mj/cli/robot_check.py): what it reads, its drives against the closed form, its exit
+status."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+from robot_files import LEFT_WHEEL_JOINT, SOURCE, write_robot
+
+from apf_mj.errors import RobotModelError, UsageError
+from apf_mj.sim.actuators import RPM_TO_RADPS
+from apf_mj.sim.scene import build_world
+from apf_mj.tools.robot_card import (
+    DIFFERENTIAL,
+    TOLERANCE,
+    eq7_track_m,
+    fit_circle_radius_m,
+    robot_card,
+)
+
+#: The built-ins' mass, as their files' sources give it (docs/robot.md, castor_wmr/robot.xml).
+MASS_KG = {"ddmr_xl430": 0.93, "castor_wmr": 100.0}
+
+
+@pytest.mark.parametrize("robot", ["ddmr_xl430", "castor_wmr"])
+def test_the_built_in_robots_pass_their_card_within_one_percent(robot):
+    card = robot_card(robot)
+    h = build_world(robot).handles
+    assert (card.wheel_radius_m, card.track_m) == (h.wheel_radius_m, h.wheel_separation_m)
+    assert (card.footprint_radius_m, card.footprint_offset_m) == (h.footprint_radius_m,
+                                                                  h.footprint_offset_m)
+    assert card.top_speed_mps == pytest.approx(h.top_wheel_radps * h.wheel_radius_m)
+    assert card.top_yaw_rate_radps == pytest.approx(card.top_speed_mps / h.half_track_m)
+    assert card.mass_kg == pytest.approx(MASS_KG[robot])
+    assert card.kinematics == DIFFERENTIAL and card.sensors.gyro and card.sensors.lidar
+    assert card.sensors.control_point == (robot == "castor_wmr")
+    assert card.motor.top_wheel_rpm == pytest.approx(h.top_wheel_radps / RPM_TO_RADPS)
+    assert [d.name for d in card.drives] == ["straight", "spin", "circle"]
+    for d in card.drives:
+        assert d.passed and abs(d.error) <= TOLERANCE and d.failure is None, d
+    assert card.passed
+    assert card.effective_track_m == pytest.approx(card.track_m, rel=TOLERANCE)
+
+
+def test_each_drive_is_held_to_its_closed_form():
+    card = robot_card("ddmr_xl430", speed_fraction=0.4, duration_s=1.5)
+    straight, spin, circle = card.drives
+    r, track, dt = card.wheel_radius_m, card.track_m, 1.5 - 0.5
+    left, right = (v * RPM_TO_RADPS for v in circle.command_rpm)
+    assert straight.command_rpm[0] == straight.command_rpm[1] == circle.command_rpm[1]
+    assert circle.command_rpm[1] == pytest.approx(0.4 * card.motor.top_wheel_rpm, abs=0.229)
+    assert spin.command_rpm == (-straight.command_rpm[0], straight.command_rpm[1])
+    assert straight.expected == pytest.approx(right * r * dt)
+    assert spin.expected == pytest.approx(2 * right * r / track)
+    assert circle.expected == pytest.approx(0.5 * track * (right + left) / (right - left))
+    for d in card.drives:
+        assert d.error == pytest.approx((d.measured - d.expected) / d.expected)
+        assert d.wheel_error < 1e-3  # the XL430's loop holds the commanded speeds
+
+
+def test_the_circle_fit_and_the_track_eq_7_uses():
+    angle = np.linspace(0.0, 0.3, 20)
+    assert fit_circle_radius_m(2 + 0.7 * np.cos(angle), 0.7 * np.sin(angle)) \
+        == pytest.approx(0.7)
+    assert math.isnan(fit_circle_radius_m(np.zeros(5), np.zeros(5)))
+    assert eq7_track_m(DIFFERENTIAL, 0.2, 0.21) == 0.2
+    with pytest.raises(ValueError, match="only 'differential'"):
+        eq7_track_m("skid_steer", 0.2, 0.21)
+
+
+def test_a_bad_robot_file_is_the_contract_s_one_line(tmp_path, monkeypatch):
+    write_robot(tmp_path / "no_wheel.xml", (LEFT_WHEEL_JOINT, ""))
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(RobotModelError, match="joint 'left_wheel': expected a hinge joint"):
+        robot_card("no_wheel.xml")
+    with pytest.raises(UsageError, match="speed_fraction: expected a fraction"):
+        robot_card("ddmr_xl430", speed_fraction=1.5)
+
+
+def test_tyres_that_slip_fail_the_straight_line(tmp_path, monkeypatch):
+    # MuJoCo's contact override in the file's <option>: every contact at a friction of 0.01
+    option = re.search(r"<option[^>]*/>", SOURCE).group(0)
+    write_robot(tmp_path / "ice.xml", (option, option[:-2] + ' o_friction="0.01 0.01 0.005 '
+                                       '0.0001 0.0001"><flag override="enable"/></option>'))
+    monkeypatch.chdir(tmp_path)
+    card = robot_card("ice.xml", duration_s=1.5)
+    straight = card.drives[0]
+    assert not straight.passed and straight.error < -0.1  # the base far behind its wheels
+    assert straight.wheel_error < 1e-3  # which hold their command: slip
