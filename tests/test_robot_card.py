@@ -4,6 +4,7 @@ status."""
 
 from __future__ import annotations
 
+import json
 import math
 import re
 
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 from robot_files import LEFT_WHEEL_JOINT, SOURCE, write_robot
 
+from apf_mj.cli import main
 from apf_mj.errors import RobotModelError, UsageError
 from apf_mj.sim.actuators import RPM_TO_RADPS
 from apf_mj.sim.scene import build_world
@@ -72,16 +74,56 @@ def test_the_circle_fit_and_the_track_eq_7_uses():
         eq7_track_m("skid_steer", 0.2, 0.21)
 
 
-def test_a_bad_robot_file_is_the_contract_s_one_line(tmp_path, monkeypatch):
+def test_robot_check_prints_the_card_and_its_json(capsys):
+    assert main(["robot", "check", "ddmr_xl430", "--duration-s", "1"]) == 0
+    text = capsys.readouterr().out
+    assert "wheel radius   0.0340 m" in text and "track          0.1630 m" in text
+    assert re.search(r"straight distance .* error [-+]\d\.\d\d %  PASS", text)
+    assert text.rstrip().endswith("PASS: every drive within 1 % of its closed form")
+
+    assert main(["robot", "check", "ddmr_xl430", "--duration-s", "1", "--json"]) == 0
+    card = json.loads(capsys.readouterr().out)
+    assert card["passed"] is True and card["robot"] == "ddmr_xl430"
+    assert card["source"] == "built-in" and card["tolerance"] == 0.01
+    assert (card["wheel_radius_m"], card["track_m"], card["mass_kg"]) == (0.034, 0.163, 0.93)
+    assert set(card["motor"]) >= {"velocity_unit_rpm", "velocity_limit_units",
+                                  "stall_torque_nm", "no_load_rpm", "top_wheel_rpm"}
+    assert card["sensors"]["lidar"] is True and card["sensors"]["control_point"] is False
+    assert [d["name"] for d in card["drives"]] == ["straight", "spin", "circle"]
+    assert all(d["passed"] and abs(d["error"]) <= 0.01 for d in card["drives"])
+    assert card["settings"]["duration_s"] == 1.0
+
+
+def test_a_tolerance_tighter_than_the_drives_makes_them_miss(capsys):
+    # the XL430's straight drive is 0.06 % short (the tyres sink a little into the floor)
+    assert main(["robot", "check", "ddmr_xl430", "--duration-s", "1", "--tolerance",
+                 "0.0001"]) == 1
+    out = capsys.readouterr().out
+    assert "0.01 %" in out and re.search(r"straight .*  FAIL", out)
+    assert main(["robot", "check", "ddmr_xl430", "--tolerance", "1.5"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["error: apf-mj robot check: --tolerance: expected a fraction in (0, 1) "
+                   "(0.01 is 1 %), got 1.5"]
+
+
+def test_a_bad_robot_file_exits_2_with_the_contract_s_one_line(tmp_path, monkeypatch, capsys):
     write_robot(tmp_path / "no_wheel.xml", (LEFT_WHEEL_JOINT, ""))
     monkeypatch.chdir(tmp_path)
-    with pytest.raises(RobotModelError, match="joint 'left_wheel': expected a hinge joint"):
+    assert main(["robot", "check", "no_wheel.xml"]) == 2
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert err.splitlines() == ["error: no_wheel.xml: joint 'left_wheel': expected a hinge joint "
+                                "named 'left_wheel' (the left wheel, in the base's subtree), "
+                                "got none"]
+    with pytest.raises(RobotModelError):
         robot_card("no_wheel.xml")
+    assert main(["robot", "check", "ddmr_xl43"]) == 2
+    assert capsys.readouterr().err.startswith("error: ROBOT: expected one of 'ddmr_xl430'")
     with pytest.raises(UsageError, match="speed_fraction: expected a fraction"):
         robot_card("ddmr_xl430", speed_fraction=1.5)
 
 
-def test_tyres_that_slip_fail_the_straight_line(tmp_path, monkeypatch):
+def test_tyres_that_slip_fail_the_straight_line_with_exit_1(tmp_path, monkeypatch, capsys):
     # MuJoCo's contact override in the file's <option>: every contact at a friction of 0.01
     option = re.search(r"<option[^>]*/>", SOURCE).group(0)
     write_robot(tmp_path / "ice.xml", (option, option[:-2] + ' o_friction="0.01 0.01 0.005 '
@@ -91,3 +133,8 @@ def test_tyres_that_slip_fail_the_straight_line(tmp_path, monkeypatch):
     straight = card.drives[0]
     assert not straight.passed and straight.error < -0.1  # the base far behind its wheels
     assert straight.wheel_error < 1e-3  # which hold their command: slip
+    assert main(["robot", "check", "ice.xml", "--duration-s", "1.5"]) == 1
+    out = capsys.readouterr().out
+    assert re.search(r"straight distance .*: error -\d\d\.\d\d %  FAIL", out)
+    assert "the wheels hold their command, the robot slips" in out
+    assert out.rstrip().splitlines()[-1].startswith("FAIL: straight")

@@ -1,5 +1,5 @@
 """The ``apf-mj`` command line: ``run``, ``drive``, ``sweep``, ``benchmark``, ``view``, ``bench``,
-``keys`` and ``scenarios``.
+``keys``, ``scenarios`` and ``robot``.
 
 Exit status: 0 success (goal reached without collision, or a drive that completed), 1 a run
 that did not reach its goal or collided or diverged, 2 invalid input (one message on stderr
@@ -10,7 +10,8 @@ complete is kept), 130 interrupted (Ctrl-C or SIGTERM; the outputs are written).
 
 Every command and its wording live here, one module per group: :mod:`~apf_mj.cli.run` (``run``,
 ``drive``, ``keys``), :mod:`~apf_mj.cli.sweep`, :mod:`~apf_mj.cli.benchmark`,
-:mod:`~apf_mj.cli.tools` (``view``, ``bench``), :mod:`~apf_mj.cli.scenarios` (``scenarios``) and
+:mod:`~apf_mj.cli.tools` (``view``, ``bench``), :mod:`~apf_mj.cli.scenarios` (``scenarios``),
+:mod:`~apf_mj.cli.robot` (``robot``, its sub-commands in modules of their own) and
 :mod:`~apf_mj.cli.options` (what they share).
 """
 
@@ -52,12 +53,13 @@ _cmd_sweep = cmd_sweep
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``apf-mj``."""
     from apf_mj.cli.benchmark import add_benchmark_parser
+    from apf_mj.cli.robot import add_robot_parser
     from apf_mj.cli.run import add_drive_parser, add_keys_parser, add_run_parser
     from apf_mj.cli.scenarios import add_scenarios_parser
     from apf_mj.cli.tools import add_bench_parser, add_view_parser
 
     parser = Parser(prog="apf-mj", description="The apf-mj command line: run, drive, sweep, "
-                    "benchmark, view, bench, keys and scenarios.")
+                    "benchmark, view, bench, keys, scenarios and robot.")
     parser.add_argument("--version", action="version", version=f"apf-mj {version()}",
                         help="print the installed version and exit")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
@@ -69,6 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_view_parser(sub)
     add_bench_parser(sub)
     add_scenarios_parser(sub)
+    add_robot_parser(sub)
     return parser
 
 
@@ -85,12 +88,13 @@ def version() -> str:
 
 
 def _handler(command: str):
-    from apf_mj.cli import benchmark, run, scenarios, tools
+    from apf_mj.cli import benchmark, robot, run, scenarios, tools
 
     return {
         "run": run.cmd_run, "drive": run.cmd_drive, "bench": tools.cmd_bench,
         "keys": run.cmd_keys, "sweep": cmd_sweep, "view": tools.cmd_view,
         "benchmark": benchmark.cmd_benchmark, "scenarios": scenarios.cmd_scenarios,
+        "robot": robot.cmd_robot,
     }[command]
 
 
