@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -138,3 +139,28 @@ def test_tyres_that_slip_fail_the_straight_line_with_exit_1(tmp_path, monkeypatc
     assert re.search(r"straight distance .*: error -\d\d\.\d\d %  FAIL", out)
     assert "the wheels hold their command, the robot slips" in out
     assert out.rstrip().splitlines()[-1].startswith("FAIL: straight")
+
+
+def test_the_card_in_docs_robots_md_is_the_real_output():
+    from apf_mj.cli.robot_check import card_lines
+
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "robots.md").read_text()
+    (shown,) = re.findall(r"```\n(ddmr_xl430 \(built-in.*?)```", doc, flags=re.S)
+    card = robot_card("ddmr_xl430")
+    lines = card_lines(card)
+    lines[0] = lines[0].replace(card.file, ".../apf_mj/models/ddmr_xl430/robot.xml")
+    assert shown.splitlines() == lines
+
+
+def test_a_motor_loop_that_misses_its_command_is_told_from_slip(tmp_path, monkeypatch, capsys):
+    # the example robot of docs/robots.md: plain <velocity> servos, its wheels 2 / 2.1 of their
+    # command
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "robots.md").read_text()
+    (example,) = re.findall(r"```xml\n(.*?)```", doc, flags=re.S)
+    (tmp_path / "my_robot.xml").write_text(example, encoding="utf-8")
+    monkeypatch.chdir(tmp_path)
+    assert main(["robot", "check", "my_robot.xml"]) == 1
+    out = capsys.readouterr().out
+    assert re.search(r"straight distance .*: error -4\.9\d %  FAIL", out)
+    assert "the wheels run up to 4.76 % off their command" in out
+    assert out.rstrip().splitlines()[-1] == "FAIL: straight, spin not within 1 % of the closed form"
