@@ -43,8 +43,8 @@ from apf_mj.sim.simulation import robot_info
 from apf_mj.tools.drive import drive
 
 __all__ = ["TOLERANCE", "SPEED_FRACTION", "DURATION_S", "SETTLE_S", "DIFFERENTIAL",
-           "DriveCheck", "Motor", "Sensors", "RobotCard", "eq7_track_m", "fit_circle_radius_m",
-           "robot_card"]
+           "DriveCheck", "MotorReading", "SensorReading", "RobotCard", "eq7_track_m",
+           "fit_circle_radius_m", "robot_card"]
 
 #: The relative error a drive may have against its closed form (1 %).
 TOLERANCE: float = 0.01
@@ -89,7 +89,7 @@ class DriveCheck:
 
 
 @dataclass(frozen=True)
-class Motor:
+class MotorReading:
     """The wheels' motor as the testbed reads it (the left actuator's; both are alike)."""
 
     name: str | None
@@ -112,7 +112,7 @@ class Motor:
 
 
 @dataclass(frozen=True)
-class Sensors:
+class SensorReading:
     """The sensors and sites the testbed reads."""
 
     gyro: bool
@@ -149,8 +149,8 @@ class RobotCard:
     top_yaw_rate_radps: float
     mass_kg: float
     """The base's subtree mass: every body of the robot, from the model's inertials."""
-    motor: Motor
-    sensors: Sensors
+    motor: MotorReading
+    sensors: SensorReading
     drives: tuple[DriveCheck, ...]
     tolerance: float
     settings: dict = field(default_factory=dict)
@@ -223,13 +223,13 @@ def _check(tolerance: float, speed_fraction: float, duration_s: float, settle_s:
                                got=friction)
 
 
-def _motor(world: World) -> Motor:
+def _motor(world: World) -> MotorReading:
     h = world.handles
     p = servo_parameters(world.model, h.left_actuator)
     filtered = int(world.model.actuator_dyntype[h.left_actuator]) in _FILTERS
     no_load = (p.no_load_speed_radps / RPM_TO_RADPS
                if p.back_emf_damping_nms > 0 and p.stall_torque_nm > 0 else None)
-    return Motor(
+    return MotorReading(
         # the motors' registry (issue 22, item 2) gives RobotHandles a motor_name
         name=getattr(h, "motor_name", None),
         velocity_unit_rpm=h.servo.unit_rpm,
@@ -243,11 +243,11 @@ def _motor(world: World) -> Motor:
     )
 
 
-def _sensors(world: World) -> Sensors:
+def _sensors(world: World) -> SensorReading:
     h = world.handles
     point = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_SITE,
                               h.prefix + names.CONTROL_POINT_SITE) >= 0
-    return Sensors(
+    return SensorReading(
         gyro=True,  # the contract's: a robot without one is refused before
         lidar=h.lidar_site >= 0,
         lidar_mount=tuple(float(v) for v in h.lidar_mount),  # type: ignore[arg-type]
