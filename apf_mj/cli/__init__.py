@@ -11,7 +11,8 @@ complete is kept), 130 interrupted (Ctrl-C or SIGTERM; the outputs are written).
 Every command and its wording live here, one module per group: :mod:`~apf_mj.cli.run` (``run``,
 ``drive``, ``keys``), :mod:`~apf_mj.cli.sweep`, :mod:`~apf_mj.cli.benchmark`,
 :mod:`~apf_mj.cli.tools` (``view``, ``bench``), :mod:`~apf_mj.cli.scenarios` (``scenarios``),
-:mod:`~apf_mj.cli.robot` (``robot import``) and :mod:`~apf_mj.cli.options` (what they share).
+:mod:`~apf_mj.cli.robot` (``robot import``, ``robot check``: its sub-commands) and
+:mod:`~apf_mj.cli.options` (what they share).
 """
 
 from __future__ import annotations

@@ -2,9 +2,11 @@
 
 - ``apf-mj robot import ROBOT.urdf --out DIR/NAME.xml``: a URDF made into a robot file
   (:func:`apf_mj.tools.urdf.import_urdf`).
+- ``apf-mj robot check ROBOT``: a robot's calibration card (:mod:`apf_mj.cli.robot_check`,
+  :func:`apf_mj.tools.robot_card.robot_card`).
 
 A sub-command is a pair in :data:`SUBCOMMANDS`: a function adding its parser, and the
-command it runs (``robot check`` slots in beside ``import``).
+command it runs.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import argparse
 from collections.abc import Callable
 
 from apf_mj.cli.options import EXIT_OK, Parser, warn, worded
+from apf_mj.cli.robot_check import add_check_parser, cmd_robot_check
 
 __all__ = ["SUBCOMMANDS", "add_robot_parser", "add_import_parser", "cmd_robot",
            "cmd_robot_import", "import_lines"]
@@ -37,8 +40,8 @@ def add_import_parser(sub) -> None:
                    help="the right drive wheel's joint (default: the continuous joint on the "
                    "right, y < 0)")
     p.add_argument("--motor", default=None, metavar="NAME",
-                   help="the wheels' servo (default: xl430_w250, paper B's XL430-W250 at "
-                   "11.1 V)")
+                   help="the wheels' servo, a registered motor (default: xl430_w250_11v1, "
+                   "paper B's XL430-W250 at 11.1 V)")
     p.add_argument("--lidar-link", default=None, metavar="LINK",
                    help="the 2D lidar's link (default: base_scan, laser, lidar, ... where the "
                    "URDF has one; none: no lidar)")
@@ -53,7 +56,7 @@ def add_import_parser(sub) -> None:
 
 def add_robot_parser(sub) -> None:
     """Add ``apf-mj robot`` and its sub-commands to the ``apf-mj`` sub-parsers."""
-    p = sub.add_parser("robot", help="robot files: import a URDF",
+    p = sub.add_parser("robot", help="robot files: import a URDF, check one",
                        description="Commands about robot files (MJCF, docs/robots.md).")
     commands = p.add_subparsers(dest="robot_command", required=True, parser_class=Parser,
                                 metavar="COMMAND")
@@ -92,6 +95,7 @@ def cmd_robot_import(args: argparse.Namespace) -> int:
 #: ``robot``'s sub-commands: name -> (a function adding its parser, the command it runs).
 SUBCOMMANDS: dict[str, tuple[Callable[..., None], Callable[[argparse.Namespace], int]]] = {
     "import": (add_import_parser, cmd_robot_import),
+    "check": (add_check_parser, cmd_robot_check),
 }
 
 
