@@ -27,6 +27,8 @@ from apf_mj.tools.drive import drive
 
 #: Summary keys that depend on the machine, not on the simulation.
 TIMING = ("wall_time_s", "real_time_factor")
+#: The built-in names as an unknown name's message lists them: 'ddmr_xl430', 'castor_wmr', ...
+BUILT_INS = ", ".join(map(repr, names.ROBOT_NAMES))
 
 
 @pytest.fixture()
@@ -242,13 +244,13 @@ def test_an_unknown_robot_name_lists_the_names_and_the_nearest(tmp_path, registr
     with pytest.raises(ScenarioError) as info:
         load_scenario(write_scenario(tmp_path / "env.toml", "ddmr_xl43"))
     assert str(info.value) == (
-        f"{tmp_path / 'env.toml'}: robot: expected one of 'ddmr_xl430', 'castor_wmr' or an "
+        f"{tmp_path / 'env.toml'}: robot: expected one of {BUILT_INS} or an "
         "MJCF file (a path ending in .xml), got 'ddmr_xl43' (did you mean 'ddmr_xl430'?)")
     out = tmp_path / "out"
     assert main(["drive", "--robot", "castor", "--rpm", "1", "1", "--duration-s", "0.1",
                  "--out", str(out)]) == 2
     assert capsys.readouterr().err.strip() == (
-        "error: --robot: expected one of 'ddmr_xl430', 'castor_wmr' or an MJCF file (a path "
+        f"error: --robot: expected one of {BUILT_INS} or an MJCF file (a path "
         "ending in .xml), got 'castor' (did you mean 'castor_wmr'?)")
     assert not out.exists()
 

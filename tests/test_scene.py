@@ -68,7 +68,8 @@ def test_cache_keys_on_what_needs_a_recompilation():
 
 
 def test_unknown_robot():
-    with pytest.raises(UsageError, match="robot: expected one of 'ddmr_xl430', 'castor_wmr' "
+    builtins = ", ".join(map(repr, names.ROBOT_NAMES))  # 'ddmr_xl430', 'castor_wmr', ...
+    with pytest.raises(UsageError, match=f"robot: expected one of {builtins} "
                        "or an MJCF file .*, got 'tank'"):
         build_world("tank")
 

@@ -25,7 +25,7 @@ MODELS_DIR: Path = Path(str(resources.files("apf_mj").joinpath("models")))
 """The robot models, package data of apf_mj (``apf_mj/models``), found through the package."""
 
 #: Robots that scenarios may name; each is ``apf_mj/models/<name>/robot.xml``.
-ROBOT_NAMES: tuple[str, ...] = ("ddmr_xl430", "castor_wmr")
+ROBOT_NAMES: tuple[str, ...] = ("ddmr_xl430", "castor_wmr", "waffle_pi")
 
 #: A robot's own MJCF file, in its folder.
 ROBOT_FILE: str = "robot.xml"
