@@ -8,9 +8,10 @@
   Units: SI (m, kg, s, rad, N, N m).
 
   Sources of every number (README.md beside this file gives them as a table):
-    wheel radius 0.033 m, track (wheel separation) 0.287 m ........... ROBOTIS e-Manual,
-      TurtleBot3 specifications, and the turtlebot3_node's waffle parameters (the URDF's
-      wheel joints sit at y = +-0.144, 0.288 m apart; the firmware's 0.287 m is used here)
+    wheel radius 0.033 m, track (wheel separation) 0.287 m ........... turtlebot3_bringup's
+      param/waffle_pi.yaml (wheels: radius 0.033, separation 0.287: the robot's own odometry)
+      and the OpenCR firmware; the URDF's wheel cylinders have radius 0.033 m and its wheel
+      joints sit at y = +-0.144, 0.288 m apart (the 0.287 m of the odometry is used here)
     overall 281 x 306 x 141 mm (L x W x H), 1.8 kg, max translational velocity 0.26 m/s,
       max rotational velocity 1.82 rad/s (104 deg/s) ................. ROBOTIS e-Manual,
       TurtleBot3 specifications (Waffle Pi)
