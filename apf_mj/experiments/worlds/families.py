@@ -27,9 +27,11 @@ __all__ = [
 #: Fraction of the field between start and goal that ``forest``'s obstacles cover, by level.
 FOREST_DENSITIES: tuple[float, ...] = (0.04, 0.08, 0.12, 0.16)
 #: ``far``'s start-goal distance (m) per robot: 10-30 m for paper A's 1.5 m/s castor robot,
-#: 5-12 m for the 0.2 m/s XL430 robot (a 12 m course is a minute at its top speed).
+#: 5-12 m for the 0.2 m/s XL430 robot (a 12 m course is a minute at its top speed), 6-15 m for
+#: the 0.26 m/s ``waffle_pi`` (15 m: a minute at its top speed).
 FAR_COURSE_M: Mapping[str, tuple[float, float]] = MappingProxyType({
-    "castor_wmr": (10.0, 30.0), "ddmr_xl430": (5.0, 12.0)
+    "castor_wmr": (10.0, 30.0), "ddmr_xl430": (5.0, 12.0),
+    "waffle_pi": (6.0, 15.0),
 })
 _MAX_FOREST_OBSTACLES = 60
 

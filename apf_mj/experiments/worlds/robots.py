@@ -26,8 +26,13 @@ __all__ = ["ROBOT_CYCLE", "GOAL_TOLERANCE_M", "DEFAULT_GOAL_TOLERANCE_M", "Robot
 ROBOT_CYCLE: tuple[str, ...] = ("ddmr_xl430", "castor_wmr")
 
 #: The goal tolerance of each robot's worlds: paper B's 0.1 m for the XL430 robot, a quarter
-#: metre for paper A's 1 m castor robot (paper A's scenario uses 0.2 m).
-GOAL_TOLERANCE_M: Mapping[str, float] = MappingProxyType({"ddmr_xl430": 0.1, "castor_wmr": 0.25})
+#: metre for paper A's 1 m castor robot (paper A's scenario uses 0.2 m); 0.2 m for the
+#: TurtleBot3 Waffle Pi-like ``waffle_pi``, about its footprint radius (0.188 m) as paper B's
+#: 0.1 m is the XL430 robot's (0.103 m); ROBOTIS' Nav2 parameters for the TurtleBot3 use 0.25 m.
+GOAL_TOLERANCE_M: Mapping[str, float] = MappingProxyType({
+    "ddmr_xl430": 0.1, "castor_wmr": 0.25,
+    "waffle_pi": 0.2,
+})
 #: The goal tolerance of a robot without an entry in :data:`GOAL_TOLERANCE_M` (a robot file, a
 #: registered robot): paper B's 0.1 m.
 DEFAULT_GOAL_TOLERANCE_M: float = 0.1
