@@ -29,7 +29,7 @@ from apf_mj.tools.drive import drive
 ROBOT = "jackal"
 R = 0.098  # wheel radius, m (Clearpath)
 A, B = 0.131, 0.187795  # half the wheelbase and half the track, m (jackal_description)
-B_EFF = 0.559  # the model's effective track, m (the spin test)
+B_EFF = 0.556  # the model's effective track, m (the spin test)
 TOP_SPEED_MPS = 2.0
 
 

@@ -205,7 +205,7 @@ _TYRE = ("geom 'left_wheel_rear_tire': expected a collidable sphere, ellipsoid, 
     (_REAR_JOINT, '<joint name="left_wheel_rear" type="slide"/>',
      "joint 'left_wheel_rear': expected a hinge joint (a wheel of the left side chained to "
      "'left_wheel', in the base's subtree), got a slide joint on body 'left_wheel_rear_link'"),
-    ('<numeric name="effective_track_m" data="0.559"/>',
+    ('<numeric name="effective_track_m" data="0.556"/>',
      '<numeric name="effective_track_m" data="-0.5"/>',
      "numeric 'effective_track_m': expected one finite number > 0 (the track the robot turns "
      "as if it had, m; absent: the wheels' spacing), got -0.5"),

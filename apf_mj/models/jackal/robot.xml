@@ -70,13 +70,16 @@
       (solimp 0.95 0.99 0.001) the Jackal spun in place with its tyres off the floor 80 % of
       the time at any time step. Soft at first touch, the tyres damp it (as a tyre's
       compliance does): no hop at any spin up to floor friction 1.3 (measured; above 1.5 fast
-      spins chatter again). It costs 1 mm of sinkage: the loaded rolling radius is 0.5 %
-      under 0.098 m. impratio 50 (10 for the other robots) keeps the softer contacts from
-      creeping: a sideways push of a fifth of the friction limit moves the robot 0.12 mm in
+      spins chatter again). Soft contacts settle 1 mm deep; the tyres' contact margin of
+      1 mm (margin 0.001: the contact acts from 1 mm off the floor) lets them settle in the
+      margin instead, so they rest on the floor at their radius and roll on 0.098 m (without
+      it the Jackal sank 1 mm and drove 0.5 % under Eq. 7, its odometry overcounting).
+      impratio 50 (10 for the other robots) keeps the softer contacts from creeping: a
+      sideways push of a fifth of the friction limit moves the robot 0.12 mm in
       2 s ................................................................ modelling choice
-    effective track 0.559 m (the numeric effective_track_m): measured by the spin test of
+    effective track 0.556 m (the numeric effective_track_m): measured by the spin test of
       apf_mj/tools/spin.py (measure_effective_track: 10 rad/s at the wheels, friction 1;
-      0.559-0.560 from 3 to 20 rad/s, 0.559-0.561 for friction 0.3-1.3); Coulomb friction on
+      0.556-0.557 from 3 to 20 rad/s and for friction 0.3-1.3); Coulomb friction on
       four equally loaded tyres predicts 2 (a^2 + b^2) / b = 0.558 m, 1.49 times the track,
       and Clearpath's own controller turns the Jackal with wheel_separation_multiplier 1.5
       (jackal_control/config/control.yaml) ........................................ measured
@@ -107,7 +110,7 @@
         <!-- the tyre collides as a thin ellipsoid on its mid-plane (see the header) -->
         <geom type="ellipsoid" size="0.098 0.098 0.002" euler="1.5707963267948966 0 0"
               priority="1" friction="1.0 0.005 0.0001" condim="3" mass="0"
-              solimp="0 0.95 0.002"
+              solimp="0 0.95 0.002" margin="0.001"
               material="tyre_material"/>
         <default class="driven_wheel">
           <!-- the motor's back-EMF line (damping) and its rotor (armature) -->
@@ -134,7 +137,7 @@
          0.01 rev/min = 20.408 rad/s = 2.0 m/s, and its servo, as the actuators below -->
     <text name="motor" data="jackal_dc_geared_24v"/>
     <!-- the track the skid-steer turns as if it had (the spin test; the header) -->
-    <numeric name="effective_track_m" data="0.559"/>
+    <numeric name="effective_track_m" data="0.556"/>
   </custom>
 
   <asset>
