@@ -19,6 +19,7 @@ from apf_mj.sim.actuators import RPM_TO_RADPS
 from apf_mj.sim.scene import build_world
 from apf_mj.tools.robot_card import (
     DIFFERENTIAL,
+    SKID_STEER,
     TOLERANCE,
     eq7_track_m,
     fit_circle_radius_m,
@@ -71,8 +72,32 @@ def test_the_circle_fit_and_the_track_eq_7_uses():
         == pytest.approx(0.7)
     assert math.isnan(fit_circle_radius_m(np.zeros(5), np.zeros(5)))
     assert eq7_track_m(DIFFERENTIAL, 0.2, 0.21) == 0.2
-    with pytest.raises(ValueError, match="only 'differential'"):
-        eq7_track_m("skid_steer", 0.2, 0.21)
+    assert eq7_track_m(SKID_STEER, 0.2, 0.3) == 0.3
+    with pytest.raises(ValueError, match="needs the effective track its spin measured"):
+        eq7_track_m(SKID_STEER, 0.2, None)
+    with pytest.raises(ValueError, match="expected 'differential' or 'skid-steer'"):
+        eq7_track_m("tracked", 0.2, 0.21)
+
+
+def test_a_skid_steer_is_held_to_eq_7_with_its_effective_track_within_one_percent():
+    """The jackal: the spin's yaw rate against its stated effective track and the circle's
+    radius against the effective track the spin measured, both from the wheel speeds measured
+    (the tyres' scrub loads the motors: the wheels run under their command while turning)."""
+    card = robot_card("jackal")
+    h = build_world("jackal").handles
+    assert card.kinematics == SKID_STEER and card.passed
+    straight, spin, circle = card.drives
+    for d in card.drives:
+        assert abs(d.error) <= TOLERANCE and d.failure is None, d
+    assert spin.wheel_error > 0.05 and straight.wheel_error < 1e-3
+    r = card.wheel_radius_m
+    left, right = (v * RPM_TO_RADPS for v in spin.wheel_rpm)
+    assert spin.expected == pytest.approx((right - left) * r / h.effective_track_m)
+    assert card.effective_track_m == pytest.approx(h.effective_track_m, rel=TOLERANCE)
+    assert card.effective_track_m > 1.45 * card.track_m
+    left, right = (v * RPM_TO_RADPS for v in circle.wheel_rpm)
+    assert circle.expected == pytest.approx(
+        0.5 * card.effective_track_m * (right + left) / (right - left))
 
 
 def test_robot_check_prints_the_card_and_its_json(capsys):

@@ -22,7 +22,12 @@ command with the base behind them is slip.
 The spin also measures the **effective track**, ``(w_r - w_l) r / yaw rate``: for a
 differential drive the wheels' spacing (within the spin's error). A skid-steer's lateral slip
 makes it wider than the spacing, and its Eq. 7 is written with the effective track
-(:func:`eq7_track_m`, where the skid-steer will slot in; not built yet).
+(:func:`eq7_track_m`). For a **skid-steer** (:data:`SKID_STEER`, a robot with chained wheels,
+``docs/robots.md``) the tyres' scrub loads the motors whenever it turns, so its spin and circle
+are held to the closed form of the wheel speeds it measured (their joints' angles over the
+window), not of their command: the spin's yaw rate against ``(w_r - w_l) r / B_eff`` with the
+effective track its file states (``effective_track_m``), the circle's radius against Eq. 7 with
+the effective track the spin measured.
 """
 
 from __future__ import annotations
@@ -42,7 +47,7 @@ from apf_mj.sim.scene import World, build_world
 from apf_mj.sim.simulation import robot_info
 from apf_mj.tools.drive import drive
 
-__all__ = ["TOLERANCE", "SPEED_FRACTION", "DURATION_S", "SETTLE_S", "DIFFERENTIAL",
+__all__ = ["TOLERANCE", "SPEED_FRACTION", "DURATION_S", "SETTLE_S", "DIFFERENTIAL", "SKID_STEER",
            "DriveCheck", "MotorReading", "SensorReading", "RobotCard", "eq7_track_m",
            "fit_circle_radius_m", "robot_card"]
 
@@ -56,6 +61,8 @@ DURATION_S: float = 2.0
 SETTLE_S: float = 0.5
 #: :attr:`RobotCard.kinematics` of a robot with one driven wheel per side.
 DIFFERENTIAL: str = "differential"
+#: :attr:`RobotCard.kinematics` of a robot with a group of chained wheels per side.
+SKID_STEER: str = "skid-steer"
 
 _FILTERS = (int(mujoco.mjtDyn.mjDYN_FILTER), int(mujoco.mjtDyn.mjDYN_FILTEREXACT))
 
@@ -136,12 +143,13 @@ class RobotCard:
     source: str
     """``"built-in"``, ``"registered"``, ``"entry point <dist>"`` or ``"file"``."""
     kinematics: str
-    """:data:`DIFFERENTIAL` (a skid-steer comes later)."""
+    """:data:`DIFFERENTIAL` or :data:`SKID_STEER`."""
     wheel_radius_m: float
     track_m: float
     """The distance between the tyres' mid-planes (twice ``half_track_m``)."""
     effective_track_m: float | None
-    """The track the spin implies (None where the spin did not turn)."""
+    """The track the spin implies (None where the spin did not turn): from the commanded wheel
+    speeds for a differential drive, from the measured ones for a skid-steer."""
     footprint_radius_m: float
     footprint_offset_m: float
     """How far ahead of the axle the footprint circle is centred."""
@@ -181,13 +189,17 @@ def _json_ready(value):
 
 
 def eq7_track_m(kinematics: str, track_m: float, effective_track_m: float | None) -> float:
-    """The track Eq. 7's closed form is written with: a differential drive's wheel spacing.
-
-    A skid-steer's is the effective track its spin measured (its lateral slip makes it wider
-    than the wheels' spacing); that branch comes with the skid-steer robots."""
-    if kinematics != DIFFERENTIAL:
-        raise ValueError(f"kinematics {kinematics!r}: only {DIFFERENTIAL!r} is built")
-    return track_m
+    """The track Eq. 7's closed form is written with: a differential drive's wheel spacing, a
+    skid-steer's effective track its spin measured (its lateral slip makes it wider than the
+    wheels' spacing)."""
+    if kinematics == DIFFERENTIAL:
+        return track_m
+    if kinematics == SKID_STEER:
+        if effective_track_m is None:
+            raise ValueError("a skid-steer's Eq. 7 needs the effective track its spin measured; "
+                             "the spin did not turn")
+        return effective_track_m
+    raise ValueError(f"kinematics {kinematics!r}: expected {DIFFERENTIAL!r} or {SKID_STEER!r}")
 
 
 def fit_circle_radius_m(x: np.ndarray, y: np.ndarray) -> float:
@@ -345,19 +357,25 @@ def robot_card(
     spin = _drive(model, world, -fast, fast, **run)
     turned = float(spin.heading_rad[-1] - spin.heading_rad[0])
     yaw_rate = turned / spin.dt_s if spin.dt_s > 0 else 0.0
-    effective = 2.0 * w * r / yaw_rate if abs(yaw_rate) > 1e-9 else None
     circle = _drive(model, world, slow, fast, **run)
     radius = fit_circle_radius_m(circle.x_m, circle.y_m)
 
-    kinematics = DIFFERENTIAL
-    eq7_track = eq7_track_m(kinematics, track, effective)
+    kinematics = SKID_STEER if h.skid_steer else DIFFERENTIAL
     ws = slow * unit_radps
+    # a skid-steer's closed form: the wheel speeds measured (the scrub loads the motors)
+    spin_l, spin_r, circle_l, circle_r = (-w, w, ws, w) if kinematics == DIFFERENTIAL else (
+        *(v * RPM_TO_RADPS for v in spin.wheel_rpm), *(v * RPM_TO_RADPS for v in circle.wheel_rpm))
+    spin_track = track if kinematics == DIFFERENTIAL else h.effective_track_m
+    effective = (spin_r - spin_l) * r / yaw_rate if abs(yaw_rate) > 1e-9 else None
+    eq7_track = eq7_track_m(kinematics, track, effective) if effective is not None else track
     drives = (
         _check_line("straight", "distance_m", distance, w * r * straight.dt_s, tolerance,
                     straight),
-        _check_line("spin", "yaw_rate_radps", yaw_rate, 2.0 * w * r / track, tolerance, spin),
-        _check_line("circle", "radius_m", radius, 0.5 * eq7_track * (w + ws) / (w - ws)
-                    if fast != slow else math.inf, tolerance, circle),
+        _check_line("spin", "yaw_rate_radps", yaw_rate, (spin_r - spin_l) * r / spin_track,
+                    tolerance, spin),
+        _check_line("circle", "radius_m", radius,
+                    0.5 * eq7_track * (circle_r + circle_l) / (circle_r - circle_l)
+                    if circle_r != circle_l else math.inf, tolerance, circle),
     )
     return RobotCard(
         robot=model.name, file=model.path, source=model.source, kinematics=kinematics,
