@@ -13,7 +13,7 @@ cdef class DwaController(Controller):
     cdef double _alpha, _beta, _gamma, _horizon, _accel_time, _margin_radii, _cap_radii
     cdef double _stall_time, _v_key, _w_key, _wheel_mps, _half_track, _v_max, _w_max
     cdef double _a_v, _a_w, _offset, _r_eff, _cap, _care, _lever, _dt, _reach
-    cdef double _v, _w, _side, _still, _turned
+    cdef double _v, _w, _side, _still, _turned, _backed
     cdef double _vobs, _fx, _fy, _c0, _floor
     cdef Py_ssize_t _nv, _nw, _np, _near_from, _ncand
     cdef int _recovery
@@ -29,9 +29,16 @@ cdef class DwaController(Controller):
                    still=bint, v0=double, w0=double)
     cpdef step(self, Observation obs)
     @cython.locals(v=double, w=double, dv=double, dw=double, wl=double, e=double, turn=double,
-                   still=double, ch=double, sh=double)
+                   floor=double, ch=double, sh=double, b=double, backing=bint,
+                   wt=double)
     cdef Command _recover(self, double x, double y, double th, double tx, double ty, int kind,
                           tuple events)
+    cdef Command _recovered(self, double v, double w, tuple events)
+    @cython.locals(thr=double)
+    cdef bint _turn_keeps(self, double x, double y, double ch, double sh, double w,
+                          double floor)
+    @cython.locals(v=double, faster=double, top=double, ch=double, sh=double)
+    cdef double _back_up(self, double x, double y, double th, double floor, double dv)
     @cython.locals(n=Py_ssize_t, i=Py_ssize_t, seen=tuple)
     cdef _follow(self, tuple obstacles)
     @cython.locals(m=ObstacleArrays, n=Py_ssize_t, q=Py_ssize_t, i=Py_ssize_t, k=Py_ssize_t,

@@ -10,7 +10,8 @@ the arc keeps clear and the robot can brake before its nearest approach
 (``v <= sqrt(2 clearance vdot_b)``, ``|omega| <= sqrt(2 clearance omegadot_b / lever)``). The
 admissible sample maximising ``G = alpha heading + beta dist + gamma velocity`` (each term
 normalised over the window) is commanded. None admissible, or stuck at rest short of the
-target: the robot brakes and turns in place (mode ``"recover"``). The law, its terms and its
+target: the robot brakes and turns in place where the footprint's sweep keeps the margin, or
+backs up first where no turn does (mode ``"recover"``). The law, its terms and its
 defaults are in docs/controllers.md ("The dynamic window approach"). Compiled by Cython where
 the extension is built (types in ``dwa.pxd``).
 """
@@ -94,10 +95,12 @@ class DwaParams:
         gt=0, le=100)
     stall_time_s: float = key(
         1.0, "Stuck: this long at rest (both commanded speeds under 5 % of their top) short of "
-        "the target; the robot then turns in place until driving straight on would come no "
-        "closer to the obstacles (or for a whole turn).", gt=0, le=600)
+        "the target; the robot then turns in place, where the footprint's sweep keeps the "
+        "margin, until driving straight on would come no closer to the obstacles (or for a "
+        "whole turn); where no turn keeps it, it first backs up.", gt=0, le=600)
     allow_reverse: bool = key(
-        False, "Allow negative forward speeds (Fox et al.'s robot drove forwards only).")
+        False, "Allow negative forward speeds in the dynamic window (Fox et al.'s robot drove "
+        "forwards only; the stuck recovery backs up where no turn will do either way).")
     max_speed_mps: float | None = key(
         None, "Top forward speed; unset: the robot's (both wheels at the servos' real top "
         "speed).", gt=0)
@@ -216,6 +219,7 @@ class DwaController(Controller):
         self._side = 0.0
         self._still = 0.0
         self._turned = 0.0
+        self._backed = 0.0
 
     @property
     def mode(self) -> str:
@@ -247,8 +251,8 @@ class DwaController(Controller):
             self._rest()
             return stop.command(None)
         if self._recovery == _STICK:  # until clear ahead, a whole turn, or no turn will do
-            if (self._clear_ahead(x, y, th) or self._turned >= _TAU
-                    or (self._v == 0.0 and self._w == 0.0)):
+            if self._v >= 0.0 and (self._clear_ahead(x, y, th) or self._turned >= _TAU
+                                   or (self._v == 0.0 and self._w == 0.0)):
                 self._recovery = _DRIVE
                 self._still = 0.0
                 if self._search(x, y, th, tx, ty):
@@ -266,6 +270,7 @@ class DwaController(Controller):
             self._still = self._still + self._dt if still else 0.0
             if self._still >= self._stall_time - 1e-9:
                 self._turned = 0.0
+                self._backed = 0.0
                 self._v = v0  # the recovery starts from the last command
                 self._w = w0
                 return self._recover(x, y, th, tx, ty, _STICK, events + _STUCK)
@@ -277,12 +282,13 @@ class DwaController(Controller):
         """Brake as hard as allowed and turn towards the recovery side (the target's side, kept
         for the target), or the other if only that one will do; else brake the turn too.
         Blocked, a turn will do if it is admissible (in practice the robot brakes: the window's
-        turns were not); stuck at rest, if it swings the footprint no closer than standing
-        still would."""
+        turns were not). Stuck at rest, if its sweep keeps the margin (:meth:`_turn_keeps`);
+        where neither side's does, the robot backs up (:meth:`_back_up`)."""
         self._recovery = kind
         dv = self._a_v * self._dt
         dw = self._a_w * self._dt
         v = self._v
+        backing = v < 0.0 and kind == _STICK
         v = max(0.0, v - dv) if v > 0.0 else min(0.0, v + dv)
         wl = min(self._w_max, (self._wheel_mps - fabs(v)) / self._half_track)
         if self._side == 0.0:
@@ -290,21 +296,73 @@ class DwaController(Controller):
             self._side = 1.0 if e >= 0.0 else -1.0
         ch = cos(th)
         sh = sin(th)
-        still = self._arc(x, y, ch, sh, 0.0, 0.0, -_INF, _INF) if kind == _STICK else 0.0
+        floor = 0.0
+        if kind == _STICK:  # the candidates within reach of a whole turn or backing up
+            self._candidates(x + self._offset * ch, y + self._offset * sh,
+                             self._v_max * self._horizon + 2.0 * self._lever)
+            floor = min(0.0, self._arc(x, y, ch, sh, 0.0, 0.0, -_INF, _INF))
+        if backing:  # on until a turn at the top rate would keep the margin
+            b = self._back_up(x, y, th, floor, dv)
+            if b < 0.0:
+                return self._recovered(b, 0.0, events)
+            if v < 0.0:  # braking the back-up; the turn starts at rest
+                return self._recovered(v, 0.0, events)
+        if kind == _STICK:  # at rest: a turn whose sweep keeps the margin, on one side
+            w = min(wl, max(-wl, min(self._w + dw, max(self._w - dw, 0.0))))  # else: brake
+            for turn in (self._side, -self._side):
+                wt = min(wl, max(-wl, min(self._w + dw, max(self._w - dw, turn * wl))))
+                if self._turn_keeps(x, y, ch, sh, wt, floor):
+                    w = wt
+                    self._side = turn  # the side that will do, kept for the recovery
+                    break
+                if self._turned > 0.0:  # turning already: no turning back
+                    break
+            if w == 0.0 and v == 0.0:  # no turn will do: back up if it can
+                v = self._back_up(x, y, th, floor, dv)
+            return self._recovered(v, w, events)
         for turn in (self._side, -self._side, 0.0):
             w = min(self._w + dw, max(self._w - dw, turn * wl))
             w = min(wl, max(-wl, w))
             if turn == 0.0:
                 break
-            if kind == _STICK:  # at rest: a turn that swings the footprint no closer
-                if self._arc(x, y, ch, sh, 0.0, w, -_INF, _INF) >= still:
-                    break
-            elif self._admissible(x, y, th, v, w):
+            if self._admissible(x, y, th, v, w):
                 break
+        return self._recovered(v, w, events)
+
+    def _recovered(self, v: float, w: float, events: tuple) -> Command:
+        """Command the recovery's ``(v, w)``."""
         self._v = v
         self._w = w
         self._turned += fabs(w) * self._dt
+        self._backed -= min(v, 0.0) * self._dt
         return Command(v_mps=v, omega_radps=w, mode="recover", events=events)
+
+    def _turn_keeps(self, x: float, y: float, ch: float, sh: float, w: float,
+                    floor: float) -> bool:
+        """Whether turning in place at ``w`` keeps the safety margin: the inflated footprint's
+        clearance along the swept arc (over ``horizon_s``, the circle's centre swinging round
+        the axle) stays at least ``floor`` (0; inside the margin: the clearance standing still)
+        plus the braking need ``w^2 lever / (2 omegadot_b)``."""
+        thr = floor + w * w * self._lever / (2.0 * self._a_w) - 1e-12
+        return self._arc(x, y, ch, sh, 0.0, w, thr, thr + 1e-9) > thr
+
+    def _back_up(self, x: float, y: float, th: float, floor: float, dv: float) -> float:
+        """The back-up's speed this tick, straight back: faster by ``dv`` up to the top speed,
+        or as fast as now, whichever is admissible; 0 (stop backing) once a turn at the top yaw
+        rate to either side keeps the margin, once it has backed the footprint's swing radius
+        (``|footprint_offset_m|`` + the inflated radius), or where neither is admissible."""
+        ch = cos(th)
+        sh = sin(th)
+        top = self._w_max
+        if (self._backed >= self._lever + self._r_eff
+                or self._turn_keeps(x, y, ch, sh, top, floor)
+                or self._turn_keeps(x, y, ch, sh, -top, floor)):
+            return 0.0
+        v = min(self._v, 0.0)
+        faster = max(-self._v_max, v - dv)
+        if self._admissible(x, y, th, faster, 0.0):
+            return faster
+        return v if v < 0.0 and self._admissible(x, y, th, v, 0.0) else 0.0
 
     def _follow(self, obstacles: tuple):
         """Take this tick's map: the arrays, and the obstacles' velocities beside them."""
