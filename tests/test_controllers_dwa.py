@@ -37,6 +37,9 @@ TURTLE = make_robot(wheel_radius_m=0.034, half_track_m=0.0815, footprint_radius_
                     top_wheel_radps=5.97)
 CASTOR = make_robot(control_point_offset_m=0.4, wheel_radius_m=0.075, half_track_m=0.5,
                     footprint_radius_m=0.785, footprint_offset_m=0.363, top_wheel_radps=20.0)
+#: waffle_pi as the loop tells a controller of it: its footprint circle centred behind the axle
+WAFFLE = make_robot(wheel_radius_m=0.033, half_track_m=0.1435, footprint_radius_m=0.188,
+                    footprint_offset_m=-0.064, top_wheel_radps=7.915)
 ENV4 = [(0.2, 0.0, 0.0), (0.5, 0.2, 0.0), (0.8, 0.1, 0.0), (1.2, 0.0, 0.0)]  # paper B, Table 1
 BASE = 'name = "t"\nrobot = "ddmr_xl430"\nduration_s = 10.0\n[goal]\nx_m = 1.5\ny_m = 0.0\n'
 
@@ -277,6 +280,86 @@ def test_stuck_at_rest_turns_in_place_towards_the_goal_side() -> None:
     assert footprint_clearance(run, TURTLE) > 0.0
 
 
+def stuck_facing_a_wall(gap_m: float, behind_m: float | None = None, ticks: int = 60):
+    """WAFFLE held at the origin facing a wall across the way to the goal, ``gap_m`` beyond the
+    margin (the inflated footprint's clearance), and a wall ``behind_m`` behind the inflated
+    footprint if given: the recovery's commands after the event ``"stuck at rest"``."""
+    r_eff = WAFFLE.footprint_radius_m * (1.0 + P.margin_radii)
+    off = WAFFLE.footprint_offset_m
+    walls = [MapObstacle(off + r_eff + gap_m + 0.02, 0.0, 0.0, shape="box", half_x_m=0.02,
+                         half_y_m=1.0)]
+    if behind_m is not None:
+        walls.append(MapObstacle(off - r_eff - behind_m - 0.02, 0.0, 0.0, shape="box",
+                                 half_x_m=0.02, half_y_m=1.0))
+    task = make_task((1.5, 0.0), obstacles=walls, robot=WAFFLE)
+    c = DwaController(P)
+    c.reset(task)
+    cmds = [c.step(obs_at(i * DT, 0.0, 0.0, 0.0, task))
+            for i in range(round(P.stall_time_s / DT) + ticks)]
+    stuck = [cmd.events for cmd in cmds].index((EVENT_STUCK,))
+    assert all(cmd.mode == "drive" for cmd in cmds[:stuck])
+    return task, cmds[stuck:]
+
+
+def test_stuck_a_turn_that_swings_the_footprint_closer_but_keeps_the_margin_is_taken() -> None:
+    # turning in place swings a footprint centred behind the axle towards a wall ahead: its
+    # clearance drops by lever (1 - cos angle) over the swept angle (the centre moves on a
+    # circle of radius lever round the axle). A turn is taken where that, and the braking need
+    # omega^2 lever / (2 omegadot_b), stays within the gap beyond the margin
+    gap = 0.01
+    _, cmds = stuck_facing_a_wall(gap)
+    lever = -WAFFLE.footprint_offset_m
+    a_w = WAFFLE.max_yaw_rate_radps / P.accel_time_s
+    dw = a_w * DT
+
+    def keeps(w: float) -> bool:
+        return lever * (1 - math.cos(w * P.horizon_s)) + w * w * lever / (2 * a_w) < gap
+
+    k_max = max(k for k in range(1, 20) if keeps(k * dw))
+    assert 1 < k_max < 10 and not keeps((k_max + 1) * dw)
+    turning = [cmd.omega_radps for cmd in cmds]
+    assert all(cmd.v_mps == 0.0 and cmd.mode == "recover" for cmd in cmds)
+    # towards the target's side (dead ahead: the left), up to the fastest turn that keeps it
+    assert turning[:k_max] == pytest.approx([dw * k for k in range(1, k_max + 1)])
+    assert max(turning) == pytest.approx(k_max * dw) and min(turning) > 0.0
+
+
+def test_stuck_where_no_turn_keeps_the_margin_the_robot_backs_up_then_turns() -> None:
+    task, cmds = stuck_facing_a_wall(0.0002, ticks=200)
+    a_v = WAFFLE.max_speed_mps / P.accel_time_s
+    assert cmds[0].v_mps == pytest.approx(-a_v * DT) and cmds[0].omega_radps == 0.0
+    # held where it is, no turn ever keeps the margin: it backs up, faster by v_dot_b dt each
+    # tick while it could brake within the clearance, its swing radius (|footprint_offset_m| +
+    # the inflated radius), brakes, then ends the recovery
+    v = [cmd.v_mps for cmd in cmds]
+    stop = v.index(0.0)
+    brake = next(i for i in range(1, stop) if v[i] > v[i - 1])
+    assert v[:10] == pytest.approx([-a_v * DT * k for k in range(1, 11)])
+    assert all(0.0 <= v[i - 1] - v[i] <= a_v * DT * (1 + 1e-9) for i in range(1, brake))
+    assert v[brake:stop] == pytest.approx([v[brake - 1] + a_v * DT * k
+                                           for k in range(1, stop - brake + 1)])
+    r_eff = WAFFLE.footprint_radius_m * (1.0 + P.margin_radii)
+    assert all(v[i] ** 2 <= 2 * a_v * (0.0002 - v[i] * P.horizon_s / P.arc_points)
+               for i in range(brake))
+    swing = -WAFFLE.footprint_offset_m + r_eff
+    assert swing <= -sum(v[:brake]) * DT < swing - v[brake - 1] * DT
+    assert all(cmd.omega_radps == 0.0 and cmd.mode == "recover" for cmd in cmds[:stop])
+    assert cmds[stop + 1].events == (EVENT_RECOVERY_ENDED,)
+    # in closed loop it backs up until a turn at the top yaw rate keeps the margin, turns in
+    # place and drives round the wall, never within the footprint
+    run = unicycle_run(DwaController(P), task, start=(0.0, 0.0, 0.0), duration_s=40.0)
+    assert run.commands[-1].mode == "arrived"
+    backs = [c for c in run.commands if c.v_mps < 0.0]
+    assert backs and all(c.mode == "recover" and c.omega_radps == 0.0 for c in backs)
+    assert footprint_clearance(run, WAFFLE) > 0.0
+
+
+def test_stuck_no_back_up_into_an_obstacle_behind() -> None:
+    _, cmds = stuck_facing_a_wall(0.0002, behind_m=0.0002)
+    assert (cmds[0].v_mps, cmds[0].omega_radps) == (0.0, 0.0)  # neither turns nor backs up
+    assert cmds[1].events == (EVENT_RECOVERY_ENDED,)
+
+
 # --- the stop at the goal ---------------------------------------------------------------------
 
 
@@ -384,3 +467,14 @@ def test_paper_b_environment_4_in_the_simulation(sensed: bool) -> None:
     assert summary["reached"] and summary["collisions"] == 0 and summary["failure"] is None
     assert summary["min_clearance_m"] > 0.02
     assert summary["controller"] == "dwa"
+
+
+def test_waffle_pi_reaches_paper_b_environment_1() -> None:
+    # its footprint circle is centred 0.064 m behind the axle: facing the post, no turn in
+    # place keeps the margin, so the stuck recovery backs up before it turns
+    scenario = load_scenario("scenarios/paper_b_env1.toml", ["robot=waffle_pi"], controller="dwa")
+    result = run_scenario(scenario)
+    summary = result.summary
+    assert summary["reached"] and summary["collisions"] == 0 and summary["failure"] is None
+    assert summary["min_footprint_clearance_m"] > 0.0
+    assert min(result.trace["v_cmd_mps"]) < 0.0  # it backed up
