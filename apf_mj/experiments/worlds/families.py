@@ -4,7 +4,8 @@ Each builder draws one candidate world from ``rng`` in the course frame (start a
 facing +x), sized to the robot: lengths are multiples of its width ``W`` (twice the footprint
 radius), except ``far``'s course, which is in metres per robot. The ranges are listed in
 ``docs/worlds.md``. ``index`` picks a family's level (density, number of walls, shape) in turn,
-``index // 2`` so that both robots get every level.
+``index // 2`` so that both robots of the default cycle get every level; world ``index`` has
+the same level whichever robot it is generated for.
 """
 
 from __future__ import annotations
@@ -20,8 +21,8 @@ from apf_mj.experiments.worlds.layout import Layout
 from apf_mj.experiments.worlds.robots import RobotFacts
 
 __all__ = [
-    "FOREST_DENSITIES", "FAR_COURSE_M", "Draft", "forest", "gaps", "traps", "far", "slippery",
-    "keep_out_m", "wall_thickness_m"
+    "FOREST_DENSITIES", "FAR_COURSE_M", "Draft", "Rules", "forest", "gaps", "traps", "far",
+    "slippery", "keep_out_m", "wall_thickness_m"
 ]
 
 #: Fraction of the field between start and goal that ``forest``'s obstacles cover, by level.
@@ -34,12 +35,27 @@ FAR_COURSE_M: Mapping[str, tuple[float, float]] = MappingProxyType({
 _MAX_FOREST_OBSTACLES = 60
 
 
+class Rules(NamedTuple):
+    """A family's own rules for the goal and the time, where it does not take the robot's
+    (``barn``: BARN's); without them a world's goal tolerance is the robot's
+    (:attr:`RobotFacts.goal_tolerance_m`), the robot stops there, and its duration follows its
+    optimal time (:func:`apf_mj.experiments.worlds.generate.world_duration_s`)."""
+
+    tolerance_m: float
+    must_stop: bool
+    """``goal.must_stop``: False ends the run on entering the tolerance, moving or not."""
+    duration_s: float
+    lidar_fov_deg: float | None = None
+    """``sensors.lidar.fov_deg`` written into the world (None: the scenario's default)."""
+
+
 class Draft(NamedTuple):
     """One candidate world in the course frame."""
 
     layout: Layout
     goal_xy: tuple[float, float]
     friction: float = 1.0
+    rules: Rules | None = None
 
 
 def keep_out_m(facts: RobotFacts) -> float:

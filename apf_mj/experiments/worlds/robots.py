@@ -22,7 +22,8 @@ if TYPE_CHECKING:
 __all__ = ["ROBOT_CYCLE", "GOAL_TOLERANCE_M", "DEFAULT_GOAL_TOLERANCE_M", "RobotFacts",
            "robot_facts"]
 
-#: World ``i`` of every family runs on ``ROBOT_CYCLE[i % 2]``.
+#: World ``i`` of a family runs on ``ROBOT_CYCLE[i % 2]`` where no robot is asked for (but
+#: ``barn``: :data:`apf_mj.experiments.worlds.generate.FAMILY_ROBOTS`).
 ROBOT_CYCLE: tuple[str, ...] = ("ddmr_xl430", "castor_wmr")
 
 #: The goal tolerance of each robot's worlds: paper B's 0.1 m for the XL430 robot, a quarter
