@@ -30,6 +30,7 @@ __all__ = ["add_benchmark_parser", "benchmark_command", "cmd_benchmark"]
 def add_benchmark_parser(subparsers) -> None:
     """Add ``apf-mj benchmark`` to the ``apf-mj`` sub-parsers."""
     from apf_mj.experiments.benchmark import MAPS
+    from apf_mj.experiments.worlds import FAMILIES
 
     p = subparsers.add_parser(
         "benchmark",
@@ -39,8 +40,8 @@ def add_benchmark_parser(subparsers) -> None:
         "leaderboard.png, the worlds and stills of the worst failures.",
     )
     p.add_argument("families", metavar="FAMILY[,FAMILY...]",
-                   help="built-in families (forest, gaps, traps, far, crossings, slippery) or "
-                   "folders of scenario files, separated by commas")
+                   help=f"built-in families ({', '.join(FAMILIES)}) or folders of scenario "
+                   "files, separated by commas")
     p.add_argument("--controllers", required=True, metavar="A,B,...",
                    help="registered names or import paths module:Class, separated by commas")
     p.add_argument("--set", dest="params", action="append", default=[],
@@ -56,6 +57,10 @@ def add_benchmark_parser(subparsers) -> None:
                    help="noise seeds, e.g. 0-1, 3 or 0,2,5")
     p.add_argument("--map", dest="map_source", choices=MAPS, default="known",
                    help="the map the controllers get (sensed: the lidar on and no map)")
+    p.add_argument("--robot", default=None, metavar="NAME|PATH",
+                   help="the robot every world is for: a built-in or registered name or an MJCF "
+                   "robot file (docs/robots.md); the worlds are sized to it (default: each "
+                   "family's own robots in turn, a folder's files their own)")
     p.add_argument("--out", required=True, help="output folder (resumed if it holds the "
                    "benchmark)")
     add_pool_options(p)
@@ -72,7 +77,7 @@ def cmd_benchmark(args: argparse.Namespace, echo=print) -> int:
             args.families, args.controllers, args.worlds, args.seeds, args.out,
             workers=args.workers, backend=args.backend, ray_address=args.ray_address,
             map_source=args.map_source, stills=args.stills, first=args.first,
-            params=args.params, echo=echo, warn=warn,
+            params=args.params, robot=args.robot, echo=echo, warn=warn,
             progress=(progress.update, progress.close),
         )
     except KeyboardInterrupt:
@@ -84,7 +89,8 @@ def benchmark_command(
     families: str, controllers: str, worlds: int, seeds: Sequence[int], out: str, *,
     workers: int | None = None, backend: str = "local", ray_address: str | None = None,
     map_source: str = "known", stills: int = 6, first: int = 0,
-    params: Sequence[str] = (), echo: Callable[[str], None] = print,
+    params: Sequence[str] = (), robot: str | None = None,
+    echo: Callable[[str], None] = print,
     warn: Callable[[str], None] = lambda line: None,
     progress: tuple[ProgressFn, Callable[[], None]] | None = None,
 ) -> int:
@@ -102,7 +108,7 @@ def benchmark_command(
     try:
         with resume_warnings(warn):
             rows = benchmark(families, controllers, worlds, seeds, out, workers, backend,
-                             ray_address, update, map_source, stills, first, params)
+                             ray_address, update, map_source, stills, first, params, robot)
     except UsageError as err:
         raise UsageError(f"apf-mj benchmark: {worded(err)}") from None
     except OutputWriteError as err:

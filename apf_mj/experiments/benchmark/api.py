@@ -22,6 +22,7 @@ from apf_mj.experiments.benchmark.plan import (
     Param,
     check_controllers,
     check_map,
+    check_robot,
     collect_worlds,
     definition,
     params_of,
@@ -71,8 +72,10 @@ def _row(run: BenchRun, out_dir: Path, map_source: str, result: Mapping[str, Any
 
 def command_line(families: Sequence[str], controllers: Sequence[str], worlds: int,
                  seeds: Sequence[int], out: str | os.PathLike[str], map_source: str,
-                 first: int = 0, params: Sequence[Param] = ()) -> str:
-    """The ``apf-mj benchmark`` command of these arguments."""
+                 first: int = 0, params: Sequence[Param] = (), robot: str | None = None
+                 ) -> str:
+    """The ``apf-mj benchmark`` command of these arguments (``robot``: a name or a file's
+    absolute path)."""
     words = ["apf-mj", "benchmark", ",".join(families), "--controllers", ",".join(controllers),
              "--worlds", str(worlds), "--seeds", ",".join(str(s) for s in seeds),
              "--out", os.fspath(out)]
@@ -80,6 +83,8 @@ def command_line(families: Sequence[str], controllers: Sequence[str], worlds: in
         words += ["--map", map_source]
     if first:
         words += ["--first", str(first)]
+    if robot is not None:
+        words += ["--robot", robot]
     for p in params:
         words += ["--set", p.text]
     return shlex.join(words)
@@ -99,6 +104,7 @@ def benchmark(
     stills: int = 6,
     first: int = 0,
     params: Sequence[str] = (),
+    robot: str | os.PathLike[str] | None = None,
 ) -> list[dict[str, Any]]:
     """Run every world of ``families`` with every controller and seed; write ``results.jsonl``,
     ``benchmark.json``, ``leaderboard.md``, ``leaderboard.png`` and ``failures/`` into ``out``;
@@ -113,7 +119,11 @@ def benchmark(
     parameter of the controller NAME (one of ``controllers``), its value read as an override's
     (``["apf_force.k_att=2"]``), checked as a scenario file's ``[controller]`` keys are. A
     folder family's file keeps its own ``[controller]`` keys for the kind it names, and
-    ``params`` come after them. A folder holding part of the same benchmark is resumed.
+    ``params`` come after them. ``robot``: the robot every world is for (a built-in or
+    registered name, or an MJCF file relative to the current folder; None: each family's own
+    robots in turn, a folder's files their own); the generated worlds are sized to it, a
+    folder's files run on it, and a folder holding the benchmark for another robot is
+    refused. A folder holding part of the same benchmark is resumed.
     Raises :class:`~apf_mj.errors.UsageError` (or a
     :class:`~apf_mj.experiments.scenario.ScenarioError`) for invalid input before any run,
     :class:`~apf_mj.errors.FolderInUseError` for a folder another process is writing (the
@@ -131,12 +141,13 @@ def benchmark(
     seed_list = check_seeds(seeds)
     check_pool(workers, backend)
     check_map(map_source)
-    found, digest = collect_worlds(fams, worlds, first)
+    model = check_robot(robot)
+    found, digest = collect_worlds(fams, worlds, first, model)
     if not found:
         raise UsageError.about("first", "expected worlds from there on, got none (a folder "
                                "holds fewer files)", value=first)
     check_controllers(ctrls, found[0][1], sets)
-    spec = definition(fams, ctrls, worlds, seed_list, map_source, digest, first, sets)
+    spec = definition(fams, ctrls, worlds, seed_list, map_source, digest, first, sets, model)
     check_backend(Path(out), spec, backend, ray_address, DEFINITION_FILE)
     with output_lock(out) as staging:  # one writer per folder, from the worlds to the stills
         check_definition(staging, spec, DEFINITION_FILE)  # again, now that it is ours
@@ -154,7 +165,7 @@ def benchmark(
         plot_leaderboard(table, staging / LEADERBOARD_PLOT)
         write_leaderboard(staging, rows, table,
                           command_line(fams, ctrls, worlds, seed_list, out, map_source, first,
-                                       sets),
+                                       sets, None if model is None else model.name),
                           failures)
         write_stills(staging, failures)  # last: the table stands even if a rerun goes wrong
     return rows

@@ -9,7 +9,7 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from apf_mj.errors import ScenarioError, UsageError, did_you_mean
 from apf_mj.experiments.scenario import Scenario, load_scenario
@@ -19,16 +19,20 @@ from apf_mj.experiments.sweep.grid import canonical
 from apf_mj.experiments.worlds import (
     FAMILIES,
     GeneratedWorld,
+    NoPathError,
     family_worlds,
     folder_worlds,
     write_world,
 )
 from apf_mj.io import json_ready
 
+if TYPE_CHECKING:
+    from apf_mj.sim.robots import RobotModel
+
 __all__ = ["DEFINITION_FILE", "MAPS", "SENSED_OVERRIDES", "WORLDS_DIR", "BenchRun", "Param",
-           "check_controllers", "check_map", "collect_worlds", "definition", "params_of",
-           "parse_controllers", "parse_families", "parse_params", "plan_runs", "row_key_of",
-           "run_key"]
+           "check_controllers", "check_map", "check_robot", "collect_worlds", "definition",
+           "params_of", "parse_controllers", "parse_families", "parse_params", "plan_runs",
+           "row_key_of", "run_key"]
 
 #: The benchmark's definition, checked when it resumes into a folder.
 DEFINITION_FILE = "benchmark.json"
@@ -165,11 +169,31 @@ def _absolute(controller: str) -> str:
     return controller
 
 
-def _worlds(family: str, count: int, first: int) -> list[GeneratedWorld]:
+def check_robot(robot: str | os.PathLike[str] | RobotModel | None) -> RobotModel | None:
+    """The robot every world is for (None: each family's own), resolved (a file relative to
+    the current folder) and a file held to the robot contract; a one-line
+    :class:`UsageError` about ``robot`` (a :class:`~apf_mj.errors.RobotModelError` naming the
+    file and the element) otherwise."""
+    if robot is None:
+        return None
+    from apf_mj.sim.robot_contract import check_robot_file
+    from apf_mj.sim.robots import BUILT_IN, resolve_robot
+
+    model = resolve_robot(robot, where="robot")
+    if model.source not in (BUILT_IN, "registered"):  # those are checked already
+        check_robot_file(model.path, model.shown)
+    return model
+
+
+def _worlds(family: str, count: int, first: int, robot: RobotModel | None = None
+            ) -> list[GeneratedWorld]:
     if family in FAMILIES:
-        return family_worlds(family, count, first)
+        try:
+            return family_worlds(family, count, first, robot)
+        except NoPathError as err:  # a robot too large for a family sized in metres
+            raise UsageError.about("robot", "{why}", why=str(err)) from None
     try:
-        worlds = folder_worlds(family)
+        worlds = folder_worlds(family, robot)
     except ValueError as err:  # the message names the folder or the file
         raise UsageError(str(err)) from None
     if not worlds:
@@ -181,15 +205,17 @@ def _family_name(family: str) -> str:
     return family if family in FAMILIES else Path(family).resolve().name
 
 
-def collect_worlds(families: Sequence[str], count: int, first: int = 0
+def collect_worlds(families: Sequence[str], count: int, first: int = 0,
+                   robot: RobotModel | None = None
                    ) -> tuple[list[tuple[str, GeneratedWorld]], str]:
     """Every family's worlds ``first .. first + count - 1`` as ``(family name, world)`` and
-    the worlds' digest; nothing is written."""
+    the worlds' digest, each for ``robot`` (None: the family's own robots, a folder's files
+    their own); nothing is written."""
     worlds: list[tuple[str, GeneratedWorld]] = []
     digest = hashlib.sha256()
     for family in families:
         name = _family_name(family)
-        for world in _worlds(family, count, first):
+        for world in _worlds(family, count, first, robot):
             digest.update(canonical(json_ready(world.scenario)).encode())
             worlds.append((name, world))
     return worlds, digest.hexdigest()
@@ -258,9 +284,11 @@ def check_map(map_source: str) -> None:
 
 def definition(families: Sequence[str], controllers: Sequence[str], count: int,
                seeds: Sequence[int], map_source: str, digest: str, first: int = 0,
-               params: Sequence[Param] = ()) -> dict[str, Any]:
+               params: Sequence[Param] = (), robot: RobotModel | None = None
+               ) -> dict[str, Any]:
     """The benchmark's definition as ``benchmark.json`` holds it (``params`` as ``{controller:
-    {key: value}}``, left out where there are none)."""
+    {key: value}}``, left out where there are none; ``robot`` the name, or a file's absolute
+    path, of the robot every world is for, left out where each family has its own)."""
     spec = {
         "version": 1,
         "kind": "benchmark",
@@ -272,8 +300,10 @@ def definition(families: Sequence[str], controllers: Sequence[str], count: int,
         "map": map_source,
         "worlds_digest": digest,
         "compared": ["kind", "families", "controllers", "worlds", "first_world", "seeds",
-                     "map", "worlds_digest", "params"],
+                     "map", "robot", "worlds_digest", "params"],
     }
+    if robot is not None:
+        spec["robot"] = robot.name
     if params:
         table: dict[str, dict[str, Any]] = {}
         for p in params:

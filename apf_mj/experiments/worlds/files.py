@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import tomli_w
 
@@ -22,6 +22,9 @@ from apf_mj.experiments.worlds.assess import DIFFICULTY_KEYS, difficulty
 from apf_mj.experiments.worlds.freespace import NoPathError
 from apf_mj.experiments.worlds.generate import GeneratedWorld
 from apf_mj.io import write_text_atomic
+
+if TYPE_CHECKING:
+    from apf_mj.sim.robots import RobotModel
 
 __all__ = ["world_header", "write_world", "folder_worlds"]
 
@@ -57,9 +60,14 @@ def _controller_table(data: Mapping[str, Any]) -> dict[str, Any] | None:
     return {"kind": table.get("kind", DEFAULT_KIND), **params}
 
 
-def folder_worlds(folder: str | os.PathLike[str]) -> list[GeneratedWorld]:
+def folder_worlds(folder: str | os.PathLike[str], robot: str | RobotModel | None = None
+                  ) -> list[GeneratedWorld]:
     """The scenario files ``*.toml`` of ``folder`` as a family named after the folder, in file
     name order (index 0, 1, ...), each with the path check's difficulty figures.
+
+    ``robot`` (a name, a file relative to the current folder, or a model; None: each file's
+    own) replaces every file's ``robot``, as its name or the file's absolute path, and the
+    figures are the path check's for it.
 
     A world's ``scenario`` is the file's own table; its ``[controller]`` table is kept where it
     holds parameters, with its ``kind`` written out (a benchmark runs that kind with them and
@@ -78,9 +86,16 @@ def folder_worlds(folder: str | os.PathLike[str]) -> list[GeneratedWorld]:
     if not files:
         raise ValueError(f"{os.fspath(folder)!r}: no scenario files (*.toml) in the folder")
     family = base.resolve().name
+    mine = None
+    if robot is not None:
+        from apf_mj.sim.robots import resolve_robot
+
+        mine = resolve_robot(robot).name
     worlds = []
     for index, file in enumerate(files):
         data = read_scenario_file(file)  # within the limits on input, read once
+        if mine is not None:
+            data["robot"] = mine
         scenario = scenario_from_dict(data, os.fspath(file))
         try:
             figures = difficulty(scenario, walkers=False)
