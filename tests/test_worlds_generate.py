@@ -120,7 +120,7 @@ def test_barn_worlds_keep_barns_rules(index):
     corridor, and a collision-free path whose optimal time is at the robot's top speed."""
     world = generate_world("barn", index)
     scenario = scenario_from_dict(world.scenario)
-    assert world.robot == robot_cycle("barn")[0] == "ddmr_xl430"
+    assert world.robot == robot_cycle("barn")[0] == "jackal"
     start, goal = scenario.start, scenario.goal
     assert math.hypot(goal.x_m - start.x_m, goal.y_m - start.y_m) == pytest.approx(10.0, abs=2e-3)
     assert goal.tolerance_m == 1.0 and goal.must_stop is False
@@ -169,7 +169,7 @@ def test_a_robot_file_s_worlds_name_it_by_its_absolute_path_and_use_its_speed(tm
     metres), its optimal time at that robot's top speed, about half the built-in's."""
     write_robot(tmp_path / "fast.xml", ('size="0.034 0.034 0.002"', 'size="0.068 0.068 0.002"'))
     monkeypatch.chdir(tmp_path)
-    mine, builtin = generate_world("barn", 0, "fast.xml"), generate_world("barn", 0)
+    mine, builtin = generate_world("barn", 0, "fast.xml"), generate_world("barn", 0, "ddmr_xl430")
     assert mine.robot == mine.scenario["robot"] == str(tmp_path / "fast.xml")
     assert scenario_from_dict(mine.scenario).robot_model.path == str(tmp_path / "fast.xml")
     fast, slow = robot_facts(mine.robot), robot_facts("ddmr_xl430")

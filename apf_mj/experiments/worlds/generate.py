@@ -2,7 +2,8 @@
 :func:`family_worlds` and :class:`GeneratedWorld`.
 
 World ``i`` of a family runs on the robot it is asked for, else on the family's own cycle
-(:func:`robot_cycle`): ``ROBOT_CYCLE[i % 2]``, but for ``barn`` (:data:`FAMILY_ROBOTS`).
+(:func:`robot_cycle`): ``ROBOT_CYCLE[i % 2]``, but the Jackal for ``barn``
+(:data:`FAMILY_ROBOTS`).
 Candidates are drawn from ``numpy.random.default_rng([crc32(family), i, attempt])`` for attempt
 0, 1, ... and the first that passes the path check (with room to turn in place at the start and
 the goal) is kept, so the same (family, index, robot) always gives the same world; another robot
@@ -42,9 +43,10 @@ __all__ = [
 #: The built-in families, in order.
 FAMILIES: tuple[str, ...] = ("forest", "gaps", "traps", "far", "crossings", "slippery", "barn")
 #: The robots a family's worlds run on in turn where no robot is asked for, if not
-#: :data:`~apf_mj.experiments.worlds.robots.ROBOT_CYCLE`: BARN's field is sized in metres, too
-#: narrow for paper A's 1.6 m castor robot.
-FAMILY_ROBOTS: Mapping[str, tuple[str, ...]] = MappingProxyType({"barn": ("ddmr_xl430",)})
+#: :data:`~apf_mj.experiments.worlds.robots.ROBOT_CYCLE`: ``barn``'s are the BARN challenge's
+#: robot's, the Jackal's (its field is sized in metres, too narrow for paper A's 1.6 m castor
+#: robot).
+FAMILY_ROBOTS: Mapping[str, tuple[str, ...]] = MappingProxyType({"barn": ("jackal",)})
 #: Candidates drawn for one world before giving up (a generator fault, not a user error).
 MAX_ATTEMPTS = 200
 
