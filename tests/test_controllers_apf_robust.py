@@ -172,3 +172,32 @@ def test_a_trap_with_a_sensed_map(guide):
     summary = run_scenario(scenario_from_dict(data)).summary
     assert summary["collisions"] == 0
     assert summary["reached"] == (guide == "wavefront")
+
+
+def test_the_yaw_rate_is_low_passed_at_the_scan_period():
+    """With a sensed map the commanded yaw rate follows a step of the heading error through a
+    first-order low-pass whose time constant is the scan period, as measured (here 0.2 s);
+    with a known map (no scans) it steps at once."""
+    from apf_mj.control.interface import Observation, Pose, Scan
+
+    task = make_task(goal=(5.0, 0.0), robot=ROBOT)
+    w_max = 0.5 * ROBOT.max_yaw_rate_radps
+    known = controller(task, guide="direct")
+    assert known.step(obs_at(0.0, 0.0, 0.0, -math.pi / 2, task)).omega_radps == \
+        pytest.approx(w_max)
+    sensed_task = task._replace(map="sensed")
+    c = controller(sensed_task, guide="direct")
+    empty = np.full(16, np.inf)
+    angles = np.linspace(-math.pi, math.pi, 16, endpoint=False)
+
+    def obs(t, heading, scan):
+        return Observation(t, Pose(0.0, 0.0, heading), (0, 0), 0.0, sensed_task.route[0], (),
+                           Scan(t, angles, empty, 0.1, 10.0) if scan else None)
+
+    for k in range(11):  # scans at 0 and 0.2 s, heading at the goal: no turn
+        assert c.step(obs(0.02 * k, 0.0, k % 10 == 0)).omega_radps == pytest.approx(0.0)
+    alpha = 0.02 / (0.2 + 0.02)
+    w = [c.step(obs(0.02 * k, -math.pi / 2, False)).omega_radps for k in range(11, 14)]
+    assert w == pytest.approx([w_max * (1 - (1 - alpha) ** n) for n in (1, 2, 3)])
+    off = controller(sensed_task, guide="direct", omega_smoothing_s=0.0)
+    assert off.step(obs(0.0, -math.pi / 2, True)).omega_radps == pytest.approx(w_max)

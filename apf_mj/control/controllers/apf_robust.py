@@ -104,6 +104,10 @@ class ApfRobustParams:
                           gt=0)
     replan_s: float = key(1.0, "With a sensed map: the plan is remade at most this often, when "
                           "the remembered hits have changed.", gt=0)
+    omega_smoothing_s: float | None = key(None, "Time constant of a first-order low-pass on "
+                                          "the commanded yaw rate (unset: the scan period "
+                                          "with a sensed map, none with a known map; 0: "
+                                          "none).", ge=0)
     sensed_spacing_m: float = key(0.05, "With a sensed map, scan hits thinned to at least "
                                   "this far apart become point obstacles.", ge=0, le=1)
 
@@ -162,6 +166,9 @@ class ApfRobustController(Controller):
         self._frame_now: GridFrame | None = None
         self._planned_t = -math.inf
         self._v_cmd = 0.0
+        self._w_cmd = 0.0
+        self._scan_period = 0.0
+        self._scans = 0
         self._reset_progress()
 
     def _reset_progress(self) -> None:
@@ -232,6 +239,9 @@ class ApfRobustController(Controller):
                 static = scan.hits_xy(obs.pose_est)
             self._points = thin_points(static, p.sensed_spacing_m)
             self._memory.add_points(static, scan.t_s)
+            if self._scans and scan.t_s > self._scan_t:  # the scan period, as measured
+                self._scan_period = scan.t_s - self._scan_t
+            self._scans += 1
             self._scan_t = scan.t_s
         if not self._tracked:
             return self._points
@@ -312,6 +322,7 @@ class ApfRobustController(Controller):
         d_goal = math.hypot(gx - x, gy - y)
         if stop.arrives(d_goal):
             self._v_cmd = 0.0
+            self._w_cmd = 0.0
             return stop.command((gx - x, gy - y))
         cx = x + self._offset * math.cos(heading)
         cy = y + self._offset * math.sin(heading)
@@ -361,6 +372,10 @@ class ApfRobustController(Controller):
         c = math.cos(e)
         v = speed * c * c if c > 0.0 else 0.0
         omega = max(-self._w_max, min(self._w_max, p.heading_gain_per_s * e))
+        tau = p.omega_smoothing_s if p.omega_smoothing_s is not None else self._scan_period
+        if tau > 0.0:  # a first-order low-pass: no turn faster than the scans can justify
+            omega = self._w_cmd + (omega - self._w_cmd) * self._dt / (tau + self._dt)
+        self._w_cmd = omega
         if abs(omega) > 1e-9:  # a turn's centripetal acceleration v omega stays below a_lat
             v = min(v, self._a_lat / abs(omega))
         v = min(v, self._v_cmd + self._v_max / p.accel_time_s * self._dt)  # braking is not capped
