@@ -175,18 +175,18 @@ def test_a_trap_with_a_sensed_map(guide):
 
 
 def test_the_yaw_rate_is_low_passed_at_the_scan_period():
-    """With a sensed map the commanded yaw rate follows a step of the heading error through a
-    first-order low-pass whose time constant is the scan period, as measured (here 0.2 s);
-    with a known map (no scans) it steps at once."""
+    """With smooth_omega and a sensed map the commanded yaw rate follows a step of the heading
+    error through a first-order low-pass whose time constant is the scan period, as measured
+    (here 0.2 s); with a known map (no scans), or by default, it steps at once."""
     from apf_mj.control.interface import Observation, Pose, Scan
 
     task = make_task(goal=(5.0, 0.0), robot=ROBOT)
     w_max = 0.5 * ROBOT.max_yaw_rate_radps
-    known = controller(task, guide="direct")
+    known = controller(task, guide="direct", smooth_omega=True)
     assert known.step(obs_at(0.0, 0.0, 0.0, -math.pi / 2, task)).omega_radps == \
         pytest.approx(w_max)
     sensed_task = task._replace(map="sensed")
-    c = controller(sensed_task, guide="direct")
+    c = controller(sensed_task, guide="direct", smooth_omega=True)
     empty = np.full(16, np.inf)
     angles = np.linspace(-math.pi, math.pi, 16, endpoint=False)
 
@@ -199,5 +199,5 @@ def test_the_yaw_rate_is_low_passed_at_the_scan_period():
     alpha = 0.02 / (0.2 + 0.02)
     w = [c.step(obs(0.02 * k, -math.pi / 2, False)).omega_radps for k in range(11, 14)]
     assert w == pytest.approx([w_max * (1 - (1 - alpha) ** n) for n in (1, 2, 3)])
-    off = controller(sensed_task, guide="direct", omega_smoothing_s=0.0)
+    off = controller(sensed_task, guide="direct")
     assert off.step(obs(0.0, -math.pi / 2, True)).omega_radps == pytest.approx(w_max)

@@ -104,10 +104,13 @@ class ApfRobustParams:
                           gt=0)
     replan_s: float = key(1.0, "With a sensed map: the plan is remade at most this often, when "
                           "the remembered hits have changed.", gt=0)
-    omega_smoothing_s: float | None = key(None, "Time constant of a first-order low-pass on "
-                                          "the commanded yaw rate (unset: the scan period "
-                                          "with a sensed map, none with a known map; 0: "
-                                          "none).", ge=0)
+    smooth_omega: bool = key(False, "Low-pass the commanded yaw rate (first order, time "
+                             "constant omega_smoothing_s): less chatter, but a lag that makes "
+                             "the robot weave and slows it on BARN's held-out worlds, hence "
+                             "off by default (docs/laws.md).")
+    omega_smoothing_s: float | None = key(None, "Time constant of smooth_omega's low-pass "
+                                          "(unset: the scan period as measured with a sensed "
+                                          "map, none with a known map).", gt=0)
     sensed_spacing_m: float = key(0.05, "With a sensed map, scan hits thinned to at least "
                                   "this far apart become point obstacles.", ge=0, le=1)
 
@@ -372,7 +375,9 @@ class ApfRobustController(Controller):
         c = math.cos(e)
         v = speed * c * c if c > 0.0 else 0.0
         omega = max(-self._w_max, min(self._w_max, p.heading_gain_per_s * e))
-        tau = p.omega_smoothing_s if p.omega_smoothing_s is not None else self._scan_period
+        tau = 0.0
+        if p.smooth_omega:
+            tau = p.omega_smoothing_s if p.omega_smoothing_s is not None else self._scan_period
         if tau > 0.0:  # a first-order low-pass: no turn faster than the scans can justify
             omega = self._w_cmd + (omega - self._w_cmd) * self._dt / (tau + self._dt)
         self._w_cmd = omega
