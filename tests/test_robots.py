@@ -69,9 +69,12 @@ def test_a_relative_robot_file_is_resolved_against_the_scenario_file(tmp_path, m
     assert s.robot == "robots/r.xml"
     assert s.robot_model == RobotModel(str(robot), str(robot), "file")
     assert s.to_dict()["robot"] == "robots/r.xml"
-    # an override is read as the file would be: relative to it
-    other = write_robot(tmp_path / "scen" / "other.xml")
+    # an override is a path typed on a command line: relative to the current folder
+    other = write_robot(elsewhere / "other.xml")
     assert load_scenario(scenario, ["robot=other.xml"]).robot_model.path == str(other)
+    write_robot(tmp_path / "scen" / "beside.xml")
+    with pytest.raises(ScenarioError, match="no such file"):
+        load_scenario(scenario, ["robot=beside.xml"])
     # text without a file: relative to the current folder
     write_robot(elsewhere / "robots" / "r.xml")
     text = scenario.read_text(encoding="utf-8")

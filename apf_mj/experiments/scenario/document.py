@@ -63,7 +63,8 @@ class Scenario:
     robot: str = _key(_REQUIRED, "The robot: a built-in ("
                       + ", ".join(repr(n) for n in ROBOT_NAMES) + ", apf_mj/models/<robot>/"
                       "robot.xml) or registered name, or an MJCF robot file (a path ending in "
-                      ".xml, relative to the scenario file; docs/robots.md).", nonempty=True)
+                      ".xml, relative to the scenario file; in --set, relative to the current "
+                      "folder; docs/robots.md).", nonempty=True)
     duration_s: float = _key(
         _REQUIRED, "Simulated time after which the run ends, not reached.", gt=0, le=3600
     )
@@ -180,7 +181,8 @@ def build_scenario(
         if known_robot is not None and known_robot[0] == scenario.robot:
             robot = known_robot[1]
         else:
-            robot = check_robot(scenario.robot, source)  # last: it may compile the file
+            typed = any(change.key == "robot" for change in applied)  # --set robot=PATH
+            robot = check_robot(scenario.robot, source, typed)  # last: it may compile the file
         if scenario.sensors.lidar.enabled:
             check_robot_lidar(robot, source)
     except ScenarioError as err:

@@ -29,14 +29,17 @@ def scenario_folder(source: str) -> str | None:
     return str(Path(source).parent) if os.path.isfile(source) else None
 
 
-def check_robot(text: str, source: str) -> RobotModel:
-    """The robot ``text`` of the scenario read from ``source``, resolved and checked."""
+def check_robot(text: str, source: str, typed: bool = False) -> RobotModel:
+    """The robot ``text`` of the scenario read from ``source``, resolved and checked; a file
+    relative to the scenario file, or with ``typed`` (an override: ``--set``, a grid value)
+    relative to the current folder, as any path typed on a command line is."""
     if not is_robot_file(text) and text not in robots.REGISTRY:
         names = robots.REGISTRY.names()
         raise ScenarioError(source, ROBOT_KEY, robots.REGISTRY.expected(),
                             f"{got(text)}{did_you_mean(text, names)}")
     try:
-        model = robots.REGISTRY.resolve(text, scenario_folder(source), ROBOT_KEY)
+        folder = None if typed else scenario_folder(source)
+        model = robots.REGISTRY.resolve(text, folder, ROBOT_KEY)
         if model.source not in (BUILT_IN, "registered"):  # those are checked already
             from apf_mj.sim.robot_contract import check_robot_file
 
