@@ -63,8 +63,8 @@ class Scenario:
     robot: str = _key(_REQUIRED, "The robot: a built-in ("
                       + ", ".join(repr(n) for n in ROBOT_NAMES) + ", apf_mj/models/<robot>/"
                       "robot.xml) or registered name, or an MJCF robot file (a path ending in "
-                      ".xml, relative to the scenario file; in --set, relative to the current "
-                      "folder; docs/robots.md).", nonempty=True)
+                      ".xml, relative to the scenario file; in an override, relative to the "
+                      "current folder; docs/robots.md).", nonempty=True)
     duration_s: float = _key(
         _REQUIRED, "Simulated time after which the run ends, not reached.", gt=0, le=3600
     )
