@@ -31,10 +31,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+import apf_mj.tools.urdf.layout as layout
 from apf_mj.errors import UsageError, Worded, one_line
 from apf_mj.io import prepare_output_dir, write_text_atomic
 from apf_mj.sim import motors, names
-from apf_mj.tools.urdf import layout
 from apf_mj.tools.urdf.meshes import MissingMesh, resolve_meshes
 from apf_mj.tools.urdf.motor import add_servo, motor_named
 from apf_mj.tools.urdf.source import UrdfSource, read_urdf
