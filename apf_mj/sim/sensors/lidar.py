@@ -144,66 +144,96 @@ class Lidar:
         return anything, so the scan is the same."""
         spec = self.spec
         n = len(self._dist)
+        lo = spec.range_min_m
         hi = spec.range_max_m
         xm = self._xmat  # the site's rotation, row-major 3x3 (a view into data)
         want = self._want
-        full = self._full
         # tilted: no shortcut; one beam of a field of view has no spacing to step by
-        all_beams = truth is None or abs(xm[8]) < 0.99 or self._step <= 0.0
-        if all_beams:
+        shortcut = not (truth is None or abs(xm[8]) < 0.99 or self._step <= 0.0)
+        if not (shortcut and self._want_near(truth, hi)):
             for i in range(n):
                 want[i] = 1
-        else:
-            for i in range(n):
-                want[i] = 0
-            ox = truth._xs
-            oy = truth._ys
-            px = self._xpos[0]
-            py = self._xpos[1]
-            yaw = math.atan2(xm[3], xm[0])
-            step = self._step
-            a0 = self._a0
-            for j in range(len(ox)):
-                dx = ox[j] - px
-                dy = oy[j] - py
-                d = math.hypot(dx, dy)
-                if fields.surface(truth, j, px, py)[0] > hi:
-                    continue
-                if truth._hxs[j] < 0.0:  # a circle: its bearing +- its angular radius
-                    r = truth._rs[j] + 0.01
-                    if d <= r:
-                        all_beams = True
-                        break
-                    half = math.asin(r / d) + step
-                    b = math.atan2(dy, dx) - yaw - half
-                else:  # a box: the span of its corners' bearings about its centre's
-                    if fields.surface(truth, j, px, py)[0] <= 0.01:
-                        all_beams = True
-                        break
-                    b, half = _box_span(truth, j, px, py, math.atan2(dy, dx))
-                    half += step
-                    b -= yaw + half
-                if full:  # beam k at k * step, round the turn
-                    k = int(math.floor(b / step))
-                    while k * step <= b + 2.0 * half:
-                        want[k % n] = 1
-                        k += 1
-                    continue
-                if half >= math.pi:  # the span is the whole turn
-                    all_beams = True
-                    break
-                # beam k at a0 + k * step, a0 = -fov/2: the span's centre in [-pi, pi], and
-                # its parts a turn either side (a span across +-pi)
-                c = math.remainder(b + half, 2.0 * math.pi)
-                for w in range(-1, 2):
-                    k = max(0, int(math.floor((c - half + w * 2.0 * math.pi - a0) / step)))
-                    k1 = min(n - 1, int(math.floor((c + half + w * 2.0 * math.pi - a0) / step)))
-                    while k <= k1:
-                        want[k] = 1
-                        k += 1
-            if all_beams:
-                for i in range(n):
-                    want[i] = 1
+        m = self._cast(data, hi)
+        ranges = self._ranges(m, lo, hi)
+        self.scans += 1
+        self.beams_cast += m
+        return Scan(t_s, self.angles_rad, ranges, lo, hi, *self._mount)
+
+    def _want_near(self, truth: ObstacleArrays, hi: float) -> bool:
+        """Mark in ``_want`` the beams that can meet an obstacle of ``truth`` within range ``hi``
+        (m) and return True; False where every beam can (the site inside or at an obstacle, or
+        a span of a whole turn with a field of view short of one), ``_want`` left part done."""
+        n = len(self._dist)
+        xm = self._xmat
+        want = self._want
+        for i in range(n):
+            want[i] = 0
+        ox = truth._xs
+        oy = truth._ys
+        px = self._xpos[0]
+        py = self._xpos[1]
+        yaw = math.atan2(xm[3], xm[0])
+        step = self._step
+        for j in range(len(ox)):
+            dx = ox[j] - px
+            dy = oy[j] - py
+            d = math.hypot(dx, dy)
+            if fields.surface(truth, j, px, py)[0] > hi:
+                continue
+            if truth._hxs[j] < 0.0:  # a circle: its bearing +- its angular radius
+                r = truth._rs[j] + 0.01
+                if d <= r:
+                    return False
+                half = math.asin(r / d) + step
+                b = math.atan2(dy, dx) - yaw - half
+            else:  # a box: the span of its corners' bearings about its centre's
+                if fields.surface(truth, j, px, py)[0] <= 0.01:
+                    return False
+                b, half = _box_span(truth, j, px, py, math.atan2(dy, dx))
+                half += step
+                b -= yaw + half
+            if self._full:
+                self._want_turn(b, half)
+            elif half >= math.pi:  # the span is the whole turn
+                return False
+            else:
+                self._want_fov(b, half)
+        return True
+
+    def _want_turn(self, b: float, half: float) -> None:
+        """A full turn: mark the beams from bearing ``b`` to ``b + 2 half`` (site frame, rad),
+        beam ``k`` at ``k * step``, round the turn."""
+        n = len(self._dist)
+        want = self._want
+        step = self._step
+        k = int(math.floor(b / step))
+        while k * step <= b + 2.0 * half:
+            want[k % n] = 1
+            k += 1
+
+    def _want_fov(self, b: float, half: float) -> None:
+        """A field of view: mark the beams from bearing ``b`` to ``b + 2 half`` (site frame,
+        rad) that lie in it, beam ``k`` at ``a0 + k * step`` (``a0 = -fov/2``): the span's
+        centre in [-pi, pi], and its parts a turn either side (a span across +-pi)."""
+        n = len(self._dist)
+        want = self._want
+        step = self._step
+        a0 = self._a0
+        c = math.remainder(b + half, 2.0 * math.pi)
+        for w in range(-1, 2):
+            k = max(0, int(math.floor((c - half + w * 2.0 * math.pi - a0) / step)))
+            k1 = min(n - 1, int(math.floor((c + half + w * 2.0 * math.pi - a0) / step)))
+            while k <= k1:
+                want[k] = 1
+                k += 1
+
+    def _cast(self, data: mujoco.MjData, hi: float) -> int:
+        """Cast the beams marked in ``_want`` (``mj_multiRay``, out to ``hi``, m) and return
+        how many, ``m``: beam ``_beam[k]``'s distance is ``_dist[k]`` for ``k < m`` (-1: no
+        hit)."""
+        n = len(self._dist)
+        xm = self._xmat
+        want = self._want
         ca = self._cos
         sa = self._sin
         vec = self._vec
@@ -216,19 +246,25 @@ class Lidar:
                 vec[3 * m + 2] = xm[6] * ca[i] + xm[7] * sa[i]
                 beam[m] = i
                 m += 1
-        cast = self._dist
         if m:
             mujoco.mj_multiRay(self._model, data, self._xpos, self._vec[:3 * m], self._groups,
                                1, self._base, self._geom[:m], self._dist[:m], None, m, hi)
+        return m
+
+    def _ranges(self, m: int, lo: float, hi: float) -> np.ndarray:
+        """The ranges of every beam from the ``m`` cast: ``inf`` outside ``[lo, hi]`` (m), not
+        cast or dropped out; the others with their noise, clipped to ``[lo, hi]``."""
+        spec = self.spec
+        n = len(self._dist)
+        cast = self._dist
+        beam = self._beam
         ranges = np.empty(n)
         out = ranges
-        got = self._got
+        dist = self._got
         for i in range(n):
-            got[i] = -1.0
+            dist[i] = -1.0
         for k in range(m):
-            got[beam[k]] = cast[k]
-        dist = got
-        lo = spec.range_min_m
+            dist[beam[k]] = cast[k]
         s0 = spec.noise_std_m
         s1 = spec.noise_range_fraction
         drop = spec.dropout_fraction
@@ -240,9 +276,7 @@ class Lidar:
             else:
                 r += (s0 + s1 * r) * noise[i]
                 out[i] = min(hi, max(lo, r))
-        self.scans += 1
-        self.beams_cast += m
-        return Scan(t_s, self.angles_rad, ranges, lo, hi, *self._mount)
+        return ranges
 
 
 def _box_span(m: ObstacleArrays, j: int, px: float, py: float, centre: float) -> tuple:
