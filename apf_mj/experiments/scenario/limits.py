@@ -88,12 +88,8 @@ def read_limited(path: str | os.PathLike[str], source: str) -> bytes:
     file = Path(path)
     try:
         info = file.stat()
-    except FileNotFoundError:
-        raise ScenarioError(source, "", "an existing scenario file", "no such file") from None
     except OSError as err:
-        raise ScenarioError(
-            source, "", "a readable scenario file", f"{type(err).__name__}: {err.strerror}"
-        ) from None
+        raise _read_error(source, err) from None
     if stat.S_ISDIR(info.st_mode):
         raise ScenarioError(source, "", "a scenario file", "a directory")
     expected = f"a scenario file of at most {MAX_FILE_BYTES} bytes ({_size_text(MAX_FILE_BYTES)})"
@@ -102,15 +98,20 @@ def read_limited(path: str | os.PathLike[str], source: str) -> bytes:
     try:
         with open(file, "rb") as handle:
             data = handle.read(MAX_FILE_BYTES + 1)
-    except FileNotFoundError:
-        raise ScenarioError(source, "", "an existing scenario file", "no such file") from None
     except OSError as err:
-        raise ScenarioError(
-            source, "", "a readable scenario file", f"{type(err).__name__}: {err.strerror}"
-        ) from None
+        raise _read_error(source, err) from None
     if len(data) > MAX_FILE_BYTES:
         raise ScenarioError(source, "", expected, f"more than {MAX_FILE_BYTES} bytes")
     return data
+
+
+def _read_error(source: str, err: OSError) -> ScenarioError:
+    """The one-line error of a scenario file that cannot be stated or read: missing, or the
+    system's reason."""
+    if isinstance(err, FileNotFoundError):
+        return ScenarioError(source, "", "an existing scenario file", "no such file")
+    return ScenarioError(source, "", "a readable scenario file",
+                         f"{type(err).__name__}: {err.strerror}")
 
 
 def check_text(text: str, source: str) -> None:
