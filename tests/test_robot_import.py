@@ -176,14 +176,34 @@ def test_a_missing_wheel_is_one_line_and_exit_2(tmp_path, capsys):
     assert not out.exists()
 
 
-def test_an_ambiguous_wheel_asks_for_the_joint_and_takes_it(tmp_path, capsys):
+def _second_left_wheel(tmp_path: Path, xyz: str) -> Path:
+    """The URDF with a second left wheel, ``rear_wheel_left_joint``, its axle at ``xyz``."""
     text = URDF.read_text()
     start = text.index('  <joint name="wheel_left_joint"')
     end = text.index('  <joint name="wheel_right_joint"')
     rear = (text[start:end].replace("wheel_left", "rear_wheel_left")
-            .replace('xyz="0.0 0.080 0.023"', 'xyz="-0.09 0.080 0.023"'))
+            .replace('xyz="0.0 0.080 0.023"', f'xyz="{xyz}"'))
     urdf = tmp_path / "six.urdf"
     urdf.write_text(text[:end] + rear + text[end:])
+    return urdf
+
+
+def test_a_second_wheel_a_side_is_chained_to_the_front_most(tmp_path, capsys):
+    urdf = _second_left_wheel(tmp_path, "-0.09 0.080 0.023")
+    out = tmp_path / "robot.xml"
+    assert main(["robot", "import", str(urdf), "--out", str(out)]) == 0
+    said = capsys.readouterr().out
+    assert "wheels wheel_left_joint (left)" in said
+    assert "skid-steer: rear_wheel_left_joint (left_wheel_rear) chained" in said
+    assert "rear_wheel_left_link" not in said.split("casters:")[1]  # not a caster now
+    model = check_robot_file(str(out))
+    h = robot_handles(model)
+    assert h.wheel_separation_m == pytest.approx(TRACK_M) and h.chained_joints
+    assert h.effective_track_m > TRACK_M  # it scrubs as it turns
+
+
+def test_wheels_a_side_with_none_ahead_ask_for_the_joint_and_take_it(tmp_path, capsys):
+    urdf = _second_left_wheel(tmp_path, "0.0 0.100 0.023")  # a twin beside it
     out = tmp_path / "robot.xml"
     assert main(["robot", "import", str(urdf), "--out", str(out)]) == 2
     err = capsys.readouterr().err
@@ -191,11 +211,9 @@ def test_an_ambiguous_wheel_asks_for_the_joint_and_takes_it(tmp_path, capsys):
     assert "wheel_left_joint, rear_wheel_left_joint" in err and "--left-wheel=JOINT" in err
     assert not out.exists()
     assert main(["robot", "import", str(urdf), "--out", str(out),
-                 "--left-wheel", "wheel_left_joint"]) == 0
-    # the other wheel touches the floor: it rolls as a caster does, without friction
-    assert "rear_wheel_left_link" in capsys.readouterr().out
-    assert robot_handles(mujoco.MjModel.from_xml_path(str(out))).wheel_separation_m \
-        == pytest.approx(TRACK_M)
+                 "--left-wheel", "rear_wheel_left_joint"]) == 0
+    # the given one is driven, the other chained to it
+    assert "skid-steer: wheel_left_joint (left_wheel_2) chained" in capsys.readouterr().out
     assert main(["robot", "import", str(urdf), "--out", str(out),
                  "--left-wheel", "wheel_left_jiont"]) == 2
     assert "did you mean 'wheel_left_joint'" in capsys.readouterr().err

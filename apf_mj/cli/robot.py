@@ -27,18 +27,21 @@ def add_import_parser(sub) -> None:
         "import", help="make a robot file (MJCF) from a robot's URDF",
         description="Make a robot file of the robot contract (docs/robots.md) from a URDF as "
         "xacro leaves it, through MuJoCo's own URDF compiler: the continuous joints left and "
-        "right of the base become the driven wheels, links touching the floor frictionless "
-        "casters, the IMU and scan links the gyro's and the lidar's sites. Use the file as "
-        "robot = \"DIR/NAME.xml\" in a scenario. See docs/robot-import.md.")
+        "right of the base become the driven wheels (several a side: a skid-steer, each "
+        "side's others chained to its front-most, its effective track measured by a spin "
+        "test), links touching the floor frictionless casters, the IMU and scan links the "
+        "gyro's and the lidar's sites. Use the file as robot = \"DIR/NAME.xml\" in a "
+        "scenario. See docs/robots.md.")
     p.add_argument("urdf", metavar="ROBOT.urdf", help="the URDF file (run xacro first)")
     p.add_argument("--out", required=True, metavar="DIR/NAME.xml",
                    help="the robot file to write (its folder is made)")
     p.add_argument("--left-wheel", default=None, metavar="JOINT",
                    help="the left drive wheel's joint (default: the continuous joint on the "
-                   "left of the base, y > 0)")
+                   "left of the base, y > 0, the front-most of several; the others are chained "
+                   "to it)")
     p.add_argument("--right-wheel", default=None, metavar="JOINT",
                    help="the right drive wheel's joint (default: the continuous joint on the "
-                   "right, y < 0)")
+                   "right, y < 0, the front-most of several)")
     p.add_argument("--motor", default=None, metavar="NAME",
                    help="the wheels' servo, a registered motor (default: xl430_w250_11v1, "
                    "paper B's XL430-W250 at 11.1 V)")
@@ -66,10 +69,17 @@ def add_robot_parser(sub) -> None:
 
 def import_lines(result) -> list[str]:
     """What ``robot import`` says it did (an :class:`~apf_mj.tools.urdf.UrdfImport`)."""
-    return [
+    lines = [
         f"{result.out}: {result.robot}, wheels {result.left_wheel} (left) and "
         f"{result.right_wheel} (right), radius {result.wheel_radius_m:.4f} m, track "
         f"{result.track_m:.4f} m, {result.mass_kg:.3f} kg, motor {result.motor}",
+    ]
+    if result.chained:
+        lines.append("  skid-steer: " + ", ".join(f"{urdf} ({mine})" for urdf, mine in
+                                                  result.chained)
+                     + " chained to their side's driven wheel; effective track "
+                     f"{result.effective_track_m:.4f} m (its spin test)")
+    return lines + [
         f"  casters: {', '.join(result.casters) or 'none'}; gyro at "
         f"{result.imu_link or 'the base origin (no IMU link)'}; lidar at "
         f"{result.lidar_link or 'none (no scan link)'}",

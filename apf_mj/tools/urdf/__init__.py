@@ -3,8 +3,8 @@ the robot contract, through MuJoCo's own URDF compiler and MjSpec edits.
 
 :func:`import_urdf` (:mod:`.build`) is the whole of it; :mod:`.source` reads the URDF,
 :mod:`.meshes` resolves its ``package://`` meshes, :mod:`.layout` finds its wheels, casters,
-IMU and scan links, and :mod:`.motor` gives the wheels their servo. ``docs/robot-import.md``
-is the user's guide.
+IMU and scan links, :mod:`.motor` gives the wheels their servo and :mod:`.skid` chains a
+skid-steer's wheels. ``docs/robots.md`` (From a URDF) is the user's guide.
 """
 
 from __future__ import annotations

@@ -11,6 +11,8 @@ found at rest (:mod:`.layout`); then the spec is edited, not written from a temp
   ``right_wheel_tire``: one contact under the axle, as ``ddmr_xl430``'s) and a velocity servo
   of the motor (``left_servo``, ``right_servo``: :mod:`.motor`); the wheels' own collision
   geometry is kept as their look;
+- a side's other wheels (a skid-steer's) are chained to its driven one, the base's origin
+  put in the middle of the wheels and the effective track measured (:mod:`.skid`);
 - the casters' contacts are made frictionless (``condim`` 1, friction 0, contact priority);
 - the IMU link becomes the site ``imu`` with the ``gyro`` (at the base's origin where the URDF
   has none), the scan link the site ``lidar`` (its heading kept, its roll and pitch dropped);
@@ -32,10 +34,18 @@ import mujoco
 import numpy as np
 
 import apf_mj.tools.urdf.layout as layout
+import apf_mj.tools.urdf.skid as skid
 from apf_mj.errors import UsageError, Worded, one_line
 from apf_mj.io import prepare_output_dir, write_text_atomic
 from apf_mj.sim import motors, names
-from apf_mj.tools.urdf.meshes import MissingMesh, resolve_meshes
+from apf_mj.tools.urdf.meshes import (
+    MissingMesh,
+    mesh_file_name,
+    mesh_folder,
+    missing_warning,
+    resolve_meshes,
+    stand_in_boxes,
+)
 from apf_mj.tools.urdf.motor import add_servo, motor_named
 from apf_mj.tools.urdf.source import UrdfSource, read_urdf
 
@@ -64,7 +74,7 @@ class UrdfImport:
     """The URDF joints driven as the wheels."""
     wheel_radius_m: float
     track_m: float
-    """The distance between the tyres' mid-planes."""
+    """The distance between the driven tyres' mid-planes."""
     mass_kg: float
     motor: str
     casters: tuple[str, ...]
@@ -74,6 +84,17 @@ class UrdfImport:
     missing_meshes: tuple[MissingMesh, ...] = ()
     warnings: tuple[str, ...] = field(default=())
     """Lines for the user (:class:`~apf_mj.errors.Worded`: they may name arguments)."""
+    chained: tuple[tuple[str, str], ...] = ()
+    """A skid-steer's other wheels: ``(URDF joint, the robot file's joint)``, each chained to
+    its side's driven wheel (empty: a differential drive)."""
+    effective_track_m: float | None = None
+    """A skid-steer's effective track, measured by its spin test (None: a differential
+    drive, whose track is its wheels' spacing)."""
+
+    @property
+    def skid_steer(self) -> bool:
+        """True where wheels are chained (a skid-steer)."""
+        return bool(self.chained)
 
 
 def _mujoco_words(err: Exception) -> str:
@@ -165,49 +186,17 @@ _CONTRACT_NAMES = {
 
 def _clear_names(spec: mujoco.MjSpec) -> None:
     """Rename the URDF's elements that have a name of :data:`_CONTRACT_NAMES` (``<name>_urdf``)
-    or the obstacles' prefix (``urdf_<name>``); the importer then names its own."""
+    or the obstacles' prefix, and joints named as a chained wheel (``urdf_<name>``); the
+    importer then names its own."""
     kinds = {"body": list(spec.bodies)[1:], "joint": spec.joints, "geom": spec.geoms,
              "site": spec.sites}
     for kind, elements in kinds.items():
         for element in elements:
             if element.name in _CONTRACT_NAMES[kind]:
                 element.name = f"{element.name}_urdf"
-            if element.name.startswith(names.OBSTACLE_PREFIX):
-                element.name = f"urdf_{element.name}"
-
-
-def _inertia_box(model: mujoco.MjModel, body: int) -> tuple[list[float], list[float],
-                                                            list[float]] | None:
-    """The uniform box of a body's mass and inertia: half sizes, position, orientation."""
-    mass = float(model.body_mass[body])
-    if mass <= 1e-9:
-        return None
-    i = model.body_inertia[body]
-    sides = [math.sqrt(max(6.0 * (i[(k + 1) % 3] + i[(k + 2) % 3] - i[k]) / mass, 1e-6))
-             for k in range(3)]
-    return ([0.5 * s for s in sides], model.body_ipos[body].tolist(),
-            model.body_iquat[body].tolist())
-
-
-def _stand_ins(spec: mujoco.MjSpec, rest: layout.Rest, missing: tuple[MissingMesh, ...],
-               wheel_bodies: set[str]) -> int:
-    """A link whose collision meshes were all missing collides as the box of its inertia (its
-    wheels excepted: they get a tyre). Returns how many links got one."""
-    count = 0
-    lost = {m.body for m in missing if m.collision} - wheel_bodies
-    for name in sorted(lost):
-        body = spec.body(name)
-        if any(_collides(g) for g in body.geoms):
-            continue  # it has other collision geometry
-        box = _inertia_box(rest.model, mujoco.mj_name2id(rest.model, mujoco.mjtObj.mjOBJ_BODY,
-                                                         name))
-        if box is None:
-            continue
-        size, pos, quat = box
-        body.add_geom(name=f"{name}_collision", type=_G.mjGEOM_BOX, size=size, pos=pos,
-                      quat=quat, rgba=[0.5, 0.5, 0.5, 1.0])
-        count += 1
-    return count
+            if element.name.startswith(names.OBSTACLE_PREFIX) or (
+                    kind == "joint" and names.chained_wheel_side(element.name) is not None):
+                element.name = f"urdf_{element.name}"  # (a chained wheel's: the importer's)
 
 
 def _quat_z_to(vector: np.ndarray) -> list[float]:
@@ -231,16 +220,20 @@ def _rigid_bodies(body: mujoco.MjsBody) -> list[mujoco.MjsBody]:
 
 
 def _make_wheel(spec: mujoco.MjSpec, rest: layout.Rest, wheel: layout.Wheel,
-                body: mujoco.MjsBody, joint: mujoco.MjsJoint, names_: tuple[str, str, str]
-                ) -> None:
-    """Make ``joint`` the wheel ``names_`` (joint, tyre, servo): its axis pointing left, its
-    servo, its tyre; the URDF's collision geometry of the wheel is kept as its look."""
+                body: mujoco.MjsBody, joint: mujoco.MjsJoint,
+                names_: tuple[str, str, str | None], skid_steer: bool) -> None:
+    """Make ``joint`` the wheel ``names_`` (joint, tyre, servo; no servo: a chained wheel,
+    free on its bearing): its axis pointing left, its servo, its tyre (a skid-steer's soft,
+    :mod:`.skid`); the URDF's collision geometry of the wheel is kept as its look."""
     joint_name, tyre_name, servo_name = names_
     joint.name = joint_name
     axis = np.asarray(joint.axis, dtype=float) * wheel.axis_sign
     axis = axis / np.linalg.norm(axis)
     joint.axis = axis
-    add_servo(spec, servo_name, joint)
+    if servo_name is None:
+        skid.free_wheel(joint)
+    else:
+        add_servo(spec, servo_name, joint)
     geoms = [g for b in _rigid_bodies(body) for g in b.geoms]
     looks = [g for g in geoms if not _collides(g)]
     for geom in [g for g in geoms if _collides(g)]:
@@ -257,7 +250,9 @@ def _make_wheel(spec: mujoco.MjSpec, rest: layout.Rest, wheel: layout.Wheel,
         name=tyre_name, type=_G.mjGEOM_ELLIPSOID,
         size=[wheel.radius_m, wheel.radius_m, _TYRE_HALF_WIDTH_M], pos=centre.tolist(),
         quat=_quat_z_to(axis), priority=1, condim=3, friction=_TYRE_FRICTION, solref=_SOLREF,
-        solimp=_SOLIMP, density=0.0 if body.explicitinertial else 1000.0,
+        solimp=list(skid.TYRE_SOLIMP) if skid_steer else _SOLIMP,
+        margin=skid.TYRE_MARGIN_M if skid_steer else 0.0,
+        density=0.0 if body.explicitinertial else 1000.0,
         rgba=[0.1, 0.1, 0.1, 1.0], group=_HIDDEN_GROUP if looks else 0)
 
 
@@ -295,12 +290,24 @@ def _move_base(root: mujoco.MjsBody, origin: np.ndarray, height_m: float) -> Non
 
 
 def _header(source: UrdfSource, result: dict, motor: motors.Motor, stand_ins: int) -> str:
+    chained = result["chained"]
+    where = ("at the wheels' centre height, in the middle of the wheels" if chained else
+             "on the axle, midway between the wheels")
     lines = [
         f"{source.name}: imported by apf-mj robot import from {source.path.name}, through "
         "MuJoCo's URDF compiler and MjSpec edits (apf_mj/tools/urdf).",
         f"wheels: {result['left_wheel']} (left), {result['right_wheel']} (right); radius "
         f"{result['wheel_radius_m']:.4f} m, track {result['track_m']:.4f} m (their collision "
-        "geometry); base origin on the axle, midway between the wheels.",
+        f"geometry); base origin {where}.",
+    ]
+    if chained:
+        lines += [
+            "a skid-steer: " + ", ".join(f"{urdf} ({mine})" for urdf, mine in chained)
+            + " chained 1:1 to their side's driven wheel (a joint equality each), the "
+            "side's one motor on the driven wheel; soft tyres, as the built-in jackal's.",
+            f"effective track {result['effective_track_m']:.4f} m: measured by the spin test "
+            f"(apf_mj/tools/spin.py) at {skid.SPIN_SPEED_FRACTION:.0%} of the top wheel speed."]
+    lines += [
         f"casters (frictionless contacts): {', '.join(result['casters']) or 'none'}.",
         f"imu site: {result['imu_link'] or 'none in the URDF: the base origin'}; lidar site: "
         f"{result['lidar_link'] or 'none'}.",
@@ -311,15 +318,6 @@ def _header(source: UrdfSource, result: dict, motor: motors.Motor, stand_ins: in
                      "the box of their inertia.")
     text = "\n  ".join(lines).replace("--", "- -")
     return f"\n  {text}\n"
-
-
-def _mesh_path(mesh: Path, folder: Path) -> str:
-    """A mesh file as the robot file names it: relative to the file's folder where it lies
-    inside it (the folder can move as a whole), else by its absolute path."""
-    try:
-        return mesh.relative_to(folder).as_posix()
-    except ValueError:
-        return str(mesh)
 
 
 def _check_out(out: str | os.PathLike[str]) -> Path:
@@ -333,28 +331,6 @@ def _check_out(out: str | os.PathLike[str]) -> Path:
     return path
 
 
-def _mesh_folder(mesh_dir: str | os.PathLike[str] | None) -> Path | None:
-    if mesh_dir is None:
-        return None
-    folder = Path(os.fspath(mesh_dir)).expanduser()
-    if not folder.is_dir():
-        raise UsageError.about("mesh_dir", "expected a folder, got {got!r}",
-                               got=os.fspath(mesh_dir))
-    return folder
-
-
-def _mesh_warning(source: UrdfSource, missing: tuple[MissingMesh, ...],
-                  mesh_dir: Path | None) -> str:
-    uris = sorted({m.uri for m in missing})
-    shown = ", ".join(uris[:3]) + (f" and {len(uris) - 3} more" if len(uris) > 3 else "")
-    hint = "not found in {mesh_dir} {folder}" if mesh_dir is not None else \
-        "not found (pass {mesh_dir}=DIR)"
-    return Worded("{urdf_file}: " + f"{len(uris)} mesh file(s) " + hint + ": {uris}; their "
-                  "links are drawn as their collision geometry, or collide as the box of "
-                  "their inertia where that was a mesh too", urdf_file=one_line(source.shown),
-                  folder=one_line(repr(str(mesh_dir))), uris=one_line(shown))
-
-
 def _loose_warning(source: UrdfSource, loose: list[str]) -> str:
     many = len(loose) > 1
     return Worded("{urdf_file}: {joints}: not driven and carrying no caster, {they} only as "
@@ -363,7 +339,7 @@ def _loose_warning(source: UrdfSource, loose: list[str]) -> str:
                   they="they move" if many else "it moves", them="them" if many else "it")
 
 
-def _casters(rest: layout.Rest, wheels: tuple[layout.Wheel, layout.Wheel]) -> set[str]:
+def _casters(rest: layout.Rest, wheels: tuple[layout.Wheel, ...]) -> set[str]:
     """The collision geoms, the wheels' excepted, that reach the floor the wheels stand on."""
     m = rest.model
     floor_z = float(np.mean([w.centre[2] - w.radius_m for w in wheels]))
@@ -374,17 +350,183 @@ def _casters(rest: layout.Rest, wheels: tuple[layout.Wheel, layout.Wheel]) -> se
             and layout.lowest_z_m(rest, g) < floor_z + gap}
 
 
-def _sensors_and_options(spec: mujoco.MjSpec, motor_name: str) -> None:
+def _sensors_and_options(spec: mujoco.MjSpec, motor_name: str, skid_steer: bool) -> None:
     """The gyro on ``imu``, the wheels' servos of ``motor_name`` (with its ``motor`` text), and
-    the built-in robots' time step and solver."""
+    the built-in robots' time step and solver (a skid-steer's impratio the jackal's)."""
     spec.add_sensor(name=names.GYRO_SENSOR, type=mujoco.mjtSensor.mjSENS_GYRO,
                     objtype=mujoco.mjtObj.mjOBJ_SITE, objname=names.BASE_SITE)
     motors.apply_motor(spec, motor_name)
     spec.option.timestep = 0.005
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    spec.option.impratio = 10.0
+    spec.option.impratio = skid.IMPRATIO if skid_steer else 10.0
     spec.compiler.autolimits = True
+
+
+@dataclass
+class _Parts:
+    """What the URDF's compilation at rest says its parts are (:func:`_find_parts`)."""
+
+    source: UrdfSource
+    spec: mujoco.MjSpec
+    root: mujoco.MjsBody
+    rest: layout.Rest
+    drive: layout.Drive
+    wheels: tuple[layout.Wheel, layout.Wheel]
+    """The driven wheels, left and right."""
+    chained: tuple[tuple[str, layout.Wheel], ...]
+    """``(side, wheel)`` of a skid-steer's other wheels."""
+    missing: tuple[MissingMesh, ...]
+    stand_ins: int
+    casters: set[str]
+    loose: list[str]
+    imu: str | None
+    lidar: str | None
+    massless: set[str]
+
+
+def _measure_chained(source: UrdfSource, rest: layout.Rest, drive: layout.Drive,
+                     wheels: tuple[layout.Wheel, layout.Wheel]
+                     ) -> tuple[tuple[str, layout.Wheel], ...]:
+    """The chained wheels measured; each of its side's driven wheel's radius within 1 % (the
+    chain turns them 1:1), else a :class:`~apf_mj.errors.UsageError`."""
+    out = []
+    for side, joint in drive.chained:
+        wheel = layout.measure_wheel(source, rest, joint)
+        driven = wheels[0] if side == "left" else wheels[1]
+        if not math.isclose(wheel.radius_m, driven.radius_m, rel_tol=0.01):
+            raise source.error("wheel joint {joint}: radius {radius} m, the driven {driven}'s "
+                               "{driven_radius} m: a skid-steer's wheels of a side turn "
+                               "together (1:1), so they must be alike within 1 %",
+                               joint=repr(joint), radius=f"{wheel.radius_m:.4f}",
+                               driven=repr(driven.joint),
+                               driven_radius=f"{driven.radius_m:.4f}")
+        out.append((side, wheel))
+    return tuple(out)
+
+
+def _find_parts(source: UrdfSource, folder: Path | None, left_wheel: str | None,
+                right_wheel: str | None, lidar_link: str | None,
+                imu_link: str | None) -> _Parts:
+    """Parse the URDF and find its parts (see the module); nothing edited yet but the
+    bare links' mass, the meshes' paths, the geoms' names and stand-ins."""
+    spec = _parse(source)
+    _weigh_bare_links(spec)
+    missing = resolve_meshes(spec, source.path.parent, folder)
+    _name_geoms(spec)
+    root = _root(spec, source)
+    rest = _rest(spec, source, root)
+    drive = layout.find_drive(source, rest, left_wheel, right_wheel)
+    wheels = (layout.measure_wheel(source, rest, drive.left),
+              layout.measure_wheel(source, rest, drive.right))
+    chained = _measure_chained(source, rest, drive, wheels)
+    every = (*wheels, *(w for _, w in chained))
+    stand_ins = stand_in_boxes(spec, rest, missing, {w.body for w in every})
+    if stand_ins:
+        rest = _rest(spec, source, root)
+    casters = _casters(rest, every)
+    return _Parts(
+        source=source, spec=spec, root=root, rest=rest, drive=drive, wheels=wheels,
+        chained=chained, missing=missing, stand_ins=stand_ins, casters=casters,
+        loose=layout.free_joints(rest, drive.joints, casters),
+        imu=layout.find_link(source, rest, imu_link, layout.IMU_LINKS, layout.IMU_WORDS,
+                             "imu_link"),
+        lidar=layout.find_link(source, rest, lidar_link, layout.LIDAR_LINKS,
+                               layout.LIDAR_WORDS, "lidar_link"),
+        massless={b.name for b in spec.bodies[1:] if not b.explicitinertial and not b.joints})
+
+
+def _base_origin(parts: _Parts) -> np.ndarray:
+    """Where the base's origin goes (root frame): midway between the driven wheels, and for a
+    skid-steer in the middle of its wheels' span along x."""
+    origin = 0.5 * (np.asarray(parts.wheels[0].centre) + np.asarray(parts.wheels[1].centre))
+    if parts.chained:
+        xs = [w.centre[0] for w in (*parts.wheels, *(w for _, w in parts.chained))]
+        origin[0] = 0.5 * (min(xs) + max(xs))
+    return origin
+
+
+def _edit(parts: _Parts, motor_name: str) -> dict[str, str]:
+    """Edit the spec into the robot file (see the module); returns the chained wheels' names
+    (URDF joint -> the file's)."""
+    spec, root, rest, m = parts.spec, parts.root, parts.rest, parts.rest.model
+    skid_steer = bool(parts.chained)
+    origin = _base_origin(parts)
+    height = float(np.mean([w.radius_m for w in parts.wheels]))  # the axle above the floor
+    sites = {}
+    for link, site in ((parts.imu, names.BASE_SITE), (parts.lidar, names.LIDAR_SITE)):
+        if link is not None:
+            sites[site] = rest.frame(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, link))
+
+    # the edits, from here on the spec only
+    _contacts(spec, parts.casters, parts.massless)
+    chained_names = skid.chained_names(parts.drive.chained)
+    wheels = [(w, spec.body(w.body), spec.joint(w.joint), side) for w, side in zip(
+        parts.wheels, ((names.LEFT_WHEEL_JOINT, names.LEFT_WHEEL_GEOM, names.LEFT_ACTUATOR),
+                       (names.RIGHT_WHEEL_JOINT, names.RIGHT_WHEEL_GEOM,
+                        names.RIGHT_ACTUATOR)), strict=True)]
+    wheels += [(w, spec.body(w.body), spec.joint(w.joint), (chained_names[w.joint],
+                names.tire_geom(chained_names[w.joint]), None)) for _, w in parts.chained]
+    _clear_names(spec)
+    root.name = names.BASE_BODY
+    free = next(iter(root.joints), None)
+    if free is None:
+        free = root.add_freejoint()
+    free.name = names.BASE_FREEJOINT
+    _move_base(root, origin, height)
+    for wheel, body, joint, side in wheels:
+        _make_wheel(spec, rest, wheel, body, joint, side, skid_steer)
+    skid.add_chains(spec, chained_names)
+    imu_pos = sites[names.BASE_SITE][0] - origin if parts.imu is not None else np.zeros(3)
+    root.add_site(name=names.BASE_SITE, pos=imu_pos.tolist(), size=[0.005, 0.0, 0.0])
+    if parts.lidar is not None:
+        pos, rot = sites[names.LIDAR_SITE]
+        root.add_site(name=names.LIDAR_SITE, pos=(pos - origin).tolist(),
+                      quat=_yaw_quat(rot), size=[0.005, 0.0, 0.0])
+    _sensors_and_options(spec, motor_name, skid_steer)
+    return chained_names
+
+
+def _checked(parts: _Parts, out: str | os.PathLike[str]) -> mujoco.MjModel:
+    """The spec compiled and held to the robot contract."""
+    from apf_mj.sim.robot_contract import check_robot_model
+
+    model = _compile(parts.spec, parts.source)
+    check_robot_model(model, os.fspath(out))
+    return model
+
+
+def _effective_track(parts: _Parts, model: mujoco.MjModel, out: str | os.PathLike[str]
+                     ) -> float:
+    """A skid-steer's effective track, measured by its spin test (:mod:`.skid`) and written
+    as the ``effective_track_m`` numeric."""
+    from apf_mj.sim.robot import robot_handles
+
+    track = skid.measure_track(parts.spec.to_xml(), parts.source,
+                               robot_handles(model).top_wheel_radps)
+    track = round(track, 4)  # 0.1 mm
+    parts.spec.add_numeric(name=names.EFFECTIVE_TRACK_NUMERIC, data=[track])
+    return track
+
+
+def _write(parts: _Parts, out_path: Path) -> None:
+    """The spec written to ``out_path`` (its meshes named relative to its folder), once
+    dm_control's PyMJCF, the world's composer, has read it."""
+    from dm_control import mjcf
+
+    spec = parts.spec
+    target = Path(os.path.abspath(out_path))
+    spec.modelfiledir = str(target.parent)  # where the meshes' relative paths start
+    for mesh in spec.meshes:
+        mesh.file = mesh_file_name(Path(mesh.file), target.parent)
+    xml = spec.to_xml()
+    try:
+        mjcf.from_xml_string(xml, model_dir=str(target.parent) if spec.meshes else None)
+    except Exception as err:  # what the world's composer would say
+        raise parts.source.error("its import is MJCF dm_control cannot read: {why}",
+                                 why=_mujoco_words(err)) from None
+    prepare_output_dir(target.parent, "out")
+    write_text_atomic(target, xml)
 
 
 def import_urdf(urdf: str | os.PathLike[str], out: str | os.PathLike[str], *,
@@ -396,95 +538,39 @@ def import_urdf(urdf: str | os.PathLike[str], out: str | os.PathLike[str], *,
     made) and return what was read (see the module for what is done).
 
     ``left_wheel``/``right_wheel``: the joints to drive (default: the continuous joint on each
-    side); ``motor``: a registered motor (:mod:`apf_mj.sim.motors`; default: the XL430);
+    side, or the side's front-most where it has several: a skid-steer, the others chained to
+    it); ``motor``: a registered motor (:mod:`apf_mj.sim.motors`; default: the XL430);
     ``lidar_link``/``imu_link``: the links of the scan and the gyro (default: found by name);
     ``mesh_dir``: where ``package://`` meshes are (:mod:`~apf_mj.tools.urdf.meshes`).
     A :class:`~apf_mj.errors.UsageError` (one line naming the URDF and what to pass) where a
     wheel is missing or a choice is ambiguous; nothing is written then.
     """
-    from dm_control import mjcf
-
     from apf_mj.sim.robot import robot_handles
-    from apf_mj.sim.robot_contract import check_robot_model
 
     out_path = _check_out(out)
-    folder = _mesh_folder(mesh_dir)
+    folder = mesh_folder(mesh_dir)
     the_motor = motor_named(motor)
     source = read_urdf(urdf)
-    spec = _parse(source)
-    _weigh_bare_links(spec)
-    missing = resolve_meshes(spec, source.path.parent, folder)
-    _name_geoms(spec)
-    root = _root(spec, source)
-    rest = _rest(spec, source, root)
-    left, right = layout.find_wheels(source, rest, left_wheel, right_wheel)
-    wheels = (layout.measure_wheel(source, rest, left), layout.measure_wheel(source, rest, right))
-    stand_ins = _stand_ins(spec, rest, missing, {w.body for w in wheels})
-    if stand_ins:
-        rest = _rest(spec, source, root)
-    m = rest.model
-    casters = _casters(rest, wheels)
-    loose = layout.free_joints(rest, (left, right), casters)
-    imu = layout.find_link(source, rest, imu_link, layout.IMU_LINKS, layout.IMU_WORDS,
-                           "imu_link")
-    lidar = layout.find_link(source, rest, lidar_link, layout.LIDAR_LINKS, layout.LIDAR_WORDS,
-                             "lidar_link")
-    massless = {b.name for b in spec.bodies[1:] if not b.explicitinertial and not b.joints}
-
-    origin = 0.5 * (np.asarray(wheels[0].centre) + np.asarray(wheels[1].centre))
-    height = float(np.mean([w.radius_m for w in wheels]))  # the axle above the floor
-    sites = {}
-    for link, site in ((imu, names.BASE_SITE), (lidar, names.LIDAR_SITE)):
-        if link is not None:
-            sites[site] = rest.frame(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, link))
-
-    # the edits, from here on the spec only
-    _contacts(spec, casters, massless)
-    wheel_parts = [(spec.body(w.body), spec.joint(w.joint)) for w in wheels]
-    _clear_names(spec)
-    root.name = names.BASE_BODY
-    free = next(iter(root.joints), None)
-    if free is None:
-        free = root.add_freejoint()
-    free.name = names.BASE_FREEJOINT
-    _move_base(root, origin, height)
-    sides = ((names.LEFT_WHEEL_JOINT, names.LEFT_WHEEL_GEOM, names.LEFT_ACTUATOR),
-             (names.RIGHT_WHEEL_JOINT, names.RIGHT_WHEEL_GEOM, names.RIGHT_ACTUATOR))
-    for wheel, (body, joint), side in zip(wheels, wheel_parts, sides, strict=True):
-        _make_wheel(spec, rest, wheel, body, joint, side)
-    imu_pos = sites[names.BASE_SITE][0] - origin if imu is not None else np.zeros(3)
-    root.add_site(name=names.BASE_SITE, pos=imu_pos.tolist(), size=[0.005, 0.0, 0.0])
-    if lidar is not None:
-        pos, rot = sites[names.LIDAR_SITE]
-        root.add_site(name=names.LIDAR_SITE, pos=(pos - origin).tolist(),
-                      quat=_yaw_quat(rot), size=[0.005, 0.0, 0.0])
-    _sensors_and_options(spec, the_motor)
-
-    model = _compile(spec, source)
+    parts = _find_parts(source, folder, left_wheel, right_wheel, lidar_link, imu_link)
+    chained_names = _edit(parts, the_motor)
+    model = _checked(parts, out)
+    effective = None
+    if parts.chained:
+        effective = _effective_track(parts, model, out)
+        model = _checked(parts, out)
     handles = robot_handles(model)
-    check_robot_model(model, os.fspath(out))
-    caster_links = tuple(sorted({rest.body_name(int(m.geom_bodyid[mujoco.mj_name2id(
-        m, mujoco.mjtObj.mjOBJ_GEOM, g)])) for g in casters}))
+    m = parts.rest.model
+    caster_links = tuple(sorted({parts.rest.body_name(int(m.geom_bodyid[mujoco.mj_name2id(
+        m, mujoco.mjtObj.mjOBJ_GEOM, g)])) for g in parts.casters}))
     base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, names.BASE_BODY)
-    found = dict(left_wheel=left, right_wheel=right, wheel_radius_m=handles.wheel_radius_m,
-                 track_m=handles.wheel_separation_m, casters=caster_links, imu_link=imu,
-                 lidar_link=lidar)
-    spec.comment = _header(source, found, motors.get_motor(the_motor), stand_ins)
-
-    target = Path(os.path.abspath(out_path))
-    spec.modelfiledir = str(target.parent)  # where the meshes' relative paths start
-    for mesh in spec.meshes:
-        mesh.file = _mesh_path(Path(mesh.file), target.parent)
-    xml = spec.to_xml()
-    try:
-        mjcf.from_xml_string(xml, model_dir=str(target.parent) if spec.meshes else None)
-    except Exception as err:  # what the world's composer would say
-        raise source.error("its import is MJCF dm_control cannot read: {why}",
-                          why=_mujoco_words(err)) from None
-    warnings = ([_mesh_warning(source, missing, folder)] if missing else []) + \
-        ([_loose_warning(source, loose)] if loose else [])
-    prepare_output_dir(target.parent, "out")
-    write_text_atomic(target, xml)
+    found = dict(left_wheel=parts.drive.left, right_wheel=parts.drive.right,
+                 wheel_radius_m=handles.wheel_radius_m, track_m=handles.wheel_separation_m,
+                 casters=caster_links, imu_link=parts.imu, lidar_link=parts.lidar,
+                 chained=tuple(chained_names.items()), effective_track_m=effective)
+    parts.spec.comment = _header(source, found, motors.get_motor(the_motor), parts.stand_ins)
+    _write(parts, out_path)
+    warnings = ([missing_warning(source, parts.missing, folder)] if parts.missing else []) + \
+        ([_loose_warning(source, parts.loose)] if parts.loose else [])
     return UrdfImport(out=out_path, robot=source.name, mass_kg=float(model.body_subtreemass[base]),
-                      motor=the_motor, missing_meshes=missing, warnings=tuple(warnings),
+                      motor=the_motor, missing_meshes=parts.missing, warnings=tuple(warnings),
                       **found)

@@ -6,7 +6,9 @@ REP 103 has it), with every joint at zero:
 
 - **wheels**: the continuous joints whose axis lies across the base (along y) and that hang
   from the base through fixed joints only (a caster's wheel hangs from its swivel); left and
-  right by their side of the base (y > 0 is left). A wheel's radius and mid-plane come from
+  right by their side of the base (y > 0 is left). One a side is the side's driven wheel (the
+  one given, else the side's only one, else its front-most); a side's others are chained to
+  it, a skid-steer's (:class:`Drive`). A wheel's radius and mid-plane come from
   its collision geometry (a cylinder, sphere, capsule or ellipsoid about the axle, or a mesh's
   vertices), else from the axle's height above a ``*footprint`` root link (REP 120 puts it on
   the floor);
@@ -30,8 +32,9 @@ import numpy as np
 from apf_mj.errors import Argument, did_you_mean
 from apf_mj.tools.urdf.source import UrdfSource
 
-__all__ = ["CASTER_GAP_M", "IMU_LINKS", "IMU_WORDS", "LIDAR_LINKS", "LIDAR_WORDS", "Rest",
-           "Wheel", "find_link", "find_wheels", "free_joints", "lowest_z_m", "measure_wheel"]
+__all__ = ["CASTER_GAP_M", "IMU_LINKS", "IMU_WORDS", "LIDAR_LINKS", "LIDAR_WORDS", "Drive",
+           "Rest", "Wheel", "find_drive", "find_link", "free_joints", "lowest_z_m",
+           "measure_wheel"]
 
 #: How close to the floor a geom's lowest point must come to be a caster (m), at least.
 CASTER_GAP_M: float = 0.003
@@ -46,6 +49,8 @@ LIDAR_LINKS: tuple[str, ...] = (
 LIDAR_WORDS: tuple[str, ...] = ("scan", "laser", "lidar", "hokuyo", "rplidar", "lds", "sick")
 #: A wheel's axle lies within this angle of the base's y axis.
 _AXLE_TOLERANCE_RAD = math.radians(20.0)
+#: A side's front-most wheel is ahead of its others by this much at least (m), or none is.
+_AHEAD_M = 1e-3
 
 _G = mujoco.mjtGeom
 
@@ -128,8 +133,31 @@ class Wheel:
     positive speed drives forward."""
 
 
-def _side_joints(source: UrdfSource, rest: Rest) -> tuple[list[str], list[str]]:
-    """The continuous joints that can be drive wheels, left and right."""
+@dataclass(frozen=True)
+class Drive:
+    """The wheel joints: each side's driven one and the side's others, chained to it (a
+    skid-steer's; none for a differential drive), in the URDF's order."""
+
+    left: str
+    right: str
+    left_chained: tuple[str, ...] = ()
+    right_chained: tuple[str, ...] = ()
+
+    @property
+    def chained(self) -> tuple[tuple[str, str], ...]:
+        """``(side, joint)`` of every chained wheel, the left side's first."""
+        return (tuple(("left", j) for j in self.left_chained)
+                + tuple(("right", j) for j in self.right_chained))
+
+    @property
+    def joints(self) -> tuple[str, ...]:
+        """Every wheel joint: the driven ones, then the chained ones."""
+        return (self.left, self.right, *self.left_chained, *self.right_chained)
+
+
+def _side_joints(source: UrdfSource, rest: Rest
+                 ) -> tuple[list[tuple[str, float]], list[tuple[str, float]]]:
+    """The continuous joints that can be wheels, left and right, each with its axle's x."""
     m = rest.model
     left, right = [], []
     for name in source.continuous:
@@ -142,47 +170,59 @@ def _side_joints(source: UrdfSource, rest: Rest) -> tuple[list[str], list[str]]:
             continue  # a swivel, or a wheel turned another way
         if not rest.rigid_to(int(m.body_parentid[body]), rest.root):
             continue  # a caster's wheel
-        y = rest.point(rest.data.xanchor[j])[1]
-        (left if y > 0 else right).append(name)
+        x, y = rest.point(rest.data.xanchor[j])[:2]
+        (left if y > 0 else right).append((name, float(x)))
     return left, right
 
 
-def find_wheels(source: UrdfSource, rest: Rest, left: str | None,
-                right: str | None) -> tuple[str, str]:
-    """The left and right drive joints: those given, else the one continuous joint each side
-    (see the module); a :class:`~apf_mj.errors.UsageError` naming the URDF and what to pass
-    where there is none or more than one."""
+def _given_joint(source: UrdfSource, given: str, param: str) -> str:
+    joint = source.joints.get(given)
+    if joint is None or joint.type not in ("continuous", "revolute"):
+        what = "no joint" if joint is None else f"a {joint.type} joint"
+        raise source.error("{flag}: expected a continuous joint, got {what} named "
+                           "{given}{near} (its continuous joints: {joints})",
+                           flag=Argument(param), what=what, given=repr(given),
+                           near=did_you_mean(given, source.joints),
+                           joints=source.joint_list(source.continuous))
+    return given
+
+
+def _driven(source: UrdfSource, side: str, param: str,
+            candidates: list[tuple[str, float]]) -> str:
+    """The side's driven wheel where none is given: its only one, else its front-most."""
+    ways = "y > 0" if side == "left" else "y < 0"
+    if not candidates:
+        raise source.error(f"no {side} wheel: no continuous joint on the {side} of the "
+                           f"base ({ways}) with its axle across it (its continuous joints: "
+                           "{joints}); pass {flag}=JOINT", flag=Argument(param),
+                           joints=source.joint_list(source.continuous))
+    ahead = sorted(candidates, key=lambda c: -c[1])
+    if len(ahead) == 1 or ahead[0][1] - ahead[1][1] >= _AHEAD_M:
+        return ahead[0][0]
+    raise source.error(f"{len(candidates)} continuous joints could be the {side} wheel "
+                       "({joints}), none ahead of the others; pass {flag}=JOINT",
+                       flag=Argument(param),
+                       joints=source.joint_list(tuple(c[0] for c in candidates)))
+
+
+def find_drive(source: UrdfSource, rest: Rest, left: str | None,
+               right: str | None) -> Drive:
+    """The wheels (see the module): the driven joints given, else the one continuous joint
+    each side, else the side's front-most; the side's other wheels chained to it. A
+    :class:`~apf_mj.errors.UsageError` naming the URDF and what to pass where a side has none
+    or no front-most one."""
     found = _side_joints(source, rest)
     chosen = []
     for side, given, param, candidates in (("left", left, "left_wheel", found[0]),
                                            ("right", right, "right_wheel", found[1])):
-        if given is not None:
-            joint = source.joints.get(given)
-            if joint is None or joint.type not in ("continuous", "revolute"):
-                what = "no joint" if joint is None else f"a {joint.type} joint"
-                raise source.error("{flag}: expected a continuous joint, got {what} named "
-                             "{given}{near} (its continuous joints: {joints})",
-                             flag=Argument(param), what=what, given=repr(given),
-                             near=did_you_mean(given, source.joints),
-                             joints=source.joint_list(source.continuous))
-            chosen.append(given)
-            continue
-        ways = "y > 0" if side == "left" else "y < 0"
-        if len(candidates) == 1:
-            chosen.append(candidates[0])
-            continue
-        if not candidates:
-            raise source.error(f"no {side} wheel: no continuous joint on the {side} of the "
-                         f"base ({ways}) with its axle across it (its continuous joints: "
-                         "{joints}); pass {flag}=JOINT", flag=Argument(param),
-                         joints=source.joint_list(source.continuous))
-        raise source.error(f"{len(candidates)} continuous joints could be the {side} wheel "
-                     "({joints}); pass {flag}=JOINT", flag=Argument(param),
-                     joints=source.joint_list(tuple(candidates)))
+        chosen.append(_driven(source, side, param, candidates) if given is None
+                      else _given_joint(source, given, param))
     if chosen[0] == chosen[1]:
         raise source.error("one joint {joint} for both wheels; pass {left_wheel}=JOINT and "
-                     "{right_wheel}=JOINT", joint=repr(chosen[0]))
-    return chosen[0], chosen[1]
+                           "{right_wheel}=JOINT", joint=repr(chosen[0]))
+    left_chained, right_chained = (tuple(n for n, _ in side if n not in chosen)
+                                   for side in found)
+    return Drive(chosen[0], chosen[1], left_chained, right_chained)
 
 
 def _disc(rest: Rest, geom: int, anchor: np.ndarray,

@@ -1,5 +1,6 @@
 """The meshes of an imported URDF: ``package://`` (and ``model://``, ``file://`` and relative)
-URIs resolved to files MuJoCo can read, and what stands in for a mesh that is not found.
+URIs resolved to files MuJoCo can read, and what stands in for a mesh that is not found
+(:func:`stand_in_boxes`, :func:`missing_warning`).
 
 A ``package://PKG/REL`` mesh is looked for in the mesh folder the user gives (``DIR/PKG/REL``,
 then ``DIR/REL`` with its leading folders dropped one by one, so that ``DIR`` may be a ROS
@@ -11,13 +12,19 @@ not found. Each mesh found is also decoded once, so a corrupt file counts as not
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
 
-__all__ = ["MESH_FORMATS", "MissingMesh", "resolve_mesh", "resolve_meshes"]
+from apf_mj.errors import UsageError, Worded, one_line
+from apf_mj.tools.urdf.layout import Rest
+from apf_mj.tools.urdf.source import UrdfSource
+
+__all__ = ["MESH_FORMATS", "MissingMesh", "mesh_file_name", "mesh_folder", "missing_warning",
+           "resolve_mesh", "resolve_meshes", "stand_in_boxes"]
 
 #: Mesh file formats MuJoCo decodes (lower-case suffixes).
 MESH_FORMATS: frozenset[str] = frozenset({".stl", ".obj", ".msh"})
@@ -107,3 +114,76 @@ def resolve_meshes(spec: mujoco.MjSpec, urdf_dir: Path,
         if not found[mesh.name]:
             spec.delete(mesh)
     return tuple(sorted(missing, key=lambda m: not m.collision))
+
+
+def _collides(geom: mujoco.MjsGeom) -> bool:
+    return bool(geom.contype or geom.conaffinity)
+
+
+def _inertia_box(model: mujoco.MjModel, body: int) -> tuple[list[float], list[float],
+                                                            list[float]] | None:
+    """The uniform box of a body's mass and inertia: half sizes, position, orientation."""
+    mass = float(model.body_mass[body])
+    if mass <= 1e-9:
+        return None
+    i = model.body_inertia[body]
+    sides = [math.sqrt(max(6.0 * (i[(k + 1) % 3] + i[(k + 2) % 3] - i[k]) / mass, 1e-6))
+             for k in range(3)]
+    return ([0.5 * s for s in sides], model.body_ipos[body].tolist(),
+            model.body_iquat[body].tolist())
+
+
+def stand_in_boxes(spec: mujoco.MjSpec, rest: Rest, missing: tuple[MissingMesh, ...],
+                   wheel_bodies: set[str]) -> int:
+    """A link whose collision meshes were all missing collides as the box of its inertia (its
+    wheels excepted: they get a tyre). Returns how many links got one."""
+    count = 0
+    lost = {m.body for m in missing if m.collision} - wheel_bodies
+    for name in sorted(lost):
+        body = spec.body(name)
+        if any(_collides(g) for g in body.geoms):
+            continue  # it has other collision geometry
+        box = _inertia_box(rest.model, mujoco.mj_name2id(rest.model, mujoco.mjtObj.mjOBJ_BODY,
+                                                         name))
+        if box is None:
+            continue
+        size, pos, quat = box
+        body.add_geom(name=f"{name}_collision", type=mujoco.mjtGeom.mjGEOM_BOX, size=size,
+                      pos=pos, quat=quat, rgba=[0.5, 0.5, 0.5, 1.0])
+        count += 1
+    return count
+
+
+def mesh_file_name(mesh: Path, folder: Path) -> str:
+    """A mesh file as the robot file names it: relative to the file's folder where it lies
+    inside it (the folder can move as a whole), else by its absolute path."""
+    try:
+        return mesh.relative_to(folder).as_posix()
+    except ValueError:
+        return str(mesh)
+
+
+def mesh_folder(mesh_dir: str | os.PathLike[str] | None) -> Path | None:
+    """The mesh folder the user gave (None: none), checked: a
+    :class:`~apf_mj.errors.UsageError` about ``mesh_dir`` where it is not a folder."""
+    if mesh_dir is None:
+        return None
+    folder = Path(os.fspath(mesh_dir)).expanduser()
+    if not folder.is_dir():
+        raise UsageError.about("mesh_dir", "expected a folder, got {got!r}",
+                               got=os.fspath(mesh_dir))
+    return folder
+
+
+def missing_warning(source: UrdfSource, missing: tuple[MissingMesh, ...],
+                    mesh_dir: Path | None) -> str:
+    """The one warning naming the meshes not found and what to pass (a
+    :class:`~apf_mj.errors.Worded`)."""
+    uris = sorted({m.uri for m in missing})
+    shown = ", ".join(uris[:3]) + (f" and {len(uris) - 3} more" if len(uris) > 3 else "")
+    hint = "not found in {mesh_dir} {folder}" if mesh_dir is not None else \
+        "not found (pass {mesh_dir}=DIR)"
+    return Worded("{urdf_file}: " + f"{len(uris)} mesh file(s) " + hint + ": {uris}; their "
+                  "links are drawn as their collision geometry, or collide as the box of "
+                  "their inertia where that was a mesh too", urdf_file=one_line(source.shown),
+                  folder=one_line(repr(str(mesh_dir))), uris=one_line(shown))
