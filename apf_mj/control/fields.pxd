@@ -25,12 +25,20 @@ cpdef (double, double, double, double, double) shape_surface(
 cdef (double, double, double, double, double) surface(
     ObstacleArrays m, Py_ssize_t i, double x, double y) noexcept
 
+@cython.locals(best=double, bx=double, by=double, k=int, sx=double, sy=double, px=double,
+               py=double, d=double, ux=double, uy=double)
+cpdef (double, double, double) rectangle_surface(
+    ObstacleArrays m, Py_ssize_t i, double x, double y, double c, double s, double hl,
+    double hw) noexcept
+
 @cython.locals(i=Py_ssize_t, k=Py_ssize_t)
 cdef Py_ssize_t near(ObstacleArrays m, double x, double y, double reach_m)
 
 @cython.locals(sx=double, sy=double, pot=double, inv_reach=double, inv_min=double,
                n=Py_ssize_t, k=Py_ssize_t, i=Py_ssize_t, use_near=bint, dist=double, b=double,
-               mag=double, ux=double, uy=double, e=double, cx=double, cy=double)
+               mag=double, ux=double, uy=double, e=double, cx=double, cy=double, rect=bint,
+               ch=double, sh=double)
 cpdef (double, double, double) obstacle_sum(
     double x, double y, ObstacleArrays m, int law, double gain, double reach_m,
-    double gx, double gy, bint has_goal, bint vortex, double shrink_m=*)
+    double gx, double gy, bint has_goal, bint vortex, double shrink_m=*,
+    double half_length_m=*, double half_width_m=*, double heading_rad=*)

@@ -16,11 +16,11 @@ from array import array
 from collections.abc import Sequence
 
 import cython
-from cython.cimports.libc.math import fabs, hypot, isfinite
+from cython.cimports.libc.math import cos, fabs, hypot, isfinite, sin
 
 __all__ = [
     "MIN_DISTANCE_M", "CROSS_EPS_M2", "KHATIB", "FIRAS", "ObstacleArrays", "obstacle_sum",
-    "shape_surface", "attractive_force", "attractive_potential", "repulsive_force",
+    "shape_surface", "rectangle_surface", "attractive_force", "attractive_potential", "repulsive_force",
     "repulsive_potential", "vortex_force", "firas_potential", "repulsive_distance_vector",
     "khatib_distance",
     "is_finite", "check_gain", "check_positive", "check_distance"
@@ -210,6 +210,38 @@ def surface(m: ObstacleArrays, i: int, x: float, y: float
                          m._ss[i], x, y)
 
 
+def rectangle_surface(m: ObstacleArrays, i: int, x: float, y: float, c: float, s: float,
+                      hl: float, hw: float) -> tuple[float, float, float]:
+    """``(distance, ux, uy)`` between obstacle ``i`` of ``m`` and a rectangle centred at
+    ``(x, y)``, of half sizes ``hl`` (along its heading, cosine ``c`` and sine ``s``) and
+    ``hw``: the signed gap between their outlines (a circle's: its centre's distance from the
+    rectangle less its radius; a box's: the least of the eight corner-to-outline distances,
+    exact for two convex outlines apart) and the unit vector, from the obstacle towards the
+    rectangle, along which the gap grows fastest."""
+    if m._hxs[i] < 0.0:  # a circle: its centre seen from the rectangle
+        d, ux, uy, _, _ = shape_surface(x, y, 0.0, hl, hw, c, s, m._xs[i], m._ys[i])
+        return d - m._rs[i], -ux, -uy
+    best = math.inf
+    bx = 0.0
+    by = 0.0
+    for k in range(4):
+        sx = 1.0 if k & 1 else -1.0
+        sy = 1.0 if k & 2 else -1.0
+        # a corner of the rectangle against the box
+        px = x + c * sx * hl - s * sy * hw
+        py = y + s * sx * hl + c * sy * hw
+        d, ux, uy, _, _ = surface(m, i, px, py)
+        if d < best:
+            best, bx, by = d, ux, uy
+        # a corner of the box against the rectangle
+        px = m._xs[i] + m._cs[i] * sx * m._hxs[i] - m._ss[i] * sy * m._hys[i]
+        py = m._ys[i] + m._ss[i] * sx * m._hxs[i] + m._cs[i] * sy * m._hys[i]
+        d, ux, uy, _, _ = shape_surface(x, y, 0.0, hl, hw, c, s, px, py)
+        if d < best:
+            best, bx, by = d, -ux, -uy
+    return best, bx, by
+
+
 #: From this many obstacles on, the sums visit only candidates: the obstacles within their reach
 #: (plus :data:`NEAR_SLACK_M`) of the point where the candidates were last listed, and every
 #: obstacle that moves; the list is redone once the point has moved ``NEAR_SLACK_M``.
@@ -241,12 +273,16 @@ def near(m: ObstacleArrays, x: float, y: float, reach_m: float) -> int:
 def obstacle_sum(
     x: float, y: float, m: ObstacleArrays, law: int, gain: float, reach_m: float, gx: float,
     gy: float, has_goal: bool, vortex: bool, shrink_m: float = 0.0,
+    half_length_m: float = 0.0, half_width_m: float = 0.0, heading_rad: float = 0.0,
 ) -> tuple[float, float, float]:
     """Sum over the obstacles of ``m`` within ``reach_m`` of their surface:
     ``(sx, sy, potential)``.
 
     ``shrink_m`` is subtracted from every surface distance: the distance from a circle of that
-    radius round ``(x, y)`` (a footprint) instead of from the point.
+    radius round ``(x, y)`` (a footprint) instead of from the point. With ``half_length_m`` >
+    0 the distances are from a rectangle round ``(x, y)`` instead (:func:`rectangle_surface`:
+    half sizes ``half_length_m`` along ``heading_rad`` and ``half_width_m`` across), then
+    less ``shrink_m``.
 
     Each term has the law's magnitude (:data:`KHATIB` or :data:`FIRAS`) along the unit vector
     from the obstacle's surface to ``(x, y)``, turned by 90 degrees with ``vortex`` (clockwise
@@ -262,11 +298,17 @@ def obstacle_sum(
     inv_min = 1.0 / MIN_DISTANCE_M
     n = len(m._xs)
     use_near = n >= NEAR_FROM
+    rect = half_length_m > 0.0
+    ch = cos(heading_rad)
+    sh = sin(heading_rad)
     if use_near:
-        n = near(m, x, y, reach_m + shrink_m)
+        n = near(m, x, y, reach_m + shrink_m + (hypot(half_length_m, half_width_m) if rect
+                                                else 0.0))
     for k in range(n):
         i = m._near[k] if use_near else k
         dist, ux, uy, cx, cy = surface(m, i, x, y)
+        if rect:
+            dist, ux, uy = rectangle_surface(m, i, x, y, ch, sh, half_length_m, half_width_m)
         dist -= shrink_m
         if dist > reach_m:
             continue

@@ -186,6 +186,19 @@ class RobotInfo(NamedTuple):
     encoder_counts_per_rev: int = 4096
     """The wheel encoders' counts per revolution (:attr:`Observation.encoder_counts`), the
     motor's (4096 for the Dynamixels)."""
+    footprint_half_length_m: float = 0.0
+    """Half the length of the footprint rectangle, centred where the circle is and aligned with
+    the robot (0: not given, :attr:`footprint_half_extents_m` falls back to the circle)."""
+    footprint_half_width_m: float = 0.0
+    """Half the width of the footprint rectangle (0: not given)."""
+
+    @property
+    def footprint_half_extents_m(self) -> tuple[float, float]:
+        """``(half_length, half_width)`` of the footprint rectangle; without one given, the
+        square round the footprint circle."""
+        if self.footprint_half_length_m > 0.0 and self.footprint_half_width_m > 0.0:
+            return self.footprint_half_length_m, self.footprint_half_width_m
+        return self.footprint_radius_m, self.footprint_radius_m
 
     @property
     def wheel_separation_m(self) -> float:

@@ -17,7 +17,8 @@ from apf_mj.sim.actuators import VelocityServo, servo_parameters
 from apf_mj.sim.motors import Motor
 from apf_mj.sim.robot_contract import chained_wheels
 
-__all__ = ["RobotHandles", "robot_handles", "footprint_radius_m", "footprint_offset_m"]
+__all__ = ["RobotHandles", "robot_handles", "footprint_radius_m", "footprint_offset_m",
+           "footprint_rectangle_m"]
 
 _GEOM = mujoco.mjtObj.mjOBJ_GEOM
 _BODY = mujoco.mjtObj.mjOBJ_BODY
@@ -62,6 +63,11 @@ class RobotHandles:
     footprint_offset_m: float
     """How far ahead of the base origin (the axle midpoint) the footprint circle is centred: the
     middle of the robot's extent along its symmetry axis (0 for a robot symmetric fore and aft)."""
+    footprint_half_length_m: float
+    """Half the length of the footprint rectangle: centred where the circle is, aligned with the
+    base, it holds the whole robot seen from above (``footprint_half_width_m`` across)."""
+    footprint_half_width_m: float
+    """Half the width of the footprint rectangle (the robot's widest point from its axis)."""
     servo_limit_radps: float
     """The servo's velocity limit (rad/s): the largest speed a command can ask for."""
     top_wheel_radps: float
@@ -165,6 +171,51 @@ def _geom_horizontal_reach(model: mujoco.MjModel, data: mujoco.MjData, geom: int
     return centre + float(model.geom_rbound[geom])
 
 
+def _geom_extent(model: mujoco.MjModel, data: mujoco.MjData, geom: int, origin: np.ndarray,
+                 rot: np.ndarray) -> tuple[float, float, float, float]:
+    """``(x_lo, x_hi, y_lo, y_hi)`` of a geom's points seen from above, in the base frame about
+    ``origin`` (exact for spheres, capsules, cylinders, boxes and ellipsoids; other shapes by
+    their bounding sphere)."""
+    pos = rot.T @ (data.geom_xpos[geom] - origin)
+    mat = rot.T @ data.geom_xmat[geom].reshape(3, 3)
+    size = model.geom_size[geom]
+    gtype = int(model.geom_type[geom])
+    if gtype == int(mujoco.mjtGeom.mjGEOM_SPHERE):
+        half = np.array([size[0], size[0]])
+    elif gtype in (int(mujoco.mjtGeom.mjGEOM_CYLINDER), int(mujoco.mjtGeom.mjGEOM_CAPSULE)):
+        axis = mat[:, 2]
+        length = size[1] * np.abs(axis[:2])  # the segment between the end centres
+        if gtype == int(mujoco.mjtGeom.mjGEOM_CYLINDER):  # a disc's horizontal half extent
+            disc = size[0] * np.sqrt(np.clip(1.0 - axis[:2] ** 2, 0.0, 1.0))
+        else:
+            disc = np.array([size[0], size[0]])
+        half = length + disc
+    elif gtype == int(mujoco.mjtGeom.mjGEOM_BOX):
+        half = np.abs(mat[:2, :]) @ size
+    elif gtype == int(mujoco.mjtGeom.mjGEOM_ELLIPSOID):
+        half = np.sqrt((mat[:2, :] * size) ** 2 @ np.ones(3))
+    else:
+        half = np.array([model.geom_rbound[geom]] * 2)
+    return (float(pos[0] - half[0]), float(pos[0] + half[0]), float(pos[1] - half[1]),
+            float(pos[1] + half[1]))
+
+
+def footprint_rectangle_m(model: mujoco.MjModel, geoms: tuple[int, ...], base_body: int,
+                          offset_m: float = 0.0) -> tuple[float, float]:
+    """``(half_length, half_width)`` of the smallest rectangle aligned with ``base_body`` and
+    centred ``offset_m`` ahead of its origin on its axis that holds ``geoms`` seen from above,
+    at the model's rest pose."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    rot = data.xmat[base_body].reshape(3, 3).copy()
+    half_length = half_width = 0.0
+    for g in geoms:
+        x_lo, x_hi, y_lo, y_hi = _geom_extent(model, data, g, data.xpos[base_body], rot)
+        half_length = max(half_length, x_hi - offset_m, offset_m - x_lo)
+        half_width = max(half_width, y_hi, -y_lo)
+    return half_length, half_width
+
+
 def footprint_radius_m(model: mujoco.MjModel, geoms: tuple[int, ...], base_body: int,
                        offset_m: float = 0.0) -> float:
     """Footprint radius of ``geoms`` about the point ``offset_m`` ahead of ``base_body``'s
@@ -261,6 +312,7 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "",
         and (model.geom_contype[g] or model.geom_conaffinity[g])
     )
     offset = footprint_offset_m(model, geoms, base)
+    half_length, half_width = footprint_rectangle_m(model, geoms, base, offset)
     motor_name, motor = motors.model_motor(model, prefix, source)
     servo = VelocityServo(
         _numeric(model, prefix + names.SERVO_UNIT_NUMERIC, motor.unit_rpm),
@@ -295,6 +347,8 @@ def robot_handles(model: mujoco.MjModel, prefix: str = "",
         half_track_m=half_track,
         footprint_radius_m=footprint_radius_m(model, geoms, base, offset),
         footprint_offset_m=offset,
+        footprint_half_length_m=half_length,
+        footprint_half_width_m=half_width,
         servo_limit_radps=servo.limit_radps,
         top_wheel_radps=min(servo.limit_radps, _no_load_radps(model, left_a, right_a)),
         servo=servo,

@@ -79,7 +79,8 @@ def robot_info(world):
     # the track it turns with: a skid-steer's effective track (the wheels' spacing otherwise)
     return RobotInfo(h.wheel_radius_m, h.effective_half_track_m, h.footprint_radius_m,
                      h.footprint_offset_m, h.control_point_offset_m, h.top_wheel_radps,
-                     h.motor.counts_per_rev)
+                     h.motor.counts_per_rev, h.footprint_half_length_m,
+                     h.footprint_half_width_m)
 
 
 def _pose(x, y, heading):

@@ -28,13 +28,18 @@ from apf_mj.control.navfield import GridFrame, NavigationField, grid_frame
 from apf_mj.control.perception import ScanMemory, thin_points
 from apf_mj.control.tracker import ScanTracker
 
-__all__ = ["ApfRobustParams", "ApfRobustController", "GUIDES", "EVENT_GOAL_REACHED"]
+__all__ = ["ApfRobustParams", "ApfRobustController", "GUIDES", "FOOTPRINTS",
+           "EVENT_GOAL_REACHED"]
 
 #: Accepted values of ``guide``.
 GUIDES: tuple[str, ...] = ("wavefront", "direct")
+#: Accepted values of ``footprint``.
+FOOTPRINTS: tuple[str, ...] = ("circle", "rectangle")
 EVENT_STALL = "stall detected"
 EVENT_ESCAPE_ENDED = "escape ended"
 _TAU = 2.0 * math.pi
+#: A heading error beyond this (rad) is behind the robot: the turn keeps its direction.
+_BEHIND = 0.75 * math.pi
 
 
 @dataclass(frozen=True)
@@ -49,6 +54,12 @@ class ApfRobustParams:
                                    "conic_distance_m, then stays constant (Khatib).")
     footprint_distances: bool = key(True, "Measure obstacle distances from the footprint "
                                     "circle rather than from the robot's origin.")
+    footprint: str = key("circle", "The footprint outline the distances are measured from, "
+                         "with footprint_distances: \"circle\" (round the whole robot: "
+                         "turning cannot bring it nearer) or \"rectangle\" (the robot's "
+                         "outline, oriented with the heading estimate: a gap the circle would "
+                         "call blocked may be passable; the wavefront grows the obstacles by "
+                         "its half width).", choices=FOOTPRINTS)
     goal_safe_repulsion: bool = key(True, "Scale repulsion by (goal distance / influence)^n, "
                                     "saturated at 1, and add its goal-ward term (Ge and Cui).")
     escape: bool = key(True, "Vortex tie-break where repulsion opposes the attraction, and a "
@@ -111,6 +122,10 @@ class ApfRobustParams:
     omega_smoothing_s: float | None = key(None, "Time constant of smooth_omega's low-pass "
                                           "(unset: the scan period as measured with a sensed "
                                           "map, none with a known map).", gt=0)
+    blind_memory_s: float = key(3.0, "With a sensed map: hits are remembered this long where "
+                                "the lidar cannot see them (behind a field of view short of "
+                                "a turn, or nearer than its least range), and repel as if in "
+                                "view; 0: what is out of view repels no more.", ge=0)
     sensed_spacing_m: float = key(0.05, "With a sensed map, scan hits thinned to at least "
                                   "this far apart become point obstacles.", ge=0, le=1)
 
@@ -140,6 +155,11 @@ class ApfRobustController(Controller):
         robot = task.robot
         r = robot.footprint_radius_m
         self._radius = r if p.footprint_distances else 0.0
+        rect = p.footprint_distances and p.footprint == "rectangle"
+        self._half_length, self._half_width = robot.footprint_half_extents_m if rect else (0.0, 0.0)
+        if rect:
+            self._radius = 0.0
+        self._grow = self._half_width if rect else r  # the wavefront's obstacle growth
         self._offset = robot.footprint_offset_m if p.footprint_distances else 0.0
         self._influence = p.influence_m or max(0.1, 0.6 * r)
         self._conic = p.conic_distance_m or 2.0 * r
@@ -162,6 +182,8 @@ class ApfRobustController(Controller):
         self._field = None
         self._field_index = -1
         self._memory = ScanMemory(self._cell, p.memory_s)
+        self._blind = (ScanMemory(max(0.02, p.sensed_spacing_m), p.blind_memory_s)
+                       if p.blind_memory_s > 0.0 else None)
         self._tracker = ScanTracker(join_m=max(0.1, 0.5 * r))
         self._points: tuple = ()
         self._tracked: tuple = ()
@@ -191,7 +213,7 @@ class ApfRobustController(Controller):
         direct = (gx, gy, math.hypot(gx - x, gy - y))
         if self.params.guide != "wavefront":
             return direct
-        grow = self.task.robot.footprint_radius_m
+        grow = self._grow
         if self.task.map == "sensed":  # a plan over the hits remembered
             if self._field_index != target.index:
                 self._field_index = target.index
@@ -241,6 +263,11 @@ class ApfRobustController(Controller):
             else:
                 static = scan.hits_xy(obs.pose_est)
             self._points = thin_points(static, p.sensed_spacing_m)
+            if self._blind is not None:  # what the lidar saw and cannot see now
+                self._blind.add_points(static, scan.t_s)
+                reach = (abs(scan.mount_x_m - self._offset) + self.task.robot.footprint_radius_m
+                         + self._influence)
+                self._points += self._blind.unseen(scan, obs.pose_est, reach)
             self._memory.add_points(static, scan.t_s)
             if self._scans and scan.t_s > self._scan_t:  # the scan period, as measured
                 self._scan_period = scan.t_s - self._scan_t
@@ -299,14 +326,16 @@ class ApfRobustController(Controller):
             movers.append((arrays, brake))
         self._movers = tuple(movers)
 
-    def _repulsion(self, cx: float, cy: float, ax: float, ay: float, vortex: bool
-                   ) -> tuple[float, float, float]:
+    def _repulsion(self, cx: float, cy: float, heading: float, ax: float, ay: float,
+                   vortex: bool) -> tuple[float, float, float]:
         """Repulsion (or its vortex) and potential of the static map and the movers."""
         k, infl, r = self.params.k_rep, self._influence, self._radius
-        sx, sy, pot = obstacle_sum(cx, cy, self._map, KHATIB, k, infl, ax, ay, True, vortex, r)
+        hl, hw = self._half_length, self._half_width
+        sx, sy, pot = obstacle_sum(cx, cy, self._map, KHATIB, k, infl, ax, ay, True, vortex, r,
+                                   hl, hw, heading)
         for arrays, brake in self._movers:
             mx, my, mp = obstacle_sum(cx, cy, arrays, KHATIB, k, infl, ax, ay, True, vortex,
-                                      r + brake)
+                                      r + brake, hl, hw, heading)
             sx += mx
             sy += my
             pot += mp
@@ -342,7 +371,7 @@ class ApfRobustController(Controller):
         fax, fay = mag * ux, mag * uy
         # repulsion at the footprint's centre, distances from its circle
         infl = self._influence
-        rx, ry, pot = self._repulsion(cx, cy, ax, ay, False)
+        rx, ry, pot = self._repulsion(cx, cy, heading, ax, ay, False)
         if p.goal_safe_repulsion:
             ratio = d_goal / infl
             if ratio < 1.0:
@@ -360,13 +389,15 @@ class ApfRobustController(Controller):
             opposed = 0.0 if frep == 0.0 or mag == 0.0 else -(rx * fax + ry * fay) / (frep * mag)
             weight = 1.0 if mode == "escape" else max(0.0, opposed)
             if weight > 0.0:
-                vx, vy, _ = self._repulsion(cx, cy, ax, ay, True)
+                vx, vy, _ = self._repulsion(cx, cy, heading, ax, ay, True)
                 rx += weight * vx
                 ry += weight * vy
         fx, fy = fax + rx, fay + ry
         e = 0.0
         if math.hypot(fx, fy) > 1e-12:
             e = math.remainder(math.atan2(fy, fx) - heading, _TAU)
+            if abs(e) > _BEHIND and e * self._w_cmd < 0.0:
+                e -= math.copysign(_TAU, e)  # keep turning the way it turns: no flip at pi
         speed = self._v_max
         if p.slow_near_obstacles and pot > 0.0:
             clear = khatib_distance(pot, p.k_rep, infl)  # at most the nearest's clearance
