@@ -239,3 +239,34 @@ def test_version_prints_the_installed_distribution_s_version(capsys, monkeypatch
 
     monkeypatch.setattr(importlib.metadata, "version", missing)
     assert apf_mj.cli.version() == "unknown"  # sources that were never installed
+
+
+def test_keys_for_a_robot_lists_the_defaults_it_resolves(capsys):
+    from apf_mj.control.controllers import ApfForceParams
+    from apf_mj.sim.robots import resolve_robot
+    from apf_mj.sim.scene import build_world
+    from apf_mj.sim.simulation import robot_info
+
+    jackal = ApfForceParams().for_robot(robot_info(build_world(resolve_robot("jackal"))))
+    assert main(["keys", "--robot", "jackal", "--controller", "apf_force"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("controller keys left unset, as they resolve for jackal ")
+    assert out[1] == 'kind = "apf_force"'
+    assert f"  max_speed_mps: unset -> {jackal.max_speed_mps:.4g} m/s" in out  # about 0.985
+    assert f"  safe_distance_m: unset -> {jackal.safe_distance_m:.4g} m" in out
+    assert "k_att" not in "".join(out)
+    assert main(["keys", "--robot", "ddmr_xl430", "--builtin"]) == 0
+    out = capsys.readouterr().out
+    assert "  max_speed_mps: unset -> 0.1 m/s" in out and 'kind = "dwa"' in out  # paper B's
+    assert "  omega_smoothing_s: unset -> resolved during the run" in out
+
+
+@pytest.mark.parametrize(("args", "needle"), [
+    (["--robot", "jackal", "--controller", "apf_forc"], "--controller: expected one of"),
+    (["--controller", "dwa"], "--controller: expected it with --robot"),
+    (["--robot", "nosuch"], "--robot: expected one of"),
+])
+def test_keys_for_a_robot_refuses_a_bad_option_in_one_line(capsys, args, needle):
+    assert main(["keys", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0]

@@ -16,7 +16,7 @@ from helpers import make_task, map_obstacles, obs_at, unicycle_run
 
 from apf_mj.control import controllers
 from apf_mj.control.controllers import ApfForceController, ApfForceParams
-from apf_mj.control.controllers.apf_force import STALL_EXPECTED_FRACTION
+from apf_mj.control.controllers.apf_force import PAPER_B_DEFAULTS, STALL_EXPECTED_FRACTION
 from apf_mj.control.factory import make_controller
 from apf_mj.control.interface import Command, Controller
 from apf_mj.control.registry import controller_spec
@@ -24,8 +24,9 @@ from apf_mj.experiments.runner import run_scenario
 from apf_mj.experiments.scenario import load_scenario
 
 #: ApfForceParams defaults (k_rep 0.05: with 0.02 the centre passes 0.104-0.109 m from the
-#: obstacle points of environments 1-4; with 0.05 it keeps more than 0.12 m).
-P = ApfForceParams()
+#: obstacle points of environments 1-4; with 0.05 it keeps more than 0.12 m), with paper B's
+#: numbers set (what the keys left unset are on its robot; the tests' robot is a stand-in).
+P = dataclasses.replace(ApfForceParams(), **{k: v for k, (v, _) in PAPER_B_DEFAULTS.items()})
 DT = 0.02
 GOAL = (1.5, 0.0)
 TOLERANCE_M = 0.1

@@ -16,6 +16,7 @@ from helpers import make_robot, make_task, obs_at, unicycle_run
 
 from apf_mj.control import controllers
 from apf_mj.control.controllers import DistanceVectorController, DistanceVectorParams
+from apf_mj.control.controllers.distance_vector import PAPER_A_DEFAULTS
 from apf_mj.control.factory import make_controller
 from apf_mj.control.fields import firas_potential
 from apf_mj.control.interface import Command, Controller
@@ -31,7 +32,10 @@ PERSON_SPEED_MPS = 1.5
 A_START = (-10.0, -10.0, 3.0 * math.pi / 2.0)
 A_GOAL = (10.0, 10.0)
 A_TOLERANCE_M = 0.1
-DV = DistanceVectorParams()
+#: The defaults with paper A's numbers set (what the keys left unset are on its robot; the
+#: tests' robot is a stand-in).
+DV = dataclasses.replace(DistanceVectorParams(),
+                         **{k: v for k, (v, _) in PAPER_A_DEFAULTS.items()})
 A_STOP = DV.stop_fraction * A_TOLERANCE_M  # 0.05 m
 DT = 0.02
 EVENT_GOAL_REACHED = "goal reached"  # the event's text, as summary.json carries it

@@ -12,6 +12,7 @@ from apf_mj.control.controllers import DistanceVectorParams
 from apf_mj.experiments.runner import run_scenario
 from apf_mj.experiments.scenario import load_scenario
 from apf_mj.sim.actuators import RPM_TO_RADPS
+from apf_mj.sim.simulation import robot_info
 
 PERSON = "scenarios/paper_a_person.toml"
 ROUTE = "scenarios/paper_a_warehouse_route.toml"
@@ -30,12 +31,17 @@ def person():
     return run_scenario(load_scenario(PERSON))
 
 
+def _params(result):
+    """The run's parameters, the keys left unset as they resolve for its robot (paper A's)."""
+    return result.scenario.controller.params.for_robot(robot_info(result.world))
+
+
 def _driving(tr):
     return np.array(tr.mode_names()) == "drive"
 
 
 def test_speed_is_v_max_outside_the_docking_radius_and_linear_inside(free_space):
-    params = free_space.scenario.controller.params
+    params = _params(free_space)
     tr = free_space.trace
     gx, gy = free_space.scenario.goal.x_m, free_space.scenario.goal.y_m
     d_g = np.hypot(gx - tr["est_x_m"], gy - tr["est_y_m"])  # from the estimate, never the truth
@@ -49,7 +55,7 @@ def test_speed_is_v_max_outside_the_docking_radius_and_linear_inside(free_space)
 
 
 def test_yaw_rate_is_omega_max_sin_theta_e(free_space):
-    params = free_space.scenario.controller.params
+    params = _params(free_space)
     tr = free_space.trace
     gx, gy = free_space.scenario.goal.x_m, free_space.scenario.goal.y_m
     theta_e = np.arctan2(gy - tr["est_y_m"], gx - tr["est_x_m"]) - tr["est_heading_rad"]

@@ -136,3 +136,21 @@ def test_boxes_and_walls_draw_as_turned_rectangles_with_grown_outlines(
     assert "box / wall" in labels and "obstacle" not in labels
     x0, x1 = ax.get_xlim()
     assert x0 < -0.5 - 0.2 and x1 > 3.5 + 0.2  # the walls and their outlines are in view
+
+
+def test_an_unset_influence_is_drawn_as_it_resolves_for_the_robot() -> None:
+    """paper A's warehouse route leaves rho_0 unset: 3 m on paper A's robot, drawn as before;
+    on a smaller robot the law's scaled rho_0."""
+    from helpers import make_robot
+
+    from apf_mj.control.controllers import ApfForceParams, DistanceVectorParams
+    from apf_mj.control.scaling import PAPER_A_ROBOT
+    from apf_mj.outputs.record import influence_distance_m
+
+    castor = make_robot(footprint_radius_m=PAPER_A_ROBOT.footprint_radius_m,
+                        wheel_radius_m=0.075, half_track_m=0.5, top_wheel_radps=20.0)
+    assert influence_distance_m(DistanceVectorParams(), castor) == 3.0
+    small = make_robot(footprint_radius_m=PAPER_A_ROBOT.footprint_radius_m / 4)
+    assert influence_distance_m(DistanceVectorParams(), small) == pytest.approx(0.75)
+    assert influence_distance_m(DistanceVectorParams()) == 0.0  # no robot: nothing to draw
+    assert influence_distance_m(ApfForceParams(safe_distance_m=0.3), small) == 0.3

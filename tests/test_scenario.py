@@ -18,6 +18,7 @@ import pytest
 from helpers import builtin_registry
 
 from apf_mj.control.controllers import ApfForceParams, DistanceVectorParams
+from apf_mj.control.controllers.distance_vector import PAPER_A_DEFAULTS
 from apf_mj.control.registry import controller_kinds, controller_spec
 from apf_mj.experiments.scenario import (
     ControllerConfig,
@@ -939,10 +940,14 @@ def test_distance_vector_kind_parses_with_its_defaults() -> None:
     assert s.controller == ControllerConfig("distance_vector", DistanceVectorParams())
     assert controller_params(ControllerConfig("distance_vector")) == DistanceVectorParams()
     p = s.controller.params
-    assert (p.v_max_mps, p.omega_max_radps, p.docking_radius_m) == (1.0, 0.628, 1.0)
-    assert (p.influence_m, p.stop_fraction, p.control_point_offset_m) == (3.0, 0.5, None)
+    # unset: paper A's numbers on its robot, scaled on another (test_scaling.py)
+    assert (p.v_max_mps, p.omega_max_radps, p.docking_radius_m, p.influence_m) == (None,) * 4
+    paper = {k: v for k, (v, _) in PAPER_A_DEFAULTS.items()}
+    assert (paper["v_max_mps"], paper["omega_max_radps"], paper["docking_radius_m"]) == (
+        1.0, 0.628, 1.0)
+    assert (paper["influence_m"], p.stop_fraction, p.control_point_offset_m) == (3.0, 0.5, None)
     assert p.eta > 0
-    assert p.omega_max_radps == pytest.approx(math.pi / 5, abs=5e-4)
+    assert paper["omega_max_radps"] == pytest.approx(math.pi / 5, abs=5e-4)
     t = parse_scenario(doc(tables=DV + "eta = 100\ncontrol_point_offset_m = 0.4\n"))
     assert t.controller.params == DistanceVectorParams(eta=100.0, control_point_offset_m=0.4)
     d = t.to_dict()
@@ -951,6 +956,28 @@ def test_distance_vector_kind_parses_with_its_defaults() -> None:
     # the unset offset is left out and comes back unset
     assert "control_point_offset_m" not in s.to_dict()["controller"]
     assert scenario_from_dict(s.to_dict()) == s
+
+
+def test_resolved_defaults_lists_each_unset_key_as_it_resolves_for_a_robot(
+    builtin_kinds: None,
+) -> None:
+    from helpers import make_robot
+
+    from apf_mj.experiments.scenario.describe import resolved_defaults
+
+    robot = make_robot()
+    rows = resolved_defaults(robot)
+    kinds = [r.kind for r in rows]
+    assert [k for i, k in enumerate(kinds) if i == 0 or kinds[i - 1] != k] == [
+        "apf_force", "distance_vector", "apf_robust", "dwa"]  # kind by kind, built-ins' order
+    got = {(r.kind, r.key): r.value for r in rows}
+    assert got[("apf_force", "max_speed_mps")] == ApfForceParams().for_robot(robot).max_speed_mps
+    assert got[("distance_vector", "influence_m")] == pytest.approx(
+        3.0 * robot.footprint_radius_m / 0.7847854102999978)
+    assert got[("dwa", "max_speed_mps")] == robot.max_speed_mps
+    assert got[("apf_robust", "omega_smoothing_s")] is None  # measured during a run
+    assert ("apf_force", "k_att") not in got  # a key with a default of its own is not listed
+    assert {r.kind for r in resolved_defaults(robot, ["dwa"])} == {"dwa"}
 
 
 def test_replace_switches_the_kind_to_its_defaults() -> None:
@@ -997,7 +1024,8 @@ def test_describe_keys_covers_moving_obstacles_waypoints_and_both_kinds(
     assert "'stop', 'loop', 'reverse'" in table["obstacles[].path_mode"][1]
     assert "<= 20" in table["obstacles[].speed_mps"][1]
     assert table["waypoints[].tolerance_m"][0] == "(unset)"
-    assert table["controller.omega_max_radps"][0] == "0.628"
+    assert table["controller.omega_max_radps"][0] == "(unset)"
+    assert "unset: 0.628 rad/s on castor_wmr" in table["controller.omega_max_radps"][1]
     assert table["controller.eta"][1].startswith('(kind = "distance_vector") ')
     assert table["controller.speed_gain_mps"][1].startswith('(kind = "apf_force") ')
     assert table["controller.k_att"][1].startswith('(kind = "apf_force", default 1.0) ')

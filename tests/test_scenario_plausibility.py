@@ -91,3 +91,30 @@ def test_obstacles_lower_than_the_lidar_are_warned_about_once():
     assert len(lines) == 1 and ": obstacles[0].height_m: 0.3 m is below the lidar" in lines[0]
     tall = s.replace(["obstacles.0.height_m=1.7"])
     assert unit_warnings(tall, world.handles) == []
+
+
+def test_a_robot_files_own_limits_are_what_the_warnings_hold_to(tmp_path):
+    from robot_files import write_robot, write_scenario
+
+    from apf_mj.experiments.runner import unit_warnings
+    from apf_mj.sim.scene import WorldCache
+
+    # the built-in's file with its wheels 8 cm farther apart: the same top speed (0.203 m/s),
+    # a slower spin (0.203 / 0.1215 = 1.67 rad/s against 2.49)
+    write_robot(tmp_path / "wide.xml", ('pos="0 0.0815 0"', 'pos="0 0.1215 0"'),
+                ('pos="0 -0.0815 0"', 'pos="0 -0.1215 0"'))
+    path = write_scenario(tmp_path / "wide.toml", "wide.xml")
+    cache = WorldCache()
+
+    def warnings_for(*sets: str) -> list[str]:
+        s = load_scenario(path, list(sets))
+        world = cache.get(s.robot_model, s.obstacles, (s.goal.x_m, s.goal.y_m),
+                          s.goal.tolerance_m)
+        return unit_warnings(s, world.handles)
+
+    lines = warnings_for("controller.max_yaw_rate_radps=2.2")
+    assert len(lines) == 1 and "controller.max_yaw_rate_radps" in lines[0]
+    assert "top yaw rate 1.67 rad/s" in lines[0]
+    assert warnings_for("controller.max_yaw_rate_radps=2.2", "robot=ddmr_xl430") == []
+    assert warnings_for("controller.max_speed_mps=0.2") == []  # its top speed is 0.203 m/s
+    assert len(warnings_for("controller.max_speed_mps=0.21")) == 1

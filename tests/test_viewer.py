@@ -250,3 +250,22 @@ def test_view_rejects_bad_input_with_exit_2(capsys, args, needle):
     assert _main(["view", ENV1, *args]) == 2
     err = capsys.readouterr().err.strip()
     assert needle in err and err.count("\n") == 0
+
+
+def test_a_key_left_unset_is_shown_and_tuned_from_its_value_for_the_robot(scenario):
+    from helpers import make_robot
+
+    from apf_mj.control.controllers import DistanceVectorParams
+
+    dv = scenario.replace(["controller.kind=distance_vector"])
+    robot = make_robot()
+    state = vw.ViewerState(dv, robot)
+    resolved = DistanceVectorParams().for_robot(robot).v_max_mps
+    assert state.value(state.tunables[0]) == resolved and resolved != 1.0
+    state.handle_key(vw.KEY_UP)
+    assert state.scenario.controller.params.v_max_mps == pytest.approx(1.25 * resolved,
+                                                                        rel=1e-5)
+    blind = vw.ViewerState(dv)  # no robot: shown unset, not tuned
+    assert "unset" in blind.overlay()[1]
+    blind.handle_key(vw.KEY_UP)
+    assert blind.policy_version == 0 and "unset" in blind.message

@@ -24,14 +24,14 @@ from apf_mj.cli.options import (
     warn,
     worded,
 )
-from apf_mj.errors import OutputWriteError, UsageError
+from apf_mj.errors import OutputWriteError, UsageError, did_you_mean
 
 if TYPE_CHECKING:
     from apf_mj.experiments.runner import RunResult
     from apf_mj.outputs.artefacts import ArtefactOptions
 
 __all__ = ["add_drive_parser", "add_keys_parser", "add_run_parser", "cmd_drive", "cmd_keys",
-           "cmd_run", "keys_markdown", "run_command", "verdict_line"]
+           "cmd_run", "keys_markdown", "resolved_keys_text", "run_command", "verdict_line"]
 
 
 def add_run_parser(sub) -> None:
@@ -92,6 +92,12 @@ def add_keys_parser(sub) -> None:
     keys.add_argument("--builtin", action="store_true",
                       help="only the built-in controller kinds' keys (docs/scenario-keys.md), "
                            "not those of installed or registered ones")
+    keys.add_argument("--robot", default=None, metavar="NAME|PATH",
+                      help="instead of the table: each controller key left unset, as it "
+                           "resolves for this robot (a built-in or registered name or an MJCF "
+                           "robot file): the laws' defaults scale with the robot")
+    keys.add_argument("--controller", default=None, metavar="KIND",
+                      help="with --robot: only this controller kind's keys")
 
 
 def _figure(value: float | None, spec: str, unit: str = "") -> str:
@@ -275,7 +281,65 @@ def keys_markdown(builtin: bool = False) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: A key's unit, from how its name ends (longest first).
+_UNITS = (("_mps2", "m/s^2"), ("_mps", "m/s"), ("_radps", "rad/s"), ("_rad", "rad"),
+          ("_m", "m"), ("_s", "s"))
+
+
+def _with_unit(name: str, value) -> str:
+    if value is None:
+        return "resolved during the run"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return repr(value)
+    unit = next((u for end, u in _UNITS if name.endswith(end)), "")
+    return f"{value:.4g} {unit}".rstrip()
+
+
+def resolved_keys_text(label: str, robot, rows) -> str:
+    """``apf-mj keys --robot``'s text: ``rows`` (:func:`~apf_mj.experiments.scenario.describe.
+    resolved_defaults`) for the robot ``label`` (a :class:`~apf_mj.control.interface.RobotInfo`
+    ``robot``), one line per key under its kind."""
+    lines = [f"controller keys left unset, as they resolve for {label} (footprint radius "
+             f"{robot.footprint_radius_m:.4g} m, top speed {robot.max_speed_mps:.4g} m/s, top "
+             f"yaw rate {robot.max_yaw_rate_radps:.4g} rad/s):"]
+    kind = None
+    for row in rows:
+        if row.kind != kind:
+            kind = row.kind
+            lines.append(f'kind = "{kind}"')
+        lines.append(f"  {row.key}: unset -> {_with_unit(row.key, row.value)}")
+    if kind is None:
+        lines.append("  (none)")
+    return "\n".join(lines) + "\n"
+
+
+def _resolved_keys(args: argparse.Namespace) -> str:
+    from apf_mj.control.builtins import BUILTIN_LAWS
+    from apf_mj.experiments.scenario.controller import kind_names, kinds_text
+    from apf_mj.experiments.scenario.describe import resolved_defaults
+    from apf_mj.sim.robots import resolve_robot
+    from apf_mj.sim.scene import build_world
+    from apf_mj.sim.simulation import robot_info
+
+    kinds = BUILTIN_LAWS if args.builtin else kind_names()
+    if args.controller is not None:
+        if args.controller not in kinds:
+            raise UsageError(f"--controller: expected {kinds_text(tuple(kinds))}, got "
+                             f"{args.controller!r}{did_you_mean(args.controller, kinds)}")
+        kinds = (args.controller,)
+    model = resolve_robot(args.robot)
+    robot = robot_info(build_world(model))  # a robot file's faults: one line
+    return resolved_keys_text(model.label, robot, resolved_defaults(robot, kinds))
+
+
 def cmd_keys(args: argparse.Namespace) -> int:
-    """``apf-mj keys``: the keys' table on stdout."""
-    sys.stdout.write(keys_markdown(builtin=args.builtin))
+    """``apf-mj keys``: the keys' table on stdout; with ``--robot``, the controller keys left
+    unset as they resolve for that robot."""
+    if args.robot is None:
+        if args.controller is not None:
+            raise UsageError("--controller: expected it with --robot (the keys of one kind "
+                             "as they resolve for a robot)")
+        sys.stdout.write(keys_markdown(builtin=args.builtin))
+    else:
+        sys.stdout.write(_resolved_keys(args))
     return EXIT_OK

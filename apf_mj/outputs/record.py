@@ -62,12 +62,19 @@ class RunRecord:
         return xy
 
 
-def influence_distance_m(params) -> float:
+def influence_distance_m(params, robot=None) -> float:
     """The distance from an obstacle's surface within which a controller's field acts, drawn
     as the influence circles: its parameter named ``safe_distance_m`` or ending in
-    ``influence_m`` (paper B's safe distance, paper A's rho_0); 0 when it has none."""
+    ``influence_m`` (paper B's safe distance, paper A's rho_0); 0 when it has none. With
+    ``robot`` (a :class:`~apf_mj.control.interface.RobotInfo`) a key left unset is taken as it
+    resolves for that robot (the parameters' ``for_robot``, where they have one)."""
     if params is None or not dataclasses.is_dataclass(params):
         return 0.0
+    if robot is not None and callable(getattr(params, "for_robot", None)):
+        try:
+            params = params.for_robot(robot)
+        except Exception:  # a law of one's own whose rule fails: what the keys say
+            pass
     for f in dataclasses.fields(params):
         if f.name == "safe_distance_m" or f.name.endswith("influence_m"):
             value = getattr(params, f.name)
@@ -79,13 +86,14 @@ def influence_distance_m(params) -> float:
 def record_from_run(result) -> RunRecord:
     """A record of an ``apf-mj run`` (:class:`apf_mj.experiments.runner.RunResult`)."""
     from apf_mj.experiments.scenario.controller import controller_params
+    from apf_mj.sim.simulation import robot_info
 
     s = result.scenario
     try:
         params = controller_params(s.controller)  # a Scenario built in Python: the defaults
     except Exception:  # a kind whose parameters have no defaults: no influence circles
         params = None
-    safe = influence_distance_m(params)
+    safe = influence_distance_m(params, robot_info(result.world))
     built = result.world.obstacle_radius_m
     radii = np.array([o.radius_m if o.shape == "circle" else built[i]
                       for i, o in enumerate(s.obstacles)], dtype=float)

@@ -515,7 +515,9 @@ def live_view(scenario: Scenario, world: Any, speed: float = 1.0,
 
     data = mujoco.MjData(world.model)
     keys: queue.SimpleQueue[int] = queue.SimpleQueue()
-    state = ViewerState(scenario)
+    from apf_mj.sim.simulation import robot_info
+
+    state = ViewerState(scenario, robot_info(world))
     outcome = "closed"
     # from before the window opens until its render thread has ended, SIGINT and SIGTERM only
     # set the flag: nothing is raised while the viewer starts, runs or shuts down

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from apf_mj.control.interface import RobotInfo
 from apf_mj.experiments.scenario import Scenario, ScenarioError
 
 __all__ = [
@@ -93,9 +94,11 @@ class ViewerState:
     ``true_trail`` / ``estimate_trail`` the points so far of this run.
     """
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, robot: RobotInfo | None = None) -> None:
         self.base = scenario
         self.scenario = scenario
+        self.robot = robot
+        """The robot driven (a key left unset shows, and is tuned from, its value for it)."""
         self.tunables = tunables_for(scenario)
         self.selected = 0
         self.paused = False
@@ -137,8 +140,14 @@ class ViewerState:
             self.selected = (self.selected + step) % len(self.tunables)
 
     def value(self, tunable: Tunable) -> float:
-        """The current value of a parameter."""
-        return float(getattr(self.scenario.controller.params, tunable.name))
+        """The current value of a parameter; one left unset as it resolves for :attr:`robot`
+        (the parameters' ``for_robot``), NaN where it cannot be resolved here."""
+        params = self.scenario.controller.params
+        value = getattr(params, tunable.name)
+        if value is None and self.robot is not None and callable(
+                getattr(params, "for_robot", None)):
+            value = getattr(params.for_robot(self.robot), tunable.name)
+        return math.nan if value is None else float(value)
 
     def adjust(self, direction: int) -> None:
         """Raise (``+1``) or lower (``-1``) the selected parameter, validated by the scenario."""
@@ -146,6 +155,9 @@ class ViewerState:
             self.message = f"no parameters to tune for kind {self.scenario.controller.kind!r}"
             return
         tunable = self.tunables[self.selected]
+        if math.isnan(self.value(tunable)):
+            self.message = f"{tunable.label} is unset (the law resolves it for the robot)"
+            return
         new = self.value(tunable) * tunable.factor**direction
         new = float(f"{new:.6g}")
         try:
@@ -188,7 +200,8 @@ class ViewerState:
         right = [self.scenario.name, f"{self.time_s:6.2f} s", status, self.scenario.controller.kind]
         for i, tunable in enumerate(self.tunables):
             left.append(("> " if i == self.selected else "  ") + tunable.label)
-            right.append(f"{self.value(tunable):.4g}")
+            value = self.value(tunable)
+            right.append("unset" if math.isnan(value) else f"{value:.4g}")
         left.append("trails")
         right.append("on" if self.trails else "off")
         if self.message:

@@ -17,12 +17,13 @@ sources).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 from apf_mj.control.controllers.stop import EVENT_GOAL_REACHED, GoalStop
 from apf_mj.control.fields import KHATIB, ObstacleArrays, khatib_distance, obstacle_sum
-from apf_mj.control.interface import Command, Controller, Observation, Task
+from apf_mj.control.interface import Command, Controller, Observation, RobotInfo, Task
 from apf_mj.control.keys import key
 from apf_mj.control.navfield import GridFrame, NavigationField, grid_frame
 from apf_mj.control.perception import ScanMemory, thin_points
@@ -113,6 +114,25 @@ class ApfRobustParams:
                                           "map, none with a known map).", gt=0)
     sensed_spacing_m: float = key(0.05, "With a sensed map, scan hits thinned to at least "
                                   "this far apart become point obstacles.", ge=0, le=1)
+
+    def for_robot(self, robot: RobotInfo) -> ApfRobustParams:
+        """These keys with each one left unset resolved for ``robot`` (a
+        :class:`~apf_mj.control.interface.RobotInfo`), as :meth:`ApfRobustController.reset`
+        takes them; ``omega_smoothing_s``, measured during the run, stays unset."""
+        r = robot.footprint_radius_m
+        v = robot.max_speed_mps
+        return dataclasses.replace(
+            self,
+            influence_m=self.influence_m or max(0.1, 0.6 * r),
+            conic_distance_m=self.conic_distance_m or 2.0 * r,
+            lookahead_m=self.lookahead_m or 1.5 * r,
+            path_clearance_m=self.path_clearance_m or r,
+            grid_cell_m=self.grid_cell_m or min(0.15, max(0.02, r / 3.0)),
+            max_speed_mps=self.max_speed_mps or 0.9 * v,
+            max_yaw_rate_radps=self.max_yaw_rate_radps or 0.5 * robot.max_yaw_rate_radps,
+            slow_clearance_m=self.slow_clearance_m or r,
+            lateral_accel_mps2=self.lateral_accel_mps2 or 0.5 * v,
+            brake_decel_mps2=self.brake_decel_mps2 or v * 1.0)
 
 
 class ApfRobustController(Controller):

@@ -10,7 +10,10 @@ the law is evaluated are in ``docs/laws.md``. Compiled by Cython where the exten
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 
 from cython.cimports.libc.math import atan2, cos, hypot, sin
 
@@ -18,11 +21,25 @@ from apf_mj.control import fields
 from apf_mj.control.controllers.apf_force import MIN_FORCE
 from apf_mj.control.controllers.stop import GoalStop
 from apf_mj.control.fields import FIRAS, ObstacleArrays, check_distance, check_gain, check_positive
-from apf_mj.control.interface import Command, Controller, Observation, Task
+from apf_mj.control.interface import Command, Controller, Observation, RobotInfo, Task
 from apf_mj.control.keys import key
 from apf_mj.control.perception import SensedMap
+from apf_mj.control.scaling import PAPER_A_ROBOT, resolved_params
 
-__all__ = ["DistanceVectorParams", "DistanceVectorController"]
+__all__ = ["DistanceVectorParams", "DistanceVectorController", "PAPER_A_DEFAULTS"]
+
+#: Paper A's numbers on its own robot (:data:`~apf_mj.control.scaling.PAPER_A_ROBOT`,
+#: ``castor_wmr``) for the keys left unset, each with what scales it on another robot
+#: (:mod:`apf_mj.control.scaling`). ``k_r`` scales with the top speed: it is one second at
+#: ``v_max`` (the time constant of the docking ``v = v_max |d_res| / k_r``).
+PAPER_A_DEFAULTS: Mapping[str, tuple[float, str]] = MappingProxyType({
+    "v_max_mps": (1.0, "speed"),
+    "omega_max_radps": (0.628, "yaw_rate"),
+    "docking_radius_m": (1.0, "speed"),
+    "influence_m": (3.0, "length"),
+    "sensed_spacing_m": (0.25, "length"),
+})
+
 
 @dataclass(frozen=True)
 class DistanceVectorParams:
@@ -32,7 +49,9 @@ class DistanceVectorParams:
     d_rep``, ``v = v_max`` outside the docking radius ``k_r`` of ``|d_res|`` and
     ``v_max |d_res| / k_r`` inside, ``omega = omega_max sin(heading error of d_res)``.
 
-    Defaults are paper A's where it gives them (``v_max = 1 m/s``, ``rho_0 = 3 m``). Its
+    Defaults are paper A's where it gives them (``v_max = 1 m/s``, ``rho_0 = 3 m``), on its robot
+    (``castor_wmr``); on another robot the speeds, the yaw rate and the lengths left unset scale
+    with it (:data:`PAPER_A_DEFAULTS`, :meth:`for_robot`), the gain ``eta`` does not. Its
     ``omega_max`` is garbled in the text ("5 1/s"); read as pi/5 = 0.628 rad/s, the only reading
     with a 5 that suits a 1 m/s robot (turning circle radius 1.6 m). ``k_r`` is not given;
     1 m (one second at v_max). ``eta`` is not given either; 250 m^3 makes a 0.5 m person's
@@ -42,17 +61,22 @@ class DistanceVectorParams:
     footprint) sideways, so the turn is well under way by then.
     """
 
-    v_max_mps: float = key(1.0, "Forward speed outside the docking area (paper A: 1 m/s).", gt=0)
-    omega_max_radps: float = key(
-        0.628,
-        "Largest yaw rate: omega = omega_max_radps * sin(heading error); paper A's value is "
-        "garbled ('5 1/s'), read as pi/5 rad/s.",
+    v_max_mps: float | None = key(
+        None, "Forward speed outside the docking area (unset: paper A's 1 m/s on its robot "
+        "castor_wmr, 0.67 of its top speed; the same fraction of another robot's).", gt=0)
+    omega_max_radps: float | None = key(
+        None,
+        "Largest yaw rate: omega = omega_max_radps * sin(heading error) (unset: 0.628 rad/s on "
+        "castor_wmr, paper A's garbled '5 1/s' read as pi/5 rad/s, 0.21 of its top yaw rate; "
+        "the same fraction of another robot's).",
         gt=0,
     )
-    docking_radius_m: float = key(
-        1.0,
+    docking_radius_m: float | None = key(
+        None,
         "k_r: once the resultant distance vector is shorter than this, the speed falls in "
-        "proportion to its length (v = v_max_mps * |d_res| / k_r); not given in paper A.",
+        "proportion to its length (v = v_max_mps * |d_res| / k_r); not given in paper A (unset: "
+        "1 m on castor_wmr, one second at the default v_max_mps; on another robot one second "
+        "at its default v_max_mps, scaled by the top speed).",
         gt=0,
     )
     eta: float = key(
@@ -62,10 +86,11 @@ class DistanceVectorParams:
         "a 1 m/s robot in time).",
         gt=0,
     )
-    influence_m: float = key(
-        3.0,
+    influence_m: float | None = key(
+        None,
         "rho_0: obstacles farther than this from P, measured from their surface, have no effect "
-        "(paper A: 3 m).",
+        "(unset: paper A's 3 m on castor_wmr, 3.8 footprint radii; as many of another "
+        "robot's).",
         gt=0.001,
     )
     stop_fraction: float = key(
@@ -74,10 +99,11 @@ class DistanceVectorParams:
         gt=0,
         le=1,
     )
-    sensed_spacing_m: float = key(
-        0.25, "With a sensed map (controller.map = \"sensed\"): the lidar's hits become point "
+    sensed_spacing_m: float | None = key(
+        None, "With a sensed map (controller.map = \"sensed\"): the lidar's hits become point "
         "obstacles, thinned to at least this far apart (each point's FIRAS vector adds up: "
-        "closer points make a wall repel harder).", ge=0, le=5)
+        "closer points make a wall repel harder; unset: 0.25 m on castor_wmr, 0.32 footprint "
+        "radius; as much of another robot's).", ge=0, le=5)
     control_point_offset_m: float | None = key(
         None,
         "d: how far ahead of the wheel axle the point P lies where obstacles are sensed; unset: "
@@ -85,6 +111,16 @@ class DistanceVectorParams:
         ge=0,
         le=10,
     )
+
+    def for_robot(self, robot: RobotInfo) -> DistanceVectorParams:
+        """These keys with each one left unset resolved for ``robot`` (a
+        :class:`~apf_mj.control.interface.RobotInfo`): paper A's number scaled from its robot
+        (:data:`PAPER_A_DEFAULTS`), exactly paper A's on ``castor_wmr``; ``d`` the robot's
+        ``control_point`` offset."""
+        p = resolved_params(self, robot, PAPER_A_ROBOT, PAPER_A_DEFAULTS)
+        if p.control_point_offset_m is None:
+            p = dataclasses.replace(p, control_point_offset_m=robot.control_point_offset_m)
+        return p
 
 
 def _offset(d: float) -> float:
@@ -102,26 +138,34 @@ class DistanceVectorController(Controller):
     def __init__(self, params: DistanceVectorParams | None = None) -> None:
         super().__init__(params)
         p = self.params
-        self._v_max = check_positive("v_max_mps", p.v_max_mps)
-        self._omega_max = check_positive("omega_max_radps", p.omega_max_radps)
-        self._k_r = check_positive("docking_radius_m", p.docking_radius_m)
         self._eta = check_gain("eta", p.eta)
-        self._rho0 = check_distance("influence_m", p.influence_m)
         self._stop = GoalStop(p.stop_fraction)
-        self._d = 0.0 if p.control_point_offset_m is None else _offset(p.control_point_offset_m)
+        self._resolve(p)  # the keys set; those left unset are the robot's, at reset()
         self._map = ObstacleArrays()
-        self._sensed = SensedMap(p.sensed_spacing_m)
+        self._sensed = SensedMap(0.0 if p.sensed_spacing_m is None else p.sensed_spacing_m)
+
+    def _resolve(self, p: DistanceVectorParams) -> None:
+        """The keys that scale with the robot, from ``p``, each checked (an unset one stays 0
+        until :meth:`reset`)."""
+        self._v_max = 0.0 if p.v_max_mps is None else check_positive("v_max_mps", p.v_max_mps)
+        self._omega_max = 0.0 if p.omega_max_radps is None else check_positive(
+            "omega_max_radps", p.omega_max_radps)
+        self._k_r = 0.0 if p.docking_radius_m is None else check_positive(
+            "docking_radius_m", p.docking_radius_m)
+        self._rho0 = 0.0 if p.influence_m is None else check_distance(
+            "influence_m", p.influence_m)
+        self._d = 0.0 if p.control_point_offset_m is None else _offset(p.control_point_offset_m)
 
     def reset(self, task: Task) -> None:
-        """Start a run: the map, the stop radius and P's offset (the robot's ``control_point``
-        site unless ``control_point_offset_m`` is set)."""
+        """Start a run: the keys left unset for the robot (:meth:`DistanceVectorParams.
+        for_robot`: P's offset the robot's ``control_point`` site), the map, the stop radius."""
         super().reset(task)
-        p = self.params
+        p = self.params.for_robot(task.robot)
+        self._resolve(p)
         self._map = ObstacleArrays(task.obstacles)
+        self._sensed = SensedMap(p.sensed_spacing_m)
         self._sensed.reset(task.map == "sensed")
         self._stop.reset(task)
-        self._d = _offset(task.robot.control_point_offset_m if p.control_point_offset_m is None
-                          else p.control_point_offset_m)
 
     @property
     def mode(self) -> str:

@@ -18,6 +18,7 @@ the extension is built (types in ``dwa.pxd``).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from array import array
 from dataclasses import dataclass
@@ -27,7 +28,7 @@ from cython.cimports.libc.math import atan2, cos, fabs, hypot, remainder, sin
 from apf_mj.control import fields
 from apf_mj.control.controllers.stop import EVENT_GOAL_REACHED, GoalStop
 from apf_mj.control.fields import NEAR_FROM, ObstacleArrays, check_gain, check_positive
-from apf_mj.control.interface import Command, Controller, Observation, Task
+from apf_mj.control.interface import Command, Controller, Observation, RobotInfo, Task
 from apf_mj.control.keys import key
 from apf_mj.control.perception import SensedMap
 
@@ -122,6 +123,19 @@ class DwaParams:
         if self.alpha_heading == 0 and self.beta_dist == 0 and self.gamma_velocity == 0:
             raise ValueError("alpha_heading, beta_dist, gamma_velocity: expected one of them "
                              "> 0, got all 0")
+
+    def for_robot(self, robot: RobotInfo) -> DwaParams:
+        """These keys with each one left unset resolved for ``robot`` (a
+        :class:`~apf_mj.control.interface.RobotInfo`), as :meth:`DwaController.reset` takes
+        them: its top speed and yaw rate, a quarter of its footprint radius."""
+        changes: dict = {}
+        if self.max_speed_mps is None:
+            changes["max_speed_mps"] = robot.max_speed_mps
+        if self.max_yaw_rate_radps is None:
+            changes["max_yaw_rate_radps"] = robot.max_speed_mps / robot.half_track_m
+        if self.sensed_spacing_m is None:
+            changes["sensed_spacing_m"] = SENSED_SPACING_RADII * robot.footprint_radius_m
+        return dataclasses.replace(self, **changes) if changes else self
 
 
 def _count(name: str, value: int, low: int, high: int) -> int:

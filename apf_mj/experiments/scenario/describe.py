@@ -6,7 +6,7 @@ import dataclasses
 import json
 from collections.abc import Iterable
 from dataclasses import MISSING
-from typing import Any, get_args, get_origin
+from typing import TYPE_CHECKING, Any, NamedTuple, get_args, get_origin
 
 from apf_mj.control.keys import KeySpec
 from apf_mj.experiments.scenario.controller import kind_names, kinds_text, known_kinds
@@ -14,9 +14,23 @@ from apf_mj.experiments.scenario.document import Scenario
 from apf_mj.experiments.scenario.schema import ControllerConfig
 from apf_mj.experiments.scenario.spec import default_of, hints, key_fields, unwrap_optional, what
 
-__all__ = ["describe_keys"]
+if TYPE_CHECKING:
+    from apf_mj.control.interface import RobotInfo
+
+__all__ = ["describe_keys", "ResolvedDefault", "resolved_defaults"]
 
 Row = tuple[str, str, str]
+
+
+class ResolvedDefault(NamedTuple):
+    """A controller key whose default is unset, and what it is for one robot."""
+
+    kind: str
+    key: str
+    """The key's name in the ``[controller]`` table."""
+    value: Any
+    """Its value for the robot, or None where the law resolves it only during a run (or its
+    parameters have no ``for_robot``)."""
 
 
 def _default_text(f: dataclasses.Field[Any]) -> str:
@@ -105,4 +119,25 @@ def describe_keys(kinds: Iterable[str] | None = None) -> list[Row]:
     """
     rows: list[Row] = []
     _describe(Scenario, "", rows, None if kinds is None else tuple(kinds))
+    return rows
+
+
+def resolved_defaults(robot: RobotInfo, kinds: Iterable[str] | None = None
+                      ) -> list[ResolvedDefault]:
+    """Every controller key left unset by default, as it resolves for ``robot`` (a
+    :class:`~apf_mj.control.interface.RobotInfo`): through the parameters' ``for_robot(robot)``
+    (the built-in laws scale their defaults with the robot, :mod:`apf_mj.control.scaling`),
+    kind by kind in :func:`describe_keys`' order; ``kinds`` as there."""
+    rows: list[ResolvedDefault] = []
+    for kind, params, fields in known_kinds(None if kinds is None else tuple(kinds)):
+        if params is None:
+            continue
+        try:
+            defaults = params()
+        except Exception:  # parameters without defaults for every key: nothing to resolve
+            continue
+        unset = [f.name for f, _ in fields if getattr(defaults, f.name) is None]
+        resolve = getattr(defaults, "for_robot", None)
+        resolved = resolve(robot) if unset and callable(resolve) else defaults
+        rows += [ResolvedDefault(kind, name, getattr(resolved, name)) for name in unset]
     return rows
