@@ -270,3 +270,18 @@ def test_keys_for_a_robot_refuses_a_bad_option_in_one_line(capsys, args, needle)
     assert main(["keys", *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0]
+
+
+def test_keys_for_a_robot_file_use_its_own_limits(tmp_path, capsys, monkeypatch):
+    from robot_files import GYRO, write_robot
+
+    write_robot(tmp_path / "wide.xml", ('pos="0 0.0815 0"', 'pos="0 0.1215 0"'),
+                ('pos="0 -0.0815 0"', 'pos="0 -0.1215 0"'))
+    write_robot(tmp_path / "blind.xml", (GYRO, ""))
+    monkeypatch.chdir(tmp_path)
+    assert main(["keys", "--robot", "wide.xml", "--controller", "dwa"]) == 0
+    out = capsys.readouterr().out
+    assert "resolve for wide " in out and "  max_yaw_rate_radps: unset -> 1.671 rad/s" in out
+    assert main(["keys", "--robot", "blind.xml"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "gyro" in err[0]
