@@ -20,9 +20,9 @@ from cython.cimports.libc.math import cos, fabs, hypot, isfinite, sin
 
 __all__ = [
     "MIN_DISTANCE_M", "CROSS_EPS_M2", "KHATIB", "FIRAS", "ObstacleArrays", "obstacle_sum",
-    "shape_surface", "rectangle_surface", "attractive_force", "attractive_potential", "repulsive_force",
-    "repulsive_potential", "vortex_force", "firas_potential", "repulsive_distance_vector",
-    "khatib_distance",
+    "shape_surface", "rectangle_surface", "attractive_force", "attractive_potential",
+    "repulsive_force", "repulsive_potential", "vortex_force", "firas_potential",
+    "repulsive_distance_vector", "khatib_distance",
     "is_finite", "check_gain", "check_positive", "check_distance"
 ]
 
