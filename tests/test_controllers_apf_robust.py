@@ -181,7 +181,7 @@ def test_the_yaw_rate_is_low_passed_at_the_scan_period():
     from apf_mj.control.interface import Observation, Pose, Scan
 
     task = make_task(goal=(5.0, 0.0), robot=ROBOT)
-    w_max = 0.5 * ROBOT.max_yaw_rate_radps
+    w_max = 0.4 * ROBOT.max_yaw_rate_radps
     known = controller(task, guide="direct", smooth_omega=True)
     assert known.step(obs_at(0.0, 0.0, 0.0, -math.pi / 2, task)).omega_radps == \
         pytest.approx(w_max)
@@ -201,3 +201,55 @@ def test_the_yaw_rate_is_low_passed_at_the_scan_period():
     assert w == pytest.approx([w_max * (1 - (1 - alpha) ** n) for n in (1, 2, 3)])
     off = controller(sensed_task, guide="direct")
     assert off.step(obs(0.0, -math.pi / 2, True)).omega_radps == pytest.approx(w_max)
+
+
+def _rect_robot(offset_m: float = 0.0):
+    """A robot 0.5 m long and 0.3 m wide: its footprint circle has radius hypot(0.25, 0.15)."""
+    from apf_mj.control.interface import RobotInfo
+
+    return RobotInfo(0.05, 0.14, math.hypot(0.25, 0.15), offset_m, 0.0, 6.0, 4096, 0.25, 0.15)
+
+
+@pytest.mark.parametrize(("footprint", "offset_m", "gap"), [
+    ("auto", 0.0, 0.30 - 0.15),              # the rectangle: its side is 0.15 m out
+    ("rectangle", 0.0, 0.30 - 0.15),
+    ("circle", 0.0, 0.30 - math.hypot(0.25, 0.15)),
+    ("auto", 0.1, 0.30 - math.hypot(0.25, 0.15)),  # off the axle: the circle
+])
+def test_the_footprint_outline(footprint, offset_m, gap):
+    """A post 0.3 m to the left of the footprint's centre repels by Khatib's law of its gap from
+    the outline: the rectangle's side for a robot that turns about its centre, else the
+    circle."""
+    robot = _rect_robot(offset_m)
+    task = make_task(goal=(5.0, 0.0), obstacles=[(offset_m, 0.3, 0.0)], robot=robot)
+    kw = dict(guide="direct", influence_m=0.25, escape=False, goal_safe_repulsion=False,
+              footprint=footprint, shield_s=0.0)
+    fy = controller(task, **kw).step(obs_at(0.0, 0.0, 0.0, 0.0, task)).force_xy[1]
+    assert fy == pytest.approx(-P.k_rep * (1 / gap - 1 / 0.25) / gap**2)
+
+
+def test_the_shield_turns_in_place_rather_than_drive_into_a_post():
+    """A post 0.02 m ahead of the footprint: driving on for shield_s would close the gap below
+    the shield's clearance, so the command gives way to a turn in place (which keeps the gap of
+    a circle round the axle)."""
+    task = make_task(goal=(5.0, 0.0), obstacles=[(0.12, 0.0, 0.0)], robot=ROBOT)
+    c = controller(task, shield_s=0.2)
+    x, y, heading = 0.0, 0.0, 0.0
+    c.step(obs_at(0.0, x, y, heading, task))  # takes the map
+    assert c._shielded(x, y, heading, 0.1, 0.0) == (0.0, pytest.approx(0.5 * c._w_max))
+    assert c._shielded(x, y, heading, 0.1, -0.3) == (0.0, -0.3)
+    assert c._shielded(x, y, heading, 0.0, 0.2) == (0.0, 0.2)  # already safe: unchanged
+    # driving away from the post is let through
+    assert c._shielded(x, y, math.pi, 0.1, 0.0) == (0.1, 0.0)
+
+
+def test_a_target_behind_keeps_the_turn_going_its_way():
+    """The target straight behind, a little to the right: a robot already turning left goes on
+    turning left (the heading error is taken the long way round), rather than flipping each
+    tick between full left and full right."""
+    task = make_task(goal=(-5.0, -0.3), robot=ROBOT)
+    c = controller(task, guide="direct", shield_s=0.0)
+    assert c.step(obs_at(0.0, 0.0, 0.0, 0.0, task)).omega_radps < 0.0  # from rest: right
+    c = controller(task, guide="direct", shield_s=0.0)
+    c._w_cmd = 0.5  # turning left
+    assert c.step(obs_at(0.0, 0.0, 0.0, 0.0, task)).omega_radps > 0.0

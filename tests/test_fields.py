@@ -649,3 +649,60 @@ def test_khatib_distance_inverts_one_obstacles_potential():
         pot = repulsive_potential(d, 0.0, [(0.0, 0.0)], [0.0], 0.05, 0.2)
         assert khatib_distance(pot, 0.05, 0.2) == pytest.approx(d)
     assert khatib_distance(0.0, 0.05, 0.2) == 0.2
+
+
+def _rect_distance_brute(ob: MapObstacle, x: float, y: float, heading: float, hl: float,
+                         hw: float) -> float:
+    """The gap between a rectangle and an obstacle by sampling the rectangle's outline densely
+    (outside: the least surface distance of its outline points)."""
+    c, s = math.cos(heading), math.sin(heading)
+    box = ob.shape == "box"
+    shape = ((ob.x_m, ob.y_m, 0.0, ob.half_x_m, ob.half_y_m, math.cos(ob.yaw_rad),
+              math.sin(ob.yaw_rad)) if box else (ob.x_m, ob.y_m, ob.radius_m, -1.0, 0.0, 1.0,
+                                                   0.0))
+    ts = np.linspace(-1.0, 1.0, 2001)
+    best = math.inf
+    for lx, ly in [*((hl * t, hw) for t in ts), *((hl * t, -hw) for t in ts),
+                   *((hl, hw * t) for t in ts), *((-hl, hw * t) for t in ts)]:
+        px, py = x + c * lx - s * ly, y + s * lx + c * ly
+        best = min(best, fields.shape_surface(*shape, px, py)[0])
+    return best
+
+
+@pytest.mark.parametrize("ob", [
+    MapObstacle(1.0, 0.4, 0.1),
+    MapObstacle(-0.3, 0.9, 0.0),
+    MapObstacle(0.9, -0.7, 0.0, shape="box", half_x_m=0.2, half_y_m=0.05, yaw_rad=0.4),
+    MapObstacle(0.0, 1.0, 0.0, shape="box", half_x_m=0.5, half_y_m=0.1, yaw_rad=0.0),
+])
+@pytest.mark.parametrize("heading", [0.0, 0.7, -2.0])
+def test_the_rectangle_distance_is_the_gap_between_the_outlines(ob, heading):
+    """rectangle_surface against a dense sampling of the rectangle's outline, and its
+    direction is minus the gradient of the gap as the rectangle moves."""
+    m = ObstacleArrays((ob,))
+    x, y, hl, hw = 0.1, -0.05, 0.3, 0.2
+    c, s = math.cos(heading), math.sin(heading)
+    d, ux, uy = fields.rectangle_surface(m, 0, x, y, c, s, hl, hw)
+    assert d > 0.0
+    assert d == pytest.approx(_rect_distance_brute(ob, x, y, heading, hl, hw), abs=1e-3)
+    assert math.hypot(ux, uy) == pytest.approx(1.0)
+    h = 1e-6  # moving the rectangle along (ux, uy) widens the gap at rate 1
+    wider = fields.rectangle_surface(m, 0, x + h * ux, y + h * uy, c, s, hl, hw)[0]
+    assert (wider - d) / h == pytest.approx(1.0, abs=1e-3)
+
+
+def test_obstacle_sum_from_a_rectangle():
+    """A post beside a long rectangle repels by Khatib's law of its gap from the side, not from
+    the circle round the rectangle (which would hold the post)."""
+    m = ObstacleArrays([(0.0, 0.35)], [0.05])
+    hl, hw, reach = 0.5, 0.2, 0.3
+    sx, sy, pot = fields.obstacle_sum(0.0, 0.0, m, fields.KHATIB, 1.0, reach, 5.0, 0.0, True,
+                                      False, 0.0, hl, hw, 0.0)
+    gap = 0.35 - 0.05 - hw
+    assert sy == pytest.approx(-(1 / gap - 1 / reach) / gap**2)
+    assert sx == pytest.approx(0.0, abs=1e-12)
+    assert pot == pytest.approx(0.5 * (1 / gap - 1 / reach) ** 2)
+    # turned across, the rectangle's end is 0.5 m out: the post is within 0.0 m, inside
+    turned = fields.obstacle_sum(0.0, 0.0, m, fields.KHATIB, 1.0, reach, 5.0, 0.0, True, False,
+                                 0.0, hl, hw, math.pi / 2)
+    assert turned[1] < sy < 0.0

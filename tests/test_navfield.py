@@ -56,3 +56,19 @@ def test_a_wall_is_gone_round_and_a_closed_box_is_unreachable():
                                     (0, 0.5, 0.55, 0.05), (0, -0.5, 0.55, 0.05))]
     shut = NavigationField(ObstacleArrays(walls), frame, (2.0, 0.0), 0.1, 0.1)
     assert shut.carrot(0.0, 0.0, 0.5) is None
+
+
+def test_the_carrot_moves_smoothly_with_the_point():
+    """Blended over the four cells round the point, the carrot moves by about as much as the
+    point does: no jump of a cell (0.1 m) where the point crosses a cell's edge."""
+    frame = grid_frame([(0.0, 0.0), (4.0, 3.0)], 0.5, 0.1)
+    post = MapObstacle(2.0, 1.2, 0.3)
+    field = NavigationField(ObstacleArrays((post,)), frame, (4.0, 3.0), 0.1, 0.1)
+    xs = np.linspace(0.0, 0.5, 501)  # 1 mm steps over five cells
+    aims = np.array([field.carrot(x, 0.3 * x, 0.8)[:2] for x in xs])
+    steps = np.hypot(*np.diff(aims, axis=0).T)
+    assert steps.max() < 0.02  # a jump of a cell would be 0.1 m
+    # on a cell centre the blend is that cell's own carrot, as before
+    row, col = frame.cell(1.0, 1.0)
+    cx, cy = frame.centre(row, col)
+    assert field.carrot(cx, cy, 0.8)[:2] == pytest.approx(field._walk(row, col, 0.8)[:2])

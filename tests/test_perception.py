@@ -52,3 +52,24 @@ def test_a_field_of_views_hits_lie_along_its_own_beams():
     c = math.sqrt(0.5)
     assert [(p.x_m, p.y_m) for p in points] == [
         pytest.approx((1.0 + c, -c)), pytest.approx((1.0, 2.0)), pytest.approx((1.0 - c, -c))]
+
+
+def test_what_a_partial_field_of_view_cannot_see_is_recalled():
+    """A 270-degree lidar ahead: a hit remembered behind the robot (in the blind quarter) and
+    one nearer than the least range are recalled; one in view (the scan sees it) or beyond the
+    reach is not; a whole turn recalls only the near one."""
+    memory = ScanMemory(cell_m=0.05, memory_s=3.0)
+    memory.add_points([(-0.5, 0.0), (1.0, 0.0), (0.05, 0.0), (-3.0, 0.0)], 0.0)
+    fov = math.radians(270.0)
+    n = 271
+    partial = Scan(1.0, [-fov / 2 + fov * i / (n - 1) for i in range(n)], [math.inf] * n, 0.1,
+                   3.5)
+    seen = memory.unseen(partial, Pose(0.0, 0.0, 0.0), reach_m=1.5)
+    assert sorted((round(p.x_m, 3), round(p.y_m, 3)) for p in seen) == [(-0.5, 0.0), (0.05, 0.0)]
+    # turned round, the robot sees behind it and no longer sees ahead
+    seen = memory.unseen(partial._replace(t_s=1.0), Pose(0.0, 0.0, math.pi), reach_m=1.5)
+    assert sorted(round(p.x_m, 3) for p in seen) == [0.05, 1.0]
+    whole = scan(1.0, [math.inf] * 8)
+    assert [round(p.x_m, 3) for p in memory.unseen(whole, Pose(0.0, 0.0, 0.0), 1.5)] == [0.05]
+    # forgotten after memory_s
+    assert memory.unseen(partial._replace(t_s=3.5), Pose(0.0, 0.0, 0.0), 1.5) == ()

@@ -146,3 +146,37 @@ def test_the_effective_track_numeric_is_read_and_used_by_the_loop(tmp_path):
     sim.reset()
     assert sim.task.robot.half_track_m == pytest.approx(0.1)
     assert sim.adapter.half_track_m == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize(("robot", "half_length", "half_width"), [
+    ("jackal", 0.254, 0.215),  # Clearpath's 0.508 x 0.430 m over the bumpers
+    ("ddmr_xl430", 0.080, 0.0835),
+])
+def test_the_footprint_rectangle_is_the_outline_seen_from_above(robot, half_length, half_width):
+    model = mujoco.MjModel.from_xml_path(str(names.robot_model_path(robot)))
+    h = robot_handles(model)
+    assert h.footprint_half_length_m == pytest.approx(half_length, abs=5e-4)
+    assert h.footprint_half_width_m == pytest.approx(half_width, abs=5e-4)
+    # both hold the robot: the rectangle lies within the square round the circle
+    assert max(half_length, half_width) <= h.footprint_radius_m + 1e-9
+
+
+def test_the_footprint_rectangle_follows_a_turned_box_and_a_standing_cylinder():
+    """A box turned by 30 degrees spans |c| a + |s| b along x; a vertical cylinder its radius."""
+    spec = mujoco.MjSpec.from_file(str(names.robot_model_path("ddmr_xl430")))
+    chassis = next(g for g in spec.geoms if g.name == "chassis")
+    chassis.size = [0.3, 0.1, 0.02]
+    chassis.quat = [math.cos(math.pi / 12), 0.0, 0.0, math.sin(math.pi / 12)]
+    model = spec.compile()
+    h = robot_handles(model)
+    c, s = math.cos(math.pi / 6), math.sin(math.pi / 6)
+    pos = model.geom("chassis").pos
+    assert h.footprint_half_width_m == pytest.approx(abs(pos[1]) + s * 0.3 + c * 0.1, abs=1e-9)
+    spec = mujoco.MjSpec.from_file(str(names.robot_model_path("ddmr_xl430")))
+    chassis = next(g for g in spec.geoms if g.name == "chassis")
+    chassis.type = mujoco.mjtGeom.mjGEOM_CYLINDER
+    chassis.size = [0.25, 0.02, 0.0]
+    model = spec.compile()
+    h = robot_handles(model)
+    assert h.footprint_half_width_m == pytest.approx(0.25 + abs(model.geom("chassis").pos[1]),
+                                                     abs=1e-9)

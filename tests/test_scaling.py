@@ -123,7 +123,7 @@ def test_dwa_and_apf_robust_take_the_robots_limits(name):
     assert d.sensed_spacing_m == 0.25 * info.footprint_radius_m
     r = ApfRobustParams().for_robot(info)
     assert r.max_speed_mps == 0.9 * info.max_speed_mps
-    assert r.max_yaw_rate_radps == 0.5 * info.max_yaw_rate_radps
+    assert r.max_yaw_rate_radps == 0.4 * info.max_yaw_rate_radps
     assert r.conic_distance_m == 2.0 * info.footprint_radius_m
     assert r.omega_smoothing_s is None  # measured during the run
 

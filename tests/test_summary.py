@@ -308,8 +308,11 @@ def test_paper_b_near_goal_layout_with_apf_robust_is_reached():
     s = run(NEAR_GOAL)
     assert_consistent(s)
     assert s["reached"] and s["failure"] is None and s["collisions"] == 0
-    assert 0.04 < s["final_goal_error_m"] < 0.1  # short of its own stop radius, within ours
-    assert s["events"][-1]["event"] == "at rest within the goal's tolerance"
+    # the post beside the goal holds it back to about its own stop radius (0.05 m): it gets
+    # there and says so (the blended wavefront carrot brings it in; it used to stop just short,
+    # at rest within the tolerance, which tests/test_summary.py's AHEAD cases still cover)
+    assert 0.03 < s["final_goal_error_m"] < 0.1
+    assert s["events"][-1]["event"] in ("goal reached", "at rest within the goal's tolerance")
 
 
 def test_a_contact_is_a_collision_even_at_rest_within_the_tolerance():

@@ -97,7 +97,9 @@ def card_lines(card) -> list[str]:
         f"  wheel radius   {card.wheel_radius_m:.4f} m",
         f"  track          {card.track_m:.4f} m{effective}",
         f"  footprint      a circle of radius {card.footprint_radius_m:.4f} m centred "
-        f"{card.footprint_offset_m:.4f} m ahead of the axle",
+        f"{card.footprint_offset_m:.4f} m ahead of the axle,",
+        f"                 and a rectangle of {2 * card.footprint_half_length_m:.4f} x "
+        f"{2 * card.footprint_half_width_m:.4f} m about it",
         f"  top speed      {card.top_speed_mps:.4f} m/s, yaw rate {card.top_yaw_rate_radps:.4f} "
         f"rad/s (wheels at {m.top_wheel_rpm:.2f} rev/min)",
         f"  mass           {card.mass_kg:.3f} kg",

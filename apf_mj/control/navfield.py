@@ -190,19 +190,52 @@ class NavigationField:
                ) -> tuple[float, float, float] | None:
         """``(x, y, cost)``: the point ``lookahead_m`` ahead of ``(x_m, y_m)`` along the descent
         and the point's cost to the target (:attr:`cost_m`); None off the grid or where no free
-        cell near the point reaches the target (the caller steers straight)."""
+        cell near the point reaches the target (the caller steers straight).
+
+        The point is the bilinear blend of the carrots of the four cell centres round
+        ``(x_m, y_m)`` (those free and reaching the target), so it moves smoothly as the point
+        does instead of by a cell at each cell's edge; where none of the four is free, it is
+        the carrot of the nearest free cell."""
         frame = self.frame
         row, col = frame.cell(x_m, y_m)
         if not frame.inside(row, col) or not self.reachable:
             return None
+        fx = (x_m - frame.x0_m) / frame.cell_m
+        fy = (y_m - frame.y0_m) / frame.cell_m
+        c0 = int(math.floor(fx))
+        r0 = int(math.floor(fy))
+        tx = fx - c0
+        ty = fy - r0
+        sx = sy = sc = total = 0.0
+        for dr, dc, w in ((0, 0, (1.0 - tx) * (1.0 - ty)), (0, 1, tx * (1.0 - ty)),
+                          (1, 0, (1.0 - tx) * ty), (1, 1, tx * ty)):
+            if w <= 0.0 or not frame.inside(r0 + dr, c0 + dc) or not self.free[r0 + dr, c0 + dc]:
+                continue
+            aim = self._walk(r0 + dr, c0 + dc, lookahead_m)
+            if aim is not None:
+                sx += w * aim[0]
+                sy += w * aim[1]
+                sc += w * aim[2]
+                total += w
+        if total > 0.0:
+            return sx / total, sy / total, sc / total
         start = self.nearest_free(row, col, reach_cells=8)
-        if start is None or not math.isfinite(self.cost_m[start]):
+        return None if start is None else self._walk(start[0], start[1], lookahead_m)
+
+    def _walk(self, row: int, col: int, lookahead_m: float
+              ) -> tuple[float, float, float] | None:
+        """The carrot of the free cell ``(row, column)``: the cell ``lookahead_m`` along its
+        descent (the target itself when nearer) and the cell's cost; None if it cannot reach
+        the target."""
+        cost = float(self.cost_m[row, col])
+        if not math.isfinite(cost):
             return None
-        node = int(self._ids[start])
+        frame = self.frame
+        node = int(self._ids[row, col])
         walked = 0.0
         nxt = self._next
         cells = self._cells
-        r, c = start
+        r, c = row, col
         while walked < lookahead_m:
             step = int(nxt[node])
             if step < 0:  # the target's cell
@@ -211,4 +244,4 @@ class NavigationField:
             walked += frame.cell_m * math.hypot(r2 - r, c2 - c)
             node, r, c = step, r2, c2
         x, y = frame.centre(r, c)
-        return x, y, float(self.cost_m[start])
+        return x, y, cost

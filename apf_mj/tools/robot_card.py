@@ -153,6 +153,9 @@ class RobotCard:
     footprint_radius_m: float
     footprint_offset_m: float
     """How far ahead of the axle the footprint circle is centred."""
+    footprint_half_length_m: float
+    footprint_half_width_m: float
+    """The footprint rectangle's half sizes (centred where the circle is)."""
     top_speed_mps: float
     top_yaw_rate_radps: float
     mass_kg: float
@@ -381,6 +384,8 @@ def robot_card(
         robot=model.name, file=model.path, source=model.source, kinematics=kinematics,
         wheel_radius_m=r, track_m=track, effective_track_m=effective,
         footprint_radius_m=h.footprint_radius_m, footprint_offset_m=h.footprint_offset_m,
+        footprint_half_length_m=h.footprint_half_length_m,
+        footprint_half_width_m=h.footprint_half_width_m,
         top_speed_mps=info.max_speed_mps, top_yaw_rate_radps=info.max_yaw_rate_radps,
         mass_kg=float(world.model.body_subtreemass[h.base_body]),
         motor=_motor(world), sensors=_sensors(world), drives=drives, tolerance=tolerance,

@@ -35,7 +35,10 @@ __all__ = ["ApfRobustParams", "ApfRobustController", "GUIDES", "FOOTPRINTS",
 #: Accepted values of ``guide``.
 GUIDES: tuple[str, ...] = ("wavefront", "direct")
 #: Accepted values of ``footprint``.
-FOOTPRINTS: tuple[str, ...] = ("circle", "rectangle")
+FOOTPRINTS: tuple[str, ...] = ("auto", "circle", "rectangle")
+#: ``footprint = "auto"`` takes the rectangle where the footprint's centre is at most this many
+#: footprint radii from the axle.
+AUTO_RECTANGLE_OFFSET_RADII = 0.1
 EVENT_STALL = "stall detected"
 EVENT_ESCAPE_ENDED = "escape ended"
 _TAU = 2.0 * math.pi
@@ -55,12 +58,15 @@ class ApfRobustParams:
                                    "conic_distance_m, then stays constant (Khatib).")
     footprint_distances: bool = key(True, "Measure obstacle distances from the footprint "
                                     "circle rather than from the robot's origin.")
-    footprint: str = key("circle", "The footprint outline the distances are measured from, "
-                         "with footprint_distances: \"circle\" (round the whole robot: "
-                         "turning cannot bring it nearer) or \"rectangle\" (the robot's "
-                         "outline, oriented with the heading estimate: a gap the circle would "
-                         "call blocked may be passable; the wavefront grows the obstacles by "
-                         "its half width).", choices=FOOTPRINTS)
+    footprint: str = key("auto", "The footprint outline the distances are measured from, "
+                         "with footprint_distances: \"circle\" (round the whole robot), "
+                         "\"rectangle\" (the robot's outline, turned along the attraction: a "
+                         "gap the circle would call blocked may be passable, and the wavefront "
+                         "grows the obstacles by its half width only) or \"auto\" (the "
+                         "rectangle for a robot that turns about its footprint's centre, within "
+                         "a tenth of the footprint radius, and whose model gives it, the circle "
+                         "otherwise).",
+                         choices=FOOTPRINTS)
     goal_safe_repulsion: bool = key(True, "Scale repulsion by (goal distance / influence)^n, "
                                     "saturated at 1, and add its goal-ward term (Ge and Cui).")
     escape: bool = key(True, "Vortex tie-break where repulsion opposes the attraction, and a "
@@ -84,7 +90,7 @@ class ApfRobustParams:
                                     "of the footprint radius, within 0.02-0.15 m).", gt=0)
     max_speed_mps: float | None = key(None, "Top commanded speed (unset: 0.9 of the robot's "
                                       "top speed).", gt=0)
-    max_yaw_rate_radps: float | None = key(None, "Top commanded yaw rate (unset: 0.5 of the "
+    max_yaw_rate_radps: float | None = key(None, "Top commanded yaw rate (unset: 0.4 of the "
                                            "robot's spin rate).", gt=0)
     heading_gain_per_s: float = key(2.5, "Yaw rate per radian of heading error.", gt=0)
     slow_clearance_m: float | None = key(None, "Full speed above this clearance (unset: 1 "
@@ -123,6 +129,13 @@ class ApfRobustParams:
     omega_smoothing_s: float | None = key(None, "Time constant of smooth_omega's low-pass "
                                           "(unset: the scan period as measured with a sensed "
                                           "map, none with a known map).", gt=0)
+    shield_s: float = key(0.2, "The safety shield's look ahead: a command that would bring the "
+                          "footprint (the circle, or the rectangle along the heading) within "
+                          "shield_clearance_m of an obstacle this long ahead, and nearer than "
+                          "now, gives way to turning in place, then to going straight, then "
+                          "to backing up slowly, then to a stop; 0: no shield.", ge=0)
+    shield_clearance_m: float | None = key(None, "The clearance the shield keeps (unset: a "
+                                           "tenth of the footprint radius).", gt=0)
     blind_memory_s: float = key(3.0, "With a sensed map: hits are remembered this long where "
                                 "the lidar cannot see them (behind a field of view short of "
                                 "a turn, or nearer than its least range), and repel as if in "
@@ -144,9 +157,10 @@ class ApfRobustParams:
             path_clearance_m=self.path_clearance_m or r,
             grid_cell_m=self.grid_cell_m or min(0.15, max(0.02, r / 3.0)),
             max_speed_mps=self.max_speed_mps or 0.9 * v,
-            max_yaw_rate_radps=self.max_yaw_rate_radps or 0.5 * robot.max_yaw_rate_radps,
+            max_yaw_rate_radps=self.max_yaw_rate_radps or 0.4 * robot.max_yaw_rate_radps,
             slow_clearance_m=self.slow_clearance_m or r,
             lateral_accel_mps2=self.lateral_accel_mps2 or 0.5 * v,
+            shield_clearance_m=self.shield_clearance_m or 0.1 * r,
             brake_decel_mps2=self.brake_decel_mps2 or v * 1.0)
 
 
@@ -175,7 +189,9 @@ class ApfRobustController(Controller):
         robot = task.robot
         r = robot.footprint_radius_m
         self._radius = r if p.footprint_distances else 0.0
-        rect = p.footprint_distances and p.footprint == "rectangle"
+        rect = p.footprint_distances and (p.footprint == "rectangle" or (
+            p.footprint == "auto" and robot.footprint_half_length_m > 0.0
+            and abs(robot.footprint_offset_m) <= AUTO_RECTANGLE_OFFSET_RADII * r))
         self._half_length, self._half_width = robot.footprint_half_extents_m if rect else (0.0, 0.0)
         if rect:
             self._radius = 0.0
@@ -195,6 +211,7 @@ class ApfRobustController(Controller):
         self._static = ObstacleArrays([o for o in task.obstacles if not o.moving])
         self._decel = q.brake_decel_mps2
         self._a_lat = q.lateral_accel_mps2
+        self._shield_clearance = q.shield_clearance_m
         self._movers = ()
         self._mover_arrays = {}
         self._known = None
@@ -392,7 +409,8 @@ class ApfRobustController(Controller):
         fax, fay = mag * ux, mag * uy
         # repulsion at the footprint's centre, distances from its circle
         infl = self._influence
-        rx, ry, pot = self._repulsion(cx, cy, heading, ax, ay, False)
+        along = math.atan2(uy, ux) if norm > 0.0 else heading  # the rectangle's way
+        rx, ry, pot = self._repulsion(cx, cy, along, ax, ay, False)
         if p.goal_safe_repulsion:
             ratio = d_goal / infl
             if ratio < 1.0:
@@ -410,7 +428,7 @@ class ApfRobustController(Controller):
             opposed = 0.0 if frep == 0.0 or mag == 0.0 else -(rx * fax + ry * fay) / (frep * mag)
             weight = 1.0 if mode == "escape" else max(0.0, opposed)
             if weight > 0.0:
-                vx, vy, _ = self._repulsion(cx, cy, heading, ax, ay, True)
+                vx, vy, _ = self._repulsion(cx, cy, along, ax, ay, True)
                 rx += weight * vx
                 ry += weight * vy
         fx, fy = fax + rx, fay + ry
@@ -436,8 +454,42 @@ class ApfRobustController(Controller):
         if abs(omega) > 1e-9:  # a turn's centripetal acceleration v omega stays below a_lat
             v = min(v, self._a_lat / abs(omega))
         v = min(v, self._v_cmd + self._v_max / p.accel_time_s * self._dt)  # braking is not capped
+        if p.shield_s > 0.0:
+            v, omega = self._shielded(x, y, heading, v, omega)
+            self._w_cmd = omega
         self._v_cmd = v
         return Command(v_mps=v, omega_radps=omega, mode=mode, force_xy=(fx, fy), events=events)
+
+    def _clearance_after(self, x: float, y: float, heading: float, v: float, w: float) -> float:
+        """The footprint's clearance (as the potential tells it) after ``shield_s`` of
+        ``(v, w)`` from the base pose ``(x, y, heading)``."""
+        t = self.params.shield_s
+        mid = heading + 0.5 * w * t
+        th = heading + w * t
+        px = x + v * t * math.cos(mid) + self._offset * math.cos(th)
+        py = y + v * t * math.sin(mid) + self._offset * math.sin(th)
+        k, infl = self.params.k_rep, self._influence
+        pot = obstacle_sum(px, py, self._map, KHATIB, k, infl, 0.0, 0.0, False, False,
+                           self._radius, self._half_length, self._half_width, th)[2]
+        return khatib_distance(pot, k, infl)
+
+    def _shielded(self, x: float, y: float, heading: float, v: float, w: float
+                  ) -> tuple[float, float]:
+        """``(v, w)``, or the first of ``(0, w)``, ``(v, 0)``, a turn in place either way (at
+        least half the top yaw rate) and a slow back-up that keeps the footprint
+        ``shield_clearance_m`` clear of the static map (or no nearer than now) ``shield_s``
+        ahead; ``(0, 0)`` if none does."""
+        guard = self._shield_clearance
+        now = self._clearance_after(x, y, heading, 0.0, 0.0)
+        back = -self.params.min_speed_fraction * self._v_max
+        turn = math.copysign(max(abs(w), 0.5 * self._w_max), w)
+        for cv, cw in ((v, w), (0.0, w), (v, 0.0), (0.0, turn), (0.0, -turn), (back, 0.0)):
+            if cv == 0.0 and cw == 0.0:
+                continue  # standing still is the last resort, not a way out
+            after = self._clearance_after(x, y, heading, cv, cw)
+            if after >= guard or after >= now:
+                return cv, cw
+        return 0.0, 0.0
 
     def _monitor(self, t_s: float, d_left: float) -> tuple[str, tuple[str, ...]]:
         """The progress monitor: a stall (too little progress over the window) starts a full
