@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import shutil
 import signal
+import os
 import subprocess
 import sys
 import time
@@ -285,3 +286,16 @@ def test_keys_for_a_robot_file_use_its_own_limits(tmp_path, capsys, monkeypatch)
     assert main(["keys", "--robot", "blind.xml"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "gyro" in err[0]
+
+
+def test_a_reader_that_goes_away_is_no_traceback():
+    """``apf-mj keys | head -1``: the pipe closed before the table is written ends the command
+    quietly, exit status 1, with nothing on stderr."""
+    exe = shutil.which("apf-mj") or str(Path(sys.executable).with_name("apf-mj"))
+    read, write = os.pipe()
+    os.close(read)  # no reader at all: the first write fails
+    proc = subprocess.run([exe, "keys", "--builtin"], stdout=write, stderr=subprocess.PIPE,
+                          text=True, timeout=60)
+    os.close(write)
+    assert proc.returncode == 1
+    assert proc.stderr == ""

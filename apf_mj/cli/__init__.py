@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import errno
+import os
 import signal
 import sys
 import threading
@@ -125,6 +126,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OutputWriteError as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_IO
+    except BrokenPipeError:
+        # the reader of the output went away (`apf-mj ... | head`): nothing more to say, and
+        # nothing for the interpreter to print at exit either
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except OSError as error:
         if error.errno not in _IO_ERRNOS:
             raise
