@@ -298,10 +298,15 @@ def test_paths_grow_and_end_at_the_final_pose(run_log: _Log) -> None:
             order = [rows[(p.x, p.y)] for p in points]
             assert order == sorted(order)
         footprint = run_log.messages[topic][0][2].entities[1]
-        radius = run_log.record.world.handles.footprint_radius_m
-        assert math.hypot(
-            footprint.lines[0].points[0].x, footprint.lines[0].points[0].y
-        ) == pytest.approx(radius)
+        handles = run_log.record.world.handles
+        radius = handles.footprint_radius_m
+        circle = footprint.lines[0]
+        assert circle.pose.position.x == pytest.approx(handles.footprint_offset_m)
+        assert math.hypot(circle.points[0].x, circle.points[0].y) == pytest.approx(radius)
+        # the rectangle: its four corners at the half sizes
+        corners = {(round(p.x, 9), round(p.y, 9)) for p in footprint.lines[2].points}
+        hl, hw = handles.footprint_half_length_m, handles.footprint_half_width_m
+        assert corners == {(round(a * hl, 9), round(b * hw, 9)) for a in (1, -1) for b in (1, -1)}
 
 
 def test_encoded_points_parse_as_points_added_one_by_one() -> None:

@@ -327,15 +327,24 @@ class PathWriter:
         set_color(line.color, rgba)
         self._line_head, self._line_tail = _around(line, "points")
         footprint = SceneEntity(frame_id=frame, id=f"footprint_{name}", frame_locked=True)
-        radius = float(record.world.handles.footprint_radius_m)
-        # the base frame sits on the wheel axle: draw the footprint on the floor below it
-        z = FLOOR_Z_M - float(record.world.model.body_pos[record.world.handles.base_body][2])
-        add_circle(footprint, 0.0, 0.0, z, radius, rgba, thickness=0.005)
+        h = record.world.handles
+        radius = float(h.footprint_radius_m)
+        off = float(h.footprint_offset_m)
+        # the base frame sits on the wheel axle: draw the footprint on the floor below it, the
+        # circle and the rectangle centred footprint_offset_m ahead
+        z = FLOOR_Z_M - float(record.world.model.body_pos[h.base_body][2])
+        add_circle(footprint, off, 0.0, z, radius, rgba, thickness=0.005)
         tick = footprint.lines.add(type=LinePrimitive.LINE_LIST, thickness=0.005)
-        set_pose(tick.pose, 0.0, 0.0, z)
+        set_pose(tick.pose, off, 0.0, z)
         set_color(tick.color, rgba)
         tick.points.add(x=0.0, y=0.0, z=0.0)
         tick.points.add(x=radius, y=0.0, z=0.0)
+        box = footprint.lines.add(type=LinePrimitive.LINE_LOOP, thickness=0.004)
+        set_pose(box.pose, off, 0.0, z)
+        set_color(box.color, rgba)
+        hl, hw = float(h.footprint_half_length_m), float(h.footprint_half_width_m)
+        for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
+            box.points.add(x=sx * hl, y=sy * hw, z=0.0)
         self._footprint = footprint
 
     def payload(self, tick: int, t_ns: int) -> bytes:

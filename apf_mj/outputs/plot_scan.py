@@ -79,6 +79,8 @@ def draw_scan_snapshots(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
     handles_robot = record.world.handles
     foot_r = float(handles_robot.footprint_radius_m)
     foot_off = float(handles_robot.footprint_offset_m)
+    hl = float(handles_robot.footprint_half_length_m)
+    hw = float(handles_robot.footprint_half_width_m)
     picked = pick_scans(record)
     rows = scan_rows(tr["t_s"], scans)
     xs, ys = _draw_obstacles(ax, record, idx, fill=_C_OBSTACLE_FILL, edge=_C_OBSTACLE_EDGE,
@@ -97,6 +99,9 @@ def draw_scan_snapshots(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
         c, s = math.cos(heading), math.sin(heading)
         cx, cy = x + foot_off * c, y + foot_off * s
         ax.add_patch(Circle((cx, cy), foot_r, fill=False, ec=colour, lw=1.3, zorder=8))
+        box = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw], [hl, hw]])
+        ax.plot(cx + c * box[:, 0] - s * box[:, 1], cy + s * box[:, 0] + c * box[:, 1],
+                color=colour, lw=0.8, zorder=8)
         ax.plot([cx, cx + foot_r * c], [cy, cy + foot_r * s], color=colour, lw=1.3, zorder=8)
         ax.plot([ox], [oy], "+", color=colour, ms=6, mew=1.2, zorder=8)
         if math.isfinite(scan.range_max_m):
@@ -107,7 +112,7 @@ def draw_scan_snapshots(ax: Axes, record: RunRecord, idx: np.ndarray) -> None:
         xs.extend([hits[:, 0], np.array([cx - foot_r, cx + foot_r])])
         ys.extend([hits[:, 1], np.array([cy - foot_r, cy + foot_r])])
     legend.append(Line2D([], [], color="gray", marker="o", mfc="none", ms=7, ls="none",
-                         label="robot footprint (true pose), + sensor"))
+                         label="robot footprint (circle, rectangle; true pose), + sensor"))
     full = all(scans[k].full_turn for k, _ in picked)
     legend.append(Line2D([], [], color="gray", ls=":", lw=0.8,
                          label="sensor's range max" if full else
