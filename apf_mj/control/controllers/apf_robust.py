@@ -4,7 +4,8 @@ sources).
 
 - ``bounded_attraction``: Khatib's quadratic-then-conic attraction (1986), so a far goal does not
   swamp the repulsion.
-- ``footprint_distances``: obstacle distances from the robot's footprint circle, not a point.
+- ``footprint_distances``: obstacle distances from the robot's footprint, not a point: its
+  circle, or (``footprint``) its rectangle turned along the attraction.
 - ``goal_safe_repulsion``: Ge and Cui's repulsion (2000), which vanishes at the goal (GNRON).
 - ``guide = "wavefront"``: with a known map the attraction follows a numerical navigation
   function (Barraquand, Langlois and Latombe, 1992), which has no local minima; ``escape``: a
@@ -13,6 +14,9 @@ sources).
 - ``predict_movers``: a moving obstacle repels from where it will be at the closest approach
   (Ge and Cui's dynamic potential in spirit); ``slow_near_obstacles``: speed falls as clearance
   shrinks.
+- ``shield_s``: a command that would bring the footprint too near an obstacle a moment ahead
+  gives way to a turn in place, straight on or a slow back-up; ``blind_memory_s``: hits behind a
+  partial lidar's view keep repelling for a while.
 """
 
 from __future__ import annotations
