@@ -457,7 +457,8 @@ class ApfRobustController(Controller):
         self._w_cmd = omega
         if abs(omega) > 1e-9:  # a turn's centripetal acceleration v omega stays below a_lat
             v = min(v, self._a_lat / abs(omega))
-        v = min(v, self._v_cmd + self._v_max / p.accel_time_s * self._dt)  # braking is not capped
+        # the speed rises at most at the ramp (from rest after a back-up); braking is not capped
+        v = min(v, max(self._v_cmd, 0.0) + self._v_max / p.accel_time_s * self._dt)
         if p.shield_s > 0.0:
             v, omega = self._shielded(x, y, heading, v, omega)
             self._w_cmd = omega
