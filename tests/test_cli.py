@@ -288,14 +288,18 @@ def test_keys_for_a_robot_file_use_its_own_limits(tmp_path, capsys, monkeypatch)
     assert len(err) == 1 and "gyro" in err[0]
 
 
-def test_a_reader_that_goes_away_is_no_traceback():
-    """``apf-mj keys | head -1``: the pipe closed before the table is written ends the command
-    quietly, exit status 1, with nothing on stderr."""
+@pytest.mark.parametrize("args", [["keys", "--builtin"], ["keys", "--robot", "ddmr_xl430",
+                                                            "--controller", "dwa"]])
+def test_a_reader_that_goes_away_is_no_traceback(args):
+    """``apf-mj keys | head -1``: the pipe closed before the output is written ends the command
+    quietly, exit status 141, with nothing on stderr, for a long output and for a short one
+    that is still buffered when the command returns (stdout buffered, as on a shell)."""
     exe = shutil.which("apf-mj") or str(Path(sys.executable).with_name("apf-mj"))
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
     read, write = os.pipe()
     os.close(read)  # no reader at all: the first write fails
-    proc = subprocess.run([exe, "keys", "--builtin"], stdout=write, stderr=subprocess.PIPE,
-                          text=True, timeout=60)
+    proc = subprocess.run([exe, *args], stdout=write, stderr=subprocess.PIPE, text=True,
+                          timeout=60, env=env)
     os.close(write)
-    assert proc.returncode == 1
+    assert proc.returncode == 141
     assert proc.stderr == ""

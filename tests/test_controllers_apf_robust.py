@@ -253,3 +253,14 @@ def test_a_target_behind_keeps_the_turn_going_its_way():
     c = controller(task, guide="direct", shield_s=0.0)
     c._w_cmd = 0.5  # turning left
     assert c.step(obs_at(0.0, 0.0, 0.0, 0.0, task)).omega_radps > 0.0
+
+
+def test_after_a_back_up_the_speed_ramps_up_from_rest():
+    """The shield backed up last tick (a negative speed): in free space the next command goes
+    forward at once, ramped from rest, rather than carrying the reverse on down the ramp."""
+    task = make_task(goal=(5.0, 0.0), robot=ROBOT)
+    c = controller(task, guide="direct")
+    c._v_cmd = -0.25 * c._v_max  # as a back-up leaves it
+    v = c.step(obs_at(0.0, 0.0, 0.0, 0.0, task)).v_mps
+    ramp = c._v_max / P.accel_time_s * task.ctrl_dt_s
+    assert v == pytest.approx(ramp)

@@ -706,3 +706,18 @@ def test_obstacle_sum_from_a_rectangle():
     turned = fields.obstacle_sum(0.0, 0.0, m, fields.KHATIB, 1.0, reach, 5.0, 0.0, True, False,
                                  0.0, hl, hw, math.pi / 2)
     assert turned[1] < sy < 0.0
+
+
+def test_a_thin_wall_across_the_rectangle_is_an_overlap():
+    """A wall 0.1 m thick right across a 0.6 x 0.4 m rectangle has no corner inside the other:
+    the gap is minus the least overlap (separating axes), not the corners' distance."""
+    wall = MapObstacle(0.0, 0.0, 0.0, shape="box", half_x_m=0.05, half_y_m=1.0)
+    m = ObstacleArrays((wall,))
+    d, ux, uy = fields.rectangle_surface(m, 0, 0.1, 0.0, 1.0, 0.0, 0.3, 0.2)
+    assert d == pytest.approx(-(0.3 + 0.05 - 0.1))  # out along +x: 0.25 m to go
+    assert (ux, uy) == pytest.approx((1.0, 0.0))
+    # turned by 30 degrees, and just clear of the wall: apart again
+    c, s = math.cos(math.pi / 6), math.sin(math.pi / 6)
+    reach = 0.3 * c + 0.2 * s
+    d, _, _ = fields.rectangle_surface(m, 0, 0.05 + reach + 0.01, 0.0, c, s, 0.3, 0.2)
+    assert d == pytest.approx(0.01, abs=1e-9)

@@ -72,3 +72,15 @@ def test_the_carrot_moves_smoothly_with_the_point():
     row, col = frame.cell(1.0, 1.0)
     cx, cy = frame.centre(row, col)
     assert field.carrot(cx, cy, 0.8)[:2] == pytest.approx(field._walk(row, col, 0.8)[:2])
+
+
+def test_where_the_descents_part_the_carrot_is_not_their_blend():
+    """Behind a post, on the line where the descent goes left for some cells and right for
+    others, the blend of the four carrots would fall on the post; the carrot is then one cell's
+    own, clear of it."""
+    frame = grid_frame([(0.0, 0.0), (4.0, 0.0)], 0.5, 0.1)
+    post = MapObstacle(2.0, 0.0, 0.3)
+    field = NavigationField(ObstacleArrays((post,)), frame, (4.0, 0.0), 0.1, 0.1)
+    for y in np.linspace(-0.1, 0.1, 41):
+        x_aim, y_aim, _ = field.carrot(1.2, y, 0.8)
+        assert math.hypot(x_aim - 2.0, y_aim) > 0.3 + 0.1  # outside the grown post

@@ -30,6 +30,7 @@ from apf_mj.cli.options import (
     EXIT_INTERRUPTED,
     EXIT_IO,
     EXIT_OK,
+    EXIT_PIPE,
     EXIT_USAGE,
     Parser,
     Progress,
@@ -42,9 +43,9 @@ from apf_mj.cli.run import keys_markdown
 from apf_mj.cli.sweep import add_sweep_parser, cmd_sweep
 from apf_mj.errors import OutputWriteError, UsageError, one_line
 
-__all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_IO", "EXIT_OK", "EXIT_USAGE", "Progress",
-           "add_sweep_parser", "artefact_options", "build_parser", "keys_markdown", "main",
-           "one_line", "progress_bar", "seed_arg", "version", "worded"]
+__all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_IO", "EXIT_OK", "EXIT_PIPE", "EXIT_USAGE",
+           "Progress", "add_sweep_parser", "artefact_options", "build_parser", "keys_markdown",
+           "main", "one_line", "progress_bar", "seed_arg", "version", "worded"]
 
 #: The names the tests and older callers use.
 _Parser = Parser
@@ -118,8 +119,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         # SIGTERM ends a run like Ctrl-C: the loop stops and the outputs are still written
         signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
     try:
-        args = parser.parse_args(argv)
-        return _handler(args.command)(args)
+        try:
+            args = parser.parse_args(argv)
+            status = _handler(args.command)(args)
+        finally:  # what is still buffered goes now, so that a closed pipe is caught here
+            sys.stdout.flush()
+        return status
     except (UsageError, ScenarioError, OutputError) as error:
         print(f"error: {one_line(worded(error))}", file=sys.stderr)
         return EXIT_USAGE
@@ -130,7 +135,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         # the reader of the output went away (`apf-mj ... | head`): nothing more to say, and
         # nothing for the interpreter to print at exit either
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 1
+        return EXIT_PIPE
     except OSError as error:
         if error.errno not in _IO_ERRNOS:
             raise

@@ -29,6 +29,8 @@ EXIT_USAGE = 2
 #: meanwhile): sysexits' EX_IOERR. What was complete is kept; a sweep or benchmark resumes.
 EXIT_IO = 74
 EXIT_INTERRUPTED = 130
+#: The reader of the output went away (``apf-mj ... | head``): 128 + SIGPIPE, as a shell's own.
+EXIT_PIPE = 141
 
 #: The command line's name of each Python argument that the library's errors name
 #: (:meth:`apf_mj.errors.ApfError.worded`).

@@ -26,7 +26,8 @@ cdef (double, double, double, double, double) surface(
     ObstacleArrays m, Py_ssize_t i, double x, double y) noexcept
 
 @cython.locals(best=double, bx=double, by=double, k=int, sx=double, sy=double, px=double,
-               py=double, d=double, ux=double, uy=double)
+               py=double, d=double, ux=double, uy=double, depth=double, ax=double, ay=double,
+               gap=double, overlap=double, dx=double, dy=double)
 cpdef (double, double, double) rectangle_surface(
     ObstacleArrays m, Py_ssize_t i, double x, double y, double c, double s, double hl,
     double hw) noexcept

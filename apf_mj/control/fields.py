@@ -217,7 +217,8 @@ def rectangle_surface(m: ObstacleArrays, i: int, x: float, y: float, c: float, s
     ``hw``: the signed gap between their outlines (a circle's: its centre's distance from the
     rectangle less its radius; a box's: the least of the eight corner-to-outline distances,
     exact for two convex outlines apart) and the unit vector, from the obstacle towards the
-    rectangle, along which the gap grows fastest."""
+    rectangle, along which the gap grows fastest. Two boxes that cross with no corner inside
+    the other read minus their least overlap along the four axes (separating axes)."""
     if m._hxs[i] < 0.0:  # a circle: its centre seen from the rectangle
         d, ux, uy, _, _ = shape_surface(x, y, 0.0, hl, hw, c, s, m._xs[i], m._ys[i])
         return d - m._rs[i], -ux, -uy
@@ -239,6 +240,29 @@ def rectangle_surface(m: ObstacleArrays, i: int, x: float, y: float, c: float, s
         d, ux, uy, _, _ = shape_surface(x, y, 0.0, hl, hw, c, s, px, py)
         if d < best:
             best, bx, by = d, -ux, -uy
+    if best > 0.0:  # no corner inside the other: apart, unless they cross (separating axes)
+        depth = math.inf
+        dx = dy = 0.0
+        for k in range(4):
+            if k == 0:  # the rectangle's axes, then the box's
+                ax, ay = c, s
+            elif k == 1:
+                ax, ay = -s, c
+            elif k == 2:
+                ax, ay = m._cs[i], m._ss[i]
+            else:
+                ax, ay = -m._ss[i], m._cs[i]
+            gap = (x - m._xs[i]) * ax + (y - m._ys[i]) * ay
+            overlap = (hl * fabs(c * ax + s * ay) + hw * fabs(-s * ax + c * ay)
+                       + m._hxs[i] * fabs(m._cs[i] * ax + m._ss[i] * ay)
+                       + m._hys[i] * fabs(-m._ss[i] * ax + m._cs[i] * ay) - fabs(gap))
+            if overlap <= 0.0:
+                return best, bx, by  # a separating axis
+            if overlap < depth:
+                depth = overlap
+                dx = ax if gap >= 0.0 else -ax
+                dy = ay if gap >= 0.0 else -ay
+        return -depth, dx, dy
     return best, bx, by
 
 

@@ -193,10 +193,15 @@ class RobotInfo(NamedTuple):
     """Half the width of the footprint rectangle (0: not given)."""
 
     @property
+    def has_footprint_rectangle(self) -> bool:
+        """Whether the footprint rectangle is given (both half sizes > 0)."""
+        return self.footprint_half_length_m > 0.0 and self.footprint_half_width_m > 0.0
+
+    @property
     def footprint_half_extents_m(self) -> tuple[float, float]:
         """``(half_length, half_width)`` of the footprint rectangle; without one given, the
         square round the footprint circle."""
-        if self.footprint_half_length_m > 0.0 and self.footprint_half_width_m > 0.0:
+        if self.has_footprint_rectangle:
             return self.footprint_half_length_m, self.footprint_half_width_m
         return self.footprint_radius_m, self.footprint_radius_m
 

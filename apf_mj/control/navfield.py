@@ -25,6 +25,11 @@ from apf_mj.control.fields import ObstacleArrays
 
 __all__ = ["GridFrame", "NavigationField", "clearance_grid", "grid_frame", "grid_graph"]
 
+#: The four cells' carrots are blended only while each lies within this fraction of the
+#: look-ahead of their blend and the blend is free (where the descents part round an obstacle,
+#: the blend would fall on it).
+_BLEND_SPREAD = 0.5
+
 #: Neighbour offsets (dx, dy) of the undirected 8-connected graph (each edge listed once).
 _OFFSETS = ((1, 0), (0, 1), (1, 1), (1, -1))
 
@@ -194,8 +199,10 @@ class NavigationField:
 
         The point is the bilinear blend of the carrots of the four cell centres round
         ``(x_m, y_m)`` (those free and reaching the target), so it moves smoothly as the point
-        does instead of by a cell at each cell's edge; where none of the four is free, it is
-        the carrot of the nearest free cell."""
+        does instead of by a cell at each cell's edge; where their carrots part (farther than
+        :data:`_BLEND_SPREAD` of ``lookahead_m`` from the blend, or the blend not free: the descents
+        going either side of an obstacle) it is the carrot of the cell of most weight; where
+        none of the four is free, the carrot of the nearest free cell."""
         frame = self.frame
         row, col = frame.cell(x_m, y_m)
         if not frame.inside(row, col) or not self.reachable:
@@ -207,20 +214,32 @@ class NavigationField:
         tx = fx - c0
         ty = fy - r0
         sx = sy = sc = total = 0.0
+        aims = []
         for dr, dc, w in ((0, 0, (1.0 - tx) * (1.0 - ty)), (0, 1, tx * (1.0 - ty)),
                           (1, 0, (1.0 - tx) * ty), (1, 1, tx * ty)):
             if w <= 0.0 or not frame.inside(r0 + dr, c0 + dc) or not self.free[r0 + dr, c0 + dc]:
                 continue
             aim = self._walk(r0 + dr, c0 + dc, lookahead_m)
             if aim is not None:
+                aims.append((w, aim))
                 sx += w * aim[0]
                 sy += w * aim[1]
                 sc += w * aim[2]
                 total += w
         if total > 0.0:
-            return sx / total, sy / total, sc / total
+            bx, by = sx / total, sy / total
+            spread = max(math.hypot(a[0] - bx, a[1] - by) for _, a in aims)
+            if spread <= _BLEND_SPREAD * lookahead_m and self._free_at(bx, by):
+                return bx, by, sc / total
+            # the descents part (round either side of an obstacle): the nearest cell's own
+            return max(aims, key=lambda item: item[0])[1]
         start = self.nearest_free(row, col, reach_cells=8)
         return None if start is None else self._walk(start[0], start[1], lookahead_m)
+
+    def _free_at(self, x_m: float, y_m: float) -> bool:
+        """Whether the cell holding ``(x_m, y_m)`` is free (False off the grid)."""
+        row, col = self.frame.cell(x_m, y_m)
+        return self.frame.inside(row, col) and bool(self.free[row, col])
 
     def _walk(self, row: int, col: int, lookahead_m: float
               ) -> tuple[float, float, float] | None:

@@ -61,7 +61,8 @@ class ApfRobustParams:
     bounded_attraction: bool = key(True, "Attraction grows with distance only up to "
                                    "conic_distance_m, then stays constant (Khatib).")
     footprint_distances: bool = key(True, "Measure obstacle distances from the footprint "
-                                    "circle rather than from the robot's origin.")
+                                    "(its circle or rectangle: footprint) rather than from "
+                                    "the robot's origin.")
     footprint: str = key("auto", "The footprint outline the distances are measured from, "
                          "with footprint_distances: \"circle\" (round the whole robot), "
                          "\"rectangle\" (the robot's outline, turned along the attraction: a "
@@ -99,7 +100,8 @@ class ApfRobustParams:
     heading_gain_per_s: float = key(2.5, "Yaw rate per radian of heading error.", gt=0)
     slow_clearance_m: float | None = key(None, "Full speed above this clearance (unset: 1 "
                                          "footprint radius).", gt=0)
-    min_speed_fraction: float = key(0.25, "Speed fraction kept at zero clearance.", ge=0, le=1)
+    min_speed_fraction: float = key(0.25, "Speed fraction kept at zero clearance (and the "
+                                    "speed of the shield's back-up).", ge=0, le=1)
     accel_time_s: float = key(2.0, "Time from rest to top speed: the commanded speed rises at "
                               "most max_speed / accel_time_s per second (wheels that slip less "
                               "on a slippery floor); it falls as fast as needed.", gt=0)
@@ -135,11 +137,16 @@ class ApfRobustParams:
                                           "map, none with a known map).", gt=0)
     shield_s: float = key(0.2, "The safety shield's look ahead: a command that would bring the "
                           "footprint (the circle, or the rectangle along the heading) within "
-                          "shield_clearance_m of an obstacle this long ahead, and nearer than "
-                          "now, gives way to turning in place, then to going straight, then "
-                          "to backing up slowly, then to a stop; 0: no shield.", ge=0)
+                          "shield_clearance_m of the static map or the scan points this long "
+                          "ahead, and nearer than now, gives way to the first that does not of: "
+                          "a turn in place at its rate, straight on at its speed, a turn in "
+                          "place either way (at least half the top yaw rate), a slow back-up; "
+                          "else a stop. Movers are left to their prediction. 0: no shield.",
+                          ge=0)
     shield_clearance_m: float | None = key(None, "The clearance the shield keeps (unset: a "
-                                           "tenth of the footprint radius).", gt=0)
+                                           "tenth of the footprint radius; at most half "
+                                           "influence_m, the farthest the potential tells).",
+                                           gt=0)
     blind_memory_s: float = key(3.0, "With a sensed map: hits are remembered this long where "
                                 "the lidar cannot see them (behind a field of view short of "
                                 "a turn, or nearer than its least range), and repel as if in "
@@ -194,11 +201,13 @@ class ApfRobustController(Controller):
         r = robot.footprint_radius_m
         self._radius = r if p.footprint_distances else 0.0
         rect = p.footprint_distances and (p.footprint == "rectangle" or (
-            p.footprint == "auto" and robot.footprint_half_length_m > 0.0
+            p.footprint == "auto" and robot.has_footprint_rectangle
             and abs(robot.footprint_offset_m) <= AUTO_RECTANGLE_OFFSET_RADII * r))
         self._half_length, self._half_width = robot.footprint_half_extents_m if rect else (0.0, 0.0)
         if rect:
             self._radius = 0.0
+        # the farthest the footprint reaches from its centre
+        self._reach = max(r, math.hypot(self._half_length, self._half_width))
         self._grow = self._half_width if rect else r  # the wavefront's obstacle growth
         self._offset = robot.footprint_offset_m if p.footprint_distances else 0.0
         q = p.for_robot(robot)  # every length and speed left unset, for this robot
@@ -215,7 +224,8 @@ class ApfRobustController(Controller):
         self._static = ObstacleArrays([o for o in task.obstacles if not o.moving])
         self._decel = q.brake_decel_mps2
         self._a_lat = q.lateral_accel_mps2
-        self._shield_clearance = q.shield_clearance_m
+        # the potential tells clearances up to the influence only: at most half of it
+        self._shield_clearance = min(q.shield_clearance_m, 0.5 * self._influence)
         self._movers = ()
         self._mover_arrays = {}
         self._known = None
@@ -307,8 +317,8 @@ class ApfRobustController(Controller):
             self._points = thin_points(static, p.sensed_spacing_m)
             if self._blind is not None:  # what the lidar saw and cannot see now
                 self._blind.add_points(static, scan.t_s)
-                reach = (abs(scan.mount_x_m - self._offset) + self.task.robot.footprint_radius_m
-                         + self._influence)
+                reach = (math.hypot(scan.mount_x_m - self._offset, scan.mount_y_m)
+                         + self._reach + self._influence)
                 self._points += self._blind.unseen(scan, obs.pose_est, reach)
             self._memory.add_points(static, scan.t_s)
             if self._scans and scan.t_s > self._scan_t:  # the scan period, as measured
