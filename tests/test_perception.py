@@ -73,3 +73,22 @@ def test_what_a_partial_field_of_view_cannot_see_is_recalled():
     assert [round(p.x_m, 3) for p in memory.unseen(whole, Pose(0.0, 0.0, 0.0), 1.5)] == [0.05]
     # forgotten after memory_s
     assert memory.unseen(partial._replace(t_s=3.5), Pose(0.0, 0.0, 0.0), 1.5) == ()
+
+
+def test_a_field_of_view_off_centre_and_a_mounted_sensor():
+    """Beams from 0 to 270 degrees (not centred on ahead) and a sensor mounted 0.2 m ahead,
+    turned by 90 degrees: what is seen is judged in the sensor's own frame."""
+    memory = ScanMemory(cell_m=0.05, memory_s=3.0)
+    # seen from the sensor at (0.2, 0) turned to +y: +y is bearing 0, -x bearing 90 degrees,
+    # -y bearing 180, +x bearing 270 (= -90): the blind quarter, bearings 270 to 360, is the
+    # world's +x +y quarter round the sensor
+    memory.add_points([(0.2, 1.0), (1.2, 0.5), (1.2, -0.5)], 0.0)
+    fov = math.radians(270.0)
+    n = 271
+    scan_off = Scan(1.0, [fov * i / (n - 1) for i in range(n)], [math.inf] * n, 0.1, 3.5,
+                    mount_x_m=0.2, mount_yaw_rad=math.pi / 2)
+    seen = memory.unseen(scan_off, Pose(0.0, 0.0, 0.0), reach_m=2.0)
+    # (0.2, 1.0): bearing 0, in view; (1.2, 0.5): bearing -63 degrees, blind; (1.2, -0.5):
+    # bearing 243 degrees, in view
+    assert [(round(p.x_m, 3), round(p.y_m, 3)) for p in seen] == [(1.2, 0.5)]
+    assert scan_off.origin_xy(Pose(1.0, 1.0, math.pi / 2)) == pytest.approx((1.0, 1.2))

@@ -153,12 +153,25 @@ class Scan(NamedTuple):
         """The finite hits in the world frame, seen from ``pose`` (the robot's estimate)."""
         return [p for p in self.beam_points(pose) if p is not None]
 
+    def origin_xy(self, pose: Pose) -> tuple[float, float]:
+        """Where the sensor is in the world frame, seen from ``pose``."""
+        c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
+        return (pose.x_m + c * self.mount_x_m - s * self.mount_y_m,
+                pose.y_m + s * self.mount_x_m + c * self.mount_y_m)
+
+    def sees(self, bearing_rad: float) -> bool:
+        """Whether a bearing in the sensor's frame lies within its field of view (any angle;
+        a whole turn sees every one)."""
+        if self.full_turn:
+            return True
+        lo, hi = self.angle_min_rad, self.angle_max_rad
+        return abs(math.remainder(bearing_rad - 0.5 * (lo + hi), 2.0 * math.pi)) \
+            <= 0.5 * (hi - lo)
+
     def beam_points(self, pose: Pose) -> list[tuple[float, float] | None]:
         """Each beam's hit in the world frame, seen from ``pose``, in beam order (None where
         the beam hit nothing)."""
-        c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
-        ox = pose.x_m + c * self.mount_x_m - s * self.mount_y_m
-        oy = pose.y_m + s * self.mount_x_m + c * self.mount_y_m
+        ox, oy = self.origin_xy(pose)
         out: list[tuple[float, float] | None] = []
         for a, r in zip(self.angles_rad, self.ranges_m, strict=True):
             if r < math.inf:

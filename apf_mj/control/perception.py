@@ -107,14 +107,10 @@ class ScanMemory:
         see from ``pose``: outside its field of view, or nearer its sensor than its least
         range; only those within ``reach_m`` of the sensor. A lidar that sees the whole turn
         leaves only the near ones."""
-        horizon = scan.t_s - self.memory_s
-        self._cells = {k: v for k, v in self._cells.items() if v[2] >= horizon}
-        c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
-        ox = pose.x_m + c * scan.mount_x_m - s * scan.mount_y_m
-        oy = pose.y_m + s * scan.mount_x_m + c * scan.mount_y_m
+        self._forget(scan.t_s)
+        ox, oy = scan.origin_xy(pose)
         yaw = pose.heading_rad + scan.mount_yaw_rad
         full = scan.full_turn
-        lo, hi = scan.angle_min_rad, scan.angle_max_rad
         near2 = scan.range_min_m * scan.range_min_m
         reach2 = reach_m * reach_m
         out: list[MapObstacle] = []
@@ -125,18 +121,19 @@ class ScanMemory:
             if d2 > reach2:
                 continue
             if d2 >= near2:
-                if full:
-                    continue
-                a = math.remainder(math.atan2(dy, dx) - yaw, 2.0 * math.pi)
-                if lo <= a <= hi:
+                if full or scan.sees(math.atan2(dy, dx) - yaw):
                     continue
             out.append(MapObstacle(x, y, 0.0, index=SENSED_INDEX))
         return tuple(out)
 
-    def points(self, t_s: float) -> tuple[MapObstacle, ...]:
-        """The points remembered at ``t_s`` (older ones are dropped), as point obstacles."""
+    def _forget(self, t_s: float) -> None:
+        """Drop the points last seen more than ``memory_s`` before ``t_s``."""
         horizon = t_s - self.memory_s
         self._cells = {k: v for k, v in self._cells.items() if v[2] >= horizon}
+
+    def points(self, t_s: float) -> tuple[MapObstacle, ...]:
+        """The points remembered at ``t_s`` (older ones are dropped), as point obstacles."""
+        self._forget(t_s)
         self.changed = False
         return tuple(MapObstacle(x, y, 0.0, index=SENSED_INDEX)
                      for x, y, _ in self._cells.values())
