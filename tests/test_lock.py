@@ -104,6 +104,7 @@ import multiprocessing, os, sys, time
 from apf_mj.lock import output_lock
 
 def worker():
+    open({str(tmp_path / "ready")!r}, "w").close()  # after the fork hook has closed the lock
     time.sleep(60)
 
 with output_lock({str(out)!r}):
@@ -116,6 +117,10 @@ with output_lock({str(out)!r}):
                             env=_env())
     child = int(proc.stdout.readline())
     try:
+        deadline = time.monotonic() + 30.0  # the child runs when the scheduler lets it
+        while not (tmp_path / "ready").exists() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert (tmp_path / "ready").exists()
         assert _holder(out) == proc.pid
         with pytest.raises(FolderInUseError, match=f"pid {proc.pid}"):
             with output_lock(out):
