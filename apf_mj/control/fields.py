@@ -330,9 +330,14 @@ def obstacle_sum(
                                                 else 0.0))
     for k in range(n):
         i = m._near[k] if use_near else k
-        dist, ux, uy, cx, cy = surface(m, i, x, y)
         if rect:
             dist, ux, uy = rectangle_surface(m, i, x, y, ch, sh, half_length_m, half_width_m)
+            cx = m._xs[i]
+            cy = m._ys[i]
+            if vortex:  # the reference point the vortex turns about
+                _, _, _, cx, cy = surface(m, i, x, y)
+        else:
+            dist, ux, uy, cx, cy = surface(m, i, x, y)
         dist -= shrink_m
         if dist > reach_m:
             continue

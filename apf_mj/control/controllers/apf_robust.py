@@ -498,9 +498,11 @@ class ApfRobustController(Controller):
         now = self._clearance_after(x, y, heading, 0.0, 0.0)
         back = -self.params.min_speed_fraction * self._v_max
         turn = math.copysign(max(abs(w), 0.5 * self._w_max), w)
+        tried = []
         for cv, cw in ((v, w), (0.0, w), (v, 0.0), (0.0, turn), (0.0, -turn), (back, 0.0)):
-            if cv == 0.0 and cw == 0.0:
-                continue  # standing still is the last resort, not a way out
+            if (cv == 0.0 and cw == 0.0) or (cv, cw) in tried:
+                continue  # standing still is the last resort, not a way out; no retries
+            tried.append((cv, cw))
             after = self._clearance_after(x, y, heading, cv, cw)
             if after >= guard or after >= now:
                 return cv, cw
