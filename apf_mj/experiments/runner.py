@@ -12,6 +12,7 @@ import os
 import signal
 import time
 import traceback
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -72,14 +73,17 @@ def unit_warnings(scenario: Scenario, handles: RobotHandles) -> list[str]:
 
 
 def run_scenario(scenario: Scenario, cache: WorldCache | None = None,
-                 controller: Any = None, heartbeat: Heartbeat | None = None) -> RunResult:
+                 controller: Any = None, heartbeat: Heartbeat | None = None,
+                 monitors: Sequence[Any] = ()) -> RunResult:
     """Run ``scenario`` once and measure it against ground truth.
 
     ``controller`` (an object with ``step(obs)``, or a callable) replaces the scenario's
     ``controller.kind``; it is reset at the start of the run. ``heartbeat`` is the shared
     memory a parent process watches for a hung controller (:mod:`apf_mj.sim.watchdog`).
+    ``monitors`` are stop rules of one's own (:class:`~apf_mj.sim.monitors.Monitor`).
     """
-    sim = run_simulation(Simulation(scenario, controller, cache), heartbeat=heartbeat)
+    sim = run_simulation(Simulation(scenario, controller, cache, monitors=monitors),
+                         heartbeat=heartbeat)
     err = sim.controller_exception
     whole = None if err is None else "".join(traceback.format_exception(err))
     return RunResult(sim.scenario, sim.world, sim.trace, sim.summary().to_dict(),

@@ -12,7 +12,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +26,7 @@ from apf_mj.experiments.sweep.execute import (
     run_tasks,
 )
 from apf_mj.experiments.sweep.grid import check_runs, check_seeds, make_cells, normalise_grid
+from apf_mj.experiments.sweep.local import LocalPool
 from apf_mj.experiments.sweep.store import check_definition, definition, row_key
 from apf_mj.lock import output_lock
 from apf_mj.outputs.sweep_figure import PLOT_FILE, plot_sweep
@@ -108,6 +109,9 @@ def sweep_rows(
     faults: Mapping[tuple[int, int], str] | None = None,
     start_method: str | None = None,
     stats: dict[str, Any] | None = None,
+    pool: LocalPool | None = None,
+    on_row: Callable[[dict[str, Any]], None] | None = None,
+    stop: Callable[[], bool] | None = None,
 ) -> list[dict[str, Any]]:
     """:func:`sweep` returning the list of row dicts (``cell_index``, ``cell``, ``seed``,
     ``summary``, ``error``, ``wall_time_s``, ``worker``).
@@ -117,7 +121,11 @@ def sweep_rows(
     (cell index, seed) to ``"raise"``, ``"crash"`` or ``"segfault"`` (the tests' failing runs,
     see :class:`~apf_mj.experiments.sweep.task.Task`); ``start_method`` is the local workers'
     multiprocessing start method; ``stats`` (a dict) receives ``runs_done`` (runs executed
-    now), ``runs_skipped``, ``wall_s`` and ``workers``.
+    now), ``runs_skipped``, ``wall_s``, ``workers`` and ``complete``. For a live view (the
+    studio): ``pool`` is a kept :class:`~apf_mj.experiments.sweep.local.LocalPool` to run on,
+    ``on_row(row)`` receives each row (as returned here) as it finishes, and ``stop()`` ends
+    the sweep early, the rows written so far kept for a resume; such a sweep returns the rows
+    it has, and draws no figure.
     """
     if isinstance(scenario, Scenario):
         base = scenario
@@ -141,6 +149,11 @@ def sweep_rows(
     check_backend(out_dir, spec, backend, ray_address)
 
     runs = [(ci, seed) for ci in range(len(cells)) for seed in seed_list]
+
+    def full_row(i: int, row: Mapping[str, Any]) -> dict[str, Any]:
+        ci, seed = runs[i]
+        return {"cell_index": ci, **row, "cell": dict(cells[ci]), "seed": seed}
+
     # one writer per folder, from the rows' file to the figure
     with output_lock(out_dir) if out_dir is not None else contextlib.nullcontext():
         if out_dir is not None:
@@ -153,13 +166,11 @@ def sweep_rows(
             ray_address=ray_address, progress=progress,
             faults={i: (faults or {})[run] for i, run in enumerate(runs)
                     if run in (faults or {})},
-            start_method=start_method,
+            start_method=start_method, pool=pool, stop=stop,
+            on_row=None if on_row is None else lambda i, row: on_row(full_row(i, row)),
         )
-        rows = []
-        for i, (ci, seed) in enumerate(runs):
-            row = dict(finished[i])
-            rows.append({"cell_index": ci, **row, "cell": dict(cells[ci]), "seed": seed})
-        if out_dir is not None:
+        rows = [full_row(i, finished[i]) for i in range(len(runs)) if i in finished]
+        if out_dir is not None and run_stats["complete"]:
             plot_sweep(rows, clean_grid, out_dir / PLOT_FILE, title=base.name)
     if stats is not None:
         stats.update(run_stats)

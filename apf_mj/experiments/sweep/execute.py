@@ -73,25 +73,35 @@ def run_tasks(
     start_method: str | None = None,
     key_of: Callable[[Mapping[str, Any]], tuple[str, int]] = sweep_key,
     file: str = DEFINITION_FILE,
+    pool: LocalPool | None = None,
+    on_row: Callable[[int, dict[str, Any]], None] | None = None,
+    stop: Callable[[], bool] | None = None,
 ) -> tuple[dict[int, dict[str, Any]], dict[str, Any]]:
     """Run ``scenarios[i]`` for every i not yet in ``out_dir``; ``(rows by index, stats)``.
 
     ``keys[i]`` is run i's identity, ``key_of(row)`` a file row's (resumed rows match by it),
     ``to_row(i, result)`` the row written for run i's result (:func:`~apf_mj.experiments.sweep.task.
     execute`). ``definition`` is written to ``out_dir / file``. ``faults`` maps run indices to
-    test faults (:class:`~apf_mj.experiments.sweep.task.Task`). ``stats``: ``runs_done`` (executed
-    now), ``runs_skipped``, ``wall_s`` and ``workers``.
+    test faults (:class:`~apf_mj.experiments.sweep.task.Task`). ``pool``: a kept
+    :class:`~apf_mj.experiments.sweep.local.LocalPool` to run on (the caller's, left open;
+    ``workers``, ``backend`` and ``start_method`` are then its own); ``on_row(i, row)`` is
+    called with each row as it finishes, after it is written; ``stop()`` ends the work early
+    (:meth:`LocalPool.run <apf_mj.experiments.sweep.local.LocalPool.run>`). ``stats``:
+    ``runs_done`` (executed now), ``runs_skipped``, ``wall_s``, ``workers`` and ``complete``
+    (False when ``stop`` ended it).
     """
     index_of = {key: i for i, key in enumerate(keys)}
-    pool: LocalPool | RayPool
-    if backend == "ray":
-        pool = RayPool(workers, ray_address)
+    if pool is None:
+        pool = (RayPool(workers, ray_address) if backend == "ray"
+                else LocalPool(workers or os.cpu_count() or 1, start_method))
+        owned = True
     else:
-        pool = LocalPool(workers or os.cpu_count() or 1, start_method)
+        owned = False
     started = time.perf_counter()
     finished: dict[int, dict[str, Any]] = {}
     done_now = 0
     skipped = 0
+    complete = True
     try:
         writer: RowWriter | None = None
         if out_dir is not None:
@@ -107,26 +117,32 @@ def run_tasks(
         if progress is not None:
             progress(skipped, total, None)
 
-        def on_row(result: dict[str, Any]) -> None:
+        def record(result: dict[str, Any]) -> None:
             nonlocal done_now
             row = to_row(result["index"], result)
             if writer is not None:
                 writer.write(row)
             finished[result["index"]] = row
             done_now += 1
+            if on_row is not None:
+                on_row(result["index"], row)
             if progress is not None:
                 elapsed = time.perf_counter() - started
                 left = total - skipped - done_now
                 progress(skipped + done_now, total, elapsed / done_now * left)
 
         try:
-            pool.run(tasks, on_row)
+            if stop is None:
+                pool.run(tasks, record)
+            else:
+                complete = pool.run(tasks, record, stop)
         finally:
             if writer is not None:
                 writer.close()
     finally:
-        if isinstance(pool, RayPool):
+        if owned and isinstance(pool, RayPool):
             pool.shutdown()
     stats = {"runs_done": done_now, "runs_skipped": skipped,
-             "wall_s": time.perf_counter() - started, "workers": pool.workers}
+             "wall_s": time.perf_counter() - started, "workers": pool.workers,
+             "complete": complete}
     return finished, stats

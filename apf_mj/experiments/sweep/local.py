@@ -11,6 +11,7 @@ one :class:`~apf_mj.sim.scene.WorldCache`.
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing
 import multiprocessing.connection
 import os
@@ -21,7 +22,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
-from apf_mj.experiments.sweep.task import Task, crash_row, execute, hung_row
+from apf_mj.experiments.sweep.task import CancelCell, Task, crash_row, execute, hung_row
 from apf_mj.sim.scene import WorldCache
 from apf_mj.sim.watchdog import Heartbeat
 
@@ -33,10 +34,14 @@ _PARENT_CHECK_S = 1.0
 #: How often the pool looks at its busy workers' heartbeats, s.
 _HEARTBEAT_CHECK_S = 0.5
 
+#: How often a pool with a stop rule asks it, s.
+_STOP_CHECK_S = 0.02
 
-def _worker_main(conn: multiprocessing.connection.Connection, heartbeat: Heartbeat) -> None:
+
+def _worker_main(conn: multiprocessing.connection.Connection, heartbeat: Heartbeat,
+                 cancel: CancelCell) -> None:
     """A local worker: one WorldCache, tasks in and rows out over ``conn`` until ``None``;
-    its runs' watchdog beats in ``heartbeat``."""
+    its runs' watchdog beats in ``heartbeat``, and ``cancel`` stops a run early."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     parent = os.getppid()
@@ -55,7 +60,7 @@ def _worker_main(conn: multiprocessing.connection.Connection, heartbeat: Heartbe
             return
         if task is None:
             return
-        conn.send(execute(task, cache, worlds, heartbeat))
+        conn.send(execute(task, cache, worlds, heartbeat, cancel))
 
 
 def _worker_context(method: str | None) -> multiprocessing.context.BaseContext:
@@ -85,27 +90,59 @@ class _Lane:
     process: multiprocessing.process.BaseProcess
     conn: multiprocessing.connection.Connection
     heartbeat: Heartbeat
+    cancel: CancelCell
     task: Task | None = None
     started: float = 0.0
+    dropping: bool = False
+    """The task in flight was stopped: its row is read and dropped."""
 
 
 class LocalPool:
-    """Worker processes, one run in flight each, replaced when one dies."""
+    """Worker processes, one run in flight each, replaced when one dies.
 
-    def __init__(self, workers: int, start_method: str | None = None) -> None:
+    By default the workers live for one :meth:`run`. With ``keep=True`` they stay (with their
+    world caches) from one :meth:`run` to the next until :meth:`close` (the studio's pool: a
+    batch of runs after every change, with no start-up or compilation for each); such a pool
+    is a context manager.
+    """
+
+    def __init__(self, workers: int, start_method: str | None = None, keep: bool = False
+                 ) -> None:
         self.workers = workers
+        self.keep = keep
         self._ctx = _worker_context(start_method)
+        self._lanes: list[_Lane] = []
+        self._serial = 0
+
+    def __enter__(self) -> LocalPool:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def start(self) -> None:
+        """Start the workers now (a kept pool; else they start with the first run)."""
+        while len(self._lanes) < self.workers:
+            self._lanes.append(self._spawn())
+
+    def close(self) -> None:
+        """End the kept workers."""
+        lanes, self._lanes = self._lanes, []
+        for lane in lanes:
+            if not lane.conn.closed:
+                self._close(lane, kill=lane.task is not None)
 
     def _spawn(self) -> _Lane:
         parent, child = self._ctx.Pipe(duplex=True)
         heartbeat = Heartbeat()
+        cancel = CancelCell()
         process = self._ctx.Process(
-            target=_worker_main, args=(child, heartbeat), daemon=True,
+            target=_worker_main, args=(child, heartbeat, cancel), daemon=True,
             name="apf-mj-sweep-worker"
         )
         process.start()
         child.close()
-        return _Lane(process, parent, heartbeat)
+        return _Lane(process, parent, heartbeat, cancel)
 
     @staticmethod
     def _close(lane: _Lane, kill: bool = False) -> None:
@@ -123,21 +160,38 @@ class LocalPool:
         lane.conn.close()
 
     def run(
-        self, tasks: Iterable[Task], on_row: Callable[[dict[str, Any]], None]
-    ) -> None:
-        """Run ``tasks``, calling ``on_row`` with each finished row in completion order."""
+        self, tasks: Iterable[Task], on_row: Callable[[dict[str, Any]], None],
+        stop: Callable[[], bool] | None = None,
+    ) -> bool:
+        """Run ``tasks``, calling ``on_row`` with each finished row in completion order.
+
+        ``stop()``, asked about 50 times a second while runs are in flight, ends the batch
+        early: no further task starts, the runs in flight end at their next tick (their rows
+        are dropped) and this returns False. True: every task ran.
+        """
         pending = deque(tasks)
-        lanes: list[_Lane] = []
+        if self.keep:
+            self.start()
+            lanes = self._lanes
+        else:
+            lanes = [self._spawn() for _ in range(min(self.workers, len(pending)))]
+        wait_s = _HEARTBEAT_CHECK_S if stop is None else _STOP_CHECK_S
+        stopped = False
         try:
-            for _ in range(min(self.workers, len(pending))):
-                lanes.append(self._spawn())
             for lane in lanes:
                 self._assign(lane, pending)
             while any(lane.task is not None for lane in lanes):
+                if not stopped and stop is not None and stop():
+                    stopped = True
+                    pending.clear()
+                    for lane in lanes:
+                        if lane.task is not None:
+                            lane.dropping = True
+                            lane.cancel.cancel(lane.task.serial)
                 busy = [lane for lane in lanes if lane.task is not None]
                 waitables: list[Any] = [lane.conn for lane in busy]
                 waitables += [lane.process.sentinel for lane in busy]
-                ready = multiprocessing.connection.wait(waitables, _HEARTBEAT_CHECK_S)
+                ready = multiprocessing.connection.wait(waitables, wait_s)
                 for i, lane in enumerate(lanes):
                     if lane.task is None:
                         continue
@@ -151,22 +205,31 @@ class LocalPool:
                         row = hung_row(lane.task, lane.started, lane.heartbeat.tick)
                     else:
                         continue
+                    dropped, lane.dropping = lane.dropping, False
                     if row["worker"] is None:  # the worker is dead or hung: a fresh one
                         lane.task = None
                         self._close(lane, kill=True)
-                        on_row(row)
-                        if not pending:
+                        if not dropped:
+                            on_row(row)
+                        if not pending and not self.keep:
                             continue
                         lane = lanes[i] = self._spawn()
                     else:
                         lane.task = None
-                        on_row(row)
+                        if not dropped:
+                            on_row(row)
                     self._assign(lane, pending)
         finally:
-            for lane in lanes:
-                if lane.conn.closed:
-                    continue
-                self._close(lane, kill=lane.task is not None)
+            if not self.keep:
+                for lane in lanes:
+                    if not lane.conn.closed:
+                        self._close(lane, kill=lane.task is not None)
+            else:  # a run left by an exception (Ctrl-C): its worker goes, a fresh one later
+                for k, lane in enumerate(lanes):
+                    if lane.task is not None:
+                        self._close(lane, kill=True)
+                        lanes[k] = self._spawn()
+        return not stopped
 
     @staticmethod
     def _collect(lane: _Lane) -> dict[str, Any] | None:
@@ -178,10 +241,10 @@ class LocalPool:
             pass
         return None
 
-    @staticmethod
-    def _assign(lane: _Lane, pending: deque[Task]) -> None:
+    def _assign(self, lane: _Lane, pending: deque[Task]) -> None:
         if pending and lane.task is None:
-            task = pending.popleft()
+            self._serial += 1
+            task = dataclasses.replace(pending.popleft(), serial=self._serial)
             lane.task = task
             lane.started = time.perf_counter()
             try:

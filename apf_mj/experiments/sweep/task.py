@@ -7,10 +7,13 @@ gives the exception's text and where it was raised; a worker that dies gives :fu
 
 from __future__ import annotations
 
+import ctypes
+import multiprocessing
 import os
 import signal
 import time
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,10 +23,14 @@ from apf_mj.io import json_ready
 from apf_mj.sim.scene import WorldCache
 from apf_mj.sim.watchdog import Heartbeat, hung_summary
 
-__all__ = ["CRASH_ERROR", "Task", "crash_row", "error_text", "execute", "hung_row"]
+__all__ = ["CANCELLED_TEXT", "CRASH_ERROR", "CancelCell", "Task", "crash_row", "error_text",
+           "execute", "hung_row"]
 
 #: Error text of a run whose worker process died.
 CRASH_ERROR = "worker crashed"
+
+#: The failure text of a run ended because its batch was cancelled (:class:`CancelCell`).
+CANCELLED_TEXT = "the run was cancelled (its batch was stopped)"
 
 
 @dataclass(frozen=True)
@@ -35,6 +42,42 @@ class Task:
     fault: str | None = None
     """Test hook: ``"raise"`` makes the run raise, ``"crash"`` ends the worker process with
     ``os._exit``, ``"segfault"`` kills it with SIGSEGV."""
+    extract: Callable[[Any], dict[str, Any]] | None = None
+    """Called in the worker with the run's :class:`~apf_mj.experiments.runner.RunResult`; what
+    it returns is the row's ``extra`` (a picklable module-level function or a
+    ``functools.partial`` of one: the studio's fan paths, a run's files written on request)."""
+    serial: int = 0
+    """The task's number in its pool (set by the pool), which :class:`CancelCell` names."""
+
+
+class CancelCell:
+    """Shared memory through which a pool ends a worker's run early: the pool writes the serial
+    of the task to stop, the run's monitor (checked after every tick) sees it and ends the run
+    as ``interrupted``. Made before the worker is forked."""
+
+    def __init__(self) -> None:
+        self._cell = multiprocessing.RawValue(ctypes.c_longlong, -1)
+
+    def cancel(self, serial: int) -> None:
+        """Stop the task ``serial`` if it is running (in the pool)."""
+        self._cell.value = serial
+
+    def monitor(self, serial: int) -> _Cancelled:
+        """The stop rule of the task ``serial`` (in the worker)."""
+        return _Cancelled(self._cell, serial)
+
+
+class _Cancelled:
+    """A :class:`~apf_mj.sim.monitors.Monitor` that ends the run once its task is cancelled."""
+
+    def __init__(self, cell: Any, serial: int) -> None:
+        self._cell = cell
+        self._serial = serial
+
+    def check(self, sim: Any) -> dict[str, str] | None:
+        if self._cell.value == self._serial:
+            return {"code": "interrupted", "text": CANCELLED_TEXT}
+        return None
 
 
 def error_text(exc: BaseException) -> str:
@@ -48,16 +91,19 @@ def error_text(exc: BaseException) -> str:
 
 
 def execute(task: Task, cache: WorldCache, worlds: set[int],
-            heartbeat: Heartbeat | None = None) -> dict[str, Any]:
+            heartbeat: Heartbeat | None = None, cancel: CancelCell | None = None
+            ) -> dict[str, Any]:
     """Run one task with the worker's cache; never raises (errors become the row's text).
 
     ``worlds`` holds the ids of the worlds this worker has used (its compilations);
-    ``heartbeat`` is the shared memory the pool watches for a hung controller.
+    ``heartbeat`` is the shared memory the pool watches for a hung controller; ``cancel``
+    the one through which it stops the run early.
     """
     from apf_mj.experiments.runner import run_scenario
 
     start = time.perf_counter()
     summary: dict[str, Any] | None = None
+    extra: dict[str, Any] | None = None
     error: str | None = None
     try:
         if task.fault == "crash":
@@ -72,16 +118,23 @@ def execute(task: Task, cache: WorldCache, worlds: set[int],
         s = task.scenario
         world = cache.get(s.robot_model, s.obstacles, (s.goal.x_m, s.goal.y_m), s.goal.tolerance_m)
         worlds.add(id(world))
-        summary = json_ready(run_scenario(s, cache, heartbeat=heartbeat).summary)
+        monitors = () if cancel is None else (cancel.monitor(task.serial),)
+        result = run_scenario(s, cache, heartbeat=heartbeat, monitors=monitors)
+        summary = json_ready(result.summary)
+        if task.extract is not None:
+            extra = task.extract(result)
     except Exception as exc:  # a failing run is a row, not the end of the sweep
         error = error_text(exc)
-    return {
+    row = {
         "index": task.index,
         "summary": summary,
         "error": error,
         "wall_time_s": time.perf_counter() - start,
         "worker": {"pid": os.getpid(), "worlds_compiled": len(worlds)},
     }
+    if extra is not None:
+        row["extra"] = extra
+    return row
 
 
 def hung_row(task: Task, started: float, tick: int | None) -> dict[str, Any]:

@@ -1,0 +1,47 @@
+"""A studio run's files, written in the worker when a run is opened: :func:`write_run_files`.
+
+The folder gets what ``apf-mj run`` leaves (``summary.json``, ``model.xml``, ``run.mcap``,
+``plots.png`` and, on request, ``video.mp4``) and ``series.json``, the run's time series for
+its page (:func:`apf_mj.studio.fan.run_series`). The run is the same as the fan's run of that
+seed: the loop is deterministic for a fixed seed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from apf_mj.studio.fan import fan_paths, run_series
+
+__all__ = ["SERIES_FILE", "run_folder_name", "write_run_files"]
+
+#: The time series of a studio run.
+SERIES_FILE = "series.json"
+
+
+def run_folder_name(overrides: Sequence[str], seed: int) -> str:
+    """The folder of a setting's run: ``seed<seed>-<hash of the overrides>``, the same for the
+    same setting and seed (an opened run is kept and opens at once the next time)."""
+    digest = hashlib.sha1("\n".join(sorted(overrides)).encode()).hexdigest()[:10]
+    return f"seed{seed}-{digest}"
+
+
+def write_run_files(result: Any, folder: str, video: bool = False) -> dict[str, Any]:
+    """Write the run's files into ``folder`` (in the worker); returns ``series`` (the time
+    series), ``paths`` (as the fan has them) and ``files`` (the names written)."""
+    from apf_mj.io import write_json_atomic, write_text_atomic
+    from apf_mj.outputs.artefacts import ArtefactOptions, write_artefacts
+    from apf_mj.outputs.record import record_from_run
+
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(out / "summary.json", result.summary)
+    write_text_atomic(out / "model.xml", result.world.to_xml())
+    series = run_series(result)
+    write_text_atomic(out / SERIES_FILE, json.dumps(series, separators=(",", ":")))
+    written = write_artefacts(out, record_from_run(result), ArtefactOptions(video=video))
+    files = ["summary.json", "model.xml", SERIES_FILE, *(p.name for p in written.values())]
+    return {"series": series, "paths": fan_paths(result), "files": files}
