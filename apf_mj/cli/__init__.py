@@ -1,5 +1,5 @@
 """The ``apf-mj`` command line: ``run``, ``drive``, ``sweep``, ``benchmark``, ``view``, ``bench``,
-``keys``, ``scenarios`` and ``robot``.
+``keys``, ``scenarios``, ``robot`` and ``studio``.
 
 Exit status: 0 success (goal reached without collision, or a drive that completed), 1 a run
 that did not reach its goal or collided or diverged, 2 invalid input (one message on stderr
@@ -58,10 +58,11 @@ def build_parser() -> argparse.ArgumentParser:
     from apf_mj.cli.robot import add_robot_parser
     from apf_mj.cli.run import add_drive_parser, add_keys_parser, add_run_parser
     from apf_mj.cli.scenarios import add_scenarios_parser
+    from apf_mj.cli.studio import add_studio_parser
     from apf_mj.cli.tools import add_bench_parser, add_view_parser
 
     parser = Parser(prog="apf-mj", description="The apf-mj command line: run, drive, sweep, "
-                    "benchmark, view, bench, keys, scenarios and robot.")
+                    "benchmark, view, bench, keys, scenarios, robot and studio.")
     parser.add_argument("--version", action="version", version=f"apf-mj {version()}",
                         help="print the installed version and exit")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
@@ -74,6 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_bench_parser(sub)
     add_scenarios_parser(sub)
     add_robot_parser(sub)
+    add_studio_parser(sub)
     return parser
 
 
@@ -90,13 +92,13 @@ def version() -> str:
 
 
 def _handler(command: str):
-    from apf_mj.cli import benchmark, robot, run, scenarios, tools
+    from apf_mj.cli import benchmark, robot, run, scenarios, studio, tools
 
     return {
         "run": run.cmd_run, "drive": run.cmd_drive, "bench": tools.cmd_bench,
         "keys": run.cmd_keys, "sweep": cmd_sweep, "view": tools.cmd_view,
         "benchmark": benchmark.cmd_benchmark, "scenarios": scenarios.cmd_scenarios,
-        "robot": robot.cmd_robot,
+        "robot": robot.cmd_robot, "studio": studio.cmd_studio,
     }[command]
 
 

@@ -16,10 +16,18 @@ from typing import Any
 
 from apf_mj.studio.fan import fan_paths, run_series
 
-__all__ = ["SERIES_FILE", "run_folder_name", "write_run_files"]
+__all__ = ["FILES_ROUTE", "SERIES_FILE", "file_url", "run_folder_name", "write_run_files"]
 
 #: The time series of a studio run.
 SERIES_FILE = "series.json"
+
+#: The URL path under which the studio serves its output folder, and nothing else.
+FILES_ROUTE = "files"
+
+
+def file_url(out_dir: Path, path: Path) -> str:
+    """The URL of ``path``, a file inside the session's ``out_dir``."""
+    return f"/{FILES_ROUTE}/{path.relative_to(out_dir).as_posix()}"
 
 
 def run_folder_name(overrides: Sequence[str], seed: int) -> str:

@@ -1,0 +1,199 @@
+"""The studio's Tune tab: a widget per key, the fan over the map, its figures, a run's page.
+
+Every change re-runs the seeds (:meth:`StudioSession.fan
+<apf_mj.studio.session.StudioSession.fan>`): the previous fan turns grey, the new runs stream
+in coloured by outcome, and the line of figures follows them. A value the scenario refuses
+shows its one-line message and runs nothing. Picking a run (a click on its line, or the run
+list) opens its page: time series, ``plots.png`` and links to its files.
+"""
+
+from __future__ import annotations
+
+import html
+from collections.abc import Callable
+from typing import Any
+
+import panel as pn
+
+from apf_mj.errors import ScenarioError
+from apf_mj.outputs.record import influence_distance_m
+from apf_mj.studio.fan import FanRun, fan_stats, stats_text
+from apf_mj.studio.figures import OUTCOME_COLOURS, empty_fan, fan_columns, map_figure
+from apf_mj.studio.keys import StudioKey
+from apf_mj.studio.run_view import RunView
+from apf_mj.studio.session import FanJob, StudioSession
+
+__all__ = ["TuneView", "key_widget", "MAX_SEEDS"]
+
+#: Most seeds of a fan in the page.
+MAX_SEEDS = 64
+
+#: The run list's first entry, which opens nothing.
+_PICK = "(pick a run, or click its line)"
+
+
+def key_widget(k: StudioKey) -> Any:
+    """The widget of one key, labelled with it (``controller.k_att``) and its unit."""
+    if k.kind == "bool":
+        return pn.widgets.Checkbox(name=k.label, value=bool(k.value))
+    if k.kind == "choice":
+        return pn.widgets.Select(name=k.label, options=list(k.choices), value=k.value)
+    lo, hi = k.soft_range()
+    value = lo if k.value is None else k.value
+    if k.kind == "int":
+        return pn.widgets.EditableIntSlider(name=k.label, start=int(lo), end=int(hi),
+                                            value=int(value), step=1)
+    return pn.widgets.EditableFloatSlider(name=k.label, start=lo, end=hi, step=k.step(),
+                                          value=float(value))
+
+
+class TuneView:
+    """One page's Tune tab; ``later(fn)`` runs ``fn`` on the page's event loop."""
+
+    def __init__(self, session: StudioSession, owner: str,
+                 later: Callable[[Callable[[], None]], None]) -> None:
+        self.session = session
+        self.owner = owner
+        self.later = later
+        self.values: dict[str, Any] = {k.key: k.value for k in session.keys}
+        self.job: FanJob | None = None
+        self.runs: list[FanRun] = []
+        self.pinned: dict[str, Any] | None = None
+        self.on_fan: list[Callable[[], None]] = []
+        """Called (on the page's loop) whenever the fan or its figures change."""
+        s = session.base
+        self.influence_m = influence_distance_m(s.controller.params, session.robot)
+        self.figure, self.sources = map_figure(s, self.influence_m, name="fan")
+        self.widgets: dict[str, Any] = {}
+        for k in session.keys:
+            w = key_widget(k)
+            w.param.watch(lambda event, key=k.key: self._changed(key, event.new), "value")
+            if k.doc:
+                w.description = k.doc + (" Unset in the scenario: shown as it resolves for "
+                                         "the robot." if k.unset else "")
+            self.widgets[k.key] = w
+        self.seeds = pn.widgets.IntInput(name="seeds", value=8, start=1, end=MAX_SEEDS)
+        self.seeds.param.watch(lambda event: self.rerun(), "value")
+        self.odometry = pn.widgets.Checkbox(name="show odometry estimates", value=False)
+        self.odometry.param.watch(self._toggle_odometry, "value")
+        self.message = pn.pane.HTML("", css_classes=["apf-message"], name="message",
+                                    sizing_mode="stretch_width")
+        self.stats = pn.pane.HTML("", css_classes=["apf-stats"], name="stats",
+                                  sizing_mode="stretch_width")
+        self.progress = pn.indicators.Progress(value=0, max=8, width=220, bar_color="success")
+        self.pick = pn.widgets.Select(name="run", options={_PICK: None},
+                                      sizing_mode="stretch_width")
+        self.pick.param.watch(lambda event: self._open(event.new), "value")
+        self.pin = pn.widgets.Button(name="Pin this setting for Compare", button_type="light")
+        self.pin.on_click(lambda event: self._pin())
+        self.run_view = RunView(session, owner, later)
+        self.sources["fan"].selected.on_change("indices", self._tapped)
+
+    # --- layout -----------------------------------------------------------------------------
+
+    def panel(self) -> Any:
+        """The tab's layout."""
+        groups: dict[str, list[Any]] = {}
+        for k in self.session.keys:
+            groups.setdefault(k.key.split(".")[0], []).append(self.widgets[k.key])
+        cards = [pn.Card(*ws, title=name, collapsed=name != "controller",
+                         sizing_mode="stretch_width") for name, ws in groups.items()]
+        side = pn.Column(self.seeds, self.odometry, *cards, self.pin, width=360,
+                         scroll=True, height=900)
+        main = pn.Column(self.stats, pn.Row(self.progress, self.message),
+                         pn.pane.Bokeh(self.figure, sizing_mode="stretch_width"), self.pick,
+                         self.run_view.panel(), sizing_mode="stretch_width")
+        return pn.Row(side, main, sizing_mode="stretch_width")
+
+    # --- the fan ----------------------------------------------------------------------------
+
+    def _changed(self, key: str, value: Any) -> None:
+        self.values[key] = value
+        self.rerun()
+
+    def rerun(self) -> None:
+        """Run the current setting over the seeds (on the page's loop)."""
+        n = max(1, min(MAX_SEEDS, int(self.seeds.value or 1)))
+        try:
+            job = self.session.fan(self.values, range(n), self.owner,
+                                   on_run=lambda run: self.later(lambda: self._add(job, run)),
+                                   on_done=lambda done: self.later(lambda: self._done(job)))
+        except ScenarioError as err:
+            self.message.object = (f'<span style="color:#c0392b">{html.escape(str(err))}'
+                                   "</span>")
+            return
+        self.message.object = ""
+        self.job = job
+        fan = self.sources["fan"]
+        self.sources["ghost"].data = dict(fan.data)
+        fan.data = empty_fan()
+        self.sources["ends"].data = {"x": [], "y": [], "colour": []}
+        self.runs = []
+        self.progress.max = n
+        self.progress.value = 0
+        self.stats.object = f"<b>running {n} seeds…</b>"
+        self.pick.options = {_PICK: None}
+
+    def _add(self, job: FanJob, run: FanRun) -> None:
+        if job is not self.job:
+            return
+        self.runs.append(run)
+        self.sources["fan"].stream(fan_columns([run]))
+        xs, ys = run.paths.get("x") or [], run.paths.get("y") or []
+        if xs:
+            self.sources["ends"].stream({"x": [xs[-1]], "y": [ys[-1]],
+                                         "colour": [OUTCOME_COLOURS[run.outcome]]})
+        self.progress.value = len(self.runs)
+        self._show_stats()
+
+    def _done(self, job: FanJob) -> None:
+        if job is not self.job:
+            return
+        self.sources["ghost"].data = empty_fan()
+        if job.error:
+            self.message.object = f'<span style="color:#c0392b">{html.escape(job.error)}</span>'
+        self._show_stats()
+        self.pick.options = {_PICK: None, **{self._run_label(r): r.seed for r in
+                                             sorted(self.runs, key=lambda r: r.seed)}}
+        self.pick.value = None
+        for fn in self.on_fan:
+            fn()
+
+    def _show_stats(self) -> None:
+        expected = len(self.job.seeds) if self.job is not None else None
+        text = stats_text(fan_stats(self.runs), expected)
+        self.stats.object = f'<b class="apf-stats-line">{html.escape(text)}</b>'
+
+    @staticmethod
+    def _run_label(run: FanRun) -> str:
+        s = run.summary or {}
+        clear = s.get("min_clearance_m")
+        tail = f", clearance {clear:.3f} m" if isinstance(clear, (int, float)) else ""
+        return f"seed {run.seed}: {run.outcome}{tail}"
+
+    def _toggle_odometry(self, event: Any) -> None:
+        self.sources["odometry"].visible = bool(event.new)
+
+    def _tapped(self, attr: str, old: Any, new: Any) -> None:
+        if new:
+            seeds = self.sources["fan"].data["seed"]
+            if new[0] < len(seeds):
+                self.pick.value = seeds[new[0]]
+
+    def _open(self, seed: Any) -> None:
+        if seed is None:
+            return
+        self.run_view.open(dict(self.values), int(seed))
+
+    # --- compare ----------------------------------------------------------------------------
+
+    def setting_text(self) -> str:
+        """The setting's overrides, one per line (``(the scenario as written)`` for none)."""
+        overrides = self.session.overrides(self.values)
+        return "\n".join(overrides) if overrides else "(the scenario as written)"
+
+    def _pin(self) -> None:
+        self.pinned = {"runs": list(self.runs), "setting": self.setting_text(),
+                       "stats": stats_text(fan_stats(self.runs))}
+        for fn in self.on_fan:
+            fn()
