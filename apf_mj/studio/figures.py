@@ -18,8 +18,8 @@ from apf_mj.experiments.scenario import Scenario
 from apf_mj.sim.names import POINT_OBSTACLE_RADIUS_M
 from apf_mj.studio.fan import FanRun
 
-__all__ = ["OUTCOME_COLOURS", "fan_columns", "heat_figure", "map_figure", "series_figures",
-           "empty_fan"]
+__all__ = ["OUTCOME_COLOURS", "empty_fan", "error_html", "fan_columns", "heat_figure",
+           "map_figure", "series_figures"]
 
 #: A run's colour by its outcome.
 OUTCOME_COLOURS: Mapping[str, str] = {
@@ -29,6 +29,13 @@ _GHOST = "#b0b0b0"
 _OBSTACLE = "#5a5a5a"
 _INFLUENCE = "#ff8c1a"
 _GOAL = "#1a9e3c"
+
+
+def error_html(text: str) -> str:
+    """A message the page shows in red (class ``apf-error``)."""
+    import html
+
+    return f'<span class="apf-error" style="color:#c0392b">{html.escape(text)}</span>'
 
 
 def empty_fan() -> dict[str, list]:

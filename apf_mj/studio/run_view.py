@@ -43,7 +43,7 @@ class RunView:
         self.seed: int | None = None
         self.header = pn.pane.HTML("", css_classes=["apf-run"], sizing_mode="stretch_width")
         self.links = pn.pane.HTML("", css_classes=["apf-links"], sizing_mode="stretch_width")
-        self.video = pn.widgets.Button(name="Render video", button_type="light",
+        self.video = pn.widgets.Button(label="Render video", color="light",
                                        disabled=True)
         self.video.on_click(lambda event: self._render_video())
         self.charts = pn.Column(sizing_mode="stretch_width")

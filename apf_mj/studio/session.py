@@ -211,6 +211,8 @@ class StudioSession:
         self._jobs: list[Job] = []
         self._current: Job | None = None
         self._closed = False
+        self.submitted = 0
+        """Jobs submitted so far (a value refused by validation submits none)."""
         self._thread = threading.Thread(target=self._loop, name="apf-mj-studio", daemon=True)
         self._thread.start()
 
@@ -295,6 +297,7 @@ class StudioSession:
             if self._closed:
                 raise RuntimeError("the studio session is closed")
             self._jobs.append(job)
+            self.submitted += 1
             self._cond.notify_all()
         return job
 

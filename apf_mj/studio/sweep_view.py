@@ -18,7 +18,7 @@ import panel as pn
 from apf_mj.errors import ApfError
 from apf_mj.experiments.sweep.table import cell_stats, value_text
 from apf_mj.studio.fan import FanRun, fan_stats, stats_text
-from apf_mj.studio.figures import empty_fan, fan_columns, heat_figure, map_figure
+from apf_mj.studio.figures import empty_fan, error_html, fan_columns, heat_figure, map_figure
 from apf_mj.studio.session import FanJob, StudioSession, SweepJob
 
 __all__ = ["METRICS", "SweepView", "grid_values", "cell_metric"]
@@ -74,12 +74,13 @@ class SweepView:
         numeric = [k.key for k in session.keys if k.kind in ("float", "int")]
         first = numeric[0] if numeric else _NONE
         self.keys = [self._axis(first, "first key"), self._axis(_NONE, "second key")]
-        self.seeds = pn.widgets.IntInput(name="seeds per cell", value=4, start=1, end=64)
-        self.metric = pn.widgets.Select(name="heat map", options={v[0]: k for k, v in
+        self.seeds = pn.widgets.IntInput(label="seeds per cell", value=4, start=1, end=64,
+                                         css_classes=["apf-sweep-seeds"])
+        self.metric = pn.widgets.Select(label="heat map", options={v[0]: k for k, v in
                                                                   METRICS.items()},
                                         value="success")
         self.metric.param.watch(lambda event: self._redraw(), "value")
-        self.run = pn.widgets.Button(name="Run sweep", button_type="primary")
+        self.run = pn.widgets.Button(label="Run sweep", color="primary")
         self.run.on_click(lambda event: self.start())
         self.message = pn.pane.HTML("", css_classes=["apf-sweep-message"],
                                     sizing_mode="stretch_width")
@@ -100,11 +101,11 @@ class SweepView:
     def _axis(self, key: str, label: str) -> dict[str, Any]:
         numeric = [k.key for k in self.session.keys if k.kind in ("float", "int")]
         options = numeric if label == "first key" else [_NONE, *numeric]
-        select = pn.widgets.Select(name=label, options=options, value=key)
-        start = pn.widgets.FloatInput(name="from", width=110)
-        stop = pn.widgets.FloatInput(name="to", width=110)
-        count = pn.widgets.IntInput(name="values", value=3 if label == "first key" else 2,
-                                    start=1, end=50, width=90)
+        select = pn.widgets.Select(label=label, options=options, value=key, width=260)
+        start = pn.widgets.FloatInput(label="from", width=110, css_classes=["apf-axis-from"])
+        stop = pn.widgets.FloatInput(label="to", width=110, css_classes=["apf-axis-to"])
+        count = pn.widgets.IntInput(label="values", value=3 if label == "first key" else 2,
+                                    start=1, end=50, width=90, css_classes=["apf-axis-values"])
         axis = {"key": select, "start": start, "stop": stop, "count": count}
         select.param.watch(lambda event: self._default_range(axis), "value")
         self._default_range(axis)
@@ -122,12 +123,13 @@ class SweepView:
 
     def panel(self) -> Any:
         """The tab's layout."""
-        rows = [pn.Row(a["key"], a["start"], a["stop"], a["count"]) for a in self.keys]
+        rows = [pn.Row(a["key"], a["start"], a["stop"], a["count"], css_classes=[f"apf-axis-{i}"])
+                for i, a in enumerate(self.keys)]
         controls = pn.Column(*rows, pn.Row(self.seeds, self.metric), self.run, self.message,
                              self.status, width=560)
         return pn.Column(controls, self.heat, self.cell_stats,
                          pn.pane.Bokeh(self.fan_figure, sizing_mode="stretch_width"),
-                         sizing_mode="stretch_width")
+                         sizing_mode="stretch_width", css_classes=["apf-sweep"])
 
     # --- the sweep --------------------------------------------------------------------------
 
@@ -151,7 +153,7 @@ class SweepView:
                                      on_row=lambda row: self.later(lambda: self._add(job, row)),
                                      on_done=lambda done: self.later(lambda: self._done(job)))
         except (ApfError, TypeError, ValueError) as err:
-            self.message.object = f'<span style="color:#c0392b">{html.escape(str(err))}</span>'
+            self.message.object = error_html(str(err))
             return
         self.message.object = ""
         self.job, self.grid, self.rows = job, grid, []
@@ -180,7 +182,7 @@ class SweepView:
         if job is not self.job:
             return
         if job.error:
-            self.message.object = f'<span style="color:#c0392b">{html.escape(job.error)}</span>'
+            self.message.object = error_html(job.error)
         self.rows = list(job.rows) or self.rows
         self._redraw()
         self.status.object = (f"done: {len(self.rows)}/{self._total} runs · "

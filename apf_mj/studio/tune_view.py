@@ -18,12 +18,12 @@ import panel as pn
 from apf_mj.errors import ScenarioError
 from apf_mj.outputs.record import influence_distance_m
 from apf_mj.studio.fan import FanRun, fan_stats, stats_text
-from apf_mj.studio.figures import OUTCOME_COLOURS, empty_fan, fan_columns, map_figure
+from apf_mj.studio.figures import OUTCOME_COLOURS, empty_fan, error_html, fan_columns, map_figure
 from apf_mj.studio.keys import StudioKey
 from apf_mj.studio.run_view import RunView
 from apf_mj.studio.session import FanJob, StudioSession
 
-__all__ = ["TuneView", "key_widget", "MAX_SEEDS"]
+__all__ = ["MAX_SEEDS", "TuneView", "key_css", "key_widget"]
 
 #: Most seeds of a fan in the page.
 MAX_SEEDS = 64
@@ -32,19 +32,27 @@ MAX_SEEDS = 64
 _PICK = "(pick a run, or click its line)"
 
 
+def key_css(key: str) -> str:
+    """The CSS class of a key's widget: ``apf-key-controller-k_att``."""
+    return "apf-key-" + key.replace(".", "-")
+
+
 def key_widget(k: StudioKey) -> Any:
-    """The widget of one key, labelled with it (``controller.k_att``) and its unit."""
+    """The widget of one key, labelled with it (``controller.k_att``) and its unit; its CSS
+    classes are ``apf-key`` and :func:`key_css`."""
+    css = ["apf-key", key_css(k.key)]
     if k.kind == "bool":
-        return pn.widgets.Checkbox(name=k.label, value=bool(k.value))
+        return pn.widgets.Checkbox(label=k.label, value=bool(k.value), css_classes=css)
     if k.kind == "choice":
-        return pn.widgets.Select(name=k.label, options=list(k.choices), value=k.value)
+        return pn.widgets.Select(label=k.label, options=list(k.choices), value=k.value,
+                                 css_classes=css)
     lo, hi = k.soft_range()
     value = lo if k.value is None else k.value
     if k.kind == "int":
-        return pn.widgets.EditableIntSlider(name=k.label, start=int(lo), end=int(hi),
-                                            value=int(value), step=1)
-    return pn.widgets.EditableFloatSlider(name=k.label, start=lo, end=hi, step=k.step(),
-                                          value=float(value))
+        return pn.widgets.EditableIntSlider(label=k.label, start=int(lo), end=int(hi),
+                                            value=int(value), step=1, css_classes=css)
+    return pn.widgets.EditableFloatSlider(label=k.label, start=lo, end=hi, step=k.step(),
+                                          value=float(value), css_classes=css)
 
 
 class TuneView:
@@ -72,19 +80,19 @@ class TuneView:
                 w.description = k.doc + (" Unset in the scenario: shown as it resolves for "
                                          "the robot." if k.unset else "")
             self.widgets[k.key] = w
-        self.seeds = pn.widgets.IntInput(name="seeds", value=8, start=1, end=MAX_SEEDS)
+        self.seeds = pn.widgets.IntInput(label="seeds", value=8, start=1, end=MAX_SEEDS)
         self.seeds.param.watch(lambda event: self.rerun(), "value")
-        self.odometry = pn.widgets.Checkbox(name="show odometry estimates", value=False)
+        self.odometry = pn.widgets.Checkbox(label="show odometry estimates", value=False)
         self.odometry.param.watch(self._toggle_odometry, "value")
         self.message = pn.pane.HTML("", css_classes=["apf-message"], name="message",
                                     sizing_mode="stretch_width")
         self.stats = pn.pane.HTML("", css_classes=["apf-stats"], name="stats",
                                   sizing_mode="stretch_width")
         self.progress = pn.indicators.Progress(value=0, max=8, width=220, bar_color="success")
-        self.pick = pn.widgets.Select(name="run", options={_PICK: None},
-                                      sizing_mode="stretch_width")
+        self.pick = pn.widgets.Select(label="run", options={_PICK: None},
+                                      sizing_mode="stretch_width", css_classes=["apf-pick"])
         self.pick.param.watch(lambda event: self._open(event.new), "value")
-        self.pin = pn.widgets.Button(name="Pin this setting for Compare", button_type="light")
+        self.pin = pn.widgets.Button(label="Pin this setting for Compare", color="light")
         self.pin.on_click(lambda event: self._pin())
         self.run_view = RunView(session, owner, later)
         self.sources["fan"].selected.on_change("indices", self._tapped)
@@ -119,8 +127,7 @@ class TuneView:
                                    on_run=lambda run: self.later(lambda: self._add(job, run)),
                                    on_done=lambda done: self.later(lambda: self._done(job)))
         except ScenarioError as err:
-            self.message.object = (f'<span style="color:#c0392b">{html.escape(str(err))}'
-                                   "</span>")
+            self.message.object = error_html(str(err))
             return
         self.message.object = ""
         self.job = job
@@ -151,7 +158,7 @@ class TuneView:
             return
         self.sources["ghost"].data = empty_fan()
         if job.error:
-            self.message.object = f'<span style="color:#c0392b">{html.escape(job.error)}</span>'
+            self.message.object = error_html(job.error)
         self._show_stats()
         self.pick.options = {_PICK: None, **{self._run_label(r): r.seed for r in
                                              sorted(self.runs, key=lambda r: r.seed)}}
