@@ -9,6 +9,7 @@ default; :func:`exposed` tells whether another host exposes it.
 from __future__ import annotations
 
 import ipaddress
+import logging
 from collections.abc import Callable
 from typing import Any
 
@@ -38,12 +39,16 @@ def studio_server(session: StudioSession, host: str = "127.0.0.1", port: int = 8
     from apf_mj.studio.app import PAGE_TITLE, studio_page
 
     pn.extension(notifications=False)
-    origins = [f"{host}:{port}", f"localhost:{port}", f"127.0.0.1:{port}"] if port else ["*"]
+    if exposed(host):  # reached by whatever name the machine has (the command warns of it)
+        origins = ["*"]
+        logging.getLogger("bokeh.server.util").setLevel(logging.ERROR)
+    else:
+        origins = sorted({host, "localhost", "127.0.0.1"})
     server = pn.serve(
         {"/": lambda: studio_page(session, opened)}, port=port, address=host, show=False,
         start=False, title=PAGE_TITLE, verbose=False,
         static_dirs={FILES_ROUTE: str(session.out_dir)},
-        websocket_origin=origins if host in ("127.0.0.1", "localhost") else ["*"],
+        websocket_origin=origins,
         check_unused_sessions=2000, unused_session_lifetime=5000,
     )
     server.start()

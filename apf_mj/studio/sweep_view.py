@@ -19,6 +19,7 @@ from apf_mj.errors import ApfError
 from apf_mj.experiments.sweep.table import cell_stats, value_text
 from apf_mj.studio.fan import FanRun, fan_stats, stats_text
 from apf_mj.studio.figures import empty_fan, error_html, fan_columns, heat_figure, map_figure
+from apf_mj.studio.inbox import Inbox
 from apf_mj.studio.session import FanJob, StudioSession, SweepJob
 
 __all__ = ["METRICS", "SweepView", "grid_values", "cell_metric"]
@@ -96,6 +97,7 @@ class SweepView:
         self.mapper: Any = None
         self.grid: dict[str, list[Any]] = {}
         self.cell_job: FanJob | None = None
+        self.inbox: Inbox[tuple[SweepJob, dict[str, Any] | None]] = Inbox(later, self._arrived)
         self._optimal_time_s: float | None | bool = False
 
     def _axis(self, key: str, label: str) -> dict[str, Any]:
@@ -150,8 +152,8 @@ class SweepView:
             grid = self._grid()
             seeds = list(range(max(1, int(self.seeds.value or 1))))
             job = self.session.sweep(self.values(), grid, seeds, self.owner,
-                                     on_row=lambda row: self.later(lambda: self._add(job, row)),
-                                     on_done=lambda done: self.later(lambda: self._done(job)))
+                                     on_row=lambda row: self.inbox.put((job, row)),
+                                     on_done=lambda done: self.inbox.put((job, None)))
         except (ApfError, TypeError, ValueError) as err:
             self.message.object = error_html(str(err))
             return
@@ -170,17 +172,21 @@ class SweepView:
         self.status.object = (f"0/{self._total} runs · "
                               f"<code>{html.escape(str(job.folder))}</code>")
 
-    def _add(self, job: SweepJob, row: dict[str, Any]) -> None:
-        if job is not self.job:
-            return
-        self.rows.append(row)
+    def _arrived(self, items: list[tuple[SweepJob, dict[str, Any] | None]]) -> None:
+        """Rows (and ends, ``None``) of sweeps, a batch at a time: this sweep's are drawn."""
+        rows = [row for job, row in items if job is self.job and row is not None]
+        if rows:
+            self._add(self.job, rows)
+        if any(job is self.job and row is None for job, row in items):
+            self._done(self.job)
+
+    def _add(self, job: SweepJob, rows: list[dict[str, Any]]) -> None:
+        self.rows.extend(rows)
         self.status.object = (f"{len(self.rows)}/{self._total} runs · "
                               f"<code>{html.escape(str(job.folder))}</code>")
         self._redraw()
 
     def _done(self, job: SweepJob) -> None:
-        if job is not self.job:
-            return
         if job.error:
             self.message.object = error_html(job.error)
         self.rows = list(job.rows) or self.rows

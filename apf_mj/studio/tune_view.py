@@ -19,6 +19,7 @@ from apf_mj.errors import ScenarioError
 from apf_mj.outputs.record import influence_distance_m
 from apf_mj.studio.fan import FanRun, fan_stats, stats_text
 from apf_mj.studio.figures import OUTCOME_COLOURS, empty_fan, error_html, fan_columns, map_figure
+from apf_mj.studio.inbox import Inbox
 from apf_mj.studio.keys import StudioKey
 from apf_mj.studio.run_view import RunView
 from apf_mj.studio.session import FanJob, StudioSession
@@ -65,6 +66,8 @@ class TuneView:
         self.later = later
         self.values: dict[str, Any] = {k.key: k.value for k in session.keys}
         self.job: FanJob | None = None
+        self.batches = 0
+        """Fans started by this page (the stats line's ``data-batch``)."""
         self.runs: list[FanRun] = []
         self.pinned: dict[str, Any] | None = None
         self.on_fan: list[Callable[[], None]] = []
@@ -95,6 +98,7 @@ class TuneView:
         self.pin = pn.widgets.Button(label="Pin this setting for Compare", color="light")
         self.pin.on_click(lambda event: self._pin())
         self.run_view = RunView(session, owner, later)
+        self.inbox: Inbox[tuple[FanJob, FanRun | None]] = Inbox(later, self._arrived)
         self.sources["fan"].selected.on_change("indices", self._tapped)
 
     # --- layout -----------------------------------------------------------------------------
@@ -124,8 +128,8 @@ class TuneView:
         n = max(1, min(MAX_SEEDS, int(self.seeds.value or 1)))
         try:
             job = self.session.fan(self.values, range(n), self.owner,
-                                   on_run=lambda run: self.later(lambda: self._add(job, run)),
-                                   on_done=lambda done: self.later(lambda: self._done(job)))
+                                   on_run=lambda run: self.inbox.put((job, run)),
+                                   on_done=lambda done: self.inbox.put((job, None)))
         except ScenarioError as err:
             self.message.object = error_html(str(err))
             return
@@ -138,24 +142,34 @@ class TuneView:
         self.runs = []
         self.progress.max = n
         self.progress.value = 0
-        self.stats.object = f"<b>running {n} seeds…</b>"
+        self.batches += 1
+        self.stats.object = (f'<b class="apf-stats-line" data-batch="{self.batches}" '
+                             f'data-done="0">running {n} seeds…</b>')
         self.pick.options = {_PICK: None}
 
-    def _add(self, job: FanJob, run: FanRun) -> None:
-        if job is not self.job:
-            return
-        self.runs.append(run)
-        self.sources["fan"].stream(fan_columns([run]))
-        xs, ys = run.paths.get("x") or [], run.paths.get("y") or []
-        if xs:
-            self.sources["ends"].stream({"x": [xs[-1]], "y": [ys[-1]],
-                                         "colour": [OUTCOME_COLOURS[run.outcome]]})
+    def _arrived(self, items: list[tuple[FanJob, FanRun | None]]) -> None:
+        """Runs (and ends, ``None``) of fans, a batch at a time: this fan's are drawn."""
+        runs = [run for job, run in items if job is self.job and run is not None]
+        if runs:
+            self._add(runs)
+        if any(job is self.job and run is None for job, run in items):
+            self._done(self.job)
+
+    def _add(self, runs: list[FanRun]) -> None:
+        self.runs.extend(runs)
+        self.sources["fan"].stream(fan_columns(runs))
+        ends: dict[str, list] = {"x": [], "y": [], "colour": []}
+        for run in runs:
+            xs, ys = run.paths.get("x") or [], run.paths.get("y") or []
+            if xs:
+                ends["x"].append(xs[-1])
+                ends["y"].append(ys[-1])
+                ends["colour"].append(OUTCOME_COLOURS[run.outcome])
+        self.sources["ends"].stream(ends)
         self.progress.value = len(self.runs)
         self._show_stats()
 
     def _done(self, job: FanJob) -> None:
-        if job is not self.job:
-            return
         self.sources["ghost"].data = empty_fan()
         if job.error:
             self.message.object = error_html(job.error)
@@ -169,7 +183,9 @@ class TuneView:
     def _show_stats(self) -> None:
         expected = len(self.job.seeds) if self.job is not None else None
         text = stats_text(fan_stats(self.runs), expected)
-        self.stats.object = f'<b class="apf-stats-line">{html.escape(text)}</b>'
+        done = int(self.job is not None and len(self.runs) == len(self.job.seeds))
+        self.stats.object = (f'<b class="apf-stats-line" data-batch="{self.batches}" '
+                             f'data-done="{done}">{html.escape(text)}</b>')
 
     @staticmethod
     def _run_label(run: FanRun) -> str:
