@@ -48,8 +48,8 @@ _DONE_JS = """(batch) => {
         return null;
     };
     const line = find(document);
-    if (line && +line.dataset.batch > batch && line.dataset.done === '1') return +line.dataset.batch;
-    return 0;
+    const newer = line && +line.dataset.batch > batch && line.dataset.done === '1';
+    return newer ? +line.dataset.batch : 0;
 }"""
 
 
@@ -111,7 +111,7 @@ def studio_sweep(page) -> float:
     total = SEEDS * GRID[0][3] * GRID[1][3]
     start = time.perf_counter()
     page.get_by_role("button", name="Run sweep").click()
-    page.locator(".apf-sweep-status", has_text=f"done: {total}/{total} runs").first.wait_for(
+    page.locator(".apf-sweep-status", has_text=f"{total}/{total} runs").first.wait_for(
         timeout=300_000)
     return time.perf_counter() - start
 

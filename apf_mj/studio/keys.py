@@ -49,7 +49,7 @@ class StudioKey:
     """One key the studio's widgets change."""
 
     key: str
-    """Dotted scenario key, as ``--set`` takes it."""
+    """Dotted scenario key, as an override takes it."""
     kind: str
     """``"float"``, ``"int"``, ``"bool"`` or ``"choice"``."""
     value: Any
