@@ -31,7 +31,7 @@ __all__ = [
     "robot_names", "RobotModel", "Scenario",
     "ScenarioError", "RunResult", "generate_world", "GeneratedWorld", "FAMILIES", "Simulation",
     "Step", "Summary", "run_simulation", "make_controller", "LoopConfig", "Monitor",
-    "Motor", "register_motor", "motor_names",
+    "Motor", "register_motor", "motor_names", "StudioSession",
 ]
 
 _LAZY = {
@@ -43,6 +43,7 @@ _LAZY = {
     "RunResult": ("apf_mj.experiments.runner", "RunResult"),
     "drive": ("apf_mj.tools.drive", "drive"),
     "Simulation": ("apf_mj.sim.simulation", "Simulation"),
+    "StudioSession": ("apf_mj.studio.session", "StudioSession"),
     "Step": ("apf_mj.sim.simulation", "Step"),
     "Summary": ("apf_mj.sim.summary", "Summary"),
     "run_simulation": ("apf_mj.sim.driver", "run_simulation"),

@@ -131,7 +131,7 @@ def test_a_job_that_raises_is_its_own_failure(session):
     from apf_mj.studio.session import Job
 
     class Broken(Job):
-        def execute(self, session, stop):
+        def execute(self, pool, stop):
             raise RuntimeError("broken on purpose")
 
     done = threading.Event()
@@ -139,3 +139,19 @@ def test_a_job_that_raises_is_its_own_failure(session):
     assert done.wait(10) and "broken on purpose" in job.error
     later = session.fan({}, [0])
     assert later.finished.wait(60) and len(later.runs) == 1  # the thread lives on
+
+
+def test_a_slow_runs_files_never_hold_up_a_fan(session):
+    from apf_mj.studio.session import RunJob
+
+    class Slow(RunJob):
+        def execute(self, pool, stop):
+            time.sleep(3.0)
+            return True
+
+    slow = session._submit(Slow("t", session.base, session.out_dir / "runs" / "slow"))
+    t0 = time.perf_counter()
+    fan = session.fan({"controller.k_att": 2.5}, range(2))
+    assert fan.finished.wait(60)
+    assert time.perf_counter() - t0 < 2.5 and not slow.finished.is_set()
+    assert slow.finished.wait(10)
