@@ -22,8 +22,9 @@ from apf_mj.outputs.record import RunRecord
 from apf_mj.sim.trace import TRACE_COLUMNS
 
 __all__ = [
-    "WORLD_FRAME", "BASE_FRAME", "ODOM_FRAME", "ROBOT_ENTITY", "GHOST_ENTITY", "RobotPart",
-    "obstacle_frame", "robot_parts", "add_robot"
+    "WORLD_FRAME", "BASE_FRAME", "ODOM_FRAME", "ROBOT_ENTITY", "GHOST_ENTITY", "PathPoints",
+    "PathWriter", "RobotPart", "add_robot", "obstacle_frame", "path_points", "path_ticks",
+    "period_starts", "robot_parts", "start_height_m", "tf_payloads"
 ]
 
 WORLD_FRAME = "world"
@@ -231,14 +232,12 @@ def obstacle_frame(index: int) -> str:
     return f"obstacle_{index}"
 
 
-def tf_payloads(record: RunRecord, ns: np.ndarray, moving: Sequence[int] = ()) -> list[bytes]:
-    """One serialized ``FrameTransforms`` per tick (true and estimated base frames, and the
-    moving obstacles' frames), all ticks encoded at once (:mod:`apf_mj.outputs.mcap_encode`)."""
+def _base_pose(record: RunRecord) -> np.ndarray:
+    """The base body's pose per row of ``record``'s trace: x, y, z and the quaternion w, x, y,
+    z, shape (rows, 7)."""
     trace = record.trace
     data = trace.data
     n = len(trace)
-    if n == 0:
-        return []
     qa = record.world.handles.qpos_adr
     if trace.qpos is not None:
         pose = trace.qpos[:, qa : qa + 7]
@@ -256,6 +255,33 @@ def tf_payloads(record: RunRecord, ns: np.ndarray, moving: Sequence[int] = ()) -
                 np.sin(half),
             ]
         )
+    return pose
+
+
+def start_height_m(record: RunRecord) -> float:
+    """The base body's height at the first row of ``record``'s trace (the axle height at the
+    start, at which the odometry frame is drawn); NaN for an empty trace."""
+    if len(record.trace) == 0:
+        return math.nan
+    return float(_base_pose(record)[0, 2])
+
+
+def tf_payloads(record: RunRecord, ns: np.ndarray, moving: Sequence[int] = (),
+                odom_z_m: float | None = None) -> list[bytes]:
+    """One serialized ``FrameTransforms`` per row of ``record``'s trace (true and estimated base
+    frames, and the moving obstacles' frames), all rows encoded at once
+    (:mod:`apf_mj.outputs.mcap_encode`); ``ns`` are the rows' times.
+
+    ``odom_z_m`` is the height of the odometry frame (planar): None for the first row's base
+    height, the axle height at the start (:func:`start_height_m`) when the trace is a whole
+    run; a stream that gives the rows a slice at a time passes the start's height."""
+    trace = record.trace
+    data = trace.data
+    n = len(trace)
+    if n == 0:
+        return []
+    pose = _base_pose(record)
+    odom_z = float(pose[0, 2]) if odom_z_m is None else float(odom_z_m)
     half_est = 0.5 * data[:, _COL["est_heading_rad"]]
     stamp = {"seconds": ns // NS, "nanos": ns % NS}
     true_tf = {
@@ -267,7 +293,7 @@ def tf_payloads(record: RunRecord, ns: np.ndarray, moving: Sequence[int] = ()) -
         "timestamp": stamp, "parent_frame_id": WORLD_FRAME, "child_frame_id": ODOM_FRAME,
         # odometry is planar: the axle height at start
         "translation": {"x": data[:, _COL["est_x_m"]], "y": data[:, _COL["est_y_m"]],
-                        "z": float(pose[0, 2])},
+                        "z": odom_z},
         "rotation": {"w": np.cos(half_est), "z": np.sin(half_est)},
     }
     transforms = [true_tf, odom_tf]
@@ -291,9 +317,18 @@ def path_ticks(t_s: np.ndarray, rate_hz: float) -> list[int]:
     the last row."""
     if len(t_s) == 0:
         return []
+    return sorted({*period_starts(t_s, rate_hz), len(t_s) - 1})
+
+
+def period_starts(t_s: np.ndarray, rate_hz: float, before_s: float | None = None) -> list[int]:
+    """The rows of ``t_s`` (indices into it) that are the first of a 1/rate period: the first
+    row where ``before_s`` (the time of the row before them, for rows given a slice at a time)
+    is None, else each row whose period is not that of the row before it."""
+    if len(t_s) == 0:
+        return []
     period = np.floor(t_s * rate_hz + 1e-9).astype(np.int64)
-    ticks = np.flatnonzero(np.diff(period, prepend=period[0] - 1))
-    return sorted({*ticks.tolist(), len(t_s) - 1})
+    first = period[0] - 1 if before_s is None else int(np.floor(before_s * rate_hz + 1e-9))
+    return np.flatnonzero(np.diff(period, prepend=first)).tolist()
 
 
 class PathWriter:
@@ -304,6 +339,10 @@ class PathWriter:
     points, the points so far (each new one serialised once) and the two entities' own fields
     with the publication's timestamp; the bytes are those of the whole message's
     ``SerializeToString``.
+
+    ``x``, ``y`` are the positions of the trace's rows from the first, ``publish`` the rows
+    at which the path is published; :meth:`add` gives the rows that follow (a live stream's),
+    and the messages are the same as those of the rows given all at once.
     """
 
     def __init__(
@@ -317,8 +356,10 @@ class PathWriter:
         step_m: float,
         record: RunRecord,
     ) -> None:
-        self._points = path_points(x, y, publish, step_m)
-        self._encoded = encoded_points(x[self._points], y[self._points])
+        self._rows = PathPoints(step_m)
+        self._points: list[int] = []  # the rows drawn, in order
+        self._encoded = encoded_points(np.zeros(0), np.zeros(0))
+        self.add(x, y, publish)
         self._next = 0  # index into self._points of the next point to append
         self._drawn = bytearray()  # the serialised points so far
         self._entity = SceneEntity(frame_id=WORLD_FRAME, id=f"path_{name}")
@@ -346,6 +387,17 @@ class PathWriter:
         for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
             box.points.add(x=sx * hl, y=sy * hw, z=0.0)
         self._footprint = footprint
+
+    def add(self, x: np.ndarray, y: np.ndarray, publish: Sequence[int]) -> None:
+        """The positions of the rows that follow those given so far; ``publish``: which of
+        them (row indices from the run's first) are published."""
+        start = self._rows.rows
+        rows = self._rows.add(x, y, publish)
+        if rows:
+            picked = np.asarray(rows) - start
+            self._points += rows
+            self._encoded = np.concatenate([self._encoded, encoded_points(x[picked],
+                                                                          y[picked])])
 
     def payload(self, tick: int, t_ns: int) -> bytes:
         """The serialized path up to trace row ``tick`` (a published row)."""
@@ -423,11 +475,44 @@ def encoded_points(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 def path_points(x: np.ndarray, y: np.ndarray, publish: Sequence[int], step_m: float) -> list[int]:
     """Rows drawn on a path: one per ``step_m`` of travel, every published row, no non-finite
     positions."""
-    if len(x) == 0:
-        return []
-    step = np.hypot(np.diff(x), np.diff(y))
-    travelled = np.concatenate([[0.0], np.cumsum(np.where(np.isfinite(step), step, 0.0))])
-    bins = np.floor(travelled / step_m) if step_m > 0 else np.arange(len(x), dtype=float)
-    rows = {0, *(np.flatnonzero(np.diff(bins) > 0) + 1).tolist(), *publish}
-    finite = np.isfinite(x) & np.isfinite(y)
-    return sorted(r for r in rows if finite[r])
+    return PathPoints(step_m).add(x, y, publish)
+
+
+class PathPoints:
+    """The rows drawn on a path (:func:`path_points`) for rows given a slice at a time: the
+    same rows, bit for bit, as for all of them at once (the distance travelled is summed on
+    from the last row given, in the same order)."""
+
+    def __init__(self, step_m: float) -> None:
+        self.step_m = step_m
+        self.rows = 0
+        """Rows given so far."""
+        self._last: tuple[float, float, float, float] | None = None  # x, y, travelled, bin
+
+    def add(self, x: np.ndarray, y: np.ndarray, publish: Sequence[int]) -> list[int]:
+        """The rows drawn among those that follow the rows given so far, positions ``x``,
+        ``y``; ``publish`` are the published rows among them (row indices from the first)."""
+        n = len(x)
+        if n == 0:
+            return []
+        start = self.rows
+        if self._last is None:
+            step = np.hypot(np.diff(x), np.diff(y))
+            travelled = np.concatenate([[0.0], np.cumsum(np.where(np.isfinite(step), step,
+                                                                  0.0))])
+        else:
+            last_x, last_y, last_travelled, _ = self._last
+            step = np.hypot(np.diff(x, prepend=last_x), np.diff(y, prepend=last_y))
+            travelled = np.cumsum(np.concatenate(
+                [[last_travelled], np.where(np.isfinite(step), step, 0.0)]))[1:]
+        bins = (np.floor(travelled / self.step_m) if self.step_m > 0
+                else np.arange(start, start + n, dtype=float))
+        if self._last is None:
+            rows = {0, *(np.flatnonzero(np.diff(bins) > 0) + 1).tolist()}
+        else:
+            rows = set(np.flatnonzero(np.diff(bins, prepend=self._last[3]) > 0).tolist())
+        rows.update(r - start for r in publish)
+        finite = np.isfinite(x) & np.isfinite(y)
+        self.rows = start + n
+        self._last = (float(x[-1]), float(y[-1]), float(travelled[-1]), float(bins[-1]))
+        return sorted(start + r for r in rows if finite[r])
