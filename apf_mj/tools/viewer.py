@@ -15,6 +15,7 @@ from collections.abc import Callable, Mapping
 from typing import Any, Protocol
 
 from apf_mj.experiments.scenario import Scenario
+from apf_mj.tools.live_loop import Pacer, SwitchableController
 from apf_mj.tools.viewer_shutdown import (
     RENDER_JOIN_S,
     LaunchedViewer,
@@ -90,32 +91,6 @@ class _Closed(Exception):
 
 class _Interrupted(Exception):
     """Raised from the tick hook when a stop was requested (Ctrl-C or SIGTERM)."""
-
-
-class _SwitchableController:
-    """The controller the viewer steps; the law inside is swapped when a parameter changes."""
-
-    def __init__(self, inner: Any) -> None:
-        self.inner = inner
-        self.task: Any = None
-        self.estimate: tuple[float, float] | None = None
-
-    def reset(self, task: Any) -> None:
-        self.task = task
-        reset = getattr(self.inner, "reset", None)
-        if reset is not None:
-            reset(task)
-
-    def swap(self, inner: Any) -> None:
-        """Steer with ``inner`` from the next tick on (reset to the run's task)."""
-        self.inner = inner
-        if self.task is not None:
-            self.reset(self.task)
-
-    def step(self, obs: Any) -> Any:
-        self.estimate = (obs.pose_est.x_m, obs.pose_est.y_m)
-        step = getattr(self.inner, "step", None)
-        return step(obs) if step is not None else self.inner(obs)
 
 
 class _TextPoster:
@@ -214,8 +189,8 @@ class LiveSession:
         self._texts: _TextPoster | None = None
         self._posted: tuple[str, ...] = ()
         self.ticks = 0
-        self._wall0 = 0.0  # the wall clock at the current run's start, less its pauses
         """Control ticks run so far, over all runs."""
+        self._pacer = Pacer(speed, clock, sleep)  # simulated time to the wall clock
 
     def run(self) -> str:
         """Run, restart on request, and idle when a run ends, until the window closes or a stop
@@ -280,9 +255,9 @@ class LiveSession:
         self.viewer.sync()  # consume the viewer's own reset (Backspace) before the start pose
         scenario = state.scenario
         sim = Simulation.from_world(self.world, loop_config(scenario), data=self.data)
-        policy = _SwitchableController(make_controller(scenario))
+        policy = SwitchableController(make_controller(scenario))
         version = state.policy_version
-        self._wall0 = self._clock()
+        self._pacer.start()
         try:
             obs = sim.reset()
             if not sim.done:
@@ -311,19 +286,17 @@ class LiveSession:
         return "finished"
 
     @staticmethod
-    def _reset_policy(sim: Any, policy: _SwitchableController) -> None:
+    def _reset_policy(sim: Any, policy: SwitchableController) -> None:
         try:
             policy.reset(sim.task)
         except Exception as err:
             sim.controller_failed(f"reset(task) raised {type(err).__name__}: {err}")
 
-    def _wait_for_next_tick(self, t: float, ctrl_dt: float, policy: _SwitchableController) -> bool:
+    def _wait_for_next_tick(self, t: float, ctrl_dt: float, policy: SwitchableController) -> bool:
         """Real time: sleep until the wall clock reaches the next tick's simulated time, and
         while paused; False when a restart is asked for."""
         state = self.state
-        ahead = self._wall0 + (t + ctrl_dt) / self.speed - self._clock()
-        if ahead > 0:
-            self._sleep(ahead)
+        self._pacer.wait(t + ctrl_dt)
         while not state.should_step():
             if state.restart_requested:
                 return False
@@ -331,7 +304,7 @@ class LiveSession:
             self._sleep(_IDLE_PERIOD_S)
             self._apply_keys()
             self._show(t, policy.estimate, record=False, force=True)
-            self._wall0 += self._clock() - paused_at
+            self._pacer.shift(self._clock() - paused_at)
         return True
 
     def _idle_until_restart(self) -> None:
