@@ -1,6 +1,6 @@
-"""``apf-mj view`` (the loop live in MuJoCo's viewer, :mod:`apf_mj.tools.viewer`) and ``apf-mj
-bench`` (the loop's cost against raw stepping, :mod:`apf_mj.tools.loop_cost`): their parsers
-and commands."""
+"""``apf-mj view`` (the loop live in MuJoCo's viewer, :mod:`apf_mj.tools.viewer`, or streamed to
+Foxglove with ``--foxglove``, :mod:`apf_mj.tools.foxglove_live`) and ``apf-mj bench`` (the
+loop's cost against raw stepping, :mod:`apf_mj.tools.loop_cost`): their parsers and commands."""
 
 from __future__ import annotations
 
@@ -33,14 +33,28 @@ def _speed(text: str) -> float:
     return value
 
 
+def _port(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"expected a port number in [0, 65535], got {text!r}")
+    return value
+
+
 def add_view_parser(sub) -> None:
     """Add ``apf-mj view`` to the ``apf-mj`` sub-parsers."""
     p = sub.add_parser(
         "view",
-        help="run a scenario live in the MuJoCo viewer, with keys to tune the gains",
+        help="run a scenario live in the MuJoCo viewer (or stream it to Foxglove), with keys "
+        "(or parameters) to tune the gains",
         description="Run a scenario's closed loop in real time in MuJoCo's viewer. Keys: "
         "Up/Down raise/lower the selected gain, Left/Right select it, Space pauses, "
-        "Backspace or R restarts, T toggles the trails.",
+        "Backspace or R restarts, T toggles the trails. With --foxglove: no window; the run "
+        "is streamed to the Foxglove app (Open connection, Foxglove WebSocket) with the "
+        "topics of run.mcap, and the controller's gains are parameters of its Parameters "
+        "panel.",
     )
     p.add_argument("scenario", help="scenario file (TOML) or shipped name (apf-mj scenarios)")
     p.add_argument("--set", dest="overrides", action="append", default=[],
@@ -50,6 +64,17 @@ def add_view_parser(sub) -> None:
                    help="simulated seconds per wall-clock second (default 1: real time)")
     add_controller_option(p)
     add_strict_option(p)
+    live = p.add_argument_group("streaming to Foxglove")
+    live.add_argument("--foxglove", action="store_true",
+                      help="no window: serve the run live to the Foxglove app over WebSocket "
+                      "(foxglove-sdk), restarted after each end")
+    live.add_argument("--port", type=_port, default=8766,
+                      help="with --foxglove: the port to serve on (0: any free one)")
+    live.add_argument("--host", default="127.0.0.1",
+                      help="with --foxglove: the address to serve on (another than 127.0.0.1 "
+                      "exposes the server to the network)")
+    live.add_argument("--once", action="store_true",
+                      help="with --foxglove: end after one run (exit status as apf-mj run's)")
 
 
 def add_bench_parser(sub) -> None:
@@ -73,12 +98,16 @@ def add_bench_parser(sub) -> None:
 def view_command(scenario_path: str, overrides: list[str], seed: int | None = None,
                  speed: float = 1.0, controller: str | None = None,
                  warn: Callable[[str], None] = lambda line: None, strict: bool = False,
-                 ignore_late_signals: bool = True) -> int:
+                 ignore_late_signals: bool = True, foxglove: bool = False,
+                 port: int = 8766, host: str = "127.0.0.1", once: bool = False,
+                 echo: Callable[[str], None] = lambda line: None) -> int:
     """``apf-mj view``: validate, check for a display, open the viewer and run until closed
     (:func:`apf_mj.tools.viewer.live_view`, whose ``ignore_late_signals`` this passes on).
 
     Returns 0 when the window was closed, 130 after Ctrl-C (SIGINT) or SIGTERM; either way only
-    once the viewer's render thread has closed its window.
+    once the viewer's render thread has closed its window. With ``foxglove``: no window, the
+    runs streamed on ``host``:``port`` until Ctrl-C or SIGTERM (130; the port freed), or with
+    ``once`` until the end of the first run (0 passed, 1 not); where to connect to ``echo``.
     """
     from apf_mj.experiments.runner import unit_warnings
     from apf_mj.experiments.scenario import load_scenario
@@ -92,6 +121,8 @@ def view_command(scenario_path: str, overrides: list[str], seed: int | None = No
     scenario = load_scenario(scenario_path, sets, controller=controller)
     for note in scenario.notes:
         warn(worded(note))
+    if foxglove:
+        return _stream_command(scenario, speed, port, host, once, warn, strict, echo)
     problem = viewer.why_no_window()
     if problem is not None:
         raise UsageError(
@@ -114,10 +145,46 @@ def view_command(scenario_path: str, overrides: list[str], seed: int | None = No
     return 130 if outcome == "interrupted" else 0
 
 
+def _stream_command(scenario, speed: float, port: int, host: str, once: bool,
+                    warn: Callable[[str], None], strict: bool,
+                    echo: Callable[[str], None]) -> int:
+    """``apf-mj view --foxglove``: the runs streamed to Foxglove (see :func:`view_command`)."""
+    from apf_mj.experiments.runner import unit_warnings
+    from apf_mj.sim.start import check_start
+    from apf_mj.tools.foxglove_live import LOOPBACK_HOSTS, FoxgloveLive
+    from apf_mj.tools.viewer_shutdown import StopRequest, signals_as_stop
+
+    live = FoxgloveLive(scenario, host=host, port=port, speed=speed, once=once)
+    check_start(scenario, live.world)
+    check_warnings(unit_warnings(scenario, live.world.handles), strict, warn)
+    if host not in LOOPBACK_HOSTS:
+        warn(f"apf-mj view: --host {host} serves the stream, and its parameters, to the "
+             "network: anyone who reaches the port can change the gains")
+    # until the server is stopped, SIGINT and SIGTERM only set the flag the loop checks
+    with signals_as_stop(StopRequest()) as stop:
+        live.stop = stop
+        try:
+            live.start()
+        except UsageError as err:
+            raise UsageError(f"apf-mj view: {worded(err)}") from None
+        try:
+            echo(f"apf-mj view: streaming {scenario.name} on {live.url}: in Foxglove, Open "
+                 f"connection > Foxglove WebSocket > {live.url}; the run starts when a client "
+                 "subscribes (Ctrl-C ends)")
+            outcome = live.run()
+        finally:
+            live.close()
+    if outcome == "interrupted" or stop.requested:
+        return 130
+    return 0 if outcome == "passed" else 1
+
+
 def cmd_view(args: argparse.Namespace) -> int:
     """``apf-mj view`` from its parsed arguments."""
     return view_command(args.scenario, args.overrides, args.seed, args.speed,
-                        args.controller, warn=warn, strict=args.strict)
+                        args.controller, warn=warn, strict=args.strict,
+                        foxglove=args.foxglove, port=args.port, host=args.host,
+                        once=args.once, echo=lambda line: print(line, flush=True))
 
 
 def bench_command(

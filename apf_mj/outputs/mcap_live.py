@@ -124,6 +124,7 @@ class LiveTopics:
         self._last_t_s: float | None = None
         self._odom_z_m = math.nan
         self._pending: list[np.ndarray] = []  # rows since the paths were last published
+        self._path_row = -1  # the last row the paths were published at
         self._paths = tuple(
             (channel, PathWriter(name, frame, rgba, np.zeros(0), np.zeros(0), (),
                                  self._step_m, self._record), COLUMN[x], COLUMN[y])
@@ -147,10 +148,11 @@ class LiveTopics:
         """Publish the rows that follow those published so far (``rows``: their trace, its
         events and scans those that are new since the last call): ``/tf`` and ``/telemetry``
         one message per row, the events and scans, and the paths at each row that is the first
-        of a period (``last``: the run's last rows, whose last row is published too). Returns
-        how many rows it published."""
+        of a period (``last``: the run's last rows, whose last row is published too, if it was
+        not already). Returns how many rows it published."""
         n = len(rows)
         data = rows.data
+        published: list[int] = []
         if n:
             t_s = data[:, COLUMN["t_s"]]
             ns = np.rint(t_s * NS).astype(np.int64)
@@ -171,11 +173,11 @@ class LiveTopics:
             starts = period_starts(t_s, self._rate_hz, self._last_t_s)
             self._last_t_s = float(t_s[-1])
             published = [self._rows + i for i in starts]
-            if last:
-                published.append(self._rows + n - 1)
             self._rows += n
-            if published:
-                self._publish_paths(sorted(set(published)), ns, self._rows - n)
+        if last and self._rows and self._path_row < self._rows - 1:
+            published.append(self._rows - 1)
+        if published:
+            self._publish_paths(sorted(set(published)))
         for t, payload in log_payloads(str(self._record.name), stamped_events(rows.events)):
             self._log(self._events, payload, t)
         if self._scan is not None:
@@ -183,14 +185,19 @@ class LiveTopics:
                 self._log(self._scan, payload, t)
         return n
 
-    def _publish_paths(self, published: list[int], ns: np.ndarray, first: int) -> None:
+    def _publish_paths(self, published: list[int]) -> None:
+        """The paths at each of the rows ``published`` (among the rows since the paths were
+        last published, :attr:`_pending`)."""
         data = np.concatenate(self._pending)
         self._pending = []
+        first = self._rows - len(data)
+        ns = np.rint(data[:, COLUMN["t_s"]] * NS).astype(np.int64)
         for channel, writer, x, y in self._paths:
             writer.add(data[:, x], data[:, y], published)
             for row in published:
                 t = int(ns[row - first])
                 self._log(channel, writer.payload(row, t), t)
+        self._path_row = published[-1]
 
     def finish(self, record: RunRecord) -> None:
         """The run is over (``record``: its whole trace and its summary): the verdict in

@@ -16,7 +16,7 @@ from apf_mj.experiments.scenario import Scenario, ScenarioError
 
 __all__ = [
     "KEY_BACKSPACE", "KEY_DOWN", "KEY_LEFT", "KEY_MINUS", "KEY_PLUS", "KEY_R", "KEY_RIGHT",
-    "KEY_SPACE", "KEY_T", "KEY_UP", "Tunable", "ViewerState", "tunables_for"
+    "KEY_SPACE", "KEY_T", "KEY_UP", "Tunable", "ViewerState", "parameter_value", "tunables_for"
 ]
 
 # GLFW key codes (letters are their upper-case ASCII codes)
@@ -85,6 +85,16 @@ def tunables_for(scenario: Scenario) -> tuple[Tunable, ...]:
     )
 
 
+def parameter_value(params: object, name: str, robot: RobotInfo | None = None) -> float:
+    """The value of the controller parameter ``name`` of ``params``; one left unset (None) as
+    it resolves for ``robot`` (the parameters' ``for_robot``), NaN where it cannot be resolved
+    here."""
+    value = getattr(params, name)
+    if value is None and robot is not None and callable(getattr(params, "for_robot", None)):
+        value = getattr(params.for_robot(robot), name)  # type: ignore[attr-defined]
+    return math.nan if value is None else float(value)
+
+
 class ViewerState:
     """What the viewer's keys change, without a display: parameters, pause, restart, trails.
 
@@ -142,12 +152,7 @@ class ViewerState:
     def value(self, tunable: Tunable) -> float:
         """The current value of a parameter; one left unset as it resolves for :attr:`robot`
         (the parameters' ``for_robot``), NaN where it cannot be resolved here."""
-        params = self.scenario.controller.params
-        value = getattr(params, tunable.name)
-        if value is None and self.robot is not None and callable(
-                getattr(params, "for_robot", None)):
-            value = getattr(params.for_robot(self.robot), tunable.name)
-        return math.nan if value is None else float(value)
+        return parameter_value(self.scenario.controller.params, tunable.name, self.robot)
 
     def adjust(self, direction: int) -> None:
         """Raise (``+1``) or lower (``-1``) the selected parameter, validated by the scenario."""
