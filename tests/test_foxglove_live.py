@@ -264,6 +264,8 @@ def test_a_port_in_use_is_one_clear_error(capsys) -> None:
     assert errors == (f"error: apf-mj view: --port {port}: cannot serve on 127.0.0.1:{port}: "
                       "the port is in use\n")
     assert out == ""
+    assert main(["view", "paper_b_env4", "--foxglove", "--port", "70000"]) == 2
+    assert "--port: expected a port number in [0, 65535], got '70000'" in capsys.readouterr().err
 
 
 def test_ctrl_c_ends_the_command_with_130_and_frees_the_port() -> None:

@@ -154,15 +154,15 @@ def _stream_command(scenario, speed: float, port: int, host: str, once: bool,
     from apf_mj.tools.foxglove_live import LOOPBACK_HOSTS, FoxgloveLive
     from apf_mj.tools.viewer_shutdown import StopRequest, signals_as_stop
 
-    live = FoxgloveLive(scenario, host=host, port=port, speed=speed, once=once)
+    stop = StopRequest()
+    live = FoxgloveLive(scenario, host=host, port=port, speed=speed, once=once, stop=stop)
     check_start(scenario, live.world)
     check_warnings(unit_warnings(scenario, live.world.handles), strict, warn)
     if host not in LOOPBACK_HOSTS:
         warn(f"apf-mj view: --host {host} serves the stream, and its parameters, to the "
              "network: anyone who reaches the port can change the gains")
     # until the server is stopped, SIGINT and SIGTERM only set the flag the loop checks
-    with signals_as_stop(StopRequest()) as stop:
-        live.stop = stop
+    with signals_as_stop(stop):
         try:
             live.start()
         except UsageError as err:

@@ -143,6 +143,8 @@ class FoxgloveLive:
         self._server_lock = threading.Lock()  # one call into the server at a time
         self._version = 0
         self._seen_changes = 0
+        self._cursor = TraceCursor()  # the rows of the current run not yet published
+        self._pending_since: float | None = None  # when the oldest of them was made
 
     # --- the server -------------------------------------------------------------------------
 
@@ -222,12 +224,11 @@ class FoxgloveLive:
         topics.begin(self._geometry(scenario))
         self._applied(self._version, 0, 0.0)  # those set between runs: from this one's start
         self._notes_out()
-        cursor = TraceCursor()
-        self._cursor = cursor
-        self._pending_since: float | None = None
+        self._cursor = TraceCursor()
+        self._pending_since = None
         self._pacer.start()
         run_simulation(sim, self.controller, on_tick=self._on_tick)
-        topics.publish(cursor.take(sim), last=True)
+        topics.publish(self._cursor.take(sim), last=True)
         summary = sim.summary().to_dict()
         topics.finish(record_from_run(RunResult(sim.scenario, sim.world, sim.trace, summary)))
         self._call("broadcast_time", topics.last_ns)
