@@ -173,3 +173,30 @@ def test_a_runs_mcap_downloads_and_reads_back(page, tmp_path):
     assert {"/tf", "/telemetry", "/summary", "/scene"} <= topics
     assert ticks > 1000
     assert page.console_errors == []
+
+
+def test_two_tabs_work_and_a_closed_one_costs_nothing(page, studio):
+    other = page.context.new_page()
+    other.goto(studio.url)
+    other.locator(".apf-stats-line", has_text="success 8/8").first.wait_for()
+    assert len(bokeh_data(other, "fan")["xs"]) == 8  # its own fan, drawn in its own page
+    other.close()
+    assert studio.session.idle(30)
+    _set_key(page, "controller.k_att", "1.05")  # the first tab goes on as before
+    _wait_stats(page, "success 8/8")
+    assert page.console_errors == []
+
+
+@pytest.mark.parametrize("path", ["files/../pyproject.toml", "files/%2e%2e/%2e%2e/pyproject.toml",
+                                  "pyproject.toml", "files//etc/passwd", "files/nothing.json"])
+def test_only_the_sessions_own_files_are_served(studio, path):
+    import urllib.error
+    import urllib.request
+
+    try:
+        with urllib.request.urlopen(studio.url + path, timeout=10) as reply:
+            status, body = reply.status, reply.read()
+    except urllib.error.HTTPError as err:
+        status, body = err.code, err.read()
+    assert status in (403, 404)
+    assert b"[project]" not in body and b"root:" not in body

@@ -59,9 +59,11 @@ class Job:
         return False
 
     def _done(self, complete: bool) -> None:
-        self.finished.set()
-        if self.on_done is not None:
-            self.on_done(complete)
+        try:
+            if self.on_done is not None:
+                self.on_done(complete)
+        finally:  # set last: a waiter sees the callback's work done
+            self.finished.set()
 
 
 class FanJob(Job):
