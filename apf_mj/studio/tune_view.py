@@ -29,6 +29,10 @@ __all__ = ["MAX_SEEDS", "TuneView", "key_css", "key_widget"]
 #: Most seeds of a fan in the page.
 MAX_SEEDS = 64
 
+#: The outcomes' colours, after the stats line.
+_LEGEND = "<br>" + " ".join(f'<span style="color:{colour}">&#9632; {name}</span>'
+                            for name, colour in OUTCOME_COLOURS.items())
+
 #: The run list's first entry, which opens nothing.
 _PICK = "(pick a run, or click its line)"
 
@@ -92,7 +96,7 @@ class TuneView:
         self.stats = pn.pane.HTML("", css_classes=["apf-stats"], name="stats",
                                   sizing_mode="stretch_width")
         self.progress = pn.indicators.Progress(value=0, max=8, width=220, bar_color="success")
-        self.pick = pn.widgets.Select(label="run", options={_PICK: None},
+        self.pick = pn.widgets.Select(label="run", options={_PICK: -1},
                                       sizing_mode="stretch_width", css_classes=["apf-pick"])
         self.pick.param.watch(lambda event: self._open(event.new), "value")
         self.pin = pn.widgets.Button(label="Pin this setting for Compare", color="light")
@@ -145,7 +149,7 @@ class TuneView:
         self.batches += 1
         self.stats.object = (f'<b class="apf-stats-line" data-batch="{self.batches}" '
                              f'data-done="0">running {n} seeds…</b>')
-        self.pick.options = {_PICK: None}
+        self.pick.options = {_PICK: -1}
 
     def _arrived(self, items: list[tuple[FanJob, FanRun | None]]) -> None:
         """Runs (and ends, ``None``) of fans, a batch at a time: this fan's are drawn."""
@@ -174,9 +178,9 @@ class TuneView:
         if job.error:
             self.message.object = error_html(job.error)
         self._show_stats()
-        self.pick.options = {_PICK: None, **{self._run_label(r): r.seed for r in
-                                             sorted(self.runs, key=lambda r: r.seed)}}
-        self.pick.value = None
+        self.pick.options = {_PICK: -1, **{self._run_label(r): r.seed for r in
+                                           sorted(self.runs, key=lambda r: r.seed)}}
+        self.pick.value = -1
         for fn in self.on_fan:
             fn()
 
@@ -185,7 +189,7 @@ class TuneView:
         text = stats_text(fan_stats(self.runs), expected)
         done = int(self.job is not None and len(self.runs) == len(self.job.seeds))
         self.stats.object = (f'<b class="apf-stats-line" data-batch="{self.batches}" '
-                             f'data-done="{done}">{html.escape(text)}</b>')
+                             f'data-done="{done}">{html.escape(text)}</b>{_LEGEND}')
 
     @staticmethod
     def _run_label(run: FanRun) -> str:
@@ -204,7 +208,7 @@ class TuneView:
                 self.pick.value = seeds[new[0]]
 
     def _open(self, seed: Any) -> None:
-        if seed is None:
+        if seed is None or seed < 0:
             return
         self.run_view.open(dict(self.values), int(seed))
 
