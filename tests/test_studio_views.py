@@ -36,8 +36,10 @@ def test_tune_draws_the_fan_and_compare_pins_it(page):
     fan = tune.sources["fan"].data
     assert len(fan["xs"]) == 3 and set(fan["outcome"]) == {"success"}
     assert tune.stats.object.count("success 3/3") == 1 and 'data-done="1"' in tune.stats.object
+    page.tabs.active = 2  # Compare: drawn when shown
     tune.pin.clicks += 1
     assert len(compare.pinned_sources["fan"].data["xs"]) == 3
+    assert len(compare.current_sources["fan"].data["xs"]) == 3
     assert "(the scenario as written)" in compare.pinned_text.object
     tune.widgets["controller.k_att"].value = 0.2
     _wait(tune)

@@ -58,12 +58,15 @@ def studio_page(session: StudioSession, opened: Any = None) -> Any:
     tabs = [("Tune", tune.panel()), ("Sweep", sweep.panel()), ("Compare", compare.panel())]
     if opened is not None:
         tabs.insert(0, (opened.title, opened.panel(session, owner, later)))
-    page = pn.Column(title, pn.Tabs(*tabs, dynamic=False, sizing_mode="stretch_width"),
-                     sizing_mode="stretch_width")
+    tab_set = pn.Tabs(*tabs, dynamic=False, sizing_mode="stretch_width")
+    compare_index = [name for name, _ in tabs].index("Compare")
+    tab_set.param.watch(lambda event: compare.show(event.new == compare_index), "active")
+    page = pn.Column(title, tab_set, sizing_mode="stretch_width")
     if pn.state.curdoc is not None:
         pn.state.on_session_destroyed(functools.partial(_closed, session, owner))
         pn.state.onload(tune.rerun)
     page.tune, page.sweep, page.compare = tune, sweep, compare  # for tests and scripts
+    page.tabs = tab_set
     return page
 
 

@@ -1,8 +1,8 @@
 """The studio's Compare tab: a pinned setting's fan beside the current one, with both figures.
 
-The Tune tab's "Pin" keeps its current fan; the current fan (drawn from the Tune tab's own
-source, so it follows every change) stands beside it, each with its line of figures and its
-setting (the overrides it differs from the scenario by).
+The Tune tab's "Pin" keeps its current fan; the current fan stands beside it, each with its line
+of figures and its setting (the overrides it differs from the scenario by). Both are drawn when
+the tab is shown and after each fan while it is (a hidden figure costs the browser nothing).
 """
 
 from __future__ import annotations
@@ -28,9 +28,11 @@ class CompareView:
         self.pinned_figure, self.pinned_sources = map_figure(base, tune.influence_m,
                                                              name="pinned", height=440,
                                                              title="pinned")
-        self.current_figure, _ = map_figure(base, tune.influence_m, name="current",
-                                            source=tune.sources["fan"], height=440,
-                                            title="current")
+        self.current_figure, self.current_sources = map_figure(base, tune.influence_m,
+                                                               name="current", height=440,
+                                                               title="current")
+        self.shown = False
+        """Whether the tab is the one shown (the page sets it)."""
         self.pinned_text = pn.pane.HTML("<i>Nothing pinned yet: pin a setting in Tune.</i>",
                                         css_classes=["apf-pinned"], sizing_mode="stretch_width")
         self.current_text = pn.pane.HTML("", css_classes=["apf-current"],
@@ -53,9 +55,19 @@ class CompareView:
         return (f"<b>{html.escape(stats)}</b><pre style='margin:4px 0'>"
                 f"{html.escape(setting)}</pre>")
 
+    def show(self, shown: bool) -> None:
+        """The tab was shown (True) or hidden (on the page's loop)."""
+        self.shown = shown
+        if shown:
+            self.update()
+
     def update(self) -> None:
-        """Show the pinned and the current setting (on the page's loop)."""
+        """Show the pinned and the current setting, if the tab is shown (on the page's
+        loop)."""
+        if not self.shown:
+            return
         tune = self.tune
+        self.current_sources["fan"].data = fan_columns(tune.runs)
         self.current_text.object = self._text(tune.setting_text(),
                                               stats_text(fan_stats(tune.runs)))
         if tune.pinned is not None:

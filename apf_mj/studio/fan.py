@@ -20,8 +20,8 @@ from apf_mj.experiments.benchmark.score import outcome
 __all__ = ["FAN_POINTS", "FanRun", "fan_paths", "fan_stats", "stats_text", "run_series",
            "SERIES_COLUMNS"]
 
-#: Most points kept of a run's path for the fan.
-FAN_POINTS = 400
+#: About how many points of a run's path the fan keeps, evenly spaced along it.
+FAN_POINTS = 200
 
 #: The trace columns of a run's time series (the run's page), in order.
 SERIES_COLUMNS: tuple[str, ...] = (
@@ -37,13 +37,30 @@ def _thin(values: np.ndarray, stride: int) -> list[float]:
     return np.round(kept, 4).tolist()
 
 
+def _along(x: np.ndarray, y: np.ndarray, points: int) -> np.ndarray:
+    """Indices of about ``points`` rows evenly spaced along the path (x, y), the first and the
+    last included: a robot standing still adds none."""
+    n = len(x)
+    if n <= points:
+        return np.arange(n)
+    step = np.hypot(np.diff(x), np.diff(y))
+    step = np.where(np.isfinite(step), step, 0.0)
+    along = np.concatenate(([0.0], np.cumsum(step)))
+    if not along[-1] > 0:
+        return np.array([0, n - 1])
+    marks = np.linspace(0.0, along[-1], points)
+    return np.unique(np.concatenate((np.searchsorted(along, marks), [n - 1])).clip(0, n - 1))
+
+
 def fan_paths(result: Any, points: int = FAN_POINTS) -> dict[str, Any]:
-    """A run's true path (``x``, ``y``) and odometry estimate (``est_x``, ``est_y``), thinned to
-    at most about ``points`` points, the last one always kept (in the worker)."""
+    """A run's true path (``x``, ``y``) and odometry estimate (``est_x``, ``est_y``) at about
+    ``points`` rows evenly spaced along the true path, the first and the last included (in the
+    worker)."""
     trace = result.trace
-    n = len(trace)
-    stride = max(1, math.ceil(n / max(points, 2)))
-    return {name: _thin(np.asarray(trace[column], dtype=float), stride)
+    x = np.asarray(trace["x_m"], dtype=float)
+    y = np.asarray(trace["y_m"], dtype=float)
+    rows = _along(x, y, max(points, 2))
+    return {name: np.round(np.asarray(trace[column], dtype=float)[rows], 4).tolist()
             for name, column in (("x", "x_m"), ("y", "y_m"), ("est_x", "est_x_m"),
                                  ("est_y", "est_y_m"))}
 

@@ -18,8 +18,8 @@ from apf_mj.experiments.scenario import Scenario
 from apf_mj.sim.names import POINT_OBSTACLE_RADIUS_M
 from apf_mj.studio.fan import FanRun
 
-__all__ = ["OUTCOME_COLOURS", "empty_fan", "error_html", "fan_columns", "heat_figure",
-           "map_figure", "series_figures"]
+__all__ = ["OUTCOME_COLOURS", "empty_fan", "error_html", "fan_columns", "ghost_columns",
+           "heat_figure", "map_figure", "series_figures"]
 
 #: A run's colour by its outcome.
 OUTCOME_COLOURS: Mapping[str, str] = {
@@ -42,6 +42,21 @@ def empty_fan() -> dict[str, list]:
     """The columns of a fan source, empty."""
     return {"xs": [], "ys": [], "ex": [], "ey": [], "colour": [], "seed": [], "outcome": [],
             "text": []}
+
+
+def ghost_columns(fan: Mapping[str, Sequence[Any]], every: int = 3) -> dict[str, list]:
+    """A fan source's lines as the grey ghost draws them: true paths only, every ``every``-th
+    point (the last kept), so that handing them back to the page costs little."""
+    out = empty_fan()
+    for xs, ys in zip(fan.get("xs", []), fan.get("ys", []), strict=True):
+        keep = list(range(0, len(xs), every))
+        if xs and keep[-1] != len(xs) - 1:
+            keep.append(len(xs) - 1)
+        out["xs"].append([xs[i] for i in keep])
+        out["ys"].append([ys[i] for i in keep])
+        for column in ("ex", "ey", "colour", "seed", "outcome", "text"):
+            out[column].append([] if column in ("ex", "ey") else "")
+    return out
 
 
 def fan_columns(runs: Sequence[FanRun]) -> dict[str, list]:

@@ -153,7 +153,7 @@ class SweepView:
             seeds = list(range(max(1, int(self.seeds.value or 1))))
             job = self.session.sweep(self.values(), grid, seeds, self.owner,
                                      on_row=lambda row: self.inbox.put((job, row)),
-                                     on_done=lambda done: self.inbox.put((job, None)))
+                                     on_done=lambda done: self.inbox.put((job, None), urgent=True))
         except (ApfError, TypeError, ValueError) as err:
             self.message.object = error_html(str(err))
             return
@@ -175,10 +175,11 @@ class SweepView:
     def _arrived(self, items: list[tuple[SweepJob, dict[str, Any] | None]]) -> None:
         """Rows (and ends, ``None``) of sweeps, a batch at a time: this sweep's are drawn."""
         rows = [row for job, row in items if job is self.job and row is not None]
-        if rows:
-            self._add(self.job, rows)
-        if any(job is self.job and row is None for job, row in items):
-            self._done(self.job)
+        with pn.io.hold():  # one message to the page for the whole batch
+            if rows:
+                self._add(self.job, rows)
+            if any(job is self.job and row is None for job, row in items):
+                self._done(self.job)
 
     def _add(self, job: SweepJob, rows: list[dict[str, Any]]) -> None:
         self.rows.extend(rows)

@@ -18,7 +18,14 @@ import panel as pn
 from apf_mj.errors import ScenarioError
 from apf_mj.outputs.record import influence_distance_m
 from apf_mj.studio.fan import FanRun, fan_stats, stats_text
-from apf_mj.studio.figures import OUTCOME_COLOURS, empty_fan, error_html, fan_columns, map_figure
+from apf_mj.studio.figures import (
+    OUTCOME_COLOURS,
+    empty_fan,
+    error_html,
+    fan_columns,
+    ghost_columns,
+    map_figure,
+)
 from apf_mj.studio.inbox import Inbox
 from apf_mj.studio.keys import StudioKey
 from apf_mj.studio.run_view import RunView
@@ -91,11 +98,11 @@ class TuneView:
         self.seeds.param.watch(lambda event: self.rerun(), "value")
         self.odometry = pn.widgets.Checkbox(label="show odometry estimates", value=False)
         self.odometry.param.watch(self._toggle_odometry, "value")
+        # fixed heights: a new text then redraws its pane, not the page's whole layout
         self.message = pn.pane.HTML("", css_classes=["apf-message"], name="message",
-                                    sizing_mode="stretch_width")
+                                    sizing_mode="stretch_width", height=24)
         self.stats = pn.pane.HTML("", css_classes=["apf-stats"], name="stats",
-                                  sizing_mode="stretch_width")
-        self.progress = pn.indicators.Progress(value=0, max=8, width=220, bar_color="success")
+                                  sizing_mode="stretch_width", height=44)
         self.pick = pn.widgets.Select(label="run", options={_PICK: -1},
                                       sizing_mode="stretch_width", css_classes=["apf-pick"])
         self.pick.param.watch(lambda event: self._open(event.new), "value")
@@ -116,7 +123,7 @@ class TuneView:
                          sizing_mode="stretch_width") for name, ws in groups.items()]
         side = pn.Column(self.seeds, self.odometry, *cards, self.pin, width=360,
                          scroll=True, height=900)
-        main = pn.Column(self.stats, pn.Row(self.progress, self.message),
+        main = pn.Column(self.stats, self.message,
                          pn.pane.Bokeh(self.figure, sizing_mode="stretch_width"), self.pick,
                          self.run_view.panel(), sizing_mode="stretch_width")
         return pn.Row(side, main, sizing_mode="stretch_width")
@@ -133,19 +140,17 @@ class TuneView:
         try:
             job = self.session.fan(self.values, range(n), self.owner,
                                    on_run=lambda run: self.inbox.put((job, run)),
-                                   on_done=lambda done: self.inbox.put((job, None)))
+                                   on_done=lambda done: self.inbox.put((job, None), urgent=True))
         except ScenarioError as err:
             self.message.object = error_html(str(err))
             return
         self.message.object = ""
         self.job = job
         fan = self.sources["fan"]
-        self.sources["ghost"].data = dict(fan.data)
+        self.sources["ghost"].data = ghost_columns(fan.data)
         fan.data = empty_fan()
         self.sources["ends"].data = {"x": [], "y": [], "colour": []}
         self.runs = []
-        self.progress.max = n
-        self.progress.value = 0
         self.batches += 1
         self.stats.object = (f'<b class="apf-stats-line" data-batch="{self.batches}" '
                              f'data-done="0">running {n} seeds…</b>')
@@ -154,10 +159,11 @@ class TuneView:
     def _arrived(self, items: list[tuple[FanJob, FanRun | None]]) -> None:
         """Runs (and ends, ``None``) of fans, a batch at a time: this fan's are drawn."""
         runs = [run for job, run in items if job is self.job and run is not None]
-        if runs:
-            self._add(runs)
-        if any(job is self.job and run is None for job, run in items):
-            self._done(self.job)
+        with pn.io.hold():  # one message to the page for the whole batch
+            if runs:
+                self._add(runs)
+            if any(job is self.job and run is None for job, run in items):
+                self._done(self.job)
 
     def _add(self, runs: list[FanRun]) -> None:
         self.runs.extend(runs)
@@ -170,7 +176,6 @@ class TuneView:
                 ends["y"].append(ys[-1])
                 ends["colour"].append(OUTCOME_COLOURS[run.outcome])
         self.sources["ends"].stream(ends)
-        self.progress.value = len(self.runs)
         self._show_stats()
 
     def _done(self, job: FanJob) -> None:
