@@ -48,6 +48,7 @@ FLAGS: dict[str, str] = {
     "map_source": "--map",
     "mesh_dir": "--mesh-dir",
     "motor": "--motor",
+    "open_dir": "--open",
     "out": "--out",
     "overrides": "--set",
     "params": "--set",

@@ -13,6 +13,7 @@ from typing import Any
 
 import panel as pn
 
+from apf_mj.experiments.scenario import Scenario
 from apf_mj.studio.figures import series_figures
 from apf_mj.studio.runfiles import file_url
 from apf_mj.studio.session import RunJob, StudioSession
@@ -41,6 +42,7 @@ class RunView:
         self.job: RunJob | None = None
         self.values: dict[str, Any] = {}
         self.seed: int | None = None
+        self.scenario: Scenario | None = None
         self.header = pn.pane.HTML("", css_classes=["apf-run"], sizing_mode="stretch_width")
         self.links = pn.pane.HTML("", css_classes=["apf-links"], sizing_mode="stretch_width")
         self.video = pn.widgets.Button(label="Render video", color="light",
@@ -54,19 +56,30 @@ class RunView:
         return pn.Column(self.header, pn.Row(self.links, self.video), self.charts, self.plots,
                          sizing_mode="stretch_width")
 
-    def open(self, values: Mapping[str, Any], seed: int, video: bool = False) -> None:
-        """Open the run of ``seed`` for the setting ``values`` (on the page's loop)."""
+    def open(self, values: Mapping[str, Any], seed: int, video: bool = False,
+             scenario: Scenario | None = None) -> None:
+        """Open the run of ``seed`` for the setting ``values`` (on the page's loop); with
+        ``scenario``, that scenario's run instead (a benchmark's world: ``values`` unused)."""
         self.values = dict(values)
         self.seed = seed
+        self.scenario = scenario
         self.header.object = f"<b>seed {seed}</b>: opening…"
         self.video.disabled = True
-        job = self.session.run_files(self.values, seed, self.owner, video=video,
-                                     on_done=lambda done: self.later(lambda: self._show(job)))
+
+        def done(complete: bool) -> None:
+            self.later(lambda: self._show(job))
+
+        if scenario is None:
+            job = self.session.run_files(self.values, seed, self.owner, video=video,
+                                         on_done=done)
+        else:
+            job = self.session.run_scenario_files(scenario, seed, self.owner, video=video,
+                                                  on_done=done)
         self.job = job
 
     def _render_video(self) -> None:
         if self.seed is not None:
-            self.open(self.values, self.seed, video=True)
+            self.open(self.values, self.seed, video=True, scenario=self.scenario)
 
     def _show(self, job: RunJob) -> None:
         if job is not self.job:

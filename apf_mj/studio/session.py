@@ -111,6 +111,19 @@ class StudioSession:
         folder = self.out_dir / "runs" / run_folder_name(overrides, seed)
         return self._submit(RunJob(owner, scenario, folder, video, on_done))
 
+    def run_scenario_files(self, scenario: Scenario, seed: int, owner: str = "",
+                           video: bool = False, on_done: DoneCallback | None = None) -> RunJob:
+        """Write (or find) the files of ``scenario``'s run of ``seed``, a scenario of its own
+        (a benchmark's world: not the session's with a setting), in ``runs/<name>/`` named
+        after the whole scenario."""
+        from apf_mj.experiments.sweep.grid import canonical
+        from apf_mj.io import json_ready
+
+        scenario = dataclasses.replace(scenario, seed=seed)
+        folder = self.out_dir / "runs" / run_folder_name(
+            [canonical(json_ready(scenario.to_dict()))], seed)
+        return self._submit(RunJob(owner, scenario, folder, video, on_done))
+
     def sweep(self, values: Mapping[str, Any], grid: Mapping[str, Sequence[Any]],
               seeds: Sequence[int], owner: str = "",
               on_row: Callable[[dict[str, Any]], None] | None = None,

@@ -22,7 +22,7 @@ from apf_mj.studio.figures import empty_fan, error_html, fan_columns, heat_figur
 from apf_mj.studio.inbox import Inbox
 from apf_mj.studio.session import FanJob, StudioSession, SweepJob
 
-__all__ = ["METRICS", "SweepView", "grid_values", "cell_metric"]
+__all__ = ["METRICS", "SweepView", "grid_values", "cell_metric", "heat_columns"]
 
 #: The heat map's figures: label, and the colour scale's ends (None: the data's).
 METRICS: Mapping[str, tuple[str, float | None, float | None]] = {
@@ -60,6 +60,29 @@ def cell_metric(metric: str, rows: Sequence[Mapping[str, Any]],
                                                                   optimal_time_s}})
               for r in rows]
     return float(np.mean(scores))
+
+
+def heat_columns(rows: Sequence[Mapping[str, Any]], keys: Sequence[str], metric: str,
+                 optimal_time_s: float | None = None) -> dict[str, list[Any]]:
+    """The heat map's columns (:func:`~apf_mj.studio.figures.heat_figure`'s source: ``x``,
+    ``y``, ``value``, ``text``, ``runs``, ``cell``) of sweep ``rows`` (each with its
+    ``cell_index`` and ``cell``) over the grid's first one or two ``keys``, a cell per
+    cell index that has rows; ``value`` NaN where the cell has no figure."""
+    by_cell: dict[int, list[Mapping[str, Any]]] = {}
+    for row in rows:
+        by_cell.setdefault(int(row["cell_index"]), []).append(row)
+    data: dict[str, list[Any]] = {"x": [], "y": [], "value": [], "text": [], "runs": [],
+                                  "cell": []}
+    for ci, group in sorted(by_cell.items()):
+        cell = group[0]["cell"]
+        value = cell_metric(metric, group, optimal_time_s)
+        data["x"].append(value_text(cell[keys[0]]))
+        data["y"].append(value_text(cell[keys[1]]) if len(keys) > 1 else "")
+        data["value"].append(np.nan if value is None else value)
+        data["text"].append("-" if value is None else f"{value:.2f}")
+        data["runs"].append(len(group))
+        data["cell"].append(ci)
+    return data
 
 
 class SweepView:
@@ -211,24 +234,8 @@ class SweepView:
         metric = self.metric.value
         label, low, high = METRICS[metric]
         optimal = self._optimal_time() if metric == "score" else None
-        by_cell: dict[int, list[dict[str, Any]]] = {}
-        for row in self.rows:
-            by_cell.setdefault(int(row["cell_index"]), []).append(row)
-        keys = list(self.grid)
-        data: dict[str, list[Any]] = {"x": [], "y": [], "value": [], "text": [], "runs": [],
-                                      "cell": []}
-        values = []
-        for ci, rows in sorted(by_cell.items()):
-            cell = rows[0]["cell"]
-            value = cell_metric(metric, rows, optimal)
-            data["x"].append(value_text(cell[keys[0]]))
-            data["y"].append(value_text(cell[keys[1]]) if len(keys) > 1 else "")
-            data["value"].append(np.nan if value is None else value)
-            data["text"].append("-" if value is None else f"{value:.2f}")
-            data["runs"].append(len(rows))
-            data["cell"].append(ci)
-            if value is not None:
-                values.append(value)
+        data = heat_columns(self.rows, list(self.grid), metric, optimal)
+        values = [v for v in data["value"] if not np.isnan(v)]
         self.mapper.low = low if low is not None else 0.0
         self.mapper.high = high if high is not None else (max(values) if values else 1.0) or 1.0
         self.source.data = data

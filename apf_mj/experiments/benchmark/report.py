@@ -7,7 +7,7 @@ import shlex
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from apf_mj.experiments.benchmark.plan import SENSED_OVERRIDES
 from apf_mj.experiments.benchmark.score import (
@@ -19,8 +19,12 @@ from apf_mj.experiments.benchmark.score import (
 )
 from apf_mj.io import write_text_atomic
 
+if TYPE_CHECKING:
+    from apf_mj.experiments.scenario import Scenario
+
 __all__ = ["LEADERBOARD_FILE", "LEADERBOARD_PLOT", "STILLS_DIR", "worst_failures",
-           "write_leaderboard", "plot_leaderboard", "write_stills", "rerun_command"]
+           "write_leaderboard", "plot_leaderboard", "write_stills", "rerun_command",
+           "rerun_scenario"]
 
 LEADERBOARD_FILE = "leaderboard.md"
 LEADERBOARD_PLOT = "leaderboard.png"
@@ -41,6 +45,16 @@ def _overrides(row: Mapping[str, Any]) -> list[str]:
     parameters."""
     sensed = list(SENSED_OVERRIDES) if row.get("map") == "sensed" else []
     return [*sensed, *row.get("params", ())]
+
+
+def rerun_scenario(row: Mapping[str, Any], out_dir: Path) -> Scenario:
+    """The scenario of ``row``'s run, as :func:`rerun_command` reruns it: its world file in
+    the benchmark's folder ``out_dir``, its controller, its overrides and its seed."""
+    from apf_mj.experiments.scenario import load_scenario
+
+    return load_scenario(str(Path(out_dir) / row["world_file"]),
+                         [*_overrides(row), f"seed={row['seed']}"],
+                         controller=row["controller"])
 
 
 def worst_failures(rows: Sequence[Mapping[str, Any]], count: int) -> list[Mapping[str, Any]]:
@@ -79,17 +93,13 @@ def still_name(row: Mapping[str, Any]) -> str:
 def write_stills(out_dir: Path, failures: Sequence[Mapping[str, Any]]) -> list[Path]:
     """Rerun each failure with its plots (``failures/<name>/plots.png`` and summary.json)."""
     from apf_mj.experiments.runner import run_into
-    from apf_mj.experiments.scenario import load_scenario
     from apf_mj.outputs.artefacts import ArtefactOptions, write_artefacts
     from apf_mj.outputs.record import record_from_run
 
     written = []
     for row in failures:
         folder = out_dir / STILLS_DIR / still_name(row)
-        scenario = load_scenario(str(out_dir / row["world_file"]),
-                                 [*_overrides(row), f"seed={row['seed']}"],
-                                 controller=row["controller"])
-        folder, result = run_into(folder, scenario)
+        folder, result = run_into(folder, rerun_scenario(row, out_dir))
         write_artefacts(folder, record_from_run(result),
                         ArtefactOptions(mcap=False, plots=True, video=False))
         written.append(folder / "plots.png")

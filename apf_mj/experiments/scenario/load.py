@@ -121,6 +121,13 @@ def load_scenario(
     data = read_scenario_file(path, source)
     if controller is None:
         return build_scenario(data, source, overrides)
+    return _with_controller(data, source, overrides, controller)
+
+
+def _with_controller(data: dict[str, Any], source: str, overrides: Sequence[str],
+                     controller: str) -> Scenario:
+    """``data`` (changed) with its ``[controller]`` replaced by ``controller``, then
+    ``overrides``."""
     if not isinstance(controller, str):
         raise TypeError(f"controller must be a str, got {controller!r}")
     notes = _replace_controller(data, controller, source)
@@ -129,7 +136,12 @@ def load_scenario(
 
 
 def scenario_from_dict(
-    data: dict[str, Any], source: str = "<dict>", *, allow_import: bool = False
+    data: dict[str, Any], source: str = "<dict>", *, allow_import: bool = False,
+    overrides: Sequence[str] = (), controller: str | None = None,
 ) -> Scenario:
-    """Validate a TOML-shaped dict (as from :meth:`Scenario.to_dict` or ``tomllib``)."""
-    return build_scenario(data, source, (), allow_import=allow_import)
+    """Validate a TOML-shaped dict (as from :meth:`Scenario.to_dict` or ``tomllib``), with
+    ``overrides`` and ``controller`` as :func:`load_scenario` takes them (``data`` is not
+    changed)."""
+    if controller is None:
+        return build_scenario(data, source, overrides, allow_import=allow_import)
+    return _with_controller(dict(data), source, overrides, controller)
