@@ -241,6 +241,17 @@ def test_scenario_from_dict_does_not_mutate_and_accepts_none_for_optional() -> N
     assert json.dumps(d) == snapshot
 
 
+def test_scenario_from_dict_takes_overrides_and_a_controller_as_load_scenario_does() -> None:
+    d = parse_scenario(MINIMAL).to_dict()
+    snapshot = json.dumps(d)
+    s = scenario_from_dict(d, "mine", overrides=["duration_s=7"], controller="distance_vector")
+    assert (s.duration_s, s.controller.kind) == (7.0, "distance_vector")
+    assert s.notes and "dropped" in s.notes[0]  # apf_force's keys, as load_scenario says
+    assert json.dumps(d) == snapshot
+    with pytest.raises(ScenarioError, match=r"mine \(overrides: duration_s=-1\)"):
+        scenario_from_dict(d, "mine", overrides=["duration_s=-1"])
+
+
 def test_int_accepted_for_float_and_converted() -> None:
     s = parse_scenario(doc(tables="[floor]\nfriction = 1\n"))
     assert isinstance(s.floor.friction, float)
