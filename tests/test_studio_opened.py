@@ -117,7 +117,7 @@ def test_the_sweep_tab_draws_the_table_and_heat_map_and_a_cell_s_fan(sweep_sessi
     view.metric.value = "clearance"
     clearances = [r["summary"]["min_clearance_m"] for r in opened.rows]
     assert view.heat_source.data["value"] == pytest.approx(clearances)
-    assert view.failure_source.data["outcome"] == ["timeout", "timeout"]
+    assert view.failure_table.value["outcome"].tolist() == ["timeout", "timeout"]
 
     view.heat_source.selected.indices = [1]  # a click on the second cell runs its fan
     job = view.cell_job
@@ -134,7 +134,7 @@ def test_the_sweep_tab_draws_the_table_and_heat_map_and_a_cell_s_fan(sweep_sessi
 def test_a_failed_sweep_run_opens_its_run_page(sweep_session):
     opened, session = sweep_session
     view = opened.panel(session, "t", now).view
-    view.failure_source.selected.indices = [0]
+    view.failure_table.selection = [0]
     job = view.run_view.job
     _finished(job)
     assert {"run.mcap", "plots.png", "summary.json"} <= set(job.files)
@@ -148,17 +148,16 @@ def test_the_benchmark_tab_shows_the_leaderboard_and_reruns_a_failure(bench_sess
     layout = opened.panel(session, "t", now)
     view = layout.view
     assert isinstance(view, OpenedBenchmarkView)
-    assert view.overall_source.data["controller"] == ["apf_force"]
-    assert view.overall_source.data["score"] == [0.0]
-    board = view.leaderboard_source.data
-    assert (board["family"], board["timeout"]) == (["short"], [1.0])
+    overall = view.overall.value
+    assert (overall["controller"].tolist(), overall["score"].tolist()) == (["apf_force"], [0.0])
+    board = view.leaderboard.value
+    assert (board["family"].tolist(), board["timeout"].tolist()) == (["short"], [1.0])
     assert math.isnan(board["mean_time_s"][0])  # no success: shown as "-"
     assert any(type(p).__name__ == "PNG" for p in layout.objects)  # leaderboard.png
-    failures = view.failure_source.data
-    assert (failures["world"], failures["seed"], failures["outcome"]) == (
-        ["env1"], [0], ["timeout"])
+    failures = view.failure_table.value
+    assert failures[["world", "seed", "outcome"]].values.tolist() == [["env1", 0, "timeout"]]
 
-    view.failure_source.selected.indices = [0]
+    view.failure_table.selection = [0]
     job = view.run_view.job
     _finished(job)
     assert job.scenario.source == str(bench_dir / "worlds" / "short" / "env1.toml")

@@ -114,7 +114,7 @@ class OpenedBenchmarkView:
         self.session = session
         self.table = leaderboard_rows(opened.rows)
         ranked = ranked_controllers(self.table)
-        self.overall, self.overall_source = data_table(
+        self.overall = data_table(
             [("rank", "rank", "int"), ("controller", "controller", "text"),
              ("score", "score", "0.000"), ("success", "success", "share"),
              ("variation", "ω variation (rad/s per s)", "0.00")],
@@ -131,11 +131,11 @@ class OpenedBenchmarkView:
                    ("mean_time_s", "mean time (s)", "0.0"), ("score", "score", "0.000"),
                    ("omega_cmd_variation_radps_per_s", "ω variation", "0.00"),
                    ("wheel_limit_share", "at wheel limit", "share")]
-        self.leaderboard, self.leaderboard_source = data_table(
+        self.leaderboard = data_table(
             columns, {f: [_number(e.get(f)) if k != "text" else e[f] for e in family]
                       for f, _, k in columns}, name="opened_leaderboard")
         self.failures = opened.failed()
-        self.failure_table, self.failure_source = data_table(
+        self.failure_table = data_table(
             [("family", "family", "text"), ("world", "world", "text"),
              ("controller", "controller", "text"), ("seed", "seed", "int"),
              ("outcome", "outcome", "text"), ("clearance", "min clearance (m)", "0.000"),
@@ -149,7 +149,7 @@ class OpenedBenchmarkView:
                            for r in self.failures],
              "failure": [failure_text(r) for r in self.failures]},
             name="opened_failures")
-        self.failure_source.selected.on_change("indices", self._picked)
+        self.failure_table.param.watch(self._picked, "selection")
         self.message = pn.pane.HTML("", css_classes=["apf-opened-message"],
                                     sizing_mode="stretch_width")
         self.run_view = RunView(session, owner, later)
@@ -168,22 +168,22 @@ class OpenedBenchmarkView:
             head += f"<br><span class='apf-note'>{html.escape(o.note)}</span>"
         parts: list[Any] = [pn.pane.HTML(head, sizing_mode="stretch_width"),
                             pn.pane.HTML("<b>overall</b>"),
-                            pn.pane.Bokeh(self.overall, sizing_mode="stretch_width"),
+                            self.overall,
                             pn.pane.HTML("<b>per family</b>"),
-                            pn.pane.Bokeh(self.leaderboard, sizing_mode="stretch_width")]
+                            self.leaderboard]
         plot = o.folder / LEADERBOARD_PLOT
         if plot.is_file():  # embedded in the page: the server serves only the session's files
-            parts.append(pn.pane.PNG(str(plot), sizing_mode="scale_width", max_width=1100))
+            parts.append(pn.pane.PNG(str(plot), sizing_mode="scale_width", max_width=900))
         parts += [pn.pane.HTML(f"<b>failed runs ({len(self.failures)})</b>, the worst first: "
                                "pick one to run it again and open it",
                                sizing_mode="stretch_width"),
-                  pn.pane.Bokeh(self.failure_table, sizing_mode="stretch_width"),
+                  self.failure_table,
                   self.message, self.run_view.panel()]
         return pn.Column(*parts, sizing_mode="stretch_width")
 
-    def _picked(self, attr: str, old: Any, new: Any) -> None:
-        if new:
-            self.open_failure(new[0])
+    def _picked(self, event: Any) -> None:
+        if event.new:
+            self.open_failure(event.new[0])
 
     def open_failure(self, index: int) -> None:
         """Run the failed row ``index`` (of :meth:`OpenedBenchmark.failed`) again, as the

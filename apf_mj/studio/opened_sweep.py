@@ -41,6 +41,9 @@ HEAT_METRICS: tuple[str, ...] = ("success", "clearance")
 
 Later = Callable[[Callable[[], None]], None]
 
+#: The cell list's first entry, which runs nothing.
+_PICK = "(pick a cell, or click its square, to run its fan)"
+
 
 def cell_text(cell: Mapping[str, Any]) -> str:
     """A cell as ``key=value key=value`` (``(the scenario)`` for a sweep of seeds only)."""
@@ -143,7 +146,7 @@ class OpenedSweepView:
             self.redraw()
         present = sorted({int(r["cell_index"]) for r in opened.rows})
         self.cell_pick = pn.widgets.Select(
-            label="cell", options={"(pick a cell to run its fan)": None,
+            label="cell", options={_PICK: -1,
                                   **{cell_text(opened.cells[ci]): ci for ci in present}},
             sizing_mode="stretch_width")
         self.cell_pick.param.watch(lambda event: self.open_cell(event.new), "value")
@@ -156,7 +159,7 @@ class OpenedSweepView:
         self.cell: dict[str, Any] = {}
         self.runs: list[FanRun] = []
         self.failures = opened.failed()
-        self.failure_table, self.failure_source = data_table(
+        self.failure_table = data_table(
             [("cell", "cell", "text"), ("seed", "seed", "int"), ("outcome", "outcome", "text"),
              ("failure", "failure", "text")],
             {"cell": [cell_text(r["cell"]) for r in self.failures],
@@ -164,7 +167,7 @@ class OpenedSweepView:
              "outcome": [FanRun.from_row(int(r["seed"]), r).outcome for r in self.failures],
              "failure": [_failure(r) for r in self.failures]},
             name="opened_failures")
-        self.failure_source.selected.on_change("indices", self._picked)
+        self.failure_table.param.watch(self._picked, "selection")
         self.run_view = RunView(session, owner, later)
 
     def panel(self) -> Any:
@@ -190,7 +193,7 @@ class OpenedSweepView:
                   pn.pane.Bokeh(self.fan_figure, sizing_mode="stretch_width"),
                   pn.pane.HTML(f"<b>failed runs ({len(self.failures)})</b>: pick one to open "
                                "its run", sizing_mode="stretch_width"),
-                  pn.pane.Bokeh(self.failure_table, sizing_mode="stretch_width"),
+                  self.failure_table,
                   self.run_view.panel()]
         return pn.Column(*parts, sizing_mode="stretch_width")
 
@@ -218,7 +221,7 @@ class OpenedSweepView:
         """Run cell ``ci``'s fan over the sweep's seeds (at most
         :data:`~apf_mj.studio.tune_view.MAX_SEEDS`), drawn as its runs finish; the job, or
         None where the cell's setting is refused (its message shown)."""
-        if ci is None:
+        if ci is None or ci < 0:
             return None
         cell = self.opened.cells[int(ci)]
         seeds = self.opened.seeds[:MAX_SEEDS]
@@ -249,9 +252,9 @@ class OpenedSweepView:
 
     # --- a failed run -----------------------------------------------------------------------
 
-    def _picked(self, attr: str, old: Any, new: Any) -> None:
-        if new:
-            self.open_failure(new[0])
+    def _picked(self, event: Any) -> None:
+        if event.new:
+            self.open_failure(event.new[0])
 
     def open_failure(self, index: int) -> None:
         """Open the run of the failed row ``index`` (of :meth:`OpenedSweep.failed`)."""
