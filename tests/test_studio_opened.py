@@ -169,6 +169,24 @@ def test_the_benchmark_tab_shows_the_leaderboard_and_reruns_a_failure(bench_sess
     assert "env1" in view.message.object
 
 
+def test_a_grid_of_no_key_or_three_keys_lists_its_cells_without_a_heat_map(sweep_session):
+    opened, session = sweep_session
+    row = opened.rows[0]
+    spec = {**opened.spec, "grid": {}}
+    seeds_only = OpenedSweep(opened.folder, spec, [{**row, "cell": {}}])
+    view = seeds_only.panel(session, "t", now).view
+    assert view.heat is None
+    assert list(view.cell_pick.options)[1:] == ["(the scenario)"]
+    grid = {"controller.k_att": [1, 2], "controller.k_rep": [0.1], "floor.friction": [0.5, 1]}
+    cells = [{"controller.k_att": 2, "controller.k_rep": 0.1, "floor.friction": f}
+             for f in (1, 0.5)]  # in the file's order, not the grid's
+    three = OpenedSweep(opened.folder, {**spec, "grid": grid},
+                        [{**row, "cell": c} for c in cells])
+    assert [r["cell_index"] for r in three.rows] == [2, 3]
+    view = three.panel(session, "t", now).view
+    assert view.heat is None and len(view.cell_pick.options) == 3
+
+
 def test_the_studio_page_puts_the_opened_tab_first(sweep_session):
     from apf_mj.studio.app import studio_page
 
