@@ -69,7 +69,7 @@ class OpenedBenchmark:
 
     @classmethod
     def read(cls, folder: Path) -> OpenedBenchmark:
-        """The benchmark in ``folder`` (a :func:`~apf_mj.studio.opened.folder_error` for a
+        """The benchmark in ``folder`` (a :func:`~apf_mj.studio.opened_files.folder_error` for a
         ``benchmark.json`` of another kind, or rows without their world's file)."""
         spec = read_definition(folder, DEFINITION_FILE)
         if spec.get("kind") != "benchmark" or not isinstance(spec.get("controllers"), list):

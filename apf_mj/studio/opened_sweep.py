@@ -77,7 +77,7 @@ class OpenedSweep:
 
     @classmethod
     def read(cls, folder: Path) -> OpenedSweep:
-        """The sweep in ``folder`` (a :func:`~apf_mj.studio.opened.folder_error` if its
+        """The sweep in ``folder`` (a :func:`~apf_mj.studio.opened_files.folder_error` if its
         ``sweep.json`` lacks its scenario, grid or seeds)."""
         spec = read_definition(folder, DEFINITION_FILE)
         grid, seeds = spec.get("grid"), spec.get("seeds")
@@ -99,7 +99,8 @@ class OpenedSweep:
 
         data = self.spec["scenario"]
         source = str(self.spec.get("scenario_path") or self.folder / DEFINITION_FILE)
-        kind = (data.get("controller") or {}).get("kind")
+        table = data.get("controller")
+        kind = table.get("kind") if isinstance(table, dict) else None
         recorded = self.spec.get("controller")
         allow = isinstance(kind, str) and is_import_path(kind) and kind == recorded
         return scenario_from_dict(data, source, allow_import=allow, overrides=list(overrides),
