@@ -27,6 +27,7 @@ from apf_mj.experiments.benchmark.plan import DEFINITION_FILE, row_key_of
 from apf_mj.experiments.benchmark.report import LEADERBOARD_PLOT, rerun_scenario, worst_failures
 from apf_mj.experiments.benchmark.score import leaderboard_rows, outcome, ranked_controllers
 from apf_mj.experiments.scenario import Scenario, scenario_from_dict
+from apf_mj.studio.figures import error_html
 from apf_mj.studio.opened_files import folder_error, read_definition, read_results
 from apf_mj.studio.run_view import RunView
 from apf_mj.studio.session import StudioSession
@@ -193,7 +194,7 @@ class OpenedBenchmarkView:
         try:
             scenario = rerun_scenario(row, self.opened.folder)
         except ApfError as err:
-            self.message.object = f'<span style="color:#c0392b">{html.escape(str(err))}</span>'
+            self.message.object = error_html(str(err))
             return
         self.message.object = (f"<b>{html.escape(row['world'])}</b> with "
                                f"<code>{html.escape(row['controller'])}</code>, seed "

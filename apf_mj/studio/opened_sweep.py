@@ -26,7 +26,7 @@ from apf_mj.experiments.sweep.store import DEFINITION_FILE, sweep_key
 from apf_mj.experiments.sweep.table import TABLE_FOOTER, cell_stats, format_table, value_text
 from apf_mj.outputs.record import influence_distance_m
 from apf_mj.studio.fan import FanRun, fan_stats, stats_text
-from apf_mj.studio.figures import empty_fan, fan_columns, heat_figure, map_figure
+from apf_mj.studio.figures import empty_fan, error_html, fan_columns, heat_figure, map_figure
 from apf_mj.studio.opened_files import folder_error, read_definition, read_results
 from apf_mj.studio.run_view import RunView
 from apf_mj.studio.session import FanJob, StudioSession
@@ -234,8 +234,7 @@ class OpenedSweepView:
                 on_run=lambda run: self.later(lambda: self._add(job, run)),
                 on_done=lambda done: self.later(lambda: self._add(job, None)))
         except ApfError as err:
-            self.cell_stats.object = (f'<span style="color:#c0392b">{html.escape(str(err))}'
-                                      "</span>")
+            self.cell_stats.object = error_html(str(err))
             return None
         self.cell_job, self.cell = job, cell
         self.cell_stats.object = f"<b>{html.escape(cell_text(cell))}</b>: running…"
