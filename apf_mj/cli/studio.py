@@ -55,9 +55,9 @@ def add_studio_parser(sub) -> None:
                    metavar="KEY=VALUE", help="override a scenario key (dotted), repeatable")
     add_controller_option(p)
     p.add_argument("--port", type=_port, default=DEFAULT_PORT,
-                   help=f"port to serve on (default {DEFAULT_PORT}; 0: any free port)")
+                   help="port to serve on (0: any free port)")
     p.add_argument("--host", default="127.0.0.1",
-                   help="address to bind (default 127.0.0.1, this machine only)")
+                   help="address to bind (127.0.0.1: this machine only)")
     p.add_argument("--workers", type=positive_int_arg, default=None,
                    help="parallel runs (default: the CPU count)")
     p.add_argument("--out", default=None, metavar="DIR",
