@@ -30,9 +30,10 @@ def _module(name: str) -> ModuleType:
 
 
 def test_every_script_is_covered_here() -> None:
-    assert SCRIPTS == ["bench_mcap", "bench_obstacles", "bench_sweep", "compare_paper_b",
-                       "drive_calibration",
-                       "run_all"]
+    # bench_studio needs a browser and a minute: tests/test_studio_browser.py drives the same
+    # page the same way
+    assert SCRIPTS == ["bench_mcap", "bench_obstacles", "bench_studio", "bench_sweep",
+                       "compare_paper_b", "drive_calibration", "run_all"]
 
 
 @pytest.mark.parametrize("name", SCRIPTS)

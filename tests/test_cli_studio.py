@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import select
 import signal
 import socket
 import subprocess
@@ -52,6 +53,8 @@ def test_ctrl_c_ends_it_with_130_and_removes_its_temporary_folder():
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
                             cwd=ROOT)
     try:
+        ready, _, _ = select.select([proc.stdout], [], [], 120)
+        assert ready, "the studio printed nothing in 120 s"
         line = proc.stdout.readline()
         assert line.startswith("apf-mj studio: http://127.0.0.1:"), line
         folder = Path(line.rsplit("files in ", 1)[1].rstrip(")\n"))
@@ -73,10 +76,23 @@ def test_which_hosts_expose_it(host, want):
     assert exposed(host) is want
 
 
-def test_another_host_warns(capsys, monkeypatch):
-    from apf_mj.cli import studio
+def test_another_host_warns_once_it_listens(capsys, monkeypatch):
+    from apf_mj.studio import server
 
-    monkeypatch.setattr(studio, "_serve", lambda *a, **k: 130)
-    assert main(["studio", "paper_b_env4", "--host", "0.0.0.0", "--no-browser"]) == 130
+    def serve(session, host, port, opened, on_ready):
+        on_ready("http://0.0.0.0:1/")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(server, "serve_studio", serve)
+    assert main(["studio", "paper_b_env4", "--host", "0.0.0.0", "--no-browser",
+                 "--workers", "1"]) == 130
     err = capsys.readouterr().err
     assert "warning: --host 0.0.0.0: the studio is reachable from other machines" in err
+
+
+def test_a_host_that_is_not_this_machines_is_one_line_and_exit_2(capsys):
+    assert main(["studio", "paper_b_env4", "--host", "192.0.2.1", "--port", "0",
+                 "--no-browser", "--workers", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: --host 192.0.2.1: expected an address of this machine")
+    assert err.count("\n") == 1

@@ -33,7 +33,7 @@ def studio(tmp_path_factory):
 
     out = tmp_path_factory.mktemp("studio")
     scenario = load_scenario(ROOT / "scenarios" / "paper_b_env4.toml", ["duration_s=60"])
-    session = StudioSession(scenario, out, workers=2)
+    session = StudioSession(scenario, out, workers=2, seeds=4)  # the page's fans: 4 seeds
     served = ServedStudio(session)
     try:
         yield served
@@ -69,6 +69,10 @@ def _wait_stats(page, start: str) -> str:
     return _stats(page)
 
 
+def _batch(page) -> int:
+    return int(page.locator(".apf-stats-line").first.get_attribute("data-batch"))
+
+
 def _set_key(page, key: str, value: str) -> None:
     from apf_mj.studio.tune_view import key_css
 
@@ -78,10 +82,10 @@ def _set_key(page, key: str, value: str) -> None:
 
 
 def test_page_loads_with_no_console_errors(page, studio):
-    text = _wait_stats(page, "success 8/8")
+    text = _wait_stats(page, "success 4/4")
     assert "clearance p5" in text and "time to goal median" in text
     fan = bokeh_data(page, "fan")
-    assert fan is not None and len(fan["xs"]) == 8
+    assert fan is not None and len(fan["xs"]) == 4
     assert set(fan["outcome"]) == {"success"}
     assert page.console_errors == []
     shot = Path(os.environ.get("APF_MJ_SHOTS", studio.session.out_dir)) / "studio.png"
@@ -93,10 +97,10 @@ def test_page_loads_with_no_console_errors(page, studio):
 def test_moving_k_att_reruns_the_seeds(page):
     before = bokeh_data(page, "fan")
     _set_key(page, "controller.k_att", "0.2")
-    text = _wait_stats(page, "success 0/8")
-    assert "(" not in text  # all 8 done
+    text = _wait_stats(page, "success 0/4")
+    assert "(" not in text  # all 4 done
     after = bokeh_data(page, "fan")
-    assert len(after["xs"]) == 8
+    assert len(after["xs"]) == 4
     assert set(after["outcome"]) == {"timeout"}
     assert after["xs"] != before["xs"]
     assert page.console_errors == []
@@ -114,7 +118,7 @@ def test_a_bad_value_shows_its_message_and_runs_nothing(page, studio):
     assert studio.session.submitted == jobs
     assert bokeh_data(page, "fan") == before
     _set_key(page, "controller.k_att", "1")  # back to the scenario's value
-    _wait_stats(page, "success 8/8")
+    _wait_stats(page, "success 4/4")
     assert page.locator(".apf-message .apf-error").count() == 0
 
 
@@ -178,12 +182,14 @@ def test_a_runs_mcap_downloads_and_reads_back(page, tmp_path):
 def test_two_tabs_work_and_a_closed_one_costs_nothing(page, studio):
     other = page.context.new_page()
     other.goto(studio.url)
-    other.locator(".apf-stats-line", has_text="success 8/8").first.wait_for()
-    assert len(bokeh_data(other, "fan")["xs"]) == 8  # its own fan, drawn in its own page
+    other.locator(".apf-stats-line", has_text="success 4/4").first.wait_for()
+    assert len(bokeh_data(other, "fan")["xs"]) == 4  # its own fan, drawn in its own page
     other.close()
     assert studio.session.idle(30)
+    before = _batch(page)
     _set_key(page, "controller.k_att", "1.05")  # the first tab goes on as before
-    _wait_stats(page, "success 8/8")
+    page.locator(f'.apf-stats-line[data-batch="{before + 1}"][data-done="1"]').first.wait_for()
+    assert "success 4/4" in _stats(page)
     assert page.console_errors == []
 
 

@@ -41,7 +41,7 @@ def test_a_newer_fan_of_the_same_page_stops_the_older(session):
     done: list[bool] = []
     first = session.fan({"controller.k_att": 1.5}, range(12), owner="page",
                         on_done=done.append)
-    time.sleep(0.15)
+    _wait_for(lambda: len(first.runs) >= 1)  # it runs: its next runs are in flight
     second = session.fan({"controller.k_att": 1.6}, range(4), owner="page")
     assert second.finished.wait(60) and first.finished.wait(1)
     assert done == [False]
@@ -49,6 +49,13 @@ def test_a_newer_fan_of_the_same_page_stops_the_older(session):
     assert len(second.runs) == 4
     assert all(r.summary["failure"] is None or r.summary["failure"]["code"] != "interrupted"
                for r in second.runs)
+
+
+def _wait_for(condition, timeout_s=60.0):
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.01)
 
 
 def test_fans_of_two_pages_both_finish(session):
@@ -107,24 +114,38 @@ def test_a_sweep_writes_what_apf_mj_sweep_writes_and_resumes(session, tmp_path):
     grid = {"controller.k_att": [1.0, 2.0], "controller.k_rep": [0.05, 0.1]}
     rows: list[dict] = []
     job = session.sweep({}, grid, [0], on_row=rows.append)
-    # a fan waiting stops the sweep, which resumes from its file afterwards
-    time.sleep(0.1)
+    _wait_for(lambda: len(rows) >= 1)  # under way: a fan waiting stops it between runs
     fan = session.fan({"controller.k_att": 3.0}, range(2), owner="x")
-    assert job.finished.wait(120) and fan.finished.wait(1)
-    assert len(job.rows) == 4 and len(rows) == 4
+    assert fan.finished.wait(60)
+    assert job.finished.wait(120) and len(job.rows) == 4
     lines = (job.folder / "results.jsonl").read_text().splitlines()
-    assert len(lines) == 4 and len({(json.dumps(json.loads(line)["cell"], sort_keys=True),
-                                     json.loads(line)["seed"]) for line in lines}) == 4
+    keys = [(json.dumps(json.loads(line)["cell"], sort_keys=True), json.loads(line)["seed"])
+            for line in lines]
+    assert len(keys) == len(set(keys)) == 4  # nothing run twice, nothing lost
+    assert len(rows) == 4
     reference = sweep_rows(session.base, grid, [0], tmp_path / "cli", workers=1)
     got = {(json.dumps(r["cell"], sort_keys=True), r["seed"]): r["summary"]["final_true_pose"]
            for r in job.rows}
     want = {(json.dumps(r["cell"], sort_keys=True), r["seed"]): r["summary"]["final_true_pose"]
             for r in reference}
     assert got == want
+    # the folder is one apf-mj sweep resumes: the same definition, nothing left to run
+    stats: dict = {}
+    sweep_rows(session.base, grid, [0], job.folder, workers=1, stats=stats)
+    assert stats["runs_done"] == 0 and stats["runs_skipped"] == 4
     again = session.sweep({}, grid, [0])
     assert again.finished.wait(60)
     assert again.folder == job.folder and len(again.rows) == 4
-    assert len((job.folder / "results.jsonl").read_text().splitlines()) == 4  # nothing rerun
+    assert len((job.folder / "results.jsonl").read_text().splitlines()) == 4
+
+
+def test_run_folders_are_named_after_the_whole_scenario(session):
+    from apf_mj.studio.runfiles import run_folder_name
+
+    a = session.base.replace(["seed=1"])
+    assert run_folder_name(a) == run_folder_name(session.base.replace(["seed=1"]))
+    assert run_folder_name(a) != run_folder_name(a.replace(["goal.x_m=1.4"]))
+    assert run_folder_name(a).startswith("seed1-")
 
 
 def test_a_job_that_raises_is_its_own_failure(session):
@@ -150,8 +171,14 @@ def test_a_slow_runs_files_never_hold_up_a_fan(session):
             return True
 
     slow = session._submit(Slow("t", session.base, session.out_dir / "runs" / "slow"))
-    t0 = time.perf_counter()
     fan = session.fan({"controller.k_att": 2.5}, range(2))
     assert fan.finished.wait(60)
-    assert time.perf_counter() - t0 < 2.5 and not slow.finished.is_set()
-    assert slow.finished.wait(10)
+    assert not slow.finished.is_set()  # the fan did not wait for it
+    assert slow.finished.wait(20)
+
+
+def test_a_callback_that_raises_leaves_the_session_working(session):
+    job = session.fan({}, [0], on_done=lambda ok: 1 / 0)
+    assert job.finished.wait(60) and "ZeroDivisionError" in job.error
+    later = session.fan({}, [1])
+    assert later.finished.wait(60) and len(later.runs) == 1

@@ -7,6 +7,7 @@ import contextlib
 import errno
 import os
 import shutil
+import socket
 import sys
 import tempfile
 from collections.abc import Callable, Sequence
@@ -96,8 +97,6 @@ def studio_command(scenario: str | None, overrides: Sequence[str] = (), *,
     from apf_mj.experiments.runner import unit_warnings
     from apf_mj.experiments.scenario import load_scenario
     from apf_mj.lock import output_lock
-    from apf_mj.studio.server import exposed
-
     _check_panel()
     opened: Any = None
     if open_dir is not None:
@@ -112,15 +111,12 @@ def studio_command(scenario: str | None, overrides: Sequence[str] = (), *,
         raise UsageError("scenario: expected a scenario file or a shipped name (or --open DIR)")
     else:
         base = load_scenario(scenario, overrides, controller=controller)
-    if exposed(host):
-        warn(f"warning: --host {host}: the studio is reachable from other machines and runs "
-             "any scenario it is sent; bind 127.0.0.1 unless the network is trusted")
     temporary = out is None
     out_path = Path(tempfile.mkdtemp(prefix="apf-mj-studio-")) if temporary else Path(out)
     try:
         with output_lock(out_path) as out_dir:
             return _serve(base, out_dir, port, host, workers, browser, opened, strict, warn,
-                          echo, unit_warnings)
+                          echo, unit_warnings, scenario, controller)
     finally:
         if temporary:
             shutil.rmtree(out_path, ignore_errors=True)
@@ -128,15 +124,21 @@ def studio_command(scenario: str | None, overrides: Sequence[str] = (), *,
 
 def _serve(base: Any, out_dir: Path, port: int, host: str, workers: int | None, browser: bool,
            opened: Any, strict: bool, warn: Callable[[str], None], echo: Callable[[str], None],
-           unit_warnings: Callable[..., list[str]]) -> int:
-    from apf_mj.studio.server import serve_studio
+           unit_warnings: Callable[..., list[str]], scenario_path: str | None = None,
+           controller: str | None = None) -> int:
+    from apf_mj.studio.server import exposed, serve_studio
     from apf_mj.studio.session import StudioSession
 
-    session = StudioSession(base, out_dir, workers or os.cpu_count() or 1)
+    session = StudioSession(base, out_dir, workers or os.cpu_count() or 1,
+                            scenario_path=scenario_path, controller=controller)
     try:
         check_warnings(unit_warnings(base, session.world.handles), strict, warn)
 
         def ready(url: str) -> None:
+            if exposed(host):
+                warn(f"warning: --host {host}: the studio is reachable from other machines "
+                     "and runs any scenario it is sent; bind 127.0.0.1 unless the network is "
+                     "trusted")
             echo(f"apf-mj studio: {url} (Ctrl-C to stop; files in {out_dir})")
             sys.stdout.flush()
             if browser:
@@ -147,8 +149,14 @@ def _serve(base: Any, out_dir: Path, port: int, host: str, workers: int | None, 
 
         try:
             serve_studio(session, host, port, opened, on_ready=ready)
+        except socket.gaierror as err:
+            raise UsageError(f"--host {host}: expected an address of this machine "
+                             f"({err.strerror or err})") from None
         except OSError as err:
-            if err.errno in (errno.EADDRINUSE, errno.EACCES, errno.EADDRNOTAVAIL):
+            if err.errno == errno.EADDRNOTAVAIL:
+                raise UsageError(f"--host {host}: expected an address of this machine "
+                                 f"({err.strerror or err})") from None
+            if err.errno in (errno.EADDRINUSE, errno.EACCES):
                 raise UsageError(f"--port {port}: cannot listen on {host}:{port} "
                                  f"({err.strerror or err})") from None
             raise

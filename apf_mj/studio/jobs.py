@@ -46,6 +46,8 @@ class Job:
     def __init__(self, owner: str, on_done: DoneCallback | None = None) -> None:
         self.owner = owner
         self.on_done = on_done
+        self.values: dict[str, Any] = {}
+        """The setting the job was made from (dotted key to value), as the page gave it."""
         self.cancelled = False
         self.error: str | None = None
         self.finished = threading.Event()
@@ -62,6 +64,8 @@ class Job:
         try:
             if self.on_done is not None:
                 self.on_done(complete)
+        except Exception as exc:  # a page's callback never ends the queue's thread
+            self.error = self.error or error_text(exc)
         finally:  # set last: a waiter sees the callback's work done
             self.finished.set()
 
@@ -140,6 +144,8 @@ class RunJob(Job):
             self.series = json.loads((self.folder / SERIES_FILE).read_text())
         except (OSError, ValueError):
             return False
+        if (self.summary.get("failure") or {}).get("code") == "interrupted":
+            return False  # a run cut short (Ctrl-C): run it again
         self.files = sorted(p.name for p in self.folder.iterdir() if p.is_file())
         return True
 
@@ -161,6 +167,10 @@ class SweepJob(Job):
         self.folder = folder
         self.on_row = on_row
         self.rows: list[dict[str, Any]] = []
+        self._seen: set[tuple[int, int]] = set()
+        self.scenario_path: str | None = None
+        self.controller: str | None = None
+        """What ``sweep.json`` records the scenario was loaded from and with."""
 
     def preempted_by(self, other: Job) -> bool:
         return isinstance(other, FanJob)
@@ -169,12 +179,17 @@ class SweepJob(Job):
         from apf_mj.experiments.sweep.api import sweep_rows
 
         def on_row(row: dict[str, Any]) -> None:
+            key = (int(row["cell_index"]), int(row["seed"]))
+            if key in self._seen:  # resumed from the file after a stop: handed over before
+                return
+            self._seen.add(key)
             self.rows.append(row)
             if self.on_row is not None:
                 self.on_row(row)
 
         stats: dict[str, Any] = {}
         rows = sweep_rows(self.scenario, self.grid, self.seeds, self.folder, stats=stats,
+                          scenario_path=self.scenario_path, controller=self.controller,
                           pool=pool, on_row=on_row, stop=stop)
         if stats.get("complete", True):
             self.rows = rows
@@ -210,32 +225,37 @@ class JobQueue:
                 if job is not None and job.owner == owner:
                     job.cancelled = True
 
-    def _next(self) -> Job | None:
+    def _next(self, dropped: list[Job]) -> Job | None:
         """The waiting job to run next (under the lock): highest priority first, in order of
-        arrival; a fan superseded by a newer one of its page is dropped."""
+        arrival; a cancelled one, and a fan superseded by a newer one of its page, go to
+        ``dropped``."""
         while self._jobs:
             best = max(range(len(self._jobs)), key=lambda i: (self._jobs[i].priority, -i))
             job = self._jobs.pop(best)
             if job.cancelled or any(job.preempted_by(o) and isinstance(o, type(job))
                                     for o in self._jobs):
-                job._done(False)
+                dropped.append(job)
                 continue
             return job
         return None
 
     def _stop(self, job: Job) -> bool:
         with self._cond:
-            return self._closed or job.cancelled or any(job.preempted_by(o) for o in self._jobs)
+            return self._closed or job.cancelled or any(
+                job.preempted_by(o) and not o.cancelled for o in self._jobs)
 
     def _loop(self) -> None:
         while True:
+            dropped: list[Job] = []
             with self._cond:
                 while not self._closed and not self._jobs:
                     self._cond.wait()
                 if self._closed:
                     return
-                job = self._next()
+                job = self._next(dropped)
                 self._current = job
+            for old in dropped:  # their callbacks, outside the lock
+                old._done(False)
             if job is None:
                 continue
             try:
@@ -263,9 +283,11 @@ class JobQueue:
         return False
 
     def close(self) -> None:
-        """Stop the running job, end the thread and the pool's workers."""
+        """Stop the running job, end the thread and the pool's workers (a job that does not
+        stop within 10 s, a video being encoded, has its worker killed)."""
         with self._cond:
             self._closed = True
             self._cond.notify_all()
         self._thread.join(timeout=10)
         self.pool.close()
+        self._thread.join(timeout=10)

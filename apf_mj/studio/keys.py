@@ -88,6 +88,10 @@ class StudioKey:
             hi = min(hi, self.high)
         if not hi > lo:
             hi = lo + 1.0
+        if self.low_open and lo <= self.low:  # the limit itself is refused: start inside
+            lo = self.low + (hi - self.low) / 100.0
+        if self.high_open and hi >= self.high:
+            hi = self.high - (self.high - lo) / 100.0
         return lo, hi
 
     def step(self) -> float:

@@ -14,7 +14,7 @@ from typing import Any
 import panel as pn
 
 from apf_mj.experiments.scenario import Scenario
-from apf_mj.studio.figures import series_figures
+from apf_mj.studio.figures import error_html, series_figures
 from apf_mj.studio.runfiles import file_url
 from apf_mj.studio.session import RunJob, StudioSession
 
@@ -99,6 +99,8 @@ class RunView:
                 ("odometry error", "odometry_error_m"), ("time to goal", "time_to_goal_s")))
         self.header.object = (f"<b>seed {self.seed}</b>: {html.escape(verdict)} · {figures}"
                               f" · collisions {s.get('collisions')}")
+        if job.error:  # the run finished, but a file of it could not be made (a video)
+            self.header.object += "<br>" + error_html(job.error)
         out = self.session.out_dir
         links = [f'<a href="{file_url(out, job.folder / name)}" download="{name}" '
                  f'class="apf-file" data-file="{name}">{label}</a>'

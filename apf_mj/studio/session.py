@@ -19,8 +19,9 @@ from typing import Any
 
 from apf_mj.errors import ScenarioError
 from apf_mj.experiments.scenario import Scenario
-from apf_mj.experiments.sweep.grid import cell_overrides
+from apf_mj.experiments.sweep.grid import canonical, cell_overrides
 from apf_mj.experiments.sweep.local import LocalPool
+from apf_mj.io import json_ready
 from apf_mj.sim.scene import WorldCache
 from apf_mj.studio.jobs import DoneCallback, FanJob, Job, JobQueue, RunCallback, RunJob, SweepJob
 from apf_mj.studio.keys import StudioKey, studio_keys
@@ -38,11 +39,21 @@ class StudioSession:
     """
 
     def __init__(self, scenario: Scenario, out_dir: str | Path, workers: int = 2,
-                 start_method: str | None = None) -> None:
+                 start_method: str | None = None, *, scenario_path: str | None = None,
+                 controller: str | None = None, seeds: int = 8) -> None:
         from apf_mj.sim.simulation import robot_info
 
         self.base = scenario
         self.out_dir = Path(out_dir)
+        self.seeds = seeds
+        """How many seeds a page's fan starts with."""
+        self.scenario_path = scenario_path
+        """The scenario's file as it was given (for ``sweep.json``; None: its source)."""
+        self.controller = controller
+        """The controller it was loaded with (``--controller``), recorded in ``sweep.json`` so
+        that ``apf-mj sweep`` resumes a studio sweep with the same options."""
+        for sub in ("runs", "sweeps"):
+            (self.out_dir / sub).mkdir(parents=True, exist_ok=True)
         self.cache = WorldCache()
         s = scenario
         self.world = self.cache.get(s.robot_model, s.obstacles, (s.goal.x_m, s.goal.y_m),
@@ -101,27 +112,23 @@ class StudioSession:
             on_run: RunCallback | None = None, on_done: DoneCallback | None = None) -> FanJob:
         """Run the setting ``values`` over ``seeds`` (ScenarioError first, nothing run)."""
         scenario, overrides = self.setting(values)
-        return self._submit(FanJob(owner, scenario, overrides, seeds, on_run, on_done))
+        job = FanJob(owner, scenario, overrides, seeds, on_run, on_done)
+        job.values = dict(values)
+        return self._submit(job)
 
     def run_files(self, values: Mapping[str, Any], seed: int, owner: str = "",
                   video: bool = False, on_done: DoneCallback | None = None) -> RunJob:
         """Write (or find) the files of the setting's run of ``seed``."""
-        scenario, overrides = self.setting(values)
-        scenario = dataclasses.replace(scenario, seed=seed)
-        folder = self.out_dir / "runs" / run_folder_name(overrides, seed)
-        return self._submit(RunJob(owner, scenario, folder, video, on_done))
+        scenario, _ = self.setting(values)
+        return self.run_scenario_files(scenario, seed, owner, video, on_done)
 
     def run_scenario_files(self, scenario: Scenario, seed: int, owner: str = "",
                            video: bool = False, on_done: DoneCallback | None = None) -> RunJob:
-        """Write (or find) the files of ``scenario``'s run of ``seed``, a scenario of its own
-        (a benchmark's world: not the session's with a setting), in ``runs/<name>/`` named
-        after the whole scenario."""
-        from apf_mj.experiments.sweep.grid import canonical
-        from apf_mj.io import json_ready
-
+        """Write (or find) the files of ``scenario``'s run of ``seed`` (the session's with a
+        setting, or one of its own: a benchmark's world) in ``runs/<name>/``, named after the
+        whole scenario (:func:`~apf_mj.studio.runfiles.run_folder_name`)."""
         scenario = dataclasses.replace(scenario, seed=seed)
-        folder = self.out_dir / "runs" / run_folder_name(
-            [canonical(json_ready(scenario.to_dict()))], seed)
+        folder = self.out_dir / "runs" / run_folder_name(scenario)
         return self._submit(RunJob(owner, scenario, folder, video, on_done))
 
     def sweep(self, values: Mapping[str, Any], grid: Mapping[str, Sequence[Any]],
@@ -136,10 +143,14 @@ class StudioSession:
         scenario, overrides = self.setting(values)
         clean = normalise_grid(grid)
         make_cells(scenario, clean)
-        spec = json.dumps([overrides, clean, list(seeds)], sort_keys=True, default=str)
+        spec = json.dumps([canonical(json_ready(scenario.to_dict())), clean, list(seeds),
+                           self.controller], sort_keys=True, default=str)
         name = "-".join(k.rsplit(".", 1)[-1] for k in clean) or "seeds"
         folder = self.out_dir / "sweeps" / f"{name}-{hashlib.sha1(spec.encode()).hexdigest()[:8]}"
-        return self._submit(SweepJob(owner, scenario, clean, seeds, folder, on_row, on_done))
+        job = SweepJob(owner, scenario, clean, seeds, folder, on_row, on_done)
+        job.values = dict(values)
+        job.scenario_path, job.controller = self.scenario_path, self.controller
+        return self._submit(job)
 
     def cancel(self, owner: str) -> None:
         """Drop the jobs of ``owner`` (a page closed); the one running stops at its next

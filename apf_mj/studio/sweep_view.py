@@ -33,10 +33,14 @@ METRICS: Mapping[str, tuple[str, float | None, float | None]] = {
 _NONE = "(none)"
 
 
-def grid_values(start: float, stop: float, count: int, integer: bool = False) -> list[Any]:
-    """``count`` evenly spaced values from ``start`` to ``stop`` (both included), written to
-    6 significant digits (whole and distinct for an integer key)."""
-    values = [float(f"{v:.6g}") for v in np.linspace(start, stop, max(1, int(count)))]
+def grid_values(key: str, start: float, stop: float, count: int, integer: bool = False
+                ) -> list[Any]:
+    """``count`` evenly spaced values from ``start`` to ``stop`` (both included), exactly as
+    ``apf-mj sweep`` makes them from ``key=start:stop:count`` (so that it resumes the sweep);
+    whole and distinct for an integer key."""
+    from apf_mj.experiments.sweep.grid import parse_grid_arg
+
+    _, values = parse_grid_arg(f"{key}={start!r}:{stop!r}:{max(1, int(count))}")
     if integer:
         return sorted({int(round(v)) for v in values})
     return values
@@ -165,7 +169,7 @@ class SweepView:
             if key == _NONE or key in grid:
                 continue
             integer = self.session.key(key).kind == "int"
-            grid[key] = grid_values(axis["start"].value, axis["stop"].value,
+            grid[key] = grid_values(key, axis["start"].value, axis["stop"].value,
                                     axis["count"].value, integer)
         return grid
 
@@ -181,6 +185,8 @@ class SweepView:
             self.message.object = error_html(str(err))
             return
         self.message.object = ""
+        if self.job is not None:  # the page's previous sweep gives way (resumable)
+            self.job.cancelled = True
         self.job, self.grid, self.rows = job, grid, []
         self._total = len(seeds) * int(np.prod([len(v) for v in grid.values()]))
         keys = list(grid)
@@ -248,7 +254,7 @@ class SweepView:
             return
         ci = self.source.data["cell"][new[0]]
         cell = next(r["cell"] for r in self.rows if int(r["cell_index"]) == ci)
-        values = {**self.values(), **cell}
+        values = {**self.job.values, **cell}  # the sweep's own setting, with the cell's values
         seeds = self.job.seeds
         self.fan_sources["fan"].data = empty_fan()
         runs: list[FanRun] = []
@@ -261,6 +267,10 @@ class SweepView:
                     f"<b>{html.escape(' '.join(f'{k}={value_text(v)}' for k, v in cell.items()))}"
                     f"</b>: {html.escape(stats_text(fan_stats(runs), len(seeds)))}")
 
-        job = self.session.fan(values, seeds, f"{self.owner}/cell",
-                               on_run=lambda run: self.later(lambda: add(job, run)))
+        try:
+            job = self.session.fan(values, seeds, f"{self.owner}/cell",
+                                   on_run=lambda run: self.later(lambda: add(job, run)))
+        except ApfError as err:
+            self.message.object = error_html(str(err))
+            return
         self.cell_job = job

@@ -15,7 +15,7 @@ from typing import Any
 
 import panel as pn
 
-from apf_mj.errors import ScenarioError
+from apf_mj.errors import ApfError, ScenarioError
 from apf_mj.outputs.record import influence_distance_m
 from apf_mj.studio.fan import FanRun, fan_stats, stats_text
 from apf_mj.studio.figures import (
@@ -94,7 +94,8 @@ class TuneView:
                 w.description = k.doc + (" Unset in the scenario: shown as it resolves for "
                                          "the robot." if k.unset else "")
             self.widgets[k.key] = w
-        self.seeds = pn.widgets.IntInput(label="seeds", value=8, start=1, end=MAX_SEEDS)
+        self.seeds = pn.widgets.IntInput(label="seeds", value=session.seeds, start=1,
+                                         end=MAX_SEEDS)
         self.seeds.param.watch(lambda event: self.rerun(), "value")
         self.odometry = pn.widgets.Checkbox(label="show odometry estimates", value=False)
         self.odometry.param.watch(self._toggle_odometry, "value")
@@ -213,15 +214,20 @@ class TuneView:
                 self.pick.value = seeds[new[0]]
 
     def _open(self, seed: Any) -> None:
-        if seed is None or seed < 0:
+        if seed is None or seed < 0 or self.job is None:
             return
-        self.run_view.open(dict(self.values), int(seed))
+        try:  # the fan's own setting, whatever was typed since
+            self.run_view.open(dict(self.job.values), int(seed))
+        except ApfError as err:
+            self.message.object = error_html(str(err))
 
     # --- compare ----------------------------------------------------------------------------
 
     def setting_text(self) -> str:
-        """The setting's overrides, one per line (``(the scenario as written)`` for none)."""
-        overrides = self.session.overrides(self.values)
+        """The drawn fan's setting as overrides, one per line (``(the scenario as written)``
+        for none)."""
+        overrides = self.session.overrides(self.job.values if self.job is not None
+                                           else self.values)
         return "\n".join(overrides) if overrides else "(the scenario as written)"
 
     def _pin(self) -> None:

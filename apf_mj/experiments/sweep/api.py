@@ -123,9 +123,10 @@ def sweep_rows(
     multiprocessing start method; ``stats`` (a dict) receives ``runs_done`` (runs executed
     now), ``runs_skipped``, ``wall_s``, ``workers`` and ``complete``. For a live view (the
     studio): ``pool`` is a kept :class:`~apf_mj.experiments.sweep.local.LocalPool` to run on,
-    ``on_row(row)`` receives each row (as returned here) as it finishes, and ``stop()`` ends
-    the sweep early, the rows written so far kept for a resume; such a sweep returns the rows
-    it has, and draws no figure.
+    ``on_row(row)`` receives each row (as returned here), first those resumed from ``out``,
+    then each as it finishes, and ``stop()`` ends the sweep early (no further run begins, the
+    runs begun finish and are written, for a resume); such a sweep returns the rows it has,
+    and draws no figure.
     """
     if isinstance(scenario, Scenario):
         base = scenario

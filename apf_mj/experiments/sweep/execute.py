@@ -85,10 +85,11 @@ def run_tasks(
     test faults (:class:`~apf_mj.experiments.sweep.task.Task`). ``pool``: a kept
     :class:`~apf_mj.experiments.sweep.local.LocalPool` to run on (the caller's, left open;
     ``workers``, ``backend`` and ``start_method`` are then its own); ``on_row(i, row)`` is
-    called with each row as it finishes, after it is written; ``stop()`` ends the work early
-    (:meth:`LocalPool.run <apf_mj.experiments.sweep.local.LocalPool.run>`). ``stats``:
-    ``runs_done`` (executed now), ``runs_skipped``, ``wall_s``, ``workers`` and ``complete``
-    (False when ``stop`` ended it).
+    called first with each row resumed from ``out_dir``, then with each row as it finishes,
+    after it is written; ``stop()`` ends the work early, the runs begun finishing and written
+    (:meth:`LocalPool.run <apf_mj.experiments.sweep.local.LocalPool.run>` with ``drain``).
+    ``stats``: ``runs_done`` (executed now), ``runs_skipped``, ``wall_s``, ``workers`` and
+    ``complete`` (False when ``stop`` ended it).
     """
     index_of = {key: i for i, key in enumerate(keys)}
     if pool is None:
@@ -112,6 +113,9 @@ def run_tasks(
                     finished[i] = row
         skipped = len(finished)
         total = len(keys)
+        if on_row is not None:
+            for i, row in sorted(finished.items()):
+                on_row(i, row)
         tasks = [Task(i, scenarios[i], (faults or {}).get(i))
                  for i in range(total) if i not in finished]
         if progress is not None:
@@ -134,8 +138,8 @@ def run_tasks(
         try:
             if stop is None:
                 pool.run(tasks, record)
-            else:
-                complete = pool.run(tasks, record, stop)
+            else:  # the runs begun finish and are written: nothing begun is lost
+                complete = pool.run(tasks, record, stop, drain=True)
         finally:
             if writer is not None:
                 writer.close()

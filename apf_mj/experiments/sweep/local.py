@@ -113,6 +113,7 @@ class LocalPool:
         self._ctx = _worker_context(start_method)
         self._lanes: list[_Lane] = []
         self._serial = 0
+        self._closed = False
 
     def __enter__(self) -> LocalPool:
         return self
@@ -126,7 +127,9 @@ class LocalPool:
             self._lanes.append(self._spawn())
 
     def close(self) -> None:
-        """End the kept workers."""
+        """End the kept workers; a kept pool closed runs nothing more."""
+        if self.keep:
+            self._closed = True
         lanes, self._lanes = self._lanes, []
         for lane in lanes:
             if not lane.conn.closed:
@@ -161,14 +164,17 @@ class LocalPool:
 
     def run(
         self, tasks: Iterable[Task], on_row: Callable[[dict[str, Any]], None],
-        stop: Callable[[], bool] | None = None,
+        stop: Callable[[], bool] | None = None, drain: bool = False,
     ) -> bool:
         """Run ``tasks``, calling ``on_row`` with each finished row in completion order.
 
         ``stop()``, asked about 50 times a second while runs are in flight, ends the batch
-        early: no further task starts, the runs in flight end at their next tick (their rows
-        are dropped) and this returns False. True: every task ran.
+        early: no further task starts and this returns False (True: every task ran). The runs
+        in flight end at their next tick and their rows are dropped, or with ``drain`` they
+        finish and their rows are handed over (a sweep keeps every run it began).
         """
+        if self._closed:
+            raise RuntimeError("the pool is closed")
         pending = deque(tasks)
         if self.keep:
             self.start()
@@ -185,7 +191,7 @@ class LocalPool:
                     stopped = True
                     pending.clear()
                     for lane in lanes:
-                        if lane.task is not None:
+                        if lane.task is not None and not drain:
                             lane.dropping = True
                             lane.cancel.cancel(lane.task.serial)
                 busy = [lane for lane in lanes if lane.task is not None]
@@ -211,7 +217,7 @@ class LocalPool:
                         self._close(lane, kill=True)
                         if not dropped:
                             on_row(row)
-                        if not pending and not self.keep:
+                        if (not pending and not self.keep) or self._closed:
                             continue
                         lane = lanes[i] = self._spawn()
                     else:
@@ -226,9 +232,10 @@ class LocalPool:
                         self._close(lane, kill=lane.task is not None)
             else:  # a run left by an exception (Ctrl-C): its worker goes, a fresh one later
                 for k, lane in enumerate(lanes):
-                    if lane.task is not None:
+                    if lane.task is not None and not lane.conn.closed:
                         self._close(lane, kill=True)
-                        lanes[k] = self._spawn()
+                        if not self._closed:
+                            lanes[k] = self._spawn()
         return not stopped
 
     @staticmethod

@@ -121,7 +121,8 @@ def execute(task: Task, cache: WorldCache, worlds: set[int],
         monitors = () if cancel is None else (cancel.monitor(task.serial),)
         result = run_scenario(s, cache, heartbeat=heartbeat, monitors=monitors)
         summary = json_ready(result.summary)
-        if task.extract is not None:
+        stopped = (summary.get("failure") or {}).get("text") == CANCELLED_TEXT
+        if task.extract is not None and not stopped:  # a stopped run's row is dropped
             extra = task.extract(result)
     except Exception as exc:  # a failing run is a row, not the end of the sweep
         error = error_text(exc)
