@@ -46,7 +46,8 @@ def _extensions() -> list:
     args = [] if sys.platform == "win32" else ["-O2"]
     exts = [Extension(path[:-3].replace("/", "."), [path], extra_compile_args=args,
                       optional=True) for path in COMPILED]
-    built = cythonize(exts, language_level=3, quiet=True,
+    # translated in parallel too (apf_robust and dwa take the longest)
+    built = cythonize(exts, language_level=3, quiet=True, nthreads=os.cpu_count() or 1,
                       compiler_directives={"binding": False, "embedsignature": True})
     for extension in built:  # cythonize drops the flag
         extension.optional = True

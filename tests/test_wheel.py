@@ -7,12 +7,11 @@ from __future__ import annotations
 import json
 import os
 import subprocess
-import sys
-import venv
 import zipfile
 from pathlib import Path
 
 import pytest
+from wheel_build import clean_env
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -20,19 +19,14 @@ pytestmark = pytest.mark.slow
 
 
 def _check(args: list[str], cwd: Path, timeout: float) -> subprocess.CompletedProcess:
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
-    env["MUJOCO_GL"] = "egl"
-    out = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True,
+    out = subprocess.run(args, cwd=cwd, env=clean_env(), capture_output=True, text=True,
                          timeout=timeout)
     assert out.returncode == 0, f"{args}: {out.stdout[-2000:]}\n{out.stderr[-4000:]}"
     return out
 
 
-def test_the_wheel_holds_models_and_extensions_and_runs_from_anywhere(tmp_path):
-    dist = tmp_path / "dist"
-    _check([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(dist),
-            str(REPO)], tmp_path, 900)
-    wheel = next(dist.glob("apf_mj-*.whl"))
+def test_the_wheel_holds_models_and_extensions_and_runs_from_anywhere(tmp_path, wheel_build):
+    wheel = next((wheel_build / "dist").glob("apf_mj-*.whl"))
     names = zipfile.ZipFile(wheel).namelist()
     assert "apf_mj/models/ddmr_xl430/robot.xml" in names
     assert "apf_mj/models/castor_wmr/robot.xml" in names
@@ -42,11 +36,10 @@ def test_the_wheel_holds_models_and_extensions_and_runs_from_anywhere(tmp_path):
     assert not [n for n in names if n.endswith(".c")], "generated C in the wheel"
     assert any(n.startswith("apf_mj/sim/simulation.") and n.endswith((".so", ".pyd"))
                for n in names)
+    assert "apf_mj/studio/session.py" in names
 
-    env_dir = tmp_path / "env"
-    venv.create(env_dir, with_pip=True)
+    env_dir = wheel_build / "env"
     bin_dir = env_dir / ("Scripts" if os.name == "nt" else "bin")
-    _check([str(bin_dir / "python"), "-m", "pip", "install", "-q", str(wheel)], tmp_path, 900)
 
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()

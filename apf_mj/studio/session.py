@@ -50,8 +50,8 @@ class StudioSession:
         self.scenario_path = scenario_path
         """The scenario's file as it was given (for ``sweep.json``; None: its source)."""
         self.controller = controller
-        """The controller it was loaded with (``--controller``), recorded in ``sweep.json`` so
-        that ``apf-mj sweep`` resumes a studio sweep with the same options."""
+        """The controller it was loaded with (a name or an import path), recorded in
+        ``sweep.json`` so that ``apf-mj sweep`` resumes a studio sweep given the same."""
         for sub in ("runs", "sweeps"):
             (self.out_dir / sub).mkdir(parents=True, exist_ok=True)
         self.cache = WorldCache()
