@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 from pathlib import Path
 
 import pytest
@@ -88,10 +87,7 @@ def test_page_loads_with_no_console_errors(page, studio):
     assert fan is not None and len(fan["xs"]) == 4
     assert set(fan["outcome"]) == {"success"}
     assert page.console_errors == []
-    shot = Path(os.environ.get("APF_MJ_SHOTS", studio.session.out_dir)) / "studio.png"
-    page.screenshot(path=str(shot))
-    if os.environ.get("APF_MJ_WRITE_GALLERY") == "1":
-        shutil.copyfile(shot, GALLERY_SHOT)
+    page.screenshot(path=str(studio.session.out_dir / "studio.png"))
 
 
 def test_moving_k_att_reruns_the_seeds(page):
@@ -166,6 +162,10 @@ def test_a_runs_mcap_downloads_and_reads_back(page, tmp_path):
     pick.select_option(label=next(label for label in labels if label.startswith("seed 2:")))
     link = page.locator("a.apf-file[data-file='run.mcap']").first
     link.wait_for()
+    page.locator(".apf-run", has_text="seed 2: reached").first.wait_for()
+    if os.environ.get("APF_MJ_WRITE_GALLERY") == "1":  # the README's: the fan and a run
+        page.wait_for_timeout(1500)  # its time series drawn
+        page.screenshot(path=str(GALLERY_SHOT))
     with page.expect_download() as info:
         link.click()
     path = tmp_path / "run.mcap"
