@@ -1,0 +1,116 @@
+"""What a learned policy sees: :class:`Features`, one text for the environment and the
+controller that runs a trained policy.
+
+Made only of what the robot senses, never of ground truth:
+
+- ``lidar``: the newest scan's ranges, min-pooled into ``beams`` sectors of equal width over the
+  field of view (a beam that hits nothing reads the range's maximum), held between scans (the
+  lidar turns at about 5 Hz, the loop at 50);
+- ``target``: the current target's distance and bearing from the odometry estimate (Eq. 9);
+- ``wheels``: the wheels' speeds from the encoder counts' change over the tick (register wrap
+  included), in rad/s;
+- ``last_action``: the action of the tick before, in [-1, 1].
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from apf_mj.control.interface import Observation, Task
+
+__all__ = ["Features", "FEATURE_KEYS"]
+
+#: The observation's keys, in order.
+FEATURE_KEYS: tuple[str, ...] = ("lidar", "target", "wheels", "last_action")
+
+#: Wheel speeds the space allows, in units of the robot's top wheel speed (a wheel pushed or
+#: slipping may turn a little faster than the servos drive it).
+_WHEEL_MARGIN = 2.0
+
+
+class Features:
+    """The observation of a policy, tick by tick: :meth:`reset` at the start of a run,
+    :meth:`encode` each tick, :meth:`act` with the action taken."""
+
+    def __init__(self, beams: int = 36, range_max_m: float = 3.5) -> None:
+        if not isinstance(beams, int) or isinstance(beams, bool) or beams < 1:
+            raise ValueError(f"beams: expected an integer >= 1, got {beams!r}")
+        self.beams = beams
+        self.range_max_m = float(range_max_m)
+        self._lidar = np.full(beams, self.range_max_m, dtype=np.float32)
+        self._last = np.zeros(2, dtype=np.float32)
+        self._counts: tuple[int, int] | None = None
+        self._rad_per_count = 0.0
+        self._bits = 32
+        self._dt = 0.02
+        self._top = 1.0
+
+    def space(self, robot: Any = None) -> Any:
+        """The ``gymnasium.spaces.Dict`` the observations fill (``robot``, a ``RobotInfo``,
+        bounds the wheel speeds; the task's at :meth:`reset` otherwise)."""
+        from gymnasium import spaces
+
+        top = float(robot.top_wheel_radps) if robot is not None else self._top
+        wheel = _WHEEL_MARGIN * top
+        return spaces.Dict({
+            "lidar": spaces.Box(0.0, self.range_max_m, (self.beams,), np.float32),
+            "target": spaces.Box(np.array([0.0, -math.pi], np.float32),
+                                 np.array([np.inf, math.pi], np.float32), dtype=np.float32),
+            "wheels": spaces.Box(-wheel, wheel, (2,), np.float32),
+            "last_action": spaces.Box(-1.0, 1.0, (2,), np.float32),
+        })
+
+    def reset(self, task: Task, encoder_bits: int = 32) -> None:
+        """A new run: no scan yet (every sector at the range's maximum), no last action."""
+        robot = task.robot
+        self._lidar[:] = self.range_max_m
+        self._last[:] = 0.0
+        self._counts = None
+        self._rad_per_count = 2.0 * math.pi / robot.encoder_counts_per_rev
+        self._bits = int(encoder_bits)
+        self._dt = float(task.ctrl_dt_s)
+        self._top = float(robot.top_wheel_radps)
+
+    def act(self, action: Any) -> None:
+        """Remember the action taken this tick (the next observation's ``last_action``)."""
+        self._last[:] = np.clip(np.asarray(action, dtype=np.float32).reshape(2), -1.0, 1.0)
+
+    def encode(self, obs: Observation) -> dict[str, np.ndarray]:
+        """The observation of this tick (new arrays: safe to keep)."""
+        if obs.scan is not None:
+            self._pool(obs.scan)
+        pose, target = obs.pose_est, obs.target
+        dx, dy = target.x_m - pose.x_m, target.y_m - pose.y_m
+        bearing = math.remainder(math.atan2(dy, dx) - pose.heading_rad, 2.0 * math.pi)
+        counts = (int(obs.encoder_counts[0]), int(obs.encoder_counts[1]))
+        wheels = np.zeros(2, dtype=np.float32)
+        if self._counts is not None:
+            half = 1 << (self._bits - 1)
+            for k in (0, 1):
+                delta = (counts[k] - self._counts[k] + half) % (2 * half) - half
+                wheels[k] = delta * self._rad_per_count / self._dt
+        self._counts = counts
+        limit = _WHEEL_MARGIN * self._top
+        np.clip(wheels, -limit, limit, out=wheels)
+        return {
+            "lidar": self._lidar.copy(),
+            "target": np.array([math.hypot(dx, dy), bearing], dtype=np.float32),
+            "wheels": wheels,
+            "last_action": self._last.copy(),
+        }
+
+    def _pool(self, scan: Any) -> None:
+        ranges = np.asarray(scan.ranges_m, dtype=np.float64)
+        ranges = np.where(np.isfinite(ranges), ranges, self.range_max_m)
+        ranges = np.minimum(ranges, self.range_max_m)
+        n = len(ranges)
+        if n == 0:
+            return
+        edges = np.linspace(0, n, self.beams + 1).astype(int)
+        edges[1:] = np.maximum(edges[1:], edges[:-1] + 1).clip(max=n)
+        for i in range(self.beams):
+            lo, hi = edges[i], max(edges[i + 1], edges[i] + 1)
+            self._lidar[i] = ranges[lo:min(hi, n)].min() if lo < n else self.range_max_m
