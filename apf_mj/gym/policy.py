@@ -38,13 +38,12 @@ from __future__ import annotations
 import os
 import zipfile
 from collections.abc import Callable, Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from apf_mj.control.interface import Command, Controller, Observation, Task
-from apf_mj.errors import ControllerSpecError
+from apf_mj.errors import ControllerSpecError, one_line
 from apf_mj.gym.actions import check_mode, to_command
 from apf_mj.gym.features import FEATURE_KEYS, Features
 
@@ -131,6 +130,10 @@ class MlpPolicy:
         is missing or not such a model."""
         shown = os.fspath(path)
         try:
+            if not os.path.isfile(shown):
+                raise FileNotFoundError(shown)
+            if not zipfile.is_zipfile(shown):
+                raise ValueError("not an .npz file")
             with np.load(shown, allow_pickle=False) as data:
                 if "format" not in data.files or str(data["format"]) != MODEL_FORMAT:
                     got = str(data["format"]) if "format" in data.files else "no format entry"
@@ -143,11 +146,14 @@ class MlpPolicy:
                            obs_clip=float(data["obs_clip"]))
         except FileNotFoundError:
             why = "not found"
-        except (OSError, ValueError, KeyError, TypeError, zipfile.BadZipFile, EOFError) as err:
-            why = f"{type(err).__name__}: {err}" if not isinstance(err, ValueError) else str(err)
-            why = why.strip("'\"")
-        raise ControllerSpecError(f"model: expected an apf-mj policy file ({MODEL_FORMAT}, "
-                                  f".npz), got {shown!r} ({why})")
+        except KeyError as err:
+            why = f"no entry {err}"
+        except ValueError as err:
+            why = str(err)
+        except (OSError, TypeError, zipfile.BadZipFile, EOFError) as err:
+            why = f"{type(err).__name__}: {err}"
+        raise ControllerSpecError(one_line(f"model: expected an apf-mj policy file "
+                                           f"({MODEL_FORMAT}, .npz), got {shown!r} ({why})"))
 
 
 def load_policy(path: str | os.PathLike[str]) -> MlpPolicy:

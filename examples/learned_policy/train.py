@@ -8,7 +8,7 @@ yaw rate. Each candidate runs through the real loop (``run_scenario`` with a
 ``PolicyController``) on every training world of ``forest`` and ``gaps`` (worlds 0 ..
 ``--worlds`` - 1 of each, robot ``ddmr_xl430``, the lidar on, noise seed 0; the held-out worlds
 are 1000 and up) and its fitness is the mean BARN score plus a small bonus for the share of the
-way to the goal it covered without a contact (which tells failures apart).
+way to the goal it covered (a third of it after a contact), which tells failures apart.
 
     python examples/learned_policy/train.py --minutes 4 --workers 2
 
@@ -44,8 +44,8 @@ TOP_WHEEL_RADPS = 6.0  # about the XL430's (57 rev/min): a scale for the wheel s
 N_IN = BEAMS + 6
 #: Shaping: the weight of the share of the way covered (a success scores 0.125 - 0.5).
 PROGRESS_WEIGHT = 0.05
-#: Training runs end sooner than the benchmark's: stuck after 3 s still, at most 5 OT.
-STUCK_TIMEOUT_S = 3.0
+#: Training runs end sooner than the benchmark's: stuck after 5 s still, at most 5 OT.
+STUCK_TIMEOUT_S = 5.0
 DURATION_OT = 5.0
 
 
@@ -80,11 +80,15 @@ def make_policy(theta: np.ndarray, hidden: int) -> MlpPolicy:
 
 
 def initial_theta(hidden: int) -> np.ndarray:
-    """The search's start: go to the target (v = tanh(0.7), omega = tanh(3 bearing / pi))."""
+    """The search's start: go to the target (v = tanh(0.7), omega = tanh(3 bearing / pi)),
+    turning away from what is near ahead (sectors 0, 1 on the left, 10, 11 on the right) and
+    slowing for it, as a Braitenberg vehicle would."""
     theta = np.zeros(n_params(hidden))
     if hidden == 0:
         w = theta[:2 * N_IN].reshape(2, N_IN)
         w[1, BEAMS + 1] = 3.0
+        w[1, [0, 1, BEAMS - 2, BEAMS - 1]] = 1.5, 0.8, -0.8, -1.5
+        w[0, [0, BEAMS - 1]] = 0.8
         theta[2 * N_IN] = 0.7
     return theta
 
@@ -122,7 +126,7 @@ def _episode(task: tuple[np.ndarray, int]) -> tuple[float, float]:
     start = math.hypot(scenario.goal.x_m - scenario.start.x_m,
                        scenario.goal.y_m - scenario.start.y_m)
     covered = min(1.0, max(0.0, 1.0 - summary["final_goal_error_m"] / max(start, 1e-6)))
-    clean = 1.0 if summary["collisions"] == 0 else 0.0
+    clean = 1.0 if summary["collisions"] == 0 else 0.3
     return score, score + PROGRESS_WEIGHT * covered * clean
 
 

@@ -146,7 +146,7 @@ def benchmark(
     if not found:
         raise UsageError.about("first", "expected worlds from there on, got none (a folder "
                                "holds fewer files)", value=first)
-    check_controllers(ctrls, found[0][1], sets)
+    check_controllers(ctrls, found[0][1], sets, map_source)
     spec = definition(fams, ctrls, worlds, seed_list, map_source, digest, first, sets, model)
     check_backend(Path(out), spec, backend, ray_address, DEFINITION_FILE)
     with output_lock(out) as staging:  # one writer per folder, from the worlds to the stills

@@ -32,7 +32,7 @@ if TYPE_CHECKING:
 __all__ = ["DEFINITION_FILE", "MAPS", "SENSED_OVERRIDES", "WORLDS_DIR", "BenchRun", "Param",
            "check_controllers", "check_map", "check_robot", "collect_worlds", "definition",
            "params_of", "parse_controllers", "parse_families", "parse_params", "plan_runs",
-           "row_key_of", "run_key"]
+           "row_key_of", "run_key", "sensor_overrides"]
 
 #: The benchmark's definition, checked when it resumes into a folder.
 DEFINITION_FILE = "benchmark.json"
@@ -42,6 +42,26 @@ WORLDS_DIR = "worlds"
 MAPS: tuple[str, ...] = ("known", "sensed")
 #: The overrides of a sensed-map benchmark.
 SENSED_OVERRIDES: tuple[str, ...] = ("controller.map=sensed", "sensors.lidar.enabled=true")
+#: The override that fits the lidar (the generated worlds leave it off).
+LIDAR_ON = "sensors.lidar.enabled=true"
+
+
+def sensor_overrides(controller: str, map_source: str = "known") -> list[str]:
+    """The overrides a run of ``controller`` gets from the benchmark itself: the sensed map's
+    (:data:`SENSED_OVERRIDES`), else the lidar where the controller declares it needs it (its
+    ``sensors``, :mod:`apf_mj.control.needs`: a learned policy's, say), as the worlds leave it
+    off. A controller that cannot be resolved gets none (:func:`check_controllers` says why)."""
+    if map_source == "sensed":
+        return list(SENSED_OVERRIDES)
+    from apf_mj.control.needs import declared_sensors
+    from apf_mj.control.registry import controller_spec
+    from apf_mj.errors import ControllerSpecError
+
+    try:
+        needed = declared_sensors(controller_spec(controller).factory)
+    except ControllerSpecError:
+        return []
+    return [LIDAR_ON] if "lidar" in needed else []
 
 
 @dataclass(frozen=True)
@@ -231,21 +251,23 @@ def _benchmark_table(world: GeneratedWorld, controller: str) -> dict[str, Any]:
 
 
 def check_controllers(controllers: Sequence[str], world: GeneratedWorld,
-                      params: Sequence[Param] = ()) -> None:
+                      params: Sequence[Param] = (), map_source: str = "known") -> None:
     """Each controller is one a scenario accepts, with its ``params`` (a :class:`ScenarioError`
     names the first that is not, blamed on the controller or on the parameter), checked on
-    ``world`` before anything is written."""
+    ``world`` (with :func:`sensor_overrides`) before anything is written."""
     for controller in controllers:
         data = {**world.scenario, "controller": _benchmark_table(world, controller)}
         mine = [p for p in params if p.controller == controller]
+        own = sensor_overrides(controller, map_source)
         try:
-            build_scenario(data, "controllers", (), allow_import=True)
+            build_scenario(data, "controllers", own, allow_import=True)
         except ScenarioError as err:
             raise err.blamed_on("controllers", controller) from None
         if not mine:
             continue
         try:
-            build_scenario(data, "params", [p.override for p in mine], allow_import=True)
+            build_scenario(data, "params", [*own, *(p.override for p in mine)],
+                           allow_import=True)
         except ScenarioError as err:
             blame = err.blame[2] if err.blame is not None else None
             param = next((p for p in mine if p.override == blame), mine[-1])
@@ -260,13 +282,13 @@ def plan_runs(
     """Write every world into ``out_dir/worlds/<family>/`` and list the runs and their
     scenarios (world-major: family, world, controller, seed); each controller with its
     ``params`` (after a folder family's own ``[controller]`` keys for its kind)."""
-    sensed = SENSED_OVERRIDES if map_source == "sensed" else ()
     runs: list[BenchRun] = []
     scenarios: list[Scenario] = []
     for name, world in worlds:
         path = os.fspath(write_world(world, out_dir / WORLDS_DIR / name))
         for controller in controllers:
-            overrides = [*sensed, *params_of(params, controller)]
+            overrides = [*sensor_overrides(controller, map_source),
+                         *params_of(params, controller)]
             base = load_scenario(path, overrides, controller=controller)
             for seed in seeds:
                 runs.append(BenchRun(name, world.name, controller, seed, world.robot, path,

@@ -9,7 +9,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
-from apf_mj.experiments.benchmark.plan import SENSED_OVERRIDES
+from apf_mj.experiments.benchmark.plan import sensor_overrides
 from apf_mj.experiments.benchmark.score import (
     OUTCOMES,
     barn_score,
@@ -41,9 +41,9 @@ def rerun_command(row: Mapping[str, Any], out: str) -> str:
 
 
 def _overrides(row: Mapping[str, Any]) -> list[str]:
-    """The scenario overrides of ``row``'s run: the sensed map's, then its controller's
-    parameters."""
-    sensed = list(SENSED_OVERRIDES) if row.get("map") == "sensed" else []
+    """The scenario overrides of ``row``'s run: the sensed map's (or the lidar its controller
+    needs), then its controller's parameters."""
+    sensed = sensor_overrides(row["controller"], row.get("map") or "known")
     return [*sensed, *row.get("params", ())]
 
 
