@@ -3,6 +3,34 @@
 :mod:`~apf_mj.gym.features` is what a policy sees and :mod:`~apf_mj.gym.actions` what its
 action means, one text each for the environment and for the controller that runs a trained
 policy.
+
+Importing this package registers ``apf_mj/Navigate-v0`` (:class:`~apf_mj.gym.env.NavigateEnv`):
+``gymnasium.make("apf_mj/Navigate-v0", scenario=PATH)`` or ``family="forest"``. Its observation
+is a ``Dict``; ``gymnasium.wrappers.FlattenObservation`` makes it one ``Box``.
 """
 
-__all__: list[str] = []
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+
+#: The environment's id.
+ENV_ID = "apf_mj/Navigate-v0"
+
+if ENV_ID not in gymnasium.registry:
+    gymnasium.register(ENV_ID, entry_point="apf_mj.gym.env:NavigateEnv")
+
+__all__: list[str] = ["ENV_ID", "NavigateEnv", "Reward"]
+
+
+def __getattr__(name: str) -> Any:
+    if name == "NavigateEnv":
+        from apf_mj.gym.env import NavigateEnv
+
+        return NavigateEnv
+    if name == "Reward":
+        from apf_mj.gym.reward import Reward
+
+        return Reward
+    raise AttributeError(f"module 'apf_mj.gym' has no attribute {name!r}")

@@ -79,7 +79,8 @@ class Summary:
     ``timeout``, ``stopped_outside_tolerance`` or ``stuck`` (these three only outside the goal's
     tolerance), ``left_floor``, ``physics_warning``, ``controller_error`` (with ``traceback``,
     the last frames, for an exception), ``controller_timeout`` (a hung or crawling controller,
-    :mod:`apf_mj.sim.watchdog`) or ``interrupted``."""
+    :mod:`apf_mj.sim.watchdog`), ``stopped_at_contact`` (the Gymnasium environment's stop rule,
+    :mod:`apf_mj.gym.env`: always kept in a ``collision``'s text) or ``interrupted``."""
     real_time_factor: float
     """Simulated time over wall-clock time."""
     final_true_pose: list
