@@ -87,3 +87,59 @@ def test_bad_arguments_name_the_parameter() -> None:
                         and "worlds" not in kwargs else None, **kwargs)
     with pytest.raises(ValueError, match="^reward.success: "):
         Reward(success=float("nan"))
+
+
+def _episode(env: NavigateEnv, seed: int, actions: np.ndarray) -> list:
+    obs, _ = env.reset(seed=seed)
+    seen = [obs]
+    for a in actions:
+        obs, reward, terminated, truncated, _ = env.step(a)
+        seen.append((obs, reward))
+        if terminated or truncated:
+            break
+    return seen
+
+
+def test_two_environments_with_one_seed_give_identical_episodes() -> None:
+    actions = np.random.default_rng(5).uniform(-1, 1, (60, 2)).astype(np.float32)
+    a, b = (NavigateEnv(family="gaps", robot="jackal", overrides=["duration_s=1"])
+            for _ in range(2))
+    first, second = _episode(a, 7, actions), _episode(b, 7, actions)
+    assert len(first) == len(second) == 52
+    for x, y in zip(first[1:], second[1:], strict=True):
+        assert x[1] == y[1]
+        for key in x[0]:
+            np.testing.assert_array_equal(x[0][key], y[0][key])
+    other = _episode(a, 8, actions)  # another seed: another world (and noise)
+    assert a.sim.scenario.name == "gaps-008"
+    assert not np.array_equal(other[-1][0]["lidar"], first[-1][0]["lidar"])
+
+
+def test_a_scripted_apf_force_drives_the_trajectory_of_apf_mj_run() -> None:
+    from apf_mj import load_scenario, run_scenario
+    from apf_mj.control.controllers.apf_force import ApfForceController
+    from apf_mj.gym.actions import to_action
+
+    env = NavigateEnv(SCENARIO, overrides=["duration_s=4", "controller.kind=apf_force"])
+    scenario = env.sim.scenario
+    law = ApfForceController(scenario.controller.params)
+    env.reset(seed=2)
+    law.reset(env.task)
+    top_v, top_w = env.task.robot.max_speed_mps, env.task.robot.max_yaw_rate_radps
+    while True:
+        command = law.step(env.observation)
+        # the action in float64 (a float32 one would round the command by ~1e-7)
+        action = np.array([command.v_mps / top_v, command.omega_radps / top_w])
+        assert np.all(np.abs(action) <= 1.0)
+        np.testing.assert_allclose(action, to_action(command, env.task.robot), rtol=1e-6)
+        *_, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            break
+    ran = run_scenario(load_scenario(SCENARIO, ["duration_s=4", "controller.kind=apf_force",
+                                                "sensors.lidar.enabled=true", "seed=2"]))
+    ours = env.sim.trace
+    assert len(ours) == len(ran.trace) == 201
+    for column in ("x_m", "y_m", "heading_rad", "est_x_m", "est_y_m", "left_cmd_rpm"):
+        np.testing.assert_allclose(ours[column], ran.trace[column], rtol=0, atol=1e-9)
+    assert info["summary"]["final_true_pose"] == pytest.approx(ran.summary["final_true_pose"],
+                                                               abs=1e-9)
