@@ -32,7 +32,7 @@ def _module(name: str) -> ModuleType:
 def test_every_script_is_covered_here() -> None:
     # bench_studio needs a browser and a minute: tests/test_studio_browser.py drives the same
     # page the same way
-    assert SCRIPTS == ["bench_mcap", "bench_obstacles", "bench_studio", "bench_sweep",
+    assert SCRIPTS == ["bench_gym", "bench_mcap", "bench_obstacles", "bench_studio", "bench_sweep",
                        "compare_paper_b", "drive_calibration", "run_all"]
 
 
@@ -51,6 +51,13 @@ def test_bench_obstacles_prints_a_row_per_count(capsys) -> None:
     assert "loop rtf" in lines[1] and "loop/raw" in lines[1]
     rows = [line.split() for line in lines[2:]]
     assert [(r[0], r[1]) for r in rows] == [("0", "4"), ("40", "44")]
+
+
+def test_bench_gym_prints_the_env_against_the_loop(capsys) -> None:
+    _module("bench_gym").main(["--duration-s", "1", "--repeats", "1"])
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("paper-b-env4: 51 ticks (env 51 steps), lidar on")
+    assert "us/step" in lines[1] and "us/tick" in lines[1] and "env/loop" in lines[1]
 
 
 def test_bench_sweep_measures_one_and_n_workers(tmp_path: Path, capsys) -> None:

@@ -35,15 +35,25 @@ def action_space() -> Any:
     return spaces.Box(-1.0, 1.0, (2,), np.float32)
 
 
+def _clipped(action: Any) -> tuple[float, float]:
+    """The action's two numbers, each clipped to [-1, 1] (NaN stays NaN: the adapter refuses
+    it)."""
+    if isinstance(action, np.ndarray) and action.shape == (2,):
+        a0, a1 = action.tolist()
+    else:
+        a0, a1 = np.asarray(action, dtype=np.float64).reshape(2).tolist()
+    return (-1.0 if a0 < -1.0 else 1.0 if a0 > 1.0 else float(a0),
+            -1.0 if a1 < -1.0 else 1.0 if a1 > 1.0 else float(a1))
+
+
 def to_command(action: Any, robot: RobotInfo, mode: str = "twist") -> Command:
     """The command of ``action`` for ``robot``."""
-    a = np.clip(np.asarray(action, dtype=np.float64).reshape(2), -1.0, 1.0)
+    a0, a1 = _clipped(action)
     if mode == "wheels":
         top = robot.top_wheel_radps
-        return Command(left_radps=float(a[0]) * top, right_radps=float(a[1]) * top,
-                       mode="policy")
-    return Command(v_mps=float(a[0]) * robot.max_speed_mps,
-                   omega_radps=float(a[1]) * robot.max_yaw_rate_radps, mode="policy")
+        return Command(left_radps=a0 * top, right_radps=a1 * top, mode="policy")
+    return Command(v_mps=a0 * robot.max_speed_mps, omega_radps=a1 * robot.max_yaw_rate_radps,
+                   mode="policy")
 
 
 def to_action(command: Command, robot: RobotInfo, mode: str = "twist") -> np.ndarray:

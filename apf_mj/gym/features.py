@@ -67,7 +67,7 @@ class Features:
         """A new run: no scan yet (every sector at the range's maximum), no last action."""
         robot = task.robot
         self._lidar[:] = self.range_max_m
-        self._last[:] = 0.0
+        self._last = np.zeros(2, dtype=np.float32)
         self._counts = None
         self._rad_per_count = 2.0 * math.pi / robot.encoder_counts_per_rev
         self._bits = int(encoder_bits)
@@ -76,7 +76,9 @@ class Features:
 
     def act(self, action: Any) -> None:
         """Remember the action taken this tick (the next observation's ``last_action``)."""
-        self._last[:] = np.clip(np.asarray(action, dtype=np.float32).reshape(2), -1.0, 1.0)
+        a0, a1 = np.asarray(action, dtype=np.float64).reshape(2).tolist()
+        self._last = np.array([-1.0 if a0 < -1.0 else 1.0 if a0 > 1.0 else a0,
+                               -1.0 if a1 < -1.0 else 1.0 if a1 > 1.0 else a1], np.float32)
 
     def encode(self, obs: Observation) -> dict[str, np.ndarray]:
         """The observation of this tick (new arrays: safe to keep)."""
@@ -85,21 +87,22 @@ class Features:
         pose, target = obs.pose_est, obs.target
         dx, dy = target.x_m - pose.x_m, target.y_m - pose.y_m
         bearing = math.remainder(math.atan2(dy, dx) - pose.heading_rad, 2.0 * math.pi)
-        counts = (int(obs.encoder_counts[0]), int(obs.encoder_counts[1]))
-        wheels = np.zeros(2, dtype=np.float32)
+        left, right = obs.encoder_counts
+        limit = _WHEEL_MARGIN * self._top
+        wl = wr = 0.0
         if self._counts is not None:
             half = 1 << (self._bits - 1)
-            for k in (0, 1):
-                delta = (counts[k] - self._counts[k] + half) % (2 * half) - half
-                wheels[k] = delta * self._rad_per_count / self._dt
-        self._counts = counts
-        limit = _WHEEL_MARGIN * self._top
-        np.clip(wheels, -limit, limit, out=wheels)
+            scale = self._rad_per_count / self._dt
+            wl = ((left - self._counts[0] + half) % (2 * half) - half) * scale
+            wr = ((right - self._counts[1] + half) % (2 * half) - half) * scale
+            wl = -limit if wl < -limit else limit if wl > limit else wl
+            wr = -limit if wr < -limit else limit if wr > limit else wr
+        self._counts = (left, right)
         return {
             "lidar": self._lidar.copy(),
             "target": np.array([math.hypot(dx, dy), bearing], dtype=np.float32),
-            "wheels": wheels,
-            "last_action": self._last.copy(),
+            "wheels": np.array([wl, wr], dtype=np.float32),
+            "last_action": self._last,
         }
 
     def _pool(self, scan: Any) -> None:
@@ -110,6 +113,9 @@ class Features:
         if n == 0:
             return
         edges = np.linspace(0, n, self.beams + 1).astype(int)
+        if self.beams <= n:  # every sector holds a beam: one reduction
+            self._lidar[:] = np.minimum.reduceat(ranges, edges[:-1])
+            return
         edges[1:] = np.maximum(edges[1:], edges[:-1] + 1).clip(max=n)
         for i in range(self.beams):
             lo, hi = edges[i], max(edges[i + 1], edges[i] + 1)
