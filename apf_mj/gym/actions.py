@@ -15,7 +15,7 @@ import numpy as np
 
 from apf_mj.control.interface import Command, RobotInfo
 
-__all__ = ["ACTION_MODES", "action_space", "to_action", "to_command"]
+__all__ = ["ACTION_MODES", "action_space", "to_action", "command_of"]
 
 #: What an action's two numbers mean.
 ACTION_MODES: tuple[str, ...] = ("twist", "wheels")
@@ -46,7 +46,7 @@ def _clipped(action: Any) -> tuple[float, float]:
             -1.0 if a1 < -1.0 else 1.0 if a1 > 1.0 else float(a1))
 
 
-def to_command(action: Any, robot: RobotInfo, mode: str = "twist") -> Command:
+def command_of(action: Any, robot: RobotInfo, mode: str = "twist") -> Command:
     """The command of ``action`` for ``robot``."""
     a0, a1 = _clipped(action)
     if mode == "wheels":

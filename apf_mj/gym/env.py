@@ -19,7 +19,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from apf_mj.gym.actions import action_space, check_mode, to_command
+from apf_mj.gym.actions import action_space, check_mode, command_of
 from apf_mj.gym.episodes import Episodes
 from apf_mj.gym.features import Features
 from apf_mj.gym.reward import GeodesicDistance, Reward
@@ -185,7 +185,7 @@ class NavigateEnv(gymnasium.Env):
         a = np.asarray(action, dtype=np.float64)
         self.features.act(a)
         sim = self._sim
-        result = sim.step(to_command(a, self.robot, self.mode))
+        result = sim.step(command_of(a, self.robot, self.mode))
         d = self._distance_now()
         reward = self.reward_terms.step(self._d - d, sim.ctrl_dt)
         self._d = d

@@ -44,7 +44,7 @@ import numpy as np
 
 from apf_mj.control.interface import Command, Controller, Observation, Task
 from apf_mj.errors import ControllerSpecError, one_line
-from apf_mj.gym.actions import check_mode, to_command
+from apf_mj.gym.actions import check_mode, command_of
 from apf_mj.gym.features import FEATURE_KEYS, Features
 
 __all__ = ["MODEL_FORMAT", "MlpPolicy", "PolicyController", "flatten", "load_policy"]
@@ -191,4 +191,4 @@ class PolicyController(Controller):
     def step(self, obs: Observation) -> Command:
         action = np.asarray(self.policy(self.features.encode(obs)), dtype=np.float64)
         self.features.act(action)
-        return to_command(action, self.task.robot, self.action)
+        return command_of(action, self.task.robot, self.action)
