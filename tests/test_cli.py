@@ -82,7 +82,11 @@ def test_sigint_leaves_a_summary_marked_interrupted(tmp_path):
          "--set", "goal.x_m=50.0", "--set", "controller.max_speed_mps=0.01"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
-    time.sleep(3.0)
+    # the run has begun once its folder is made (a loaded machine may take seconds to import)
+    deadline = time.monotonic() + 120
+    while not out.is_dir() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
     proc.communicate(timeout=60)
     assert proc.returncode == 130

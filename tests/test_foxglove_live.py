@@ -221,6 +221,15 @@ def test_a_gain_set_from_the_client_steps_the_controller_within_one_tick() -> No
     assert _free(live.port)  # stopped: the port is free
 
 
+def _scene_again(c: _Client) -> bool:
+    """Whether the second session's /scene has come (a loaded machine may take a while)."""
+    try:
+        new = c.order.index(("serverInfo", 0), 1)
+    except ValueError:
+        return False
+    return any(topic == "/scene" for topic, _ in c.order[new:])
+
+
 def test_a_run_restarts_as_a_new_session_with_the_lidar() -> None:
     scenario = load_scenario("paper_b_env4", ["duration_s=0.4", "sensors.lidar.enabled=true"])
 
@@ -229,7 +238,7 @@ def test_a_run_restarts_as_a_new_session_with_the_lidar() -> None:
             c = _Client(ws)
             await c.subscribe("/tf", "/scan", "/scene")
             await c.until(lambda: len(c.ops["serverInfo"]) >= 2 and
-                          len(c.messages["/scan"]) >= 4, timeout=10)
+                          len(c.messages["/scan"]) >= 4 and _scene_again(c), timeout=30)
             _closes_when_done(live, thread)
             live.request_stop()
             await c.drain()
