@@ -15,7 +15,7 @@ import numpy as np
 
 from apf_mj.control.interface import Command, RobotInfo
 
-__all__ = ["ACTION_MODES", "action_space", "to_action", "command_of"]
+__all__ = ["ACTION_MODES", "action_space", "clipped", "command_of", "to_action"]
 
 #: What an action's two numbers mean.
 ACTION_MODES: tuple[str, ...] = ("twist", "wheels")
@@ -35,10 +35,12 @@ def action_space() -> Any:
     return spaces.Box(-1.0, 1.0, (2,), np.float32)
 
 
-def _clipped(action: Any) -> tuple[float, float]:
+def clipped(action: Any) -> tuple[float, float]:
     """The action's two numbers, each clipped to [-1, 1] (NaN stays NaN: the adapter refuses
     it)."""
-    if isinstance(action, np.ndarray) and action.shape == (2,):
+    if isinstance(action, tuple) and len(action) == 2:  # already two numbers: the env's
+        a0, a1 = action
+    elif isinstance(action, np.ndarray) and action.shape == (2,):
         a0, a1 = action.tolist()
     else:
         a0, a1 = np.asarray(action, dtype=np.float64).reshape(2).tolist()
@@ -48,7 +50,7 @@ def _clipped(action: Any) -> tuple[float, float]:
 
 def command_of(action: Any, robot: RobotInfo, mode: str = "twist") -> Command:
     """The command of ``action`` for ``robot``."""
-    a0, a1 = _clipped(action)
+    a0, a1 = clipped(action)
     if mode == "wheels":
         top = robot.top_wheel_radps
         return Command(left_radps=a0 * top, right_radps=a1 * top, mode="policy")

@@ -19,7 +19,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from apf_mj.gym.actions import action_space, check_mode, command_of
+from apf_mj.gym.actions import action_space, check_mode, clipped, command_of
 from apf_mj.gym.episodes import Episodes
 from apf_mj.gym.features import Features
 from apf_mj.gym.reward import GeodesicDistance, Reward
@@ -182,7 +182,7 @@ class NavigateEnv(gymnasium.Env):
         """One control tick with ``action`` (see the module)."""
         if self._over:
             raise RuntimeError("the episode is over: reset() starts a new one")
-        a = np.asarray(action, dtype=np.float64)
+        a = clipped(action)  # two floats, once: what act and command_of take as they are
         self.features.act(a)
         sim = self._sim
         result = sim.step(command_of(a, self.robot, self.mode))
@@ -199,7 +199,7 @@ class NavigateEnv(gymnasium.Env):
         code = None if failure is None else failure["code"]
         reward += self.reward_terms.end(bool(summary["reached"]), code == "collision")
         obs = dict(self._obs)
-        obs["last_action"] = np.clip(a.reshape(2), -1.0, 1.0).astype(np.float32)
+        obs["last_action"] = np.array(a, dtype=np.float32)  # clipped already
         truncated = code == "timeout"
         return obs, reward, not truncated, truncated, {"summary": summary}
 

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from apf_mj.control.interface import Observation, Task
+from apf_mj.gym.actions import clipped
 
 __all__ = ["Features", "FEATURE_KEYS"]
 
@@ -47,6 +48,8 @@ class Features:
         self._bits = 32
         self._dt = 0.02
         self._top = 1.0
+        self._edges = np.zeros(0, dtype=int)
+        self._edges_for = -1
 
     def space(self, robot: Any = None) -> Any:
         """The ``gymnasium.spaces.Dict`` the observations fill (``robot``, a ``RobotInfo``,
@@ -76,9 +79,7 @@ class Features:
 
     def act(self, action: Any) -> None:
         """Remember the action taken this tick (the next observation's ``last_action``)."""
-        a0, a1 = np.asarray(action, dtype=np.float64).reshape(2).tolist()
-        self._last = np.array([-1.0 if a0 < -1.0 else 1.0 if a0 > 1.0 else a0,
-                               -1.0 if a1 < -1.0 else 1.0 if a1 > 1.0 else a1], np.float32)
+        self._last = np.array(clipped(action), np.float32)
 
     def encode(self, obs: Observation) -> dict[str, np.ndarray]:
         """The observation of this tick (new arrays: safe to keep)."""
@@ -107,12 +108,16 @@ class Features:
 
     def _pool(self, scan: Any) -> None:
         ranges = np.asarray(scan.ranges_m, dtype=np.float64)
-        ranges = np.where(np.isfinite(ranges), ranges, self.range_max_m)
-        ranges = np.minimum(ranges, self.range_max_m)
+        # no hit (inf) reads the range's maximum, and so does anything beyond it
+        ranges = np.minimum(np.nan_to_num(ranges, nan=self.range_max_m,
+                                          posinf=self.range_max_m), self.range_max_m)
         n = len(ranges)
         if n == 0:
             return
-        edges = np.linspace(0, n, self.beams + 1).astype(int)
+        if self._edges_for != n:  # the sectors' first beams, once per scan size
+            self._edges = np.linspace(0, n, self.beams + 1).astype(int)
+            self._edges_for = n
+        edges = self._edges.copy()
         if self.beams <= n:  # every sector holds a beam: one reduction
             self._lidar[:] = np.minimum.reduceat(ranges, edges[:-1])
             return

@@ -18,6 +18,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from apf_mj.control.navfield import NavigationField, grid_frame
 
 __all__ = ["GeodesicDistance", "Reward"]
@@ -71,34 +73,42 @@ class GeodesicDistance:
         self.field = NavigationField(obstacles, frame, goal_xy, footprint_radius_m, 0.0)
         self.goal_xy = (float(goal_xy[0]), float(goal_xy[1]))
         self._cost = self.field.cost_m
+        self._rows = np.asarray(self._cost, dtype=float).tolist()  # Python floats: fast reads
+        frame = self.field.frame
+        self._x0, self._y0, self._cell = frame.x0_m, frame.y0_m, frame.cell_m
+        self._nx, self._ny = frame.nx, frame.ny
 
     def distance_m(self, x_m: float, y_m: float) -> float:
         """The distance from ``(x_m, y_m)``: the bilinear blend of the four cells round it
         that reach the goal (the nearest free cell's where none does)."""
         field = self.field
-        frame = field.frame
-        straight = math.hypot(self.goal_xy[0] - x_m, self.goal_xy[1] - y_m)
         if not field.reachable:
-            return straight
-        fx = (x_m - frame.x0_m) / frame.cell_m
-        fy = (y_m - frame.y0_m) / frame.cell_m
-        c0 = int(math.floor(fx))
-        r0 = int(math.floor(fy))
+            return math.hypot(self.goal_xy[0] - x_m, self.goal_xy[1] - y_m)
+        fx = (x_m - self._x0) / self._cell
+        fy = (y_m - self._y0) / self._cell
+        c0 = math.floor(fx)
+        r0 = math.floor(fy)
         tx = fx - c0
         ty = fy - r0
-        cost = self._cost
+        rows, nx, ny = self._rows, self._nx, self._ny
         total = weight = 0.0
-        for dr, dc, w in ((0, 0, (1.0 - tx) * (1.0 - ty)), (0, 1, tx * (1.0 - ty)),
-                          (1, 0, (1.0 - tx) * ty), (1, 1, tx * ty)):
-            r, c = r0 + dr, c0 + dc
-            if w > 0.0 and 0 <= r < frame.ny and 0 <= c < frame.nx:
-                d = float(cost[r, c])
-                if d < math.inf:
-                    total += w * d
-                    weight += w
+        for r, wr in ((r0, 1.0 - ty), (r0 + 1, ty)):
+            if wr <= 0.0 or not 0 <= r < ny:
+                continue
+            row = rows[r]
+            for c, wc in ((c0, 1.0 - tx), (c0 + 1, tx)):
+                if wc > 0.0 and 0 <= c < nx:
+                    d = row[c]
+                    if d < math.inf:
+                        w = wr * wc
+                        total += w * d
+                        weight += w
         if weight > 0.0:
             return total / weight
+        frame = field.frame
+        straight = math.hypot(self.goal_xy[0] - x_m, self.goal_xy[1] - y_m)
         near = field.nearest_free(*frame.cell(x_m, y_m))
+        cost = self._cost
         if near is not None and float(cost[near]) < math.inf:
             return float(cost[near])
         return straight
