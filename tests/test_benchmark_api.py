@@ -250,3 +250,14 @@ def test_the_ray_backend_gives_the_same_rows(first, tmp_path):
     out, _ = first
     benchmark(out=tmp_path / "ray", backend="ray", **{**SMALL, "stills": 0})
     assert _rows(tmp_path / "ray") == _rows(out)
+
+
+def test_the_benchmark_fits_the_lidar_only_for_a_controller_that_needs_it():
+    from apf_mj.experiments.benchmark.plan import LIDAR_ON, SENSED_OVERRIDES, sensor_overrides
+
+    for law in ("apf_force", "distance_vector", "apf_robust", "dwa"):
+        assert sensor_overrides(law, "known") == []
+        assert sensor_overrides(law, "sensed") == list(SENSED_OVERRIDES)
+    policy = "examples/learned_policy/policy.py:Policy"
+    assert sensor_overrides(policy, "known") == [LIDAR_ON]
+    assert sensor_overrides(policy, "sensed") == list(SENSED_OVERRIDES)

@@ -143,3 +143,40 @@ def test_the_example_without_its_weights_is_refused_before_any_run(tmp_path, cap
     assert code == 2 and not out.exists()
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "weights.npz" in err[0] and "not found" in err[0]
+
+
+def test_the_env_and_the_controller_see_the_same_with_narrow_encoders():
+    """One scenario, seed and action sequence through NavigateEnv and through PolicyController:
+    the same observations tick by tick (16-bit registers that wrap, 24 sectors)."""
+    import numpy as np
+
+    from apf_mj import load_scenario, run_scenario
+    from apf_mj.gym.env import NavigateEnv
+    from apf_mj.gym.features import Features
+    from apf_mj.gym.policy import PolicyController
+
+    overrides = ["duration_s=6", "sensors.lidar.enabled=true", "sensors.encoder_bits=8",
+                 "start.heading_rad=1.5708", "goal.y_m=5"]
+    actions = [np.array([0.8, 0.3 * np.sin(0.05 * k)], dtype=np.float32) for k in range(400)]
+    env = NavigateEnv("paper_b_env4", overrides=overrides, beams=24)
+    obs, _ = env.reset(seed=3)
+    from_env = [obs]
+    for a in actions:
+        obs, _, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            break
+        from_env.append(obs)
+    seen: list[dict] = []
+
+    def policy(o):
+        seen.append(o)
+        return actions[len(seen) - 1]
+
+    scenario = load_scenario("paper_b_env4", [*overrides, "seed=3"])
+    run_scenario(scenario, controller=PolicyController(policy, features=Features(beams=24)))
+    assert len(seen) >= len(from_env) > 100
+    for a, b in zip(from_env, seen, strict=False):
+        for key in a:
+            np.testing.assert_array_equal(a[key], b[key])
+    wheels = np.array([o["wheels"] for o in seen])
+    assert np.abs(wheels).max() < 20.0  # an 8-bit register wraps every 1/16 turn: read right

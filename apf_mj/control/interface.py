@@ -256,6 +256,9 @@ class Task(NamedTuple):
     map: str = "known"
     """``"known"`` (the obstacles are given, the papers' a-priori map) or ``"sensed"`` (none
     are: the controller has the range sensor's scans)."""
+    encoder_bits: int = 32
+    """The width of the encoder registers (:attr:`Observation.encoder_counts` wrap at
+    ``2**encoder_bits``)."""
 
 
 _OBSERVATION_FIELDS = ("t_s", "pose_est", "encoder_counts", "gyro_radps", "target", "obstacles",

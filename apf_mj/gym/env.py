@@ -126,15 +126,18 @@ class NavigateEnv(gymnasium.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None
               ) -> tuple[dict, dict]:
-        """A new episode: with ``seed``, that seed's world and noise; without, the seed after
-        the last one (the first drawn from ``np_random``)."""
+        """A new episode: with ``seed``, that seed's world and noise; without, a seed drawn from
+        ``np_random`` (seeded by the last seeded reset)."""
         super().reset(seed=seed)
         if seed is not None:
-            self._next_seed = int(seed)
+            episode_seed = int(seed)
         elif self._next_seed is None:
-            self._next_seed = int(self.np_random.integers(_SEED_RANGE))
-        episode_seed = self._next_seed
-        self._next_seed += 1
+            episode_seed = int(self.np_random.integers(_SEED_RANGE))
+        else:
+            episode_seed = self._next_seed
+        # the next unseeded episode's seed, drawn from the seeded generator: reproducible, and
+        # vectorised copies seeded s, s+1, ... do not replay each other's episodes
+        self._next_seed = int(self.np_random.integers(_SEED_RANGE))
         self._start(self.episodes.index(episode_seed))
         obs = self._sim.reset(seed=episode_seed)
         if obs is None:
@@ -142,7 +145,7 @@ class NavigateEnv(gymnasium.Env):
                                f"({self._sim.failure})")
         self.task = self._sim.task
         self.robot = self.task.robot
-        self.features.reset(self.task, self._scenario.sensors.encoder_bits)
+        self.features.reset(self.task)  # the task gives the encoder registers' width
         self.observation = obs
         self._obs = self.features.encode(obs)
         self._d = self._distance_now()
@@ -200,7 +203,7 @@ class NavigateEnv(gymnasium.Env):
         reward += self.reward_terms.end(bool(summary["reached"]), code == "collision")
         obs = dict(self._obs)
         obs["last_action"] = np.array(a, dtype=np.float32)  # clipped already
-        truncated = code == "timeout"
+        truncated = code in ("timeout", "stuck")  # cut off in time, not an absorbing end
         return obs, reward, not truncated, truncated, {"summary": summary}
 
     def render(self) -> np.ndarray | None:

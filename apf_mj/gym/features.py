@@ -27,6 +27,10 @@ __all__ = ["Features", "FEATURE_KEYS"]
 #: The observation's keys, in order.
 FEATURE_KEYS: tuple[str, ...] = ("lidar", "target", "wheels", "last_action")
 
+#: How far beyond the lidar's shortest range a sector's last reading may be for a reading of
+#: nothing to count as too close to measure (the sector keeps its last reading), m.
+_NEAR_HOLD_M = 0.05
+
 #: Wheel speeds the space allows, in units of the robot's top wheel speed (a wheel pushed or
 #: slipping may turn a little faster than the servos drive it).
 _WHEEL_MARGIN = 2.0
@@ -66,8 +70,11 @@ class Features:
             "last_action": spaces.Box(-1.0, 1.0, (2,), np.float32),
         })
 
-    def reset(self, task: Task, encoder_bits: int = 32) -> None:
-        """A new run: no scan yet (every sector at the range's maximum), no last action."""
+    def reset(self, task: Task, encoder_bits: int | None = None) -> None:
+        """A new run: no scan yet (every sector at the range's maximum), no last action; the
+        encoder registers' width is the task's unless ``encoder_bits`` is given."""
+        if encoder_bits is None:
+            encoder_bits = getattr(task, "encoder_bits", 32)
         robot = task.robot
         self._lidar[:] = self.range_max_m
         self._last = np.zeros(2, dtype=np.float32)
@@ -118,10 +125,20 @@ class Features:
             self._edges = np.linspace(0, n, self.beams + 1).astype(int)
             self._edges_for = n
         edges = self._edges.copy()
+        # a sector that was within a hand's breadth of the lidar's shortest range and now reads
+        # nothing is too close to measure, not clear (the lidar reads both as no hit): held
+        near = self._lidar < float(getattr(scan, "range_min_m", 0.0)) + _NEAR_HOLD_M
+        before = self._lidar.copy()
         if self.beams <= n:  # every sector holds a beam: one reduction
             self._lidar[:] = np.minimum.reduceat(ranges, edges[:-1])
+            self._hold(near, before)
             return
         edges[1:] = np.maximum(edges[1:], edges[:-1] + 1).clip(max=n)
         for i in range(self.beams):
             lo, hi = edges[i], max(edges[i + 1], edges[i] + 1)
             self._lidar[i] = ranges[lo:min(hi, n)].min() if lo < n else self.range_max_m
+        self._hold(near, before)
+
+    def _hold(self, near: np.ndarray, before: np.ndarray) -> None:
+        lost = near & (self._lidar >= self.range_max_m)
+        self._lidar[lost] = before[lost]

@@ -203,7 +203,7 @@ class Simulation:
         self.ahead = {}  # walkers' states at the next tick, from the last physics step
         self.task = Task(self.targets[-1], self.targets, robot_info(world), self.ctrl_dt,
                          float(config.duration_s), self.obstacles_now, int(config.seed),
-                         "known" if self.known else "sensed")
+                         "known" if self.known else "sensed", int(config.encoder_bits))
 
     def _parts(self, config, world, data):
         """The tick's parts: sensors, odometry, command adapter, monitors, recorder."""
