@@ -18,8 +18,8 @@ __all__ = [
     "EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_IO", "EXIT_OK", "EXIT_USAGE", "FLAGS", "PHRASES",
     "DefaultsFormatter", "Parser", "Progress", "add_artefact_options", "add_controller_option",
     "add_pool_options", "add_quiet_option", "add_strict_option", "artefact_options",
-    "check_warnings", "finite_float", "positive_int_arg", "progress_bar", "resume_warnings",
-    "seed_arg", "seeds_arg", "warn", "worded",
+    "check_warnings", "finite_float", "port_arg", "positive_int_arg", "progress_bar",
+    "resume_warnings", "seed_arg", "seeds_arg", "warn", "worded",
 ]
 
 EXIT_OK = 0
@@ -146,6 +146,17 @@ def seeds_arg(text: str) -> list[int]:
         return parse_seeds(text)
     except UsageError as err:
         raise argparse.ArgumentTypeError(worded(err)) from None
+
+
+def port_arg(text: str) -> int:
+    """An argparse type for ``--port``: an integer from 0 (any free port) to 65535."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"expected a port number in [0, 65535], got {text!r}")
+    return value
 
 
 def positive_int_arg(text: str) -> int:

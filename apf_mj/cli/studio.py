@@ -19,6 +19,7 @@ from apf_mj.cli.options import (
     add_controller_option,
     add_strict_option,
     check_warnings,
+    port_arg,
     positive_int_arg,
     warn,
 )
@@ -29,15 +30,6 @@ __all__ = ["add_studio_parser", "cmd_studio", "studio_command"]
 #: The studio's default port.
 DEFAULT_PORT = 8765
 
-
-def _port(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if not 0 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"expected a port from 0 to 65535, got {text!r}")
-    return value
 
 
 def add_studio_parser(sub) -> None:
@@ -55,7 +47,7 @@ def add_studio_parser(sub) -> None:
     p.add_argument("--set", dest="overrides", action="append", default=[],
                    metavar="KEY=VALUE", help="override a scenario key (dotted), repeatable")
     add_controller_option(p)
-    p.add_argument("--port", type=_port, default=DEFAULT_PORT,
+    p.add_argument("--port", type=port_arg, default=DEFAULT_PORT,
                    help="port to serve on (0: any free port)")
     p.add_argument("--host", default="127.0.0.1",
                    help="address to bind (127.0.0.1: this machine only)")

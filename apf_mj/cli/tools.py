@@ -12,6 +12,7 @@ from apf_mj.cli.options import (
     add_controller_option,
     add_strict_option,
     check_warnings,
+    port_arg,
     positive_int_arg,
     seed_arg,
     warn,
@@ -32,15 +33,6 @@ def _speed(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number in (0, 100], got {text!r}")
     return value
 
-
-def _port(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if not 0 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"expected a port number in [0, 65535], got {text!r}")
-    return value
 
 
 def add_view_parser(sub) -> None:
@@ -68,7 +60,7 @@ def add_view_parser(sub) -> None:
     live.add_argument("--foxglove", action="store_true",
                       help="no window: serve the run live to the Foxglove app over WebSocket "
                       "(foxglove-sdk), restarted after each end")
-    live.add_argument("--port", type=_port, default=8766,
+    live.add_argument("--port", type=port_arg, default=8766,
                       help="with --foxglove: the port to serve on (0: any free one)")
     live.add_argument("--host", default="127.0.0.1",
                       help="with --foxglove: the address to serve on (another than 127.0.0.1 "
